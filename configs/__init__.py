@@ -1,0 +1,1 @@
+"""YAML configuration files shipped with slip_gym (``configs/<group>/<name>.yaml``)."""

@@ -1,0 +1,30 @@
+"""slip_gym: SLIP return-map and humanoid running environments for foot-placement agents.
+
+Importing the package registers the Gymnasium environments in the ``slip_gym``
+namespace::
+
+    import gymnasium as gym
+    env = gym.make("slip_gym:slip_gym/SlipReturnMap-v0")
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from slip_gym.slip import SlipParams, Status, StrideTrajectory, return_map, stride_trajectory
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "SlipParams",
+    "Status",
+    "StrideTrajectory",
+    "__version__",
+    "return_map",
+    "stride_trajectory",
+]
+
+if "slip_gym/SlipReturnMap-v0" not in registry:
+    register(
+        id="slip_gym/SlipReturnMap-v0",
+        entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
+        max_episode_steps=200,
+    )

@@ -1,0 +1,42 @@
+"""The ``slip-gym`` command: parses arguments and dispatches to ``slip_gym.commands``.
+
+Each module in :mod:`slip_gym.commands` defines ``register(subparsers)``, which adds
+its sub-command with a ``func(args) -> int`` default; adding a command is one new file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+import slip_gym.commands
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="slip-gym",
+        description="SLIP return-map and humanoid running environments, foot-placement "
+        "agents and their comparison.",
+    )
+    parser.add_argument("--version", action="version", version=f"slip-gym {slip_gym.__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for info in sorted(pkgutil.iter_modules(slip_gym.commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"slip_gym.commands.{info.name}")
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"slip-gym {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Sub-commands of ``slip-gym``: one module per command, each with ``register(subparsers)``."""

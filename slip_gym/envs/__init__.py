@@ -1,0 +1,1 @@
+"""Gymnasium environments, one file per version (registered by ``import slip_gym``)."""
