@@ -14,16 +14,19 @@ Stance (integrated). With the foot at the origin and ``p = (x, y)`` the mass pos
 
     m p'' = k (l0 - r) p / r - m g e_y.
 
-Integrated with the explicit 8th-order Dormand-Prince tableau (DOP853, 12 stages) at a
-fixed step ``h = c / sqrt(k/m + (v_td / l0)^2)``. Lift-off ``r = l0`` (with ``r' > 0``)
-is located exactly with Henon's trick: from the last state before the crossing, one
-DOP853 step is taken with ``r`` as the independent variable,
-``dz/dr = (dz/dt) / r'``, of length ``l0 - r``, which lands on ``r = l0``.
+Integrated with the explicit 8th-order Dormand-Prince tableau (DOP853, 12 stages;
+unrolled into scalar code in :mod:`slip_gym.slip._dop853`) at a fixed step
+``h = c / sqrt(k/m + (v_td / l0)^2)``, c = :data:`STEP_FRACTION`. Lift-off ``r = l0``
+(with ``r' > 0``) is located exactly with Henon's trick: from the last state before the
+crossing, one DOP853 step is taken with ``r`` as the independent variable,
+``dz/dr = (dz/dt) / r'``, of length ``l0 - r``, which lands on ``r = l0``; Newton steps
+in time polish the residual to round-off. A mass that reaches ``y <= 0`` falls.
 
-Lift-off -> apex (closed form). ``v_next = vx_lo`` if ``vy_lo > 0`` (else ``no_flight``) and ``vx_lo >= 0`` (else
-``backward``), checked in that order.
+Lift-off -> apex (closed form). ``v_next = vx_lo`` if ``vy_lo > 0`` (else ``no_flight``)
+and ``vx_lo >= -1e-9`` (else ``backward``; the tolerance absorbs the round-off of a
+stride in place), checked in that order.
 
-Status codes are those of :data:`slip_gym.slip.status.STATUS_NAMES`.
+Status codes index :data:`slip_gym.slip.status.STATUS_NAMES`.
 """
 
 from __future__ import annotations
@@ -32,7 +35,8 @@ import math
 
 import numba as nb
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from slip_gym.slip._dop853 import dop853_radial_step, dop853_stance_step
 
 OK = 0
 NO_TOUCHDOWN = 1
@@ -41,56 +45,14 @@ NO_FLIGHT = 3
 BACKWARD = 4
 INVALID_STATE = 5
 
-# DOP853 tableau (Hairer's coefficients as shipped by scipy): only the 12 stages of the
-# 8th-order step are needed, neither the error estimate nor dense output.
-_NS = 12
-_A = np.ascontiguousarray(_dop.A[:_NS, :_NS], dtype=np.float64)
-_B = np.ascontiguousarray(_dop.B[:_NS], dtype=np.float64)
-
 #: Step size as a fraction of the fastest time scale of the stance dynamics.
 STEP_FRACTION = 0.25
+#: Lift-off forward velocity [m/s] below -this is ``backward``; above it, round-off.
+BACKWARD_TOLERANCE = 1e-9
 #: Stance lasting longer than this many spring half-periods counts as a fall.
 MAX_STANCE_HALF_PERIODS = 50.0
-
-_NZ = 5  # x, y, vx, vy, t
-
-
-@nb.njit(cache=True, inline="always")
-def _deriv(z, kc, l0, g, wrt_r, out):
-    """dz/dt (wrt_r False) or dz/dr (wrt_r True) for z = (x, y, vx, vy, t)."""
-    x = z[0]
-    y = z[1]
-    vx = z[2]
-    vy = z[3]
-    r = math.sqrt(x * x + y * y)
-    a = kc * (l0 / r - 1.0)
-    scale = 1.0
-    if wrt_r:
-        rdot = (x * vx + y * vy) / r
-        scale = 1.0 / rdot
-    out[0] = vx * scale
-    out[1] = vy * scale
-    out[2] = a * x * scale
-    out[3] = (a * y - g) * scale
-    out[4] = scale
-
-
-@nb.njit(cache=True)
-def _dop853_step(z, h, kc, l0, g, wrt_r, K, tmp, out):
-    """One DOP853 step of size h from z into out (K: (12, 5) stage work array)."""
-    _deriv(z, kc, l0, g, wrt_r, K[0])
-    for s in range(1, _NS):
-        for i in range(_NZ):
-            acc = 0.0
-            for j in range(s):
-                acc += _A[s, j] * K[j, i]
-            tmp[i] = z[i] + h * acc
-        _deriv(tmp, kc, l0, g, wrt_r, K[s])
-    for i in range(_NZ):
-        acc = 0.0
-        for s in range(_NS):
-            acc += _B[s] * K[s, i]
-        out[i] = z[i] + h * acc
+#: Lift-off is located to |r - l0| <= this * l0.
+_LIFTOFF_TOL = 1e-13
 
 
 @nb.njit(cache=True)
@@ -122,178 +84,171 @@ def _stance_step_size(vx, vy, m, k, l0):
 
 
 @nb.njit(cache=True)
-def _liftoff_status(z):
-    if not z[3] > 0.0:
-        return NO_FLIGHT
-    if z[2] < 0.0:
-        return BACKWARD
-    return OK
+def _liftoff_status(vx, vy):
+    """(status, vx): no_flight before backward; tiny negative vx is round-off -> 0."""
+    if not vy > 0.0:
+        return NO_FLIGHT, vx
+    if vx < -BACKWARD_TOLERANCE:
+        return BACKWARD, vx
+    return OK, max(vx, 0.0)
 
 
 @nb.njit(cache=True)
-def _stance(z, m, k, l0, g, h, K, tmp, znew):
-    """Integrate stance in place on z from touchdown to lift-off; returns a status.
-
-    On OK/NO_FLIGHT/BACKWARD, z holds the lift-off state (x, y, vx, vy, t_stance).
-    """
-    kc = k / m
-    t_max = MAX_STANCE_HALF_PERIODS * math.pi / math.sqrt(kc)
-    l0sq = l0 * l0
-    while z[4] < t_max:
-        _dop853_step(z, h, kc, l0, g, False, K, tmp, znew)
-        if not (znew[1] > 0.0 and math.isfinite(znew[0]) and math.isfinite(znew[2])):
-            return FALL
-        r2 = znew[0] * znew[0] + znew[1] * znew[1]
-        if r2 >= l0sq:
-            _locate_liftoff(z, h, kc, l0, g, K, tmp, znew)
-            return _liftoff_status(z)
-        for i in range(_NZ):
-            z[i] = znew[i]
-    return FALL
+def _radial(x, y, vx, vy):
+    r = math.sqrt(x * x + y * y)
+    return r, (x * vx + y * vy) / r
 
 
 @nb.njit(cache=True)
-def _radial_speed(z):
-    r = math.sqrt(z[0] * z[0] + z[1] * z[1])
-    return r, (z[0] * z[2] + z[1] * z[3]) / r
-
-
-@nb.njit(cache=True)
-def _locate_liftoff(z, h, kc, l0, g, K, tmp, znew):
-    """Move z onto r = l0, given that the step h from z ends in znew with r >= l0.
+def _locate_liftoff(x, y, vx, vy, t, h, kc, l0, g, x1, y1, vx1, vy1):
+    """The lift-off state on r = l0, given the last state (x, y, vx, vy, t) with r < l0
+    whose step h ends in (x1, y1, vx1, vy1) with r >= l0.
 
     Henon's trick (one step with r as the independent variable) when r' stays clearly
-    positive across the step, so that dz/dr = (dz/dt) / r' is smooth; otherwise
-    (grazing or a dip through r < l0 just after touchdown) safeguarded Newton iteration
-    in time, dt = (l0 - r) / r', each iterate a fresh step from z, bracketed in (0, h].
-    Ends with Newton polish to round-off.
+    positive across the step, so that dz/dr = (dz/dt) / r' is smooth; otherwise (a
+    grazing crossing, or the dip through r < l0 right after touchdown) safeguarded
+    Newton iteration in time, each iterate a fresh step from the last state, bracketed
+    in (0, h]. Newton steps in time then polish |r - l0| to round-off.
     """
-    r0, rdot0 = _radial_speed(z)
-    r1, rdot1 = _radial_speed(znew)
+    r0, rdot0 = _radial(x, y, vx, vy)
+    r1, rdot1 = _radial(x1, y1, vx1, vy1)
     if rdot0 > 0.0 and rdot0 > 0.7 * rdot1:
-        _dop853_step(z, l0 - r0, kc, l0, g, True, K, tmp, znew)
-        for i in range(_NZ):
-            z[i] = znew[i]
+        x2, y2, vx2, vy2, t2 = dop853_radial_step(x, y, vx, vy, t, l0 - r0, kc, l0, g)
     else:
         lo = 0.0
         hi = h
         tau = h * (l0 - r0) / (r1 - r0) if r1 > r0 and l0 > r0 else 0.5 * h
+        x2, y2, vx2, vy2, t2 = x1, y1, vx1, vy1, t + h
         for _ in range(100):
             if not (lo < tau < hi):
                 tau = 0.5 * (lo + hi)
-            _dop853_step(z, tau, kc, l0, g, False, K, tmp, znew)
-            r, rdot = _radial_speed(znew)
+            x2, y2, vx2, vy2 = dop853_stance_step(x, y, vx, vy, tau, kc, l0, g)
+            t2 = t + tau
+            r, rdot = _radial(x2, y2, vx2, vy2)
             if r >= l0:
                 hi = tau
             else:
                 lo = tau
-            if abs(r - l0) <= 1e-13 * l0 or hi - lo <= 1e-15 * h:
+            if abs(r - l0) <= _LIFTOFF_TOL * l0 or hi - lo <= 1e-15 * h:
                 break
             tau = tau + (l0 - r) / rdot if rdot > 0.0 else 0.5 * (lo + hi)
-        for i in range(_NZ):
-            z[i] = znew[i]
     for _ in range(4):
-        r, rdot = _radial_speed(z)
-        if abs(r - l0) <= 1e-13 * l0 or not abs(rdot) > 0.0:
+        r, rdot = _radial(x2, y2, vx2, vy2)
+        if abs(r - l0) <= _LIFTOFF_TOL * l0 or not abs(rdot) > 0.0:
             break
-        _dop853_step(z, (l0 - r) / rdot, kc, l0, g, False, K, tmp, znew)
-        for i in range(_NZ):
-            z[i] = znew[i]
+        dt = (l0 - r) / rdot
+        x2, y2, vx2, vy2 = dop853_stance_step(x2, y2, vx2, vy2, dt, kc, l0, g)
+        t2 += dt
+    return x2, y2, vx2, vy2, t2
+
+
+@nb.njit(cache=True)
+def _stance(x, y, vx, vy, m, k, l0, g, out, record_dt):
+    """Integrate stance from the touchdown state (relative to the foot) to lift-off.
+
+    Returns (status, x, y, vx, vy, t_stance, n_rows): the lift-off state for
+    ok/no_flight/backward. With ``record_dt > 0`` the step is min(record_dt, the
+    default) and each state (x, y, vx, vy, t) is written to the rows of ``out``
+    (touchdown first, the last state included) while they last.
+    """
+    kc = k / m
+    h = _stance_step_size(vx, vy, m, k, l0)
+    if record_dt > 0.0:
+        h = min(h, record_dt)
+    t_max = MAX_STANCE_HALF_PERIODS * math.pi / math.sqrt(kc)
+    l0sq = l0 * l0
+    cap = out.shape[0]
+    t = 0.0
+    n = 0
+    if n < cap:
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3], out[n, 4] = x, y, vx, vy, t
+        n += 1
+    while t < t_max:
+        x1, y1, vx1, vy1 = dop853_stance_step(x, y, vx, vy, h, kc, l0, g)
+        if not (y1 > 0.0 and math.isfinite(x1) and math.isfinite(vx1)):
+            if n < cap:
+                out[n, 0], out[n, 1], out[n, 2], out[n, 3], out[n, 4] = x1, y1, vx1, vy1, t + h
+                n += 1
+            return FALL, x1, y1, vx1, vy1, t + h, n
+        if x1 * x1 + y1 * y1 >= l0sq:
+            x, y, vx, vy, t = _locate_liftoff(x, y, vx, vy, t, h, kc, l0, g, x1, y1, vx1, vy1)
+            status, vx = _liftoff_status(vx, vy)
+            if n < cap:
+                out[n, 0], out[n, 1], out[n, 2], out[n, 3], out[n, 4] = x, y, vx, vy, t
+                n += 1
+            return status, x, y, vx, vy, t, n
+        x, y, vx, vy, t = x1, y1, vx1, vy1, t + h
+        if n < cap:
+            out[n, 0], out[n, 1], out[n, 2], out[n, 3], out[n, 4] = x, y, vx, vy, t
+            n += 1
+    return FALL, x, y, vx, vy, t, n
 
 
 @nb.njit(cache=True)
 def stride_scalar(v, alpha, m, k, l0, g, E):
     """One apex-to-apex stride.
 
-    Returns (next_apex_speed, status, t_flight_down, t_stance, x_lo, y_lo, vx_lo, vy_lo);
+    Returns (next_apex_speed, status, t_flight_down, t_stance, x_lo, y_lo, vx_lo, vy_lo)
+    with the lift-off state relative to the foot (NaN where it does not exist);
     next_apex_speed is NaN unless status is OK.
     """
     nan = math.nan
     status, x, y, vx, vy, t_fall = _touchdown(v, alpha, m, k, l0, g, E)
     if status != OK:
         return nan, status, nan, nan, nan, nan, nan, nan
-    K = np.empty((_NS, _NZ))
-    tmp = np.empty(_NZ)
-    znew = np.empty(_NZ)
-    z = np.empty(_NZ)
-    z[0] = x
-    z[1] = y
-    z[2] = vx
-    z[3] = vy
-    z[4] = 0.0
-    h = _stance_step_size(vx, vy, m, k, l0)
-    status = _stance(z, m, k, l0, g, h, K, tmp, znew)
+    no_record = np.empty((0, 5))
+    status, x, y, vx, vy, t, _ = _stance(x, y, vx, vy, m, k, l0, g, no_record, 0.0)
     if status == FALL:
         return nan, status, t_fall, nan, nan, nan, nan, nan
-    v_next = z[2] if status == OK else nan
-    return v_next, status, t_fall, z[4], z[0], z[1], z[2], z[3]
+    v_next = vx if status == OK else nan
+    return v_next, status, t_fall, t, x, y, vx, vy
 
 
 @nb.njit(cache=True)
 def return_map_batch(v, alpha, m, k, l0, g, E, out_v, out_status):
     """Flat arrays in, flat arrays out: the batched return map (one core)."""
-    K = np.empty((_NS, _NZ))
-    tmp = np.empty(_NZ)
-    znew = np.empty(_NZ)
-    z = np.empty(_NZ)
+    no_record = np.empty((0, 5))
     for n in range(v.shape[0]):
         status, x, y, vx, vy, _ = _touchdown(v[n], alpha[n], m, k, l0, g, E)
         if status == OK:
-            z[0] = x
-            z[1] = y
-            z[2] = vx
-            z[3] = vy
-            z[4] = 0.0
-            h = _stance_step_size(vx, vy, m, k, l0)
-            status = _stance(z, m, k, l0, g, h, K, tmp, znew)
+            status, x, y, vx, vy, _, _ = _stance(x, y, vx, vy, m, k, l0, g, no_record, 0.0)
         out_status[n] = status
-        out_v[n] = z[2] if status == OK else math.nan
+        out_v[n] = vx if status == OK else math.nan
 
 
 @nb.njit(cache=True)
 def stance_samples(v, alpha, m, k, l0, g, E, dt_max):
-    """Stance states (relative to the foot) every <= dt_max seconds, lift-off included.
+    """Stance states (x, y, vx, vy, t) relative to the foot every <= dt_max seconds,
+    lift-off (or the first state below ground) included.
 
     Returns (status, t_fall, states (N, 5)); states is empty unless touchdown happened.
-    The step is min(dt_max, the return map's step), so samples are at least as accurate
-    as :func:`stride_scalar`.
     """
     status, x, y, vx, vy, t_fall = _touchdown(v, alpha, m, k, l0, g, E)
     if status != OK:
-        return status, math.nan, np.empty((0, _NZ))
-    K = np.empty((_NS, _NZ))
-    tmp = np.empty(_NZ)
-    znew = np.empty(_NZ)
-    z = np.empty(_NZ)
-    z[0] = x
-    z[1] = y
-    z[2] = vx
-    z[3] = vy
-    z[4] = 0.0
+        return status, math.nan, np.empty((0, 5))
     h = min(dt_max, _stance_step_size(vx, vy, m, k, l0))
-    kc = k / m
-    t_max = MAX_STANCE_HALF_PERIODS * math.pi / math.sqrt(kc)
-    cap = int(t_max / h) + 3
-    out = np.empty((cap, _NZ))
-    out[0, :] = z
-    n = 1
-    l0sq = l0 * l0
-    status = FALL
-    while z[4] < t_max and n < cap - 1:
-        _dop853_step(z, h, kc, l0, g, False, K, tmp, znew)
-        if not (znew[1] > 0.0 and math.isfinite(znew[0]) and math.isfinite(znew[2])):
-            out[n, :] = znew
-            n += 1
-            status = FALL
-            break
-        if znew[0] * znew[0] + znew[1] * znew[1] >= l0sq:
-            _locate_liftoff(z, h, kc, l0, g, K, tmp, znew)
-            out[n, :] = z
-            n += 1
-            status = _liftoff_status(z)
-            break
-        for i in range(_NZ):
-            z[i] = znew[i]
-        out[n, :] = z
-        n += 1
+    t_max = MAX_STANCE_HALF_PERIODS * math.pi / math.sqrt(k / m)
+    out = np.empty((int(t_max / h) + 4, 5))
+    status, _, _, _, _, _, n = _stance(x, y, vx, vy, m, k, l0, g, out, h)
     return status, t_fall, out[:n].copy()
+
+
+@nb.njit(cache=True)
+def reachable_range(v, angle_lo, angle_hi, samples, m, k, l0, g, E):
+    """(min, max) next apex speed over ``samples`` evenly spaced angles in
+    [angle_lo, angle_hi] whose stride succeeds; (nan, nan) if none does."""
+    no_record = np.empty((0, 5))
+    lo = math.inf
+    hi = -math.inf
+    for n in range(samples):
+        alpha = angle_lo + (angle_hi - angle_lo) * n / (samples - 1)
+        status, x, y, vx, vy, _ = _touchdown(v, alpha, m, k, l0, g, E)
+        if status != OK:
+            continue
+        status, x, y, vx, vy, _, _ = _stance(x, y, vx, vy, m, k, l0, g, no_record, 0.0)
+        if status == OK:
+            lo = min(lo, vx)
+            hi = max(hi, vx)
+    if lo > hi:
+        return math.nan, math.nan
+    return lo, hi

@@ -1,0 +1,54 @@
+# slip_gym: the same commands locally and in CI.
+#   make compare   set up .venv, then run the main job (the agent comparison)
+#   make test      set up .venv, then run the default test suite (lint included)
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+export MUJOCO_GL ?= egl
+export MPLBACKEND ?= Agg
+
+.PHONY: setup test test-slow lint compare bench plots clean system-deps
+
+setup: $(STAMP)
+
+# torch: the CPU build 2.13.0 is tried first (some machines keep it on disk); any
+# release >= 2.8 satisfies the project, so nothing else forces a multi-GB CUDA download.
+$(STAMP): pyproject.toml
+	$(MAKE) --no-print-directory system-deps
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet "torch==2.13.0" || $(BIN)/python -m pip install --quiet "torch>=2.8"
+	$(BIN)/python -m pip install --quiet -e ".[dev,video]"
+	touch $(STAMP)
+
+# Mesa's EGL for MuJoCo's offscreen renderer on the CPU; installed only when missing.
+system-deps:
+	@if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	      libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 >/dev/null; \
+	  else echo "warning: libEGL missing; MuJoCo rendering (MUJOCO_GL=egl) will fail"; fi; \
+	fi
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+test: $(STAMP) lint
+	$(BIN)/python -m pytest
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -m slow
+
+compare: $(STAMP)
+	$(BIN)/slip-gym compare --config configs/compare/default.yaml --out results/compare
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_return_map.py
+	$(BIN)/python benchmarks/bench_env.py
+
+plots: $(STAMP)
+	$(BIN)/slip-gym plot return-map --out docs/img
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

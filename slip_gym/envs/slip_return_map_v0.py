@@ -1,0 +1,297 @@
+"""``slip_gym/SlipReturnMap-v0``: the SLIP apex return map as a stride-level task.
+
+One step is one stride, apex to apex. The agent sees ``[apex_speed, target_speed]``
+(m/s) at a flight apex and answers ``[touchdown_angle]`` (rad, from the horizontal, in
+the running direction); the exact return map gives the next apex speed.
+
+Reward (terms in ``info``)::
+
+    reward          = reward_tracking + reward_failure
+    reward_tracking = -|v_next - v_target| / v_target          (0 on a failed stride)
+    reward_failure  = -failure_penalty * n_left                (0 on a successful stride)
+
+where ``n_left`` is the number of strides the failure forfeits, this one included
+(``max_episode_steps - strides_before``, at least 1), so that ending an episode early
+never pays: each forfeited stride costs ``failure_penalty`` (default 1.0, a 100 %
+tracking error). A failed stride terminates the episode with ``info["status"]`` naming
+the failure.
+
+Target schedule: at reset and every ``target_hold_strides`` strides, the next target is
+drawn uniformly from the speeds the current apex can reach with an angle in the action
+bounds, intersected with ``target_band`` (when the two do not overlap, the reachable
+speed nearest the band). ``reset(options={"target_schedule": [...]})`` replaces it with
+given targets, one per stride (the last one held), as used for comparing agents on one
+schedule.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from slip_gym.config import SlipConfig, load_slip_config
+from slip_gym.slip import dynamics as _dyn
+from slip_gym.slip.params import SlipParams
+from slip_gym.slip.status import STATUS_NAMES
+
+__all__ = ["SlipReturnMapEnv"]
+
+_DEFAULT_HORIZON = 200
+
+
+class SlipReturnMapEnv(gym.Env):
+    """SLIP return-map environment (see the module docstring for reward and schedule).
+
+    Args:
+        params: a :class:`SlipParams`, or the name (or YAML path) of a set in
+            ``configs/slip/`` whose bounds then give the defaults below.
+        angle_min, angle_max: action bounds [rad]. Default: the named config's, or
+            62 and 74 degrees for a bare ``SlipParams``.
+        speed_range: (low, high) apex speeds [m/s] a reset starts from. Default: the
+            config's ``speed_min``/``speed_max``, or 0.45 and 0.78 of
+            ``params.max_apex_speed`` for a bare ``SlipParams`` (3.0 and 5.2 m/s for the
+            human runner).
+        target_band: (low, high) [m/s] the drawn targets must lie in; default
+            ``speed_range``.
+        target_hold_strides: K, strides each drawn target is held for.
+        failure_penalty: cost of each stride forfeited by a failure.
+        reachable_samples: angles sampled to find the reachable speeds.
+        render_mode: ``None`` or ``"rgb_array"`` (draws the last stride).
+
+    Observation ``Box([0, 0], [v_max, v_max])`` float32 with ``v_max =
+    params.max_apex_speed`` (the apex on the ground). After a failed stride the
+    observation repeats the last apex speed (the next one does not exist).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(
+        self,
+        params: SlipParams | str = "human",
+        angle_min: float | None = None,
+        angle_max: float | None = None,
+        speed_range: tuple[float, float] | None = None,
+        target_band: tuple[float, float] | None = None,
+        target_hold_strides: int = 5,
+        failure_penalty: float = 1.0,
+        reachable_samples: int = 9,
+        render_mode: str | None = None,
+    ) -> None:
+        if isinstance(params, SlipParams):
+            p = params
+            cfg = SlipConfig(
+                name="custom",
+                params=p,
+                angle_min=math.radians(62.0) if angle_min is None else float(angle_min),
+                angle_max=math.radians(74.0) if angle_max is None else float(angle_max),
+                speed_min=0.45 * p.max_apex_speed if speed_range is None else speed_range[0],
+                speed_max=0.78 * p.max_apex_speed if speed_range is None else speed_range[1],
+            )
+        else:
+            base = load_slip_config(params)
+            cfg = SlipConfig(
+                name=base.name,
+                params=base.params,
+                angle_min=base.angle_min if angle_min is None else float(angle_min),
+                angle_max=base.angle_max if angle_max is None else float(angle_max),
+                speed_min=base.speed_min if speed_range is None else float(speed_range[0]),
+                speed_max=base.speed_max if speed_range is None else float(speed_range[1]),
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not (isinstance(target_hold_strides, int) and target_hold_strides >= 1):
+            raise ValueError(
+                f"target_hold_strides must be an int >= 1, got {target_hold_strides!r}"
+            )
+        if not (math.isfinite(failure_penalty) and failure_penalty >= 0.0):
+            raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
+        if not (isinstance(reachable_samples, int) and reachable_samples >= 2):
+            raise ValueError(f"reachable_samples must be an int >= 2, got {reachable_samples!r}")
+        band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
+        if not (len(band) == 2 and all(math.isfinite(b) for b in band) and band[0] <= band[1]):
+            raise ValueError(
+                f"target_band must be finite (low, high) with low <= high, got {band!r}"
+            )
+
+        self.config = cfg
+        self.slip_params: SlipParams = cfg.params
+        self.target_band = (float(band[0]), float(band[1]))
+        self.target_hold_strides = target_hold_strides
+        self.failure_penalty = float(failure_penalty)
+        self.reachable_samples = reachable_samples
+        self.render_mode = render_mode
+
+        p = self.slip_params
+        self._args = (p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
+        v_high = np.nextafter(np.float32(p.max_apex_speed), np.float32(np.inf))
+        self.observation_space = spaces.Box(
+            low=np.zeros(2, np.float32), high=np.full(2, v_high, np.float32), dtype=np.float32
+        )
+        self.action_space = spaces.Box(
+            low=np.float32(cfg.angle_min), high=np.float32(cfg.angle_max), shape=(1,),
+            dtype=np.float32,
+        )
+        self._angle_lo = float(self.action_space.low[0])
+        self._angle_hi = float(self.action_space.high[0])
+
+        self._apex_speed = math.nan
+        self._target = math.nan
+        self._strides = 0
+        self._schedule: list[float] | None = None
+        self._last_stride: tuple[float, float] | None = None
+
+    # -- schedule -----------------------------------------------------------------------
+
+    def _target_interval(self, speed: float) -> tuple[float, float, bool]:
+        """(low, high, overlaps): the reachable speeds from ``speed`` within the band;
+        when they miss the band, the reachable speed nearest to it (twice)."""
+        lo, hi = _dyn.reachable_range(
+            speed, self._angle_lo, self._angle_hi, self.reachable_samples, *self._args
+        )
+        band_lo, band_hi = self.target_band
+        if math.isnan(lo):
+            nearest = min(max(speed, band_lo), band_hi)
+            return nearest, nearest, False
+        a, b = max(lo, band_lo), min(hi, band_hi)
+        if a > b:
+            nearest = hi if hi < band_lo else lo
+            return nearest, nearest, False
+        return a, b, True
+
+    def _draw_target(self, interval: tuple[float, float, bool]) -> float:
+        a, b, _ = interval
+        return float(a) if a == b else float(self.np_random.uniform(a, b))
+
+    def _next_target(self, speed: float) -> float:
+        if self._schedule is not None:
+            return self._schedule[min(self._strides, len(self._schedule) - 1)]
+        if self._strides % self.target_hold_strides == 0:
+            return self._draw_target(self._target_interval(speed))
+        return self._target
+
+    # -- gymnasium API ------------------------------------------------------------------
+
+    def _obs(self) -> np.ndarray:
+        return np.array([self._apex_speed, self._target], dtype=np.float32)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start at a flight apex.
+
+        ``options``: ``apex_speed`` [m/s] to start from (else drawn uniformly from
+        ``speed_range`` among the speeds from which the target band is reachable);
+        ``target_schedule``: a sequence of targets [m/s], one per stride.
+        """
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"apex_speed", "target_schedule"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
+        v_max = self.slip_params.max_apex_speed
+        interval = None
+        if "apex_speed" in options:
+            v0 = float(options["apex_speed"])
+            if not (math.isfinite(v0) and 0.0 <= v0 <= v_max):
+                raise ValueError(f"apex_speed must be finite and in [0, {v_max:.6g}], got {v0!r}")
+        else:
+            lo, hi = self.config.speed_min, self.config.speed_max
+            for _ in range(100):
+                v0 = float(self.np_random.uniform(lo, hi))
+                interval = self._target_interval(v0)
+                if interval[2]:
+                    break
+        schedule = options.get("target_schedule")
+        if schedule is not None:
+            values = [float(t) for t in np.atleast_1d(np.asarray(schedule, dtype=np.float64))]
+            if not values or not all(math.isfinite(t) and 0.0 < t <= v_max for t in values):
+                raise ValueError(
+                    f"target_schedule must be non-empty speeds in (0, {v_max:.6g}], "
+                    f"got {schedule!r}"
+                )
+            self._schedule = values
+        else:
+            self._schedule = None
+        self._apex_speed = v0
+        self._strides = 0
+        if self._schedule is not None:
+            self._target = self._schedule[0]
+        else:
+            if interval is None:
+                interval = self._target_interval(v0)
+            self._target = self._draw_target(interval)
+        self._last_stride = None
+        info = {
+            "apex_speed": v0,
+            "target_speed": self._target,
+            "apex_height": float(self.slip_params.apex_height(v0)),
+        }
+        return self._obs(), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if math.isnan(self._apex_speed):
+            raise RuntimeError("call reset() before step()")
+        if isinstance(action, np.ndarray) and action.shape == (1,):
+            angle = float(action[0])
+        else:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+            if a.size != 1:
+                raise ValueError(
+                    f"action must hold one touchdown angle, got shape {np.shape(action)}"
+                )
+            angle = float(a[0])
+        if not math.isfinite(angle):
+            raise ValueError(f"touchdown angle must be finite, got {angle!r}")
+        clipped = angle < self._angle_lo or angle > self._angle_hi
+        angle = min(max(angle, self._angle_lo), self._angle_hi)
+
+        v = self._apex_speed
+        target = self._target
+        v_next, code = _dyn.stride_scalar(v, angle, *self._args)[:2]
+        self._last_stride = (v, angle)
+        status = STATUS_NAMES[code]
+        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
+        if code == _dyn.OK:
+            tracking_error = abs(v_next - target) / target
+            reward_tracking = -tracking_error
+            reward_failure = 0.0
+            terminated = False
+            self._apex_speed = float(v_next)
+            apex_height = float(self.slip_params.apex_height(v_next))
+        else:
+            tracking_error = math.nan
+            reward_tracking = 0.0
+            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
+            reward_failure = -self.failure_penalty * n_left
+            terminated = True
+            apex_height = math.nan
+        self._strides += 1
+        if not terminated:
+            self._target = self._next_target(self._apex_speed)
+        info = {
+            "next_apex_speed": float(v_next),
+            "target_speed": target,
+            "next_target_speed": self._target,
+            "touchdown_angle": angle,
+            "apex_height": apex_height,
+            "status": status,
+            "action_clipped": clipped,
+            "tracking_error": tracking_error,
+            "reward_tracking": reward_tracking,
+            "reward_failure": reward_failure,
+        }
+        return self._obs(), reward_tracking + reward_failure, terminated, False, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
+            return None
+        from slip_gym.render import render_stride
+
+        if self._last_stride is None:
+            return render_stride(self.slip_params, self._apex_speed, None)
+        return render_stride(self.slip_params, *self._last_stride)
