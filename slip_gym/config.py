@@ -7,14 +7,13 @@ the file, so a typo never silently falls back to a default.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from slip_gym.io import atomic_write_text
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -62,20 +61,6 @@ def check_keys(data: dict[str, Any], allowed: set[str] | frozenset[str], where: 
         raise ValueError(
             f"{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}"
         )
-
-
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write a file so that readers see the old or the new content, never a part."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @dataclass(frozen=True)

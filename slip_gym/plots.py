@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slip_gym.io import atomic_path
 from slip_gym.slip.analysis import fixed_points, max_touchdown_speed
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map_codes
@@ -17,20 +18,11 @@ __all__ = ["plot_return_map", "plot_status_map", "save_figure"]
 
 def save_figure(fig, path: str | Path) -> Path:
     """Save atomically (temp file, then rename) and close the figure."""
-    import os
-    import tempfile
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=fig.dpi)
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
     import matplotlib.pyplot as plt
 
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=fig.dpi)
     plt.close(fig)
     return path
 
