@@ -1,0 +1,59 @@
+"""``slip-gym compare``: run a comparison preset and write its results folder."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "compare",
+        help="compare foot-placement agents on one set of episodes",
+        description="Build or load every agent of the config (cached artifacts are reused, "
+        "missing ones trained with their configs), evaluate all of them on the same "
+        "episodes and seeds, and write summary.csv/md, timing.csv, config.yaml, "
+        "versions.json, plots/ and tensorboard/ into the output folder.",
+    )
+    p.add_argument("--config", required=True,
+                   help="a preset in configs/compare/ (default, robustness, scaling, ...) or "
+                   "a YAML path")
+    p.add_argument("--out", type=Path, default=None,
+                   help="results folder (default: results/<config name>)")
+    p.add_argument("--backend", choices=("serial", "process", "ray"), default=None,
+                   help="where jobs run: in this process, a local process pool, or a Ray "
+                   "cluster (default: the config's, normally process)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="parallel jobs for the process pool / local Ray (default: config)")
+    p.add_argument("--ray-address", default=None,
+                   help="Ray cluster address for --backend ray ('auto', 'ray://host:10001'); "
+                   "empty: start a local Ray instance")
+    p.add_argument("--seeds", type=int, default=None, help="override the number of seeds")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="override the episodes per seed")
+    p.add_argument("--artifacts", default=None,
+                   help="folder of cached agents (default: the config's, normally artifacts/)")
+    p.add_argument("--no-tensorboard", action="store_true", help="skip the TensorBoard runs")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from slip_gym.compare import load_compare_config, run_compare
+
+    config = load_compare_config(args.config)
+    changes = {k: v for k, v in {
+        "backend": args.backend, "workers": args.workers, "ray_address": args.ray_address,
+        "seeds": args.seeds, "episodes": args.episodes, "artifacts": args.artifacts,
+    }.items() if v is not None}
+    if args.no_tensorboard:
+        changes["tensorboard"] = False
+    config = config.replace(**changes)
+    out = args.out or Path("results") / config.name
+    result = run_compare(config, out, progress=not args.quiet)
+    print((result.out / "summary.md").read_text())
+    print(f"results in {result.out}")
+    return 0

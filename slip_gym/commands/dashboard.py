@@ -1,0 +1,44 @@
+"""``slip-gym dashboard``: TensorBoard on localhost for a results folder."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "dashboard",
+        help="start TensorBoard for a results folder",
+        description="Serve the TensorBoard runs of a comparison (RESULTS/tensorboard, or "
+        "RESULTS itself if it holds event files) on localhost until interrupted.",
+    )
+    p.add_argument("results", type=Path, help="a results folder written by slip-gym compare")
+    p.add_argument("--port", type=int, default=6006, help="port (default: %(default)s)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address to bind (default: %(default)s, this machine only)")
+    p.set_defaults(func=_run)
+
+
+def logdir_of(results: Path) -> Path:
+    tb = results / "tensorboard"
+    logdir = tb if tb.is_dir() else results
+    if not logdir.is_dir():
+        raise FileNotFoundError(f"no results folder at {results}")
+    return logdir
+
+
+def tensorboard_command(results: Path, port: int, host: str) -> list[str]:
+    return [sys.executable, "-m", "tensorboard.main", "--logdir", str(logdir_of(results)),
+            "--port", str(port), "--host", host]
+
+
+def _run(args: argparse.Namespace) -> int:
+    cmd = tensorboard_command(args.results, args.port, args.host)
+    print(f"TensorBoard at http://{args.host}:{args.port}/ (Ctrl-C to stop)")
+    try:
+        return subprocess.call(cmd)
+    except KeyboardInterrupt:
+        return 0

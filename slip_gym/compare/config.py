@@ -1,0 +1,153 @@
+"""The comparison config: typed defaults, YAML overrides validated strictly."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from slip_gym.config import check_keys, load_yaml, resolve_config_path
+
+__all__ = ["AgentSpec", "CompareConfig", "VariantSpec", "load_compare_config"]
+
+_PARAM_FIELDS = ("mass", "stiffness", "rest_length", "gravity", "energy")
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One agent to compare: ``kind`` for ``agents.make``, ``config`` a YAML of overrides
+    (default ``configs/agents/<kind>.yaml``), ``overrides`` inline ones applied last."""
+
+    name: str
+    kind: str
+    config: str | None = None
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_dict(cls, name: str, data: dict[str, Any] | None, where: str) -> AgentSpec:
+        data = dict(data or {})
+        check_keys(data, {"kind", "config", "overrides"}, f"{where}: agents.{name}")
+        return cls(name=name, kind=str(data.get("kind", name)), config=data.get("config"),
+                   overrides=dict(data.get("overrides") or {}))
+
+
+@dataclass(frozen=True)
+class VariantSpec:
+    """An evaluation condition. ``scale`` multiplies fields of the environment's
+    SlipParams (the agents keep the parameters they were built for); scaling ``mass``
+    scales ``energy`` too, so each apex speed keeps its apex height. ``obs_noise_std``
+    [m/s] is Gaussian noise on the apex speed the agent observes."""
+
+    name: str
+    scale: dict[str, float] = field(default_factory=dict)
+    obs_noise_std: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key, value in self.scale.items():
+            if key not in _PARAM_FIELDS:
+                raise ValueError(f"variant {self.name!r}: unknown SlipParams field {key!r}")
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"variant {self.name!r}: scale.{key} must be > 0, got {value!r}")
+        if not (math.isfinite(self.obs_noise_std) and self.obs_noise_std >= 0):
+            raise ValueError(
+                f"variant {self.name!r}: obs_noise_std must be >= 0, got {self.obs_noise_std!r}"
+            )
+
+    def apply(self, params):
+        """The environment's SlipParams under this variant."""
+        changes = {k: getattr(params, k) * v for k, v in self.scale.items()}
+        if "mass" in self.scale and "energy" not in self.scale:
+            changes["energy"] = params.energy * self.scale["mass"]
+        return params.replace(**changes) if changes else params
+
+
+@dataclass(frozen=True)
+class CompareConfig:
+    """Everything a comparison run depends on (the resolved copy is written with the
+    results). Episodes: ``strides`` strides from an apex speed drawn in
+    ``start_speed_range``, targets drawn uniformly in ``target_band`` and held for
+    ``target_hold`` strides; the same list of episodes for every agent and seed
+    ``s`` (episode ``e`` of seed ``s`` is seeded by ``(seed_base + s, e)``)."""
+
+    name: str = "default"
+    env_id: str = "slip_gym/SlipReturnMap-v0"
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    params: str = "human"
+    agents: tuple[AgentSpec, ...] = ()
+    variants: tuple[VariantSpec, ...] = (VariantSpec("nominal"),)
+    seeds: int = 10
+    seed_base: int = 1000
+    episodes: int = 20
+    strides: int = 30
+    target_hold: int = 5
+    target_band: tuple[float, float] = (3.8, 5.1)
+    start_speed_range: tuple[float, float] = (4.0, 5.0)
+    settle_tolerance: float = 0.02
+    latency_queries: int = 2000
+    bootstrap_reps: int = 2000
+    backend: str = "process"
+    workers: int = 2
+    ray_address: str | None = None
+    artifacts: str = "artifacts"
+    tensorboard: bool = True
+    stride_scalars: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.agents:
+            raise ValueError("compare config: 'agents' must name at least one agent")
+        names = [a.name for a in self.agents]
+        if len(set(names)) != len(names):
+            raise ValueError(f"compare config: duplicate agent names {names}")
+        for key in ("seeds", "episodes", "strides", "target_hold", "latency_queries",
+                    "bootstrap_reps", "workers"):
+            value = getattr(self, key)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"compare config: {key} must be an integer >= 1, got {value!r}")
+        for key in ("target_band", "start_speed_range"):
+            lo, hi = getattr(self, key)
+            if not (0 < lo <= hi and math.isfinite(hi)):
+                raise ValueError(f"compare config: {key} must be 0 < low <= high, got {(lo, hi)}")
+        if not 0 < self.settle_tolerance < 1:
+            raise ValueError(
+                f"compare config: settle_tolerance must be in (0, 1), got {self.settle_tolerance}"
+            )
+
+    def as_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["agents"] = {a.name: {"kind": a.kind, "config": a.config, "overrides": a.overrides}
+                       for a in self.agents}
+        d["variants"] = [dataclasses.asdict(v) for v in self.variants]
+        d["target_band"] = list(self.target_band)
+        d["start_speed_range"] = list(self.start_speed_range)
+        return d
+
+    def replace(self, **changes: Any) -> CompareConfig:
+        return dataclasses.replace(self, **changes)
+
+
+_TOP_KEYS = frozenset(f.name for f in dataclasses.fields(CompareConfig)) - {"name"}
+
+
+def load_compare_config(name_or_path: str | Path) -> CompareConfig:
+    """``configs/compare/<name>.yaml`` or a YAML path, strictly (unknown keys are errors)."""
+    path = resolve_config_path(name_or_path, "compare")
+    data = load_yaml(path)
+    where = str(path)
+    check_keys(data, _TOP_KEYS, where)
+    agent_items = (data.pop("agents", {}) or {}).items()
+    agents = tuple(AgentSpec.from_dict(n, d, where) for n, d in agent_items)
+    variants_raw = data.pop("variants", None)
+    variants = (VariantSpec("nominal"),)
+    if variants_raw is not None:
+        out = []
+        for item in variants_raw:
+            check_keys(item, {"name", "scale", "obs_noise_std"}, f"{where}: variants")
+            out.append(VariantSpec(name=str(item["name"]), scale=dict(item.get("scale") or {}),
+                                   obs_noise_std=float(item.get("obs_noise_std", 0.0))))
+        variants = tuple(out)
+    for key in ("target_band", "start_speed_range"):
+        if key in data:
+            data[key] = tuple(float(x) for x in data[key])
+    return CompareConfig(name=path.stem, agents=agents, variants=variants, **data)

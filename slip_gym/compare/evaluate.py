@@ -1,0 +1,112 @@
+"""Evaluation jobs: one agent, one seed, one variant, every episode of the config.
+
+A job runs in a worker process (or a Ray task), loads the agent from its artifact
+directory, drives the environment through ``gymnasium.make`` with the shared target
+schedules and returns per-stride records as numpy arrays.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from slip_gym.compare.config import CompareConfig, VariantSpec
+
+__all__ = ["EvalJob", "episode_plan", "measure_latency", "run_eval_job"]
+
+
+@dataclass(frozen=True)
+class EvalJob:
+    agent_name: str
+    agent_dir: str
+    variant: VariantSpec
+    seed_index: int
+    config: CompareConfig
+
+
+def episode_plan(config: CompareConfig, seed_index: int, episode: int) -> tuple[float, list[float]]:
+    """(start apex speed, per-stride targets) of one episode: identical for every agent."""
+    rng = np.random.default_rng([config.seed_base + seed_index, episode])
+    v0 = float(rng.uniform(*config.start_speed_range))
+    n_targets = math.ceil(config.strides / config.target_hold)
+    targets = rng.uniform(*config.target_band, size=n_targets)
+    schedule = np.repeat(targets, config.target_hold)[: config.strides]
+    return v0, [float(t) for t in schedule]
+
+
+def _make_env(config: CompareConfig, variant: VariantSpec):
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401  (registers the envs)
+    from slip_gym.config import load_slip_config
+
+    kwargs = dict(config.env_kwargs)
+    base = load_slip_config(config.params)
+    env_params = variant.apply(base.params)
+    kwargs.setdefault("params", env_params)
+    if "angle_min" not in kwargs and config.env_id.endswith("SlipReturnMap-v0"):
+        kwargs["angle_min"], kwargs["angle_max"] = base.angle_min, base.angle_max
+    return gym.make(config.env_id, max_episode_steps=config.strides, **kwargs)
+
+
+def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
+    """Run every episode of one (agent, variant, seed); per-stride records."""
+    import agents as agent_registry
+
+    cfg = job.config
+    agent = agent_registry.load(job.agent_dir)
+    env = _make_env(cfg, job.variant)
+    noise_rng = np.random.default_rng([cfg.seed_base + job.seed_index, 7919])
+    cols: dict[str, list] = {k: [] for k in (
+        "episode", "stride", "apex_speed", "target_speed", "next_apex_speed", "angle",
+        "status", "tracking_error")}
+    for episode in range(cfg.episodes):
+        v0, schedule = episode_plan(cfg, job.seed_index, episode)
+        obs, _ = env.reset(
+            seed=cfg.seed_base + 100_003 * job.seed_index + episode,
+            options={"apex_speed": v0, "target_schedule": schedule},
+        )
+        for stride in range(cfg.strides):
+            seen = np.array(obs, dtype=np.float32)
+            if job.variant.obs_noise_std > 0:
+                seen[0] += np.float32(noise_rng.normal(0.0, job.variant.obs_noise_std))
+            action, _ = agent.predict(seen, deterministic=True)
+            obs_next, _, terminated, truncated, info = env.step(action)
+            cols["episode"].append(episode)
+            cols["stride"].append(stride)
+            cols["apex_speed"].append(float(obs[0]))
+            cols["target_speed"].append(float(info["target_speed"]))
+            cols["next_apex_speed"].append(float(info["next_apex_speed"]))
+            cols["angle"].append(float(info["touchdown_angle"]))
+            cols["status"].append(str(info["status"]))
+            cols["tracking_error"].append(
+                float(info["tracking_error"]) if info["status"] == "ok" else math.nan)
+            obs = obs_next
+            if terminated or truncated:
+                break
+    env.close()
+    out = {k: np.asarray(v) for k, v in cols.items()}
+    out["status"] = out["status"].astype("U16")
+    return out
+
+
+def measure_latency(agent: Any, config: CompareConfig, n: int | None = None) -> np.ndarray:
+    """Seconds per single ``touchdown_angle(float, float)`` query, ``n`` queries over
+    observations drawn from the target band."""
+    n = n or config.latency_queries
+    rng = np.random.default_rng(12345)
+    v = rng.uniform(*config.target_band, n).tolist()
+    t = rng.uniform(*config.target_band, n).tolist()
+    for i in range(min(50, n)):  # warm up caches and JITs
+        agent.touchdown_angle(v[i], t[i])
+    out = np.empty(n)
+    clock = time.perf_counter
+    for i in range(n):
+        t0 = clock()
+        agent.touchdown_angle(v[i], t[i])
+        out[i] = clock() - t0
+    return out

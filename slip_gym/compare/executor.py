@@ -1,0 +1,143 @@
+"""One interface for running independent jobs: serially, on a local process pool, or on
+a Ray cluster.
+
+A job is a picklable ``(function, argument)``; every executor returns the results in
+job order, and the jobs are deterministic given their arguments, so results do not
+depend on the backend.
+"""
+
+from __future__ import annotations
+
+import os
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+__all__ = ["BACKENDS", "Executor", "ProcessExecutor", "RayExecutor", "SerialExecutor",
+           "make_executor"]
+
+
+class Executor(ABC):
+    """Runs ``fn(arg)`` for each ``arg``; results come back in order."""
+
+    @abstractmethod
+    def map(
+        self,
+        fn: Callable[[Any], Any],
+        args: Sequence[Any],
+        progress: Callable[[int], None] | None = None,
+    ) -> list[Any]:
+        """``[fn(a) for a in args]``; ``progress(1)`` is called as each job ends."""
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Release workers."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class SerialExecutor(Executor):
+    """In this process, one job after another."""
+
+    def map(self, fn, args, progress=None):
+        out = []
+        for a in args:
+            out.append(fn(a))
+            if progress:
+                progress(1)
+        return out
+
+
+def _init_worker() -> None:
+    # One BLAS/torch thread per worker: the pool already uses every core.
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:  # pragma: no cover - torch is a dependency
+        pass
+
+
+class ProcessExecutor(Executor):
+    """A local process pool (``spawn``: no state leaks from the parent)."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        import multiprocessing
+
+        self.workers = workers or os.cpu_count() or 1
+        self._pool = ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_init_worker,
+        )
+
+    def map(self, fn, args, progress=None):
+        futures = [self._pool.submit(fn, a) for a in args]
+        if progress:
+            for f in futures:
+                f.add_done_callback(lambda _f: progress(1))
+        return [f.result() for f in futures]
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class RayExecutor(Executor):
+    """Jobs as Ray tasks: ``address=None`` starts a local Ray instance (``ray.init()``),
+    ``address="auto"`` or ``"ray://host:10001"`` joins a cluster."""
+
+    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        try:
+            import ray
+        except ImportError as err:  # pragma: no cover - depends on the optional extra
+            raise RuntimeError(
+                "the ray backend needs Ray: pip install 'slip-gym[ray]'"
+            ) from err
+        self._ray = ray
+        self._owns = not ray.is_initialized()
+        if self._owns:
+            kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+            if address:
+                kwargs["address"] = address
+            elif workers:
+                kwargs["num_cpus"] = workers
+            ray.init(**kwargs)
+
+    def map(self, fn, args, progress=None):
+        ray = self._ray
+        remote = ray.remote(num_cpus=1)(fn)
+        refs = [remote.remote(a) for a in args]
+        index = {ref: i for i, ref in enumerate(refs)}
+        out: list[Any] = [None] * len(refs)
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                out[index[ref]] = ray.get(ref)
+                if progress:
+                    progress(1)
+        return out
+
+    def close(self) -> None:
+        if self._owns:
+            self._ray.shutdown()
+
+
+BACKENDS = ("serial", "process", "ray")
+
+
+def make_executor(backend: str, workers: int | None = None,
+                  address: str | None = None) -> Executor:
+    """``serial``, ``process`` (default for comparisons) or ``ray``."""
+    if backend == "serial":
+        return SerialExecutor()
+    if backend == "process":
+        return ProcessExecutor(workers)
+    if backend == "ray":
+        return RayExecutor(address, workers)
+    raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")

@@ -1,0 +1,111 @@
+"""Comparison figures (PNG)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from slip_gym.plots import save_figure
+
+__all__ = ["plot_error_cdf", "plot_latency", "plot_stored_numbers", "plot_tracking"]
+
+
+def _colors(names: list[str]) -> dict[str, tuple]:
+    import matplotlib.pyplot as plt
+
+    cmap = plt.get_cmap("tab10")
+    return {n: cmap(i % 10) for i, n in enumerate(names)}
+
+
+def plot_error_cdf(errors: dict[str, np.ndarray], path: Path) -> Path:
+    """Empirical CDF of the relative tracking error per agent (successful strides)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
+    colors = _colors(list(errors))
+    for name, e in errors.items():
+        e = np.sort(e[np.isfinite(e)]) * 100.0
+        if e.size == 0:
+            continue
+        ax.step(np.maximum(e, 1e-6), np.arange(1, e.size + 1) / e.size, where="post",
+                color=colors[name], label=name, lw=1.6)
+    ax.set_xscale("log")
+    ax.set_xlabel("relative tracking error of the next apex speed [%]")
+    ax.set_ylabel("fraction of strides")
+    ax.set_ylim(0, 1.0)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("tracking error distribution (successful strides)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_tracking(episodes: dict[str, dict[str, np.ndarray]], path: Path,
+                  title: str = "one shared episode") -> Path:
+    """Apex speed against target over one episode, every agent."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.4), dpi=120)
+    colors = _colors(list(episodes))
+    target_drawn = False
+    for name, rec in episodes.items():
+        n = len(rec["stride"])
+        if not target_drawn:
+            ax.step(np.arange(n + 1), np.append(rec["target_speed"], rec["target_speed"][-1]),
+                    where="post", color="black", lw=2.2, alpha=0.6, label="target")
+            target_drawn = True
+        speeds = np.append(rec["apex_speed"], rec["next_apex_speed"][-1])
+        ax.plot(np.arange(n + 1), speeds, "o-", ms=3, lw=1.2, color=colors[name], label=name)
+        failed = np.nonzero(rec["status"] != "ok")[0]
+        if failed.size:
+            ax.plot(failed + 1, rec["apex_speed"][failed], "x", ms=10, color=colors[name])
+    ax.set_xlabel("stride")
+    ax.set_ylabel("apex speed [m/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=3)
+    ax.set_title(f"speed tracking, {title} (x: failed stride)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_latency(latency_s: dict[str, np.ndarray], path: Path) -> Path:
+    """Single-query latency per agent, log scale."""
+    import matplotlib.pyplot as plt
+
+    names = list(latency_s)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+    data = [np.maximum(latency_s[n] * 1e6, 1e-3) for n in names]
+    ax.boxplot(data, showfliers=False)
+    ax.set_xticks(range(1, len(names) + 1), names)
+    ax.set_yscale("log")
+    ax.set_ylabel("touchdown_angle(v, v*) latency [us]")
+    ax.grid(alpha=0.3, which="both", axis="y")
+    ax.set_title("query latency (box: quartiles, whiskers: 1.5 IQR)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_stored_numbers(rows: list[dict], path: Path) -> Path:
+    """Median tracking error against stored numbers (parameters / table entries)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
+    colors = _colors([r["agent"] for r in rows])
+    for r in rows:
+        n = r.get("stored_numbers")
+        err = r.get("error_median")
+        if n is None or err is None or not math.isfinite(err):
+            continue
+        x = max(float(n), 1.0)
+        ax.plot(x, err * 100, "o", ms=9, color=colors[r["agent"]])
+        ax.annotate(f" {r['agent']} ({int(n)})", (x, err * 100), fontsize=8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("stored numbers (network parameters / table entries; 1 = none)")
+    ax.set_ylabel("median relative tracking error [%]")
+    ax.grid(alpha=0.3, which="both")
+    ax.set_title("accuracy against memory", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
