@@ -1,0 +1,77 @@
+"""Foot-placement agents: one interface, one module per agent.
+
+``make(name, params=SlipParams(...), **config)`` builds an agent from its name, the
+SLIP it serves and config overrides (strict: an unknown key is an error);
+``load(directory)`` restores a saved one. Agent modules are imported on first use, so
+``import agents`` does not import torch or stable-baselines3.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any
+
+from agents.base import (
+    AgentConfig,
+    FootPlacementAgent,
+    ParamsMismatchError,
+    load_agent_config,
+    read_metadata,
+)
+from slip_gym.slip.params import SlipParams
+
+__all__ = [
+    "AGENTS",
+    "AgentConfig",
+    "FootPlacementAgent",
+    "ParamsMismatchError",
+    "agent_class",
+    "load",
+    "load_agent_config",
+    "make",
+    "read_metadata",
+]
+
+#: Agent name -> "module:class".
+AGENTS: dict[str, str] = {
+    "deadbeat": "agents.deadbeat:DeadbeatAgent",
+    "lookup_table": "agents.lookup_table:LookupTableAgent",
+    "inverse_net": "agents.inverse_net:InverseNetAgent",
+    "ppo": "agents.ppo:PPOAgent",
+    "raibert": "agents.raibert:RaibertAgent",
+}
+
+
+def agent_class(name: str) -> type[FootPlacementAgent]:
+    """The class implementing agent ``name``."""
+    if name not in AGENTS:
+        raise ValueError(f"unknown agent {name!r}; available: {sorted(AGENTS)}")
+    module, cls = AGENTS[name].split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def make(name: str, params: SlipParams | None = None, **config: Any) -> FootPlacementAgent:
+    """Build agent ``name`` for ``params`` (default: the ``human`` SLIP).
+
+    ``config`` overrides the fields of the agent's config dataclass. Deadbeat, lookup
+    table and Raibert are ready to use; ``inverse_net`` and ``ppo`` need ``train()``.
+    """
+    cls = agent_class(name)
+    if params is None:
+        params = SlipParams.named("human")
+    cfg = cls.config_class.from_dict(dict(config), f"agents.make({name!r})")
+    return cls(params, cfg)
+
+
+def load(directory: str | Path, params: SlipParams | None = None) -> FootPlacementAgent:
+    """Restore a saved agent; with ``params``, refuse it if it was built for others."""
+    directory = Path(directory)
+    meta = read_metadata(directory)
+    kind = meta.get("kind")
+    if kind not in AGENTS:
+        raise ValueError(f"{directory}: unknown agent kind {kind!r}")
+    agent = agent_class(kind)._restore(directory, meta)
+    if params is not None:
+        agent.check_params(params, "the requested parameters")
+    return agent

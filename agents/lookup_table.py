@@ -1,0 +1,162 @@
+"""``lookup_table``: the tabular controller of Raibert and Wimberly.
+
+A regular grid over ``(v_n, v*_n+1)`` [m/s] holds the deadbeat angle
+(:mod:`agents.deadbeat`, increasing branch; an unreachable cell holds the angle that
+comes closest) at every node. A query is answered by nearest-node or bilinear
+interpolation, with the query clamped to the grid's edges. The table stores
+``n_speed * n_target`` numbers (the four grid limits are configuration); the default
+46 x 46 = 2 116 matches the 2 151 numbers of the paper's network.
+
+Bilinear, with ``u = (v - v_min) / dv`` and ``w = (v* - t_min) / dt`` split into an
+integer cell ``(i, j)`` and fractions ``(fu, fw)``::
+
+    alpha = (1-fu)(1-fw) T[i, j] + fu (1-fw) T[i+1, j] + (1-fu) fw T[i, j+1] + fu fw T[i+1, j+1]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+
+from agents.base import AgentConfig, FootPlacementAgent
+from agents.deadbeat import solve_batch
+from slip_gym.slip.params import SlipParams
+
+__all__ = ["LookupTableAgent", "LookupTableConfig", "table_lookup"]
+
+_INTERPOLATIONS = ("bilinear", "nearest")
+
+
+@dataclass(frozen=True)
+class LookupTableConfig(AgentConfig):
+    """``n_speed`` x ``n_target`` nodes spanning ``[speed_min, speed_max]`` on both axes;
+    ``interpolation``: ``bilinear`` or ``nearest``."""
+
+    n_speed: int = 46
+    n_target: int = 46
+    interpolation: str = "bilinear"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (isinstance(self.n_speed, int) and isinstance(self.n_target, int)
+                and self.n_speed >= 2 and self.n_target >= 2):
+            raise ValueError("LookupTableConfig: n_speed and n_target must be ints >= 2")
+        if self.interpolation not in _INTERPOLATIONS:
+            raise ValueError(
+                f"LookupTableConfig.interpolation must be one of {_INTERPOLATIONS}, "
+                f"got {self.interpolation!r}"
+            )
+
+
+@nb.njit(cache=True)
+def _lookup(v, t, table, v_min, dv, t_min, dt, nearest):
+    """Interpolate ``table`` (n_v, n_t) at (v, t), clamped to the grid."""
+    nv = table.shape[0]
+    nt = table.shape[1]
+    u = (v - v_min) / dv
+    w = (t - t_min) / dt
+    u = min(max(u, 0.0), nv - 1.0)
+    w = min(max(w, 0.0), nt - 1.0)
+    if nearest:
+        return table[int(u + 0.5), int(w + 0.5)]
+    i = min(int(u), nv - 2)
+    j = min(int(w), nt - 2)
+    fu = u - i
+    fw = w - j
+    return ((1.0 - fu) * ((1.0 - fw) * table[i, j] + fw * table[i, j + 1])
+            + fu * ((1.0 - fw) * table[i + 1, j] + fw * table[i + 1, j + 1]))
+
+
+@nb.njit(cache=True)
+def _lookup_many(v, t, table, v_min, dv, t_min, dt, nearest, out):
+    for n in range(v.shape[0]):
+        out[n] = _lookup(v[n], t[n], table, v_min, dv, t_min, dt, nearest)
+
+
+def table_lookup(table: np.ndarray, v_range: tuple[float, float], t_range: tuple[float, float],
+                 v: np.ndarray, t: np.ndarray, nearest: bool = False) -> np.ndarray:
+    """Vectorised lookup of a (n_v, n_t) table over the given ranges [m/s]."""
+    vb, tb = np.broadcast_arrays(np.asarray(v, np.float64), np.asarray(t, np.float64))
+    vf = np.ascontiguousarray(vb).ravel()
+    tf = np.ascontiguousarray(tb).ravel()
+    out = np.empty(vf.shape[0])
+    nv, nt = table.shape
+    dv = (v_range[1] - v_range[0]) / (nv - 1)
+    dt = (t_range[1] - t_range[0]) / (nt - 1)
+    _lookup_many(vf, tf, np.ascontiguousarray(table, np.float64), float(v_range[0]), dv,
+                 float(t_range[0]), dt, bool(nearest), out)
+    return out.reshape(vb.shape)
+
+
+class LookupTableAgent(FootPlacementAgent):
+    """Deadbeat angles tabulated on a grid (see the module docstring)."""
+
+    kind: ClassVar[str] = "lookup_table"
+    config_class: ClassVar[type[AgentConfig]] = LookupTableConfig
+    config: LookupTableConfig
+
+    def __init__(self, params: SlipParams, config: LookupTableConfig) -> None:
+        super().__init__(params, config)
+        c = config
+        speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
+        targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
+        vv, tt = np.meshgrid(speeds, targets, indexing="ij")
+        res = solve_batch(vv, tt, params, c.angle_min, c.angle_max)
+        mid = 0.5 * (c.angle_min + c.angle_max)
+        self.table = np.where(np.isnan(res.angle), mid, res.angle)
+        self.info = {
+            "stored_numbers": self.stored_numbers,
+            "reachable_nodes": int(res.reachable.sum()),
+        }
+        self._setup()
+
+    def _setup(self) -> None:
+        c = self.config
+        self.table = np.ascontiguousarray(self.table, np.float64)
+        self._args = (
+            self.table, float(c.speed_min), (c.speed_max - c.speed_min) / (c.n_speed - 1),
+            float(c.speed_min), (c.speed_max - c.speed_min) / (c.n_target - 1),
+            c.interpolation == "nearest",
+        )
+
+    @property
+    def stored_numbers(self) -> int:
+        """Table entries (the grid limits are configuration, not counted)."""
+        return int(self.config.n_speed * self.config.n_target)
+
+    def touchdown_angle(
+        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
+    ) -> np.ndarray | float:
+        if type(apex_speed) is float and type(target_speed) is float:
+            return _lookup(apex_speed, target_speed, *self._args)
+        scalar = np.isscalar(apex_speed) and np.isscalar(target_speed)
+        vb, tb = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                     np.asarray(target_speed, np.float64))
+        vf = np.ascontiguousarray(vb).ravel()
+        tf = np.ascontiguousarray(tb).ravel()
+        out = np.empty(vf.shape[0])
+        _lookup_many(vf, tf, *self._args, out)
+        return float(out[0]) if scalar else out.reshape(vb.shape)
+
+    def _save_payload(self, directory: Path) -> None:
+        np.save(directory / "table.npy", self.table)
+
+    def _load_payload(self, directory: Path) -> None:
+        table = np.load(directory / "table.npy", allow_pickle=False)
+        c = self.config
+        if table.shape != (c.n_speed, c.n_target):
+            raise ValueError(
+                f"{directory}: table shape {table.shape} does not match the config "
+                f"({c.n_speed}, {c.n_target})"
+            )
+        self.table = table
+        self._setup()
+
+    def metadata(self) -> dict[str, Any]:
+        meta = super().metadata()
+        meta["info"]["stored_numbers"] = self.stored_numbers
+        return meta

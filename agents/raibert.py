@@ -1,0 +1,100 @@
+"""``raibert``: the classic foot-placement heuristic (Raibert 1986), as a touchdown angle.
+
+The foot is placed ahead of the hip by the neutral point plus a speed correction::
+
+    x_f = v T_s / 2 + k_v (v - v*)          [m]
+    alpha = arccos(x_f / l0)                [rad, from the horizontal]
+
+with ``v`` the apex (= touchdown) forward speed, ``v*`` the target, ``T_s`` the stance
+duration [s] and ``k_v`` the gain [s]. Placing the foot further forward (smaller
+angle) brakes; the angle is clipped to the bounds.
+
+``stance_time: null`` (default) measures ``T_s`` once from the SLIP itself: the stance
+duration of the steady stride at the middle of the speed range (the deadbeat angle
+that keeps that speed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.slip.dynamics import stride_scalar
+from slip_gym.slip.params import SlipParams
+
+__all__ = ["RaibertAgent", "RaibertConfig", "steady_stance_time"]
+
+
+@dataclass(frozen=True)
+class RaibertConfig(AgentConfig):
+    """``gain`` k_v [s]; ``stance_time`` T_s [s], or None to measure it from the SLIP."""
+
+    gain: float = 0.05
+    stance_time: float | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not math.isfinite(self.gain):
+            raise ValueError(f"RaibertConfig.gain must be finite, got {self.gain!r}")
+        if self.stance_time is not None and not self.stance_time > 0.0:
+            raise ValueError(
+                f"RaibertConfig.stance_time must be positive, got {self.stance_time!r}"
+            )
+
+
+def steady_stance_time(params: SlipParams, speed: float, angle_min: float,
+                       angle_max: float) -> float:
+    """Stance duration [s] of the stride that keeps ``speed`` [m/s] (deadbeat angle)."""
+    from agents.deadbeat import REACHED, solve_batch
+
+    res = solve_batch(np.array([speed]), np.array([speed]), params, angle_min, angle_max)
+    angle = float(res.angle[0])
+    if res.outcome[0] != REACHED:
+        raise ValueError(f"no steady stride at {speed} m/s within the angle bounds")
+    p = params
+    out = stride_scalar(speed, angle, p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
+    return float(out[3])
+
+
+class RaibertAgent(FootPlacementAgent):
+    """Neutral point plus proportional speed correction (see the module docstring)."""
+
+    kind: ClassVar[str] = "raibert"
+    config_class: ClassVar[type[AgentConfig]] = RaibertConfig
+    config: RaibertConfig
+
+    def __init__(self, params: SlipParams, config: RaibertConfig) -> None:
+        super().__init__(params, config)
+        self._setup()
+
+    def _setup(self) -> None:
+        c = self.config
+        if c.stance_time is None:
+            self.stance_time = steady_stance_time(
+                self.params, 0.5 * (c.speed_min + c.speed_max), c.angle_min, c.angle_max
+            )
+        else:
+            self.stance_time = float(c.stance_time)
+        self.info = {"stance_time": self.stance_time}
+
+    def _load_payload(self, directory: object) -> None:
+        self._setup()
+
+    def touchdown_angle(
+        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
+    ) -> np.ndarray | float:
+        c = self.config
+        l0 = self.params.rest_length
+        if type(apex_speed) is float and type(target_speed) is float:
+            x_f = apex_speed * self.stance_time / 2.0 + c.gain * (apex_speed - target_speed)
+            ratio = min(max(x_f / l0, -1.0), 1.0)
+            return min(max(math.acos(ratio), c.angle_min), c.angle_max)
+        v = np.asarray(apex_speed, np.float64)
+        t = np.asarray(target_speed, np.float64)
+        x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
+        angle = np.clip(np.arccos(np.clip(x_f / l0, -1.0, 1.0)), c.angle_min, c.angle_max)
+        return float(angle) if angle.ndim == 0 else angle

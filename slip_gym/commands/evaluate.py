@@ -1,0 +1,93 @@
+"""``slip-gym evaluate <agent-dir>``: tracking error, latency and SB3 evaluate_policy."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from slip_gym.config import atomic_write_text, load_slip_config
+
+
+def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> dict[str, float]:
+    """Mean and std of the episode return of ``agent`` in ``SlipReturnMap-v0``, and the
+    mean tracking error over its strides (stable-baselines3 ``evaluate_policy``)."""
+    import gymnasium as gym
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    import slip_gym  # noqa: F401  (registers the environments)
+
+    slip = load_slip_config(params_name)
+    env = gym.make("slip_gym/SlipReturnMap-v0", params=params_name,
+                   angle_min=slip.angle_min, angle_max=slip.angle_max)
+    agent.check_env(env)
+    errors: list[float] = []
+
+    def collect(locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+        info = locals_["info"]
+        if "tracking_error" in info and math.isfinite(info["tracking_error"]):
+            errors.append(float(info["tracking_error"]))
+
+    env.reset(seed=seed)
+    mean, std = evaluate_policy(agent, env, n_eval_episodes=episodes, deterministic=True,
+                                callback=collect, warn=False)
+    env.close()
+    return {
+        "episodes": episodes,
+        "mean_return": float(mean),
+        "std_return": float(std),
+        "mean_stride_tracking_error": float(sum(errors) / len(errors)) if errors else math.nan,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    import agents
+    from agents.evaluation import agent_stats, feasible_pairs, measure_latency
+
+    params = load_slip_config(args.params).params
+    agent = agents.load(args.agent_dir, params=params)
+    c = agent.config
+    v0, target, _ = feasible_pairs(agent.params, args.n_pairs, c.speed_min, c.speed_max,
+                                   c.angle_min, c.angle_max, seed=args.seed)
+    stats = agent_stats(agent, v0, target)
+    latency = measure_latency(agent.touchdown_angle, v0, target, max_queries=500)
+    result: dict[str, Any] = {
+        "agent_dir": str(Path(args.agent_dir)),
+        "kind": agent.kind,
+        "tracking": stats.as_dict(),
+        "single_query_latency_us": 1e6 * latency,
+    }
+    print(f"{agent.kind} ({args.agent_dir})")
+    print(f"  held-out tracking error: {stats.line()}")
+    print(f"  single-query latency:    {1e6 * latency:.2f} us")
+    if args.episodes > 0:
+        env_result = evaluate_in_env(agent, args.params, args.episodes, args.seed)
+        result["evaluate_policy"] = env_result
+        print(f"  evaluate_policy ({args.episodes} episodes of SlipReturnMap-v0): return "
+              f"{env_result['mean_return']:.3f} +- {env_result['std_return']:.3f}, mean stride "
+              f"tracking error {100 * env_result['mean_stride_tracking_error']:.3f} %")
+    if args.json:
+        atomic_write_text(args.json, json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "evaluate",
+        help="evaluate a saved agent: tracking error, latency, SB3 evaluate_policy",
+        description="Load a saved agent (refused if it was built for other SLIP parameters "
+        "than --params), simulate its angles on held-out feasible (v0, target) pairs with "
+        "the exact return map, time single queries and run stable-baselines3 "
+        "evaluate_policy on SlipReturnMap-v0.",
+    )
+    p.add_argument("agent_dir", help="directory of a saved agent (with agent.json)")
+    p.add_argument("--params", default="human",
+                   help="SLIP parameter set the agent must serve (default: human)")
+    p.add_argument("--n-pairs", type=int, default=5000, help="held-out pairs (default: 5000)")
+    p.add_argument("--seed", type=int, default=12345, help="seed of the held-out pairs")
+    p.add_argument("--episodes", type=int, default=10,
+                   help="evaluate_policy episodes (0 to skip; default: 10)")
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p.set_defaults(func=run)

@@ -1,0 +1,65 @@
+"""``slip-gym generate-data``: sample the return map into an ``.npz`` training set."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
+
+
+def dataset_config_for(params_name: str, overrides: dict[str, Any]) -> Any:
+    """A :class:`~agents.dataset.DatasetConfig` with the SLIP config's bounds as defaults."""
+    from agents.dataset import DatasetConfig
+
+    slip = load_slip_config(params_name)
+    base = {
+        "speed_min": slip.speed_min,
+        "speed_max": slip.speed_max,
+        "angle_min_deg": math.degrees(slip.angle_min),
+        "angle_max_deg": math.degrees(slip.angle_max),
+        "target_min": slip.speed_min - 0.1,
+        "target_max": slip.speed_max + 0.1,
+    }
+    return DatasetConfig.from_dict({**base, **overrides}, "dataset config")
+
+
+def run(args: argparse.Namespace) -> int:
+    from agents.dataset import generate_dataset, save_dataset
+
+    path = args.config if args.config is not None else CONFIG_DIR / "agents" / "dataset.yaml"
+    overrides = load_yaml(path)
+    if args.n_valid is not None:
+        overrides["n_valid"] = args.n_valid
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    config = dataset_config_for(args.params, overrides)
+    params = load_slip_config(args.params).params
+    dataset = generate_dataset(params, config, progress=not args.quiet)
+    out = save_dataset(dataset, args.out)
+    meta = dataset.metadata
+    print(f"wrote {out}: {meta['kept']} samples from {meta['simulated']} strides in "
+          f"{meta['seconds']:.1f} s; sha256 {meta['hash'][:16]}")
+    print("counts: " + json.dumps(meta["counts"]))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "generate-data",
+        help="sample the SLIP return map into an inverse-map training set (.npz)",
+        description="Sample (v0, angle0) uniformly, simulate one stride, keep successful "
+        "strides on the increasing branch whose next speed lies in the target range, and "
+        "save x=[v0, v1], y=angle0 with metadata (params, ranges, seed, counts, hash).",
+    )
+    p.add_argument("--out", required=True, help="output .npz path")
+    p.add_argument("--params", default="human",
+                   help="SLIP parameter set in configs/slip/ or a YAML path (default: human)")
+    p.add_argument("--config", default=None,
+                   help="dataset YAML (default: configs/agents/dataset.yaml)")
+    p.add_argument("--n-valid", type=int, default=None, help="samples to keep (overrides config)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (overrides config)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)

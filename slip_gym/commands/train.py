@@ -1,0 +1,96 @@
+"""``slip-gym train <agent>``: build or train an agent and save it to a directory."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from slip_gym.config import load_slip_config
+
+AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert")
+
+
+def build_agent(kind: str, config: str | Path | None, params_name: str) -> Any:
+    """``agents.make`` with the SLIP config's bounds overridden by the agent YAML."""
+    import agents
+
+    slip = load_slip_config(params_name)
+    bounds = {
+        "angle_min_deg": math.degrees(slip.angle_min),
+        "angle_max_deg": math.degrees(slip.angle_max),
+        "speed_min": slip.speed_min,
+        "speed_max": slip.speed_max,
+    }
+    overrides = agents.load_agent_config(kind, config)
+    return agents.make(kind, params=slip.params, **{**bounds, **overrides})
+
+
+def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict[str, float]:
+    """Tracking figures on ``n_pairs`` held-out feasible pairs (see agents.evaluation)."""
+    from agents.evaluation import agent_stats, feasible_pairs
+
+    c = agent.config
+    v0, target, _ = feasible_pairs(agent.params, n_pairs, c.speed_min, c.speed_max,
+                                   c.angle_min, c.angle_max, seed=seed)
+    return agent_stats(agent, v0, target).as_dict()
+
+
+def run(args: argparse.Namespace) -> int:
+    from agents.evaluation import TrackingStats
+
+    out = Path(args.out)
+    agent = build_agent(args.agent, args.config, args.params)
+    t0 = time.perf_counter()
+    if args.agent == "inverse_net":
+        from agents.dataset import load_dataset
+
+        dataset = load_dataset(args.dataset) if args.dataset else None
+        out.mkdir(parents=True, exist_ok=True)
+        agent.train(dataset=dataset, log_dir=out / "tensorboard", progress=not args.quiet)
+    elif args.agent == "ppo":
+        agent.train(out_dir=out, resume=args.resume, total_timesteps=args.total_steps,
+                    progress=not args.quiet)
+    elif args.dataset or args.resume or args.total_steps:
+        raise ValueError(f"{args.agent} takes no --dataset/--resume/--total-steps")
+    seconds = time.perf_counter() - t0
+    stats = quick_evaluation(agent, n_pairs=args.eval_pairs)
+    agent.info["build_or_train_seconds"] = seconds
+    agent.info["evaluation"] = {"n_pairs": args.eval_pairs, **stats}
+    path = agent.save(out)
+    line = TrackingStats(**{**stats, "n": int(stats["n"])}).line()
+    print(f"{args.agent}: built/trained in {seconds:.1f} s, saved to {path}")
+    print(f"held-out tracking error: {line}")
+    if args.agent == "inverse_net":
+        print("training: " + json.dumps(agent.info.get("training", {})))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "train",
+        help="build or train a foot-placement agent and save it",
+        description="Build (deadbeat, lookup_table, raibert) or train (inverse_net, ppo) "
+        "an agent from configs/agents/<agent>.yaml and the SLIP parameter set, evaluate it "
+        "on held-out feasible pairs and save it atomically to --out (TensorBoard logs in "
+        "OUT/tensorboard, PPO checkpoints in OUT/checkpoints).",
+    )
+    p.add_argument("agent", choices=AGENT_NAMES, help="agent to build or train")
+    p.add_argument("--out", required=True, help="directory to save the agent to")
+    p.add_argument("--config", default=None,
+                   help="agent YAML (default: configs/agents/<agent>.yaml)")
+    p.add_argument("--params", default="human",
+                   help="SLIP parameter set in configs/slip/ or a YAML path (default: human)")
+    p.add_argument("--dataset", default=None,
+                   help="inverse_net: train on this .npz (default: generate one per config)")
+    p.add_argument("--resume", default=None,
+                   help="ppo: resume from this checkpoint .zip (or 'latest' in OUT/checkpoints)")
+    p.add_argument("--total-steps", type=int, default=None,
+                   help="ppo: environment steps (overrides config total_timesteps)")
+    p.add_argument("--eval-pairs", type=int, default=2000,
+                   help="held-out pairs for the final evaluation (default: 2000)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=run)

@@ -1,0 +1,81 @@
+"""inverse_net: compiled forward pass equals torch; small, fast training improves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import agents
+from agents.dataset import DatasetConfig, generate_dataset
+from agents.evaluation import agent_stats, feasible_pairs
+from agents.inverse_net import mlp_forward
+from slip_gym import SlipParams
+
+HUMAN = SlipParams.named("human")
+
+
+@pytest.fixture(scope="module")
+def trained():
+    data = generate_dataset(HUMAN, DatasetConfig(n_valid=20_000, chunk=8192, seed=1),
+                            progress=False)
+    agent = agents.make("inverse_net", max_epochs=8, max_train_seconds=20.0)
+    summary = agent.train(data, progress=False)
+    return agent, summary, data
+
+
+def test_compiled_forward_equals_torch(trained):
+    agent, _, _ = trained
+    rng = np.random.default_rng(0)
+    v = rng.uniform(3.0, 5.2, 500)
+    t = rng.uniform(3.0, 5.2, 500)
+    torch_angle = agent.torch_touchdown_angle(v, t)
+    w = agent.weights
+    compiled = mlp_forward(w, np.column_stack([v, t]))
+    # torch runs the float32 model, the compiled pass the same weights in float64.
+    np.testing.assert_allclose(compiled, torch_angle, rtol=0, atol=2e-6)
+    c = agent.config
+    batch = agent.touchdown_angle(v, t)
+    np.testing.assert_allclose(batch, np.clip(compiled, c.angle_min, c.angle_max), atol=1e-15)
+    for i in range(50):
+        assert agent.touchdown_angle(float(v[i]), float(t[i])) == pytest.approx(
+            float(batch[i]), abs=1e-14)
+
+
+def test_paper_network_size_and_metadata(trained):
+    agent, summary, data = trained
+    assert agent.n_parameters == 2151
+    assert agent.dataset_hash == data.hash
+    assert summary["epochs"] >= 1 and summary["n_val"] == 2000
+
+
+def test_short_training_already_tracks_within_a_few_percent(trained):
+    agent, _, _ = trained
+    c = agent.config
+    v, t, _ = feasible_pairs(HUMAN, 1000, c.speed_min, c.speed_max, c.angle_min, c.angle_max)
+    stats = agent_stats(agent, v, t)
+    assert stats.failure_rate == 0.0
+    assert stats.median < 0.03
+
+
+def test_training_is_seeded():
+    data = generate_dataset(HUMAN, DatasetConfig(n_valid=2000, chunk=4096), progress=False)
+    runs = []
+    for _ in range(2):
+        a = agents.make("inverse_net", max_epochs=2, hidden=(6, 6, 6), dropout=0.1)
+        a.train(data, progress=False)
+        runs.append(a.weights.theta)
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_training_writes_tensorboard(tmp_path):
+    data = generate_dataset(HUMAN, DatasetConfig(n_valid=1000, chunk=2048), progress=False)
+    a = agents.make("inverse_net", max_epochs=2, hidden=(4, 4, 4))
+    a.train(data, log_dir=tmp_path / "tb", progress=False)
+    assert any(p.name.startswith("events.out.tfevents") for p in (tmp_path / "tb").iterdir())
+
+
+def test_dataset_for_other_params_is_refused():
+    data = generate_dataset(HUMAN.replace(energy=1800.0), DatasetConfig(n_valid=100),
+                            progress=False)
+    with pytest.raises(ValueError, match="1800"):
+        agents.make("inverse_net").train(data, progress=False)
