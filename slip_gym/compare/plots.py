@@ -53,8 +53,9 @@ def plot_tracking(episodes: dict[str, dict[str, np.ndarray]], path: Path,
     for name, rec in episodes.items():
         n = len(rec["stride"])
         if not target_drawn:
-            ax.step(np.arange(n + 1), np.append(rec["target_speed"], rec["target_speed"][-1]),
-                    where="post", color="black", lw=2.2, alpha=0.6, label="target")
+            # stride i's target is meant for the apex that ends it, at x = i + 1
+            ax.step(np.arange(n + 1), np.insert(rec["target_speed"], 0, rec["target_speed"][0]),
+                    where="pre", color="black", lw=2.2, alpha=0.6, label="target")
             target_drawn = True
         speeds = np.append(rec["apex_speed"], rec["next_apex_speed"][-1])
         ax.plot(np.arange(n + 1), speeds, "o-", ms=3, lw=1.2, color=colors[name], label=name)

@@ -1,0 +1,125 @@
+"""End-to-end comparison on a tiny config: files, TensorBoard content, determinism."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from slip_gym.compare import SUMMARY_COLUMNS, AgentSpec, CompareConfig, run_compare
+from slip_gym.compare.config import load_compare_config
+from slip_gym.compare.evaluate import episode_plan
+
+
+def tiny_config(tmp_path, **changes):
+    cfg = CompareConfig(
+        name="tiny",
+        agents=(AgentSpec("deadbeat", "deadbeat"), AgentSpec("lookup_table", "lookup_table"),
+                AgentSpec("raibert", "raibert")),
+        seeds=3, episodes=2, strides=10, target_hold=4, backend="serial", workers=1,
+        artifacts=str(tmp_path / "artifacts"), latency_queries=100, bootstrap_reps=200,
+    )
+    return cfg.replace(**changes)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("compare")
+    cfg = tiny_config(tmp)
+    return cfg, run_compare(cfg, tmp / "out", progress=False), tmp
+
+
+def test_results_folder(tiny_run):
+    cfg, result, _ = tiny_run
+    out = result.out
+    for name in ("summary.csv", "summary.md", "timing.csv", "config.yaml", "versions.json"):
+        assert (out / name).is_file(), name
+    for plot in ("error_cdf", "speed_tracking", "latency", "accuracy_vs_stored_numbers"):
+        assert (out / "plots" / f"{plot}.png").stat().st_size > 1000
+    with open(out / "summary.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == SUMMARY_COLUMNS
+    assert [r["agent"] for r in rows] == ["deadbeat", "lookup_table", "raibert"]
+    for r in rows:
+        assert int(r["strides"]) <= cfg.seeds * cfg.episodes * cfg.strides
+        lo, mid, hi = (float(r[k]) for k in ("error_iqm_ci_low", "error_iqm", "error_iqm_ci_high"))
+        assert lo <= mid <= hi
+    deadbeat = rows[0]
+    assert float(deadbeat["error_median"]) < 1e-4  # exact inverse where reachable
+    assert "| deadbeat |" in (out / "summary.md").read_text()
+
+
+def test_tensorboard_runs_tags_and_hparams(tiny_run):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    cfg, result, _ = tiny_run
+    tb = result.out / "tensorboard"
+    runs = sorted(p.name for p in tb.iterdir())
+    expected = sorted(f"SlipReturnMap-v0__{a.name}__nominal__seed{s:02d}"
+                      for a in cfg.agents for s in range(cfg.seeds))
+    assert runs == expected  # no stray extra runs
+    for run in runs:
+        ea = EventAccumulator(str(tb / run))
+        ea.Reload()
+        tags = set(ea.Tags()["scalars"])
+        for tag in ("eval/tracking_error", "eval/apex_speed", "eval/target_speed",
+                    "eval/episode_error", "eval/episode_failures"):
+            assert tag in tags, (run, tag)
+        hp = ea.PluginTagToContent("hparams")
+        assert sum(1 for k in hp if k.endswith("session_start_info")) == 1
+        assert len(ea.Scalars("eval/episode_error")) == cfg.episodes
+
+
+def test_same_config_same_summary(tiny_run, tmp_path):
+    cfg, result, _ = tiny_run
+    again = run_compare(cfg.replace(tensorboard=False), tmp_path / "again", progress=False)
+    assert (again.out / "summary.csv").read_bytes() == (result.out / "summary.csv").read_bytes()
+    # and the cache was used
+    assert all(t["cached"] for t in again.timing)
+
+
+def test_process_pool_gives_same_summary(tiny_run, tmp_path):
+    cfg, result, _ = tiny_run
+    pooled = run_compare(cfg.replace(backend="process", workers=2, tensorboard=False),
+                         tmp_path / "pooled", progress=False)
+    assert (pooled.out / "summary.csv").read_bytes() == (result.out / "summary.csv").read_bytes()
+
+
+def test_episode_plan_shared_and_held():
+    cfg = CompareConfig(agents=(AgentSpec("d", "deadbeat"),), strides=12, target_hold=5)
+    v0, sched = episode_plan(cfg, 2, 3)
+    assert episode_plan(cfg, 2, 3) == (v0, sched)
+    assert episode_plan(cfg, 2, 4) != (v0, sched)
+    assert len(sched) == 12 and len(set(sched[:5])) == 1 and sched[5] != sched[4]
+    assert all(cfg.target_band[0] <= t <= cfg.target_band[1] for t in sched)
+    assert cfg.start_speed_range[0] <= v0 <= cfg.start_speed_range[1]
+
+
+def test_presets_load_and_reject_unknown_keys(tmp_path):
+    for name in ("default", "robustness"):
+        cfg = load_compare_config(name)
+        assert {a.kind for a in cfg.agents} == {"deadbeat", "lookup_table", "inverse_net",
+                                                "ppo", "raibert"}
+    default = load_compare_config("default")
+    assert default.seeds >= 10 and default.episodes >= 20
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("agents: {deadbeat: {}}\nseedz: 3\n")
+    with pytest.raises(ValueError, match="seedz"):
+        load_compare_config(bad)
+    bad.write_text("agents: {deadbeat: {kindd: x}}\n")
+    with pytest.raises(ValueError, match="kindd"):
+        load_compare_config(bad)
+
+
+def test_variant_scales_environment_only():
+    from slip_gym import SlipParams
+    from slip_gym.compare import VariantSpec
+
+    p = SlipParams()
+    heavy = VariantSpec("m+10", scale={"mass": 1.1}).apply(p)
+    assert heavy.mass == pytest.approx(88.0) and heavy.energy == pytest.approx(1.1 * p.energy)
+    assert heavy.apex_height(5.0) == pytest.approx(p.apex_height(5.0))
+    with pytest.raises(ValueError, match="stiffnes"):
+        VariantSpec("bad", scale={"stiffnes": 1.1})
+    assert math.isclose(VariantSpec("n", obs_noise_std=0.1).obs_noise_std, 0.1)
+    assert np.isfinite(p.energy)
