@@ -37,7 +37,9 @@ lint: $(STAMP)
 test: $(STAMP) lint
 	$(BIN)/python -m pytest
 
+# The slow tests (training to the targets, Ray, TensorBoard over HTTP, the humanoid).
 test-slow: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[ray]"
 	$(BIN)/python -m pytest -m slow
 
 compare: $(STAMP)
