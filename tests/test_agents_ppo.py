@@ -1,0 +1,61 @@
+"""ppo: a tiny training run, save/load round trip, checkpoint resume, TensorBoard."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import agents
+from agents.ppo import latest_checkpoint
+
+TINY = dict(total_timesteps=256, n_envs=2, n_steps=64, batch_size=64, n_epochs=2,
+            eval_freq=128, checkpoint_freq=128, eval_pairs=50, eval_episodes=1,
+            net_arch=(16, 16))
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ppo")
+    agent = agents.make("ppo", **TINY)
+    summary = agent.train(out, progress=False)
+    agent.save(out)
+    return agent, summary, out
+
+
+def test_tiny_training_runs_and_logs(trained):
+    _, summary, out = trained
+    assert summary["timesteps"] == 256
+    assert summary["evaluations"] and "median" in summary["final_tracking"]
+    assert latest_checkpoint(out / "checkpoints").name == "ppo_256_steps.zip"
+    events = list((out / "tensorboard").rglob("events.out.tfevents*"))
+    assert events
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(events[0].parent))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"eval/tracking_median", "slip/tracking_error"} <= tags
+
+
+def test_round_trip(trained):
+    agent, _, out = trained
+    loaded = agents.load(out)
+    v = np.linspace(3.0, 5.2, 7)
+    t = np.linspace(4.5, 3.5, 7)
+    np.testing.assert_array_equal(loaded.touchdown_angle(v, t), agent.touchdown_angle(v, t))
+    c = agent.config
+    angles = loaded.touchdown_angle(v, t)
+    assert np.all((angles >= c.angle_min) & (angles <= c.angle_max))
+
+
+def test_resume_continues_the_step_count(trained, tmp_path):
+    _, _, out = trained
+    import shutil
+
+    shutil.copytree(out / "checkpoints", tmp_path / "checkpoints")
+    agent = agents.make("ppo", **{**TINY, "total_timesteps": 384})
+    summary = agent.train(tmp_path, resume="latest", progress=False)
+    assert summary["resumed_from"].endswith("ppo_256_steps.zip")
+    assert summary["timesteps"] == 384
+    with pytest.raises(FileNotFoundError):
+        agents.make("ppo", **TINY).train(tmp_path / "empty", resume="latest", progress=False)
