@@ -1,6 +1,6 @@
 # PPO on slip_gym/SlipReturnMap-v0 (agents/ppo.py, stable-baselines3 names).
 # Observation scaled to about [-1, 1] and action in [-1, 1] by a fixed affine map (no VecNormalize).
-total_timesteps: 500000
+total_timesteps: 499712  # 244 rollouts of 2048 steps: the largest multiple <= 500 000
 n_envs: 8
 learning_rate: 3.0e-4
 n_steps: 256          # per environment and rollout: 2048 steps per update

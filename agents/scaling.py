@@ -1,0 +1,273 @@
+"""The paper's scaling claim, measured: network vs lookup table, 2 vs 3 inputs.
+
+Xin et al. argue that a table's size grows exponentially with the number of inputs
+while a network's need not. We measure tracking error against stored numbers for
+
+- **2 inputs** ``(v_n, v*_n+1)``: the ``human`` SLIP (fixed energy);
+- **3 inputs** ``(v_n, v*_n+1, E)``: a family of SLIPs, the human one at energies
+  ``E`` uniform in ``[energy_min, energy_max]`` [J].
+
+Networks: the paper's shape scaled, hidden widths ``(w, 5w/2, w)`` (``w = 20`` is
+2-20-50-20-1), trained by :func:`agents.inverse_net.train_mlp` on return-map samples
+(:mod:`agents.dataset`, energies sampled for 3 inputs); stored numbers = weights and
+biases. Tables: ``n^d`` nodes over the same box filled by the deadbeat optimiser,
+multilinear interpolation, clamped; stored numbers = entries.
+
+Errors are measured on held-out feasible samples (``n_pairs`` of each kind): the
+agent's angle simulated with the exact return map at the sample's energy, relative
+error ``|f - v*| / v*``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numba as nb
+import numpy as np
+from tqdm import tqdm
+
+from agents.dataset import DatasetConfig, generate_dataset
+from agents.deadbeat import REACHED, _solve_one, solve_batch
+from agents.evaluation import tracking_stats
+from agents.inverse_net import mlp_forward, train_mlp
+from agents.lookup_table import table_lookup
+from slip_gym.config import atomic_write_text, check_keys
+from slip_gym.slip.dynamics import stride_scalar
+from slip_gym.slip.params import SlipParams
+
+__all__ = ["ScalingConfig", "run_scaling"]
+
+
+@dataclass(frozen=True)
+class ScalingConfig:
+    """What to measure. Speeds [m/s], angles [deg], energies [J], times [s]."""
+
+    speed_min: float = 3.0
+    speed_max: float = 5.2
+    angle_min_deg: float = 62.0
+    angle_max_deg: float = 74.0
+    energy_min: float = 1700.0
+    energy_max: float = 1870.0
+    widths: tuple[int, ...] = (4, 8, 12, 20, 32)
+    table_sizes_2d: tuple[int, ...] = (6, 10, 16, 24, 32, 46, 64, 96)
+    table_sizes_3d: tuple[int, ...] = (4, 6, 8, 10, 13, 18, 24, 32)
+    n_valid: int = 300_000
+    train_seconds: float = 45.0
+    max_epochs: int = 300
+    n_pairs: int = 5000
+    seed: int = 0
+    torch_threads: int = 2
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], where: str = "scaling config") -> ScalingConfig:
+        check_keys(data, set(cls.__dataclass_fields__), where)
+        fixed = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**fixed)
+
+
+@nb.njit(cache=True)
+def _return_map_energy(v, a, e, m, k, l0, g, out):
+    """Next apex speed (NaN on failure) with a per-sample energy."""
+    for i in range(v.shape[0]):
+        r = stride_scalar(v[i], a[i], m, k, l0, g, e[i])
+        out[i] = r[0] if r[1] == 0 else math.nan
+
+
+@nb.njit(cache=True)
+def _deadbeat_energy(v, t, e, amin, amax, m, k, l0, g, out_a, out_r, out_c):
+    for i in range(v.shape[0]):
+        a, r, c = _solve_one(v[i], t[i], amin, amax, 24, 1e-10, 1e-13, m, k, l0, g, e[i])
+        out_a[i] = a
+        out_r[i] = r
+        out_c[i] = c
+
+
+def _errors(params: SlipParams, v: np.ndarray, t: np.ndarray, e: np.ndarray,
+            angle: np.ndarray) -> np.ndarray:
+    p = params
+    f = np.empty(v.shape[0])
+    _return_map_energy(v, np.ascontiguousarray(angle, np.float64), e, p.mass, p.stiffness,
+                       p.rest_length, p.gravity, f)
+    err = np.abs(f - t) / t
+    return np.where(np.isnan(f), np.inf, err)
+
+
+def _feasible(params: SlipParams, c: ScalingConfig, n: int, family: bool,
+              seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    out: list[tuple[np.ndarray, ...]] = []
+    have = 0
+    p = params
+    while have < n:
+        m = 2 * (n - have) + 64
+        v = rng.uniform(c.speed_min, c.speed_max, m)
+        t = rng.uniform(c.speed_min, c.speed_max, m)
+        e = rng.uniform(c.energy_min, c.energy_max, m) if family else np.full(m, p.energy)
+        a = np.empty(m)
+        r = np.empty(m)
+        code = np.empty(m, np.int8)
+        _deadbeat_energy(v, t, e, amin, amax, p.mass, p.stiffness, p.rest_length, p.gravity,
+                         a, r, code)
+        ok = (code == REACHED) & (np.abs(r) <= 1e-9)
+        out.append((v[ok], t[ok], e[ok]))
+        have += int(ok.sum())
+    v, t, e = (np.concatenate([o[i] for o in out])[:n] for i in range(3))
+    return v, t, e
+
+
+def _multilinear(table: np.ndarray, axes: list[np.ndarray], points: np.ndarray) -> np.ndarray:
+    """Multilinear interpolation of ``table`` on a regular grid, clamped at the edges."""
+    d = len(axes)
+    idx = []
+    frac = []
+    for j, ax in enumerate(axes):
+        u = (points[:, j] - ax[0]) / (ax[1] - ax[0])
+        u = np.clip(u, 0.0, len(ax) - 1.0)
+        i = np.minimum(u.astype(np.int64), len(ax) - 2)
+        idx.append(i)
+        frac.append(u - i)
+    out = np.zeros(points.shape[0])
+    for corner in range(2**d):
+        w = np.ones(points.shape[0])
+        sub = []
+        for j in range(d):
+            bit = (corner >> j) & 1
+            w *= frac[j] if bit else 1.0 - frac[j]
+            sub.append(idx[j] + bit)
+        out += w * table[tuple(sub)]
+    return out
+
+
+def _table_3d(params: SlipParams, c: ScalingConfig, n: int) -> tuple[np.ndarray, list]:
+    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    speeds = np.linspace(c.speed_min, c.speed_max, n)
+    energies = np.linspace(c.energy_min, c.energy_max, n)
+    vv, tt = np.meshgrid(speeds, speeds, indexing="ij")
+    table = np.empty((n, n, n))
+    for k, energy in enumerate(energies):
+        res = solve_batch(vv, tt, params.replace(energy=float(energy)), amin, amax)
+        table[:, :, k] = np.where(np.isnan(res.angle), 0.5 * (amin + amax), res.angle)
+    return table, [speeds, speeds, energies]
+
+
+def _table_2d(params: SlipParams, c: ScalingConfig, n: int) -> np.ndarray:
+    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    speeds = np.linspace(c.speed_min, c.speed_max, n)
+    vv, tt = np.meshgrid(speeds, speeds, indexing="ij")
+    res = solve_batch(vv, tt, params, amin, amax)
+    return np.where(np.isnan(res.angle), 0.5 * (amin + amax), res.angle)
+
+
+def run_scaling(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
+                progress: bool = True) -> list[dict[str, Any]]:
+    """Measure every (model, inputs, size) point; write CSV, Markdown, JSON and a plot."""
+    c = config
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    rows: list[dict[str, Any]] = []
+    n_jobs = 2 * len(c.widths) + len(c.table_sizes_2d) + len(c.table_sizes_3d)
+    bar = tqdm(total=n_jobs, desc="scaling", unit="model", disable=not progress)
+    for family in (False, True):
+        inputs = 3 if family else 2
+        v, t, e = _feasible(params, c, c.n_pairs, family, seed=c.seed + 999)
+        base = {"speed_min": c.speed_min, "speed_max": c.speed_max,
+                "angle_min_deg": c.angle_min_deg, "angle_max_deg": c.angle_max_deg,
+                "target_min": c.speed_min - 0.1, "target_max": c.speed_max + 0.1,
+                "n_valid": c.n_valid, "seed": c.seed}
+        if family:
+            base.update(energy_min=c.energy_min, energy_max=c.energy_max)
+        data = generate_dataset(params, DatasetConfig.from_dict(base), progress=False)
+        points = np.column_stack([v, t, e] if family else [v, t])
+        for w in c.widths:
+            hidden = (w, max(1, round(2.5 * w)), w)
+            t0 = time.perf_counter()
+            weights, summary, _ = train_mlp(
+                data.x, data.y, hidden=hidden, max_epochs=c.max_epochs,
+                max_train_seconds=c.train_seconds, seed=c.seed,
+                torch_threads=c.torch_threads, progress=False)
+            angle = mlp_forward(weights, points, amin, amax)
+            stats = tracking_stats(_errors(params, v, t, e, angle))
+            rows.append({"model": "network", "inputs": inputs,
+                         "size": "-".join(str(s) for s in weights.sizes),
+                         "stored_numbers": weights.n_parameters, **stats.as_dict(),
+                         "seconds": time.perf_counter() - t0, "epochs": summary["epochs"]})
+            bar.update()
+        for n in (c.table_sizes_3d if family else c.table_sizes_2d):
+            t0 = time.perf_counter()
+            if family:
+                table, axes = _table_3d(params, c, n)
+                angle = _multilinear(table, axes, points)
+            else:
+                table = _table_2d(params, c, n)
+                angle = table_lookup(table, (c.speed_min, c.speed_max),
+                                     (c.speed_min, c.speed_max), v, t)
+            stats = tracking_stats(_errors(params, v, t, e, angle))
+            rows.append({"model": "table", "inputs": inputs,
+                         "size": "x".join([str(n)] * inputs),
+                         "stored_numbers": int(table.size), **stats.as_dict(),
+                         "seconds": time.perf_counter() - t0, "epochs": 0})
+            bar.update()
+    bar.close()
+    _write(rows, c, params, out)
+    return rows
+
+
+def _write(rows: list[dict[str, Any]], c: ScalingConfig, params: SlipParams, out: Path) -> None:
+    fields = ["model", "inputs", "size", "stored_numbers", "median", "p95", "mean", "max",
+              "failure_rate", "n", "seconds", "epochs"]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(out / "scaling.csv", buf.getvalue())
+    md = ["# Scaling: tracking error vs stored numbers", "",
+          f"2 inputs: human SLIP (E = {params.energy} J); 3 inputs: energies "
+          f"{c.energy_min}-{c.energy_max} J. Speeds {c.speed_min}-{c.speed_max} m/s, angles "
+          f"{c.angle_min_deg}-{c.angle_max_deg} deg; {c.n_pairs} held-out feasible samples "
+          f"each; networks trained {c.train_seconds:.0f} s max on {c.n_valid} samples.", "",
+          "| model | inputs | size | stored numbers | median % | p95 % | failures % |",
+          "|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["inputs"], r["model"], r["stored_numbers"])):
+        md.append(f"| {r['model']} | {r['inputs']} | {r['size']} | {r['stored_numbers']} | "
+                  f"{100 * r['median']:.4f} | {100 * r['p95']:.4f} | "
+                  f"{100 * r['failure_rate']:.2f} |")
+    atomic_write_text(out / "scaling.md", "\n".join(md) + "\n")
+    atomic_write_text(out / "scaling.json", json.dumps(
+        {"config": asdict(c), "params": params.as_dict(), "rows": rows}, indent=2) + "\n")
+    _plot(rows, out / "scaling.png")
+
+
+def _plot(rows: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    styles = {("network", 2): ("C0", "o-"), ("network", 3): ("C0", "o--"),
+              ("table", 2): ("C1", "s-"), ("table", 3): ("C1", "s--")}
+    for ax, stat in zip(axes, ("median", "p95"), strict=True):
+        for (model, inputs), (color, style) in styles.items():
+            pts = sorted((r["stored_numbers"], r[stat]) for r in rows
+                         if r["model"] == model and r["inputs"] == inputs)
+            if pts:
+                x, y = zip(*pts, strict=True)
+                ax.loglog(x, 100 * np.asarray(y), style, color=color,
+                          label=f"{model}, {inputs} inputs")
+        ax.set_xlabel("stored numbers")
+        ax.set_title(f"{stat} relative tracking error")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("tracking error [%]")
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
