@@ -58,17 +58,22 @@ class BuildJob:
     directory: str
 
 
-def _resolved_agent_config(spec: AgentSpec) -> dict[str, Any]:
+def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
+    """The agent's config: the SLIP set's bounds, then its YAML, then inline overrides."""
     from agents import load_agent_config
+    from slip_gym.config import CONFIG_DIR, load_slip_config
 
-    from slip_gym.config import CONFIG_DIR
-
+    slip = load_slip_config(params_name)
+    cfg: dict[str, Any] = {
+        "angle_min_deg": math.degrees(slip.angle_min),
+        "angle_max_deg": math.degrees(slip.angle_max),
+        "speed_min": slip.speed_min,
+        "speed_max": slip.speed_max,
+    }
     if spec.config is not None:
-        cfg = dict(load_agent_config(spec.kind, spec.config))
+        cfg.update(load_agent_config(spec.kind, spec.config))
     elif (CONFIG_DIR / "agents" / f"{spec.kind}.yaml").is_file():
-        cfg = dict(load_agent_config(spec.kind))
-    else:
-        cfg = {}
+        cfg.update(load_agent_config(spec.kind))
     cfg.update(spec.overrides)
     return cfg
 
@@ -87,7 +92,6 @@ def _artifact_dir(root: Path, spec: AgentSpec, params_name: str, cfg: dict[str, 
 def run_build_job(job: BuildJob) -> dict[str, Any]:
     """Load the cached agent in ``job.directory``, or build/train and save it there."""
     import agents
-
     from slip_gym.config import load_slip_config
 
     params = load_slip_config(job.params_name).params
@@ -100,8 +104,11 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
             shutil.rmtree(directory)
     t0 = time.perf_counter()
     agent = agents.make(job.spec.kind, params=params, **job.config)
-    if hasattr(agent, "train"):
-        agent.train(progress=False)
+    training = directory.with_name(directory.name + ".training")
+    if job.spec.kind == "inverse_net":
+        agent.train(log_dir=training / "tensorboard", progress=False)
+    elif job.spec.kind == "ppo":
+        agent.train(out_dir=training, progress=False)
     agent.save(directory)
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
 
@@ -229,7 +236,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
 
     builds = []
     for spec in config.agents:
-        cfg = _resolved_agent_config(spec)
+        cfg = _resolved_agent_config(spec, config.params)
         builds.append(BuildJob(spec, config.params, cfg,
                                str(_artifact_dir(artifacts, spec, config.params, cfg))))
     with make_executor(config.backend, config.workers, config.ray_address) as ex:
