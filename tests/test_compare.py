@@ -123,3 +123,11 @@ def test_variant_scales_environment_only():
         VariantSpec("bad", scale={"stiffnes": 1.1})
     assert math.isclose(VariantSpec("n", obs_noise_std=0.1).obs_noise_std, 0.1)
     assert np.isfinite(p.energy)
+
+
+def test_scaling_preset_loads():
+    from slip_gym.compare.config import ScalingPreset, load_preset
+
+    preset = load_preset("scaling")
+    assert isinstance(preset, ScalingPreset) and preset.params == "human"
+    assert isinstance(load_preset("default"), CompareConfig)

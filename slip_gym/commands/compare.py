@@ -17,7 +17,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--config", required=True,
                    help="a preset in configs/compare/ (default, robustness, scaling, ...) or "
-                   "a YAML path")
+                   "a YAML path; a preset with 'experiment: scaling' runs the 2- vs 3-input "
+                   "scaling experiment instead (only --out and --quiet apply to it)")
     p.add_argument("--out", type=Path, default=None,
                    help="results folder (default: results/<config name>)")
     p.add_argument("--backend", choices=("serial", "process", "ray"), default=None,
@@ -42,9 +43,12 @@ def _run(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from slip_gym.compare import load_compare_config, run_compare
+    from slip_gym.compare import run_compare
+    from slip_gym.compare.config import ScalingPreset, load_preset
 
-    config = load_compare_config(args.config)
+    config = load_preset(args.config)
+    if isinstance(config, ScalingPreset):
+        return _run_scaling(config, args)
     changes = {k: v for k, v in {
         "backend": args.backend, "workers": args.workers, "ray_address": args.ray_address,
         "seeds": args.seeds, "episodes": args.episodes, "artifacts": args.artifacts,
@@ -56,4 +60,18 @@ def _run(args: argparse.Namespace) -> int:
     result = run_compare(config, out, progress=not args.quiet)
     print((result.out / "summary.md").read_text())
     print(f"results in {result.out}")
+    return 0
+
+
+def _run_scaling(preset, args: argparse.Namespace) -> int:
+    from agents.scaling import ScalingConfig, run_scaling
+    from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
+
+    path = preset.config or CONFIG_DIR / "agents" / "scaling.yaml"
+    data = {**load_yaml(path), **preset.overrides}
+    config = ScalingConfig.from_dict(data, str(path))
+    out = args.out or Path("results") / preset.name
+    run_scaling(load_slip_config(preset.params).params, config, out, progress=not args.quiet)
+    print((Path(out) / "scaling.md").read_text())
+    print(f"results in {out}")
     return 0

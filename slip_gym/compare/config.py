@@ -10,7 +10,14 @@ from typing import Any
 
 from slip_gym.config import check_keys, load_yaml, resolve_config_path
 
-__all__ = ["AgentSpec", "CompareConfig", "VariantSpec", "load_compare_config"]
+__all__ = [
+    "AgentSpec",
+    "CompareConfig",
+    "ScalingPreset",
+    "VariantSpec",
+    "load_compare_config",
+    "load_preset",
+]
 
 _PARAM_FIELDS = ("mass", "stiffness", "rest_length", "gravity", "energy")
 
@@ -133,7 +140,10 @@ _TOP_KEYS = frozenset(f.name for f in dataclasses.fields(CompareConfig)) - {"nam
 def load_compare_config(name_or_path: str | Path) -> CompareConfig:
     """``configs/compare/<name>.yaml`` or a YAML path, strictly (unknown keys are errors)."""
     path = resolve_config_path(name_or_path, "compare")
-    data = load_yaml(path)
+    return _compare_from_data(path, load_yaml(path))
+
+
+def _compare_from_data(path: Path, data: dict[str, Any]) -> CompareConfig:
     where = str(path)
     check_keys(data, _TOP_KEYS, where)
     agent_items = (data.pop("agents", {}) or {}).items()
@@ -151,3 +161,32 @@ def load_compare_config(name_or_path: str | Path) -> CompareConfig:
         if key in data:
             data[key] = tuple(float(x) for x in data[key])
     return CompareConfig(name=path.stem, agents=agents, variants=variants, **data)
+
+
+@dataclass(frozen=True)
+class ScalingPreset:
+    """A preset that runs the scaling experiment (:mod:`agents.scaling`): networks and
+    tables with 2 and 3 inputs, tracking error against stored numbers. ``config`` is
+    the experiment's YAML (default ``configs/agents/scaling.yaml``), ``overrides``
+    change its fields."""
+
+    name: str
+    params: str = "human"
+    config: str | None = None
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+
+def load_preset(name_or_path: str | Path) -> CompareConfig | ScalingPreset:
+    """A comparison preset, or a scaling preset (``experiment: scaling``)."""
+    path = resolve_config_path(name_or_path, "compare")
+    data = load_yaml(path)
+    if data.get("experiment", "compare") == "scaling":
+        check_keys(data, {"experiment", "params", "config", "overrides"}, str(path))
+        return ScalingPreset(name=path.stem, params=str(data.get("params", "human")),
+                             config=data.get("config"),
+                             overrides=dict(data.get("overrides") or {}))
+    if "experiment" in data and data["experiment"] != "compare":
+        raise ValueError(f"{path}: experiment must be 'compare' or 'scaling', "
+                         f"got {data['experiment']!r}")
+    data.pop("experiment", None)
+    return _compare_from_data(path, data)
