@@ -1,0 +1,335 @@
+"""The closed loop: MuJoCo simulates the G1, Placo's whole-body controller drives it.
+
+One tick (1 ms): read MuJoCo's state and foot contact forces, convert the state to
+Placo's conventions, update the phase machine, set the task targets of the current
+mode (``stand`` or ``hop``), solve the inverse-dynamics QP, write the joint torques as
+MuJoCo motor controls and step MuJoCo once.
+
+Hopping on two legs is a SLIP with its stance point at the midpoint of the soles:
+
+- stance: the CoM tracks :class:`StanceReference` from the measured touchdown state
+  (energy regulated to the template's ``E``); both soles are planar contacts;
+- at the template's lift-off the contacts are released; in flight the CoM task is off
+  and each sole follows :class:`SwingTrajectory` relative to the CoM to its touchdown
+  offset ``l0 (cos a e_h - sin a e_z)`` plus its lateral offset, with the touchdown
+  angle ``a`` from Raibert's rule ``d = v T_s / 2 + k_r v`` (hop in place);
+- the next stance starts when the measured phase leaves FLIGHT.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers.phases import Phase, PhaseMachine
+from controllers.placo_wbc import PlacoWbc, WbcGains
+from controllers.slip_embedding import StanceReference, SwingTrajectory, flight_time
+from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
+from slip_gym.robots import g1
+from slip_gym.slip import SlipParams
+
+__all__ = [
+    "G1Loop",
+    "HopSettings",
+    "HumanoidConfig",
+    "RunLog",
+    "StandSettings",
+    "load_humanoid_config",
+]
+
+_PHASE_CODE = {
+    Phase.DOUBLE_SUPPORT: 3, Phase.LEFT_STANCE: 1, Phase.RIGHT_STANCE: 2, Phase.FLIGHT: 0,
+}
+
+
+@dataclass(frozen=True)
+class HopSettings:
+    """Hopping settings: ``swing_fraction`` [-], ``clearance`` [m], ``raibert_gain`` [s],
+    ``drop_height`` [m], ``min_flight`` [s] (see ``configs/humanoid/g1.yaml``)."""
+
+    swing_fraction: float = 0.8
+    clearance: float = 0.02
+    raibert_gain: float = 0.05
+    drop_height: float = 0.015
+    min_flight: float = 0.02
+
+
+@dataclass(frozen=True)
+class StandSettings:
+    """Push of the standing benchmark: ``push_force`` [N] at the pelvis along +x from
+    ``push_start`` [s] for ``push_duration`` [s]."""
+
+    push_force: float = 40.0
+    push_start: float = 3.0
+    push_duration: float = 0.1
+
+
+@dataclass(frozen=True)
+class HumanoidConfig:
+    slip: SlipParams
+    bend: float
+    gains: WbcGains
+    hop: HopSettings
+    stand: StandSettings
+
+
+def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
+    """Load ``configs/humanoid/g1.yaml`` (or ``path``) strictly: unknown keys are errors."""
+    path = Path(path) if path is not None else CONFIG_DIR / "humanoid" / "g1.yaml"
+    data = load_yaml(path)
+    check_keys(data, {"description", "slip", "posture", "wbc", "hop", "stand"}, str(path))
+    sections = {}
+    for name, cls in (("wbc", WbcGains), ("hop", HopSettings), ("stand", StandSettings)):
+        section = dict(data.get(name) or {})
+        check_keys(section, set(cls.__dataclass_fields__), f"{path}: {name}")
+        sections[name] = cls(**{k: float(v) for k, v in section.items()})
+    slip = dict(data.get("slip") or {})
+    check_keys(slip, {"mass", "stiffness", "rest_length", "gravity", "energy"}, f"{path}: slip")
+    posture = dict(data.get("posture") or {})
+    check_keys(posture, {"bend"}, f"{path}: posture")
+    return HumanoidConfig(
+        slip=SlipParams.from_dict(slip),
+        bend=float(posture.get("bend", 0.33)),
+        gains=sections["wbc"],
+        hop=sections["hop"],
+        stand=sections["stand"],
+    )
+
+
+@dataclass
+class RunLog:
+    """Per-tick records of a run (arrays after :meth:`G1Loop.run`)."""
+
+    t: list = field(default_factory=list)
+    com: list = field(default_factory=list)
+    com_vel: list = field(default_factory=list)
+    com_ref: list = field(default_factory=list)  # NaN where no stance reference
+    phase: list = field(default_factory=list)  # measured: 0 flight, 1 L, 2 R, 3 double
+    mode: list = field(default_factory=list)  # controller: 0 flight, 1 stance/stand
+    force: list = field(default_factory=list)  # normal force per foot [N]
+    tau: list = field(default_factory=list)
+    qp_ok: list = field(default_factory=list)
+    solve_time: list = field(default_factory=list)
+    sole_z: list = field(default_factory=list)
+    pelvis_z: list = field(default_factory=list)
+    stance_refs: list = field(default_factory=list)  # (t_touchdown, StanceReference)
+    wall_time: float = 0.0
+    fell: bool = False
+
+    def as_arrays(self) -> dict[str, np.ndarray]:
+        skip = {"stance_refs", "wall_time", "fell"}
+        return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in skip}
+
+
+class G1Loop:
+    """MuJoCo + Placo closed loop in ``stand`` or ``hop`` mode."""
+
+    def __init__(self, config: HumanoidConfig, mode: str = "stand") -> None:
+        import mujoco
+
+        if mode not in ("stand", "hop"):
+            raise ValueError(f"mode must be 'stand' or 'hop', got {mode!r}")
+        self.mujoco = mujoco
+        self.config = config
+        self.mode = mode
+        self.model = g1.make_mujoco_model()
+        self.data = mujoco.MjData(self.model)
+        self.robot = g1.make_placo_robot()
+        self.index = g1.StateMap(self.model, self.robot)
+        self.nq, self.nv = len(self.robot.state.q), len(self.robot.state.qd)
+        self.posture = g1.bent_leg_posture(config.bend)
+        self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
+        self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
+        self._place_initial_state(config.hop.drop_height if mode == "hop" else 0.0)
+        self.wbc = PlacoWbc(self.robot, config.gains, self.posture)
+        self.phases = PhaseMachine()
+        self.t = 0.0
+        self.push = None  # (start, duration, force vector)
+        self.log = RunLog()
+        # stance targets: the soles where they are
+        self._sole_hold = {s: self._sole(s) for s in g1.SIDES}
+        sole_mid = 0.5 * (self._sole_hold["left"] + self._sole_hold["right"])
+        com = self.robot.com_world()
+        self.stand_target = np.array([sole_mid[0], sole_mid[1], com[2]])
+        self._lateral = {s: self._sole_hold[s] - sole_mid for s in g1.SIDES}
+        for s in self._lateral:
+            self._lateral[s][2] = 0.0
+        # hop state
+        self.in_flight = mode == "hop"
+        self._stance: StanceReference | None = None
+        self._t_event = 0.0
+        self._swing: dict[str, SwingTrajectory] = {}
+        self._last_stance_time = 0.2
+        if self.in_flight:
+            self.phases.contact = {"left": False, "right": False}
+            self._start_flight(initial=True)
+
+    # -- setup -------------------------------------------------------------------------
+
+    def _place_initial_state(self, sole_height: float) -> None:
+        """Bent-leg posture, pelvis upright, soles ``sole_height`` [m] above the floor."""
+        robot = self.robot
+        q = robot.state.q.copy()
+        q[:7] = [0, 0, 0, 0, 0, 0, 1]
+        robot.state.q = q
+        robot.state.qd = np.zeros(self.nv)
+        for name, value in self.posture.items():
+            robot.set_joint(name, value)
+        robot.update_kinematics()
+        lowest = min(robot.get_T_world_frame(g1.SOLE_FRAMES[s])[2, 3] for s in g1.SIDES)
+        q = robot.state.q.copy()
+        q[2] += sole_height - lowest + 1e-4
+        robot.state.q = q
+        robot.update_kinematics()
+        qpos, qvel = g1.placo_to_mujoco_state(robot.state.q, robot.state.qd, self.index,
+                                              self.nq, self.nv)
+        self.data.qpos[:] = qpos
+        self.data.qvel[:] = qvel
+        self.mujoco.mj_forward(self.model, self.data)
+
+    def _sole(self, side: str) -> np.ndarray:
+        return self.robot.get_T_world_frame(g1.SOLE_FRAMES[side])[:3, 3].copy()
+
+    # -- hop logic -----------------------------------------------------------------------
+
+    def _start_flight(self, initial: bool = False) -> None:
+        com = self.robot.com_world()
+        vz = max(float(self._com_velocity()[2]), 0.0)
+        params = self.config.slip
+        hop = self.config.hop
+        expected = flight_time(vz, params.gravity)
+        if initial:
+            expected = math.sqrt(2 * max(hop.drop_height, 1e-3) / params.gravity)
+        self._flight_expected = expected
+        v = self._com_velocity()
+        horizontal = np.array([v[0], v[1], 0.0])
+        d = horizontal * (0.5 * self._last_stance_time + hop.raibert_gain)
+        l0 = params.rest_length
+        d_norm = float(np.linalg.norm(d))
+        if d_norm > 0.5 * l0:
+            d *= 0.5 * l0 / d_norm
+        down = -math.sqrt(l0**2 - float(d @ d))
+        self.touchdown_angle = math.atan2(-down, float(d[0])) if d_norm > 0 else math.pi / 2
+        self._swing = {}
+        for side in g1.SIDES:
+            start = self._sole(side) - com
+            end = d + self._lateral[side] + np.array([0.0, 0.0, down])
+            self._swing[side] = SwingTrajectory(
+                start=start, end=end, duration=max(hop.swing_fraction * expected, 0.03),
+                clearance=0.0 if initial else hop.clearance,
+            )
+            self.wbc.set_contact(side, False)
+        self.wbc.set_com_active(False)
+        self.in_flight = True
+        self._t_event = self.t
+
+    def _start_stance(self) -> None:
+        params = self.config.slip
+        soles = {s: self._sole(s) for s in g1.SIDES}
+        mid = 0.5 * (soles["left"] + soles["right"])
+        mid[2] = 0.0
+        self._stance = StanceReference.from_touchdown(
+            mid, self.robot.com_world(), self._com_velocity(), params, regulate_energy=True
+        )
+        self._last_stance_time = self._stance.duration
+        self.log.stance_refs.append((self.t, self._stance))
+        for side in g1.SIDES:
+            hold = soles[side].copy()
+            hold[2] = 0.0
+            self._sole_hold[side] = hold
+            self.wbc.set_contact(side, True)
+        self.wbc.set_com_active(True)
+        self.in_flight = False
+        self._t_event = self.t
+
+    def _com_velocity(self) -> np.ndarray:
+        return self._com_vel
+
+    # -- one tick --------------------------------------------------------------------------
+
+    def step(self) -> None:
+        """One 1 ms control tick and one MuJoCo step."""
+        mj, model, data = self.mujoco, self.model, self.data
+        q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
+        self.wbc.set_state(q, qd)
+        self._com_vel = np.asarray(self.robot.com_jacobian() @ qd)
+        forces = g1.foot_normal_forces(model, data)
+        phase = self.phases.update(forces)
+        com = self.robot.com_world()
+        ref = np.full(3, np.nan)
+
+        if self.mode == "stand":
+            self.wbc.set_com_target(self.stand_target)
+            for side in g1.SIDES:
+                self.wbc.set_foot_target(side, self._sole_hold[side])
+        else:
+            since = self.t - self._t_event
+            if self.in_flight and phase is not Phase.FLIGHT and since >= self.config.hop.min_flight:
+                self._start_stance()
+                since = 0.0
+            elif not self.in_flight and since >= self._stance.duration:
+                self._start_flight()
+                since = 0.0
+            if self.in_flight:
+                for side in g1.SIDES:
+                    off, doff, ddoff = self._swing[side].sample(since)
+                    acc = ddoff + np.array([0.0, 0.0, -self.config.slip.gravity])
+                    self.wbc.set_foot_target(side, com + off, self._com_vel + doff, acc)
+                self.wbc.set_com_target(com)
+            else:
+                p_ref, v_ref, a_ref = self._stance.sample(since)
+                ref = p_ref
+                self.wbc.set_com_target(p_ref, v_ref, a_ref)
+                for side in g1.SIDES:
+                    self.wbc.set_foot_target(side, self._sole_hold[side])
+        self.wbc.trunk_task.R_world_frame = np.eye(3)
+
+        result = self.wbc.solve()
+        data.ctrl[self.index.mj_ctrl] = result.tau
+        data.xfrc_applied[self.pelvis_id, :] = 0.0
+        if self.push is not None:
+            start, duration, force = self.push
+            if start <= self.t < start + duration:
+                data.xfrc_applied[self.pelvis_id, :3] = force
+        mj.mj_step(model, data)
+        self.t += model.opt.timestep
+
+        log = self.log
+        log.t.append(self.t)
+        log.com.append(com.copy())
+        log.com_vel.append(self._com_vel.copy())
+        log.com_ref.append(ref)
+        log.phase.append(_PHASE_CODE[phase])
+        log.mode.append(0 if (self.mode == "hop" and self.in_flight) else 1)
+        log.force.append((forces["left"], forces["right"]))
+        log.tau.append(result.tau.copy())
+        log.qp_ok.append(result.ok)
+        log.solve_time.append(result.solve_time)
+        log.sole_z.append((self._sole("left")[2], self._sole("right")[2]))
+        log.pelvis_z.append(float(data.qpos[2]))
+
+    def fallen(self) -> bool:
+        """The pelvis is below 0.4 m or tilted more than 45 degrees."""
+        tilt = 2.0 * math.acos(min(1.0, abs(float(self.data.qpos[3]))))
+        return bool(self.data.qpos[2] < 0.4 or tilt > math.radians(45.0))
+
+    def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:
+        """Run for ``seconds`` [s] (stops early on a fall); ``frame_callback(loop)`` is
+        called at ``fps`` for rendering."""
+        ticks = round(seconds / self.model.opt.timestep)
+        every = max(round(1.0 / (fps * self.model.opt.timestep)), 1)
+        start = time.perf_counter()
+        for i in range(ticks):
+            self.step()
+            if frame_callback is not None and i % every == 0:
+                frame_callback(self)
+            if self.fallen():
+                self.log.fell = True
+                break
+        self.log.wall_time = time.perf_counter() - start
+        return self.log

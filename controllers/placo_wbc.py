@@ -1,0 +1,193 @@
+"""Whole-body inverse dynamics of the G1 with Placo's ``DynamicsSolver`` (1 kHz).
+
+Each tick the solver finds joint accelerations ``qdd``, joint torques ``tau`` and
+contact wrenches ``f`` of the active contacts that satisfy the floating-base dynamics
+
+    M(q) qdd + h(q, qd) = S^T tau + J_c(q)^T f,     |tau_i| <= tau_max_i (URDF effort),
+
+with ``f`` inside the friction pyramids (``mu``) and the centre of pressure inside each
+sole rectangle, while minimising the weighted task errors. Every task asks for an
+acceleration ``ddx* = ddx_ref + kp (x_ref - x) + kd (dx_ref - dx)`` with
+``kd = 2 sqrt(kp)`` (critical damping) unless set:
+
+- ``com``: the centre of mass (soft, weight ``com_weight``); off in flight, where the CoM
+  is ballistic whatever the joints do;
+- ``trunk``: the pelvis orientation (soft);
+- ``left_foot``/``right_foot``: sole frame pose; ``hard`` while the foot is a contact
+  (its acceleration is then held at the PD value by the contact wrench), soft with
+  weight ``swing_weight`` while it swings;
+- ``posture``: all joints towards a reference posture (soft, small weight);
+- torque regularisation ``torque_cost * sum(tau^2)``.
+
+A QP that fails (an exception from Placo or ``success == False``) is counted in
+:attr:`PlacoWbc.failures` and the last valid torques are returned again; the episode
+goes on.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from slip_gym.robots import g1
+
+__all__ = ["PlacoWbc", "WbcGains", "WbcResult"]
+
+
+@dataclass(frozen=True)
+class WbcGains:
+    """Task gains [1/s^2], weights [-] and contact model of the whole-body controller."""
+
+    com_kp: float = 400.0
+    com_weight: float = 1.0
+    trunk_kp: float = 400.0
+    trunk_weight: float = 1.0
+    foot_kp: float = 1000.0
+    swing_weight: float = 10.0
+    posture_kp: float = 100.0
+    posture_weight: float = 1e-3
+    torque_cost: float = 1e-4
+    mu: float = 0.8
+    dt: float = 0.001
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"WbcGains.{name} must be a finite number >= 0, got {value!r}")
+        if self.dt <= 0.0:
+            raise ValueError(f"WbcGains.dt must be > 0, got {self.dt!r}")
+
+
+@dataclass(frozen=True)
+class WbcResult:
+    """Joint torques [N m] in :data:`g1.JOINT_NAMES` order, whether the QP succeeded, and
+    the wall-clock solve time [s]."""
+
+    tau: np.ndarray
+    ok: bool
+    solve_time: float
+
+
+class PlacoWbc:
+    """Placo dynamics solver with CoM, trunk, two sole and posture tasks and two planar
+    sole contacts (friction ``mu``, sole rectangle from :mod:`slip_gym.robots.g1`)."""
+
+    def __init__(self, robot, gains: WbcGains, posture: dict[str, float]) -> None:
+        import placo
+
+        self.robot = robot
+        self.gains = gains
+        self.failures = 0
+        self.solver = placo.DynamicsSolver(robot)
+        self.solver.dt = gains.dt
+        self.solver.mask_fbase(False)
+        self.solver.enable_torque_limits(True)
+        self.solver.torque_cost = gains.torque_cost
+        robot.update_kinematics()
+
+        self.foot_task = {}
+        self.contact = {}
+        for side in g1.SIDES:
+            frame = g1.SOLE_FRAMES[side]
+            task = self.solver.add_frame_task(frame, robot.get_T_world_frame(frame))
+            task.configure(f"{side}_foot", "hard", 1.0, 1.0)
+            task.position().kp = gains.foot_kp
+            task.orientation().kp = gains.foot_kp
+            contact = self.solver.add_planar_contact(task)
+            contact.length = g1.SOLE_LENGTH
+            contact.width = g1.SOLE_WIDTH
+            contact.mu = gains.mu
+            contact.weight_moments = 1e-3
+            self.foot_task[side] = task
+            self.contact[side] = contact
+        self.com_task = self.solver.add_com_task(robot.com_world())
+        self.com_task.configure("com", "soft", gains.com_weight)
+        self.com_task.kp = gains.com_kp
+        self.trunk_task = self.solver.add_orientation_task(g1.TRUNK_FRAME, np.eye(3))
+        self.trunk_task.configure("trunk", "soft", gains.trunk_weight)
+        self.trunk_task.kp = gains.trunk_kp
+        self.posture_task = self.solver.add_joints_task()
+        self.posture_task.set_joints(dict(posture))
+        self.posture_task.configure("posture", "soft", gains.posture_weight)
+        self.posture_task.kp = gains.posture_kp
+        self._v_index = np.array([robot.get_joint_v_offset(n) for n in g1.JOINT_NAMES])
+        self._last_tau = np.zeros(len(g1.JOINT_NAMES))
+        self._com_on = True
+
+    # -- state and targets ----------------------------------------------------------------
+
+    def set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """Set the measured pinocchio state (see :func:`g1.mujoco_to_placo_state`)."""
+        self.robot.state.q = q
+        self.robot.state.qd = qd
+        self.robot.update_kinematics()
+
+    def set_contact(self, side: str, active: bool) -> None:
+        """Make a sole a contact (hard pose task, contact wrench on) or a swing foot."""
+        if self.contact[side].active == active:
+            return
+        self.contact[side].active = active
+        if active:
+            self.foot_task[side].configure(f"{side}_foot", "hard", 1.0, 1.0)
+        else:
+            w = self.gains.swing_weight
+            self.foot_task[side].configure(f"{side}_foot", "soft", w, w)
+
+    def set_foot_target(
+        self,
+        side: str,
+        position: np.ndarray,
+        velocity: np.ndarray | None = None,
+        acceleration: np.ndarray | None = None,
+    ) -> None:
+        """Sole target [m, m/s, m/s^2], world frame; the sole is kept flat (yaw 0)."""
+        task = self.foot_task[side]
+        task.T_world_frame = _translation(position)
+        task.position().dtarget_world = np.zeros(3) if velocity is None else velocity
+        task.position().ddtarget_world = np.zeros(3) if acceleration is None else acceleration
+
+    def set_com_target(
+        self,
+        position: np.ndarray,
+        velocity: np.ndarray | None = None,
+        acceleration: np.ndarray | None = None,
+    ) -> None:
+        """CoM target [m, m/s, m/s^2] in the world frame."""
+        self.com_task.target_world = np.asarray(position, dtype=float)
+        self.com_task.dtarget_world = np.zeros(3) if velocity is None else velocity
+        self.com_task.ddtarget_world = np.zeros(3) if acceleration is None else acceleration
+
+    def set_com_active(self, active: bool) -> None:
+        """Switch the CoM task on (stance) or off (flight: the CoM is ballistic)."""
+        if active != self._com_on:
+            self.com_task.configure("com", "soft", self.gains.com_weight if active else 0.0)
+            self._com_on = active
+
+    # -- solving -----------------------------------------------------------------------
+
+    def solve(self) -> WbcResult:
+        """Solve the QP; on failure count it and return the last valid torques."""
+        start = time.perf_counter()
+        try:
+            result = self.solver.solve(False)
+            ok = bool(result.success)
+            tau = np.asarray(result.tau)[self._v_index] if ok else None
+            if tau is not None and not np.all(np.isfinite(tau)):
+                ok = False
+        except (RuntimeError, ValueError):
+            ok = False
+            tau = None
+        elapsed = time.perf_counter() - start
+        if not ok:
+            self.failures += 1
+            return WbcResult(self._last_tau.copy(), False, elapsed)
+        self._last_tau = tau.copy()
+        return WbcResult(tau, True, elapsed)
+
+
+def _translation(position: np.ndarray) -> np.ndarray:
+    transform = np.eye(4)
+    transform[:3, 3] = position
+    return transform

@@ -1,0 +1,190 @@
+"""SLIP embedding: the stance reference the CoM follows and the swing-foot trajectory.
+
+Stance (the template). The virtual leg runs from the stance point ``p_foot`` (one
+sole, or the midpoint of both soles when hopping on two legs) to the centre of mass
+``p``, ``r = p - p_foot``. The massless spring of stiffness ``k`` [N/m] and rest
+length ``l0`` [m] pushes along it while compressed, so the commanded CoM acceleration
+[m/s^2] is
+
+    a = k / m * max(l0 - |r|, 0) * r / |r| - g e_z.                      (1)
+
+:class:`StanceReference` integrates (1) from the measured touchdown state (RK4) until
+lift-off (``|r| >= l0`` and ``r . v > 0``), giving the CoM trajectory the whole-body
+controller tracks. The template is conservative, the robot is not (impacts, leg
+masses); to hop at a steady height the reference may start from the touchdown
+velocity that gives the template's energy ``E`` [J] (*energy regulation*):
+
+    1/2 m |v|^2 = E - m g r_z - 1/2 k max(l0 - |r|, 0)^2,                 (2)
+
+keeping the direction of the measured velocity.
+
+Flight. The CoM is ballistic, ``a = -g e_z``; only the feet and trunk are controlled.
+The touchdown foot position relative to the CoM follows from the touchdown angle
+``alpha`` (from the horizontal, in the running direction ``e_h``) and ``l0``:
+
+    p_foot - p = l0 (cos(alpha) e_h - sin(alpha) e_z).                    (3)
+
+:class:`SwingTrajectory` moves each foot, relative to the CoM, from its lift-off offset
+to its touchdown offset with a minimum-jerk blend, plus a clearance bump
+``h 64 s^3 (1 - s)^3`` upward (zero velocity and acceleration at both ends) so the sole
+does not scuff the ground.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from slip_gym.slip import SlipParams
+
+__all__ = [
+    "StanceReference",
+    "SwingTrajectory",
+    "flight_time",
+    "slip_com_acceleration",
+    "touchdown_offset",
+]
+
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+def slip_com_acceleration(r: np.ndarray, params: SlipParams) -> np.ndarray:
+    """Equation (1): CoM acceleration [m/s^2] for the leg vector ``r`` [m] (foot to CoM)."""
+    length = float(np.linalg.norm(r))
+    compression = max(params.rest_length - length, 0.0)
+    spring = params.stiffness / params.mass * compression / max(length, 1e-9) * r
+    return spring - params.gravity * _EZ
+
+
+def touchdown_offset(
+    alpha: float, rest_length: float, heading: np.ndarray | None = None
+) -> np.ndarray:
+    """Equation (3): foot position relative to the CoM [m] at touchdown angle ``alpha`` [rad]."""
+    e_h = np.array([1.0, 0.0, 0.0]) if heading is None else np.asarray(heading, dtype=float)
+    return rest_length * (math.cos(alpha) * e_h - math.sin(alpha) * _EZ)
+
+
+def flight_time(vertical_speed: float, gravity: float) -> float:
+    """Ballistic flight time [s] between equal lift-off and touchdown heights: ``2 v_z / g``."""
+    return max(2.0 * vertical_speed / gravity, 0.0)
+
+
+@dataclass(frozen=True)
+class StanceReference:
+    """The SLIP stance trajectory of the CoM from a touchdown state.
+
+    ``t`` [s] from touchdown; ``position``/``velocity``/``acceleration`` [m, m/s, m/s^2]
+    in the world frame, one row per sample; ``foot`` the stance point [m]. The last
+    sample is the lift-off (or the sample at ``max_duration``).
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    foot: np.ndarray
+    lifted_off: bool
+
+    @classmethod
+    def from_touchdown(
+        cls,
+        foot: np.ndarray,
+        com_position: np.ndarray,
+        com_velocity: np.ndarray,
+        params: SlipParams,
+        *,
+        regulate_energy: bool = True,
+        dt: float = 5e-4,
+        max_duration: float = 1.0,
+    ) -> StanceReference:
+        """Integrate equation (1) with RK4 at ``dt`` [s] from the touchdown state.
+
+        With ``regulate_energy`` the initial speed follows equation (2) (direction of
+        ``com_velocity``, or straight down when it is zero).
+        """
+        foot = np.asarray(foot, dtype=float)
+        p = np.asarray(com_position, dtype=float).copy()
+        v = np.asarray(com_velocity, dtype=float).copy()
+        if regulate_energy:
+            r = p - foot
+            compression = max(params.rest_length - float(np.linalg.norm(r)), 0.0)
+            kinetic = (
+                params.energy - params.mass * params.gravity * r[2]
+                - 0.5 * params.stiffness * compression**2
+            )
+            speed = math.sqrt(max(2.0 * kinetic / params.mass, 0.0))
+            norm = float(np.linalg.norm(v))
+            direction = v / norm if norm > 1e-9 else -_EZ
+            v = speed * direction
+
+        def deriv(state: np.ndarray) -> np.ndarray:
+            return np.concatenate([state[3:], slip_com_acceleration(state[:3] - foot, params)])
+
+        state = np.concatenate([p, v])
+        ts, states = [0.0], [state]
+        lifted_off = False
+        steps = math.ceil(max_duration / dt)
+        for i in range(steps):
+            k1 = deriv(state)
+            k2 = deriv(state + 0.5 * dt * k1)
+            k3 = deriv(state + 0.5 * dt * k2)
+            k4 = deriv(state + dt * k3)
+            state = state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            ts.append((i + 1) * dt)
+            states.append(state)
+            r = state[:3] - foot
+            if np.linalg.norm(r) >= params.rest_length and float(r @ state[3:]) > 0.0:
+                lifted_off = True
+                break
+        arr = np.array(states)
+        acc = np.array([slip_com_acceleration(s[:3] - foot, params) for s in arr])
+        return cls(np.array(ts), arr[:, :3], arr[:, 3:], acc, foot, lifted_off)
+
+    @property
+    def duration(self) -> float:
+        """Stance time of the template [s]."""
+        return float(self.t[-1])
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(position, velocity, acceleration)`` at ``t`` [s] (linear interpolation,
+        clamped to the stance)."""
+        t = min(max(t, 0.0), self.duration)
+        i = min(int(np.searchsorted(self.t, t, side="right")) - 1, len(self.t) - 2)
+        i = max(i, 0)
+        w = (t - self.t[i]) / (self.t[i + 1] - self.t[i]) if len(self.t) > 1 else 0.0
+        def lerp(a: np.ndarray) -> np.ndarray:
+            return (1.0 - w) * a[i] + w * a[min(i + 1, len(a) - 1)]
+        return lerp(self.position), lerp(self.velocity), lerp(self.acceleration)
+
+
+@dataclass(frozen=True)
+class SwingTrajectory:
+    """Foot offset relative to the CoM [m] from ``start`` to ``end`` over ``duration`` [s].
+
+    ``offset(s) = start + (end - start) b(s) + clearance c(s) e_z`` with
+    ``s = t / duration``, ``b(s) = 10 s^3 - 15 s^4 + 6 s^5`` (minimum jerk) and
+    ``c(s) = 64 s^3 (1 - s)^3``; after ``duration`` the offset stays at ``end``.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    duration: float
+    clearance: float
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(offset, d offset/dt, d^2 offset/dt^2)`` at ``t`` [s] after lift-off."""
+        T = max(self.duration, 1e-6)
+        s = min(max(t / T, 0.0), 1.0)
+        b = 10 * s**3 - 15 * s**4 + 6 * s**5
+        db = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+        ddb = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+        c = 64 * s**3 * (1 - s) ** 3
+        dc = 64 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / T
+        ddc = 64 * (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / T**2
+        if t >= T:
+            db = ddb = dc = ddc = 0.0
+        delta = self.end - self.start
+        h = self.clearance * _EZ
+        return self.start + delta * b + h * c, delta * db + h * dc, delta * ddb + h * ddc

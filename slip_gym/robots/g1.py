@@ -1,0 +1,350 @@
+"""Unitree G1 (29 DoF): the one robot description read by MuJoCo and by Placo.
+
+Both sides compile the same URDF, ``g1_29dof_rev_1_0.urdf`` from the installed
+``example-robot-data`` package (found under ``cmeel.prefix``; nothing is downloaded):
+
+- Placo loads it with two fixed, massless *sole* links appended (one per foot, at
+  :data:`SOLE_OFFSET` in the ankle-roll link), so that planar contacts sit on the sole.
+- MuJoCo compiles it through :class:`mujoco.MjSpec` after the ``package://`` mesh prefix
+  is stripped and a ``<mujoco><compiler meshdir=...>`` element is added; the sole frames
+  become sites at the same offset, the pelvis gets a free joint, a floor is added and
+  every joint gets a torque motor whose control range is the URDF effort limit.
+
+Only the feet touch the world: each foot collides through the four 5 mm spheres of the
+URDF (heel at x = -0.05 m, toe at x = 0.12 m, 3 cm below the ankle-roll axis); every
+other collision geometry is kept for inertia-free visual use but does not collide.
+
+State conventions (see :func:`mujoco_to_placo_state`):
+
+- MuJoCo ``qpos = [p_world (3), quat_wxyz (4), q_joints]``,
+  ``qvel = [v_world (3), omega_local (3), dq_joints]``;
+- pinocchio/Placo ``q = [p_world (3), quat_xyzw (4), q_joints]``,
+  ``qd = [v_local (3), omega_local (3), dq_joints]`` with ``v_local = R^T v_world``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "ARM_JOINTS",
+    "FOOT_BODIES",
+    "JOINT_NAMES",
+    "LEG_JOINTS",
+    "SIDES",
+    "SOLE_CONTACT_POINTS",
+    "SOLE_FRAMES",
+    "SOLE_LENGTH",
+    "SOLE_OFFSET",
+    "SOLE_WIDTH",
+    "TRUNK_FRAME",
+    "WAIST_JOINTS",
+    "ContactSettings",
+    "StateMap",
+    "bent_leg_posture",
+    "effort_limits",
+    "foot_normal_forces",
+    "make_mujoco_model",
+    "make_placo_robot",
+    "mujoco_to_placo_state",
+    "placo_to_mujoco_state",
+    "share_dir",
+    "urdf_path",
+]
+
+_URDF_RELATIVE = "example-robot-data/robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
+_MESH_PREFIX = "package://example-robot-data/robots/g1_description/meshes/"
+
+SIDES: tuple[str, str] = ("left", "right")
+
+LEG_JOINTS: dict[str, tuple[str, ...]] = {
+    side: tuple(
+        f"{side}_{name}_joint"
+        for name in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
+    )
+    for side in SIDES
+}
+WAIST_JOINTS: tuple[str, ...] = ("waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint")
+ARM_JOINTS: dict[str, tuple[str, ...]] = {
+    side: tuple(
+        f"{side}_{name}_joint"
+        for name in (
+            "shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow",
+            "wrist_roll", "wrist_pitch", "wrist_yaw",
+        )
+    )
+    for side in SIDES
+}
+#: The 29 actuated joints in URDF (and MuJoCo) order.
+JOINT_NAMES: tuple[str, ...] = (
+    *LEG_JOINTS["left"], *LEG_JOINTS["right"], *WAIST_JOINTS,
+    *ARM_JOINTS["left"], *ARM_JOINTS["right"],
+)
+
+FOOT_BODIES: dict[str, str] = {side: f"{side}_ankle_roll_link" for side in SIDES}
+SOLE_FRAMES: dict[str, str] = {side: f"{side}_sole" for side in SIDES}
+#: The frame whose orientation the trunk task controls (the floating base).
+TRUNK_FRAME: str = "pelvis"
+
+#: Centre of the sole in the ankle-roll link [m]: midway between heel (x=-0.05) and toe
+#: (x=0.12) spheres, on the plane their bottoms touch (z = -0.03 - 0.005).
+SOLE_OFFSET: tuple[float, float, float] = (0.035, 0.0, -0.035)
+#: Contact rectangle of the sole [m] (x extent heel-to-toe, y extent between spheres).
+SOLE_LENGTH: float = 0.17
+SOLE_WIDTH: float = 0.05
+#: The four contact-sphere centres in the ankle-roll link [m] (from the URDF).
+SOLE_CONTACT_POINTS: tuple[tuple[float, float, float], ...] = (
+    (-0.05, 0.025, -0.03), (-0.05, -0.025, -0.03), (0.12, 0.03, -0.03), (0.12, -0.03, -0.03),
+)
+_SPHERE_RADIUS = 0.005
+
+
+def share_dir() -> Path:
+    """The ``share`` folder of the installed cmeel prefix holding ``example-robot-data``."""
+    import cmeel
+
+    candidates = [Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix" / "share"]
+    try:
+        from cmeel import env  # noqa: F401  (only to check cmeel is importable)
+    except ImportError:  # pragma: no cover
+        pass
+    for candidate in candidates:
+        if (candidate / _URDF_RELATIVE).is_file():
+            return candidate
+    raise FileNotFoundError(
+        "the G1 URDF of example-robot-data was not found under the cmeel prefix; "
+        "install the 'example-robot-data' package"
+    )
+
+
+def urdf_path() -> Path:
+    """Path of ``g1_29dof_rev_1_0.urdf`` inside the installed package."""
+    return share_dir() / _URDF_RELATIVE
+
+
+def _sole_links_xml() -> str:
+    x, y, z = SOLE_OFFSET
+    return "".join(
+        f'<link name="{SOLE_FRAMES[s]}"/>'
+        f'<joint name="{SOLE_FRAMES[s]}_joint" type="fixed">'
+        f'<origin xyz="{x} {y} {z}" rpy="0 0 0"/>'
+        f'<parent link="{FOOT_BODIES[s]}"/><child link="{SOLE_FRAMES[s]}"/></joint>'
+        for s in SIDES
+    )
+
+
+@cache
+def _urdf_text() -> str:
+    return urdf_path().read_text(encoding="utf-8")
+
+
+def make_placo_robot() -> placo.RobotWrapper:  # noqa: F821 - placo imported lazily
+    """A fresh Placo ``RobotWrapper`` of the G1 with the sole frames added.
+
+    Collision meshes are ignored (contacts are modelled by the controller). Takes about
+    2 s (mesh loading by pinocchio).
+    """
+    import placo
+
+    os.environ["ROS_PACKAGE_PATH"] = str(share_dir())
+    text = _urdf_text().replace("</robot>", _sole_links_xml() + "</robot>")
+    robot = placo.RobotWrapper(str(urdf_path().parent), placo.Flags.ignore_collisions, text)
+    return robot
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """MuJoCo contact and solver settings for stiff foot contact.
+
+    ``solref = (timeconst [s], dampratio)``: a time constant of 2-5 simulation steps
+    gives a stiff but stable contact; ``friction`` is the sliding coefficient (the
+    controller assumes the same ``mu``).
+    """
+
+    timestep: float = 0.001
+    solref_timeconst: float = 0.004
+    solref_dampratio: float = 1.0
+    solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    friction: float = 1.0
+    iterations: int = 50
+
+
+def make_mujoco_model(settings: ContactSettings | None = None):  # -> mujoco.MjModel
+    """Compile the G1 for MuJoCo from the same URDF, with floor, free joint and motors.
+
+    One ``motor`` actuator per joint (named after the joint), control range
+    ``[-effort, effort]`` [N m] from the URDF, ``ctrllimited`` on, so MuJoCo clips any
+    command beyond the URDF limit. Sites ``left_sole``/``right_sole`` mark the sole frames.
+    """
+    import mujoco
+
+    settings = settings or ContactSettings()
+    mesh_dir = urdf_path().parent.parent / "meshes"
+    text = _urdf_text().replace(_MESH_PREFIX, "")
+    head = f'<mujoco><compiler meshdir="{mesh_dir}" discardvisual="false"/></mujoco>'
+    start = text.index(">", text.index("<robot")) + 1
+    text = text[:start] + head + text[start:]
+    spec = mujoco.MjSpec.from_string(text)
+    spec.option.timestep = settings.timestep
+    spec.option.iterations = settings.iterations
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    pelvis = spec.body("pelvis")
+    pelvis.add_freejoint(name="floating_base")
+    foot_bodies = set(FOOT_BODIES.values())
+    for geom in spec.geoms:
+        body = geom.parent.name if geom.parent is not None else ""
+        is_foot_sphere = (
+            body in foot_bodies and geom.type == mujoco.mjtGeom.mjGEOM_SPHERE
+        )
+        if is_foot_sphere:
+            geom.contype, geom.conaffinity = 1, 0
+            geom.condim = 3
+            geom.friction = [settings.friction, 0.005, 0.0001]
+            geom.solref = [settings.solref_timeconst, settings.solref_dampratio]
+            geom.solimp = [*settings.solimp, 0.5, 2.0]
+        else:
+            geom.contype, geom.conaffinity = 0, 0
+    for side in SIDES:
+        spec.body(FOOT_BODIES[side]).add_site(
+            name=SOLE_FRAMES[side], pos=list(SOLE_OFFSET), size=[0.01, 0.01, 0.01]
+        )
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+        contype=0, conaffinity=1, rgba=[0.55, 0.6, 0.65, 1.0],
+        friction=[settings.friction, 0.005, 0.0001],
+        solref=[settings.solref_timeconst, settings.solref_dampratio],
+        solimp=[*settings.solimp, 0.5, 2.0],
+    )
+    spec.worldbody.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1])
+    for joint in spec.joints:
+        if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
+            continue
+        act = spec.add_actuator(name=joint.name, target=joint.name)
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.set_to_motor()
+        effort = _effort_limits()[joint.name]
+        act.ctrllimited = True
+        act.ctrlrange = [-effort, effort]
+    return spec.compile()
+
+
+@cache
+def _effort_limits() -> dict[str, float]:
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(_urdf_text())
+    limits = {}
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        if joint.get("type") == "revolute" and limit is not None:
+            limits[joint.get("name")] = float(limit.get("effort"))
+    return limits
+
+
+def effort_limits() -> dict[str, float]:
+    """URDF effort limits [N m] per joint name."""
+    return dict(_effort_limits())
+
+
+def bent_leg_posture(bend: float) -> dict[str, float]:
+    """Joint angles [rad] of a symmetric bent-leg stance: hip pitch ``-b``, knee ``2b``,
+    ankle pitch ``-b`` on both legs (thigh and shank then tilt by ``b`` each way, so the
+    sole stays flat under the hip), all other joints zero except relaxed elbows."""
+    posture = {name: 0.0 for name in JOINT_NAMES}
+    for side in SIDES:
+        posture[f"{side}_hip_pitch_joint"] = -bend
+        posture[f"{side}_knee_joint"] = 2.0 * bend
+        posture[f"{side}_ankle_pitch_joint"] = -bend
+        posture[f"{side}_elbow_joint"] = 0.6
+        posture[f"{side}_shoulder_roll_joint"] = 0.15 if side == "left" else -0.15
+    return posture
+
+
+class StateMap:
+    """Index maps between MuJoCo's and Placo's joint orderings, built by joint name.
+
+    ``mj_qpos[i]`` and ``placo_q[j]`` for the same joint name; the floating bases are
+    at ``qpos[0:7]``/``qvel[0:6]`` (MuJoCo) and ``q[0:7]``/``qd[0:6]`` (Placo).
+    """
+
+    def __init__(self, model, robot) -> None:  # (mujoco.MjModel, placo.RobotWrapper)
+        self.mj_qpos = np.array([model.joint(n).qposadr[0] for n in JOINT_NAMES])
+        self.mj_qvel = np.array([model.joint(n).dofadr[0] for n in JOINT_NAMES])
+        self.mj_ctrl = np.array([model.actuator(n).id for n in JOINT_NAMES])
+        self.placo_q = np.array([robot.get_joint_offset(n) for n in JOINT_NAMES])
+        self.placo_v = np.array([robot.get_joint_v_offset(n) for n in JOINT_NAMES])
+        free = model.joint("floating_base")
+        if free.qposadr[0] != 0 or free.dofadr[0] != 0:
+            raise ValueError("the free joint must come first in qpos/qvel")
+
+
+def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
+    w, x, y, z = quat_wxyz / np.linalg.norm(quat_wxyz)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def mujoco_to_placo_state(
+    qpos: np.ndarray, qvel: np.ndarray, index: StateMap, nq: int, nv: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo ``(qpos, qvel)`` to pinocchio ``(q, qd)``.
+
+    ``q[0:3] = p_world``, ``q[3:7] = (x, y, z, w)`` from MuJoCo's ``(w, x, y, z)``;
+    ``qd[0:3] = R_world_base^T v_world`` (pinocchio's free-flyer linear velocity is in
+    the base frame), ``qd[3:6] = omega_local`` (the same in both); joints by name.
+    """
+    q = np.zeros(nq)
+    qd = np.zeros(nv)
+    q[0:3] = qpos[0:3]
+    q[3:6] = qpos[4:7]
+    q[6] = qpos[3]
+    rotation = _quat_wxyz_to_matrix(qpos[3:7])
+    qd[0:3] = rotation.T @ qvel[0:3]
+    qd[3:6] = qvel[3:6]
+    q[index.placo_q] = qpos[index.mj_qpos]
+    qd[index.placo_v] = qvel[index.mj_qvel]
+    return q, qd
+
+
+def placo_to_mujoco_state(
+    q: np.ndarray, qd: np.ndarray, index: StateMap, nq: int, nv: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of :func:`mujoco_to_placo_state`: pinocchio ``(q, qd)`` to MuJoCo."""
+    qpos = np.zeros(nq)
+    qvel = np.zeros(nv)
+    qpos[0:3] = q[0:3]
+    qpos[3] = q[6]
+    qpos[4:7] = q[3:6]
+    rotation = _quat_wxyz_to_matrix(qpos[3:7])
+    qvel[0:3] = rotation @ qd[0:3]
+    qvel[3:6] = qd[3:6]
+    qpos[index.mj_qpos] = q[index.placo_q]
+    qvel[index.mj_qvel] = qd[index.placo_v]
+    return qpos, qvel
+
+
+def foot_normal_forces(model, data) -> dict[str, float]:
+    """Measured normal contact force [N] on each foot (sum over its active contacts)."""
+    import mujoco
+
+    foot_body = {model.body(FOOT_BODIES[s]).id: s for s in SIDES}
+    forces = {s: 0.0 for s in SIDES}
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        for geom in (contact.geom1, contact.geom2):
+            side = foot_body.get(int(model.geom_bodyid[geom]))
+            if side is not None:
+                mujoco.mj_contactForce(model, data, i, wrench)
+                forces[side] += float(wrench[0])
+    return forces
