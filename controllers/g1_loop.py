@@ -28,7 +28,7 @@ import numpy as np
 
 from controllers.phases import Phase, PhaseMachine
 from controllers.placo_wbc import PlacoWbc, WbcGains
-from controllers.slip_embedding import StanceReference, SwingTrajectory, flight_time
+from controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
 from slip_gym.robots import g1
 from slip_gym.slip import SlipParams
@@ -148,6 +148,7 @@ class G1Loop:
         self._place_initial_state(config.hop.drop_height if mode == "hop" else 0.0)
         self.wbc = PlacoWbc(self.robot, config.gains, self.posture)
         self.phases = PhaseMachine()
+        self._com_vel = np.zeros(3)
         self.t = 0.0
         self.push = None  # (start, duration, force vector)
         self.log = RunLog()
@@ -192,6 +193,10 @@ class G1Loop:
         self.data.qvel[:] = qvel
         self.mujoco.mj_forward(self.model, self.data)
 
+    def _sole_velocity(self, side: str) -> np.ndarray:
+        jac = self.robot.frame_jacobian(g1.SOLE_FRAMES[side], "local_world_aligned")
+        return np.asarray(jac @ self.robot.state.qd)[:3]
+
     def _sole(self, side: str) -> np.ndarray:
         return self.robot.get_T_world_frame(g1.SOLE_FRAMES[side])[:3, 3].copy()
 
@@ -199,12 +204,11 @@ class G1Loop:
 
     def _start_flight(self, initial: bool = False) -> None:
         com = self.robot.com_world()
-        vz = max(float(self._com_velocity()[2]), 0.0)
         params = self.config.slip
         hop = self.config.hop
-        expected = flight_time(vz, params.gravity)
-        if initial:
-            expected = math.sqrt(2 * max(hop.drop_height, 1e-3) / params.gravity)
+        expected = time_to_height(
+            float(com[2]), float(self._com_velocity()[2]), params.rest_length, params.gravity
+        )
         self._flight_expected = expected
         v = self._com_velocity()
         horizontal = np.array([v[0], v[1], 0.0])
@@ -222,6 +226,7 @@ class G1Loop:
             self._swing[side] = SwingTrajectory(
                 start=start, end=end, duration=max(hop.swing_fraction * expected, 0.03),
                 clearance=0.0 if initial else hop.clearance,
+                start_velocity=self._sole_velocity(side) - self._com_vel,
             )
             self.wbc.set_contact(side, False)
         self.wbc.set_com_active(False)
@@ -233,8 +238,14 @@ class G1Loop:
         soles = {s: self._sole(s) for s in g1.SIDES}
         mid = 0.5 * (soles["left"] + soles["right"])
         mid[2] = 0.0
+        # Hopping in place: the template is the vertical SLIP over the support midpoint;
+        # the horizontal CoM error and velocity at touchdown are removed by the CoM task
+        # (the centre of pressure moves within the two soles).
+        com = self.robot.com_world()
         self._stance = StanceReference.from_touchdown(
-            mid, self.robot.com_world(), self._com_velocity(), params, regulate_energy=True
+            mid, np.array([mid[0], mid[1], com[2]]),
+            np.array([0.0, 0.0, min(float(self._com_vel[2]), -1e-3)]),
+            params, regulate_energy=True,
         )
         self._last_stance_time = self._stance.duration
         self.log.stance_refs.append((self.t, self._stance))
@@ -246,6 +257,17 @@ class G1Loop:
         self.wbc.set_com_active(True)
         self.in_flight = False
         self._t_event = self.t
+
+    def _lifting_off(self, com: np.ndarray, since: float) -> bool:
+        """Lift-off of the robot's virtual leg: it has reached ``l0`` and extends, once
+        the template has passed its bottom; or 50 ms after the template's lift-off."""
+        stance = self._stance
+        r = com - stance.foot
+        extending = float(r @ self._com_vel) > 0.0
+        reached = float(np.linalg.norm(r)) >= self.config.slip.rest_length
+        if since >= 0.5 * stance.duration and reached and extending:
+            return True
+        return since >= stance.duration + 0.05
 
     def _com_velocity(self) -> np.ndarray:
         return self._com_vel
@@ -269,10 +291,11 @@ class G1Loop:
                 self.wbc.set_foot_target(side, self._sole_hold[side])
         else:
             since = self.t - self._t_event
-            if self.in_flight and phase is not Phase.FLIGHT and since >= self.config.hop.min_flight:
+            landing = phase is not Phase.FLIGHT and self._com_vel[2] < 0.0
+            if self.in_flight and landing and since >= self.config.hop.min_flight:
                 self._start_stance()
                 since = 0.0
-            elif not self.in_flight and since >= self._stance.duration:
+            elif not self.in_flight and self._lifting_off(com, since):
                 self._start_flight()
                 since = 0.0
             if self.in_flight:

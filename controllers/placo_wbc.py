@@ -12,7 +12,7 @@ acceleration ``ddx* = ddx_ref + kp (x_ref - x) + kd (dx_ref - dx)`` with
 
 - ``com``: the centre of mass (soft, weight ``com_weight``); off in flight, where the CoM
   is ballistic whatever the joints do;
-- ``trunk``: the pelvis orientation (soft);
+- ``trunk``: the pelvis orientation (soft); ``waist``: the waist joints straight (soft);
 - ``left_foot``/``right_foot``: sole frame pose; ``hard`` while the foot is a contact
   (its acceleration is then held at the PD value by the contact wrench), soft with
   weight ``swing_weight`` while it swings;
@@ -44,6 +44,8 @@ class WbcGains:
     com_weight: float = 1.0
     trunk_kp: float = 400.0
     trunk_weight: float = 1.0
+    flight_trunk_weight: float = 0.01
+    waist_weight: float = 1.0
     foot_kp: float = 1000.0
     swing_weight: float = 10.0
     posture_kp: float = 100.0
@@ -108,6 +110,12 @@ class PlacoWbc:
         self.trunk_task = self.solver.add_orientation_task(g1.TRUNK_FRAME, np.eye(3))
         self.trunk_task.configure("trunk", "soft", gains.trunk_weight)
         self.trunk_task.kp = gains.trunk_kp
+        # The waist held straight: otherwise the QP leans the torso on the waist to shift
+        # the CoM until the waist pitch reaches its limit (a MuJoCo limit impulse).
+        self.waist_task = self.solver.add_joints_task()
+        self.waist_task.set_joints({name: posture[name] for name in g1.WAIST_JOINTS})
+        self.waist_task.configure("waist", "soft", gains.waist_weight)
+        self.waist_task.kp = gains.trunk_kp
         self.posture_task = self.solver.add_joints_task()
         self.posture_task.set_joints(dict(posture))
         self.posture_task.configure("posture", "soft", gains.posture_weight)
@@ -160,9 +168,14 @@ class PlacoWbc:
         self.com_task.ddtarget_world = np.zeros(3) if acceleration is None else acceleration
 
     def set_com_active(self, active: bool) -> None:
-        """Switch the CoM task on (stance) or off (flight: the CoM is ballistic)."""
+        """Switch the CoM task on (stance) or off (flight: the CoM is ballistic, and the
+        trunk weight drops to ``flight_trunk_weight`` since the angular momentum is
+        conserved: the legs can only swing if the trunk may counter-rotate a little)."""
         if active != self._com_on:
-            self.com_task.configure("com", "soft", self.gains.com_weight if active else 0.0)
+            g = self.gains
+            self.com_task.configure("com", "soft", g.com_weight if active else 0.0)
+            trunk_weight = g.trunk_weight if active else g.flight_trunk_weight
+            self.trunk_task.configure("trunk", "soft", trunk_weight)
             self._com_on = active
 
     # -- solving -----------------------------------------------------------------------

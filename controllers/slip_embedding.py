@@ -9,7 +9,8 @@ length ``l0`` [m] pushes along it while compressed, so the commanded CoM acceler
     a = k / m * max(l0 - |r|, 0) * r / |r| - g e_z.                      (1)
 
 :class:`StanceReference` integrates (1) from the measured touchdown state (RK4) until
-lift-off (``|r| >= l0`` and ``r . v > 0``), giving the CoM trajectory the whole-body
+lift-off (``|r| >= l0`` and ``r . v > 0`` after the spring has been compressed; a
+touchdown with ``|r| > l0`` falls ballistically until the spring engages), giving the CoM trajectory the whole-body
 controller tracks. The template is conservative, the robot is not (impacts, leg
 masses); to hop at a steady height the reference may start from the touchdown
 velocity that gives the template's energy ``E`` [J] (*energy regulation*):
@@ -43,6 +44,7 @@ __all__ = [
     "StanceReference",
     "SwingTrajectory",
     "flight_time",
+    "time_to_height",
     "slip_com_acceleration",
     "touchdown_offset",
 ]
@@ -71,13 +73,24 @@ def flight_time(vertical_speed: float, gravity: float) -> float:
     return max(2.0 * vertical_speed / gravity, 0.0)
 
 
+def time_to_height(z: float, vz: float, height: float, gravity: float) -> float:
+    """Time [s] until a ballistic CoM at height ``z`` [m] rising at ``vz`` [m/s] comes
+    down to ``height`` [m]: the larger root of ``z + vz t - g t^2 / 2 = height``
+    (0 when it never gets there)."""
+    disc = vz * vz + 2.0 * gravity * (z - height)
+    if disc < 0.0:
+        return 0.0
+    return max((vz + math.sqrt(disc)) / gravity, 0.0)
+
+
 @dataclass(frozen=True)
 class StanceReference:
     """The SLIP stance trajectory of the CoM from a touchdown state.
 
     ``t`` [s] from touchdown; ``position``/``velocity``/``acceleration`` [m, m/s, m/s^2]
     in the world frame, one row per sample; ``foot`` the stance point [m]. The last
-    sample is the lift-off (or the sample at ``max_duration``).
+    sample is the lift-off (or the sample at ``max_duration``); ``gravity`` [m/s^2]
+    continues it ballistically after the lift-off.
     """
 
     t: np.ndarray
@@ -86,6 +99,7 @@ class StanceReference:
     acceleration: np.ndarray
     foot: np.ndarray
     lifted_off: bool
+    gravity: float
 
     @classmethod
     def from_touchdown(
@@ -125,6 +139,7 @@ class StanceReference:
         state = np.concatenate([p, v])
         ts, states = [0.0], [state]
         lifted_off = False
+        compressed = False
         steps = math.ceil(max_duration / dt)
         for i in range(steps):
             k1 = deriv(state)
@@ -135,12 +150,16 @@ class StanceReference:
             ts.append((i + 1) * dt)
             states.append(state)
             r = state[:3] - foot
-            if np.linalg.norm(r) >= params.rest_length and float(r @ state[3:]) > 0.0:
+            length = float(np.linalg.norm(r))
+            compressed = compressed or length < params.rest_length
+            if compressed and length >= params.rest_length and float(r @ state[3:]) > 0.0:
                 lifted_off = True
                 break
         arr = np.array(states)
         acc = np.array([slip_com_acceleration(s[:3] - foot, params) for s in arr])
-        return cls(np.array(ts), arr[:, :3], arr[:, 3:], acc, foot, lifted_off)
+        return cls(
+            np.array(ts), arr[:, :3], arr[:, 3:], acc, foot, lifted_off, params.gravity
+        )
 
     @property
     def duration(self) -> float:
@@ -148,9 +167,15 @@ class StanceReference:
         return float(self.t[-1])
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(position, velocity, acceleration)`` at ``t`` [s] (linear interpolation,
-        clamped to the stance)."""
-        t = min(max(t, 0.0), self.duration)
+        """``(position, velocity, acceleration)`` at ``t`` [s] (linear interpolation;
+        after the lift-off the template's ballistic flight)."""
+        if t > self.duration:
+            # past the template's lift-off: continue its ballistic flight
+            dt = t - self.duration
+            g = np.array([0.0, 0.0, -self.gravity])
+            p, v = self.position[-1], self.velocity[-1]
+            return p + v * dt + 0.5 * g * dt * dt, v + g * dt, g
+        t = max(t, 0.0)
         i = min(int(np.searchsorted(self.t, t, side="right")) - 1, len(self.t) - 2)
         i = max(i, 0)
         w = (t - self.t[i]) / (self.t[i + 1] - self.t[i]) if len(self.t) > 1 else 0.0
@@ -163,28 +188,45 @@ class StanceReference:
 class SwingTrajectory:
     """Foot offset relative to the CoM [m] from ``start`` to ``end`` over ``duration`` [s].
 
-    ``offset(s) = start + (end - start) b(s) + clearance c(s) e_z`` with
-    ``s = t / duration``, ``b(s) = 10 s^3 - 15 s^4 + 6 s^5`` (minimum jerk) and
-    ``c(s) = 64 s^3 (1 - s)^3``; after ``duration`` the offset stays at ``end``.
+    ``offset(t) = quintic(t) + clearance c(s) e_z`` with ``s = t / duration``: the quintic
+    starts at ``start`` with velocity ``start_velocity`` [m/s] (the foot's velocity
+    relative to the CoM at lift-off) and zero acceleration, and ends at ``end`` at rest
+    relative to the CoM; ``c(s) = 64 s^3 (1 - s)^3`` lifts the sole by ``clearance`` at
+    mid-swing with zero velocity and acceleration at both ends. After ``duration`` the
+    offset stays at ``end``.
     """
 
     start: np.ndarray
     end: np.ndarray
     duration: float
     clearance: float
+    start_velocity: np.ndarray | None = None
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(offset, d offset/dt, d^2 offset/dt^2)`` at ``t`` [s] after lift-off."""
         T = max(self.duration, 1e-6)
-        s = min(max(t / T, 0.0), 1.0)
+        if t >= T:
+            zero = np.zeros(3)
+            return np.asarray(self.end, dtype=float).copy(), zero, zero.copy()
+        s = max(t / T, 0.0)
+        p0 = np.asarray(self.start, dtype=float)
+        v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
+        delta = np.asarray(self.end, dtype=float) - p0 - v0 * T
+        # p(s) = p0 + v0 T s + delta (10 s^3 - 15 s^4 + 6 s^5) - v0 T (s^3 ... ) matching
+        # p(1) = end, p'(1) = 0, p''(0) = p''(1) = 0
         b = 10 * s**3 - 15 * s**4 + 6 * s**5
-        db = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
-        ddb = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+        db = 30 * s**2 - 60 * s**3 + 30 * s**4
+        ddb = 60 * s - 180 * s**2 + 120 * s**3
+        # correction e(s) with e(0)=e'(0)=e''(0)=e(1)=e''(1)=0, e'(1)=1: cancels v0 at s=1
+        e = -4 * s**3 + 7 * s**4 - 3 * s**5
+        de = -12 * s**2 + 28 * s**3 - 15 * s**4
+        dde = -24 * s + 84 * s**2 - 60 * s**3
+        vT = v0 * T
+        pos = p0 + vT * s + delta * b - vT * e
+        vel = (vT + delta * db - vT * de) / T
+        acc = (delta * ddb - vT * dde) / T**2
         c = 64 * s**3 * (1 - s) ** 3
         dc = 64 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / T
         ddc = 64 * (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / T**2
-        if t >= T:
-            db = ddb = dc = ddc = 0.0
-        delta = self.end - self.start
         h = self.clearance * _EZ
-        return self.start + delta * b + h * c, delta * db + h * dc, delta * ddb + h * ddc
+        return pos + h * c, vel + h * dc, acc + h * ddc

@@ -26,12 +26,14 @@ posture:
   bend: 0.33
 
 wbc:
-  com_kp: 400.0          # CoM task stiffness [1/s^2] (kd = 2 sqrt(kp) = 40 1/s)
-  com_weight: 1.0
+  com_kp: 900.0          # CoM task stiffness [1/s^2] (kd = 2 sqrt(kp) = 60 1/s)
+  com_weight: 10.0
   trunk_kp: 400.0        # pelvis orientation [1/s^2]
-  trunk_weight: 1.0
+  trunk_weight: 100.0
+  flight_trunk_weight: 3.0  # in flight the legs swing against the trunk (angular momentum)
+  waist_weight: 0.001    # waist joints held straight (the torso must not lean into its limit)
   foot_kp: 1000.0        # sole pose, stance and swing [1/s^2]
-  swing_weight: 10.0     # swing-foot task weight (stance feet are hard tasks)
+  swing_weight: 100.0    # swing-foot task weight (stance feet are hard tasks)
   posture_kp: 100.0      # posture regularisation [1/s^2]
   posture_weight: 0.001
   torque_cost: 0.0001    # weight of sum(tau^2)
@@ -42,7 +44,7 @@ hop:
   # Swing feet reach their touchdown offset after this fraction of the predicted flight.
   swing_fraction: 0.8
   # Clearance bump of the swing sole relative to the CoM [m].
-  clearance: 0.02
+  clearance: 0.01
   # Raibert foot placement: horizontal offset = v T_stance / 2 + gain * v  [s].
   raibert_gain: 0.05
   # Initial drop: the robot starts at rest in the air, soles this high above the floor [m].

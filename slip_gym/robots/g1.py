@@ -42,6 +42,7 @@ __all__ = [
     "SOLE_LENGTH",
     "SOLE_OFFSET",
     "SOLE_WIDTH",
+    "TORSO_FRAME",
     "TRUNK_FRAME",
     "WAIST_JOINTS",
     "ContactSettings",
@@ -90,6 +91,8 @@ FOOT_BODIES: dict[str, str] = {side: f"{side}_ankle_roll_link" for side in SIDES
 SOLE_FRAMES: dict[str, str] = {side: f"{side}_sole" for side in SIDES}
 #: The frame whose orientation the trunk task controls (the floating base).
 TRUNK_FRAME: str = "pelvis"
+#: The upper-body frame kept upright as well (above the waist joints).
+TORSO_FRAME: str = "torso_link"
 
 #: Centre of the sole in the ankle-roll link [m]: midway between heel (x=-0.05) and toe
 #: (x=0.12) spheres, on the plane their bottoms touch (z = -0.03 - 0.005).
