@@ -10,10 +10,10 @@ length ``l0`` [m] pushes along it while compressed, so the commanded CoM acceler
 
 :class:`StanceReference` integrates (1) from the measured touchdown state (RK4) until
 lift-off (``|r| >= l0`` and ``r . v > 0`` after the spring has been compressed; a
-touchdown with ``|r| > l0`` falls ballistically until the spring engages), giving the CoM trajectory the whole-body
-controller tracks. The template is conservative, the robot is not (impacts, leg
-masses); to hop at a steady height the reference may start from the touchdown
-velocity that gives the template's energy ``E`` [J] (*energy regulation*):
+touchdown with ``|r| > l0`` falls ballistically until the spring engages), giving the
+CoM trajectory the whole-body controller tracks. The template is conservative, the
+robot is not (impacts, leg masses); to hop at a steady height the reference may start
+from the touchdown velocity that gives the template's energy ``E`` [J] (*energy regulation*):
 
     1/2 m |v|^2 = E - m g r_z - 1/2 k max(l0 - |r|, 0)^2,                 (2)
 
@@ -44,8 +44,8 @@ __all__ = [
     "StanceReference",
     "SwingTrajectory",
     "flight_time",
-    "time_to_height",
     "slip_com_acceleration",
+    "time_to_height",
     "touchdown_offset",
 ]
 
