@@ -28,7 +28,12 @@ import numpy as np
 
 from controllers.phases import Phase, PhaseMachine
 from controllers.placo_wbc import PlacoWbc, WbcGains
-from controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
+from controllers.slip_embedding import (
+    StanceReference,
+    SwingTrajectory,
+    time_to_height,
+    touchdown_offset,
+)
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
 from slip_gym.robots import g1
 from slip_gym.slip import SlipParams
@@ -49,12 +54,12 @@ _PHASE_CODE = {
 
 @dataclass(frozen=True)
 class HopSettings:
-    """Hopping settings: ``swing_fraction`` [-], ``clearance`` [m], ``raibert_gain`` [s],
+    """Hopping settings: ``touchdown_angle`` [rad], ``clearance`` [m], ``raibert_gain`` [s],
     ``drop_height`` [m], ``min_flight`` [s] (see ``configs/humanoid/g1.yaml``)."""
 
-    swing_fraction: float = 0.8
     clearance: float = 0.02
-    raibert_gain: float = 0.05
+    touchdown_angle: float = math.pi / 2
+    raibert_gain: float = 0.0
     drop_height: float = 0.015
     min_flight: float = 0.02
 
@@ -86,6 +91,8 @@ def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
     sections = {}
     for name, cls in (("wbc", WbcGains), ("hop", HopSettings), ("stand", StandSettings)):
         section = dict(data.get(name) or {})
+        if name == "hop" and "touchdown_angle_deg" in section:
+            section["touchdown_angle"] = math.radians(float(section.pop("touchdown_angle_deg")))
         check_keys(section, set(cls.__dataclass_fields__), f"{path}: {name}")
         sections[name] = cls(**{k: float(v) for k, v in section.items()})
     slip = dict(data.get("slip") or {})
@@ -165,7 +172,6 @@ class G1Loop:
         self._stance: StanceReference | None = None
         self._t_event = 0.0
         self._swing: dict[str, SwingTrajectory] = {}
-        self._last_stance_time = 0.2
         if self.in_flight:
             self.phases.contact = {"left": False, "right": False}
             self._start_flight(initial=True)
@@ -211,22 +217,27 @@ class G1Loop:
         )
         self._flight_expected = expected
         v = self._com_velocity()
-        horizontal = np.array([v[0], v[1], 0.0])
-        d = horizontal * (0.5 * self._last_stance_time + hop.raibert_gain)
         l0 = params.rest_length
+        # Equation (3) with the configured touchdown angle (90 deg: under the CoM), plus
+        # a velocity feedback term k_r v for any horizontal drift left at lift-off.
+        offset = touchdown_offset(hop.touchdown_angle, l0)
+        d = np.array([offset[0], 0.0, 0.0]) + hop.raibert_gain * np.array([v[0], v[1], 0.0])
         d_norm = float(np.linalg.norm(d))
         if d_norm > 0.5 * l0:
             d *= 0.5 * l0 / d_norm
-        down = -math.sqrt(l0**2 - float(d @ d))
-        self.touchdown_angle = math.atan2(-down, float(d[0])) if d_norm > 0 else math.pi / 2
+        self.touchdown_angle = math.atan2(math.sqrt(l0**2 - float(d @ d)), float(d[0]))
         self._swing = {}
+        com_td = com + v * expected
+        vz_td = float(v[2]) - params.gravity * expected
         for side in g1.SIDES:
-            start = self._sole(side) - com
-            end = d + self._lateral[side] + np.array([0.0, 0.0, down])
+            start = self._sole(side)
+            end = com_td + d + self._lateral[side]
+            end[2] = 0.0
             self._swing[side] = SwingTrajectory(
-                start=start, end=end, duration=max(hop.swing_fraction * expected, 0.03),
+                start=start, end=end, duration=max(expected, 0.03),
                 clearance=0.0 if initial else hop.clearance,
-                start_velocity=self._sole_velocity(side) - self._com_vel,
+                start_velocity=self._sole_velocity(side),
+                end_velocity=np.array([0.0, 0.0, min(vz_td, 0.0)]),
             )
             self.wbc.set_contact(side, False)
         self.wbc.set_com_active(False)
@@ -247,7 +258,6 @@ class G1Loop:
             np.array([0.0, 0.0, min(float(self._com_vel[2]), -1e-3)]),
             params, regulate_energy=True,
         )
-        self._last_stance_time = self._stance.duration
         self.log.stance_refs.append((self.t, self._stance))
         for side in g1.SIDES:
             hold = soles[side].copy()
@@ -300,9 +310,7 @@ class G1Loop:
                 since = 0.0
             if self.in_flight:
                 for side in g1.SIDES:
-                    off, doff, ddoff = self._swing[side].sample(since)
-                    acc = ddoff + np.array([0.0, 0.0, -self.config.slip.gravity])
-                    self.wbc.set_foot_target(side, com + off, self._com_vel + doff, acc)
+                    self.wbc.set_foot_target(side, *self._swing[side].sample(since))
                 self.wbc.set_com_target(com)
             else:
                 p_ref, v_ref, a_ref = self._stance.sample(since)

@@ -12,7 +12,8 @@ acceleration ``ddx* = ddx_ref + kp (x_ref - x) + kd (dx_ref - dx)`` with
 
 - ``com``: the centre of mass (soft, weight ``com_weight``); off in flight, where the CoM
   is ballistic whatever the joints do;
-- ``trunk``: the pelvis orientation (soft); ``waist``: the waist joints straight (soft);
+- ``trunk``: the pelvis orientation (soft); ``upper_body``: waist and arm joints at
+  their posture (soft);
 - ``left_foot``/``right_foot``: sole frame pose; ``hard`` while the foot is a contact
   (its acceleration is then held at the PD value by the contact wrench), soft with
   weight ``swing_weight`` while it swings;
@@ -45,7 +46,7 @@ class WbcGains:
     trunk_kp: float = 400.0
     trunk_weight: float = 1.0
     flight_trunk_weight: float = 0.01
-    waist_weight: float = 1.0
+    upper_body_weight: float = 1.0
     foot_kp: float = 1000.0
     swing_weight: float = 10.0
     posture_kp: float = 100.0
@@ -101,7 +102,7 @@ class PlacoWbc:
             contact.length = g1.SOLE_LENGTH
             contact.width = g1.SOLE_WIDTH
             contact.mu = gains.mu
-            contact.weight_moments = 1e-3
+            contact.weight_moments = 0.1
             self.foot_task[side] = task
             self.contact[side] = contact
         self.com_task = self.solver.add_com_task(robot.com_world())
@@ -110,12 +111,14 @@ class PlacoWbc:
         self.trunk_task = self.solver.add_orientation_task(g1.TRUNK_FRAME, np.eye(3))
         self.trunk_task.configure("trunk", "soft", gains.trunk_weight)
         self.trunk_task.kp = gains.trunk_kp
-        # The waist held straight: otherwise the QP leans the torso on the waist to shift
-        # the CoM until the waist pitch reaches its limit (a MuJoCo limit impulse).
-        self.waist_task = self.solver.add_joints_task()
-        self.waist_task.set_joints({name: posture[name] for name in g1.WAIST_JOINTS})
-        self.waist_task.configure("waist", "soft", gains.waist_weight)
-        self.waist_task.kp = gains.trunk_kp
+        # The upper body (waist and arms) held at its posture: otherwise the QP swings
+        # the light arms and leans the torso to shift the CoM, until the waist pitch
+        # reaches its limit (a MuJoCo limit impulse) and the arms spin at ~10 rad/s.
+        upper = (*g1.WAIST_JOINTS, *g1.ARM_JOINTS["left"], *g1.ARM_JOINTS["right"])
+        self.upper_body_task = self.solver.add_joints_task()
+        self.upper_body_task.set_joints({name: posture[name] for name in upper})
+        self.upper_body_task.configure("upper_body", "soft", gains.upper_body_weight)
+        self.upper_body_task.kp = gains.posture_kp
         self.posture_task = self.solver.add_joints_task()
         self.posture_task.set_joints(dict(posture))
         self.posture_task.configure("posture", "soft", gains.posture_weight)

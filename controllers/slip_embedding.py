@@ -25,10 +25,9 @@ The touchdown foot position relative to the CoM follows from the touchdown angle
 
     p_foot - p = l0 (cos(alpha) e_h - sin(alpha) e_z).                    (3)
 
-:class:`SwingTrajectory` moves each foot, relative to the CoM, from its lift-off offset
-to its touchdown offset with a minimum-jerk blend, plus a clearance bump
-``h 64 s^3 (1 - s)^3`` upward (zero velocity and acceleration at both ends) so the sole
-does not scuff the ground.
+:class:`SwingTrajectory` moves each sole (world frame) from its lift-off state to that
+touchdown point, reached at the predicted touchdown time with the CoM's vertical
+velocity, with a clearance bump on top so the sole does not scuff the ground.
 """
 
 from __future__ import annotations
@@ -186,14 +185,20 @@ class StanceReference:
 
 @dataclass(frozen=True)
 class SwingTrajectory:
-    """Foot offset relative to the CoM [m] from ``start`` to ``end`` over ``duration`` [s].
+    """Swing-foot position [m] (world frame) from lift-off to touchdown.
 
-    ``offset(t) = quintic(t) + clearance c(s) e_z`` with ``s = t / duration``: the quintic
-    starts at ``start`` with velocity ``start_velocity`` [m/s] (the foot's velocity
-    relative to the CoM at lift-off) and zero acceleration, and ends at ``end`` at rest
-    relative to the CoM; ``c(s) = 64 s^3 (1 - s)^3`` lifts the sole by ``clearance`` at
-    mid-swing with zero velocity and acceleration at both ends. After ``duration`` the
-    offset stays at ``end``.
+    A quintic Hermite curve from ``start`` with velocity ``start_velocity`` [m/s] (the
+    sole's measured velocity at lift-off) to ``end`` with velocity ``end_velocity``
+    (the CoM's predicted vertical velocity at touchdown, so the leg length does not
+    change as the sole meets the ground), zero acceleration at both ends, plus an
+    upward clearance bump ``h c(s)``, ``c(s) = 64 s^3 (1 - s)^3`` (zero velocity and
+    acceleration at both ends), ``s = t / duration``:
+
+        p(s) = h0(s) p0 + h1(s) v0 T + h4(s) v1 T + h5(s) p1 + h c(s) e_z,
+        h0 = 1 - 10 s^3 + 15 s^4 - 6 s^5,   h1 = s - 6 s^3 + 8 s^4 - 3 s^5,
+        h4 = -4 s^3 + 7 s^4 - 3 s^5,        h5 = 10 s^3 - 15 s^4 + 6 s^5.
+
+    After ``duration`` the target moves on at ``end_velocity`` (a late touchdown).
     """
 
     start: np.ndarray
@@ -201,32 +206,42 @@ class SwingTrajectory:
     duration: float
     clearance: float
     start_velocity: np.ndarray | None = None
+    end_velocity: np.ndarray | None = None
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(offset, d offset/dt, d^2 offset/dt^2)`` at ``t`` [s] after lift-off."""
+        """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
         T = max(self.duration, 1e-6)
-        if t >= T:
-            zero = np.zeros(3)
-            return np.asarray(self.end, dtype=float).copy(), zero, zero.copy()
-        s = max(t / T, 0.0)
         p0 = np.asarray(self.start, dtype=float)
+        p1 = np.asarray(self.end, dtype=float)
         v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
-        delta = np.asarray(self.end, dtype=float) - p0 - v0 * T
-        # p(s) = p0 + v0 T s + delta (10 s^3 - 15 s^4 + 6 s^5) - v0 T (s^3 ... ) matching
-        # p(1) = end, p'(1) = 0, p''(0) = p''(1) = 0
-        b = 10 * s**3 - 15 * s**4 + 6 * s**5
-        db = 30 * s**2 - 60 * s**3 + 30 * s**4
-        ddb = 60 * s - 180 * s**2 + 120 * s**3
-        # correction e(s) with e(0)=e'(0)=e''(0)=e(1)=e''(1)=0, e'(1)=1: cancels v0 at s=1
-        e = -4 * s**3 + 7 * s**4 - 3 * s**5
-        de = -12 * s**2 + 28 * s**3 - 15 * s**4
-        dde = -24 * s + 84 * s**2 - 60 * s**3
-        vT = v0 * T
-        pos = p0 + vT * s + delta * b - vT * e
-        vel = (vT + delta * db - vT * de) / T
-        acc = (delta * ddb - vT * dde) / T**2
+        v1 = np.zeros(3) if self.end_velocity is None else np.asarray(self.end_velocity)
+        if t >= T:
+            return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
+        s = max(t / T, 0.0)
+        h = np.array([
+            1 - 10 * s**3 + 15 * s**4 - 6 * s**5,
+            s - 6 * s**3 + 8 * s**4 - 3 * s**5,
+            -4 * s**3 + 7 * s**4 - 3 * s**5,
+            10 * s**3 - 15 * s**4 + 6 * s**5,
+        ])
+        dh = np.array([
+            -30 * s**2 + 60 * s**3 - 30 * s**4,
+            1 - 18 * s**2 + 32 * s**3 - 15 * s**4,
+            -12 * s**2 + 28 * s**3 - 15 * s**4,
+            30 * s**2 - 60 * s**3 + 30 * s**4,
+        ])
+        ddh = np.array([
+            -60 * s + 180 * s**2 - 120 * s**3,
+            -36 * s + 96 * s**2 - 60 * s**3,
+            -24 * s + 84 * s**2 - 60 * s**3,
+            60 * s - 180 * s**2 + 120 * s**3,
+        ])
+        basis = np.array([p0, v0 * T, v1 * T, p1])
+        pos = h @ basis
+        vel = dh @ basis / T
+        acc = ddh @ basis / T**2
         c = 64 * s**3 * (1 - s) ** 3
         dc = 64 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / T
         ddc = 64 * (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / T**2
-        h = self.clearance * _EZ
-        return pos + h * c, vel + h * dc, acc + h * ddc
+        up = self.clearance * _EZ
+        return pos + up * c, vel + up * dc, acc + up * ddc

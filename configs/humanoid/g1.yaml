@@ -31,7 +31,7 @@ wbc:
   trunk_kp: 400.0        # pelvis orientation [1/s^2]
   trunk_weight: 100.0
   flight_trunk_weight: 3.0  # in flight the legs swing against the trunk (angular momentum)
-  waist_weight: 0.001    # waist joints held straight (the torso must not lean into its limit)
+  upper_body_weight: 1.0  # waist and arms held at the posture (no arm swinging for the CoM)
   foot_kp: 1000.0        # sole pose, stance and swing [1/s^2]
   swing_weight: 100.0    # swing-foot task weight (stance feet are hard tasks)
   posture_kp: 100.0      # posture regularisation [1/s^2]
@@ -41,12 +41,13 @@ wbc:
   dt: 0.001              # control period [s] (1 kHz, one MuJoCo step per tick)
 
 hop:
-  # Swing feet reach their touchdown offset after this fraction of the predicted flight.
-  swing_fraction: 0.8
   # Clearance bump of the swing sole relative to the CoM [m].
   clearance: 0.01
-  # Raibert foot placement: horizontal offset = v T_stance / 2 + gain * v  [s].
-  raibert_gain: 0.05
+  # Touchdown angle from the horizontal [deg]: 90 = hop in place (soles under the CoM).
+  touchdown_angle_deg: 90.0
+  # Horizontal velocity feedback on the touchdown point, offset += gain * v [s]; the CoM
+  # task already removes the horizontal velocity in stance (support midpoint target).
+  raibert_gain: 0.0
   # Initial drop: the robot starts at rest in the air, soles this high above the floor [m].
   drop_height: 0.015
   # A flight shorter than this is treated as contact chatter [s].
