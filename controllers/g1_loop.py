@@ -44,7 +44,9 @@ __all__ = [
     "HumanoidConfig",
     "RunLog",
     "StandSettings",
+    "hop_metrics",
     "load_humanoid_config",
+    "stand_metrics",
 ]
 
 _PHASE_CODE = {
@@ -249,14 +251,20 @@ class G1Loop:
         soles = {s: self._sole(s) for s in g1.SIDES}
         mid = 0.5 * (soles["left"] + soles["right"])
         mid[2] = 0.0
-        # Hopping in place: the template is the vertical SLIP over the support midpoint;
-        # the horizontal CoM error and velocity at touchdown are removed by the CoM task
-        # (the centre of pressure moves within the two soles).
+        # Hopping in place: the template is the vertical SLIP over the support midpoint.
+        # The horizontal CoM error and velocity at touchdown are brought to zero by the
+        # lift-off along a quintic (same curve as the swing feet, no clearance), so the
+        # next flight starts without horizontal drift.
         com = self.robot.com_world()
         self._stance = StanceReference.from_touchdown(
             mid, np.array([mid[0], mid[1], com[2]]),
             np.array([0.0, 0.0, min(float(self._com_vel[2]), -1e-3)]),
             params, regulate_energy=True,
+        )
+        flat = np.array([1.0, 1.0, 0.0])
+        self._stance_xy = SwingTrajectory(
+            start=com * flat, end=mid * flat, duration=self._stance.duration, clearance=0.0,
+            start_velocity=self._com_vel * flat,
         )
         self.log.stance_refs.append((self.t, self._stance))
         for side in g1.SIDES:
@@ -314,6 +322,12 @@ class G1Loop:
                 self.wbc.set_com_target(com)
             else:
                 p_ref, v_ref, a_ref = self._stance.sample(since)
+                p_xy, v_xy, a_xy = self._stance_xy.sample(min(since, self._stance.duration))
+                if since >= self._stance.duration:
+                    v_xy, a_xy = np.zeros(3), np.zeros(3)
+                p_ref = np.array([p_xy[0], p_xy[1], p_ref[2]])
+                v_ref = np.array([v_xy[0], v_xy[1], v_ref[2]])
+                a_ref = np.array([a_xy[0], a_xy[1], a_ref[2]])
                 ref = p_ref
                 self.wbc.set_com_target(p_ref, v_ref, a_ref)
                 for side in g1.SIDES:
@@ -364,3 +378,81 @@ class G1Loop:
                 break
         self.log.wall_time = time.perf_counter() - start
         return self.log
+
+
+# -- figures of a run ---------------------------------------------------------------------
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` index pairs of the maximal runs of ``True`` in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def hop_metrics(loop: G1Loop, log: RunLog, min_flight: float = 0.05) -> dict[str, Any]:
+    """Hopping figures measured from the log.
+
+    A *hop* is one controller flight phase after a stance (the initial drop is not one);
+    its *both-feet-off time* is the longest stretch within it in which MuJoCo reports no
+    contact force on either sole. ``consecutive_hops`` is the longest streak of hops
+    whose both-feet-off time is at least ``min_flight`` [s]. The stance CoM error is
+    ``|z_CoM - z_ref|`` over every controller-stance tick. A tick is *saturated* when any
+    joint's commanded torque is within 1 % of its URDF limit.
+    """
+    a = log.as_arrays()
+    dt = loop.model.opt.timestep
+    airborne = (a["force"][:, 0] <= 0.0) & (a["force"][:, 1] <= 0.0)
+    flights = _runs(a["mode"] == 0)
+    off_times = []
+    for start, stop in flights:
+        if start == 0:
+            continue  # the initial drop
+        runs = _runs(airborne[start:stop + 40])  # the sole may leave a few ms late
+        off_times.append(max((e - s for s, e in runs), default=0) * dt)
+    streak = best = 0
+    for off in off_times:
+        streak = streak + 1 if off >= min_flight else 0
+        best = max(best, streak)
+    stance = a["mode"] == 1
+    err = np.abs(a["com"][:, 2] - a["com_ref"][:, 2])[stance & ~np.isnan(a["com_ref"][:, 2])]
+    ratio = np.abs(a["tau"]) / loop.limits
+    saturated = np.any(ratio >= 0.99, axis=1)
+    peak = np.max(np.abs(a["tau"]), axis=0)
+    return {
+        "hops": len(off_times),
+        "consecutive_hops": best,
+        "flight_times": off_times,
+        "flight_min_s": float(min(off_times)) if off_times else 0.0,
+        "flight_mean_s": float(np.mean(off_times)) if off_times else 0.0,
+        "stance_com_z_error_max": float(err.max()) if err.size else float("nan"),
+        "stance_com_z_error_rms": float(np.sqrt(np.mean(err**2))) if err.size else float("nan"),
+        "saturation_time_s": float(np.sum(saturated) * dt),
+        "saturation_fraction": float(np.mean(saturated)),
+        "peak_torque_ratio": float(ratio.max()),
+        "peak_torques": {name: float(peak[i]) for i, name in enumerate(g1.JOINT_NAMES)},
+        "drift_xy_m": float(np.linalg.norm(a["com"][-1, :2] - a["com"][0, :2])),
+    }
+
+
+def stand_metrics(loop: G1Loop, log: RunLog) -> dict[str, Any]:
+    """Standing figures: CoM error to its target at rest (the 2 s before the push and
+    the last 2 s), the largest CoM excursion after the push and the time until the CoM
+    is back within 1 cm of its target."""
+    a = log.as_arrays()
+    t = a["t"]
+    err = np.linalg.norm(a["com"] - loop.stand_target, axis=1)
+    push_start = loop.push[0] if loop.push is not None else t[-1]
+    before = (t >= push_start - 2.0) & (t < push_start)
+    last = t >= t[-1] - 2.0
+    after = t >= push_start
+    recovered = float("nan")
+    if loop.push is not None and np.any(after):
+        outside = np.flatnonzero(after & (err > 0.01))
+        recovered = float(t[outside[-1]] - push_start) if outside.size else 0.0
+    return {
+        "com_error_rest_before_push_max": float(err[before].max()) if before.any() else 0.0,
+        "com_error_rest_last_2s_max": float(err[last].max()),
+        "com_excursion_after_push_max": float(err[after].max()) if after.any() else 0.0,
+        "recovery_time_s": recovered,
+        "peak_torque_ratio": float((np.abs(a["tau"]) / loop.limits).max()),
+    }

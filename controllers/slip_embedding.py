@@ -152,6 +152,13 @@ class StanceReference:
             length = float(np.linalg.norm(r))
             compressed = compressed or length < params.rest_length
             if compressed and length >= params.rest_length and float(r @ state[3:]) > 0.0:
+                # end exactly at |r| = l0: interpolate within the last step
+                previous = states[-2]
+                before = float(np.linalg.norm(previous[:3] - foot))
+                w = (params.rest_length - before) / max(length - before, 1e-15)
+                w = min(max(w, 0.0), 1.0)
+                states[-1] = previous + w * (state - previous)
+                ts[-1] = i * dt + w * dt
                 lifted_off = True
                 break
         arr = np.array(states)

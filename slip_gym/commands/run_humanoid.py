@@ -1,0 +1,163 @@
+"""``slip-gym run-humanoid``: the G1 in MuJoCo under the Placo whole-body controller.
+
+``--mode stand`` stands (optionally absorbing a push at the pelvis); ``--mode hop`` hops
+in place on both legs, each stance following the SLIP template of
+``configs/humanoid/g1.yaml``. ``--video`` records an mp4 through MuJoCo's offscreen
+renderer (set ``MUJOCO_GL=egl`` on a machine without a display); ``--plot`` writes a PNG
+of CoM height, contact phases and the SLIP reference against the robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["VideoRecorder", "plot_run", "register", "summarise"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser(
+        "run-humanoid",
+        help="run the G1 humanoid (MuJoCo + Placo): stand or hop",
+        description="Simulate the Unitree G1 in MuJoCo under the Placo whole-body "
+        "controller at 1 kHz and print a summary of the run.",
+    )
+    parser.add_argument("--mode", choices=("stand", "hop"), default="stand",
+                        help="stand still (with an optional push) or hop in place on both "
+                        "legs with flight phases (default: %(default)s)")
+    parser.add_argument("--seconds", type=float, default=4.0, metavar="S",
+                        help="simulated duration [s] (default: %(default)s)")
+    parser.add_argument("--video", type=Path, default=None, metavar="FILE",
+                        help="write an mp4 video of the run (MuJoCo offscreen renderer; "
+                        "use MUJOCO_GL=egl without a display)")
+    parser.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                        help="write a PNG of CoM height, contact phases and the SLIP "
+                        "reference against the robot")
+    parser.add_argument("--config", type=Path, default=None, metavar="YAML",
+                        help="humanoid config (default: configs/humanoid/g1.yaml)")
+    parser.add_argument("--push", type=float, default=None, metavar="N",
+                        help="stand mode: horizontal push at the pelvis along +x [N], for "
+                        "the duration and start time of the config's 'stand' section "
+                        "(default: the config's push_force; 0 for none)")
+    parser.set_defaults(func=_run)
+
+
+class VideoRecorder:
+    """Frames of a run through MuJoCo's offscreen renderer, a camera following the pelvis."""
+
+    def __init__(self, model: Any, width: int = 640, height: int = 480) -> None:
+        import mujoco
+
+        self.mujoco = mujoco
+        self.renderer = mujoco.Renderer(model, height=height, width=width)
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.distance = 2.2
+        self.camera.azimuth = 135.0
+        self.camera.elevation = -12.0
+        self.frames: list[np.ndarray] = []
+
+    def __call__(self, loop: Any) -> None:
+        pelvis = loop.data.qpos[:3]
+        self.camera.lookat[:] = [pelvis[0], pelvis[1], 0.55]
+        self.renderer.update_scene(loop.data, camera=self.camera)
+        self.frames.append(self.renderer.render().copy())
+
+    def save(self, path: Path, fps: float = 30.0) -> Path:
+        import imageio.v2 as imageio
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with imageio.get_writer(path, fps=fps, codec="libx264", quality=7,
+                                macro_block_size=1) as writer:
+            for frame in self.frames:
+                writer.append_data(frame)
+        return path
+
+
+def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
+    """CoM height (robot and SLIP reference), foot normal forces and contact phases."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a = log.as_arrays()
+    t = a["t"]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 2, 1]})
+    ax = axes[0]
+    ax.plot(t, a["com"][:, 2], label="robot CoM height", color="C0", lw=1.2)
+    ax.plot(t, a["com_ref"][:, 2], label="SLIP stance reference", color="C3", lw=1.2, ls="--")
+    ax.axhline(loop.config.slip.rest_length, color="0.5", lw=0.8, ls=":",
+               label="SLIP rest length $l_0$")
+    ax.set_ylabel("height above floor [m]")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(title or f"G1, mode {loop.mode}")
+    ax = axes[1]
+    ax.plot(t, a["force"][:, 0], label="left sole", lw=0.8)
+    ax.plot(t, a["force"][:, 1], label="right sole", lw=0.8)
+    ax.set_ylabel("normal force [N]")
+    ax.legend(loc="upper right", fontsize=8)
+    ax = axes[2]
+    airborne = (a["force"][:, 0] <= 0.0) & (a["force"][:, 1] <= 0.0)
+    ax.fill_between(t, 0, airborne.astype(float), step="post", color="C2", alpha=0.6,
+                    label="both feet off (measured)")
+    ax.plot(t, 1.0 - a["mode"], color="k", lw=0.8, drawstyle="steps-post",
+            label="controller flight")
+    ax.set_yticks([0, 1])
+    ax.set_yticklabels(["stance", "flight"])
+    ax.set_xlabel("time [s]")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def summarise(loop: Any, log: Any) -> dict[str, float]:
+    """A few figures of a run: duration, fall, QP failures, solve time, real-time factor."""
+    a = log.as_arrays()
+    sim_time = float(a["t"][-1]) if len(a["t"]) else 0.0
+    solve = a["solve_time"] * 1e3
+    return {
+        "simulated_s": sim_time,
+        "fell": bool(log.fell),
+        "qp_failures": int(loop.wbc.failures),
+        "solve_ms_median": float(np.median(solve)),
+        "solve_ms_p99": float(np.percentile(solve, 99)),
+        "real_time_factor": sim_time / log.wall_time if log.wall_time > 0 else float("nan"),
+        "peak_torque_ratio": float(np.max(np.abs(a["tau"]) / loop.limits)),
+    }
+
+
+def _run(args: argparse.Namespace) -> int:
+    from controllers.g1_loop import G1Loop, load_humanoid_config
+
+    if args.seconds <= 0:
+        raise ValueError(f"--seconds must be > 0, got {args.seconds}")
+    config = load_humanoid_config(args.config)
+    loop = G1Loop(config, args.mode)
+    if args.mode == "stand":
+        force = config.stand.push_force if args.push is None else args.push
+        if force:
+            loop.push = (config.stand.push_start, config.stand.push_duration,
+                         np.array([force, 0.0, 0.0]))
+    recorder = VideoRecorder(loop.model) if args.video else None
+    log = loop.run(args.seconds, frame_callback=recorder)
+    figures = summarise(loop, log)
+    if args.mode == "hop":
+        from controllers.g1_loop import hop_metrics
+
+        metrics = hop_metrics(loop, log)
+        figures.update({k: v for k, v in metrics.items() if not isinstance(v, list)})
+    for key, value in figures.items():
+        print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
+    if recorder is not None:
+        print(f"wrote {recorder.save(args.video)}")
+    if args.plot is not None:
+        print(f"wrote {plot_run(loop, log, args.plot)}")
+    return 0

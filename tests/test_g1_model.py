@@ -1,0 +1,123 @@
+"""The G1 description is the same for MuJoCo and Placo: mass, joints, limits, feet FK."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+pytest.importorskip("placo")
+
+from slip_gym.robots import g1  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def models():
+    model = g1.make_mujoco_model()
+    robot = g1.make_placo_robot()
+    return model, robot, g1.StateMap(model, robot)
+
+
+def _random_state(model, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    qpos = np.zeros(model.nq)
+    qvel = rng.normal(size=model.nv)
+    qpos[0:3] = rng.normal(size=3)
+    quat = rng.normal(size=4)
+    qpos[3:7] = quat / np.linalg.norm(quat)
+    for name in g1.JOINT_NAMES:
+        joint = model.joint(name)
+        lo, hi = joint.range
+        qpos[joint.qposadr[0]] = rng.uniform(lo, hi)
+    return qpos, qvel
+
+
+def test_total_mass_is_equal(models):
+    model, robot, _ = models
+    assert math.isclose(float(np.sum(model.body_mass)), robot.total_mass(), rel_tol=1e-9)
+    assert 33.0 < robot.total_mass() < 33.7  # ARCHITECTURE.md: 33.3 kg
+
+
+def test_joint_lists_are_equal(models):
+    model, robot, _ = models
+    mj_hinges = [
+        model.joint(i).name for i in range(model.njnt)
+        if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE
+    ]
+    assert mj_hinges == list(g1.JOINT_NAMES)
+    assert list(robot.joint_names()) == list(g1.JOINT_NAMES)
+    assert model.nv == len(robot.state.qd) == 6 + 29
+    assert model.nq == len(robot.state.q) == 7 + 29
+
+
+def test_actuators_are_torque_motors_with_urdf_effort_limits(models):
+    model, robot, _ = models
+    efforts = g1.effort_limits()
+    pin_effort = np.asarray(robot.model.effortLimit)
+    for name in g1.JOINT_NAMES:
+        act = model.actuator(name)
+        assert act.trntype == mujoco.mjtTrn.mjTRN_JOINT
+        assert model.actuator_gainprm[act.id, 0] == 1.0  # tau = ctrl
+        assert model.actuator_ctrllimited[act.id]
+        np.testing.assert_allclose(act.ctrlrange, [-efforts[name], efforts[name]])
+        assert pin_effort[robot.get_joint_v_offset(name)] == efforts[name]
+    assert efforts["left_knee_joint"] == 139.0
+    assert efforts["left_hip_pitch_joint"] == 88.0
+    assert efforts["left_ankle_pitch_joint"] == 35.0
+
+
+def test_joint_ranges_are_equal(models):
+    model, robot, _ = models
+    lower = np.asarray(robot.model.lowerPositionLimit)
+    upper = np.asarray(robot.model.upperPositionLimit)
+    for name in g1.JOINT_NAMES:
+        i = robot.get_joint_offset(name)
+        np.testing.assert_allclose(model.joint(name).range, [lower[i], upper[i]], atol=1e-9)
+
+
+def test_feet_and_com_forward_kinematics_agree(models):
+    model, robot, index = models
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        qpos, qvel = _random_state(model, rng)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        q, _ = g1.mujoco_to_placo_state(qpos, qvel, index, model.nq, model.nv)
+        robot.state.q = q
+        robot.update_kinematics()
+        for side in g1.SIDES:
+            T = robot.get_T_world_frame(g1.SOLE_FRAMES[side])
+            site = data.site(g1.SOLE_FRAMES[side])
+            np.testing.assert_allclose(T[:3, 3], site.xpos, atol=1e-9)
+            np.testing.assert_allclose(T[:3, :3], site.xmat.reshape(3, 3), atol=1e-9)
+            body = data.body(g1.FOOT_BODIES[side])
+            T_body = robot.get_T_world_frame(g1.FOOT_BODIES[side])
+            np.testing.assert_allclose(T_body[:3, 3], body.xpos, atol=1e-9)
+        np.testing.assert_allclose(robot.com_world(), data.subtree_com[0], atol=1e-9)
+
+
+def test_only_the_foot_spheres_touch_the_floor(models):
+    model, _, _ = models
+    colliding = [
+        i for i in range(model.ngeom) if model.geom_contype[i] or model.geom_conaffinity[i]
+    ]
+    floor = model.geom("floor").id
+    spheres = [i for i in colliding if i != floor]
+    assert len(spheres) == 8
+    for i in spheres:
+        assert model.geom_type[i] == mujoco.mjtGeom.mjGEOM_SPHERE
+        body = model.body(model.geom_bodyid[i]).name
+        assert body in g1.FOOT_BODIES.values()
+        # the sphere bottoms lie on the sole plane
+        assert math.isclose(model.geom_pos[i][2] - model.geom_size[i][0], g1.SOLE_OFFSET[2])
+
+
+def test_sole_frame_is_centred_between_the_contact_spheres():
+    xs = [p[0] for p in g1.SOLE_CONTACT_POINTS]
+    ys = [p[1] for p in g1.SOLE_CONTACT_POINTS]
+    assert math.isclose(g1.SOLE_OFFSET[0], 0.5 * (min(xs) + max(xs)))
+    assert math.isclose(g1.SOLE_LENGTH, max(xs) - min(xs))
+    assert g1.SOLE_WIDTH <= max(ys) - min(ys)
