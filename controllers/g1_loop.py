@@ -56,11 +56,13 @@ _PHASE_CODE = {
 
 @dataclass(frozen=True)
 class HopSettings:
-    """Hopping settings: ``touchdown_angle`` [rad], ``clearance`` [m], ``raibert_gain`` [s],
+    """Hopping settings: ``touchdown_angle`` [rad], ``energy_regulation`` (see
+    :meth:`StanceReference.from_touchdown`), ``clearance`` [m], ``raibert_gain`` [s],
     ``drop_height`` [m], ``min_flight`` [s] (see ``configs/humanoid/g1.yaml``)."""
 
     clearance: float = 0.02
     touchdown_angle: float = math.pi / 2
+    energy_regulation: str = "touchdown"
     raibert_gain: float = 0.0
     drop_height: float = 0.015
     min_flight: float = 0.02
@@ -96,7 +98,9 @@ def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
         if name == "hop" and "touchdown_angle_deg" in section:
             section["touchdown_angle"] = math.radians(float(section.pop("touchdown_angle_deg")))
         check_keys(section, set(cls.__dataclass_fields__), f"{path}: {name}")
-        sections[name] = cls(**{k: float(v) for k, v in section.items()})
+        sections[name] = cls(**{
+            k: v if isinstance(v, str) else float(v) for k, v in section.items()
+        })
     slip = dict(data.get("slip") or {})
     check_keys(slip, {"mass", "stiffness", "rest_length", "gravity", "energy"}, f"{path}: slip")
     posture = dict(data.get("posture") or {})
@@ -259,7 +263,7 @@ class G1Loop:
         self._stance = StanceReference.from_touchdown(
             mid, np.array([mid[0], mid[1], com[2]]),
             np.array([0.0, 0.0, min(float(self._com_vel[2]), -1e-3)]),
-            params, regulate_energy=True,
+            params, regulation=self.config.hop.energy_regulation,
         )
         flat = np.array([1.0, 1.0, 0.0])
         self._stance_xy = SwingTrajectory(
@@ -427,6 +431,10 @@ def hop_metrics(loop: G1Loop, log: RunLog, min_flight: float = 0.05) -> dict[str
         "stance_com_z_error_max": float(err.max()) if err.size else float("nan"),
         "stance_com_z_error_rms": float(np.sqrt(np.mean(err**2))) if err.size else float("nan"),
         "saturation_time_s": float(np.sum(saturated) * dt),
+        "saturation_time_per_joint_s": {
+            name: float(np.sum(ratio[:, i] >= 0.99) * dt)
+            for i, name in enumerate(g1.JOINT_NAMES) if np.any(ratio[:, i] >= 0.99)
+        },
         "saturation_fraction": float(np.mean(saturated)),
         "peak_torque_ratio": float(ratio.max()),
         "peak_torques": {name: float(peak[i]) for i, name in enumerate(g1.JOINT_NAMES)},

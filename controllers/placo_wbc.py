@@ -29,10 +29,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from slip_gym.robots import g1
+
+if TYPE_CHECKING:
+    import placo
 
 __all__ = ["PlacoWbc", "WbcGains", "WbcResult"]
 
@@ -77,7 +81,9 @@ class PlacoWbc:
     """Placo dynamics solver with CoM, trunk, two sole and posture tasks and two planar
     sole contacts (friction ``mu``, sole rectangle from :mod:`slip_gym.robots.g1`)."""
 
-    def __init__(self, robot, gains: WbcGains, posture: dict[str, float]) -> None:
+    def __init__(
+        self, robot: placo.RobotWrapper, gains: WbcGains, posture: dict[str, float]
+    ) -> None:
         import placo
 
         self.robot = robot

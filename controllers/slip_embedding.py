@@ -33,7 +33,7 @@ velocity, with a clearance bump on top so the sole does not scuff the ground.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -108,19 +108,28 @@ class StanceReference:
         com_velocity: np.ndarray,
         params: SlipParams,
         *,
-        regulate_energy: bool = True,
+        regulation: str = "touchdown",
         dt: float = 5e-4,
         max_duration: float = 1.0,
     ) -> StanceReference:
         """Integrate equation (1) with RK4 at ``dt`` [s] from the touchdown state.
 
-        With ``regulate_energy`` the initial speed follows equation (2) (direction of
-        ``com_velocity``, or straight down when it is zero).
+        ``regulation`` brings the template to its energy ``E``:
+
+        - ``"none"``: the measured touchdown state as it is (conservative SLIP);
+        - ``"touchdown"``: the initial speed from equation (2) (direction of
+          ``com_velocity``, or straight down when it is zero);
+        - ``"bottom"``: the measured touchdown state, and at maximum compression
+          ``delta_b`` (where ``r . v`` turns positive) the stiffness switches to
+          ``k' = k + 2 (E - E_b) / delta_b^2`` (``E_b`` the energy there), so the
+          decompression returns ``E`` with position and velocity continuous.
         """
+        if regulation not in ("none", "touchdown", "bottom"):
+            raise ValueError(f"regulation must be none/touchdown/bottom, got {regulation!r}")
         foot = np.asarray(foot, dtype=float)
         p = np.asarray(com_position, dtype=float).copy()
         v = np.asarray(com_velocity, dtype=float).copy()
-        if regulate_energy:
+        if regulation == "touchdown":
             r = p - foot
             compression = max(params.rest_length - float(np.linalg.norm(r)), 0.0)
             kinetic = (
@@ -132,13 +141,16 @@ class StanceReference:
             direction = v / norm if norm > 1e-9 else -_EZ
             v = speed * direction
 
+        active = params
+
         def deriv(state: np.ndarray) -> np.ndarray:
-            return np.concatenate([state[3:], slip_com_acceleration(state[:3] - foot, params)])
+            return np.concatenate([state[3:], slip_com_acceleration(state[:3] - foot, active)])
 
         state = np.concatenate([p, v])
-        ts, states = [0.0], [state]
+        ts, states, stiffness = [0.0], [state], [params.stiffness]
         lifted_off = False
         compressed = False
+        switched = regulation != "bottom"
         steps = math.ceil(max_duration / dt)
         for i in range(steps):
             k1 = deriv(state)
@@ -151,6 +163,16 @@ class StanceReference:
             r = state[:3] - foot
             length = float(np.linalg.norm(r))
             compressed = compressed or length < params.rest_length
+            if not switched and compressed and float(r @ state[3:]) >= 0.0:
+                delta = params.rest_length - length
+                energy = (params.mass * params.gravity * r[2]
+                          + 0.5 * params.mass * float(state[3:] @ state[3:])
+                          + 0.5 * params.stiffness * delta**2)
+                if delta > 1e-4:
+                    k_new = params.stiffness + 2.0 * (params.energy - energy) / delta**2
+                    active = replace(params, stiffness=max(k_new, 0.25 * params.stiffness))
+                switched = True
+            stiffness.append(active.stiffness)
             if compressed and length >= params.rest_length and float(r @ state[3:]) > 0.0:
                 # end exactly at |r| = l0: interpolate within the last step
                 previous = states[-2]
@@ -162,7 +184,10 @@ class StanceReference:
                 lifted_off = True
                 break
         arr = np.array(states)
-        acc = np.array([slip_com_acceleration(s[:3] - foot, params) for s in arr])
+        acc = np.array([
+            slip_com_acceleration(s[:3] - foot, replace(params, stiffness=k))
+            for s, k in zip(arr, stiffness, strict=True)
+        ])
         return cls(
             np.array(ts), arr[:, :3], arr[:, 3:], acc, foot, lifted_off, params.gravity
         )

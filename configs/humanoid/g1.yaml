@@ -45,6 +45,10 @@ hop:
   clearance: 0.01
   # Touchdown angle from the horizontal [deg]: 90 = hop in place (soles under the CoM).
   touchdown_angle_deg: 90.0
+  # How the stance reference reaches the template energy E (impacts lose energy):
+  # touchdown = start at the speed that gives E; bottom = start from the measured
+  # state and stiffen the spring at maximum compression; none = measured state only.
+  energy_regulation: bottom
   # Horizontal velocity feedback on the touchdown point, offset += gain * v [s]; the CoM
   # task already removes the horizontal velocity in stance (support midpoint target).
   raibert_gain: 0.0

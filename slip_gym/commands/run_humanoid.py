@@ -153,7 +153,7 @@ def _run(args: argparse.Namespace) -> int:
         from controllers.g1_loop import hop_metrics
 
         metrics = hop_metrics(loop, log)
-        figures.update({k: v for k, v in metrics.items() if not isinstance(v, list)})
+        figures.update({k: v for k, v in metrics.items() if not isinstance(v, list | dict)})
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
     if recorder is not None:

@@ -28,8 +28,13 @@ import os
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # imported lazily: building either model is optional
+    import mujoco
+    import placo
 
 __all__ = [
     "ARM_JOINTS",
@@ -108,21 +113,20 @@ _SPHERE_RADIUS = 0.005
 
 
 def share_dir() -> Path:
-    """The ``share`` folder of the installed cmeel prefix holding ``example-robot-data``."""
+    """The ``share`` folder of the installed cmeel prefix holding ``example-robot-data``.
+
+    cmeel packages install under ``<site-packages>/cmeel.prefix``; the ``cmeel`` module
+    itself sits beside that folder.
+    """
     import cmeel
 
-    candidates = [Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix" / "share"]
-    try:
-        from cmeel import env  # noqa: F401  (only to check cmeel is importable)
-    except ImportError:  # pragma: no cover
-        pass
-    for candidate in candidates:
-        if (candidate / _URDF_RELATIVE).is_file():
-            return candidate
-    raise FileNotFoundError(
-        "the G1 URDF of example-robot-data was not found under the cmeel prefix; "
-        "install the 'example-robot-data' package"
-    )
+    share = Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix" / "share"
+    if not (share / _URDF_RELATIVE).is_file():
+        raise FileNotFoundError(
+            f"the G1 URDF of example-robot-data was not found under {share}; "
+            "install the 'example-robot-data' package"
+        )
+    return share
 
 
 def urdf_path() -> Path:
@@ -146,7 +150,7 @@ def _urdf_text() -> str:
     return urdf_path().read_text(encoding="utf-8")
 
 
-def make_placo_robot() -> placo.RobotWrapper:  # noqa: F821 - placo imported lazily
+def make_placo_robot() -> placo.RobotWrapper:
     """A fresh Placo ``RobotWrapper`` of the G1 with the sole frames added.
 
     Collision meshes are ignored (contacts are modelled by the controller). Takes about
@@ -177,7 +181,7 @@ class ContactSettings:
     iterations: int = 50
 
 
-def make_mujoco_model(settings: ContactSettings | None = None):  # -> mujoco.MjModel
+def make_mujoco_model(settings: ContactSettings | None = None) -> mujoco.MjModel:
     """Compile the G1 for MuJoCo from the same URDF, with floor, free joint and motors.
 
     One ``motor`` actuator per joint (named after the joint), control range
@@ -277,7 +281,7 @@ class StateMap:
     at ``qpos[0:7]``/``qvel[0:6]`` (MuJoCo) and ``q[0:7]``/``qd[0:6]`` (Placo).
     """
 
-    def __init__(self, model, robot) -> None:  # (mujoco.MjModel, placo.RobotWrapper)
+    def __init__(self, model: mujoco.MjModel, robot: placo.RobotWrapper) -> None:
         self.mj_qpos = np.array([model.joint(n).qposadr[0] for n in JOINT_NAMES])
         self.mj_qvel = np.array([model.joint(n).dofadr[0] for n in JOINT_NAMES])
         self.mj_ctrl = np.array([model.actuator(n).id for n in JOINT_NAMES])
@@ -336,7 +340,7 @@ def placo_to_mujoco_state(
     return qpos, qvel
 
 
-def foot_normal_forces(model, data) -> dict[str, float]:
+def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
     """Measured normal contact force [N] on each foot (sum over its active contacts)."""
     import mujoco
 
