@@ -18,7 +18,11 @@ acceleration ``ddx* = ddx_ref + kp (x_ref - x) + kd (dx_ref - dx)`` with
   (its acceleration is then held at the PD value by the contact wrench), soft with
   weight ``swing_weight`` while it swings;
 - ``posture``: all joints towards a reference posture (soft, small weight);
-- torque regularisation ``torque_cost * sum(tau^2)``.
+- torque regularisation ``torque_cost * sum(tau^2)`` and contact-moment regularisation
+  ``moment_weight * |m|^2`` per sole. Placo's planar contact bounds the centre of
+  pressure and the friction force but leaves the yaw moment free; MuJoCo's four
+  point contacts per sole (condim 3) cannot always supply it, and without this cost
+  the soles twist and slide as soon as their normal force is small.
 
 A QP that fails (an exception from Placo or ``success == False``) is counted in
 :attr:`PlacoWbc.failures` and the last valid torques are returned again; the episode
@@ -57,6 +61,7 @@ class WbcGains:
     posture_weight: float = 1e-3
     torque_cost: float = 1e-4
     mu: float = 0.8
+    moment_weight: float = 0.1
     dt: float = 0.001
 
     def __post_init__(self) -> None:
@@ -108,7 +113,7 @@ class PlacoWbc:
             contact.length = g1.SOLE_LENGTH
             contact.width = g1.SOLE_WIDTH
             contact.mu = gains.mu
-            contact.weight_moments = 0.1
+            contact.weight_moments = gains.moment_weight
             self.foot_task[side] = task
             self.contact[side] = contact
         self.com_task = self.solver.add_com_task(robot.com_world())

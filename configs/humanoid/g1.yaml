@@ -38,10 +38,11 @@ wbc:
   posture_weight: 0.001
   torque_cost: 0.0001    # weight of sum(tau^2)
   mu: 0.8                # friction assumed by the controller (MuJoCo uses 1.0)
+  moment_weight: 0.1     # cost of sole contact moments (keeps the CoP central, no yaw)
   dt: 0.001              # control period [s] (1 kHz, one MuJoCo step per tick)
 
 hop:
-  # Clearance bump of the swing sole relative to the CoM [m].
+  # Height of the clearance bump added to the swing-sole curve at mid-flight [m].
   clearance: 0.01
   # Touchdown angle from the horizontal [deg]: 90 = hop in place (soles under the CoM).
   touchdown_angle_deg: 90.0
@@ -49,9 +50,11 @@ hop:
   # touchdown = start at the speed that gives E; bottom = start from the measured
   # state and stiffen the spring at maximum compression; none = measured state only.
   energy_regulation: bottom
-  # Horizontal velocity feedback on the touchdown point, offset += gain * v [s]; the CoM
-  # task already removes the horizontal velocity in stance (support midpoint target).
-  raibert_gain: 0.0
+  # Horizontal velocity feedback on the touchdown point, offset += gain * v [s]. The
+  # stance CoM task pulls the CoM over the support midpoint, so a sole placed *against*
+  # the drift (negative gain) brakes it: measured drift over 8 s 0.33 m at 0, about
+  # 0.1 m at -0.07, 0.04 m at -0.1 (stance CoM error then 2 cm), a fall at -0.2.
+  raibert_gain: -0.07
   # Initial drop: the robot starts at rest in the air, soles this high above the floor [m].
   drop_height: 0.015
   # A flight shorter than this is treated as contact chatter [s].
