@@ -128,14 +128,16 @@ class RunLog:
     tau: list = field(default_factory=list)
     qp_ok: list = field(default_factory=list)
     solve_time: list = field(default_factory=list)
+    solve_cpu_time: list = field(default_factory=list)
     sole_z: list = field(default_factory=list)
     pelvis_z: list = field(default_factory=list)
     stance_refs: list = field(default_factory=list)  # (t_touchdown, StanceReference)
     wall_time: float = 0.0
+    cpu_time: float = 0.0
     fell: bool = False
 
     def as_arrays(self) -> dict[str, np.ndarray]:
-        skip = {"stance_refs", "wall_time", "fell"}
+        skip = {"stance_refs", "wall_time", "cpu_time", "fell"}
         return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in skip}
 
 
@@ -359,6 +361,7 @@ class G1Loop:
         log.tau.append(result.tau.copy())
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
+        log.solve_cpu_time.append(result.solve_cpu_time)
         log.sole_z.append((self._sole("left")[2], self._sole("right")[2]))
         log.pelvis_z.append(float(data.qpos[2]))
 
@@ -373,6 +376,7 @@ class G1Loop:
         ticks = round(seconds / self.model.opt.timestep)
         every = max(round(1.0 / (fps * self.model.opt.timestep)), 1)
         start = time.perf_counter()
+        start_cpu = time.process_time()
         for i in range(ticks):
             self.step()
             if frame_callback is not None and i % every == 0:
@@ -381,6 +385,7 @@ class G1Loop:
                 self.log.fell = True
                 break
         self.log.wall_time = time.perf_counter() - start
+        self.log.cpu_time = time.process_time() - start_cpu
         return self.log
 
 

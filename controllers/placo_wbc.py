@@ -74,12 +74,14 @@ class WbcGains:
 
 @dataclass(frozen=True)
 class WbcResult:
-    """Joint torques [N m] in :data:`g1.JOINT_NAMES` order, whether the QP succeeded, and
-    the wall-clock solve time [s]."""
+    """Joint torques [N m] in :data:`g1.JOINT_NAMES` order, whether the QP succeeded, the
+    wall-clock solve time [s] and the CPU time of this thread in the solve [s] (the
+    latter excludes time the process was preempted on a shared core)."""
 
     tau: np.ndarray
     ok: bool
     solve_time: float
+    solve_cpu_time: float = float("nan")
 
 
 class PlacoWbc:
@@ -197,6 +199,7 @@ class PlacoWbc:
     def solve(self) -> WbcResult:
         """Solve the QP; on failure count it and return the last valid torques."""
         start = time.perf_counter()
+        start_cpu = time.thread_time()
         try:
             result = self.solver.solve(False)
             ok = bool(result.success)
@@ -207,11 +210,12 @@ class PlacoWbc:
             ok = False
             tau = None
         elapsed = time.perf_counter() - start
+        elapsed_cpu = time.thread_time() - start_cpu
         if not ok:
             self.failures += 1
-            return WbcResult(self._last_tau.copy(), False, elapsed)
+            return WbcResult(self._last_tau.copy(), False, elapsed, elapsed_cpu)
         self._last_tau = tau.copy()
-        return WbcResult(tau, True, elapsed)
+        return WbcResult(tau, True, elapsed, elapsed_cpu)
 
 
 def _translation(position: np.ndarray) -> np.ndarray:

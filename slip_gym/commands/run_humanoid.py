@@ -78,7 +78,9 @@ class VideoRecorder:
 
 
 def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
-    """CoM height (robot and SLIP reference), foot normal forces and contact phases."""
+    """Top: CoM height against the SLIP stance reference (hop) or the CoM error to its
+    target with the push window (stand); middle: sole normal forces; bottom: measured
+    both-feet-off intervals and the controller's flight phases."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -89,12 +91,23 @@ def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
     fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True,
                              gridspec_kw={"height_ratios": [3, 2, 1]})
     ax = axes[0]
-    ax.plot(t, a["com"][:, 2], label="robot CoM height", color="C0", lw=1.2)
-    ax.plot(t, a["com_ref"][:, 2], label="SLIP stance reference", color="C3", lw=1.2, ls="--")
-    ax.axhline(loop.config.slip.rest_length, color="0.5", lw=0.8, ls=":",
-               label="SLIP rest length $l_0$")
-    ax.set_ylabel("height above floor [m]")
-    ax.legend(loc="lower right", fontsize=8)
+    if loop.mode == "stand":
+        error_mm = (a["com"] - loop.stand_target) * 1e3
+        for i, axis in enumerate("xyz"):
+            ax.plot(t, error_mm[:, i], label=f"CoM {axis} - target", lw=1.2)
+        if loop.push is not None:
+            start, duration, _ = loop.push
+            ax.axvspan(start, start + duration, color="C3", alpha=0.25, label="push")
+        ax.set_ylabel("CoM error [mm]")
+        ax.legend(loc="upper right", fontsize=8)
+    else:
+        ax.plot(t, a["com"][:, 2], label="robot CoM height", color="C0", lw=1.2)
+        ax.plot(t, a["com_ref"][:, 2], label="SLIP stance reference", color="C3", lw=1.2,
+                ls="--")
+        ax.axhline(loop.config.slip.rest_length, color="0.5", lw=0.8, ls=":",
+                   label="SLIP rest length $l_0$")
+        ax.set_ylabel("height above floor [m]")
+        ax.legend(loc="lower right", fontsize=8)
     ax.set_title(title or f"G1, mode {loop.mode}")
     ax = axes[1]
     ax.plot(t, a["force"][:, 0], label="left sole", lw=0.8)
@@ -119,17 +132,24 @@ def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
 
 
 def summarise(loop: Any, log: Any) -> dict[str, float]:
-    """A few figures of a run: duration, fall, QP failures, solve time, real-time factor."""
+    """A few figures of a run: duration, fall, QP failures, solve time, real-time factor.
+
+    Wall-clock figures include any time the process waited for a shared core; the
+    ``_cpu`` figures count only this process's CPU time (one core, unshared)."""
     a = log.as_arrays()
     sim_time = float(a["t"][-1]) if len(a["t"]) else 0.0
     solve = a["solve_time"] * 1e3
+    solve_cpu = a["solve_cpu_time"] * 1e3
     return {
         "simulated_s": sim_time,
         "fell": bool(log.fell),
         "qp_failures": int(loop.wbc.failures),
         "solve_ms_median": float(np.median(solve)),
         "solve_ms_p99": float(np.percentile(solve, 99)),
+        "solve_cpu_ms_median": float(np.median(solve_cpu)),
+        "solve_cpu_ms_p99": float(np.percentile(solve_cpu, 99)),
         "real_time_factor": sim_time / log.wall_time if log.wall_time > 0 else float("nan"),
+        "real_time_factor_cpu": sim_time / log.cpu_time if log.cpu_time > 0 else float("nan"),
         "peak_torque_ratio": float(np.max(np.abs(a["tau"]) / loop.limits)),
     }
 
