@@ -5,7 +5,10 @@ contact wrenches ``f`` of the active contacts that satisfy the floating-base dyn
 
     M(q) qdd + h(q, qd) = S^T tau + J_c(q)^T f,     |tau_i| <= tau_max_i (URDF effort),
 
-with ``f`` inside the friction pyramids (``mu``) and the centre of pressure inside each
+with the joint limits kept (Placo bounds the velocity towards a limit by
+``sqrt(2 qdd_safe (q_max - q))``; its default ``qdd_safe`` of 1 rad/s^2 caps a knee at
+about 1 rad/s and makes the hopping QP infeasible, so ``qdd_safe`` is a gain here), ``f``
+inside the friction pyramids (``mu``) and the centre of pressure inside each
 sole rectangle, while minimising the weighted task errors. Every task asks for an
 acceleration ``ddx* = ddx_ref + kp (x_ref - x) + kd (dx_ref - dx)`` with
 ``kd = 2 sqrt(kp)`` (critical damping) unless set:
@@ -62,6 +65,7 @@ class WbcGains:
     torque_cost: float = 1e-4
     mu: float = 0.8
     moment_weight: float = 0.1
+    qdd_safe: float = 100.0
     dt: float = 0.001
 
     def __post_init__(self) -> None:
@@ -100,6 +104,7 @@ class PlacoWbc:
         self.solver.dt = gains.dt
         self.solver.mask_fbase(False)
         self.solver.enable_torque_limits(True)
+        self.solver.enable_joint_limits(True)
         self.solver.torque_cost = gains.torque_cost
         robot.update_kinematics()
 
@@ -136,6 +141,8 @@ class PlacoWbc:
         self.posture_task.set_joints(dict(posture))
         self.posture_task.configure("posture", "soft", gains.posture_weight)
         self.posture_task.kp = gains.posture_kp
+        for name in g1.JOINT_NAMES:
+            self.solver.set_qdd_safe(name, gains.qdd_safe)
         self._v_index = np.array([robot.get_joint_v_offset(n) for n in g1.JOINT_NAMES])
         self._last_tau = np.zeros(len(g1.JOINT_NAMES))
         self._com_on = True

@@ -39,6 +39,7 @@ wbc:
   torque_cost: 0.0001    # weight of sum(tau^2)
   mu: 0.8                # friction assumed by the controller (MuJoCo uses 1.0)
   moment_weight: 0.1     # cost of sole contact moments (keeps the CoP central, no yaw)
+  qdd_safe: 100.0        # joint-limit braking acceleration [rad/s^2] (Placo default 1)
   dt: 0.001              # control period [s] (1 kHz, one MuJoCo step per tick)
 
 hop:
