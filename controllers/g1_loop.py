@@ -67,6 +67,19 @@ class HopSettings:
     drop_height: float = 0.015
     min_flight: float = 0.02
 
+    def __post_init__(self) -> None:
+        if self.energy_regulation not in ("none", "touchdown", "bottom"):
+            raise ValueError(
+                "HopSettings.energy_regulation must be none, touchdown or bottom, got "
+                f"{self.energy_regulation!r}"
+            )
+        if not 0.0 < self.touchdown_angle <= math.pi / 2:
+            raise ValueError(f"HopSettings.touchdown_angle must be in (0, pi/2], got "
+                             f"{self.touchdown_angle!r}")
+        for name in ("clearance", "drop_height", "min_flight"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"HopSettings.{name} must be >= 0, got {getattr(self, name)!r}")
+
 
 @dataclass(frozen=True)
 class StandSettings:

@@ -10,7 +10,12 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("placo")
 
-from controllers.g1_loop import G1Loop, hop_metrics, load_humanoid_config  # noqa: E402
+from controllers.g1_loop import (  # noqa: E402
+    G1Loop,
+    hop_metrics,
+    load_humanoid_config,
+    stand_metrics,
+)
 from controllers.phases import Phase, PhaseMachine  # noqa: E402
 from controllers.slip_embedding import (  # noqa: E402
     StanceReference,
@@ -185,15 +190,29 @@ def test_config_is_strict(tmp_path, config):
 # -- closed loop -----------------------------------------------------------------------------
 
 
-def test_standing_two_seconds(config):
+def test_standing_two_seconds_with_a_push(config):
     loop = G1Loop(config, "stand")
+    loop.push = (0.5, 0.1, np.array([40.0, 0.0, 0.0]))  # 40 N x 0.1 s at the pelvis
     log = loop.run(2.0)
     assert not log.fell
+    metrics = stand_metrics(loop, log)
+    assert metrics["com_error_rest_before_push_max"] < 0.01
+    assert 1e-4 < metrics["com_excursion_after_push_max"] < 0.02  # it was pushed
+    assert metrics["com_error_rest_last_2s_max"] < 0.01
     com = np.asarray(log.com)
     assert np.linalg.norm(com[-1] - loop.stand_target) < 0.01
     assert loop.wbc.failures == 0
     tau = np.abs(np.asarray(log.tau))
     assert np.all(tau <= loop.limits + 1e-6)
+
+
+def test_bad_hop_settings_are_rejected():
+    from controllers.g1_loop import HopSettings
+
+    with pytest.raises(ValueError, match="energy_regulation"):
+        HopSettings(energy_regulation="sometimes")
+    with pytest.raises(ValueError, match="touchdown_angle"):
+        HopSettings(touchdown_angle=2.0)
 
 
 def test_qp_failure_is_counted_and_handled(config):

@@ -168,12 +168,11 @@ def _run(args: argparse.Namespace) -> int:
                          np.array([force, 0.0, 0.0]))
     recorder = VideoRecorder(loop.model) if args.video else None
     log = loop.run(args.seconds, frame_callback=recorder)
-    figures = summarise(loop, log)
-    if args.mode == "hop":
-        from controllers.g1_loop import hop_metrics
+    from controllers.g1_loop import hop_metrics, stand_metrics
 
-        metrics = hop_metrics(loop, log)
-        figures.update({k: v for k, v in metrics.items() if not isinstance(v, list | dict)})
+    figures = summarise(loop, log)
+    metrics = hop_metrics(loop, log) if args.mode == "hop" else stand_metrics(loop, log)
+    figures.update({k: v for k, v in metrics.items() if not isinstance(v, list | dict)})
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
     if recorder is not None:
