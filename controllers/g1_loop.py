@@ -7,13 +7,17 @@ MuJoCo motor controls and step MuJoCo once.
 
 Hopping on two legs is a SLIP with its stance point at the midpoint of the soles:
 
-- stance: the CoM tracks :class:`StanceReference` from the measured touchdown state
-  (energy regulated to the template's ``E``); both soles are planar contacts;
-- at the template's lift-off the contacts are released; in flight the CoM task is off
-  and each sole follows :class:`SwingTrajectory` relative to the CoM to its touchdown
-  offset ``l0 (cos a e_h - sin a e_z)`` plus its lateral offset, with the touchdown
-  angle ``a`` from Raibert's rule ``d = v T_s / 2 + k_r v`` (hop in place);
-- the next stance starts when the measured phase leaves FLIGHT.
+- stance: the CoM height tracks the vertical :class:`StanceReference` from the measured
+  touchdown state (energy regulated to the template's ``E``), the horizontal CoM goes
+  to the support midpoint at rest by the template's lift-off; both soles are planar
+  contacts;
+- lift-off when the robot's virtual leg reaches ``l0`` while extending (or 50 ms after
+  the template's lift-off): the contacts are released, the CoM task is off (ballistic
+  CoM) and each sole follows a world-frame :class:`SwingTrajectory` to its touchdown
+  point ``p_CoM(T) + l0 (cos a e_x - sin a e_z) + lateral offset + k_r v`` (touchdown
+  angle ``a``, 90 deg in place), reached at the predicted touchdown time ``T`` with the
+  CoM's vertical velocity;
+- the next stance starts when the measured phase leaves FLIGHT while the CoM descends.
 """
 
 from __future__ import annotations
