@@ -12,7 +12,7 @@ Both sides compile the same URDF, ``g1_29dof_rev_1_0.urdf`` from the installed
 
 Only the feet touch the world: each foot collides through the four 5 mm spheres of the
 URDF (heel at x = -0.05 m, toe at x = 0.12 m, 3 cm below the ankle-roll axis); every
-other collision geometry is kept for inertia-free visual use but does not collide.
+other collision geometry stays in the model but has its collisions switched off.
 
 State conventions (see :func:`mujoco_to_placo_state`):
 
@@ -263,7 +263,8 @@ def effort_limits() -> dict[str, float]:
 def bent_leg_posture(bend: float) -> dict[str, float]:
     """Joint angles [rad] of a symmetric bent-leg stance: hip pitch ``-b``, knee ``2b``,
     ankle pitch ``-b`` on both legs (thigh and shank then tilt by ``b`` each way, so the
-    sole stays flat under the hip), all other joints zero except relaxed elbows."""
+    sole stays flat under the hip); elbows at 0.6 rad and shoulders rolled out by
+    0.15 rad (arms clear of the torso), all other joints zero."""
     posture = {name: 0.0 for name in JOINT_NAMES}
     for side in SIDES:
         posture[f"{side}_hip_pitch_joint"] = -bend
