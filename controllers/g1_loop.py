@@ -1,0 +1,488 @@
+"""The closed loop: MuJoCo simulates the G1, Placo's whole-body controller drives it.
+
+One tick (1 ms): read MuJoCo's state and foot contact forces, convert the state to
+Placo's conventions, update the phase machine, set the task targets of the current
+mode (``stand`` or ``hop``), solve the inverse-dynamics QP, write the joint torques as
+MuJoCo motor controls and step MuJoCo once.
+
+Hopping on two legs is a SLIP with its stance point at the midpoint of the soles:
+
+- stance: the CoM height tracks the vertical :class:`StanceReference` from the measured
+  touchdown state (energy regulated to the template's ``E``), the horizontal CoM goes
+  to the support midpoint at rest by the template's lift-off; both soles are planar
+  contacts;
+- lift-off when the robot's virtual leg reaches ``l0`` while extending (or 50 ms after
+  the template's lift-off): the contacts are released, the CoM task is off (ballistic
+  CoM) and each sole follows a world-frame :class:`SwingTrajectory` to its touchdown
+  point ``p_CoM(T) + l0 (cos a e_x - sin a e_z) + lateral offset + k_r v`` (touchdown
+  angle ``a``, 90 deg in place), reached at the predicted touchdown time ``T`` with the
+  CoM's vertical velocity;
+- the next stance starts when the measured phase leaves FLIGHT while the CoM descends.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers.phases import Phase, PhaseMachine
+from controllers.placo_wbc import PlacoWbc, WbcGains
+from controllers.slip_embedding import (
+    StanceReference,
+    SwingTrajectory,
+    time_to_height,
+    touchdown_offset,
+)
+from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
+from slip_gym.robots import g1
+from slip_gym.slip import SlipParams
+
+__all__ = [
+    "G1Loop",
+    "HopSettings",
+    "HumanoidConfig",
+    "RunLog",
+    "StandSettings",
+    "hop_metrics",
+    "load_humanoid_config",
+    "stand_metrics",
+]
+
+_PHASE_CODE = {
+    Phase.DOUBLE_SUPPORT: 3, Phase.LEFT_STANCE: 1, Phase.RIGHT_STANCE: 2, Phase.FLIGHT: 0,
+}
+
+
+@dataclass(frozen=True)
+class HopSettings:
+    """Hopping settings: ``touchdown_angle`` [rad], ``energy_regulation`` (see
+    :meth:`StanceReference.from_touchdown`), ``clearance`` [m], ``raibert_gain`` [s],
+    ``drop_height`` [m], ``min_flight`` [s] (see ``configs/humanoid/g1.yaml``)."""
+
+    clearance: float = 0.02
+    touchdown_angle: float = math.pi / 2
+    energy_regulation: str = "touchdown"
+    raibert_gain: float = 0.0
+    drop_height: float = 0.015
+    min_flight: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.energy_regulation not in ("none", "touchdown", "bottom"):
+            raise ValueError(
+                "HopSettings.energy_regulation must be none, touchdown or bottom, got "
+                f"{self.energy_regulation!r}"
+            )
+        if not 0.0 < self.touchdown_angle <= math.pi / 2:
+            raise ValueError(f"HopSettings.touchdown_angle must be in (0, pi/2], got "
+                             f"{self.touchdown_angle!r}")
+        for name in ("clearance", "drop_height", "min_flight"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"HopSettings.{name} must be >= 0, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class StandSettings:
+    """Push of the standing benchmark: ``push_force`` [N] at the pelvis along +x from
+    ``push_start`` [s] for ``push_duration`` [s]."""
+
+    push_force: float = 40.0
+    push_start: float = 3.0
+    push_duration: float = 0.1
+
+
+@dataclass(frozen=True)
+class HumanoidConfig:
+    slip: SlipParams
+    bend: float
+    gains: WbcGains
+    hop: HopSettings
+    stand: StandSettings
+
+
+def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
+    """Load ``configs/humanoid/g1.yaml`` (or ``path``) strictly: unknown keys are errors."""
+    path = Path(path) if path is not None else CONFIG_DIR / "humanoid" / "g1.yaml"
+    data = load_yaml(path)
+    check_keys(data, {"description", "slip", "posture", "wbc", "hop", "stand"}, str(path))
+    sections = {}
+    for name, cls in (("wbc", WbcGains), ("hop", HopSettings), ("stand", StandSettings)):
+        section = dict(data.get(name) or {})
+        if name == "hop" and "touchdown_angle_deg" in section:
+            section["touchdown_angle"] = math.radians(float(section.pop("touchdown_angle_deg")))
+        check_keys(section, set(cls.__dataclass_fields__), f"{path}: {name}")
+        sections[name] = cls(**{
+            k: v if isinstance(v, str) else float(v) for k, v in section.items()
+        })
+    slip = dict(data.get("slip") or {})
+    check_keys(slip, {"mass", "stiffness", "rest_length", "gravity", "energy"}, f"{path}: slip")
+    posture = dict(data.get("posture") or {})
+    check_keys(posture, {"bend"}, f"{path}: posture")
+    return HumanoidConfig(
+        slip=SlipParams.from_dict(slip),
+        bend=float(posture.get("bend", 0.33)),
+        gains=sections["wbc"],
+        hop=sections["hop"],
+        stand=sections["stand"],
+    )
+
+
+@dataclass
+class RunLog:
+    """Per-tick records of a run (arrays after :meth:`G1Loop.run`)."""
+
+    t: list = field(default_factory=list)
+    com: list = field(default_factory=list)
+    com_vel: list = field(default_factory=list)
+    com_ref: list = field(default_factory=list)  # NaN where no stance reference
+    phase: list = field(default_factory=list)  # measured: 0 flight, 1 L, 2 R, 3 double
+    mode: list = field(default_factory=list)  # controller: 0 flight, 1 stance/stand
+    force: list = field(default_factory=list)  # normal force per foot [N]
+    tau: list = field(default_factory=list)
+    qp_ok: list = field(default_factory=list)
+    solve_time: list = field(default_factory=list)
+    solve_cpu_time: list = field(default_factory=list)
+    sole_z: list = field(default_factory=list)
+    pelvis_z: list = field(default_factory=list)
+    stance_refs: list = field(default_factory=list)  # (t_touchdown, StanceReference)
+    wall_time: float = 0.0
+    cpu_time: float = 0.0
+    fell: bool = False
+
+    def as_arrays(self) -> dict[str, np.ndarray]:
+        skip = {"stance_refs", "wall_time", "cpu_time", "fell"}
+        return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in skip}
+
+
+class G1Loop:
+    """MuJoCo + Placo closed loop in ``stand`` or ``hop`` mode."""
+
+    def __init__(self, config: HumanoidConfig, mode: str = "stand") -> None:
+        import mujoco
+
+        if mode not in ("stand", "hop"):
+            raise ValueError(f"mode must be 'stand' or 'hop', got {mode!r}")
+        self.mujoco = mujoco
+        self.config = config
+        self.mode = mode
+        self.model = g1.make_mujoco_model()
+        self.data = mujoco.MjData(self.model)
+        self.robot = g1.make_placo_robot()
+        self.index = g1.StateMap(self.model, self.robot)
+        self.nq, self.nv = len(self.robot.state.q), len(self.robot.state.qd)
+        self.posture = g1.bent_leg_posture(config.bend)
+        self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
+        self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
+        self._place_initial_state(config.hop.drop_height if mode == "hop" else 0.0)
+        self.wbc = PlacoWbc(self.robot, config.gains, self.posture)
+        self.phases = PhaseMachine()
+        self._com_vel = np.zeros(3)
+        self.t = 0.0
+        self.push = None  # (start, duration, force vector)
+        self.log = RunLog()
+        # stance targets: the soles where they are
+        self._sole_hold = {s: self._sole(s) for s in g1.SIDES}
+        sole_mid = 0.5 * (self._sole_hold["left"] + self._sole_hold["right"])
+        com = self.robot.com_world()
+        self.stand_target = np.array([sole_mid[0], sole_mid[1], com[2]])
+        self._lateral = {s: self._sole_hold[s] - sole_mid for s in g1.SIDES}
+        for s in self._lateral:
+            self._lateral[s][2] = 0.0
+        # hop state
+        self.in_flight = mode == "hop"
+        self._stance: StanceReference | None = None
+        self._t_event = 0.0
+        self._swing: dict[str, SwingTrajectory] = {}
+        if self.in_flight:
+            self.phases.contact = {"left": False, "right": False}
+            self._start_flight(initial=True)
+
+    # -- setup -------------------------------------------------------------------------
+
+    def _place_initial_state(self, sole_height: float) -> None:
+        """Bent-leg posture, pelvis upright, soles ``sole_height`` [m] above the floor."""
+        robot = self.robot
+        q = robot.state.q.copy()
+        q[:7] = [0, 0, 0, 0, 0, 0, 1]
+        robot.state.q = q
+        robot.state.qd = np.zeros(self.nv)
+        for name, value in self.posture.items():
+            robot.set_joint(name, value)
+        robot.update_kinematics()
+        lowest = min(robot.get_T_world_frame(g1.SOLE_FRAMES[s])[2, 3] for s in g1.SIDES)
+        q = robot.state.q.copy()
+        q[2] += sole_height - lowest + 1e-4
+        robot.state.q = q
+        robot.update_kinematics()
+        qpos, qvel = g1.placo_to_mujoco_state(robot.state.q, robot.state.qd, self.index,
+                                              self.nq, self.nv)
+        self.data.qpos[:] = qpos
+        self.data.qvel[:] = qvel
+        self.mujoco.mj_forward(self.model, self.data)
+
+    def _sole_velocity(self, side: str) -> np.ndarray:
+        jac = self.robot.frame_jacobian(g1.SOLE_FRAMES[side], "local_world_aligned")
+        return np.asarray(jac @ self.robot.state.qd)[:3]
+
+    def _sole(self, side: str) -> np.ndarray:
+        return self.robot.get_T_world_frame(g1.SOLE_FRAMES[side])[:3, 3].copy()
+
+    # -- hop logic -----------------------------------------------------------------------
+
+    def _start_flight(self, initial: bool = False) -> None:
+        com = self.robot.com_world()
+        params = self.config.slip
+        hop = self.config.hop
+        expected = time_to_height(
+            float(com[2]), float(self._com_velocity()[2]), params.rest_length, params.gravity
+        )
+        self._flight_expected = expected
+        v = self._com_velocity()
+        l0 = params.rest_length
+        # Equation (3) with the configured touchdown angle (90 deg: under the CoM), plus
+        # a velocity feedback term k_r v for any horizontal drift left at lift-off.
+        offset = touchdown_offset(hop.touchdown_angle, l0)
+        d = np.array([offset[0], 0.0, 0.0]) + hop.raibert_gain * np.array([v[0], v[1], 0.0])
+        d_norm = float(np.linalg.norm(d))
+        if d_norm > 0.5 * l0:
+            d *= 0.5 * l0 / d_norm
+        self.touchdown_angle = math.atan2(math.sqrt(l0**2 - float(d @ d)), float(d[0]))
+        self._swing = {}
+        com_td = com + v * expected
+        vz_td = float(v[2]) - params.gravity * expected
+        for side in g1.SIDES:
+            start = self._sole(side)
+            end = com_td + d + self._lateral[side]
+            end[2] = 0.0
+            self._swing[side] = SwingTrajectory(
+                start=start, end=end, duration=max(expected, 0.03),
+                clearance=0.0 if initial else hop.clearance,
+                start_velocity=self._sole_velocity(side),
+                end_velocity=np.array([0.0, 0.0, min(vz_td, 0.0)]),
+            )
+            self.wbc.set_contact(side, False)
+        self.wbc.set_com_active(False)
+        self.in_flight = True
+        self._t_event = self.t
+
+    def _start_stance(self) -> None:
+        params = self.config.slip
+        soles = {s: self._sole(s) for s in g1.SIDES}
+        mid = 0.5 * (soles["left"] + soles["right"])
+        mid[2] = 0.0
+        # Hopping in place: the template is the vertical SLIP over the support midpoint.
+        # The horizontal CoM error and velocity at touchdown are brought to zero by the
+        # lift-off along a quintic (same curve as the swing feet, no clearance), so the
+        # next flight starts without horizontal drift.
+        com = self.robot.com_world()
+        self._stance = StanceReference.from_touchdown(
+            mid, np.array([mid[0], mid[1], com[2]]),
+            np.array([0.0, 0.0, min(float(self._com_vel[2]), -1e-3)]),
+            params, regulation=self.config.hop.energy_regulation,
+        )
+        flat = np.array([1.0, 1.0, 0.0])
+        self._stance_xy = SwingTrajectory(
+            start=com * flat, end=mid * flat, duration=self._stance.duration, clearance=0.0,
+            start_velocity=self._com_vel * flat,
+        )
+        self.log.stance_refs.append((self.t, self._stance))
+        for side in g1.SIDES:
+            hold = soles[side].copy()
+            hold[2] = 0.0
+            self._sole_hold[side] = hold
+            self.wbc.set_contact(side, True)
+        self.wbc.set_com_active(True)
+        self.in_flight = False
+        self._t_event = self.t
+
+    def _lifting_off(self, com: np.ndarray, since: float) -> bool:
+        """Lift-off of the robot's virtual leg: it has reached ``l0`` and extends, once
+        the template has passed its bottom; or 50 ms after the template's lift-off."""
+        stance = self._stance
+        r = com - stance.foot
+        extending = float(r @ self._com_vel) > 0.0
+        reached = float(np.linalg.norm(r)) >= self.config.slip.rest_length
+        if since >= 0.5 * stance.duration and reached and extending:
+            return True
+        return since >= stance.duration + 0.05
+
+    def _com_velocity(self) -> np.ndarray:
+        return self._com_vel
+
+    # -- one tick --------------------------------------------------------------------------
+
+    def step(self) -> None:
+        """One 1 ms control tick and one MuJoCo step."""
+        mj, model, data = self.mujoco, self.model, self.data
+        q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
+        self.wbc.set_state(q, qd)
+        self._com_vel = np.asarray(self.robot.com_jacobian() @ qd)
+        forces = g1.foot_normal_forces(model, data)
+        phase = self.phases.update(forces)
+        com = self.robot.com_world()
+        ref = np.full(3, np.nan)
+
+        if self.mode == "stand":
+            self.wbc.set_com_target(self.stand_target)
+            for side in g1.SIDES:
+                self.wbc.set_foot_target(side, self._sole_hold[side])
+        else:
+            since = self.t - self._t_event
+            landing = phase is not Phase.FLIGHT and self._com_vel[2] < 0.0
+            if self.in_flight and landing and since >= self.config.hop.min_flight:
+                self._start_stance()
+                since = 0.0
+            elif not self.in_flight and self._lifting_off(com, since):
+                self._start_flight()
+                since = 0.0
+            if self.in_flight:
+                for side in g1.SIDES:
+                    self.wbc.set_foot_target(side, *self._swing[side].sample(since))
+                self.wbc.set_com_target(com)
+            else:
+                p_ref, v_ref, a_ref = self._stance.sample(since)
+                p_xy, v_xy, a_xy = self._stance_xy.sample(min(since, self._stance.duration))
+                if since >= self._stance.duration:
+                    v_xy, a_xy = np.zeros(3), np.zeros(3)
+                p_ref = np.array([p_xy[0], p_xy[1], p_ref[2]])
+                v_ref = np.array([v_xy[0], v_xy[1], v_ref[2]])
+                a_ref = np.array([a_xy[0], a_xy[1], a_ref[2]])
+                ref = p_ref
+                self.wbc.set_com_target(p_ref, v_ref, a_ref)
+                for side in g1.SIDES:
+                    self.wbc.set_foot_target(side, self._sole_hold[side])
+        self.wbc.trunk_task.R_world_frame = np.eye(3)
+
+        result = self.wbc.solve()
+        data.ctrl[self.index.mj_ctrl] = result.tau
+        data.xfrc_applied[self.pelvis_id, :] = 0.0
+        if self.push is not None:
+            start, duration, force = self.push
+            if start <= self.t < start + duration:
+                data.xfrc_applied[self.pelvis_id, :3] = force
+        mj.mj_step(model, data)
+        self.t += model.opt.timestep
+
+        log = self.log
+        log.t.append(self.t)
+        log.com.append(com.copy())
+        log.com_vel.append(self._com_vel.copy())
+        log.com_ref.append(ref)
+        log.phase.append(_PHASE_CODE[phase])
+        log.mode.append(0 if (self.mode == "hop" and self.in_flight) else 1)
+        log.force.append((forces["left"], forces["right"]))
+        log.tau.append(result.tau.copy())
+        log.qp_ok.append(result.ok)
+        log.solve_time.append(result.solve_time)
+        log.solve_cpu_time.append(result.solve_cpu_time)
+        log.sole_z.append((self._sole("left")[2], self._sole("right")[2]))
+        log.pelvis_z.append(float(data.qpos[2]))
+
+    def fallen(self) -> bool:
+        """The pelvis is below 0.4 m or tilted more than 45 degrees."""
+        tilt = 2.0 * math.acos(min(1.0, abs(float(self.data.qpos[3]))))
+        return bool(self.data.qpos[2] < 0.4 or tilt > math.radians(45.0))
+
+    def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:
+        """Run for ``seconds`` [s] (stops early on a fall); ``frame_callback(loop)`` is
+        called at ``fps`` for rendering."""
+        ticks = round(seconds / self.model.opt.timestep)
+        every = max(round(1.0 / (fps * self.model.opt.timestep)), 1)
+        start = time.perf_counter()
+        start_cpu = time.process_time()
+        for i in range(ticks):
+            self.step()
+            if frame_callback is not None and i % every == 0:
+                frame_callback(self)
+            if self.fallen():
+                self.log.fell = True
+                break
+        self.log.wall_time = time.perf_counter() - start
+        self.log.cpu_time = time.process_time() - start_cpu
+        return self.log
+
+
+# -- figures of a run ---------------------------------------------------------------------
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` index pairs of the maximal runs of ``True`` in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def hop_metrics(loop: G1Loop, log: RunLog, min_flight: float = 0.05) -> dict[str, Any]:
+    """Hopping figures measured from the log.
+
+    A *hop* is one controller flight phase after a stance (the initial drop is not one);
+    its *both-feet-off time* is the longest stretch within it in which MuJoCo reports no
+    contact force on either sole. ``consecutive_hops`` is the longest streak of hops
+    whose both-feet-off time is at least ``min_flight`` [s]. The stance CoM error is
+    ``|z_CoM - z_ref|`` over every controller-stance tick. A tick is *saturated* when any
+    joint's commanded torque is within 1 % of its URDF limit.
+    """
+    a = log.as_arrays()
+    dt = loop.model.opt.timestep
+    airborne = (a["force"][:, 0] <= 0.0) & (a["force"][:, 1] <= 0.0)
+    flights = _runs(a["mode"] == 0)
+    off_times = []
+    for start, stop in flights:
+        if start == 0:
+            continue  # the initial drop
+        runs = _runs(airborne[start:stop + 40])  # the sole may leave a few ms late
+        off_times.append(max((e - s for s, e in runs), default=0) * dt)
+    streak = best = 0
+    for off in off_times:
+        streak = streak + 1 if off >= min_flight else 0
+        best = max(best, streak)
+    stance = a["mode"] == 1
+    err = np.abs(a["com"][:, 2] - a["com_ref"][:, 2])[stance & ~np.isnan(a["com_ref"][:, 2])]
+    ratio = np.abs(a["tau"]) / loop.limits
+    saturated = np.any(ratio >= 0.99, axis=1)
+    peak = np.max(np.abs(a["tau"]), axis=0)
+    return {
+        "hops": len(off_times),
+        "consecutive_hops": best,
+        "flight_times": off_times,
+        "flight_min_s": float(min(off_times)) if off_times else 0.0,
+        "flight_mean_s": float(np.mean(off_times)) if off_times else 0.0,
+        "stance_com_z_error_max": float(err.max()) if err.size else float("nan"),
+        "stance_com_z_error_rms": float(np.sqrt(np.mean(err**2))) if err.size else float("nan"),
+        "saturation_time_s": float(np.sum(saturated) * dt),
+        "saturation_time_per_joint_s": {
+            name: float(np.sum(ratio[:, i] >= 0.99) * dt)
+            for i, name in enumerate(g1.JOINT_NAMES) if np.any(ratio[:, i] >= 0.99)
+        },
+        "saturation_fraction": float(np.mean(saturated)),
+        "peak_torque_ratio": float(ratio.max()),
+        "peak_torques": {name: float(peak[i]) for i, name in enumerate(g1.JOINT_NAMES)},
+        "drift_xy_m": float(np.linalg.norm(a["com"][-1, :2] - a["com"][0, :2])),
+    }
+
+
+def stand_metrics(loop: G1Loop, log: RunLog) -> dict[str, Any]:
+    """Standing figures: CoM error to its target at rest (the 2 s before the push and
+    the last 2 s), the largest CoM excursion after the push and the time until the CoM
+    is back within 1 cm of its target."""
+    a = log.as_arrays()
+    t = a["t"]
+    err = np.linalg.norm(a["com"] - loop.stand_target, axis=1)
+    push_start = loop.push[0] if loop.push is not None else t[-1]
+    before = (t >= push_start - 2.0) & (t < push_start)
+    last = t >= t[-1] - 2.0
+    after = t >= push_start
+    recovered = float("nan")
+    if loop.push is not None and np.any(after):
+        outside = np.flatnonzero(after & (err > 0.01))
+        recovered = float(t[outside[-1]] - push_start) if outside.size else 0.0
+    return {
+        "com_error_rest_before_push_max": float(err[before].max()) if before.any() else 0.0,
+        "com_error_rest_last_2s_max": float(err[last].max()),
+        "com_excursion_after_push_max": float(err[after].max()) if after.any() else 0.0,
+        "recovery_time_s": recovered,
+        "peak_torque_ratio": float((np.abs(a["tau"]) / loop.limits).max()),
+    }

@@ -1,0 +1,279 @@
+"""SLIP embedding: the stance reference the CoM follows and the swing-foot trajectory.
+
+Stance (the template). The virtual leg runs from the stance point ``p_foot`` (one
+sole, or the midpoint of both soles when hopping on two legs) to the centre of mass
+``p``, ``r = p - p_foot``. The massless spring of stiffness ``k`` [N/m] and rest
+length ``l0`` [m] pushes along it while compressed, so the commanded CoM acceleration
+[m/s^2] is
+
+    a = k / m * max(l0 - |r|, 0) * r / |r| - g e_z.                      (1)
+
+:class:`StanceReference` integrates (1) from the measured touchdown state (RK4) until
+lift-off (``|r| >= l0`` and ``r . v > 0`` after the spring has been compressed; a
+touchdown with ``|r| > l0`` falls ballistically until the spring engages), giving the
+CoM trajectory the whole-body controller tracks. The template is conservative, the
+robot is not (impacts, leg masses); to hop at a steady height the reference may start
+from the touchdown velocity that gives the template's energy ``E`` [J] (*energy regulation*):
+
+    1/2 m |v|^2 = E - m g r_z - 1/2 k max(l0 - |r|, 0)^2,                 (2)
+
+keeping the direction of the measured velocity.
+
+Flight. The CoM is ballistic, ``a = -g e_z``; only the feet and trunk are controlled.
+The touchdown foot position relative to the CoM follows from the touchdown angle
+``alpha`` (from the horizontal, in the running direction ``e_h``) and ``l0``:
+
+    p_foot - p = l0 (cos(alpha) e_h - sin(alpha) e_z).                    (3)
+
+:class:`SwingTrajectory` moves each sole (world frame) from its lift-off state to that
+touchdown point, reached at the predicted touchdown time with the CoM's vertical
+velocity, with a clearance bump on top so the sole does not scuff the ground.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from slip_gym.slip import SlipParams
+
+__all__ = [
+    "StanceReference",
+    "SwingTrajectory",
+    "flight_time",
+    "slip_com_acceleration",
+    "time_to_height",
+    "touchdown_offset",
+]
+
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+def slip_com_acceleration(r: np.ndarray, params: SlipParams) -> np.ndarray:
+    """Equation (1): CoM acceleration [m/s^2] for the leg vector ``r`` [m] (foot to CoM)."""
+    length = float(np.linalg.norm(r))
+    compression = max(params.rest_length - length, 0.0)
+    spring = params.stiffness / params.mass * compression / max(length, 1e-9) * r
+    return spring - params.gravity * _EZ
+
+
+def touchdown_offset(
+    alpha: float, rest_length: float, heading: np.ndarray | None = None
+) -> np.ndarray:
+    """Equation (3): foot position relative to the CoM [m] at touchdown angle ``alpha`` [rad]."""
+    e_h = np.array([1.0, 0.0, 0.0]) if heading is None else np.asarray(heading, dtype=float)
+    return rest_length * (math.cos(alpha) * e_h - math.sin(alpha) * _EZ)
+
+
+def flight_time(vertical_speed: float, gravity: float) -> float:
+    """Ballistic flight time [s] between equal lift-off and touchdown heights: ``2 v_z / g``."""
+    return max(2.0 * vertical_speed / gravity, 0.0)
+
+
+def time_to_height(z: float, vz: float, height: float, gravity: float) -> float:
+    """Time [s] until a ballistic CoM at height ``z`` [m] rising at ``vz`` [m/s] comes
+    down to ``height`` [m]: the larger root of ``z + vz t - g t^2 / 2 = height``
+    (0 when it never gets there)."""
+    disc = vz * vz + 2.0 * gravity * (z - height)
+    if disc < 0.0:
+        return 0.0
+    return max((vz + math.sqrt(disc)) / gravity, 0.0)
+
+
+@dataclass(frozen=True)
+class StanceReference:
+    """The SLIP stance trajectory of the CoM from a touchdown state.
+
+    ``t`` [s] from touchdown; ``position``/``velocity``/``acceleration`` [m, m/s, m/s^2]
+    in the world frame, one row per sample; ``foot`` the stance point [m]. The last
+    sample is the lift-off (or the sample at ``max_duration``); ``gravity`` [m/s^2]
+    continues it ballistically after the lift-off.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    foot: np.ndarray
+    lifted_off: bool
+    gravity: float
+
+    @classmethod
+    def from_touchdown(
+        cls,
+        foot: np.ndarray,
+        com_position: np.ndarray,
+        com_velocity: np.ndarray,
+        params: SlipParams,
+        *,
+        regulation: str = "touchdown",
+        dt: float = 5e-4,
+        max_duration: float = 1.0,
+    ) -> StanceReference:
+        """Integrate equation (1) with RK4 at ``dt`` [s] from the touchdown state.
+
+        ``regulation`` brings the template to its energy ``E``:
+
+        - ``"none"``: the measured touchdown state as it is (conservative SLIP);
+        - ``"touchdown"``: the initial speed from equation (2) (direction of
+          ``com_velocity``, or straight down when it is zero);
+        - ``"bottom"``: the measured touchdown state, and at maximum compression
+          ``delta_b`` (where ``r . v`` turns positive) the stiffness switches to
+          ``k' = k + 2 (E - E_b) / delta_b^2`` (``E_b`` the energy there), so the
+          decompression returns ``E`` with position and velocity continuous.
+        """
+        if regulation not in ("none", "touchdown", "bottom"):
+            raise ValueError(f"regulation must be none/touchdown/bottom, got {regulation!r}")
+        foot = np.asarray(foot, dtype=float)
+        p = np.asarray(com_position, dtype=float).copy()
+        v = np.asarray(com_velocity, dtype=float).copy()
+        if regulation == "touchdown":
+            r = p - foot
+            compression = max(params.rest_length - float(np.linalg.norm(r)), 0.0)
+            kinetic = (
+                params.energy - params.mass * params.gravity * r[2]
+                - 0.5 * params.stiffness * compression**2
+            )
+            speed = math.sqrt(max(2.0 * kinetic / params.mass, 0.0))
+            norm = float(np.linalg.norm(v))
+            direction = v / norm if norm > 1e-9 else -_EZ
+            v = speed * direction
+
+        active = params
+
+        def deriv(state: np.ndarray) -> np.ndarray:
+            return np.concatenate([state[3:], slip_com_acceleration(state[:3] - foot, active)])
+
+        state = np.concatenate([p, v])
+        ts, states, stiffness = [0.0], [state], [params.stiffness]
+        lifted_off = False
+        compressed = False
+        switched = regulation != "bottom"
+        steps = math.ceil(max_duration / dt)
+        for i in range(steps):
+            k1 = deriv(state)
+            k2 = deriv(state + 0.5 * dt * k1)
+            k3 = deriv(state + 0.5 * dt * k2)
+            k4 = deriv(state + dt * k3)
+            state = state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            ts.append((i + 1) * dt)
+            states.append(state)
+            r = state[:3] - foot
+            length = float(np.linalg.norm(r))
+            compressed = compressed or length < params.rest_length
+            if not switched and compressed and float(r @ state[3:]) >= 0.0:
+                delta = params.rest_length - length
+                energy = (params.mass * params.gravity * r[2]
+                          + 0.5 * params.mass * float(state[3:] @ state[3:])
+                          + 0.5 * params.stiffness * delta**2)
+                if delta > 1e-4:
+                    k_new = params.stiffness + 2.0 * (params.energy - energy) / delta**2
+                    active = replace(params, stiffness=max(k_new, 0.25 * params.stiffness))
+                switched = True
+            stiffness.append(active.stiffness)
+            if compressed and length >= params.rest_length and float(r @ state[3:]) > 0.0:
+                # end exactly at |r| = l0: interpolate within the last step
+                previous = states[-2]
+                before = float(np.linalg.norm(previous[:3] - foot))
+                w = (params.rest_length - before) / max(length - before, 1e-15)
+                w = min(max(w, 0.0), 1.0)
+                states[-1] = previous + w * (state - previous)
+                ts[-1] = i * dt + w * dt
+                lifted_off = True
+                break
+        arr = np.array(states)
+        acc = np.array([
+            slip_com_acceleration(s[:3] - foot, replace(params, stiffness=k))
+            for s, k in zip(arr, stiffness, strict=True)
+        ])
+        return cls(
+            np.array(ts), arr[:, :3], arr[:, 3:], acc, foot, lifted_off, params.gravity
+        )
+
+    @property
+    def duration(self) -> float:
+        """Stance time of the template [s]."""
+        return float(self.t[-1])
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(position, velocity, acceleration)`` at ``t`` [s] (linear interpolation;
+        after the lift-off the template's ballistic flight)."""
+        if t > self.duration:
+            # past the template's lift-off: continue its ballistic flight
+            dt = t - self.duration
+            g = np.array([0.0, 0.0, -self.gravity])
+            p, v = self.position[-1], self.velocity[-1]
+            return p + v * dt + 0.5 * g * dt * dt, v + g * dt, g
+        t = max(t, 0.0)
+        i = min(int(np.searchsorted(self.t, t, side="right")) - 1, len(self.t) - 2)
+        i = max(i, 0)
+        w = (t - self.t[i]) / (self.t[i + 1] - self.t[i]) if len(self.t) > 1 else 0.0
+        def lerp(a: np.ndarray) -> np.ndarray:
+            return (1.0 - w) * a[i] + w * a[min(i + 1, len(a) - 1)]
+        return lerp(self.position), lerp(self.velocity), lerp(self.acceleration)
+
+
+@dataclass(frozen=True)
+class SwingTrajectory:
+    """Swing-foot position [m] (world frame) from lift-off to touchdown.
+
+    A quintic Hermite curve from ``start`` with velocity ``start_velocity`` [m/s] (the
+    sole's measured velocity at lift-off) to ``end`` with velocity ``end_velocity``
+    (the CoM's predicted vertical velocity at touchdown, so the leg length does not
+    change as the sole meets the ground), zero acceleration at both ends, plus an
+    upward clearance bump ``h c(s)``, ``c(s) = 64 s^3 (1 - s)^3`` (zero velocity and
+    acceleration at both ends), ``s = t / duration``:
+
+        p(s) = h0(s) p0 + h1(s) v0 T + h4(s) v1 T + h5(s) p1 + h c(s) e_z,
+        h0 = 1 - 10 s^3 + 15 s^4 - 6 s^5,   h1 = s - 6 s^3 + 8 s^4 - 3 s^5,
+        h4 = -4 s^3 + 7 s^4 - 3 s^5,        h5 = 10 s^3 - 15 s^4 + 6 s^5.
+
+    After ``duration`` the target moves on at ``end_velocity`` (a late touchdown).
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    duration: float
+    clearance: float
+    start_velocity: np.ndarray | None = None
+    end_velocity: np.ndarray | None = None
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
+        T = max(self.duration, 1e-6)
+        p0 = np.asarray(self.start, dtype=float)
+        p1 = np.asarray(self.end, dtype=float)
+        v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
+        v1 = np.zeros(3) if self.end_velocity is None else np.asarray(self.end_velocity)
+        if t >= T:
+            return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
+        s = max(t / T, 0.0)
+        h = np.array([
+            1 - 10 * s**3 + 15 * s**4 - 6 * s**5,
+            s - 6 * s**3 + 8 * s**4 - 3 * s**5,
+            -4 * s**3 + 7 * s**4 - 3 * s**5,
+            10 * s**3 - 15 * s**4 + 6 * s**5,
+        ])
+        dh = np.array([
+            -30 * s**2 + 60 * s**3 - 30 * s**4,
+            1 - 18 * s**2 + 32 * s**3 - 15 * s**4,
+            -12 * s**2 + 28 * s**3 - 15 * s**4,
+            30 * s**2 - 60 * s**3 + 30 * s**4,
+        ])
+        ddh = np.array([
+            -60 * s + 180 * s**2 - 120 * s**3,
+            -36 * s + 96 * s**2 - 60 * s**3,
+            -24 * s + 84 * s**2 - 60 * s**3,
+            60 * s - 180 * s**2 + 120 * s**3,
+        ])
+        basis = np.array([p0, v0 * T, v1 * T, p1])
+        pos = h @ basis
+        vel = dh @ basis / T
+        acc = ddh @ basis / T**2
+        c = 64 * s**3 * (1 - s) ** 3
+        dc = 64 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / T
+        ddc = 64 * (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / T**2
+        up = self.clearance * _EZ
+        return pos + up * c, vel + up * dc, acc + up * ddc
