@@ -250,6 +250,7 @@ class FootPlacementAgent(ABC):
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.tmp-"))
         try:
+            os.chmod(tmp, 0o755)  # mkdtemp makes it private; an agent is a plain folder
             self._save_payload(tmp)
             text = json.dumps(self.metadata(), indent=2, sort_keys=True, default=_json_default)
             (tmp / METADATA_FILE).write_text(text + "\n", encoding="utf-8")

@@ -349,14 +349,18 @@ def train_mlp(
         model.train()
         order = torch.randperm(n_tr, generator=gen)
         total = 0.0
+        out_of_time = False
         for start in range(0, n_tr, batch_size):
+            if time.perf_counter() - t0 > max_train_seconds:
+                out_of_time = True  # the cap holds even when an epoch is slow
+                break
             idx = order[start:start + batch_size]
             opt.zero_grad(set_to_none=True)
             loss = loss_fn(model(x_tr[idx]), y_tr[idx])
             loss.backward()
             opt.step()
             total += float(loss.detach()) * idx.shape[0]
-        train_loss = total / n_tr
+        train_loss = total / max(1, min(n_tr, start + batch_size))
         model.eval()
         with torch.no_grad():
             val_loss = float(loss_fn(model(x_val), y_val))
@@ -376,7 +380,7 @@ def train_mlp(
         if stale >= patience:
             reason = "early_stopping"
             break
-        if time.perf_counter() - t0 > max_train_seconds:
+        if out_of_time or time.perf_counter() - t0 > max_train_seconds:
             reason = "time_limit"
             break
     bar.close()

@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         sys.path.insert(0, str(Path(__file__).resolve().parent))
         from bench_dataset import bench_dataset
 
-        r = bench_dataset(1_000_000, 2)
+        r = bench_dataset(1_000_000, 2, progress=not args.quiet)
         results["dataset"] = {k: r[k] for k in ("n_valid", "seconds", "workers", "simulated")}
         print(f"dataset: {r['n_valid']} valid samples in {r['seconds']:.1f} s on 2 threads "
               f"(target <= 60 s)")

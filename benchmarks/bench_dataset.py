@@ -14,14 +14,15 @@ from slip_gym.commands.generate_data import dataset_config_for
 from slip_gym.config import load_slip_config
 
 
-def bench_dataset(n_valid: int = 1_000_000, workers: int = 2, params: str = "human") -> dict:
+def bench_dataset(n_valid: int = 1_000_000, workers: int = 2, params: str = "human",
+                  progress: bool = True) -> dict:
     """Generate ``n_valid`` samples (warm kernels) and return the timing and counts."""
     p = load_slip_config(params).params
     generate_dataset(p, dataset_config_for(params, {"n_valid": 1000, "workers": 1}),
                      progress=False)  # compile / load the kernels
     config = dataset_config_for(params, {"n_valid": n_valid, "workers": workers})
     t0 = time.perf_counter()
-    data = generate_dataset(p, config, progress=True)
+    data = generate_dataset(p, config, progress=progress)
     seconds = time.perf_counter() - t0
     return {"n_valid": len(data), "seconds": seconds, "workers": workers,
             "simulated": data.metadata["simulated"], "counts": data.metadata["counts"]}

@@ -21,7 +21,8 @@ def test_samples_are_return_map_samples_on_the_increasing_branch(data):
     v0, v1 = data.x[:, 0], data.x[:, 1]
     f, code = return_map_codes(v0, data.y, HUMAN)
     assert np.all(code == 0)
-    np.testing.assert_array_equal(f, v1)
+    # return_map_codes and the scalar kernel may differ by round-off.
+    np.testing.assert_allclose(f, v1, rtol=0, atol=1e-12)
     up, _ = return_map_codes(v0, data.y + 1e-5, HUMAN)
     assert np.all(up > v1)
     assert np.all((v1 >= 2.9) & (v1 <= 5.3))

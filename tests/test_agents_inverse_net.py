@@ -79,3 +79,17 @@ def test_dataset_for_other_params_is_refused():
                             progress=False)
     with pytest.raises(ValueError, match="1800"):
         agents.make("inverse_net").train(data, progress=False)
+
+
+@pytest.mark.slow
+def test_default_config_reaches_the_issue_targets():
+    """The shipped config: median <= 0.5 %, p95 <= 2 % (about 100 s on 2 cores)."""
+    from slip_gym.commands.train import build_agent
+
+    agent = build_agent("inverse_net", None, "human")
+    agent.train(progress=False)
+    c = agent.config
+    v, t, _ = feasible_pairs(HUMAN, 5000, c.speed_min, c.speed_max, c.angle_min, c.angle_max,
+                             seed=99)
+    stats = agent_stats(agent, v, t)
+    assert stats.median <= 0.005 and stats.p95 <= 0.02

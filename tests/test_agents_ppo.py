@@ -59,3 +59,17 @@ def test_resume_continues_the_step_count(trained, tmp_path):
     assert summary["timesteps"] == 384
     with pytest.raises(FileNotFoundError):
         agents.make("ppo", **TINY).train(tmp_path / "empty", resume="latest", progress=False)
+
+
+@pytest.mark.slow
+def test_default_config_reaches_two_percent(tmp_path):
+    """The shipped config (499 712 steps, about 3-4 minutes): median <= 2 %."""
+    from agents.evaluation import agent_stats, feasible_pairs
+    from slip_gym.commands.train import build_agent
+
+    agent = build_agent("ppo", None, "human")
+    agent.train(tmp_path, progress=False)
+    c = agent.config
+    v, t, _ = feasible_pairs(agent.params, 2000, c.speed_min, c.speed_max, c.angle_min,
+                             c.angle_max, seed=99)
+    assert agent_stats(agent, v, t).median <= 0.02

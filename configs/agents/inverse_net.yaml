@@ -9,9 +9,9 @@ lr_patience: 4         # ReduceLROnPlateau
 lr_factor: 0.5
 min_lr: 1.0e-5
 val_fraction: 0.1
-max_train_seconds: 100.0  # wall-clock cap of the training loop (target: <= 2 min on 2 cores)
+max_train_seconds: 60.0  # wall-clock cap of the training loop (with the dataset: < 2 min on 2 cores)
 torch_threads: 2
 seed: 0
 dataset:                 # agents/dataset.py DatasetConfig overrides
-  n_valid: 400000
+  n_valid: 300000
   workers: 2
