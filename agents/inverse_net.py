@@ -198,29 +198,35 @@ _PAPER_OFFSETS = (0, 60, 1110, 2130)
 _PAPER_LAYERS = (0, 1, 2, 3)
 
 
+#: Layout of the packed vector of :func:`_forward_paper`: 8 constants, then theta.
+_PACK_HEAD = 8
+
+
 @nb.njit(cache=True)
-def _forward_paper(v, t, x_mean, x_std, theta, sizes, y_mean, y_std, lo, hi):
-    """:func:`_forward_pair` for the 2-20-50-20-1 network (``sizes`` unused)."""
+def _forward_paper(v, t, packed):
+    """:func:`_forward_pair` for the 2-20-50-20-1 network, all numbers in one vector
+    ``[x_mean (2), x_std (2), y_mean, y_std, lo, hi, theta...]`` (one argument to
+    unbox per call instead of six)."""
     a = np.empty(64)
     b = np.empty(64)
-    a[0] = (v - x_mean[0]) / x_std[0]
-    a[1] = (t - x_mean[1]) / x_std[1]
+    a[0] = (v - packed[0]) / packed[2]
+    a[1] = (t - packed[1]) / packed[3]
     for layer in nb.literal_unroll(_PAPER_LAYERS):
         n_in = PAPER_SIZES[layer]
         n_out = PAPER_SIZES[layer + 1]
-        off = _PAPER_OFFSETS[layer]
+        off = _PAPER_OFFSETS[layer] + _PACK_HEAD
         bias = off + n_in * n_out
         for o in range(n_out):
-            b[o] = theta[bias + o]
+            b[o] = packed[bias + o]
         for q in range(n_in):
             aq = a[q]
             for o in range(n_out):
-                b[o] += theta[off + q * n_out + o] * aq
+                b[o] += packed[off + q * n_out + o] * aq
         if layer < 3:
             for o in range(n_out):
                 a[o] = b[o] if b[o] > 0.0 else 0.0
-    y = b[0] * y_std + y_mean
-    return min(max(y, lo), hi)
+    y = b[0] * packed[5] + packed[4]
+    return min(max(y, packed[6]), packed[7])
 
 
 def mlp_forward(weights: MlpWeights, x: np.ndarray, lo: float = -np.inf,
@@ -425,11 +431,16 @@ class InverseNetAgent(FootPlacementAgent):
     def weights(self, value: MlpWeights | None) -> None:
         self._weights_value = value
         self._pair_args: tuple[Any, ...] = ()
-        self._pair_fn = _forward_pair
-        if value is not None and tuple(int(s) for s in value.sizes) == PAPER_SIZES:
+        self._pair_fn: Any = _forward_pair
+        if value is None:
+            return
+        c = self.config
+        if tuple(int(s) for s in value.sizes) == PAPER_SIZES:
             self._pair_fn = _forward_paper
-        if value is not None and value.sizes[0] == 2 and int(value.sizes.max()) <= 64:
-            c = self.config
+            head = [*value.x_mean, *value.x_std, value.y_mean, value.y_std,
+                    c.angle_min, c.angle_max]
+            self._pair_args = (np.concatenate([np.asarray(head, np.float64), value.theta]),)
+        elif value.sizes[0] == 2 and int(value.sizes.max()) <= 64:
             self._pair_args = (value.x_mean, value.x_std, value.theta, value.sizes,
                                value.y_mean, value.y_std, c.angle_min, c.angle_max)
 
