@@ -64,7 +64,7 @@ class InverseNetConfig(AgentConfig):
     min_lr: float = 1e-5
     val_fraction: float = 0.1
     max_train_seconds: float = 110.0
-    torch_threads: int = 2
+    torch_threads: int = 1
     seed: int = 0
     dataset: dict[str, Any] = field(default_factory=dict)
 
@@ -304,7 +304,7 @@ def train_mlp(
     val_fraction: float = 0.1,
     max_train_seconds: float = 110.0,
     seed: int = 0,
-    torch_threads: int = 2,
+    torch_threads: int = 1,
     log_dir: str | Path | None = None,
     progress: bool = True,
 ) -> tuple[MlpWeights, dict[str, Any], Any]:

@@ -58,12 +58,12 @@ class ScalingConfig:
     widths: tuple[int, ...] = (4, 8, 12, 20, 32)
     table_sizes_2d: tuple[int, ...] = (6, 10, 16, 24, 32, 46, 64, 96)
     table_sizes_3d: tuple[int, ...] = (4, 6, 8, 10, 13, 18, 24, 32)
-    n_valid: int = 300_000
-    train_seconds: float = 45.0
-    max_epochs: int = 300
+    n_valid: int = 150_000
+    train_seconds: float = 120.0
+    max_epochs: int = 40
     n_pairs: int = 5000
     seed: int = 0
-    torch_threads: int = 2
+    torch_threads: int = 1
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "scaling config") -> ScalingConfig:
@@ -233,7 +233,8 @@ def _write(rows: list[dict[str, Any]], c: ScalingConfig, params: SlipParams, out
           f"2 inputs: human SLIP (E = {params.energy} J); 3 inputs: energies "
           f"{c.energy_min}-{c.energy_max} J. Speeds {c.speed_min}-{c.speed_max} m/s, angles "
           f"{c.angle_min_deg}-{c.angle_max_deg} deg; {c.n_pairs} held-out feasible samples "
-          f"each; networks trained {c.train_seconds:.0f} s max on {c.n_valid} samples.", "",
+          f"each; networks trained {c.max_epochs} epochs (at most {c.train_seconds:.0f} s) "
+          f"on {c.n_valid} samples.", "",
           "| model | inputs | size | stored numbers | median % | p95 % | failures % |",
           "|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: (r["inputs"], r["model"], r["stored_numbers"])):

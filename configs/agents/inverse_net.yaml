@@ -10,7 +10,7 @@ lr_factor: 0.5
 min_lr: 1.0e-5
 val_fraction: 0.1
 max_train_seconds: 60.0  # wall-clock cap of the training loop (with the dataset: < 2 min on 2 cores)
-torch_threads: 2
+torch_threads: 1          # measured: one thread trains this small net 2.7x faster than two
 seed: 0
 dataset:                 # agents/dataset.py DatasetConfig overrides
   n_valid: 300000
