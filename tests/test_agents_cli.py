@@ -73,3 +73,16 @@ def test_scaling_writes_plot_and_table(tmp_path):
     assert [r["stored_numbers"] for r in rows if r["model"] == "table"] == [25, 27]
     for name in ("scaling.png", "scaling.csv", "scaling.md", "scaling.json"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def test_train_inverse_net_on_a_saved_dataset(tmp_path):
+    data = tmp_path / "d.npz"
+    assert main(["generate-data", "--out", str(data), "--n-valid", "3000", "--quiet"]) == 0
+    cfg = tmp_path / "net.yaml"
+    cfg.write_text("hidden: [4, 4, 4]\nmax_epochs: 2\n")
+    out = tmp_path / "net"
+    assert main(["train", "inverse_net", "--config", str(cfg), "--dataset", str(data),
+                 "--out", str(out), "--eval-pairs", "100", "--quiet"]) == 0
+    agent = agents.load(out)
+    assert agent.dataset_hash == load_dataset(data).hash
+    assert list((out / "tensorboard").iterdir())
