@@ -68,8 +68,11 @@ class SlipConfig:
     """A named SLIP parameter set with the operating ranges used by envs and agents.
 
     ``angle_min``/``angle_max`` [rad] bound the touchdown angle (the env's action
-    space); ``speed_min``/``speed_max`` [m/s] bound the apex speeds the envs start from
-    and the target speeds they ask for.
+    space); ``speed_min``/``speed_max`` [m/s] bound the apex and target speeds agents
+    are built for; ``target_min``/``target_max`` [m/s] (default: the speed bounds) bound
+    the apex speeds the envs start from and the targets they ask for: a band of speeds
+    that some angle in the bounds can hold (a fixed point of the map), so that a held
+    target stays reachable.
     """
 
     name: str
@@ -78,9 +81,16 @@ class SlipConfig:
     angle_max: float
     speed_min: float
     speed_max: float
+    target_min: float | None = None
+    target_max: float | None = None
 
     def __post_init__(self) -> None:
-        for field in ("angle_min", "angle_max", "speed_min", "speed_max"):
+        if self.target_min is None:
+            object.__setattr__(self, "target_min", self.speed_min)
+        if self.target_max is None:
+            object.__setattr__(self, "target_max", self.speed_max)
+        for field in ("angle_min", "angle_max", "speed_min", "speed_max", "target_min",
+                      "target_max"):
             value = getattr(self, field)
             if not (isinstance(value, int | float) and math.isfinite(value)):
                 raise ValueError(f"SlipConfig.{field} must be a finite number, got {value!r}")
@@ -95,10 +105,16 @@ class SlipConfig:
                 f"{self.params.max_apex_speed:.4g}, got speed_min={self.speed_min!r}, "
                 f"speed_max={self.speed_max!r}"
             )
+        if not 0.0 <= self.target_min < self.target_max <= self.params.max_apex_speed:
+            raise ValueError(
+                f"need 0 <= target_min < target_max <= max_apex_speed, got target_min="
+                f"{self.target_min!r}, target_max={self.target_max!r}"
+            )
 
 
 _SLIP_KEYS = frozenset({"params", "bounds", "description"})
 _BOUND_KEYS = frozenset({"angle_min_deg", "angle_max_deg", "speed_min", "speed_max"})
+_OPTIONAL_BOUND_KEYS = frozenset({"target_min", "target_max"})
 
 
 def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
@@ -113,7 +129,7 @@ def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
     bounds = dict(data["bounds"])
-    check_keys(bounds, _BOUND_KEYS, f"{path}: bounds")
+    check_keys(bounds, _BOUND_KEYS | _OPTIONAL_BOUND_KEYS, f"{path}: bounds")
     missing = sorted(_BOUND_KEYS - set(bounds))
     if missing:
         raise ValueError(f"{path}: bounds is missing {missing}")
@@ -124,4 +140,6 @@ def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
         angle_max=math.radians(float(bounds["angle_max_deg"])),
         speed_min=float(bounds["speed_min"]),
         speed_max=float(bounds["speed_max"]),
+        target_min=float(bounds["target_min"]) if "target_min" in bounds else None,
+        target_max=float(bounds["target_max"]) if "target_max" in bounds else None,
     )

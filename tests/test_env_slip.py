@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import slip_gym
+import slip_gym.config
 from slip_gym import SlipParams, return_map
 
 ENV_ID = "slip_gym/SlipReturnMap-v0"
@@ -179,3 +180,21 @@ def test_render_rgb_array():
 def test_registered_on_import():
     assert ENV_ID in gym.registry
     assert slip_gym.__version__
+
+
+def test_default_band_is_holdable_deadbeat_never_falls():
+    """Targets come from speeds some angle can hold, so an exact controller keeps running."""
+    import agents
+
+    cfg = slip_gym.config.load_slip_config("human")
+    assert cfg.target_min == 3.1 and cfg.target_max == 5.1
+    env = make()
+    db = agents.make("deadbeat")
+    for episode in range(5):
+        obs, _ = env.reset(seed=episode)
+        assert cfg.target_min <= obs[0] <= cfg.target_max
+        for _ in range(60):
+            action, _ = db.predict(obs)
+            obs, _, terminated, _, info = env.step(action)
+            assert not terminated, info["status"]
+            assert cfg.target_min - 1e-6 <= info["next_target_speed"] <= cfg.target_max + 1e-6

@@ -11,5 +11,10 @@ params:
 bounds:
   angle_min_deg: 62.0  # touchdown angle from the horizontal
   angle_max_deg: 74.0
-  speed_min: 3.0       # m/s, apex speeds the envs start from and ask for
+  speed_min: 3.0       # m/s, apex and target speeds the agents are built for
   speed_max: 5.2       # touchdown stops being possible just above 5.2 m/s at 62 deg
+  # Apex speeds the envs start from and ask for: speeds some angle in 62-74 deg can
+  # hold, between the unstable fixed point at 74 deg (3.015 m/s; below it every angle
+  # slows the runner down) and the highest stable one (5.121 m/s near 69 deg).
+  target_min: 3.1
+  target_max: 5.1

@@ -52,9 +52,9 @@ class SlipReturnMapEnv(gym.Env):
         angle_min, angle_max: action bounds [rad]. Default: the named config's, or
             62 and 74 degrees for a bare ``SlipParams``.
         speed_range: (low, high) apex speeds [m/s] a reset starts from. Default: the
-            config's ``speed_min``/``speed_max``, or 0.45 and 0.78 of
-            ``params.max_apex_speed`` for a bare ``SlipParams`` (3.0 and 5.2 m/s for the
-            human runner).
+            config's ``target_min``/``target_max`` (3.1 and 5.1 m/s for ``human``: the
+            speeds some angle can hold), or 0.45 and 0.78 of ``params.max_apex_speed``
+            for a bare ``SlipParams``.
         target_band: (low, high) [m/s] the drawn targets must lie in; default
             ``speed_range``.
         target_hold_strides: K, strides each drawn target is held for.
@@ -98,8 +98,8 @@ class SlipReturnMapEnv(gym.Env):
                 params=base.params,
                 angle_min=base.angle_min if angle_min is None else float(angle_min),
                 angle_max=base.angle_max if angle_max is None else float(angle_max),
-                speed_min=base.speed_min if speed_range is None else float(speed_range[0]),
-                speed_max=base.speed_max if speed_range is None else float(speed_range[1]),
+                speed_min=base.target_min if speed_range is None else float(speed_range[0]),
+                speed_max=base.target_max if speed_range is None else float(speed_range[1]),
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
