@@ -158,6 +158,19 @@ class FootPlacementAgent(ABC):
         #: Extra facts stored in the metadata (training time, table size, ...).
         self.info: dict[str, Any] = {}
 
+    # -- what it costs --------------------------------------------------------------------
+
+    @property
+    def stored_numbers(self) -> int:
+        """Numbers the agent stores to answer (network parameters, table entries); 0 for
+        agents that compute their answer (deadbeat, Raibert)."""
+        return 0
+
+    def training_facts(self) -> dict[str, float | None]:
+        """``train_samples`` (samples or environment steps learnt from) and
+        ``train_seconds`` (wall-clock training time); None where there was no training."""
+        return {"train_samples": None, "train_seconds": None}
+
     # -- policy -------------------------------------------------------------------------
 
     @abstractmethod

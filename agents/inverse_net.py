@@ -449,6 +449,15 @@ class InverseNetAgent(FootPlacementAgent):
         """Stored numbers of the network (weights and biases)."""
         return self._weights().n_parameters
 
+    @property
+    def stored_numbers(self) -> int:
+        return self.n_parameters
+
+    def training_facts(self) -> dict[str, float | None]:
+        training = self.info.get("training", {})
+        return {"train_samples": training.get("n_train"),
+                "train_seconds": training.get("seconds")}
+
     def _weights(self) -> MlpWeights:
         if self.weights is None:
             raise RuntimeError("inverse_net is not trained: call train() or agents.load()")

@@ -193,6 +193,20 @@ class PPOAgent(FootPlacementAgent):
         action = angle.reshape(-1, 1)
         return (action[0] if obs.ndim == 1 else action), state
 
+    @property
+    def stored_numbers(self) -> int:
+        """Parameters the deterministic policy uses online: the actor network and its
+        action head (the value network and the exploration std serve training only)."""
+        return int(sum(
+            p.numel() for name, p in self._model().policy.named_parameters()
+            if name.startswith(("mlp_extractor.policy_net", "action_net"))
+        ))
+
+    def training_facts(self) -> dict[str, float | None]:
+        training = self.info.get("training", {})
+        return {"train_samples": training.get("timesteps"),
+                "train_seconds": training.get("seconds_this_run")}
+
     # -- training -----------------------------------------------------------------------
 
     def make_env(self) -> Any:

@@ -115,3 +115,13 @@ def test_shipped_configs_are_valid():
         cfg = agents.load_agent_config(name)
         agents.agent_class(name).config_class.from_dict(cfg, name)
     DatasetConfig.from_dict(agents.load_agent_config("dataset"))
+
+
+def test_stored_numbers_and_training_facts():
+    from agents import make
+
+    assert make("deadbeat").stored_numbers == 0
+    assert make("raibert").stored_numbers == 0
+    table = make("lookup_table", n_speed=12, n_target=9)
+    assert table.stored_numbers == 108
+    assert make("deadbeat").training_facts() == {"train_samples": None, "train_seconds": None}

@@ -114,36 +114,11 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
 
 
 def _agent_facts(directory: Path) -> dict[str, Any]:
-    """Stored numbers, training samples and time from a saved agent's metadata."""
+    """Stored numbers, training samples and time of a saved agent."""
     import agents
 
     agent = agents.load(directory)
-    facts: dict[str, Any] = {"stored_numbers": None, "train_samples": None,
-                             "train_seconds": None}
-    for attr in ("stored_numbers", "n_parameters"):
-        value = getattr(agent, attr, None)
-        if isinstance(value, int | float):
-            facts["stored_numbers"] = int(value)
-            break
-    if facts["stored_numbers"] is None:
-        facts["stored_numbers"] = 0
-    info = getattr(agent, "info", None) or {}
-
-    def find(d: Any, keys: tuple[str, ...]) -> Any:
-        if isinstance(d, dict):
-            for k, v in d.items():
-                if k in keys and isinstance(v, int | float):
-                    return v
-            for v in d.values():
-                found = find(v, keys)
-                if found is not None:
-                    return found
-        return None
-
-    facts["train_samples"] = find(info, ("train_samples", "samples_used", "total_timesteps",
-                                         "n_samples", "kept"))
-    facts["train_seconds"] = find(info, ("train_seconds", "seconds", "training_seconds"))
-    return facts
+    return {"stored_numbers": agent.stored_numbers, **agent.training_facts()}
 
 
 @dataclass
