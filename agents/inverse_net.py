@@ -191,6 +191,11 @@ def _forward_pair(v, t, x_mean, x_std, theta, sizes, y_mean, y_std, lo, hi):
     return min(max(y, lo), hi)
 
 
+try:  # the C single-query pass (agents/_mlp.c), built on install
+    from agents._mlp import PaperNet as _PaperNet
+except ImportError:  # pragma: no cover - not built: numba's _forward_paper serves
+    _PaperNet = None
+
 #: The paper's architecture; a forward pass specialised to it (constant loop bounds
 #: let the compiler unroll and vectorise) halves the single-query latency.
 PAPER_SIZES = (2, 20, 50, 20, 1)
@@ -430,19 +435,24 @@ class InverseNetAgent(FootPlacementAgent):
     @weights.setter
     def weights(self, value: MlpWeights | None) -> None:
         self._weights_value = value
-        self._pair_args: tuple[Any, ...] = ()
-        self._pair_fn: Any = _forward_pair
+        #: (v, t) -> angle for two Python floats: the C pass (agents/_mlp.c) for the
+        #: paper's shape, a compiled (numba) one for other 2-input nets of width <= 64.
+        self._single: Any = None
         if value is None:
             return
         c = self.config
         if tuple(int(s) for s in value.sizes) == PAPER_SIZES:
-            self._pair_fn = _forward_paper
             head = [*value.x_mean, *value.x_std, value.y_mean, value.y_std,
                     c.angle_min, c.angle_max]
-            self._pair_args = (np.concatenate([np.asarray(head, np.float64), value.theta]),)
+            packed = np.concatenate([np.asarray(head, np.float64), value.theta])
+            if _PaperNet is not None:
+                self._single = _PaperNet(packed).angle
+            else:
+                self._single = lambda v, t, p=packed: _forward_paper(v, t, p)
         elif value.sizes[0] == 2 and int(value.sizes.max()) <= 64:
-            self._pair_args = (value.x_mean, value.x_std, value.theta, value.sizes,
-                               value.y_mean, value.y_std, c.angle_min, c.angle_max)
+            args = (value.x_mean, value.x_std, value.theta, value.sizes, value.y_mean,
+                    value.y_std, c.angle_min, c.angle_max)
+            self._single = lambda v, t, args=args: _forward_pair(v, t, *args)
 
     @property
     def n_parameters(self) -> int:
@@ -499,8 +509,9 @@ class InverseNetAgent(FootPlacementAgent):
     def touchdown_angle(
         self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
     ) -> np.ndarray | float:
-        if type(apex_speed) is float and type(target_speed) is float and self._pair_args:
-            return self._pair_fn(apex_speed, target_speed, *self._pair_args)
+        single = self._single
+        if single is not None and type(apex_speed) is float and type(target_speed) is float:
+            return single(apex_speed, target_speed)
         w = self._weights()
         c = self.config
         scalar = np.isscalar(apex_speed) and np.isscalar(target_speed)

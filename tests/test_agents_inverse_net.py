@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -93,3 +95,31 @@ def test_default_config_reaches_the_issue_targets():
                              seed=99)
     stats = agent_stats(agent, v, t)
     assert stats.median <= 0.005 and stats.p95 <= 0.02
+
+
+def test_single_query_paths_equal_the_batch_pass(monkeypatch):
+    """Two floats take the C pass (or numba's where it is not built): same numbers as the
+    batch pass, to the last bit."""
+    import numpy as np
+
+    import agents.inverse_net as inv
+    from agents.inverse_net import MlpWeights
+
+    rng = np.random.default_rng(4)
+    sizes = np.array(inv.PAPER_SIZES)
+    n = int(sum(a * b + b for a, b in itertools.pairwise(sizes)))
+    weights = MlpWeights(sizes=sizes, theta=rng.normal(0, 0.3, n), x_mean=np.array([4.0, 4.1]),
+                         x_std=np.array([0.6, 0.6]), y_mean=1.19, y_std=0.05)
+    agent = inv.InverseNetAgent.__new__(inv.InverseNetAgent)
+    inv.FootPlacementAgent.__init__(agent, SlipParams(), inv.InverseNetConfig())
+    v, t = rng.uniform(3.1, 5.1, 300), rng.uniform(3.1, 5.1, 300)
+    for pass_c in (True, False):
+        if not pass_c:
+            monkeypatch.setattr(inv, "_PaperNet", None)
+        agent.weights = weights
+        if pass_c and inv._PaperNet is not None:
+            assert type(agent._single).__name__ == "builtin_function_or_method"
+        pairs = zip(v.tolist(), t.tolist(), strict=True)
+        single = np.array([agent.touchdown_angle(a, b) for a, b in pairs])
+        np.testing.assert_array_equal(single, agent.touchdown_angle(v, t))
+    assert inv._PaperNet is None or callable(agent._single)
