@@ -48,9 +48,14 @@ compare: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_return_map.py
 	$(BIN)/python benchmarks/bench_env.py
+	$(BIN)/python benchmarks/bench_dataset.py
+	$(BIN)/slip-gym train ppo --out artifacts/bench-ppo --quiet
+	$(BIN)/python benchmarks/bench_agents.py --ppo artifacts/bench-ppo
+	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid.py
 
 plots: $(STAMP)
 	$(BIN)/slip-gym plot return-map --out docs/img
+	$(BIN)/python benchmarks/bench_humanoid.py --plots docs/img
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
