@@ -3,13 +3,13 @@ hidden: [20, 50, 20]
 dropout: 0.0           # drop probability after each hidden ReLU (training only)
 learning_rate: 3.0e-3  # Adam
 batch_size: 1024
-max_epochs: 400
+max_epochs: 60         # the budget: a fixed epoch count keeps training reproducible
 patience: 20           # epochs without validation improvement before stopping
 lr_patience: 4         # ReduceLROnPlateau
 lr_factor: 0.5
 min_lr: 1.0e-5
 val_fraction: 0.1
-max_train_seconds: 60.0  # wall-clock cap of the training loop (with the dataset: < 2 min on 2 cores)
+max_train_seconds: 600.0 # safety cap only; a wall-clock budget would make the weights depend on the machine's load
 torch_threads: 1          # measured: one thread trains this small net 2.7x faster than two
 seed: 0
 dataset:                 # agents/dataset.py DatasetConfig overrides
