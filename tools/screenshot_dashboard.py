@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shutil
 import socket
 import subprocess
@@ -34,6 +35,10 @@ def main() -> None:
     parser.add_argument("--page", default="custom_scalars",
                         help="TensorBoard dashboard to show (default: custom_scalars)")
     parser.add_argument("--size", default="1400,1000", help="window W,H (default 1400,1000)")
+    parser.add_argument("--runs", default="seed00",
+                        help="regex of the runs to show (default: seed00, one line per agent; "
+                        "TensorBoard unticks every run of a folder with more than 40), served "
+                        "from a temporary folder of links")
     parser.add_argument("--wait-ms", type=int, default=20000,
                         help="virtual time Chromium gives the page to load (default 20000)")
     args = parser.parse_args()
@@ -41,8 +46,13 @@ def main() -> None:
     if chromium is None:
         raise SystemExit("needs Debian's chromium: apt-get install chromium")
     port = _free_port()
-    runs = {p.name for p in (args.results / "tensorboard").iterdir()}
-    tb = subprocess.Popen(tensorboard_command(args.results, port, "127.0.0.1"),
+    shown = tempfile.TemporaryDirectory()
+    runs = set()
+    for run in (args.results / "tensorboard").iterdir():
+        if re.search(args.runs, run.name):
+            (Path(shown.name) / run.name).symlink_to(run.resolve())
+            runs.add(run.name)
+    tb = subprocess.Popen(tensorboard_command(Path(shown.name), port, "127.0.0.1"),
                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
@@ -69,6 +79,7 @@ def main() -> None:
     finally:
         tb.terminate()
         tb.wait(timeout=20)
+        shown.cleanup()
 
 
 if __name__ == "__main__":
