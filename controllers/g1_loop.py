@@ -49,6 +49,7 @@ __all__ = [
     "RunLog",
     "StandSettings",
     "hop_metrics",
+    "humanoid_config_from_dict",
     "load_humanoid_config",
     "stand_metrics",
 ]
@@ -107,7 +108,12 @@ class HumanoidConfig:
 def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
     """Load ``configs/humanoid/g1.yaml`` (or ``path``) strictly: unknown keys are errors."""
     path = Path(path) if path is not None else CONFIG_DIR / "humanoid" / "g1.yaml"
-    data = load_yaml(path)
+    return humanoid_config_from_dict(load_yaml(path), str(path))
+
+
+def humanoid_config_from_dict(data: dict[str, Any], path: str) -> HumanoidConfig:
+    """Build a :class:`HumanoidConfig` from a loaded YAML mapping (strict; ``path``
+    names it in errors)."""
     check_keys(data, {"description", "slip", "posture", "wbc", "hop", "stand"}, str(path))
     sections = {}
     for name, cls in (("wbc", WbcGains), ("hop", HopSettings), ("stand", StandSettings)):

@@ -1,0 +1,64 @@
+# Running G1: the hopping config (configs/humanoid/g1.yaml) with a running template and
+# a `run` section. Loaded strictly by controllers.running.load_run_config.
+description: >
+  One-legged SLIP running of the G1: alternating stance legs, swing sole placed at the
+  agent's touchdown angle, CoM tracking the template's stance from the measured touchdown.
+
+slip:
+  mass: 33.34          # URDF mass [kg]
+  # l0 [m]: CoM to the sole with the bent-leg posture b = 0.33 rad (as for hopping).
+  rest_length: 0.671
+  # k [N/m]: one leg carries the whole stance force when running (omega = 21.2 rad/s,
+  # stance about 0.17 s).
+  stiffness: 15000.0
+  gravity: 9.81
+  # E [J] = m g (l0 + h) + m v^2 / 2 with the apex h = 2 cm above l0 at v = 1.5 m/s.
+  # The template is conservative: a slower apex is higher (1.0 m/s: 6.3 cm above l0).
+  energy: 239.4
+
+posture:
+  bend: 0.33
+
+wbc:
+  com_kp: 900.0
+  com_weight: 10.0
+  trunk_kp: 400.0
+  trunk_weight: 100.0
+  flight_trunk_weight: 3.0
+  upper_body_weight: 1.0
+  foot_kp: 1000.0
+  swing_weight: 100.0
+  posture_kp: 100.0
+  posture_weight: 0.001
+  torque_cost: 0.0001
+  mu: 0.8
+  moment_weight: 0.1
+  qdd_safe: 100.0
+  dt: 0.001
+
+run:
+  # Apex speed [m/s] the robot starts with (a flight apex at the template's apex height).
+  initial_speed: 1.0
+  # Touchdown angle used before an agent gives one [deg].
+  touchdown_angle_deg: 82.0
+  # Lateral distance of the touchdown sole from the CoM [m] and lateral velocity gain [s].
+  lateral_offset: 0.02
+  lateral_gain: 0.32
+  # Height of the swing sole when it passes under the hip [m] and the clearance bump [m].
+  swing_height: 0.08
+  clearance: 0.02
+  # The trailing sole rises to swing_height within this time [s].
+  lift_time: 0.1
+  # Lateral CoM speed at the start, towards the first stance sole [m/s].
+  initial_lateral_speed: 0.1
+  # The first apex is this much higher than the template's [m]: a longer first flight
+  # gives the touchdown leg time to swing out from the standing posture.
+  initial_drop: 0.04
+  energy_regulation: bottom
+  # Stance guess used to plan the trailing leg before the template gives one [s].
+  stance_time: 0.17
+  # A flight shorter than this is contact chatter [s]; lift-off at the latest this long
+  # after the template's lift-off [s].
+  min_flight: 0.005
+  liftoff_timeout: 0.05
+  first_side: right

@@ -1,0 +1,248 @@
+"""``slip_gym/HumanoidRun-v0``: the G1 humanoid running, one step per stride.
+
+One step is one stride of the robot, flight apex to flight apex, simulated by the 1 kHz
+MuJoCo + Placo loop of :class:`controllers.running.G1Runner` (flight, touchdown, one-leg
+stance, lift-off). Observation and action are those of ``SlipReturnMap-v0``:
+``[apex_speed, target_speed]`` (m/s; the apex forward CoM speed *measured on the
+robot*) and ``[touchdown_angle]`` (rad from the horizontal), so every agent plugs in
+unchanged. ``env.unwrapped.slip_params`` is the G1 template (``configs/slip/g1.yaml``,
+the same parameters as ``configs/humanoid/g1_run.yaml``).
+
+Reward (terms in ``info``), as in ``SlipReturnMap-v0``::
+
+    reward          = reward_tracking + reward_failure
+    reward_tracking = -|v_next - v_target| / v_target              (0 on a failed stride)
+    reward_failure  = -failure_penalty * n_left                    (0 on a successful stride)
+
+A stride fails, terminating the episode, on a fall (``status`` ``fall_pelvis_height``:
+pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis tilted over 45 deg;
+``fall_body_contact``: a body other than the feet reaches the floor) or when no apex
+follows within ``max_stride_seconds`` (``timeout``).
+
+Reset: the robot starts at a flight apex with forward speed ``apex_speed`` (option, or
+drawn from ``speed_range``), its CoM at the template's apex height for that speed plus
+``initial_drop`` of the run config (the legs in the bent standing posture). So the
+first observation is the requested speed exactly; later ones are measured.
+``options={"target_schedule": [...]}`` gives one target per stride (the last one held);
+without it targets are drawn every ``target_hold_strides`` strides from the speeds the
+*template* reaches from the measured apex speed, within ``target_band``.
+
+``info`` per stride: ``next_apex_speed``, ``target_speed``, ``next_target_speed``,
+``touchdown_angle``, ``apex_height`` (of the next apex, CoM [m]), ``flight_time`` (s
+with both soles unloaded in MuJoCo within the stride: the end of the flight it starts
+in plus the start of the flight it ends in), ``stance_time`` (controller touchdown to
+lift-off [s]), ``slip_prediction`` (the template's next apex speed from the same apex
+speed and angle, NaN where the template fails), ``peak_ground_force`` [N],
+``qp_failures``, ``torque_saturation_time`` [s] (any joint within 1 % of its limit),
+``peak_torque_ratio``, ``status``, ``tracking_error``, ``reward_tracking``,
+``reward_failure``, ``sim_time`` [s].
+
+``render_mode="rgb_array"``: MuJoCo's offscreen renderer, a camera tracking the pelvis
+(set ``MUJOCO_GL=egl`` without a display).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from slip_gym.config import load_slip_config
+from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
+from slip_gym.slip.return_map import return_map
+
+__all__ = ["HumanoidRunEnv"]
+
+_DEFAULT_HORIZON = 60
+
+
+class HumanoidRunEnv(gym.Env):
+    """The G1 running stride by stride (see the module docstring).
+
+    Args:
+        run_config: path of the running config (default ``configs/humanoid/g1_run.yaml``).
+        params: the SLIP set (name or YAML path) giving the template and the bounds;
+            its parameters must equal the run config's ``slip`` section.
+        speed_range, target_band, target_hold_strides, failure_penalty: as in
+            ``SlipReturnMap-v0``.
+        max_stride_seconds: simulated time [s] after which a stride without apex fails.
+        render_mode: ``None`` or ``"rgb_array"``; ``width``/``height`` of the frames.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        run_config: str | Path | None = None,
+        params: str = "g1",
+        speed_range: tuple[float, float] | None = None,
+        target_band: tuple[float, float] | None = None,
+        target_hold_strides: int = 5,
+        failure_penalty: float = 1.0,
+        max_stride_seconds: float = 2.0,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 360,
+    ) -> None:
+        from controllers.running import load_run_config
+
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not (math.isfinite(max_stride_seconds) and max_stride_seconds > 0.0):
+            raise ValueError(f"max_stride_seconds must be > 0, got {max_stride_seconds!r}")
+        self.run_config = load_run_config(run_config)
+        slip = load_slip_config(params)
+        if slip.params != self.run_config.humanoid.slip:
+            raise ValueError(
+                f"the SLIP set {params!r} ({slip.params}) differs from the run config's "
+                f"template ({self.run_config.humanoid.slip})"
+            )
+        # the template env draws the targets (reachable speeds of the template)
+        self._template = SlipReturnMapEnv(
+            slip.params, angle_min=slip.angle_min, angle_max=slip.angle_max,
+            speed_range=speed_range or (slip.speed_min, slip.speed_max),
+            target_band=target_band, target_hold_strides=target_hold_strides,
+            failure_penalty=failure_penalty,
+        )
+        self.slip_params = slip.params
+        self.config = self._template.config
+        self.target_hold_strides = target_hold_strides
+        self.failure_penalty = float(failure_penalty)
+        self.max_stride_seconds = float(max_stride_seconds)
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        self.observation_space = self._template.observation_space
+        self.action_space = self._template.action_space
+        self._angle_lo = float(self.action_space.low[0])
+        self._angle_hi = float(self.action_space.high[0])
+        self.runner = None
+        self._renderer = None
+        self._apex_speed = math.nan
+        self._target = math.nan
+        self._strides = 0
+        self._schedule: list[float] | None = None
+
+    # -- helpers ------------------------------------------------------------------------
+
+    def _obs(self) -> np.ndarray:
+        high = float(self.observation_space.high[0])
+        v = min(max(self._apex_speed, 0.0), high)
+        return np.array([v, self._target], dtype=np.float32)
+
+    def _next_target(self, speed: float) -> float:
+        if self._schedule is not None:
+            return self._schedule[min(self._strides, len(self._schedule) - 1)]
+        if self._strides % self.target_hold_strides == 0:
+            speed = min(max(speed, 0.0), self.slip_params.max_apex_speed)
+            return self._template._draw_target(self._template._target_interval(speed))
+        return self._target
+
+    # -- gymnasium API ------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start the robot at a flight apex (see the module docstring for ``options``)."""
+        from controllers.running import G1Runner
+
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"apex_speed", "target_schedule"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
+        # the template env shares the generator: drawn targets follow the seed
+        self._template.np_random = self.np_random
+        template_opts = {k: options[k] for k in ("apex_speed", "target_schedule")
+                         if k in options}
+        _, tinfo = self._template.reset(options=template_opts)
+        v0 = float(tinfo["apex_speed"])
+        self._schedule = self._template._schedule
+        self._target = float(tinfo["target_speed"])
+        self.runner = G1Runner(self.run_config, initial_speed=v0)
+        self._apex_speed, apex_height = self.runner.apex_state()
+        self._strides = 0
+        info = {"apex_speed": self._apex_speed, "target_speed": self._target,
+                "apex_height": apex_height}
+        return self._obs(), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self.runner is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.size != 1:
+            raise ValueError(f"action must hold one touchdown angle, got shape {np.shape(action)}")
+        angle = float(a[0])
+        if not math.isfinite(angle):
+            raise ValueError(f"touchdown angle must be finite, got {angle!r}")
+        clipped = angle < self._angle_lo or angle > self._angle_hi
+        angle = min(max(angle, self._angle_lo), self._angle_hi)
+        v, target = self._apex_speed, self._target
+        prediction = float(return_map(v, angle, self.slip_params)[0]) if v > 0 else math.nan
+        stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds)
+        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
+        terminated = stride.status != "ok"
+        if terminated:
+            tracking_error = math.nan
+            reward_tracking = 0.0
+            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
+            reward_failure = -self.failure_penalty * n_left
+        else:
+            self._apex_speed = stride.next_apex_speed
+            tracking_error = abs(stride.next_apex_speed - target) / target
+            reward_tracking = -tracking_error
+            reward_failure = 0.0
+        self._strides += 1
+        if not terminated:
+            self._target = self._next_target(self._apex_speed)
+        info = {
+            "next_apex_speed": stride.next_apex_speed,
+            "target_speed": target,
+            "next_target_speed": self._target,
+            "touchdown_angle": angle,
+            "action_clipped": clipped,
+            "apex_height": stride.next_apex_height,
+            "flight_time": stride.flight_time,
+            "stance_time": stride.stance_time,
+            "slip_prediction": prediction,
+            "peak_ground_force": stride.peak_force,
+            "qp_failures": stride.qp_failures,
+            "torque_saturation_time": stride.saturation_time,
+            "peak_torque_ratio": stride.peak_torque_ratio,
+            "status": stride.status,
+            "tracking_error": tracking_error,
+            "reward_tracking": reward_tracking,
+            "reward_failure": reward_failure,
+            "sim_time": self.runner.t,
+        }
+        return self._obs(), reward_tracking + reward_failure, terminated, False, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
+            return None
+        if self.runner is None:
+            raise RuntimeError("call reset() before render()")
+        import mujoco
+
+        if self._renderer is None or self._renderer_model is not self.runner.model:
+            self.close()
+            self._renderer = mujoco.Renderer(self.runner.model, height=self.height,
+                                             width=self.width)
+            self._renderer_model = self.runner.model
+            self._camera = mujoco.MjvCamera()
+            self._camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+            self._camera.distance = 2.4
+            self._camera.azimuth = 135.0
+            self._camera.elevation = -12.0
+        pelvis = self.runner.data.qpos[:3]
+        self._camera.lookat[:] = [pelvis[0], pelvis[1], 0.55]
+        self._renderer.update_scene(self.runner.data, camera=self._camera)
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
