@@ -1,0 +1,109 @@
+"""HumanoidRun-v0 and the running controller: config, SLIP pieces, one stride, check_env."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import slip_gym  # noqa: F401  (registers the envs)
+from controllers.running import (
+    RunSettings,
+    _lateral_reference,
+    _SplitSwing,
+    load_run_config,
+)
+from controllers.slip_embedding import StanceReference, SwingTrajectory
+from slip_gym.config import CONFIG_DIR, load_slip_config
+from slip_gym.slip import return_map
+
+INFO_KEYS = {
+    "next_apex_speed", "target_speed", "apex_height", "flight_time", "stance_time",
+    "slip_prediction", "peak_ground_force", "qp_failures", "torque_saturation_time",
+    "reward_tracking", "reward_failure", "status",
+}
+
+
+def test_slip_set_g1_is_the_run_template():
+    assert load_slip_config("g1").params == load_run_config().humanoid.slip
+
+
+def test_run_config_is_strict(tmp_path):
+    text = (CONFIG_DIR / "humanoid" / "g1_run.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("  lift_time:", "  lift_tme:"))
+    with pytest.raises(ValueError, match="lift_tme"):
+        load_run_config(bad)
+
+
+@pytest.mark.parametrize("field,value", [
+    ("energy_regulation", "sometimes"), ("first_side", "middle"),
+    ("touchdown_angle", 2.0), ("swing_height", -0.1),
+])
+def test_run_settings_validated(field, value):
+    with pytest.raises(ValueError, match=field):
+        RunSettings(**{field: value})
+
+
+def test_lateral_reference_pushes_away_from_the_sole():
+    params = load_slip_config("g1").params
+    stance = StanceReference.from_touchdown(
+        np.zeros(3), np.array([-0.1, 0.0, 0.664]), np.array([1.0, 0.0, -0.5]), params,
+        regulation="none",
+    )
+    centred = _lateral_reference(stance, 0.0, 0.0, 0.0, params.gravity)
+    assert np.allclose(centred, 0.0)
+    left_of_sole = _lateral_reference(stance, 0.0, 0.0, -0.03, params.gravity)
+    # the leg force points from the sole to the CoM: pushed away, never pulled back
+    assert np.all(left_of_sole[:, 1] >= 0.0) and left_of_sole[-1, 1] > 0.05
+    # y'' = (z'' + g)(y - y_sole)/z at every sample
+    z = stance.position[:, 2]
+    expected = (stance.acceleration[:, 2] + params.gravity) * (left_of_sole[:, 0] + 0.03) / z
+    assert np.allclose(left_of_sole[:, 2], expected)
+
+
+def test_split_swing_takes_xy_and_z_from_its_parts():
+    a = SwingTrajectory(np.zeros(3), np.array([0.4, 0.1, 0.0]), 0.3, 0.0)
+    b = SwingTrajectory(np.zeros(3), np.array([9.0, 9.0, 0.08]), 0.1, 0.0)
+    for t in (0.0, 0.05, 0.2, 0.4):
+        combined = _SplitSwing(a, b).sample(t)
+        for got, xy, z in zip(combined, a.sample(t), b.sample(t), strict=True):
+            assert np.allclose(got[:2], xy[:2]) and got[2] == pytest.approx(z[2])
+
+
+def test_env_spaces_and_template():
+    env = gym.make("slip_gym/HumanoidRun-v0")
+    slip = load_slip_config("g1")
+    assert env.unwrapped.slip_params == slip.params
+    assert env.action_space.low[0] == pytest.approx(slip.angle_min, rel=1e-6)
+    assert env.observation_space.shape == (2,)
+
+
+def test_one_stride_of_running():
+    """One apex-to-apex stride at 1 m/s, 82 deg: a touchdown, one stance, a flight."""
+    env = gym.make("slip_gym/HumanoidRun-v0")
+    obs, info = env.reset(seed=0, options={"apex_speed": 1.0, "target_schedule": [1.0]})
+    assert obs.dtype == np.float32 and obs[0] == pytest.approx(1.0)
+    angle = math.radians(82.0)
+    obs, reward, terminated, truncated, info = env.step(np.array([angle], np.float32))
+    assert INFO_KEYS <= set(info)
+    assert info["status"] == "ok" and not terminated and not truncated
+    assert info["flight_time"] >= 0.03
+    assert 0.1 < info["stance_time"] < 0.4
+    assert obs[0] == pytest.approx(info["next_apex_speed"], rel=1e-6)
+    assert reward == pytest.approx(info["reward_tracking"] + info["reward_failure"])
+    assert info["reward_tracking"] == pytest.approx(
+        -abs(info["next_apex_speed"] - 1.0) / 1.0)
+    assert info["slip_prediction"] == pytest.approx(
+        float(return_map(1.0, float(np.float32(angle)), env.unwrapped.slip_params)[0]))
+    assert 0.0 < info["next_apex_speed"] < 2.0
+
+
+@pytest.mark.slow
+def test_check_env():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array")
+    check_env(env.unwrapped, skip_render_check=False)
