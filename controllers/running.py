@@ -65,8 +65,13 @@ class RunSettings:
     lift_time: float = 0.1
     initial_lateral_speed: float = 0.1
     initial_drop: float = 0.04
+    touchdown_velocity_ratio: float = 1.0
+    stance_foot_kp: float = 1000.0
+    trailing_orientation_weight: float = 100.0
+    joint_limit_fallback: bool = False
+    free_trunk_yaw: bool = False
     energy_regulation: str = "bottom"
-    stance_time: float = 0.17
+    trail_distance: float = 0.05
     min_flight: float = 0.005
     liftoff_timeout: float = 0.05
     first_side: str = "right"
@@ -82,7 +87,9 @@ class RunSettings:
             raise ValueError(f"RunSettings.touchdown_angle must be in (0, pi/2], got "
                              f"{self.touchdown_angle!r}")
         for name in ("initial_speed", "lateral_offset", "swing_height", "clearance",
-                     "lift_time", "initial_lateral_speed", "initial_drop", "stance_time",
+                     "lift_time", "initial_lateral_speed", "initial_drop",
+                     "touchdown_velocity_ratio", "stance_foot_kp",
+                     "trailing_orientation_weight", "trail_distance",
                      "min_flight", "liftoff_timeout"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -103,7 +110,9 @@ def load_run_config(path: str | Path | None = None) -> RunConfig:
     if "touchdown_angle_deg" in section:
         section["touchdown_angle"] = math.radians(float(section.pop("touchdown_angle_deg")))
     check_keys(section, set(RunSettings.__dataclass_fields__), f"{path}: run")
-    run = RunSettings(**{k: v if isinstance(v, str) else float(v) for k, v in section.items()})
+    run = RunSettings(**{
+        k: v if isinstance(v, str | bool) else float(v) for k, v in section.items()
+    })
     return RunConfig(humanoid_config_from_dict(data, str(path)), run)
 
 
@@ -123,7 +132,8 @@ class Stride:
     next_apex_height: float = math.nan
     flight_time: float = 0.0  # both soles unloaded (MuJoCo forces), within the stride
     peak_force: float = 0.0  # largest total normal force [N]
-    qp_failures: int = 0
+    qp_failures: int = 0  # ticks whose QP failed (the last valid torques were sent)
+    joint_limit_fallbacks: int = 0  # ticks solved only without Placo's joint limits
     saturation_time: float = 0.0  # any joint within 1 % of its torque limit
     peak_torque_ratio: float = 0.0
     other_foot_contacts: int = 0  # ticks the swing sole touched the floor during stance
@@ -170,13 +180,18 @@ class G1Runner(G1Loop):
         self.in_flight = True
         self._t_event = 0.0
         self._stance = None
-        self.sole_contact_ticks = 0
+        self.joint_limit_fallbacks = 0
+        self._fallback_tick = False
         for side in g1.SIDES:
             self.wbc.set_contact(side, False)
         self.wbc.set_com_active(False)
+        if config.run.free_trunk_yaw:
+            # the pelvis keeps roll and pitch; its yaw is left to the hips, so the stance
+            # sole is not asked for the yaw moment that holding it against the swinging
+            # leg would need (MuJoCo's point contacts cannot always give it)
+            self.wbc.trunk_task.mask.set_axises("xy", "world")
         trailing = _OTHER[self.td_side]
-        self._plan_trailing(trailing, self._sole(trailing), np.zeros(3),
-                            self._flight_left() + config.run.stance_time)
+        self._plan_trailing(trailing, self._sole(trailing), np.zeros(3))
         self._plan_touchdown(self.td_side, self._sole(self.td_side), np.zeros(3))
 
     # -- planning ------------------------------------------------------------------------
@@ -201,33 +216,45 @@ class G1Runner(G1Loop):
         self._swing[side] = SwingTrajectory(
             start=np.asarray(start, float), end=end, duration=T, clearance=0.0,
             start_velocity=np.asarray(start_vel, float),
-            end_velocity=np.array([0.0, 0.0, min(vz_td, 0.0)]),
+            end_velocity=np.array([0.0, 0.0, run.touchdown_velocity_ratio * min(vz_td, 0.0)]),
         )
         self._swing_t0[side] = self.t
+        self._configure_swing(side, self.config.gains.swing_weight)
+
+    def _set_foot_kp(self, side: str, kp: float) -> None:
+        task = self.wbc.foot_task[side]
+        task.position().kp = kp
+        task.orientation().kp = kp
 
     def _plan_trailing(self, side: str, start: np.ndarray, start_vel: np.ndarray,
-                       duration: float, end_x: float | None = None) -> None:
-        """The trailing sole: horizontally a quintic to under the CoM at the next lift-off
-        (``duration`` [s]), moving with the CoM's speed; vertically a faster quintic
-        (``lift_time``) up to ``swing_height``, so the knee bends before the leg behind
-        the body is stretched."""
+                       end_x: float | None = None, duration: float | None = None) -> None:
+        """The trailing sole. At lift-off (``end_x`` None): a quintic that lifts it to
+        ``swing_height`` within ``lift_time`` while catching up with the body, to
+        ``trail_distance`` behind the CoM moving at the CoM's forward speed (then it moves
+        on at that speed); a world-frame curve that starts at rest would fall behind the
+        hip and stretch the leg. At touchdown: a quintic to ``end_x`` (under the CoM at
+        the template's lift-off) in ``duration``."""
         run = self.run_cfg
         com, v = self.robot.com_world(), self._com_vel
-        duration = max(duration, 0.03)
-        x = com[0] + v[0] * duration if end_x is None else end_x
-        start = np.asarray(start, float)
-        start_vel = np.asarray(start_vel, float)
-        end = np.array([x, com[1] + _SIGN[side] * run.lateral_offset, run.swing_height])
-        horizontal = SwingTrajectory(
-            start=start, end=end, duration=duration, clearance=0.0, start_velocity=start_vel,
+        if end_x is None:
+            duration = run.lift_time
+            end_x = float(com[0] + v[0] * duration) - run.trail_distance
+        duration = max(float(duration), 0.03)
+        end = np.array([end_x, com[1] + _SIGN[side] * run.lateral_offset, run.swing_height])
+        self._swing[side] = SwingTrajectory(
+            start=np.asarray(start, float), end=end, duration=duration,
+            clearance=run.clearance, start_velocity=np.asarray(start_vel, float),
             end_velocity=np.array([float(v[0]), 0.0, 0.0]),
         )
-        vertical = SwingTrajectory(
-            start=start, end=end, duration=min(run.lift_time, duration), clearance=0.0,
-            start_velocity=start_vel, end_velocity=np.zeros(3),
-        )
-        self._swing[side] = _SplitSwing(horizontal, vertical)
         self._swing_t0[side] = self.t
+        self._configure_swing(side, run.trailing_orientation_weight)
+
+    def _configure_swing(self, side: str, orientation_weight: float) -> None:
+        """A swinging sole's task weights: position ``swing_weight``, orientation as given
+        (a trailing sole need not stay flat; the touchdown sole must)."""
+        if not self.wbc.contact[side].active:
+            self.wbc.foot_task[side].configure(
+                f"{side}_foot", "soft", self.config.gains.swing_weight, orientation_weight)
 
     def _swing_state(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._swing[side].sample(self.t - self._swing_t0[side])
@@ -260,11 +287,12 @@ class G1Runner(G1Loop):
         self._sole_hold[side] = sole
         self.stance_side = side
         self.wbc.set_contact(side, True)
+        self._set_foot_kp(side, run.stance_foot_kp)
         self.wbc.set_com_active(True)
         trailing = _OTHER[side]
         ps, vs, _ = self._swing_state(trailing)
-        self._plan_trailing(trailing, ps, vs, self._stance.duration,
-                            end_x=float(self._stance.position[-1, 0]))
+        self._plan_trailing(trailing, ps, vs, end_x=float(self._stance.position[-1, 0]),
+                            duration=self._stance.duration)
         self.in_flight = False
         self._t_event = self.t
         if self._stride is not None:
@@ -281,9 +309,9 @@ class G1Runner(G1Loop):
         return since >= stance.duration + self.run_cfg.liftoff_timeout
 
     def _start_flight(self, initial: bool = False) -> None:
-        run = self.run_cfg
         lifted = self.stance_side
         self.wbc.set_contact(lifted, False)
+        self._set_foot_kp(lifted, self.config.gains.foot_kp)
         self.wbc.set_com_active(False)
         self.in_flight = True
         self._t_event = self.t
@@ -292,8 +320,7 @@ class G1Runner(G1Loop):
         ps, vs, _ = self._swing_state(new_td)
         self.td_side = new_td
         self._plan_touchdown(new_td, ps, vs)
-        self._plan_trailing(lifted, self._sole(lifted), self._sole_velocity(lifted),
-                            self._flight_left() + run.stance_time)
+        self._plan_trailing(lifted, self._sole(lifted), self._sole_velocity(lifted))
         self.stance_side = None
         if self._stride is not None:
             self._stride.t_liftoff = self.t
@@ -337,7 +364,8 @@ class G1Runner(G1Loop):
                 self.wbc.set_foot_target(side, *self._swing_state(side))
         self.wbc.trunk_task.R_world_frame = np.eye(3)
 
-        result = self.wbc.solve()
+        self._fallback_tick = False
+        result = self._solve()
         data.ctrl[self.index.mj_ctrl] = result.tau
         mj.mj_step(model, data)
         self.t += model.opt.timestep
@@ -350,6 +378,7 @@ class G1Runner(G1Loop):
                 stride.flight_time += dt
             stride.peak_force = max(stride.peak_force, forces["left"] + forces["right"])
             stride.qp_failures += int(not result.ok)
+            stride.joint_limit_fallbacks += int(self._fallback_tick)
             ratio = np.abs(result.tau) / self.limits
             stride.peak_torque_ratio = max(stride.peak_torque_ratio, float(ratio.max()))
             if ratio.max() >= 0.99:
@@ -372,6 +401,25 @@ class G1Runner(G1Loop):
         log.solve_cpu_time.append(result.solve_cpu_time)
         log.sole_z.append((self._sole("left")[2], self._sole("right")[2]))
         log.pelvis_z.append(float(data.qpos[2]))
+
+    def _solve(self):
+        """The QP; with ``joint_limit_fallback``, a failed QP is solved again without
+        Placo's joint-limit constraints (MuJoCo still enforces the joint ranges; torque
+        limits stay), counted in :attr:`joint_limit_fallbacks`."""
+        result = self.wbc.solve()
+        if result.ok or not self.run_cfg.joint_limit_fallback:
+            return result
+        self.wbc.solver.enable_joint_limits(False)
+        try:
+            retry = self.wbc.solve()
+        finally:
+            self.wbc.solver.enable_joint_limits(True)
+        if retry.ok:
+            self.wbc.failures -= 1  # counted once, as a fallback
+            self.joint_limit_fallbacks += 1
+            self._fallback_tick = True
+            return retry
+        return result
 
     # -- strides -------------------------------------------------------------------------
 
@@ -451,18 +499,6 @@ class G1Runner(G1Loop):
         self.strides.append(stride)
         self._stride = None
         return stride
-
-
-@dataclass(frozen=True)
-class _SplitSwing:
-    """x, y from ``horizontal`` and z from ``vertical`` (two :class:`SwingTrajectory`)."""
-
-    horizontal: SwingTrajectory
-    vertical: SwingTrajectory
-
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        h, v = self.horizontal.sample(t), self.vertical.sample(t)
-        return tuple(np.array([a[0], a[1], b[2]]) for a, b in zip(h, v, strict=True))
 
 
 def _lateral_reference(stance: StanceReference, y0: float, vy0: float, y_sole: float,

@@ -9,20 +9,15 @@ import numpy as np
 import pytest
 
 import slip_gym  # noqa: F401  (registers the envs)
-from controllers.running import (
-    RunSettings,
-    _lateral_reference,
-    _SplitSwing,
-    load_run_config,
-)
-from controllers.slip_embedding import StanceReference, SwingTrajectory
+from controllers.running import RunSettings, _lateral_reference, load_run_config
+from controllers.slip_embedding import StanceReference
 from slip_gym.config import CONFIG_DIR, load_slip_config
 from slip_gym.slip import return_map
 
 INFO_KEYS = {
     "next_apex_speed", "target_speed", "apex_height", "flight_time", "stance_time",
     "slip_prediction", "peak_ground_force", "qp_failures", "torque_saturation_time",
-    "reward_tracking", "reward_failure", "status",
+    "reward_tracking", "reward_failure", "status", "joint_limit_fallbacks",
 }
 
 
@@ -64,13 +59,10 @@ def test_lateral_reference_pushes_away_from_the_sole():
     assert np.allclose(left_of_sole[:, 2], expected)
 
 
-def test_split_swing_takes_xy_and_z_from_its_parts():
-    a = SwingTrajectory(np.zeros(3), np.array([0.4, 0.1, 0.0]), 0.3, 0.0)
-    b = SwingTrajectory(np.zeros(3), np.array([9.0, 9.0, 0.08]), 0.1, 0.0)
-    for t in (0.0, 0.05, 0.2, 0.4):
-        combined = _SplitSwing(a, b).sample(t)
-        for got, xy, z in zip(combined, a.sample(t), b.sample(t), strict=True):
-            assert np.allclose(got[:2], xy[:2]) and got[2] == pytest.approx(z[2])
+def test_run_config_booleans_and_angle_in_degrees():
+    run = load_run_config().run
+    assert isinstance(run.joint_limit_fallback, bool)
+    assert run.touchdown_angle == pytest.approx(math.radians(82.0))
 
 
 def test_env_spaces_and_template():

@@ -24,7 +24,9 @@ wbc:
   com_weight: 10.0
   trunk_kp: 400.0
   trunk_weight: 100.0
-  flight_trunk_weight: 3.0
+  # In flight the pelvis must be let go: with 3 (the hopping value) the QP keeps it
+  # upright by straightening the trailing knee instead of lifting that sole.
+  flight_trunk_weight: 0.1
   upper_body_weight: 1.0
   foot_kp: 1000.0
   swing_weight: 100.0
@@ -45,20 +47,30 @@ run:
   lateral_offset: 0.02
   lateral_gain: 0.32
   # Height of the swing sole when it passes under the hip [m] and the clearance bump [m].
-  swing_height: 0.08
+  swing_height: 0.06
   clearance: 0.02
   # The trailing sole rises to swing_height within this time [s].
-  lift_time: 0.1
+  lift_time: 0.12
   # Lateral CoM speed at the start, towards the first stance sole [m/s].
   initial_lateral_speed: 0.1
   # The first apex is this much higher than the template's [m]: a longer first flight
   # gives the touchdown leg time to swing out from the standing posture.
   initial_drop: 0.04
   energy_regulation: bottom
-  # Stance guess used to plan the trailing leg before the template gives one [s].
-  stance_time: 0.17
+  # The trailing sole catches up to this far behind the CoM [m].
+  trail_distance: 0.1
   # A flight shorter than this is contact chatter [s]; lift-off at the latest this long
   # after the template's lift-off [s].
   min_flight: 0.005
   liftoff_timeout: 0.05
   first_side: right
+  # Swing sole: touchdown vertical speed as a fraction of the CoM's; stance sole gain.
+  touchdown_velocity_ratio: 1.0
+  stance_foot_kp: 1000.0
+  # Orientation weight of the trailing sole (the touchdown sole keeps swing_weight).
+  trailing_orientation_weight: 1.0
+  # A QP infeasible under Placo's joint-limit constraints is solved again without them
+  # (torque limits kept; MuJoCo enforces the joint ranges). Counted per stride.
+  joint_limit_fallback: true
+  # Leave the pelvis yaw to the hips (the stance sole then needs no yaw moment).
+  free_trunk_yaw: false

@@ -33,8 +33,11 @@ with both soles unloaded in MuJoCo within the stride: the end of the flight it s
 in plus the start of the flight it ends in), ``stance_time`` (controller touchdown to
 lift-off [s]), ``slip_prediction`` (the template's next apex speed from the same apex
 speed and angle, NaN where the template fails), ``peak_ground_force`` [N],
-``qp_failures``, ``torque_saturation_time`` [s] (any joint within 1 % of its limit),
-``peak_torque_ratio``, ``status``, ``tracking_error``, ``reward_tracking``,
+``qp_failures`` (ticks whose QP failed: the last valid torques were sent),
+``joint_limit_fallbacks`` (ticks solved only without Placo's joint-limit constraints,
+see ``joint_limit_fallback`` in the run config), ``torque_saturation_time`` [s] (any
+joint within 1 % of its limit), ``peak_torque_ratio``, ``status``, ``tracking_error``,
+``reward_tracking``,
 ``reward_failure``, ``sim_time`` [s].
 
 ``render_mode="rgb_array"``: MuJoCo's offscreen renderer, a camera tracking the pelvis
@@ -209,6 +212,7 @@ class HumanoidRunEnv(gym.Env):
             "slip_prediction": prediction,
             "peak_ground_force": stride.peak_force,
             "qp_failures": stride.qp_failures,
+            "joint_limit_fallbacks": stride.joint_limit_fallbacks,
             "torque_saturation_time": stride.saturation_time,
             "peak_torque_ratio": stride.peak_torque_ratio,
             "status": stride.status,
