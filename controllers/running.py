@@ -71,7 +71,7 @@ class RunSettings:
     joint_limit_fallback: bool = False
     free_trunk_yaw: bool = False
     energy_regulation: str = "bottom"
-    trail_distance: float = 0.05
+    trailing_speed_ratio: float = 1.0
     min_flight: float = 0.005
     liftoff_timeout: float = 0.05
     first_side: str = "right"
@@ -89,7 +89,7 @@ class RunSettings:
         for name in ("initial_speed", "lateral_offset", "swing_height", "clearance",
                      "lift_time", "initial_lateral_speed", "initial_drop",
                      "touchdown_velocity_ratio", "stance_foot_kp",
-                     "trailing_orientation_weight", "trail_distance",
+                     "trailing_orientation_weight", "trailing_speed_ratio",
                      "min_flight", "liftoff_timeout"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -229,22 +229,25 @@ class G1Runner(G1Loop):
     def _plan_trailing(self, side: str, start: np.ndarray, start_vel: np.ndarray,
                        end_x: float | None = None, duration: float | None = None) -> None:
         """The trailing sole. At lift-off (``end_x`` None): a quintic that lifts it to
-        ``swing_height`` within ``lift_time`` while catching up with the body, to
-        ``trail_distance`` behind the CoM moving at the CoM's forward speed (then it moves
-        on at that speed); a world-frame curve that starts at rest would fall behind the
-        hip and stretch the leg. At touchdown: a quintic to ``end_x`` (under the CoM at
-        the template's lift-off) in ``duration``."""
+        ``swing_height`` within ``lift_time`` while moving forward at
+        ``trailing_speed_ratio`` times the CoM's speed (then it moves on at that speed):
+        in flight the trailing leg swings back relative to the hip while the touchdown
+        leg swings forward, so their angular momenta about the CoM cancel. At touchdown:
+        a quintic to ``end_x`` (under the CoM at the template's lift-off) in ``duration``,
+        arriving at the CoM's speed."""
         run = self.run_cfg
         com, v = self.robot.com_world(), self._com_vel
+        speed = float(v[0])
         if end_x is None:
             duration = run.lift_time
-            end_x = float(com[0] + v[0] * duration) - run.trail_distance
+            speed *= run.trailing_speed_ratio
+            end_x = float(start[0]) + speed * duration
         duration = max(float(duration), 0.03)
         end = np.array([end_x, com[1] + _SIGN[side] * run.lateral_offset, run.swing_height])
         self._swing[side] = SwingTrajectory(
             start=np.asarray(start, float), end=end, duration=duration,
             clearance=run.clearance, start_velocity=np.asarray(start_vel, float),
-            end_velocity=np.array([float(v[0]), 0.0, 0.0]),
+            end_velocity=np.array([speed, 0.0, 0.0]),
         )
         self._swing_t0[side] = self.t
         self._configure_swing(side, run.trailing_orientation_weight)

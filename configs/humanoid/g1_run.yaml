@@ -24,9 +24,9 @@ wbc:
   com_weight: 10.0
   trunk_kp: 400.0
   trunk_weight: 100.0
-  # In flight the pelvis must be let go: with 3 (the hopping value) the QP keeps it
+  # In flight the pelvis is let go (hopping: 3): with 3 and more the QP keeps it
   # upright by straightening the trailing knee instead of lifting that sole.
-  flight_trunk_weight: 0.1
+  flight_trunk_weight: 1.0
   upper_body_weight: 1.0
   foot_kp: 1000.0
   swing_weight: 100.0
@@ -34,7 +34,11 @@ wbc:
   posture_weight: 0.001
   torque_cost: 0.0001
   mu: 0.8
-  moment_weight: 0.1
+  # Contact moments cost much more than for hopping (0.1): on one 5 cm wide sole a CoP
+  # near the edge tips the foot (the ankle roll then flaps at 10-20 rad/s and the sole
+  # spins about its normal). Measured with deadbeat at 0.9 m/s: 0.1 -> falls in stride 2,
+  # 10 -> 4 strides, 100 -> 10, 300 -> 17.
+  moment_weight: 300.0
   qdd_safe: 100.0
   dt: 0.001
 
@@ -57,8 +61,9 @@ run:
   # gives the touchdown leg time to swing out from the standing posture.
   initial_drop: 0.04
   energy_regulation: bottom
-  # The trailing sole catches up to this far behind the CoM [m].
-  trail_distance: 0.1
+  # Forward speed of the lifted trailing sole as a fraction of the CoM's: below 1 the
+  # trailing leg swings back relative to the hip in flight, against the touchdown leg.
+  trailing_speed_ratio: 0.0
   # A flight shorter than this is contact chatter [s]; lift-off at the latest this long
   # after the template's lift-off [s].
   min_flight: 0.005
