@@ -74,6 +74,7 @@ class RunSettings:
     trailing_speed_ratio: float = 1.0
     min_flight: float = 0.005
     liftoff_timeout: float = 0.05
+    liftoff_min_fraction: float = 0.5
     first_side: str = "right"
 
     def __post_init__(self) -> None:
@@ -90,7 +91,7 @@ class RunSettings:
                      "lift_time", "initial_lateral_speed", "initial_drop",
                      "touchdown_velocity_ratio", "stance_foot_kp",
                      "trailing_orientation_weight", "trailing_speed_ratio",
-                     "min_flight", "liftoff_timeout"):
+                     "min_flight", "liftoff_timeout", "liftoff_min_fraction"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RunSettings.{name} must be finite and >= 0, got {value!r}")
@@ -126,6 +127,7 @@ class Stride:
     side: str
     t_start: float
     t_touchdown: float = math.nan
+    measured_touchdown_angle: float = math.nan  # CoM-to-sole angle at touchdown [rad]
     t_liftoff: float = math.nan
     t_end: float = math.nan
     next_apex_speed: float = math.nan
@@ -300,6 +302,8 @@ class G1Runner(G1Loop):
         self._t_event = self.t
         if self._stride is not None:
             self._stride.t_touchdown = self.t
+            self._stride.measured_touchdown_angle = math.atan2(
+                float(com[2]), float(sole[0] - com[0]))
 
     def _lifting_off(self, com: np.ndarray, since: float) -> bool:
         stance = self._stance
@@ -307,7 +311,7 @@ class G1Runner(G1Loop):
         r[1] = 0.0
         extending = float(r @ self._com_vel) > 0.0
         reached = float(np.linalg.norm(r)) >= self.config.slip.rest_length
-        if since >= 0.5 * stance.duration and reached and extending:
+        if since >= self.run_cfg.liftoff_min_fraction * stance.duration and reached and extending:
             return True
         return since >= stance.duration + self.run_cfg.liftoff_timeout
 

@@ -2,7 +2,9 @@
 
 ``--mode stand`` stands (optionally absorbing a push at the pelvis); ``--mode hop`` hops
 in place on both legs, each stance following the SLIP template of
-``configs/humanoid/g1.yaml``. ``--video`` records an mp4 through MuJoCo's offscreen
+``configs/humanoid/g1.yaml``; ``--mode run`` runs on ``HumanoidRun-v0`` with the strides
+placed by ``--agent`` (a name, built on the G1 template, or a saved agent directory)
+towards ``--targets``. ``--video`` records an mp4 through MuJoCo's offscreen
 renderer (set ``MUJOCO_GL=egl`` on a machine without a display); ``--plot`` writes a PNG
 of CoM height, contact phases and the SLIP reference against the robot.
 """
@@ -25,9 +27,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Simulate the Unitree G1 in MuJoCo under the Placo whole-body "
         "controller at 1 kHz and print a summary of the run.",
     )
-    parser.add_argument("--mode", choices=("stand", "hop"), default="stand",
-                        help="stand still (with an optional push) or hop in place on both "
-                        "legs with flight phases (default: %(default)s)")
+    parser.add_argument("--mode", choices=("stand", "hop", "run"), default="stand",
+                        help="stand still (with an optional push), hop in place on both "
+                        "legs with flight phases, or run with an agent placing the strides "
+                        "(default: %(default)s; --agent implies run)")
+    parser.add_argument("--agent", default=None, metavar="NAME|DIR",
+                        help="run mode: deadbeat, lookup_table or raibert (built on the G1 "
+                        "template, configs/agents/<name>_g1.yaml) or a directory saved by "
+                        "`slip-gym train ... --params g1` (default: deadbeat)")
+    parser.add_argument("--targets", type=float, nargs="+", default=[0.9], metavar="V",
+                        help="run mode: target apex speeds [m/s], each held --hold strides "
+                        "(default: %(default)s)")
+    parser.add_argument("--hold", type=int, default=10,
+                        help="run mode: strides per target (default: %(default)s)")
     parser.add_argument("--seconds", type=float, default=4.0, metavar="S",
                         help="simulated duration [s] (default: %(default)s)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE",
@@ -37,7 +49,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="write a PNG of CoM height, contact phases and the SLIP "
                         "reference against the robot")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
-                        help="humanoid config (default: configs/humanoid/g1.yaml)")
+                        help="humanoid config (default: configs/humanoid/g1.yaml; run mode: "
+                        "configs/humanoid/g1_run.yaml)")
     parser.add_argument("--push", type=float, default=None, metavar="N",
                         help="stand mode: horizontal push at the pelvis along +x [N], for "
                         "the duration and start time of the config's 'stand' section "
@@ -154,9 +167,80 @@ def summarise(loop: Any, log: Any) -> dict[str, float]:
     }
 
 
+def _make_agent(name: str) -> Any:
+    import agents
+
+    path = Path(name)
+    if (path / "agent.json").is_file():
+        return agents.load(path)
+    if name not in ("deadbeat", "lookup_table", "raibert"):
+        raise ValueError(f"--agent {name!r}: not a saved agent directory, and only deadbeat, "
+                         "lookup_table and raibert are built on the spot (train the others "
+                         "with `slip-gym train <agent> --params g1 --out DIR`)")
+    from slip_gym.commands.train import build_agent
+    from slip_gym.config import CONFIG_DIR
+
+    return build_agent(name, CONFIG_DIR / "agents" / f"{name}_g1.yaml", "g1")
+
+
+def _run_strides(args: argparse.Namespace) -> int:
+    import math
+
+    from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
+
+    agent = _make_agent(args.agent or "deadbeat")
+    env = HumanoidRunEnv(run_config=args.config)
+    targets = [v for v in args.targets for _ in range(args.hold)]
+    obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
+    recorder = VideoRecorder(env.runner.model) if args.video else None
+    env.frame_callback = recorder
+    rows = []
+    for i in range(len(targets)):
+        action, _ = agent.predict(obs, deterministic=True)
+        obs, _, terminated, _, info = env.step(action)
+        rows.append(info)
+        print(f"stride {i + 1:2d}: target {info['target_speed']:.2f} m/s, angle "
+              f"{math.degrees(info['touchdown_angle']):.1f} deg -> apex "
+              f"{info['next_apex_speed']:.3f}"
+              f" m/s (SLIP {info['slip_prediction']:.3f}), flight {info['flight_time'] * 1e3:.0f}"
+              f" ms, {info['status']}")
+        if terminated:
+            break
+    ok = [r for r in rows if r["status"] == "ok"]
+    print(f"strides without a fall: {len(ok)} of {len(targets)}")
+    if recorder is not None:
+        print(f"wrote {recorder.save(args.video)}")
+    if args.plot is not None:
+        _plot_strides(rows, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _plot_strides(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = range(1, len(rows) + 1)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.step(n, [r["target_speed"] for r in rows], "k--", where="mid", label="target")
+    ax.plot(n, [r["next_apex_speed"] for r in rows], "o-", label="robot next apex speed")
+    ax.plot(n, [r["slip_prediction"] for r in rows], "x", label="SLIP prediction")
+    ax.set_xlabel("stride")
+    ax.set_ylabel("apex speed [m/s]")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _run(args: argparse.Namespace) -> int:
     from controllers.g1_loop import G1Loop, load_humanoid_config
 
+    if args.mode == "run" or args.agent is not None:
+        return _run_strides(args)
     if args.seconds <= 0:
         raise ValueError(f"--seconds must be > 0, got {args.seconds}")
     config = load_humanoid_config(args.config)

@@ -28,7 +28,8 @@ without it targets are drawn every ``target_hold_strides`` strides from the spee
 *template* reaches from the measured apex speed, within ``target_band``.
 
 ``info`` per stride: ``next_apex_speed``, ``target_speed``, ``next_target_speed``,
-``touchdown_angle``, ``apex_height`` (of the next apex, CoM [m]), ``flight_time`` (s
+``touchdown_angle``, ``measured_touchdown_angle`` (the CoM-to-sole angle at the
+measured touchdown [rad]), ``apex_height`` (of the next apex, CoM [m]), ``flight_time`` (s
 with both soles unloaded in MuJoCo within the stride: the end of the flight it starts
 in plus the start of the flight it ends in), ``stance_time`` (controller touchdown to
 lift-off [s]), ``slip_prediction`` (the template's next apex speed from the same apex
@@ -122,6 +123,9 @@ class HumanoidRunEnv(gym.Env):
         self._angle_lo = float(self.action_space.low[0])
         self._angle_hi = float(self.action_space.high[0])
         self.runner = None
+        #: called as ``frame_callback(runner)`` at 30 Hz of simulated time inside a step
+        #: (video recording); None for none
+        self.frame_callback = None
         self._renderer = None
         self._apex_speed = math.nan
         self._target = math.nan
@@ -184,7 +188,8 @@ class HumanoidRunEnv(gym.Env):
         angle = min(max(angle, self._angle_lo), self._angle_hi)
         v, target = self._apex_speed, self._target
         prediction = float(return_map(v, angle, self.slip_params)[0]) if v > 0 else math.nan
-        stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds)
+        stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
+                                        frame_callback=self.frame_callback)
         horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
         terminated = stride.status != "ok"
         if terminated:
@@ -205,6 +210,7 @@ class HumanoidRunEnv(gym.Env):
             "target_speed": target,
             "next_target_speed": self._target,
             "touchdown_angle": angle,
+            "measured_touchdown_angle": stride.measured_touchdown_angle,
             "action_clipped": clipped,
             "apex_height": stride.next_apex_height,
             "flight_time": stride.flight_time,
