@@ -135,9 +135,9 @@ def plot(results: dict, out: Path) -> None:
     ax1.set_ylabel("robot next apex speed [m/s]")
     ax1.set_title("template-to-robot gap, per stride")
     ax1.legend(fontsize=7)
-    first = next(iter(results.values()))
-    ax2.step(range(1, len(first["per_stride"]) + 1),
-             [r["target_speed"] for r in first["per_stride"]], "k--", where="mid",
+    longest = max(results.values(), key=lambda res: len(res["per_stride"]))
+    ax2.step(range(1, len(longest["per_stride"]) + 1),
+             [r["target_speed"] for r in longest["per_stride"]], "k--", where="mid",
              label="target")
     ax2.set_xlabel("stride")
     ax2.set_ylabel("apex speed [m/s]")

@@ -73,6 +73,22 @@ def test_env_spaces_and_template():
     assert env.observation_space.shape == (2,)
 
 
+def test_env_takes_the_template_params_as_the_compare_runner_passes_them():
+    slip = load_slip_config("g1")
+    env = gym.make("slip_gym/HumanoidRun-v0", params=slip.params)
+    assert env.unwrapped.slip_params == slip.params
+    with pytest.raises(ValueError, match="differ"):
+        gym.make("slip_gym/HumanoidRun-v0", params=slip.params.replace(stiffness=1.0e4))
+
+
+def test_compare_config_runs_every_agent_on_the_humanoid():
+    from slip_gym.compare.config import load_compare_config
+
+    cfg = load_compare_config("humanoid")
+    assert cfg.env_id == "slip_gym/HumanoidRun-v0" and cfg.params == "g1"
+    assert {a.kind for a in cfg.agents} >= {"deadbeat", "lookup_table", "inverse_net", "raibert"}
+
+
 def test_one_stride_of_running():
     """One apex-to-apex stride at 1 m/s, 82 deg: a touchdown, one stance, a flight."""
     env = gym.make("slip_gym/HumanoidRun-v0")

@@ -56,6 +56,7 @@ import numpy as np
 
 from slip_gym.config import load_slip_config
 from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
+from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map
 
 __all__ = ["HumanoidRunEnv"]
@@ -68,8 +69,9 @@ class HumanoidRunEnv(gym.Env):
 
     Args:
         run_config: path of the running config (default ``configs/humanoid/g1_run.yaml``).
-        params: the SLIP set (name or YAML path) giving the template and the bounds;
-            its parameters must equal the run config's ``slip`` section.
+        params: the SLIP set (name or YAML path) giving the template and the bounds, or
+            a :class:`SlipParams` (then the bounds of ``g1``); the parameters must equal
+            the run config's ``slip`` section (the robot is what it is).
         speed_range, target_band, target_hold_strides, failure_penalty: as in
             ``SlipReturnMap-v0``.
         max_stride_seconds: simulated time [s] after which a stride without apex fails.
@@ -81,7 +83,7 @@ class HumanoidRunEnv(gym.Env):
     def __init__(
         self,
         run_config: str | Path | None = None,
-        params: str = "g1",
+        params: str | SlipParams = "g1",
         speed_range: tuple[float, float] | None = None,
         target_band: tuple[float, float] | None = None,
         target_hold_strides: int = 5,
@@ -98,7 +100,9 @@ class HumanoidRunEnv(gym.Env):
         if not (math.isfinite(max_stride_seconds) and max_stride_seconds > 0.0):
             raise ValueError(f"max_stride_seconds must be > 0, got {max_stride_seconds!r}")
         self.run_config = load_run_config(run_config)
-        slip = load_slip_config(params)
+        slip = load_slip_config("g1" if isinstance(params, SlipParams) else params)
+        if isinstance(params, SlipParams) and params != slip.params:
+            raise ValueError(f"params {params} differ from the G1 template {slip.params}")
         if slip.params != self.run_config.humanoid.slip:
             raise ValueError(
                 f"the SLIP set {params!r} ({slip.params}) differs from the run config's "
