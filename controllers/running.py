@@ -70,6 +70,7 @@ class RunSettings:
     trailing_orientation_weight: float = 100.0
     joint_limit_fallback: bool = False
     free_trunk_yaw: bool = False
+    arm_weight: float = -1.0
     energy_regulation: str = "bottom"
     trailing_speed_ratio: float = 1.0
     min_flight: float = 0.005
@@ -192,6 +193,15 @@ class G1Runner(G1Loop):
             # sole is not asked for the yaw moment that holding it against the swinging
             # leg would need (MuJoCo's point contacts cannot always give it)
             self.wbc.trunk_task.mask.set_axises("xy", "world")
+        if config.run.arm_weight >= 0.0:
+            # arms held more loosely than the waist: the QP may swing them against the
+            # legs' angular momentum (pitch); the waist keeps the upper-body weight
+            gains = self.config.gains
+            self.wbc.upper_body_task.configure("upper_body", "soft", config.run.arm_weight)
+            self._waist_task = self.wbc.solver.add_joints_task()
+            self._waist_task.set_joints({n: self.posture[n] for n in g1.WAIST_JOINTS})
+            self._waist_task.configure("waist", "soft", gains.upper_body_weight)
+            self._waist_task.kp = gains.posture_kp
         trailing = _OTHER[self.td_side]
         self._plan_trailing(trailing, self._sole(trailing), np.zeros(3))
         self._plan_touchdown(self.td_side, self._sole(self.td_side), np.zeros(3))

@@ -1,7 +1,7 @@
 # G1 template (configs/slip/g1.yaml): train with --params g1; bounds come from that set.
 # PPO on slip_gym/SlipReturnMap-v0 (agents/ppo.py, stable-baselines3 names).
 # Observation scaled to about [-1, 1] and action in [-1, 1] by a fixed affine map (no VecNormalize).
-total_timesteps: 98304   # 48 rollouts of 2048 steps (the human-runner config: 499 712)
+total_timesteps: 499712  # 244 rollouts of 2048 steps, as for the human runner (about 4.5 min on one core)
 n_envs: 8
 learning_rate: 3.0e-4
 n_steps: 256          # per environment and rollout: 2048 steps per update

@@ -50,16 +50,20 @@ run:
   # Lateral distance of the touchdown sole from the CoM [m] and lateral velocity gain [s].
   lateral_offset: 0.02
   lateral_gain: 0.32
-  # Height of the swing sole when it passes under the hip [m] and the clearance bump [m].
-  swing_height: 0.06
-  clearance: 0.02
-  # The trailing sole rises to swing_height within this time [s].
-  lift_time: 0.12
+  # Height of the swing sole when it passes under the hip [m] (0.06: the trailing sole
+  # grazes the floor more often; 0.12 no better) and the clearance bump [m].
+  swing_height: 0.1
+  clearance: 0.0
+  # The trailing sole rises to swing_height within this time [s]. Measured (deadbeat,
+  # one episode of 30 strides from each of 0.8/0.85/0.9/0.95/1.0 m/s, strides before a
+  # fall, swing_height 0.1): 0.18 -> 19+7+17+30+30, 0.22 -> 12+11+30+30+30,
+  # 0.26 -> 18+30+30+30+30, 0.3 -> 18+14+30+20+17, 0.35 -> 8+12+10+30+12.
+  lift_time: 0.26
   # Lateral CoM speed at the start, towards the first stance sole [m/s].
   initial_lateral_speed: 0.1
   # The first apex is this much higher than the template's [m]: a longer first flight
   # gives the touchdown leg time to swing out from the standing posture.
-  initial_drop: 0.04
+  initial_drop: 0.02
   energy_regulation: bottom
   # Forward speed of the lifted trailing sole as a fraction of the CoM's: below 1 the
   # trailing leg swings back relative to the hip in flight, against the touchdown leg.
@@ -79,3 +83,8 @@ run:
   joint_limit_fallback: true
   # Leave the pelvis yaw to the hips (the stance sole then needs no yaw moment).
   free_trunk_yaw: false
+  # Weight of the arm posture [-] (negative: the arms share the upper-body weight with
+  # the waist). Measured (deadbeat, 30 strides from 0.8/0.9/1.0 m/s, strides before a
+  # fall): shared 3+19+12, 0.3 -> 4+8+17, 0.1 -> 12+9+18, 0.03 -> 4+9+8, 0.01 -> 4+5+7;
+  # with lift_time 0.15 and 0.1: 9+16+21.
+  arm_weight: 0.1
