@@ -86,7 +86,8 @@ def test_compare_config_runs_every_agent_on_the_humanoid():
 
     cfg = load_compare_config("humanoid")
     assert cfg.env_id == "slip_gym/HumanoidRun-v0" and cfg.params == "g1"
-    assert {a.kind for a in cfg.agents} >= {"deadbeat", "lookup_table", "inverse_net", "raibert"}
+    assert {a.kind for a in cfg.agents} == {"deadbeat", "lookup_table", "inverse_net", "raibert",
+                                            "ppo"}
 
 
 def test_one_stride_of_running():

@@ -1,7 +1,8 @@
 # All agents on HumanoidRun-v0 (the G1 in MuJoCo under the Placo running controller),
 # each built or trained on the G1 template (configs/slip/g1.yaml, --params g1). One
 # stride costs about 0.35 s of simulation at a real-time factor near 1 on one core, so
-# this is small: 2 seeds x 2 episodes x 30 strides per agent (about 2 min per agent).
+# this is small: 2 seeds x 2 episodes x 30 strides per agent (about 1 min per agent
+# and seed on one core, plus the robot's 2-3 s model build per episode).
 env_id: slip_gym/HumanoidRun-v0
 params: g1
 agents:
@@ -9,6 +10,7 @@ agents:
   lookup_table: {config: configs/agents/lookup_table_g1.yaml}
   inverse_net: {config: configs/agents/inverse_net_g1.yaml}
   raibert: {config: configs/agents/raibert_g1.yaml}
+  ppo: {config: configs/agents/ppo_g1.yaml}     # trained on the template (about 4.5 min)
 seeds: 2
 episodes: 2
 strides: 30
