@@ -116,3 +116,23 @@ def test_check_env():
 
     env = gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array")
     check_env(env.unwrapped, skip_render_check=False)
+
+
+@pytest.mark.slow
+def test_deadbeat_runs_thirty_strides_with_flight():
+    """30 strides at 0.95 m/s placed by the deadbeat agent: no fall, flight in every
+    stride, mean apex-speed error within 10 % after two settling strides (about 25 s)."""
+    from slip_gym.commands.train import build_agent
+
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
+    env = gym.make("slip_gym/HumanoidRun-v0", max_episode_steps=30)
+    obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
+    infos = []
+    for _ in range(30):
+        action, _ = agent.predict(obs)
+        obs, _, terminated, _, info = env.step(action)
+        infos.append(info)
+        assert not terminated, info["status"]
+    assert min(i["flight_time"] for i in infos) >= 0.03
+    assert np.mean([i["tracking_error"] for i in infos[2:]]) <= 0.10
+    assert all(i["peak_torque_ratio"] <= 1.0 + 1e-9 for i in infos)
