@@ -12,6 +12,9 @@ speed range of the G1 template (its fixed points within the angle bounds).
     MUJOCO_GL=egl taskset -c 0 python benchmarks/bench_humanoid_run.py \\
         --agents-dir artifacts/g1 --plots docs/img --json results/humanoid_run.json
 
+(default schedule 0.95, 1.05, 0.85 m/s, 10 strides each: inside the speeds the G1
+template reaches, 0.52-1.19 m/s; about 3 min for five agents on one core).
+
 ``--agents-dir DIR`` holds agents saved by ``slip-gym train <agent> --params g1 --out
 DIR/<agent>``; deadbeat, lookup_table and raibert are built on the spot when missing, a
 missing inverse_net or ppo is reported as such.
@@ -153,7 +156,7 @@ def main() -> None:
     parser.add_argument("--agents", nargs="+",
                         default=["inverse_net", "lookup_table", "deadbeat", "raibert", "ppo"])
     parser.add_argument("--agents-dir", type=Path, default=None)
-    parser.add_argument("--schedule", type=float, nargs="+", default=[0.7, 1.05, 0.85],
+    parser.add_argument("--schedule", type=float, nargs="+", default=[0.95, 1.05, 0.85],
                         help="target speeds [m/s], each held --hold strides")
     parser.add_argument("--hold", type=int, default=10)
     parser.add_argument("--plots", type=Path, default=None)
