@@ -18,16 +18,19 @@ leg force pointed at the real sole (no moment about the CoM)::
     y'' = (z'' + g) (y - y_sole) / z,
 
 integrated along the sagittal reference. Lift-off when the robot's sagittal virtual
-leg reaches ``l0`` while extending (after half the template stance), or
-``liftoff_timeout`` after the template's lift-off.
+leg reaches ``l0`` while extending (after ``liftoff_min_fraction`` of the template
+stance), or ``liftoff_timeout`` after the template's lift-off.
 
-Swing. The leg that lifts off *trails*: a world-frame quintic from its lift-off state
-to a point ``swing_height`` above the floor under the CoM at the next lift-off, moving
-with the CoM's forward speed (replanned at touchdown to end at the template's
-lift-off). At lift-off the other leg takes over: a quintic from its trailing curve to
-the touchdown point above, replanned at the apex with the agent's angle, arriving with
-zero horizontal speed and the CoM's vertical speed. The pelvis is held upright, waist
-and arms at their posture; torque limits are the URDF's, enforced by the QP.
+Swing. The leg that lifts off *trails*: a world-frame quintic from its lift-off state up
+to ``swing_height`` within ``lift_time``, moving forward at ``trailing_speed_ratio``
+times the CoM's speed (0: it stays where it is, so in flight it swings back relative to
+the hip while the touchdown leg swings forward); at the next touchdown it is replanned
+to arrive under the CoM at the template's lift-off, moving with the CoM. At lift-off the
+other leg takes over: a quintic from its trailing curve to the touchdown point above,
+replanned at the apex with the agent's angle, arriving with zero horizontal speed and
+the CoM's vertical speed. The pelvis is held upright (yaw optionally free), the waist at
+its posture, the arms more loosely (``arm_weight``); torque limits are the URDF's,
+enforced by the QP. Each stride is recorded as a :class:`Stride`.
 """
 
 from __future__ import annotations
@@ -176,7 +179,6 @@ class G1Runner(G1Loop):
         self.stance_side: str | None = None
         self._swing_t0 = {s: 0.0 for s in g1.SIDES}
         self._lateral_ref: np.ndarray | None = None
-        self._prev_vz = float(self._com_vel[2])
         self._apex_seen = True  # the run starts at an apex
         self.strides: list[Stride] = []
         self._stride: Stride | None = None
@@ -325,7 +327,7 @@ class G1Runner(G1Loop):
             return True
         return since >= stance.duration + self.run_cfg.liftoff_timeout
 
-    def _start_flight(self, initial: bool = False) -> None:
+    def _start_flight(self) -> None:
         lifted = self.stance_side
         self.wbc.set_contact(lifted, False)
         self._set_foot_kp(lifted, self.config.gains.foot_kp)
@@ -386,7 +388,6 @@ class G1Runner(G1Loop):
         data.ctrl[self.index.mj_ctrl] = result.tau
         mj.mj_step(model, data)
         self.t += model.opt.timestep
-        self._prev_vz = vz
 
         stride = self._stride
         if stride is not None:
