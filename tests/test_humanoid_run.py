@@ -1,0 +1,138 @@
+"""HumanoidRun-v0 and the running controller: config, SLIP pieces, one stride, check_env."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import slip_gym  # noqa: F401  (registers the envs)
+from controllers.running import RunSettings, _lateral_reference, load_run_config
+from controllers.slip_embedding import StanceReference
+from slip_gym.config import CONFIG_DIR, load_slip_config
+from slip_gym.slip import return_map
+
+INFO_KEYS = {
+    "next_apex_speed", "target_speed", "apex_height", "flight_time", "stance_time",
+    "slip_prediction", "peak_ground_force", "qp_failures", "torque_saturation_time",
+    "reward_tracking", "reward_failure", "status", "joint_limit_fallbacks",
+}
+
+
+def test_slip_set_g1_is_the_run_template():
+    assert load_slip_config("g1").params == load_run_config().humanoid.slip
+
+
+def test_run_config_is_strict(tmp_path):
+    text = (CONFIG_DIR / "humanoid" / "g1_run.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("  lift_time:", "  lift_tme:"))
+    with pytest.raises(ValueError, match="lift_tme"):
+        load_run_config(bad)
+
+
+@pytest.mark.parametrize("field,value", [
+    ("energy_regulation", "sometimes"), ("first_side", "middle"),
+    ("touchdown_angle", 2.0), ("swing_height", -0.1),
+])
+def test_run_settings_validated(field, value):
+    with pytest.raises(ValueError, match=field):
+        RunSettings(**{field: value})
+
+
+def test_lateral_reference_pushes_away_from_the_sole():
+    params = load_slip_config("g1").params
+    stance = StanceReference.from_touchdown(
+        np.zeros(3), np.array([-0.1, 0.0, 0.664]), np.array([1.0, 0.0, -0.5]), params,
+        regulation="none",
+    )
+    centred = _lateral_reference(stance, 0.0, 0.0, 0.0, params.gravity)
+    assert np.allclose(centred, 0.0)
+    left_of_sole = _lateral_reference(stance, 0.0, 0.0, -0.03, params.gravity)
+    # the leg force points from the sole to the CoM: pushed away, never pulled back
+    assert np.all(left_of_sole[:, 1] >= 0.0) and left_of_sole[-1, 1] > 0.05
+    # y'' = (z'' + g)(y - y_sole)/z at every sample
+    z = stance.position[:, 2]
+    expected = (stance.acceleration[:, 2] + params.gravity) * (left_of_sole[:, 0] + 0.03) / z
+    assert np.allclose(left_of_sole[:, 2], expected)
+
+
+def test_run_config_booleans_and_angle_in_degrees():
+    run = load_run_config().run
+    assert isinstance(run.joint_limit_fallback, bool)
+    assert run.touchdown_angle == pytest.approx(math.radians(82.0))
+
+
+def test_env_spaces_and_template():
+    env = gym.make("slip_gym/HumanoidRun-v0")
+    slip = load_slip_config("g1")
+    assert env.unwrapped.slip_params == slip.params
+    assert env.action_space.low[0] == pytest.approx(slip.angle_min, rel=1e-6)
+    assert env.observation_space.shape == (2,)
+
+
+def test_env_takes_the_template_params_as_the_compare_runner_passes_them():
+    slip = load_slip_config("g1")
+    env = gym.make("slip_gym/HumanoidRun-v0", params=slip.params)
+    assert env.unwrapped.slip_params == slip.params
+    with pytest.raises(ValueError, match="differ"):
+        gym.make("slip_gym/HumanoidRun-v0", params=slip.params.replace(stiffness=1.0e4))
+
+
+def test_compare_config_runs_every_agent_on_the_humanoid():
+    from slip_gym.compare.config import load_compare_config
+
+    cfg = load_compare_config("humanoid")
+    assert cfg.env_id == "slip_gym/HumanoidRun-v0" and cfg.params == "g1"
+    assert {a.kind for a in cfg.agents} == {"deadbeat", "lookup_table", "inverse_net", "raibert",
+                                            "ppo"}
+
+
+def test_one_stride_of_running():
+    """One apex-to-apex stride at 1 m/s, 82 deg: a touchdown, one stance, a flight."""
+    env = gym.make("slip_gym/HumanoidRun-v0")
+    obs, info = env.reset(seed=0, options={"apex_speed": 1.0, "target_schedule": [1.0]})
+    assert obs.dtype == np.float32 and obs[0] == pytest.approx(1.0)
+    angle = math.radians(82.0)
+    obs, reward, terminated, truncated, info = env.step(np.array([angle], np.float32))
+    assert INFO_KEYS <= set(info)
+    assert info["status"] == "ok" and not terminated and not truncated
+    assert info["flight_time"] >= 0.03
+    assert 0.1 < info["stance_time"] < 0.4
+    assert obs[0] == pytest.approx(info["next_apex_speed"], rel=1e-6)
+    assert reward == pytest.approx(info["reward_tracking"] + info["reward_failure"])
+    assert info["reward_tracking"] == pytest.approx(
+        -abs(info["next_apex_speed"] - 1.0) / 1.0)
+    assert info["slip_prediction"] == pytest.approx(
+        float(return_map(1.0, float(np.float32(angle)), env.unwrapped.slip_params)[0]))
+    assert 0.0 < info["next_apex_speed"] < 2.0
+
+
+@pytest.mark.slow
+def test_check_env():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array")
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+@pytest.mark.slow
+def test_deadbeat_runs_thirty_strides_with_flight():
+    """30 strides at 0.95 m/s placed by the deadbeat agent: no fall, flight in every
+    stride, mean apex-speed error within 10 % after two settling strides (about 25 s)."""
+    from slip_gym.commands.train import build_agent
+
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
+    env = gym.make("slip_gym/HumanoidRun-v0", max_episode_steps=30)
+    obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
+    infos = []
+    for _ in range(30):
+        action, _ = agent.predict(obs)
+        obs, _, terminated, _, info = env.step(action)
+        infos.append(info)
+        assert not terminated, info["status"]
+    assert min(i["flight_time"] for i in infos) >= 0.03
+    assert np.mean([i["tracking_error"] for i in infos[2:]]) <= 0.10
+    assert all(i["peak_torque_ratio"] <= 1.0 + 1e-9 for i in infos)
