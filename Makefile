@@ -52,6 +52,10 @@ bench: $(STAMP)
 	$(BIN)/slip-gym train ppo --out artifacts/bench-ppo --quiet
 	$(BIN)/python benchmarks/bench_agents.py --ppo artifacts/bench-ppo
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid.py
+	for a in deadbeat lookup_table raibert inverse_net ppo; do \
+	  $(BIN)/slip-gym train $$a --params g1 --config configs/agents/$${a}_g1.yaml \
+	    --out artifacts/g1/$$a --quiet || exit 1; done
+	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_run.py --agents-dir artifacts/g1
 
 plots: $(STAMP)
 	$(BIN)/slip-gym plot return-map --out docs/img
