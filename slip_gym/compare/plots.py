@@ -49,14 +49,15 @@ def plot_tracking(episodes: dict[str, dict[str, np.ndarray]], path: Path,
 
     fig, ax = plt.subplots(figsize=(7.2, 4.4), dpi=120)
     colors = _colors(list(episodes))
-    target_drawn = False
+    # the schedule is shared: draw it from the agent that ran longest; stride i's target
+    # is meant for the apex that ends it, at x = i + 1
+    longest = max(episodes.values(), key=lambda r: len(r["stride"]))
+    n_max = len(longest["stride"])
+    ax.step(np.arange(n_max + 1),
+            np.insert(longest["target_speed"], 0, longest["target_speed"][0]),
+            where="pre", color="black", lw=2.2, alpha=0.6, label="target")
     for name, rec in episodes.items():
         n = len(rec["stride"])
-        if not target_drawn:
-            # stride i's target is meant for the apex that ends it, at x = i + 1
-            ax.step(np.arange(n + 1), np.insert(rec["target_speed"], 0, rec["target_speed"][0]),
-                    where="pre", color="black", lw=2.2, alpha=0.6, label="target")
-            target_drawn = True
         speeds = np.append(rec["apex_speed"], rec["next_apex_speed"][-1])
         ax.plot(np.arange(n + 1), speeds, "o-", ms=3, lw=1.2, color=colors[name], label=name)
         failed = np.nonzero(rec["status"] != "ok")[0]
