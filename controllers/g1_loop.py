@@ -321,15 +321,22 @@ class G1Loop:
 
     # -- one tick --------------------------------------------------------------------------
 
-    def step(self) -> None:
-        """One 1 ms control tick and one MuJoCo step."""
-        mj, model, data = self.mujoco, self.model, self.data
+    def _sense(self) -> tuple[np.ndarray, Any, np.ndarray]:
+        """MuJoCo state into Placo, CoM velocity, sole forces and the measured phase.
+
+        Returns (sole normal forces [N], phase, CoM position in the world [m]).
+        """
+        data = self.data
         q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
         self.wbc.set_state(q, qd)
         self._com_vel = np.asarray(self.robot.com_jacobian() @ qd)
-        forces = g1.foot_normal_forces(model, data)
-        phase = self.phases.update(forces)
-        com = self.robot.com_world()
+        forces = g1.foot_normal_forces(self.model, data)
+        return forces, self.phases.update(forces), self.robot.com_world()
+
+    def step(self) -> None:
+        """One 1 ms control tick and one MuJoCo step."""
+        mj, model, data = self.mujoco, self.model, self.data
+        forces, phase, com = self._sense()
         ref = np.full(3, np.nan)
 
         if self.mode == "stand":

@@ -349,12 +349,7 @@ class G1Runner(G1Loop):
     def step(self) -> None:
         """One 1 ms tick: events, task targets, QP, MuJoCo step, log."""
         mj, model, data = self.mujoco, self.model, self.data
-        q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
-        self.wbc.set_state(q, qd)
-        self._com_vel = np.asarray(self.robot.com_jacobian() @ qd)
-        forces = g1.foot_normal_forces(model, data)
-        phase = self.phases.update(forces)
-        com = self.robot.com_world()
+        forces, phase, com = self._sense()
         vz = float(self._com_vel[2])
         since = self.t - self._t_event
         ref = np.full(3, np.nan)
