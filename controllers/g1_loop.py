@@ -380,20 +380,25 @@ class G1Loop:
         mj.mj_step(model, data)
         self.t += model.opt.timestep
 
+        self._record(com, ref, phase, self.mode == "hop" and self.in_flight, forces, result)
+
+    def _record(self, com: np.ndarray, ref: np.ndarray, phase: Any, flight: bool,
+                forces: dict[str, float], result: Any) -> None:
+        """Append one tick to :attr:`log` (``flight``: the controller's flight mode)."""
         log = self.log
         log.t.append(self.t)
         log.com.append(com.copy())
         log.com_vel.append(self._com_vel.copy())
         log.com_ref.append(ref)
         log.phase.append(_PHASE_CODE[phase])
-        log.mode.append(0 if (self.mode == "hop" and self.in_flight) else 1)
+        log.mode.append(0 if flight else 1)
         log.force.append((forces["left"], forces["right"]))
         log.tau.append(result.tau.copy())
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
         log.sole_z.append((self._sole("left")[2], self._sole("right")[2]))
-        log.pelvis_z.append(float(data.qpos[2]))
+        log.pelvis_z.append(float(self.data.qpos[2]))
 
     def fallen(self) -> bool:
         """The pelvis is below 0.4 m or tilted more than 45 degrees."""

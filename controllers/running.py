@@ -43,7 +43,6 @@ from typing import Any
 import numpy as np
 
 from controllers.g1_loop import G1Loop, HumanoidConfig, humanoid_config_from_dict
-from controllers.phases import Phase
 from controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
 from slip_gym.robots import g1
@@ -399,21 +398,7 @@ class G1Runner(G1Loop):
             if not self.in_flight and forces[_OTHER[self.stance_side]] > 0.0:
                 stride.other_foot_contacts += 1
 
-        log = self.log
-        log.t.append(self.t)
-        log.com.append(com.copy())
-        log.com_vel.append(self._com_vel.copy())
-        log.com_ref.append(ref)
-        log.phase.append({Phase.DOUBLE_SUPPORT: 3, Phase.LEFT_STANCE: 1,
-                          Phase.RIGHT_STANCE: 2, Phase.FLIGHT: 0}[phase])
-        log.mode.append(0 if self.in_flight else 1)
-        log.force.append((forces["left"], forces["right"]))
-        log.tau.append(result.tau.copy())
-        log.qp_ok.append(result.ok)
-        log.solve_time.append(result.solve_time)
-        log.solve_cpu_time.append(result.solve_cpu_time)
-        log.sole_z.append((self._sole("left")[2], self._sole("right")[2]))
-        log.pelvis_z.append(float(data.qpos[2]))
+        self._record(com, ref, phase, self.in_flight, forces, result)
 
     def _solve(self):
         """The QP; with ``joint_limit_fallback``, a failed QP is solved again without
