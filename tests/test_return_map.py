@@ -11,6 +11,8 @@ from slip_gym.slip import dynamics as dyn
 from slip_gym.slip import return_map_codes
 from slip_gym.slip.analysis import (
     feasible_angle_interval,
+    fixed_point_curve,
+    fixed_point_flight,
     fixed_points,
     reachable_speed_range,
 )
@@ -138,6 +140,27 @@ def test_fixed_points_human_68deg():
     assert stable.speed == pytest.approx(5.12, abs=0.01) and stable.stable
     for fp in fps:
         assert return_map(fp.speed, fp.angle, P)[0] == pytest.approx(fp.speed, abs=1e-9)
+
+
+def test_fixed_point_curve_holds_speeds_with_their_flight():
+    g1 = SlipParams.named("g1")
+    angles = np.radians(np.arange(80.0, 88.1, 2.0))  # 78 deg: none
+    curve = fixed_point_curve(g1, angles)
+    assert len(curve) >= len(angles)
+    assert [fp.speed for fp in curve] == sorted(fp.speed for fp in curve)
+    for fp in curve:
+        assert return_map(fp.speed, fp.angle, g1)[0] == pytest.approx(fp.speed, abs=1e-9)
+        tr = stride_trajectory(fp.speed, fp.angle, g1)
+        flight = tr.touchdown_time + tr.apex_time - tr.liftoff_time
+        assert fixed_point_flight(fp.speed, fp.angle, g1) == pytest.approx(flight, abs=1e-6)
+    # a slower fixed point is a higher apex, so a longer flight
+    flights = [fixed_point_flight(fp.speed, fp.angle, g1) for fp in curve]
+    assert flights == sorted(flights, reverse=True)
+    kept = fixed_point_curve(g1, angles, min_flight=0.1)
+    assert 0 < len(kept) < len(curve)
+    assert all(fixed_point_flight(fp.speed, fp.angle, g1) >= 0.1 for fp in kept)
+    with pytest.raises(ValueError, match="min_flight"):
+        fixed_point_curve(g1, angles, min_flight=-1.0)
 
 
 def test_feasible_interval_and_reachable():

@@ -21,6 +21,8 @@ from slip_gym.slip.return_map import return_map_codes
 __all__ = [
     "FixedPoint",
     "feasible_angle_interval",
+    "fixed_point_curve",
+    "fixed_point_flight",
     "fixed_points",
     "map_slope",
     "max_touchdown_speed",
@@ -148,3 +150,27 @@ def reachable_speed_range(
         p.mass, p.stiffness, p.rest_length, p.gravity, p.energy,
     )
     return float(lo), float(hi)
+
+
+def fixed_point_flight(speed: float, angle: float, params: SlipParams) -> float:
+    """Flight time [s] of the period-1 gait at ``(speed, angle)``: the apex falls to the
+    touchdown height ``l0 sin(angle)`` and, by symmetry, lift-off is at that height too
+    (0 where the apex is not above it)."""
+    p = params
+    drop = float(p.apex_height(speed)) - p.rest_length * math.sin(angle)
+    return 2.0 * math.sqrt(2.0 * drop / p.gravity) if drop > 0.0 else 0.0
+
+
+def fixed_point_curve(
+    params: SlipParams, angles: np.ndarray, min_flight: float = 0.0, samples: int = 200
+) -> list[FixedPoint]:
+    """The fixed points of every angle [rad] in ``angles`` whose gait keeps at least
+    ``min_flight`` [s] of flight, sorted by speed: the speeds the template can hold."""
+    if not (math.isfinite(min_flight) and min_flight >= 0.0):
+        raise ValueError(f"min_flight must be finite and >= 0, got {min_flight!r}")
+    points = [
+        fp for angle in np.asarray(angles, dtype=float).ravel()
+        for fp in fixed_points(float(angle), params, samples=samples)
+        if fixed_point_flight(fp.speed, fp.angle, params) >= min_flight
+    ]
+    return sorted(points, key=lambda fp: fp.speed)
