@@ -56,6 +56,7 @@ bench: $(STAMP)
 	  $(BIN)/slip-gym train $$a --params g1 --config configs/agents/$${a}_g1.yaml \
 	    --out artifacts/g1/$$a --quiet || exit 1; done
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_run.py --agents-dir artifacts/g1
+	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_span.py
 
 plots: $(STAMP)
 	$(BIN)/slip-gym plot return-map --out docs/img
