@@ -402,7 +402,7 @@ class G1Loop:
 
     def fallen(self) -> bool:
         """The pelvis is below 0.4 m or tilted more than 45 degrees."""
-        tilt = 2.0 * math.acos(min(1.0, abs(float(self.data.qpos[3]))))
+        tilt = g1.pelvis_tilt(self.data.qpos[3:7])
         return bool(self.data.qpos[2] < 0.4 or tilt > math.radians(45.0))
 
     def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:

@@ -431,12 +431,13 @@ class G1Runner(G1Loop):
 
     def fall_reason(self) -> str | None:
         """Why the robot counts as fallen, or None: pelvis below 0.4 m, pelvis tilt over
-        45 deg, or a body other than the feet reaching the floor (only the foot spheres
-        collide in the model, so this is checked on the geoms' bounding spheres)."""
+        45 deg (its z axis from the vertical; a yaw does not count), or a body other than
+        the feet reaching the floor (only the foot spheres collide in the model, so this
+        is checked on the geoms' bounding spheres)."""
         data = self.data
         if data.qpos[2] < 0.4:
             return "fall_pelvis_height"
-        tilt = 2.0 * math.acos(min(1.0, abs(float(data.qpos[3]))))
+        tilt = g1.pelvis_tilt(data.qpos[3:7])
         if tilt > math.radians(45.0):
             return "fall_trunk_tilt"
         low = data.geom_xpos[self._body_geoms, 2] - self.model.geom_rbound[self._body_geoms]

@@ -121,3 +121,24 @@ def test_sole_frame_is_centred_between_the_contact_spheres():
     assert math.isclose(g1.SOLE_OFFSET[0], 0.5 * (min(xs) + max(xs)))
     assert math.isclose(g1.SOLE_LENGTH, max(xs) - min(xs))
     assert g1.SOLE_WIDTH <= max(ys) - min(ys)
+
+
+def test_pelvis_tilt_counts_roll_and_pitch_not_yaw():
+    from scipy.spatial.transform import Rotation
+
+    def wxyz(rot):
+        x, y, z, w = rot.as_quat()
+        return np.array([w, x, y, z])
+
+    assert g1.pelvis_tilt(np.array([1.0, 0.0, 0.0, 0.0])) == 0.0
+    assert g1.pelvis_tilt(wxyz(Rotation.from_euler("z", 90, degrees=True))) < 1e-12
+    for axis in "xy":
+        tilt = g1.pelvis_tilt(wxyz(Rotation.from_euler(axis, 30, degrees=True)))
+        assert tilt == pytest.approx(np.radians(30))
+    # yaw 60 deg then pitch 20 deg (intrinsic): a 20 deg tilt
+    rot = Rotation.from_euler("ZY", [60, 20], degrees=True)
+    assert g1.pelvis_tilt(wxyz(rot)) == pytest.approx(np.radians(20))
+    # upside down, and an unnormalised quaternion
+    assert g1.pelvis_tilt(wxyz(Rotation.from_euler("x", 180, degrees=True))) == pytest.approx(np.pi)
+    assert g1.pelvis_tilt(3.0 * wxyz(Rotation.from_euler("y", 40, degrees=True))) == pytest.approx(
+        np.radians(40))

@@ -15,9 +15,9 @@ Reward (terms in ``info``), as in ``SlipReturnMap-v0``::
     reward_failure  = -failure_penalty * n_left                    (0 on a successful stride)
 
 A stride fails, terminating the episode, on a fall (``status`` ``fall_pelvis_height``:
-pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis tilted over 45 deg;
-``fall_body_contact``: a body other than the feet reaches the floor) or when no apex
-follows within ``max_stride_seconds`` (``timeout``).
+pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis z axis over 45 deg from the vertical, a
+yaw does not count; ``fall_body_contact``: a body other than the feet reaches the floor)
+or when no apex follows within ``max_stride_seconds`` (``timeout``).
 
 Reset: the robot starts at a flight apex with forward speed ``apex_speed`` (option, or
 drawn from ``speed_range``), its CoM at the template's apex height for that speed plus

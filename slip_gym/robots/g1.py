@@ -24,6 +24,7 @@ State conventions (see :func:`mujoco_to_placo_state`):
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from functools import cache
@@ -58,6 +59,7 @@ __all__ = [
     "make_mujoco_model",
     "make_placo_robot",
     "mujoco_to_placo_state",
+    "pelvis_tilt",
     "placo_to_mujoco_state",
     "share_dir",
     "urdf_path",
@@ -300,6 +302,15 @@ def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def pelvis_tilt(quat_wxyz: np.ndarray) -> float:
+    """Angle [rad] between the pelvis z axis and the world's vertical, for MuJoCo's
+    ``(w, x, y, z)`` free-joint quaternion: roll and pitch count, a yaw does not."""
+    w, x, y, z = (float(c) for c in quat_wxyz)
+    norm2 = w * w + x * x + y * y + z * z
+    cos_tilt = 1.0 - 2.0 * (x * x + y * y) / norm2  # R[2, 2]
+    return math.acos(min(1.0, max(-1.0, cos_tilt)))
 
 
 def mujoco_to_placo_state(
