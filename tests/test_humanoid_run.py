@@ -81,6 +81,23 @@ def test_env_takes_the_template_params_as_the_compare_runner_passes_them():
         gym.make("slip_gym/HumanoidRun-v0", params=slip.params.replace(stiffness=1.0e4))
 
 
+def test_env_draws_starts_and_targets_in_the_slip_sets_target_band(tmp_path):
+    import yaml
+
+    data = yaml.safe_load((CONFIG_DIR / "slip" / "g1.yaml").read_text())
+    data["bounds"].update(target_min=0.8, target_max=1.0)
+    (tmp_path / "g1_band.yaml").write_text(yaml.safe_dump(data))
+    for params, band in (("g1", None), (str(tmp_path / "g1_band.yaml"), (0.8, 1.0))):
+        slip = load_slip_config(params)
+        template = gym.make("slip_gym/HumanoidRun-v0", params=params).unwrapped._template
+        expected = band or (slip.speed_min, slip.speed_max)
+        assert (template.config.speed_min, template.config.speed_max) == expected
+        assert template.target_band == expected
+        template.reset(seed=3)
+        starts = [template.reset()[1]["apex_speed"] for _ in range(20)]
+        assert expected[0] <= min(starts) and max(starts) <= expected[1]
+
+
 def test_compare_config_runs_every_agent_on_the_humanoid():
     from slip_gym.compare.config import load_compare_config
 

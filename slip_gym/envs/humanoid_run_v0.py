@@ -20,9 +20,11 @@ pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis tilted over 45 deg;
 follows within ``max_stride_seconds`` (``timeout``).
 
 Reset: the robot starts at a flight apex with forward speed ``apex_speed`` (option, or
-drawn from ``speed_range``), its CoM at the template's apex height for that speed plus
-``initial_drop`` of the run config (the legs in the bent standing posture). So the
-first observation is the requested speed exactly; later ones are measured.
+drawn from ``speed_range``, by default the SLIP set's target band ``target_min`` to
+``target_max``, its speed bounds unless it sets them), its CoM at the template's apex
+height for that speed plus ``initial_drop`` of the run config (the legs in the bent
+standing posture). So the first observation is the requested speed exactly; later ones
+are measured.
 ``options={"target_schedule": [...]}`` gives one target per stride (the last one held);
 without it targets are drawn every ``target_hold_strides`` strides from the speeds the
 *template* reaches from the measured apex speed, within ``target_band``.
@@ -111,7 +113,7 @@ class HumanoidRunEnv(gym.Env):
         # the template env draws the targets (reachable speeds of the template)
         self._template = SlipReturnMapEnv(
             slip.params, angle_min=slip.angle_min, angle_max=slip.angle_max,
-            speed_range=speed_range or (slip.speed_min, slip.speed_max),
+            speed_range=speed_range or (slip.target_min, slip.target_max),
             target_band=target_band, target_hold_strides=target_hold_strides,
             failure_penalty=failure_penalty,
         )
