@@ -17,16 +17,25 @@ __all__ = ["ProgressCallback", "TrackingCallback"]
 class TrackingCallback(BaseCallback):
     """Logs our tracking-error metric to TensorBoard.
 
-    ``slip/tracking_error``: mean relative tracking error of the training strides of
-    each rollout (successful strides; ``slip/failure_rate`` counts the others);
-    ``eval/tracking_median`` and ``eval/tracking_p95``: the deterministic policy on
-    ``n_pairs`` held-out feasible pairs, every ``eval_freq`` calls (x n_envs steps).
+    ``<prefix>/tracking_error``: mean relative tracking error of the training strides of
+    each rollout (successful strides; ``<prefix>/failure_rate`` counts the others, and
+    ``<prefix>/falls`` those whose status starts with ``fall``); ``eval/tracking_median``
+    and ``eval/tracking_p95``: the deterministic policy on ``n_pairs`` held-out feasible
+    pairs of the *template*, every ``eval_freq`` calls (x n_envs steps). The prefix is
+    ``slip`` on the template, ``robot`` on the humanoid, where ``per_stride`` also
+    writes every stride: ``robot/stride_tracking_error`` (NaN-free: failed strides are
+    left out) and ``robot/stride_fall`` (1 at a fall), at the step count.
     """
 
-    def __init__(self, agent: Any, eval_freq: int, n_pairs: int, seed: int) -> None:
+    def __init__(self, agent: Any, eval_freq: int, n_pairs: int, seed: int,
+                 prefix: str = "slip", per_stride: bool = False) -> None:
         super().__init__(verbose=0)
         self.agent = agent
         self.eval_freq = eval_freq
+        self.prefix = prefix
+        self.per_stride = per_stride
+        self._writer: Any = None
+        self.totals = {"strides": 0, "failures": 0, "falls": 0, "error_sum": 0.0}
         c = agent.config
         self.v0, self.target, _ = feasible_pairs(agent.params, n_pairs, c.speed_min,
                                                  c.speed_max, c.angle_min, c.angle_max,
@@ -34,7 +43,23 @@ class TrackingCallback(BaseCallback):
         self.history: list[dict[str, float]] = []
         self._errors: list[float] = []
         self._failures = 0
+        self._falls = 0
         self._strides = 0
+
+    def robot_totals(self) -> dict[str, float]:
+        """Strides, failures, falls and the mean tracking error of the successful
+        strides, over this training run."""
+        t = self.totals
+        ok = t["strides"] - t["failures"]
+        return {"strides": t["strides"], "failures": t["failures"], "falls": t["falls"],
+                "tracking_error_mean": t["error_sum"] / ok if ok else math.nan}
+
+    def _on_training_start(self) -> None:
+        if self.per_stride:
+            from stable_baselines3.common.logger import TensorBoardOutputFormat
+
+            self._writer = next((f.writer for f in self.logger.output_formats
+                                 if isinstance(f, TensorBoardOutputFormat)), None)
 
     def evaluate_now(self) -> dict[str, float]:
         stats = agent_stats(self.agent, self.v0, self.target)
@@ -47,11 +72,23 @@ class TrackingCallback(BaseCallback):
             if "tracking_error" not in info:
                 continue
             self._strides += 1
+            self.totals["strides"] += 1
             err = info["tracking_error"]
+            fall = str(info.get("status", "")).startswith("fall")
             if math.isfinite(err):
                 self._errors.append(float(err))
+                self.totals["error_sum"] += float(err)
             else:
                 self._failures += 1
+                self.totals["failures"] += 1
+            if fall:
+                self._falls += 1
+                self.totals["falls"] += 1
+            if self._writer is not None:
+                step = self.num_timesteps
+                if math.isfinite(err):
+                    self._writer.add_scalar(f"{self.prefix}/stride_tracking_error", err, step)
+                self._writer.add_scalar(f"{self.prefix}/stride_fall", float(fall), step)
         if self.n_calls % self.eval_freq == 0:
             record = self.evaluate_now()
             self.logger.record("eval/tracking_median", record["median"])
@@ -60,27 +97,31 @@ class TrackingCallback(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
+        p = self.prefix
         if self._errors:
-            self.logger.record("slip/tracking_error", float(np.mean(self._errors)))
-            self.logger.record("slip/tracking_error_median", float(np.median(self._errors)))
+            self.logger.record(f"{p}/tracking_error", float(np.mean(self._errors)))
+            self.logger.record(f"{p}/tracking_error_median", float(np.median(self._errors)))
         if self._strides:
-            self.logger.record("slip/failure_rate", self._failures / self._strides)
+            self.logger.record(f"{p}/failure_rate", self._failures / self._strides)
+            self.logger.record(f"{p}/falls", self._falls)
         self._errors.clear()
         self._failures = 0
+        self._falls = 0
         self._strides = 0
 
 
 class ProgressCallback(BaseCallback):
     """A tqdm bar over environment steps (SB3's own bar needs ``rich``)."""
 
-    def __init__(self, total: int, disable: bool = False) -> None:
+    def __init__(self, total: int, disable: bool = False, unit: str = "step") -> None:
         super().__init__(verbose=0)
         self.total = total
         self.disable = disable
+        self.unit = unit
         self.bar: Any = None
 
     def _on_training_start(self) -> None:
-        self.bar = tqdm(total=self.total, desc="ppo", unit="step", disable=self.disable)
+        self.bar = tqdm(total=self.total, desc="ppo", unit=self.unit, disable=self.disable)
 
     def _on_step(self) -> bool:
         if self.bar is not None:

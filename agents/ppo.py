@@ -1,4 +1,4 @@
-"""``ppo``: stable-baselines3 PPO trained on ``slip_gym/SlipReturnMap-v0``.
+"""``ppo``: stable-baselines3 PPO trained on ``slip_gym/SlipReturnMap-v0`` or on the robot.
 
 The policy sees the observation affinely scaled to about [-1, 1] (a fixed map from the
 speed range, so no running statistics have to be saved; VecNormalize is not used) and
@@ -17,10 +17,24 @@ Training (:meth:`PPOAgent.train`) logs to ``OUT/tensorboard`` (SB3's ``train/`` 
 ``EvalCallback`` (best model in ``OUT/checkpoints/best_model.zip``) and
 ``CheckpointCallback`` (``OUT/checkpoints/ppo_<steps>_steps.zip``), and can resume
 from a checkpoint, continuing the step count and the TensorBoard run.
+
+On the robot (``env_id: slip_gym/HumanoidRun-v0``, one step = one G1 stride, about
+0.3 s of CPU) the same agent trains stride by stride, from scratch or fine-tuned from a
+saved template-trained ``ppo`` (``train(init=DIR)``: its policy and value weights are
+copied into a PPO built with this config's hyperparameters; the scaling bounds and the
+network widths must match, so the observation/action map stays the template's). The
+TensorBoard tags are then ``robot/tracking_error`` (per rollout) and
+``robot/stride_tracking_error`` (per stride), ``robot/falls`` and
+``robot/failure_rate``; ``eval/`` still holds the template evaluation (how far the
+policy moved from the template's inverse map). The saved agent's ``config.env_id``
+and ``info["training"]`` (``env_id``, ``init``, ``run_config``: path, sha256 and
+content of the running config) say where it was trained.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,21 +47,47 @@ from gymnasium import spaces
 from agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["PPOAgent", "PPOConfig", "ScaledEnv", "latest_checkpoint", "make_training_env"]
+__all__ = [
+    "ENV_IDS",
+    "PPOAgent",
+    "PPOConfig",
+    "ScaledEnv",
+    "latest_checkpoint",
+    "make_training_env",
+]
 
 MODEL_FILE = "model.zip"
+TEMPLATE_ENV = "slip_gym/SlipReturnMap-v0"
+ROBOT_ENV = "slip_gym/HumanoidRun-v0"
+#: Training environments -> the ``env_kwargs`` each accepts.
+ENV_IDS: dict[str, frozenset[str]] = {
+    TEMPLATE_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
+                             "target_band"}),
+    ROBOT_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band",
+                          "max_stride_seconds", "run_config"}),
+}
+#: Fine-tuning record kept beside the checkpoints, so a resumed run still knows its init.
+INIT_RECORD = "init.json"
 
 
 @dataclass(frozen=True)
 class PPOConfig(AgentConfig):
     """PPO hyperparameters (stable-baselines3 names) and training schedule.
 
-    ``total_timesteps``: environment steps; ``n_envs``: parallel environments
-    (DummyVecEnv); ``net_arch``: hidden widths of policy and value networks;
-    ``eval_freq``/``checkpoint_freq``: in environment steps; ``eval_pairs``: held-out
-    pairs of the tracking-error evaluation; ``env_kwargs``: passed to
-    ``SlipReturnMap-v0``; ``torch_threads``.
+    ``env_id``: the training environment, ``slip_gym/SlipReturnMap-v0`` (template) or
+    ``slip_gym/HumanoidRun-v0`` (the G1, one step per stride); ``env_kwargs``: passed
+    to it (keys per env in :data:`ENV_IDS`); ``total_timesteps``: environment steps
+    (strides); ``n_envs``: parallel environments, stepped in this process
+    (``vec_env: dummy``) or one process each (``subproc``); ``net_arch``: hidden widths
+    of policy and value networks; ``eval_freq``/``checkpoint_freq``: in environment
+    steps; ``eval_episodes``: EvalCallback episodes on the training env (0: none);
+    ``eval_pairs``: held-out template pairs of the tracking-error evaluation;
+    ``init_log_std``: when fine-tuning from a saved agent, the exploration log-std the
+    copied policy restarts from (None keeps the saved one); ``torch_threads``.
     """
+
+    env_id: str = TEMPLATE_ENV
+    vec_env: str = "dummy"
 
     total_timesteps: int = 500_000
     n_envs: int = 8
@@ -70,21 +110,46 @@ class PPOConfig(AgentConfig):
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     seed: int = 0
     torch_threads: int = 1
+    init_log_std: float | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "net_arch", tuple(int(h) for h in self.net_arch))
         for name in ("total_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs",
-                     "eval_freq", "checkpoint_freq", "eval_episodes", "eval_pairs"):
+                     "eval_freq", "checkpoint_freq", "eval_pairs", "torch_threads"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"PPOConfig.{name} must be an int >= 1, got {value!r}")
+        if not (isinstance(self.eval_episodes, int) and self.eval_episodes >= 0):
+            raise ValueError(
+                f"PPOConfig.eval_episodes must be an int >= 0, got {self.eval_episodes!r}"
+            )
         if not 0.0 <= self.gamma <= 1.0:
             raise ValueError(f"PPOConfig.gamma must be in [0, 1], got {self.gamma!r}")
-        unknown = set(self.env_kwargs) - {"target_hold_strides", "failure_penalty",
-                                          "reachable_samples", "target_band"}
+        if self.env_id not in ENV_IDS:
+            raise ValueError(
+                f"PPOConfig.env_id must be one of {sorted(ENV_IDS)}, got {self.env_id!r}"
+            )
+        if self.vec_env not in ("dummy", "subproc"):
+            raise ValueError(f"PPOConfig.vec_env must be 'dummy' or 'subproc', got "
+                             f"{self.vec_env!r}")
+        if self.init_log_std is not None and not (
+            isinstance(self.init_log_std, float | int) and -20.0 <= self.init_log_std <= 2.0
+        ):
+            raise ValueError(
+                f"PPOConfig.init_log_std must be None or in [-20, 2], got {self.init_log_std!r}"
+            )
+        unknown = set(self.env_kwargs) - ENV_IDS[self.env_id]
         if unknown:
-            raise ValueError(f"PPOConfig.env_kwargs: unknown key(s) {sorted(unknown)}")
+            raise ValueError(
+                f"PPOConfig.env_kwargs: unknown key(s) {sorted(unknown)} for {self.env_id}; "
+                f"allowed: {sorted(ENV_IDS[self.env_id])}"
+            )
+
+    @property
+    def on_robot(self) -> bool:
+        """Whether the training environment is the humanoid (``HumanoidRun-v0``)."""
+        return self.env_id == ROBOT_ENV
 
 
 def latest_checkpoint(directory: str | Path) -> Path | None:
@@ -126,15 +191,42 @@ class ScaledEnv(gym.Wrapper):
 
 
 def make_training_env(params: SlipParams, config: PPOConfig) -> ScaledEnv:
-    """``SlipReturnMap-v0`` for these params and bounds, wrapped in :class:`ScaledEnv`."""
+    """``config.env_id`` for these params and bounds, wrapped in :class:`ScaledEnv`.
+
+    On the template the resets start from the agent's speed bounds. On the robot the
+    environment's own defaults apply: starts and targets from the SLIP set's target
+    band (``configs/slip/g1.yaml``), action bounds from that set, which must equal the
+    agent's (the robot env cannot take others).
+    """
     import slip_gym  # noqa: F401  (registers the environments)
 
-    env = gym.make(
-        "slip_gym/SlipReturnMap-v0", params=params, angle_min=config.angle_min,
-        angle_max=config.angle_max, speed_range=(config.speed_min, config.speed_max),
-        **dict(config.env_kwargs),
-    )
+    if config.on_robot:
+        env = gym.make(ROBOT_ENV, params=params, **dict(config.env_kwargs))
+        space = env.unwrapped.action_space
+        bounds = (float(space.low[0]), float(space.high[0]))
+        if not np.allclose(bounds, (config.angle_min, config.angle_max), atol=1e-6):
+            env.close()
+            raise ValueError(
+                f"ppo angle bounds {np.degrees([config.angle_min, config.angle_max])} deg "
+                f"differ from {ROBOT_ENV}'s {np.degrees(bounds)} deg"
+            )
+    else:
+        env = gym.make(
+            TEMPLATE_ENV, params=params, angle_min=config.angle_min,
+            angle_max=config.angle_max, speed_range=(config.speed_min, config.speed_max),
+            **dict(config.env_kwargs),
+        )
     return ScaledEnv(env, config)
+
+
+def run_config_record(config: PPOConfig) -> dict[str, Any]:
+    """Path, sha256 and content of the running config a robot-trained agent used."""
+    from slip_gym.config import CONFIG_DIR, load_yaml
+
+    run_config = config.env_kwargs.get("run_config")
+    path = Path(run_config) if run_config else CONFIG_DIR / "humanoid" / "g1_run.yaml"
+    return {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+            "content": load_yaml(path)}
 
 
 class PPOAgent(FootPlacementAgent):
@@ -210,8 +302,32 @@ class PPOAgent(FootPlacementAgent):
     # -- training -----------------------------------------------------------------------
 
     def make_env(self) -> Any:
-        """One training environment (scaled wrapper over ``SlipReturnMap-v0``)."""
+        """One training environment (:class:`ScaledEnv` over ``config.env_id``)."""
         return make_training_env(self.params, self.config)
+
+    def _vec_env(self, n_envs: int, seed: int) -> Any:
+        from functools import partial
+
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+        cls = SubprocVecEnv if self.config.vec_env == "subproc" and n_envs > 1 else DummyVecEnv
+        return make_vec_env(partial(make_training_env, self.params, self.config),
+                            n_envs=n_envs, seed=seed, vec_env_cls=cls)
+
+    def _check_init(self, init: PPOAgent, directory: Path) -> None:
+        """Refuse an init agent whose scaling or networks differ from this config's."""
+        if not isinstance(init, PPOAgent):
+            raise ValueError(f"--init {directory}: a {init.kind} agent, not a ppo one")
+        init.check_params(self.params, f"the agent to fine-tune from {directory}")
+        mine, theirs = self.config, init.config
+        for name in ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max", "net_arch"):
+            if getattr(mine, name) != getattr(theirs, name):
+                raise ValueError(
+                    f"--init {directory}: {name} is {getattr(theirs, name)!r} there but "
+                    f"{getattr(mine, name)!r} here (the scaling and networks must match; "
+                    f"retrain the template agent after a change of the SLIP set)"
+                )
 
     def train(
         self,
@@ -219,11 +335,17 @@ class PPOAgent(FootPlacementAgent):
         resume: str | Path | None = None,
         total_timesteps: int | None = None,
         progress: bool = True,
+        init: str | Path | None = None,
     ) -> dict[str, Any]:
         """Train (or resume) for ``total_timesteps`` environment steps in all.
 
         ``resume``: a checkpoint ``.zip``, or ``"latest"`` for the newest one in
-        ``out_dir/checkpoints``. Returns a summary (steps, seconds, last evaluation).
+        ``out_dir/checkpoints``. ``init``: the directory of a saved ``ppo`` agent
+        (same SLIP parameters, bounds and ``net_arch``) whose weights start the
+        training, e.g. a template-trained agent fine-tuned here on the robot; the step
+        count starts at 0. With both, ``resume`` restores the weights and the record of
+        ``init`` kept in ``checkpoints/init.json`` is checked against ``init``. Returns
+        a summary (steps, seconds, last evaluation).
         """
         import time
 
@@ -234,8 +356,8 @@ class PPOAgent(FootPlacementAgent):
             CheckpointCallback,
             EvalCallback,
         )
-        from stable_baselines3.common.env_util import make_vec_env
 
+        import agents
         from agents._ppo_callbacks import ProgressCallback, TrackingCallback
 
         c = self.config
@@ -244,8 +366,18 @@ class PPOAgent(FootPlacementAgent):
         ckpt_dir = out / "checkpoints"
         ckpt_dir.mkdir(parents=True, exist_ok=True)
         total = int(total_timesteps or c.total_timesteps)
-        env = make_vec_env(lambda: self.make_env(), n_envs=c.n_envs, seed=c.seed)
-        eval_env = make_vec_env(lambda: self.make_env(), n_envs=1, seed=c.seed + 10_000)
+        init_record: dict[str, Any] | None = None
+        init_agent: PPOAgent | None = None
+        if init is not None:
+            init_agent = agents.load(init)  # type: ignore[assignment]
+            self._check_init(init_agent, Path(init))
+            training = init_agent.info.get("training", {})
+            init_record = {"directory": str(Path(init).resolve()),
+                           "env_id": init_agent.config.env_id,
+                           "timesteps": training.get("timesteps"),
+                           "saved_at": agents.read_metadata(init).get("saved_at")}
+        env = self._vec_env(c.n_envs, c.seed)
+        eval_env = self._vec_env(1, c.seed + 10_000) if c.eval_episodes > 0 else None
         if resume is not None:
             path = latest_checkpoint(ckpt_dir) if str(resume) == "latest" else Path(resume)
             if path is None or not Path(path).is_file():
@@ -253,6 +385,13 @@ class PPOAgent(FootPlacementAgent):
             model = PPO.load(path, env=env, device="cpu",
                              tensorboard_log=str(out / "tensorboard"))
             resumed_from = str(path)
+            record_file = ckpt_dir / INIT_RECORD
+            saved = json.loads(record_file.read_text()) if record_file.is_file() else None
+            if init_record is not None and (saved or {}).get("directory") != \
+                    init_record["directory"]:
+                raise ValueError(f"--init {init} does not match the run being resumed "
+                                 f"(its init: {saved})")
+            init_record = saved
         else:
             model = PPO(
                 "MlpPolicy", env, learning_rate=c.learning_rate, n_steps=c.n_steps,
@@ -263,37 +402,53 @@ class PPOAgent(FootPlacementAgent):
                 tensorboard_log=str(out / "tensorboard"), device="cpu", verbose=0,
             )
             resumed_from = None
+            if init_agent is not None:
+                model.policy.load_state_dict(init_agent._model().policy.state_dict())
+                if c.init_log_std is not None:
+                    with torch.no_grad():
+                        model.policy.log_std.fill_(float(c.init_log_std))
+                (ckpt_dir / INIT_RECORD).write_text(json.dumps(init_record, indent=1) + "\n")
         self.model = model
         remaining = max(0, total - int(model.num_timesteps))
         per_call = c.n_envs
         tracking = TrackingCallback(self, eval_freq=max(1, c.eval_freq // per_call),
-                                    n_pairs=c.eval_pairs, seed=c.seed)
-        callbacks = CallbackList([
+                                    n_pairs=c.eval_pairs, seed=c.seed,
+                                    prefix="robot" if c.on_robot else "slip",
+                                    per_stride=c.on_robot)
+        callbacks = [
             tracking,
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
                                save_path=str(ckpt_dir), name_prefix="ppo"),
-            EvalCallback(eval_env, n_eval_episodes=c.eval_episodes,
-                         eval_freq=max(1, c.eval_freq // per_call),
-                         best_model_save_path=str(ckpt_dir), log_path=str(ckpt_dir),
-                         deterministic=True, verbose=0),
-            ProgressCallback(total=remaining, disable=not progress),
-        ])
+            ProgressCallback(total=remaining, disable=not progress,
+                             unit="stride" if c.on_robot else "step"),
+        ]
+        if eval_env is not None:
+            callbacks.append(EvalCallback(
+                eval_env, n_eval_episodes=c.eval_episodes,
+                eval_freq=max(1, c.eval_freq // per_call), best_model_save_path=str(ckpt_dir),
+                log_path=str(ckpt_dir), deterministic=True, verbose=0))
         t0 = time.perf_counter()
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=callbacks, tb_log_name="ppo",
-                        reset_num_timesteps=resume is None)
+            model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+                        tb_log_name="ppo", reset_num_timesteps=resume is None)
         seconds = time.perf_counter() - t0
         final = tracking.evaluate_now()
         model.save(ckpt_dir / f"ppo_{int(model.num_timesteps)}_steps.zip")
         env.close()
-        eval_env.close()
+        if eval_env is not None:
+            eval_env.close()
         summary = {
+            "env_id": c.env_id,
             "timesteps": int(model.num_timesteps),
             "seconds_this_run": seconds,
             "resumed_from": resumed_from,
+            "init": init_record,
             "final_tracking": final,
             "evaluations": tracking.history,
         }
+        if c.on_robot:
+            summary["run_config"] = run_config_record(c)
+            summary["robot_strides"] = tracking.robot_totals()
         self.info = {"training": summary}
         return summary
 

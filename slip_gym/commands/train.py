@@ -53,9 +53,9 @@ def run(args: argparse.Namespace) -> int:
         agent.train(dataset=dataset, log_dir=out / "tensorboard", progress=not args.quiet)
     elif args.agent == "ppo":
         agent.train(out_dir=out, resume=args.resume, total_timesteps=args.total_steps,
-                    progress=not args.quiet)
-    elif args.dataset or args.resume or args.total_steps:
-        raise ValueError(f"{args.agent} takes no --dataset/--resume/--total-steps")
+                    progress=not args.quiet, init=args.init)
+    elif args.dataset or args.resume or args.total_steps or args.init:
+        raise ValueError(f"{args.agent} takes no --dataset/--resume/--total-steps/--init")
     seconds = time.perf_counter() - t0
     stats = quick_evaluation(agent, n_pairs=args.eval_pairs)
     agent.info["build_or_train_seconds"] = seconds
@@ -63,9 +63,14 @@ def run(args: argparse.Namespace) -> int:
     path = agent.save(out)
     line = TrackingStats(**{**stats, "n": int(stats["n"])}).line()
     print(f"{args.agent}: built/trained in {seconds:.1f} s, saved to {path}")
-    print(f"held-out tracking error: {line}")
+    print(f"held-out tracking error on the template: {line}")
     if args.agent == "inverse_net":
         print("training: " + json.dumps(agent.info.get("training", {})))
+    robot = agent.info.get("training", {}).get("robot_strides")
+    if robot is not None:
+        print(f"on {agent.config.env_id}: {robot['strides']} strides, {robot['falls']} falls, "
+              f"{robot['failures']} failed strides, mean tracking error of the others "
+              f"{100 * robot['tracking_error_mean']:.2f} %")
     return 0
 
 
@@ -75,8 +80,11 @@ def register(subparsers: Any) -> None:
         help="build or train a foot-placement agent and save it",
         description="Build (deadbeat, lookup_table, raibert) or train (inverse_net, ppo) "
         "an agent from configs/agents/<agent>.yaml and the SLIP parameter set, evaluate it "
-        "on held-out feasible pairs and save it atomically to --out (TensorBoard logs in "
-        "OUT/tensorboard, PPO checkpoints in OUT/checkpoints).",
+        "on held-out feasible pairs of the template and save it atomically to --out "
+        "(TensorBoard logs in OUT/tensorboard, PPO checkpoints in OUT/checkpoints). PPO "
+        "trains on the env its config's env_id names: slip_gym/SlipReturnMap-v0 (the "
+        "template) or slip_gym/HumanoidRun-v0 (the G1, one step per stride, e.g. "
+        "configs/agents/ppo_g1_robot.yaml), from scratch or from --init.",
     )
     p.add_argument("agent", choices=AGENT_NAMES, help="agent to build or train")
     p.add_argument("--out", required=True, help="directory to save the agent to")
@@ -89,7 +97,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("--resume", default=None,
                    help="ppo: resume from this checkpoint .zip (or 'latest' in OUT/checkpoints)")
     p.add_argument("--total-steps", type=int, default=None,
-                   help="ppo: environment steps (overrides config total_timesteps)")
+                   help="ppo: environment steps, strides on the robot (overrides config "
+                   "total_timesteps)")
+    p.add_argument("--init", default=None,
+                   help="ppo: start from the weights of this saved ppo agent (e.g. one "
+                   "trained on the template, fine-tuned here on the robot); its SLIP "
+                   "parameters, bounds and net_arch must match")
     p.add_argument("--eval-pairs", type=int, default=2000,
                    help="held-out pairs for the final evaluation (default: 2000)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")

@@ -1,0 +1,160 @@
+"""ppo on the robot: config strictness, the --init checks, and a tiny fine-tuning run on
+HumanoidRun-v0 end to end (template PPO -> 8 robot strides -> saved, loaded, refused
+for other params)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import agents
+from agents.ppo import ROBOT_ENV, TEMPLATE_ENV, PPOConfig
+from slip_gym.cli import main
+from slip_gym.commands.train import build_agent
+from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
+
+ROBOT_CONFIG = CONFIG_DIR / "agents" / "ppo_g1_robot.yaml"
+TINY_TEMPLATE = dict(total_timesteps=128, n_envs=2, n_steps=32, batch_size=32, n_epochs=1,
+                     eval_freq=10_000, checkpoint_freq=10_000, eval_pairs=50,
+                     eval_episodes=0, net_arch=[16, 16])
+TINY_ROBOT = dict(env_id=ROBOT_ENV, total_timesteps=8, n_envs=1, n_steps=8, batch_size=8,
+                  n_epochs=1, eval_freq=8, checkpoint_freq=4, eval_pairs=50,
+                  eval_episodes=0, net_arch=[16, 16], init_log_std=-2.0,
+                  env_kwargs={"failure_penalty": 0.05})
+
+
+def _yaml(path, data):
+    import yaml
+
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+# -- config ---------------------------------------------------------------------------
+
+
+def test_robot_config_is_strict_and_reads_its_bounds_from_the_slip_set():
+    data = load_yaml(ROBOT_CONFIG)
+    assert data["env_id"] == ROBOT_ENV and data["gamma"] == 0.0
+    assert not {"speed_min", "speed_max", "angle_min_deg", "angle_max_deg"} & set(data)
+    agent = build_agent("ppo", ROBOT_CONFIG, "g1")
+    slip = load_slip_config("g1")
+    c = agent.config
+    assert c.on_robot and agent.params == slip.params
+    assert (c.speed_min, c.speed_max) == (slip.speed_min, slip.speed_max)
+    assert math.isclose(c.angle_min, slip.angle_min) and math.isclose(c.angle_max, slip.angle_max)
+    # the template config it fine-tunes from has the same networks
+    template = build_agent("ppo", CONFIG_DIR / "agents" / "ppo_g1.yaml", "g1").config
+    assert template.env_id == TEMPLATE_ENV and template.net_arch == c.net_arch
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"env_id": "slip_gym/Nope-v0"}, "env_id"),
+    ({"vec_env": "ray"}, "vec_env"),
+    ({"init_log_std": 5.0}, "init_log_std"),
+    ({"eval_episodes": -1}, "eval_episodes"),
+    ({"env_id": ROBOT_ENV, "env_kwargs": {"reachable_samples": 8}}, "reachable_samples"),
+    ({"env_kwargs": {"run_config": "x.yaml"}}, "run_config"),
+    ({"env_ids": ROBOT_ENV}, "env_ids"),
+])
+def test_bad_robot_options_are_refused(bad, match):
+    with pytest.raises(ValueError, match=match):
+        PPOConfig.from_dict(bad)
+
+
+def test_robot_kwargs_are_accepted():
+    c = PPOConfig.from_dict({"env_id": ROBOT_ENV, "vec_env": "subproc", "eval_episodes": 0,
+                             "env_kwargs": {"max_stride_seconds": 1.5, "run_config": "r.yaml",
+                                            "target_band": [0.8, 1.0]}})
+    assert c.on_robot and c.vec_env == "subproc"
+
+
+def test_unknown_key_in_the_robot_yaml_fails_on_the_command_line(tmp_path, capsys):
+    cfg = _yaml(tmp_path / "bad.yaml", {**load_yaml(ROBOT_CONFIG), "n_step": 4})
+    assert main(["train", "ppo", "--params", "g1", "--config", str(cfg),
+                 "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert "n_step" in capsys.readouterr().err
+
+
+# -- fine-tuning ------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def template_ppo(tmp_path_factory):
+    """A (barely) trained G1-template PPO, saved as `slip-gym train` saves it."""
+    root = tmp_path_factory.mktemp("ppo_robot")
+    cfg = _yaml(root / "template.yaml", TINY_TEMPLATE)
+    assert main(["train", "ppo", "--params", "g1", "--config", str(cfg),
+                 "--out", str(root / "template"), "--eval-pairs", "50", "--quiet"]) == 0
+    return root
+
+
+def test_init_must_match_params_bounds_and_networks(template_ppo, tmp_path):
+    init = template_ppo / "template"
+    human = agents.make("ppo", **{**TINY_ROBOT, "env_id": TEMPLATE_ENV})
+    with pytest.raises(agents.ParamsMismatchError, match="mass=80"):
+        human.train(tmp_path / "a", init=init, progress=False)
+    wider = build_agent("ppo", _yaml(tmp_path / "w.yaml", {**TINY_ROBOT, "net_arch": [8]}),
+                        "g1")
+    with pytest.raises(ValueError, match="net_arch"):
+        wider.train(tmp_path / "b", init=init, progress=False)
+    slower = build_agent("ppo", _yaml(tmp_path / "s.yaml", {**TINY_ROBOT, "speed_max": 1.0}),
+                         "g1")
+    with pytest.raises(ValueError, match="speed_max"):
+        slower.train(tmp_path / "c", init=init, progress=False)
+    build_agent("raibert", CONFIG_DIR / "agents" / "raibert_g1.yaml", "g1").save(tmp_path / "r")
+    with pytest.raises(ValueError, match="raibert"):
+        wider.train(tmp_path / "d", init=tmp_path / "r", progress=False)
+
+
+def test_fine_tuning_on_the_robot_end_to_end(template_ppo, capsys):
+    """8 strides on HumanoidRun-v0 from the template agent (about 10 s): saved
+    atomically, loads, records env and run config, refused for other params."""
+    init = template_ppo / "template"
+    cfg = _yaml(template_ppo / "robot.yaml", TINY_ROBOT)
+    out = template_ppo / "robot"
+    assert main(["train", "ppo", "--params", "g1", "--config", str(cfg), "--init", str(init),
+                 "--out", str(out), "--eval-pairs", "50", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert f"on {ROBOT_ENV}: 8 strides" in printed
+    # atomic save: the agent folder and nothing half-written beside it
+    assert sorted(p.name for p in template_ppo.iterdir() if p.name.startswith(".")) == []
+    meta = agents.read_metadata(out)
+    training = meta["info"]["training"]
+    assert meta["config"]["env_id"] == ROBOT_ENV and training["env_id"] == ROBOT_ENV
+    assert training["timesteps"] == 8 and training["robot_strides"]["strides"] == 8
+    assert training["init"]["directory"] == str(init.resolve())
+    assert training["init"]["env_id"] == TEMPLATE_ENV
+    run_cfg = CONFIG_DIR / "humanoid" / "g1_run.yaml"
+    assert training["run_config"]["content"] == load_yaml(run_cfg)
+    assert json.loads((out / "checkpoints" / "init.json").read_text()) == training["init"]
+    assert (out / "checkpoints" / "ppo_8_steps.zip").is_file()
+
+    tuned = agents.load(out)
+    start = agents.load(init)
+    c = tuned.config
+    v = np.linspace(c.speed_min, c.speed_max, 9)
+    t = v[::-1].copy()
+    angles = tuned.touchdown_angle(v, t)
+    assert np.all((angles >= c.angle_min) & (angles <= c.angle_max))
+    # the robot strides moved the weights: the policy is not the template's any more
+    assert not np.array_equal(angles, start.touchdown_angle(v, t))
+    # the exploration restarted at init_log_std, then one update moved it a little
+    assert abs(float(tuned.model.policy.log_std.detach()[0]) - (-2.0)) < 0.05
+
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = sorted((out / "tensorboard").rglob("events.out.tfevents*"))
+    acc = EventAccumulator(str(events[-1].parent))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"robot/stride_tracking_error", "robot/stride_fall", "robot/tracking_error",
+            "robot/falls", "eval/tracking_median"} <= tags
+    falls = [e.value for e in acc.Scalars("robot/stride_fall")]
+    assert len(falls) == 8 and sum(falls) == training["robot_strides"]["falls"]
+
+    with pytest.raises(agents.ParamsMismatchError, match=r"mass=33\.34"):
+        agents.load(out, params=load_slip_config("human").params)
