@@ -16,8 +16,13 @@ speed range of the G1 template (its fixed points within the angle bounds).
 template reaches, 0.52-1.19 m/s; about 3 min for five agents on one core).
 
 ``--agents-dir DIR`` holds agents saved by ``slip-gym train <agent> --params g1 --out
-DIR/<agent>``; deadbeat, lookup_table and raibert are built on the spot when missing, a
-missing inverse_net or ppo is reported as such.
+DIR/<agent>``; an ``--agents`` name is the folder's name, so one kind can appear under
+several names, e.g. ``ppo`` (trained on the template with ``configs/agents/ppo_g1.yaml``)
+and ``ppo_robot`` (fine-tuned on HumanoidRun-v0: ``slip-gym train ppo --params g1
+--config configs/agents/ppo_g1_robot.yaml --init DIR/ppo --out DIR/ppo_robot``), each
+its own row; the environment each was trained on is printed below the table.
+deadbeat, lookup_table and raibert are built on the spot when missing, a missing
+trained agent is reported as such.
 """
 
 from __future__ import annotations
@@ -49,6 +54,17 @@ def template_range(slip) -> dict[str, float]:
         "with_30ms_flight_min": with_flight[0][0] if with_flight else math.nan,
         "with_30ms_flight_max": with_flight[-1][0] if with_flight else math.nan,
     }
+
+
+def trained_on(agent) -> str:
+    """The environment a trained agent learnt on ('' for agents built, not trained)."""
+    training = agent.info.get("training", {})
+    env_id = getattr(agent.config, "env_id", None)
+    if env_id is None:
+        return ""
+    init = (training.get("init") or {}).get("directory")
+    text = f"{agent.kind} trained on {env_id}, {training.get('timesteps')} steps"
+    return text + (f", fine-tuned from {init}" if init else "")
 
 
 def get_agent(name: str, agents_dir: Path | None):
@@ -154,7 +170,10 @@ def plot(results: dict, out: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--agents", nargs="+",
-                        default=["inverse_net", "lookup_table", "deadbeat", "raibert", "ppo"])
+                        default=["inverse_net", "lookup_table", "deadbeat", "raibert", "ppo",
+                                 "ppo_robot"],
+                        help="agent names: folders of --agents-dir (deadbeat, lookup_table "
+                        "and raibert are built when missing)")
     parser.add_argument("--agents-dir", type=Path, default=None)
     parser.add_argument("--schedule", type=float, nargs="+", default=[0.95, 1.05, 0.85],
                         help="target speeds [m/s], each held --hold strides")
@@ -178,18 +197,24 @@ def main() -> None:
     header = (f"{'agent':<13}{'strides':>8}{'ok':>4}{'fl>=30ms':>9}{'fl min':>8}"
               f"{'err %':>7}{'QPfail':>7}{'sat s':>7}{'tau/lim':>8}{'RTF':>6}{'gap':>7}  end")
     print(header)
+    origins = {}
     for name in args.agents:
         agent = get_agent(name, args.agents_dir)
         if agent is None:
             print(f"{name:<13}not trained (no {name}/agent.json in --agents-dir)")
             continue
         res = run_agent(agent, args.schedule, args.hold)
+        res["trained_on"] = trained_on(agent)
+        if res["trained_on"]:
+            origins[name] = res["trained_on"]
         results[name] = res
         print(f"{name:<13}{res['strides']:>8}{res['strides_ok']:>4}"
               f"{res['flight_streak_30ms']:>9}{res['flight_min_s'] * 1e3:>7.0f}m"
               f"{res['settled_error_mean_pct']:>7.1f}{res['qp_failures']:>7}"
               f"{res['saturation_s']:>7.2f}{res['peak_torque_ratio']:>8.2f}"
               f"{res['rtf_cpu']:>6.2f}{res['gap_median']:>7.3f}  {res['end_status']}")
+    for name, origin in origins.items():
+        print(f"{name}: {origin}")
     if args.plots is not None and results:
         plot(results, args.plots)
         print(f"wrote {args.plots / 'humanoid_run_gap.png'}")
