@@ -131,3 +131,42 @@ def test_scaling_preset_loads():
     preset = load_preset("scaling")
     assert isinstance(preset, ScalingPreset) and preset.params == "human"
     assert isinstance(load_preset("default"), CompareConfig)
+
+
+def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
+    """``directory``: the same agent saved beforehand gives the same row as the built
+    one; a wrong kind, other params or a config beside it are refused, and nothing
+    there is deleted."""
+    import agents
+    from slip_gym import SlipParams
+    from slip_gym.compare.runner import BuildJob, run_build_job
+
+    saved = tmp_path / "saved_raibert"
+    agents.make("raibert").save(saved)
+    cfg = tiny_config(tmp_path, seeds=1, agents=(
+        AgentSpec("raibert", "raibert"), AgentSpec("given", "raibert", directory=str(saved))))
+    result = run_compare(cfg, tmp_path / "out", progress=False)
+    rows = {r["agent"]: r for r in result.summary}
+    skip = {"agent"}
+    assert {k: v for k, v in rows["given"].items() if k not in skip} == \
+        {k: v for k, v in rows["raibert"].items() if k not in skip}
+    # nothing was built for "given"
+    assert all(p.name.startswith("raibert-") for p in (tmp_path / "artifacts").iterdir())
+
+    with pytest.raises(ValueError, match="kind 'deadbeat'"):
+        run_build_job(BuildJob(AgentSpec("x", "deadbeat", directory=str(saved)), "human", {},
+                               str(saved)))
+    other = tmp_path / "other"
+    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0)).save(other)
+    with pytest.raises(agents.ParamsMismatchError):
+        run_build_job(BuildJob(AgentSpec("y", "raibert", directory=str(other)), "human", {},
+                               str(other)))
+    assert (other / "agent.json").is_file() and (saved / "agent.json").is_file()
+    with pytest.raises(ValueError, match="takes no config"):
+        AgentSpec("z", "raibert", config="c.yaml", directory=str(saved))
+    data = {"agents": {"g": {"kind": "raibert", "directory": str(saved)}}}
+    from slip_gym.compare.config import _compare_from_data
+
+    loaded = _compare_from_data(tmp_path / "c.yaml", data)
+    assert loaded.agents[0].directory == str(saved)
+    assert loaded.as_dict()["agents"]["g"]["directory"] == str(saved)

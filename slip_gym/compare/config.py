@@ -25,19 +25,32 @@ _PARAM_FIELDS = ("mass", "stiffness", "rest_length", "gravity", "energy")
 @dataclass(frozen=True)
 class AgentSpec:
     """One agent to compare: ``kind`` for ``agents.make``, ``config`` a YAML of overrides
-    (default ``configs/agents/<kind>.yaml``), ``overrides`` inline ones applied last."""
+    (default ``configs/agents/<kind>.yaml``), ``overrides`` inline ones applied last.
+
+    ``directory``: instead, a saved agent (``slip-gym train ... --out DIR``) used as it
+    is, e.g. a PPO fine-tuned on the robot, which the runner cannot rebuild from a
+    config alone; it must exist, be of this ``kind`` and serve the comparison's
+    parameters (never rebuilt, never deleted)."""
 
     name: str
     kind: str
     config: str | None = None
     overrides: dict[str, Any] = field(default_factory=dict)
+    directory: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.directory is not None and (self.config is not None or self.overrides):
+            raise ValueError(f"agents.{self.name}: a saved 'directory' takes no config or "
+                             "overrides (it is used as it was trained)")
 
     @classmethod
     def from_dict(cls, name: str, data: dict[str, Any] | None, where: str) -> AgentSpec:
         data = dict(data or {})
-        check_keys(data, {"kind", "config", "overrides"}, f"{where}: agents.{name}")
+        check_keys(data, {"kind", "config", "overrides", "directory"}, f"{where}: agents.{name}")
+        directory = data.get("directory")
         return cls(name=name, kind=str(data.get("kind", name)), config=data.get("config"),
-                   overrides=dict(data.get("overrides") or {}))
+                   overrides=dict(data.get("overrides") or {}),
+                   directory=None if directory is None else str(directory))
 
 
 @dataclass(frozen=True)
@@ -123,7 +136,8 @@ class CompareConfig:
 
     def as_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        d["agents"] = {a.name: {"kind": a.kind, "config": a.config, "overrides": a.overrides}
+        d["agents"] = {a.name: {"kind": a.kind, "config": a.config, "overrides": a.overrides,
+                                **({"directory": a.directory} if a.directory else {})}
                        for a in self.agents}
         d["variants"] = [dataclasses.asdict(v) for v in self.variants]
         d["target_band"] = list(self.target_band)

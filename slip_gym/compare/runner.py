@@ -96,6 +96,12 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
 
     params = load_slip_config(job.params_name).params
     directory = Path(job.directory)
+    if job.spec.directory is not None:
+        agent = agents.load(directory, params=params)  # a saved agent: fail, never rebuild
+        if agent.kind != job.spec.kind:
+            raise ValueError(f"agents.{job.spec.name}: {directory} holds a {agent.kind} "
+                             f"agent, the config says kind {job.spec.kind!r}")
+        return {"name": job.spec.name, "cached": True, "build_seconds": 0.0}
     if (directory / agents.base.METADATA_FILE).is_file():
         try:
             agents.load(directory, params=params)
@@ -211,6 +217,9 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
 
     builds = []
     for spec in config.agents:
+        if spec.directory is not None:
+            builds.append(BuildJob(spec, config.params, {}, spec.directory))
+            continue
         cfg = _resolved_agent_config(spec, config.params)
         builds.append(BuildJob(spec, config.params, cfg,
                                str(_artifact_dir(artifacts, spec, config.params, cfg))))
