@@ -123,3 +123,15 @@ def test_single_query_paths_equal_the_batch_pass(monkeypatch):
         single = np.array([agent.touchdown_angle(a, b) for a, b in pairs])
         np.testing.assert_array_equal(single, agent.touchdown_angle(v, t))
     assert inv._PaperNet is None or callable(agent._single)
+
+
+@pytest.mark.parametrize("name", ["inverse_net", "inverse_net_g1"])
+def test_shipped_configs_budget_epochs_not_seconds(name):
+    """The weights must not depend on the machine's load: the budget is ``max_epochs``
+    and the wall-clock cap only a safety margin (both configs train in about 1 min here,
+    see their comments)."""
+    from slip_gym.config import CONFIG_DIR, load_yaml
+
+    data = load_yaml(CONFIG_DIR / "agents" / f"{name}.yaml")
+    assert data["max_epochs"] <= 400 and data["max_train_seconds"] >= 300.0
+    assert data["torch_threads"] == 1
