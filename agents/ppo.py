@@ -315,11 +315,11 @@ class PPOAgent(FootPlacementAgent):
         return make_vec_env(partial(make_training_env, self.params, self.config),
                             n_envs=n_envs, seed=seed, vec_env_cls=cls)
 
-    def _check_init(self, init: PPOAgent, directory: Path) -> None:
+    def _check_init(self, init: FootPlacementAgent, directory: Path) -> PPOAgent:
         """Refuse an init agent whose scaling or networks differ from this config's."""
         if not isinstance(init, PPOAgent):
             raise ValueError(f"--init {directory}: a {init.kind} agent, not a ppo one")
-        init.check_params(self.params, f"the agent to fine-tune from {directory}")
+        self.check_params(init.params, f"the agent to fine-tune from {directory}")
         mine, theirs = self.config, init.config
         for name in ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max", "net_arch"):
             if getattr(mine, name) != getattr(theirs, name):
@@ -328,6 +328,7 @@ class PPOAgent(FootPlacementAgent):
                     f"{getattr(mine, name)!r} here (the scaling and networks must match; "
                     f"retrain the template agent after a change of the SLIP set)"
                 )
+        return init
 
     def train(
         self,
@@ -369,8 +370,7 @@ class PPOAgent(FootPlacementAgent):
         init_record: dict[str, Any] | None = None
         init_agent: PPOAgent | None = None
         if init is not None:
-            init_agent = agents.load(init)  # type: ignore[assignment]
-            self._check_init(init_agent, Path(init))
+            init_agent = self._check_init(agents.load(init), Path(init))
             training = init_agent.info.get("training", {})
             init_record = {"directory": str(Path(init).resolve()),
                            "env_id": init_agent.config.env_id,
@@ -402,6 +402,7 @@ class PPOAgent(FootPlacementAgent):
                 tensorboard_log=str(out / "tensorboard"), device="cpu", verbose=0,
             )
             resumed_from = None
+            (ckpt_dir / INIT_RECORD).unlink(missing_ok=True)  # a record of an older run
             if init_agent is not None:
                 model.policy.load_state_dict(init_agent._model().policy.state_dict())
                 if c.init_log_std is not None:

@@ -158,3 +158,49 @@ def test_fine_tuning_on_the_robot_end_to_end(template_ppo, capsys):
 
     with pytest.raises(agents.ParamsMismatchError, match=r"mass=33\.34"):
         agents.load(out, params=load_slip_config("human").params)
+
+
+def test_resuming_a_fine_tuning_keeps_its_init(template_ppo, tmp_path):
+    """Resume at the step count already reached (no stride to run): the init record comes
+    back from checkpoints/init.json; another --init is refused."""
+    import shutil
+
+    out = template_ppo / "robot"
+    if not (out / "agent.json").is_file():
+        pytest.skip("needs test_fine_tuning_on_the_robot_end_to_end")
+    shutil.copytree(out / "checkpoints", tmp_path / "checkpoints")
+    cfg = _yaml(tmp_path / "robot.yaml", TINY_ROBOT)
+    agent = build_agent("ppo", cfg, "g1")
+    summary = agent.train(tmp_path, resume="latest", progress=False)
+    assert summary["resumed_from"].endswith("ppo_8_steps.zip") and summary["timesteps"] == 8
+    assert summary["init"] == agents.read_metadata(out)["info"]["training"]["init"]
+    other = tmp_path / "other_template"
+    shutil.copytree(template_ppo / "template", other)
+    with pytest.raises(ValueError, match="does not match the run being resumed"):
+        build_agent("ppo", cfg, "g1").train(tmp_path, resume="latest", init=other,
+                                            progress=False)
+
+
+@pytest.mark.slow
+def test_training_from_scratch_on_the_robot(tmp_path):
+    """No --init: a fresh policy learns on HumanoidRun-v0 (16 strides, two updates, with
+    the EvalCallback on one robot episode; about 40 s)."""
+    cfg = {**TINY_ROBOT, "total_timesteps": 16, "eval_freq": 16, "eval_episodes": 1,
+           "log_std_init": -1.5}
+    agent = build_agent("ppo", _yaml(tmp_path / "c.yaml", cfg), "g1")
+    summary = agent.train(tmp_path / "out", progress=False)
+    assert summary["init"] is None and summary["timesteps"] == 16
+    assert summary["robot_strides"]["strides"] == 16
+    assert (tmp_path / "out" / "checkpoints" / "evaluations.npz").is_file()
+    assert not (tmp_path / "out" / "checkpoints" / "init.json").exists()
+    # log_std_init applies to a fresh policy (init_log_std only to a copied one)
+    assert abs(float(agent.model.policy.log_std.detach()[0]) - cfg["log_std_init"]) < 0.05
+
+
+def test_compare_preset_pairs_the_two_saved_ppo_agents():
+    from slip_gym.compare.config import load_compare_config
+
+    cfg = load_compare_config("humanoid_ppo_robot")
+    assert cfg.env_id == ROBOT_ENV and cfg.params == "g1"
+    assert {(a.name, a.kind, a.directory) for a in cfg.agents} == {
+        ("ppo", "ppo", "artifacts/g1/ppo"), ("ppo_robot", "ppo", "artifacts/g1/ppo_robot")}
