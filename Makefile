@@ -55,6 +55,9 @@ bench: $(STAMP)
 	for a in deadbeat lookup_table raibert inverse_net ppo; do \
 	  $(BIN)/slip-gym train $$a --params g1 --config configs/agents/$${a}_g1.yaml \
 	    --out artifacts/g1/$$a --quiet || exit 1; done
+	# PPO fine-tuned on the robot from the template PPO above (about 18 min on one core)
+	taskset -c 0 $(BIN)/slip-gym train ppo --params g1 --config configs/agents/ppo_g1_robot.yaml \
+	  --init artifacts/g1/ppo --out artifacts/g1/ppo_robot --quiet
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_run.py --agents-dir artifacts/g1
 
 plots: $(STAMP)
