@@ -10,7 +10,7 @@ vec_env: dummy         # subproc: one process per env (only worth it with free c
 total_timesteps: 2048  # strides: 16 rollouts of 128
 n_envs: 1
 learning_rate: 1.0e-4  # a third of the template's: a few thousand noisy strides refine, not relearn
-n_steps: 128           # strides per rollout (about 45 s of CPU)
+n_steps: 128           # strides per rollout (about 70 s on one core with the resets after falls)
 batch_size: 64
 n_epochs: 5
 gamma: 0.0             # each stride's reward depends on its own action only, as on the template
@@ -24,7 +24,7 @@ init_log_std: -2.0     # fine-tuning: the template policy ends near -4.2 (std 0.
                        # restart the exploration at 0.14 units (0.5 deg for 78-86 deg bounds)
 net_arch: [64, 64]     # must equal the --init agent's
 eval_freq: 1024        # strides between evaluations (template pairs + EvalCallback on the robot)
-eval_episodes: 1       # one 60-stride robot episode, deterministic (about 20 s)
+eval_episodes: 1       # one robot episode, deterministic (at most 60 strides, about 30 s)
 eval_pairs: 1000
 checkpoint_freq: 256
 env_kwargs:
