@@ -33,8 +33,9 @@ velocity, with a clearance bump on top so the sole does not scuff the ground.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from slip_gym.slip import SlipParams
@@ -57,6 +58,92 @@ def slip_com_acceleration(r: np.ndarray, params: SlipParams) -> np.ndarray:
     compression = max(params.rest_length - length, 0.0)
     spring = params.stiffness / params.mass * compression / max(length, 1e-9) * r
     return spring - params.gravity * _EZ
+
+
+@nb.njit(cache=True)
+def _acceleration(r0, r1, r2, k, m, l0, g):
+    """Equation (1) in scalars (``slip_com_acceleration`` for the compiled integrator)."""
+    length = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    compression = max(l0 - length, 0.0)
+    c = k / m * compression / max(length, 1e-9)
+    return c * r0, c * r1, c * r2 - g
+
+
+@nb.njit(cache=True)
+def _derivative(state, foot, k, m, l0, g, out):
+    ax, ay, az = _acceleration(state[0] - foot[0], state[1] - foot[1], state[2] - foot[2],
+                               k, m, l0, g)
+    out[0], out[1], out[2] = state[3], state[4], state[5]
+    out[3], out[4], out[5] = ax, ay, az
+
+
+@nb.njit(cache=True)
+def _integrate_stance(foot, p, v, m, k, l0, g, energy, bottom, dt, steps):
+    """RK4 of equation (1) from ``(p, v)`` until lift-off (``|r| = l0`` while extending,
+    interpolated within the last step) or ``steps`` steps; with ``bottom`` the stiffness
+    switches at maximum compression so that the decompression returns ``energy``.
+    Returns ``(t, state [n, 6], acceleration [n, 3], lifted_off)``."""
+    states = np.empty((steps + 1, 6))
+    stiffness = np.empty(steps + 1)
+    ts = np.empty(steps + 1)
+    state = np.empty(6)
+    state[:3] = p
+    state[3:] = v
+    states[0] = state
+    stiffness[0] = k
+    ts[0] = 0.0
+    k1, k2, k3, k4, tmp = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    active = k
+    lifted_off = False
+    compressed = False
+    switched = not bottom
+    n = 1
+    for i in range(steps):
+        _derivative(state, foot, active, m, l0, g, k1)
+        for j in range(6):
+            tmp[j] = state[j] + 0.5 * dt * k1[j]
+        _derivative(tmp, foot, active, m, l0, g, k2)
+        for j in range(6):
+            tmp[j] = state[j] + 0.5 * dt * k2[j]
+        _derivative(tmp, foot, active, m, l0, g, k3)
+        for j in range(6):
+            tmp[j] = state[j] + dt * k3[j]
+        _derivative(tmp, foot, active, m, l0, g, k4)
+        for j in range(6):
+            state[j] = state[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        ts[n] = (i + 1) * dt
+        states[n] = state
+        r0, r1, r2 = state[0] - foot[0], state[1] - foot[1], state[2] - foot[2]
+        length = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        extending = r0 * state[3] + r1 * state[4] + r2 * state[5]
+        compressed = compressed or length < l0
+        if not switched and compressed and extending >= 0.0:
+            delta = l0 - length
+            speed2 = state[3] * state[3] + state[4] * state[4] + state[5] * state[5]
+            e_now = m * g * r2 + 0.5 * m * speed2 + 0.5 * k * delta * delta
+            if delta > 1e-4:
+                active = max(k + 2.0 * (energy - e_now) / (delta * delta), 0.25 * k)
+            switched = True
+        stiffness[n] = active
+        n += 1
+        if compressed and length >= l0 and extending > 0.0:
+            # end exactly at |r| = l0: interpolate within the last step
+            prev = states[n - 2]
+            b0, b1, b2 = prev[0] - foot[0], prev[1] - foot[1], prev[2] - foot[2]
+            before = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
+            w = (l0 - before) / max(length - before, 1e-15)
+            w = min(max(w, 0.0), 1.0)
+            for j in range(6):
+                states[n - 1, j] = prev[j] + w * (state[j] - prev[j])
+            ts[n - 1] = i * dt + w * dt
+            lifted_off = True
+            break
+    acc = np.empty((n, 3))
+    for i in range(n):
+        s_ = states[i]
+        acc[i, 0], acc[i, 1], acc[i, 2] = _acceleration(
+            s_[0] - foot[0], s_[1] - foot[1], s_[2] - foot[2], stiffness[i], m, l0, g)
+    return ts[:n].copy(), states[:n].copy(), acc, lifted_off
 
 
 def touchdown_offset(
@@ -141,56 +228,11 @@ class StanceReference:
             direction = v / norm if norm > 1e-9 else -_EZ
             v = speed * direction
 
-        active = params
-
-        def deriv(state: np.ndarray) -> np.ndarray:
-            return np.concatenate([state[3:], slip_com_acceleration(state[:3] - foot, active)])
-
-        state = np.concatenate([p, v])
-        ts, states, stiffness = [0.0], [state], [params.stiffness]
-        lifted_off = False
-        compressed = False
-        switched = regulation != "bottom"
-        steps = math.ceil(max_duration / dt)
-        for i in range(steps):
-            k1 = deriv(state)
-            k2 = deriv(state + 0.5 * dt * k1)
-            k3 = deriv(state + 0.5 * dt * k2)
-            k4 = deriv(state + dt * k3)
-            state = state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            ts.append((i + 1) * dt)
-            states.append(state)
-            r = state[:3] - foot
-            length = float(np.linalg.norm(r))
-            compressed = compressed or length < params.rest_length
-            if not switched and compressed and float(r @ state[3:]) >= 0.0:
-                delta = params.rest_length - length
-                energy = (params.mass * params.gravity * r[2]
-                          + 0.5 * params.mass * float(state[3:] @ state[3:])
-                          + 0.5 * params.stiffness * delta**2)
-                if delta > 1e-4:
-                    k_new = params.stiffness + 2.0 * (params.energy - energy) / delta**2
-                    active = replace(params, stiffness=max(k_new, 0.25 * params.stiffness))
-                switched = True
-            stiffness.append(active.stiffness)
-            if compressed and length >= params.rest_length and float(r @ state[3:]) > 0.0:
-                # end exactly at |r| = l0: interpolate within the last step
-                previous = states[-2]
-                before = float(np.linalg.norm(previous[:3] - foot))
-                w = (params.rest_length - before) / max(length - before, 1e-15)
-                w = min(max(w, 0.0), 1.0)
-                states[-1] = previous + w * (state - previous)
-                ts[-1] = i * dt + w * dt
-                lifted_off = True
-                break
-        arr = np.array(states)
-        acc = np.array([
-            slip_com_acceleration(s[:3] - foot, replace(params, stiffness=k))
-            for s, k in zip(arr, stiffness, strict=True)
-        ])
-        return cls(
-            np.array(ts), arr[:, :3], arr[:, 3:], acc, foot, lifted_off, params.gravity
+        ts, states, acc, lifted_off = _integrate_stance(
+            foot, p, v, params.mass, params.stiffness, params.rest_length, params.gravity,
+            params.energy, regulation == "bottom", dt, math.ceil(max_duration / dt),
         )
+        return cls(ts, states[:, :3], states[:, 3:], acc, foot, lifted_off, params.gravity)
 
     @property
     def duration(self) -> float:

@@ -127,6 +127,38 @@ def test_stance_reference_conserves_energy_and_lifts_off_at_rest_length():
     assert math.isclose(v[2], ref.velocity[-1, 2] - params.gravity * 0.05, rel_tol=1e-9)
 
 
+def test_stance_reference_matches_an_adaptive_integrator_in_3d():
+    from scipy.integrate import solve_ivp
+
+    params = SlipParams(mass=33.34, stiffness=15_000.0, rest_length=0.671, energy=239.4)
+    foot = np.array([0.3, 0.05, 0.0])
+    com = np.array([0.19, 0.02, 0.66])
+    vel = np.array([0.9, -0.1, -0.6])
+    ref = StanceReference.from_touchdown(foot, com, vel, params, regulation="none")
+    assert ref.lifted_off
+
+    def rhs(_t, y):
+        return np.concatenate([y[3:], slip_com_acceleration(y[:3] - foot, params)])
+
+    def lift(_t, y):
+        return np.linalg.norm(y[:3] - foot) - params.rest_length
+
+    lift.terminal, lift.direction = True, 1.0
+    sol = solve_ivp(rhs, (1e-3, 1.0), np.concatenate(
+        [*ref.sample(1e-3)[:2]]), rtol=1e-11, atol=1e-12, events=lift)
+    assert ref.duration == pytest.approx(sol.t_events[0][0], abs=1e-5)
+    np.testing.assert_allclose(ref.position[-1], sol.y_events[0][0][:3], atol=1e-6)
+    np.testing.assert_allclose(ref.velocity[-1], sol.y_events[0][0][3:], atol=1e-5)
+    for i in range(0, len(ref.t), 37):
+        np.testing.assert_allclose(
+            ref.acceleration[i], slip_com_acceleration(ref.position[i] - foot, params),
+            atol=1e-9)
+    bottom = StanceReference.from_touchdown(foot, com, vel, params, regulation="bottom")
+    r = bottom.position[-1] - foot
+    energy = params.mass * (params.gravity * r[2] + 0.5 * bottom.velocity[-1] @ bottom.velocity[-1])
+    assert energy == pytest.approx(params.energy, rel=1e-4)  # regulated to E by lift-off
+
+
 def test_swing_trajectory_boundary_conditions():
     p0, p1 = np.array([0.0, 0.1, 0.0]), np.array([0.05, 0.12, 0.0])
     v0, v1 = np.array([0.1, 0.0, 0.0]), np.array([0.0, 0.0, -0.5])
