@@ -23,7 +23,7 @@ __all__ = ["VideoRecorder", "plot_run", "register", "summarise"]
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
         "run-humanoid",
-        help="run the G1 humanoid (MuJoCo + Placo): stand or hop",
+        help="run the G1 humanoid (MuJoCo + Placo): stand, hop or run",
         description="Simulate the Unitree G1 in MuJoCo under the Placo whole-body "
         "controller at 1 kHz and print a summary of the run.",
     )
