@@ -37,22 +37,15 @@ import numpy as np
 
 
 def template_range(slip) -> dict[str, float]:
-    from slip_gym.slip.analysis import fixed_points
-    from slip_gym.slip.dynamics import stride_scalar
+    from slip_gym.slip.analysis import fixed_point_curve, fixed_point_flight
 
     p = slip.params
-    rows = []
-    for angle in np.linspace(slip.angle_min, slip.angle_max, 17):
-        for fp in fixed_points(float(angle), p):
-            out = stride_scalar(fp.speed, fp.angle, p.mass, p.stiffness, p.rest_length,
-                                p.gravity, p.energy)
-            rows.append((fp.speed, math.degrees(fp.angle), 2.0 * out[2]))
-    rows.sort()
-    with_flight = [r for r in rows if r[2] >= 0.03]
+    curve = fixed_point_curve(p, np.linspace(slip.angle_min, slip.angle_max, 17), samples=400)
+    with_flight = [fp for fp in curve if fixed_point_flight(fp.speed, fp.angle, p) >= 0.03]
     return {
-        "fixed_point_speed_min": rows[0][0], "fixed_point_speed_max": rows[-1][0],
-        "with_30ms_flight_min": with_flight[0][0] if with_flight else math.nan,
-        "with_30ms_flight_max": with_flight[-1][0] if with_flight else math.nan,
+        "fixed_point_speed_min": curve[0].speed, "fixed_point_speed_max": curve[-1].speed,
+        "with_30ms_flight_min": with_flight[0].speed if with_flight else math.nan,
+        "with_30ms_flight_max": with_flight[-1].speed if with_flight else math.nan,
     }
 
 
