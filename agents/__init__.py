@@ -12,7 +12,7 @@ import importlib
 from pathlib import Path
 from typing import Any
 
-from agents.base import (
+from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
     ParamsMismatchError,
@@ -35,11 +35,11 @@ __all__ = [
 
 #: Agent name -> "module:class".
 AGENTS: dict[str, str] = {
-    "deadbeat": "agents.deadbeat:DeadbeatAgent",
-    "lookup_table": "agents.lookup_table:LookupTableAgent",
-    "inverse_net": "agents.inverse_net:InverseNetAgent",
-    "ppo": "agents.ppo:PPOAgent",
-    "raibert": "agents.raibert:RaibertAgent",
+    "deadbeat": "slip_gym.agents.deadbeat:DeadbeatAgent",
+    "lookup_table": "slip_gym.agents.lookup_table:LookupTableAgent",
+    "inverse_net": "slip_gym.agents.inverse_net:InverseNetAgent",
+    "ppo": "slip_gym.agents.ppo:PPOAgent",
+    "raibert": "slip_gym.agents.raibert:RaibertAgent",
 }
 
 

@@ -96,7 +96,7 @@ static PyMethodDef PaperNet_methods[] = {
 
 static PyTypeObject PaperNetType = {
     PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "agents._mlp.PaperNet",
+    .tp_name = "slip_gym.agents._mlp.PaperNet",
     .tp_basicsize = sizeof(PaperNet),
     .tp_flags = Py_TPFLAGS_DEFAULT,
     .tp_doc = "The 2-20-50-20-1 network for single queries (see the module docstring).",
@@ -106,7 +106,7 @@ static PyTypeObject PaperNetType = {
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "agents._mlp",
+    PyModuleDef_HEAD_INIT, "slip_gym.agents._mlp",
     "Single-query forward pass of the paper's network (C, METH_FASTCALL).", -1, NULL,
 };
 

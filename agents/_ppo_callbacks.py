@@ -9,7 +9,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
-from agents.evaluation import agent_stats, feasible_pairs
+from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 
 __all__ = ["ProgressCallback", "TrackingCallback"]
 

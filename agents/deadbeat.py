@@ -33,7 +33,7 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 

@@ -62,7 +62,7 @@ def feasible_pairs(
     seed: int = 12345,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``n`` feasible held-out pairs: (v0, v*, deadbeat angle) [m/s, m/s, rad]."""
-    from agents.deadbeat import solve_batch
+    from slip_gym.agents.deadbeat import solve_batch
 
     rng = np.random.default_rng(seed)
     vs: list[np.ndarray] = []

@@ -26,8 +26,8 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from agents.base import AgentConfig, FootPlacementAgent
-from agents.dataset import Dataset, DatasetConfig, generate_dataset
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.dataset import Dataset, DatasetConfig, generate_dataset
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -192,7 +192,7 @@ def _forward_pair(v, t, x_mean, x_std, theta, sizes, y_mean, y_std, lo, hi):
 
 
 try:  # the C single-query pass (agents/_mlp.c), built on install
-    from agents._mlp import PaperNet as _PaperNet
+    from slip_gym.agents._mlp import PaperNet as _PaperNet
 except ImportError:  # pragma: no cover - not built: numba's _forward_paper serves
     _PaperNet = None
 

@@ -22,8 +22,8 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from agents.base import AgentConfig, FootPlacementAgent
-from agents.deadbeat import solve_batch
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.slip.params import SlipParams
 
 __all__ = ["LookupTableAgent", "LookupTableConfig", "table_lookup"]

@@ -44,7 +44,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -358,8 +358,8 @@ class PPOAgent(FootPlacementAgent):
             EvalCallback,
         )
 
-        import agents
-        from agents._ppo_callbacks import ProgressCallback, TrackingCallback
+        from slip_gym import agents
+        from slip_gym.agents._ppo_callbacks import ProgressCallback, TrackingCallback
 
         c = self.config
         torch.set_num_threads(max(1, c.torch_threads))

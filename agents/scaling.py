@@ -33,11 +33,11 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
-from agents.dataset import DatasetConfig, generate_dataset
-from agents.deadbeat import REACHED, _solve_one, solve_batch
-from agents.evaluation import tracking_stats
-from agents.inverse_net import mlp_forward, train_mlp
-from agents.lookup_table import table_lookup
+from slip_gym.agents.dataset import DatasetConfig, generate_dataset
+from slip_gym.agents.deadbeat import REACHED, _solve_one, solve_batch
+from slip_gym.agents.evaluation import tracking_stats
+from slip_gym.agents.inverse_net import mlp_forward, train_mlp
+from slip_gym.agents.lookup_table import table_lookup
 from slip_gym.config import atomic_write_text, check_keys
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams

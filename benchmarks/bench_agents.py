@@ -25,9 +25,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import agents
-from agents.deadbeat import REACHED
-from agents.evaluation import (
+from slip_gym import agents
+from slip_gym.agents.deadbeat import REACHED
+from slip_gym.agents.evaluation import (
     agent_stats,
     feasible_pairs,
     measure_latency,

@@ -9,7 +9,7 @@ import argparse
 import json
 import time
 
-from agents.dataset import generate_dataset
+from slip_gym.agents.dataset import generate_dataset
 from slip_gym.commands.generate_data import dataset_config_for
 from slip_gym.config import load_slip_config
 

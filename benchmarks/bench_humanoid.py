@@ -23,13 +23,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from controllers.g1_loop import (
+from slip_gym.commands.run_humanoid import VideoRecorder, plot_run, summarise
+from slip_gym.controllers.g1_loop import (
     G1Loop,
     hop_metrics,
     load_humanoid_config,
     stand_metrics,
 )
-from slip_gym.commands.run_humanoid import VideoRecorder, plot_run, summarise
 from slip_gym.robots import g1
 
 
@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _zoom(log, t0: float, t1: float):
     """A copy of ``log`` restricted to ``t0 <= t < t1`` (for a readable plot)."""
-    from controllers.g1_loop import RunLog
+    from slip_gym.controllers.g1_loop import RunLog
 
     t = np.asarray(log.t)
     keep = (t >= t0) & (t < t1)

@@ -61,7 +61,7 @@ def trained_on(agent) -> str:
 
 
 def get_agent(name: str, agents_dir: Path | None):
-    import agents
+    from slip_gym import agents
     from slip_gym.commands.train import build_agent
 
     if agents_dir is not None and (agents_dir / name / "agent.json").is_file():

@@ -97,7 +97,7 @@ def run_config_with(stiffness: float, energy: float):
     """configs/humanoid/g1_run.yaml with another template stiffness and energy."""
     import yaml
 
-    from controllers.running import load_run_config
+    from slip_gym.controllers.running import load_run_config
 
     data = yaml.safe_load((ROOT / "configs" / "humanoid" / "g1_run.yaml").read_text())
     data["slip"].update(stiffness=float(stiffness), energy=float(energy))
@@ -112,7 +112,7 @@ def run_config_with(stiffness: float, energy: float):
 
 def robot_episode(config, agent, targets: list[float], hold: int) -> dict:
     """Deadbeat-placed strides on the G1 through the schedule; figures as printed."""
-    from controllers.running import G1Runner
+    from slip_gym.controllers.running import G1Runner
     from slip_gym.robots import g1
 
     runner = G1Runner(config, initial_speed=targets[0])
@@ -150,7 +150,7 @@ def robot_episode(config, agent, targets: list[float], hold: int) -> dict:
 def robot_table(pairs: list[tuple[float, float]], min_flight: float, hold: int) -> list[dict]:
     from tqdm import tqdm
 
-    import agents
+    from slip_gym import agents
 
     rows = []
     bar = tqdm(total=4 * len(pairs), desc="robot episodes", unit="episode")
@@ -191,7 +191,7 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=None, help="write all figures here")
     args = parser.parse_args()
 
-    from controllers.running import load_run_config
+    from slip_gym.controllers.running import load_run_config
 
     shipped = load_run_config().humanoid.slip
     print(f"G1 template mass {shipped.mass} kg, l0 {shipped.rest_length} m; 1 m/s windows "

@@ -1,7 +1,7 @@
 """Whole-body control of the humanoid: Placo inverse dynamics, contact phases, SLIP embedding."""
 
-from controllers.phases import Phase, PhaseMachine
-from controllers.slip_embedding import (
+from slip_gym.controllers.phases import Phase, PhaseMachine
+from slip_gym.controllers.slip_embedding import (
     StanceReference,
     SwingTrajectory,
     slip_com_acceleration,

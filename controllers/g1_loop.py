@@ -30,15 +30,15 @@ from typing import Any
 
 import numpy as np
 
-from controllers.phases import Phase, PhaseMachine
-from controllers.placo_wbc import PlacoWbc, WbcGains
-from controllers.slip_embedding import (
+from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
+from slip_gym.controllers.phases import Phase, PhaseMachine
+from slip_gym.controllers.placo_wbc import PlacoWbc, WbcGains
+from slip_gym.controllers.slip_embedding import (
     StanceReference,
     SwingTrajectory,
     time_to_height,
     touchdown_offset,
 )
-from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
 from slip_gym.robots import g1
 from slip_gym.slip import SlipParams
 

@@ -42,9 +42,9 @@ from typing import Any
 
 import numpy as np
 
-from controllers.g1_loop import G1Loop, HumanoidConfig, humanoid_config_from_dict
-from controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
+from slip_gym.controllers.g1_loop import G1Loop, HumanoidConfig, humanoid_config_from_dict
+from slip_gym.controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.robots import g1
 
 __all__ = ["G1Runner", "RunConfig", "RunSettings", "Stride", "load_run_config"]

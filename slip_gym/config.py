@@ -13,6 +13,7 @@ from typing import Any
 
 import yaml
 
+from slip_gym import configs as _configs_package
 from slip_gym.io import atomic_write_text
 from slip_gym.slip.params import SlipParams
 
@@ -26,8 +27,9 @@ __all__ = [
     "resolve_config_path",
 ]
 
-#: ``configs/`` beside the packages (in a source checkout and in an installed wheel).
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+#: The shipped YAML files: ``configs/`` in a source checkout, installed as the
+#: ``slip_gym.configs`` package (the folder of its ``__init__.py`` in both cases).
+CONFIG_DIR = Path(_configs_package.__file__).resolve().parent
 
 
 def resolve_config_path(name_or_path: str | Path, group: str) -> Path:

@@ -7,10 +7,9 @@ import json
 import numpy as np
 import pytest
 
-import agents
-from agents.base import METADATA_FILE, ParamsMismatchError
-from agents.dataset import DatasetConfig, generate_dataset
-from slip_gym import SlipParams
+from slip_gym import SlipParams, agents
+from slip_gym.agents.base import METADATA_FILE, ParamsMismatchError
+from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 
 HUMAN = SlipParams.named("human")
 
@@ -118,7 +117,7 @@ def test_shipped_configs_are_valid():
 
 
 def test_stored_numbers_and_training_facts():
-    from agents import make
+    from slip_gym.agents import make
 
     assert make("deadbeat").stored_numbers == 0
     assert make("raibert").stored_numbers == 0

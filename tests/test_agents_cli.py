@@ -7,10 +7,9 @@ import json
 import numpy as np
 import pytest
 
-import agents
-from agents.dataset import load_dataset
-from agents.scaling import ScalingConfig, run_scaling
-from slip_gym import SlipParams
+from slip_gym import SlipParams, agents
+from slip_gym.agents.dataset import load_dataset
+from slip_gym.agents.scaling import ScalingConfig, run_scaling
 from slip_gym.cli import main
 
 

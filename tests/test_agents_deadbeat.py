@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-import agents
-from agents.deadbeat import NO_VALID_ANGLE, REACHED, TOO_FAST, TOO_SLOW
+from slip_gym import agents
+from slip_gym.agents.deadbeat import NO_VALID_ANGLE, REACHED, TOO_FAST, TOO_SLOW
 from slip_gym.slip import return_map_codes
 
 AMIN, AMAX = math.radians(62.0), math.radians(74.0)

@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 from stable_baselines3.common.evaluation import evaluate_policy
 
-import agents
 import slip_gym  # noqa: F401
-from agents.base import ParamsMismatchError
-from agents.dataset import DatasetConfig, generate_dataset
-from slip_gym import SlipParams
+from slip_gym import SlipParams, agents
+from slip_gym.agents.base import ParamsMismatchError
+from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 
 HUMAN = SlipParams.named("human")
 

@@ -7,11 +7,10 @@ import itertools
 import numpy as np
 import pytest
 
-import agents
-from agents.dataset import DatasetConfig, generate_dataset
-from agents.evaluation import agent_stats, feasible_pairs
-from agents.inverse_net import mlp_forward
-from slip_gym import SlipParams
+from slip_gym import SlipParams, agents
+from slip_gym.agents.dataset import DatasetConfig, generate_dataset
+from slip_gym.agents.evaluation import agent_stats, feasible_pairs
+from slip_gym.agents.inverse_net import mlp_forward
 
 HUMAN = SlipParams.named("human")
 
@@ -102,8 +101,8 @@ def test_single_query_paths_equal_the_batch_pass(monkeypatch):
     batch pass, to the last bit."""
     import numpy as np
 
-    import agents.inverse_net as inv
-    from agents.inverse_net import MlpWeights
+    import slip_gym.agents.inverse_net as inv
+    from slip_gym.agents.inverse_net import MlpWeights
 
     rng = np.random.default_rng(4)
     sizes = np.array(inv.PAPER_SIZES)

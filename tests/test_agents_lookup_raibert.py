@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-import agents
-from agents.deadbeat import solve_batch
+from slip_gym import agents
+from slip_gym.agents.deadbeat import solve_batch
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import agents
-from agents.ppo import latest_checkpoint
+from slip_gym import agents
+from slip_gym.agents.ppo import latest_checkpoint
 
 TINY = dict(total_timesteps=256, n_envs=2, n_steps=64, batch_size=64, n_epochs=2,
             eval_freq=128, checkpoint_freq=128, eval_pairs=50, eval_episodes=1,
@@ -64,7 +64,7 @@ def test_resume_continues_the_step_count(trained, tmp_path):
 @pytest.mark.slow
 def test_default_config_reaches_two_percent(tmp_path):
     """The shipped config (499 712 steps, about 3-4 minutes): median <= 2 %."""
-    from agents.evaluation import agent_stats, feasible_pairs
+    from slip_gym.agents.evaluation import agent_stats, feasible_pairs
     from slip_gym.commands.train import build_agent
 
     agent = build_agent("ppo", None, "human")

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-import agents
-from agents.ppo import ROBOT_ENV, TEMPLATE_ENV, PPOConfig
+from slip_gym import agents
+from slip_gym.agents.ppo import ROBOT_ENV, TEMPLATE_ENV, PPOConfig
 from slip_gym.cli import main
 from slip_gym.commands.train import build_agent
 from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml

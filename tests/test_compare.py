@@ -137,8 +137,7 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
     """``directory``: the same agent saved beforehand gives the same row as the built
     one; a wrong kind, other params or a config beside it are refused, and nothing
     there is deleted."""
-    import agents
-    from slip_gym import SlipParams
+    from slip_gym import SlipParams, agents
     from slip_gym.compare.runner import BuildJob, run_build_job
 
     saved = tmp_path / "saved_raibert"

@@ -184,7 +184,7 @@ def test_registered_on_import():
 
 def test_default_band_is_holdable_deadbeat_never_falls():
     """Targets come from speeds some angle can hold, so an exact controller keeps running."""
-    import agents
+    from slip_gym import agents
 
     cfg = slip_gym.config.load_slip_config("human")
     assert cfg.target_min == 3.1 and cfg.target_max == 5.1

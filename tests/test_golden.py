@@ -9,8 +9,8 @@ import pytest
 
 from slip_gym import SlipParams, return_map
 
-# shared/ lies beside the checkout (and beside CI's clone)
-GOLDEN = Path(__file__).resolve().parents[2] / "shared" / "data" / "slip_return_map_golden.csv"
+#: From an independent integrator (scipy DOP853, rtol = atol = 1e-12), kept with the tests.
+GOLDEN = Path(__file__).resolve().parent / "data" / "slip_return_map_golden.csv"
 
 #: Rows whose inputs lie within 1e-6 of a failure boundary, where the outcome may
 #: legitimately differ. With the current integrator every row agrees, so none is listed.

@@ -10,14 +10,14 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("placo")
 
-from controllers.g1_loop import (  # noqa: E402
+from slip_gym.controllers.g1_loop import (  # noqa: E402
     G1Loop,
     hop_metrics,
     load_humanoid_config,
     stand_metrics,
 )
-from controllers.phases import Phase, PhaseMachine  # noqa: E402
-from controllers.slip_embedding import (  # noqa: E402
+from slip_gym.controllers.phases import Phase, PhaseMachine  # noqa: E402
+from slip_gym.controllers.slip_embedding import (  # noqa: E402
     StanceReference,
     SwingTrajectory,
     slip_com_acceleration,
@@ -239,7 +239,7 @@ def test_standing_two_seconds_with_a_push(config):
 
 
 def test_bad_hop_settings_are_rejected():
-    from controllers.g1_loop import HopSettings
+    from slip_gym.controllers.g1_loop import HopSettings
 
     with pytest.raises(ValueError, match="energy_regulation"):
         HopSettings(energy_regulation="sometimes")

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import slip_gym  # noqa: F401  (registers the envs)
-from controllers.running import RunSettings, _lateral_reference, load_run_config
-from controllers.slip_embedding import StanceReference
 from slip_gym.config import CONFIG_DIR, load_slip_config
+from slip_gym.controllers.running import RunSettings, _lateral_reference, load_run_config
+from slip_gym.controllers.slip_embedding import StanceReference
 from slip_gym.slip import return_map
 
 INFO_KEYS = {

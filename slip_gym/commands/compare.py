@@ -64,7 +64,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _run_scaling(preset, args: argparse.Namespace) -> int:
-    from agents.scaling import ScalingConfig, run_scaling
+    from slip_gym.agents.scaling import ScalingConfig, run_scaling
     from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
     path = preset.config or CONFIG_DIR / "agents" / "scaling.yaml"

@@ -43,8 +43,8 @@ def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> d
 
 
 def run(args: argparse.Namespace) -> int:
-    import agents
-    from agents.evaluation import agent_stats, feasible_pairs, measure_latency
+    from slip_gym import agents
+    from slip_gym.agents.evaluation import agent_stats, feasible_pairs, measure_latency
 
     params = load_slip_config(args.params).params
     agent = agents.load(args.agent_dir, params=params)

@@ -12,7 +12,7 @@ from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
 def dataset_config_for(params_name: str, overrides: dict[str, Any]) -> Any:
     """A :class:`~agents.dataset.DatasetConfig` with the SLIP config's bounds as defaults."""
-    from agents.dataset import DatasetConfig
+    from slip_gym.agents.dataset import DatasetConfig
 
     slip = load_slip_config(params_name)
     base = {
@@ -27,7 +27,7 @@ def dataset_config_for(params_name: str, overrides: dict[str, Any]) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.dataset import generate_dataset, save_dataset
+    from slip_gym.agents.dataset import generate_dataset, save_dataset
 
     path = args.config if args.config is not None else CONFIG_DIR / "agents" / "dataset.yaml"
     overrides = load_yaml(path)

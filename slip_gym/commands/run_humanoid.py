@@ -168,7 +168,7 @@ def summarise(loop: Any, log: Any) -> dict[str, float]:
 
 
 def _make_agent(name: str) -> Any:
-    import agents
+    from slip_gym import agents
 
     path = Path(name)
     if (path / "agent.json").is_file():
@@ -237,7 +237,7 @@ def _plot_strides(rows: list[dict], path: Path) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from controllers.g1_loop import G1Loop, load_humanoid_config
+    from slip_gym.controllers.g1_loop import G1Loop, load_humanoid_config
 
     if args.mode == "run" or args.agent is not None:
         return _run_strides(args)
@@ -252,7 +252,7 @@ def _run(args: argparse.Namespace) -> int:
                          np.array([force, 0.0, 0.0]))
     recorder = VideoRecorder(loop.model) if args.video else None
     log = loop.run(args.seconds, frame_callback=recorder)
-    from controllers.g1_loop import hop_metrics, stand_metrics
+    from slip_gym.controllers.g1_loop import hop_metrics, stand_metrics
 
     figures = summarise(loop, log)
     metrics = hop_metrics(loop, log) if args.mode == "hop" else stand_metrics(loop, log)

@@ -10,7 +10,7 @@ from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.scaling import ScalingConfig, run_scaling
+    from slip_gym.agents.scaling import ScalingConfig, run_scaling
 
     path = args.config if args.config is not None else CONFIG_DIR / "agents" / "scaling.yaml"
     overrides = load_yaml(path)

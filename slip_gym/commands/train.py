@@ -16,7 +16,7 @@ AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert")
 
 def build_agent(kind: str, config: str | Path | None, params_name: str) -> Any:
     """``agents.make`` with the SLIP config's bounds overridden by the agent YAML."""
-    import agents
+    from slip_gym import agents
 
     slip = load_slip_config(params_name)
     bounds = {
@@ -31,7 +31,7 @@ def build_agent(kind: str, config: str | Path | None, params_name: str) -> Any:
 
 def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict[str, float]:
     """Tracking figures on ``n_pairs`` held-out feasible pairs (see agents.evaluation)."""
-    from agents.evaluation import agent_stats, feasible_pairs
+    from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 
     c = agent.config
     v0, target, _ = feasible_pairs(agent.params, n_pairs, c.speed_min, c.speed_max,
@@ -40,13 +40,13 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.evaluation import TrackingStats
+    from slip_gym.agents.evaluation import TrackingStats
 
     out = Path(args.out)
     agent = build_agent(args.agent, args.config, args.params)
     t0 = time.perf_counter()
     if args.agent == "inverse_net":
-        from agents.dataset import load_dataset
+        from slip_gym.agents.dataset import load_dataset
 
         dataset = load_dataset(args.dataset) if args.dataset else None
         out.mkdir(parents=True, exist_ok=True)

@@ -55,7 +55,7 @@ def _make_env(config: CompareConfig, variant: VariantSpec):
 
 def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
     """Run every episode of one (agent, variant, seed); per-stride records."""
-    import agents as agent_registry
+    from slip_gym import agents as agent_registry
 
     cfg = job.config
     agent = agent_registry.load(job.agent_dir)

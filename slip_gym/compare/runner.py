@@ -60,7 +60,7 @@ class BuildJob:
 
 def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
     """The agent's config: the SLIP set's bounds, then its YAML, then inline overrides."""
-    from agents import load_agent_config
+    from slip_gym.agents import load_agent_config
     from slip_gym.config import CONFIG_DIR, load_slip_config
 
     slip = load_slip_config(params_name)
@@ -91,7 +91,7 @@ def _artifact_dir(root: Path, spec: AgentSpec, params_name: str, cfg: dict[str, 
 
 def run_build_job(job: BuildJob) -> dict[str, Any]:
     """Load the cached agent in ``job.directory``, or build/train and save it there."""
-    import agents
+    from slip_gym import agents
     from slip_gym.config import load_slip_config
 
     params = load_slip_config(job.params_name).params
@@ -121,7 +121,7 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
 
 def _agent_facts(directory: Path) -> dict[str, Any]:
     """Stored numbers, training samples and time of a saved agent."""
-    import agents
+    from slip_gym import agents
 
     agent = agents.load(directory)
     return {"stored_numbers": agent.stored_numbers, **agent.training_facts()}
@@ -235,7 +235,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
     for job, rec in zip(jobs, results, strict=True):
         records.setdefault((job.agent_name, job.variant.name), []).append(rec)
 
-    import agents
+    from slip_gym import agents
 
     summary, timing, metrics = [], [], {}
     latency: dict[str, np.ndarray] = {}

@@ -95,7 +95,7 @@ class HumanoidRunEnv(gym.Env):
         width: int = 480,
         height: int = 360,
     ) -> None:
-        from controllers.running import load_run_config
+        from slip_gym.controllers.running import load_run_config
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
@@ -159,7 +159,7 @@ class HumanoidRunEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start the robot at a flight apex (see the module docstring for ``options``)."""
-        from controllers.running import G1Runner
+        from slip_gym.controllers.running import G1Runner
 
         super().reset(seed=seed)
         options = dict(options or {})

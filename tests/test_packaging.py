@@ -1,0 +1,38 @@
+"""The wheel installs one import name, ``slip_gym``, with the agents, controllers and
+configs folders of the repository mapped under it."""
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_wheel_claims_only_slip_gym(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation",
+         "--quiet", "-w", str(tmp_path)],
+        check=True, capture_output=True, cwd=tmp_path,
+    )
+    (wheel,) = tmp_path.glob("slip_gym-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    top = {n.split("/")[0] for n in names}
+    assert {t for t in top if not t.endswith(".dist-info")} == {"slip_gym"}
+    for expected in ("slip_gym/agents/deadbeat.py", "slip_gym/controllers/running.py",
+                     "slip_gym/configs/slip/g1.yaml", "slip_gym/configs/agents/ppo.yaml",
+                     "slip_gym/py.typed"):
+        assert expected in names, expected
+    assert any(n.startswith("slip_gym/agents/_mlp") and n.endswith(".so") for n in names)
+
+
+def test_top_level_folders_import_under_slip_gym():
+    import slip_gym.agents
+    import slip_gym.configs
+    import slip_gym.controllers
+    from slip_gym.config import CONFIG_DIR
+
+    assert Path(slip_gym.agents.__file__).parent == ROOT / "agents"
+    assert Path(slip_gym.controllers.__file__).parent == ROOT / "controllers"
+    assert CONFIG_DIR == ROOT / "configs"
+    assert (CONFIG_DIR / "slip" / "human.yaml").is_file()
