@@ -32,6 +32,7 @@ import numpy as np
 
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
 from slip_gym.controllers.phases import Phase, PhaseMachine
+from slip_gym.controllers.momentum_wbc import MomentumGains, MomentumWbc
 from slip_gym.controllers.placo_wbc import PlacoWbc, WbcGains
 from slip_gym.controllers.slip_embedding import (
     StanceReference,
@@ -103,6 +104,9 @@ class HumanoidConfig:
     gains: WbcGains
     hop: HopSettings
     stand: StandSettings
+    #: The momentum-aware QP's gains (YAML section ``momentum_wbc``); None: Placo's
+    #: ``DynamicsSolver`` with :attr:`gains`.
+    momentum: MomentumGains | None = None
 
 
 def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
@@ -114,7 +118,8 @@ def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
 def humanoid_config_from_dict(data: dict[str, Any], path: str) -> HumanoidConfig:
     """Build a :class:`HumanoidConfig` from a loaded YAML mapping (strict; ``path``
     names it in errors)."""
-    check_keys(data, {"description", "slip", "posture", "wbc", "hop", "stand"}, str(path))
+    check_keys(data, {"description", "slip", "posture", "wbc", "momentum_wbc", "hop", "stand"},
+               str(path))
     sections = {}
     for name, cls in (("wbc", WbcGains), ("hop", HopSettings), ("stand", StandSettings)):
         section = dict(data.get(name) or {})
@@ -128,12 +133,20 @@ def humanoid_config_from_dict(data: dict[str, Any], path: str) -> HumanoidConfig
     check_keys(slip, {"mass", "stiffness", "rest_length", "gravity", "energy"}, f"{path}: slip")
     posture = dict(data.get("posture") or {})
     check_keys(posture, {"bend"}, f"{path}: posture")
+    momentum = None
+    if data.get("momentum_wbc") is not None:
+        section = dict(data["momentum_wbc"])
+        check_keys(section, set(MomentumGains.__dataclass_fields__), f"{path}: momentum_wbc")
+        momentum = MomentumGains(**{
+            k: v if isinstance(v, bool) else float(v) for k, v in section.items()
+        })
     return HumanoidConfig(
         slip=SlipParams.from_dict(slip),
         bend=float(posture.get("bend", 0.33)),
         gains=sections["wbc"],
         hop=sections["hop"],
         stand=sections["stand"],
+        momentum=momentum,
     )
 
 
@@ -184,7 +197,10 @@ class G1Loop:
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
         self._place_initial_state(config.hop.drop_height if mode == "hop" else 0.0)
-        self.wbc = PlacoWbc(self.robot, config.gains, self.posture)
+        if config.momentum is not None:
+            self.wbc = MomentumWbc(self.robot, config.momentum, self.posture)
+        else:
+            self.wbc = PlacoWbc(self.robot, config.gains, self.posture)
         self.phases = PhaseMachine()
         self._com_vel = np.zeros(3)
         self.t = 0.0
@@ -368,7 +384,7 @@ class G1Loop:
                 self.wbc.set_com_target(p_ref, v_ref, a_ref)
                 for side in g1.SIDES:
                     self.wbc.set_foot_target(side, self._sole_hold[side])
-        self.wbc.trunk_task.R_world_frame = np.eye(3)
+        self.wbc.set_trunk_target(np.eye(3))
 
         result = self.wbc.solve()
         data.ctrl[self.index.mj_ctrl] = result.tau

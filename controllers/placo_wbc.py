@@ -100,6 +100,8 @@ class PlacoWbc:
         self.robot = robot
         self.gains = gains
         self.failures = 0
+        self.joint_limit_fallbacks = 0
+        self._posture = dict(posture)
         self.solver = placo.DynamicsSolver(robot)
         self.solver.dt = gains.dt
         self.solver.mask_fbase(False)
@@ -200,6 +202,54 @@ class PlacoWbc:
             trunk_weight = g.trunk_weight if active else g.flight_trunk_weight
             self.trunk_task.configure("trunk", "soft", trunk_weight)
             self._com_on = active
+
+    def set_trunk_target(self, rotation: np.ndarray) -> None:
+        """Pelvis orientation target (world frame rotation matrix)."""
+        self.trunk_task.R_world_frame = rotation
+
+    def free_trunk_yaw(self) -> None:
+        """Leave the pelvis yaw free (the trunk task keeps roll and pitch)."""
+        self.trunk_task.mask.set_axises("xy", "world")
+
+    def set_foot_kp(self, side: str, kp: float) -> None:
+        """Position and orientation stiffness [1/s^2] of a sole's task."""
+        task = self.foot_task[side]
+        task.position().kp = kp
+        task.orientation().kp = kp
+
+    def set_swing_weights(self, side: str, position: float, orientation: float) -> None:
+        """Task weights of a swinging sole (ignored while the sole is a contact)."""
+        if not self.contact[side].active:
+            self.foot_task[side].configure(f"{side}_foot", "soft", position, orientation)
+
+    def set_arm_weight(self, weight: float) -> None:
+        """Hold the arms with ``weight`` and the waist with ``upper_body_weight`` apart
+        (by default both share the upper-body task)."""
+        self.upper_body_task.configure("upper_body", "soft", weight)
+        waist = self.solver.add_joints_task()
+        waist.set_joints({n: self._posture[n] for n in g1.WAIST_JOINTS})
+        waist.configure("waist", "soft", self.gains.upper_body_weight)
+        waist.kp = self.gains.posture_kp
+        self._waist_task = waist
+
+    def solve_with_fallback(self) -> tuple[WbcResult, bool]:
+        """:meth:`solve`; a QP that fails is solved again without Placo's joint-limit
+        constraints (torque limits stay; MuJoCo enforces the joint ranges). Returns the
+        result and whether the fallback gave it (then counted in
+        :attr:`joint_limit_fallbacks`, not in :attr:`failures`)."""
+        result = self.solve()
+        if result.ok:
+            return result, False
+        self.solver.enable_joint_limits(False)
+        try:
+            retry = self.solve()
+        finally:
+            self.solver.enable_joint_limits(True)
+        if retry.ok:
+            self.failures -= 1  # counted once, as a fallback
+            self.joint_limit_fallbacks += 1
+            return retry, True
+        return result, False
 
     # -- solving -----------------------------------------------------------------------
 

@@ -36,7 +36,7 @@ enforced by the QP. Each stride is recorded as a :class:`Stride`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +70,7 @@ class RunSettings:
     touchdown_velocity_ratio: float = 1.0
     stance_foot_kp: float = 1000.0
     trailing_orientation_weight: float = 100.0
+    touchdown_swing_weight: float = -1.0
     joint_limit_fallback: bool = False
     free_trunk_yaw: bool = False
     arm_weight: float = -1.0
@@ -142,6 +143,10 @@ class Stride:
     saturation_time: float = 0.0  # any joint within 1 % of its torque limit
     peak_torque_ratio: float = 0.0
     other_foot_contacts: int = 0  # ticks the swing sole touched the floor during stance
+    #: centroidal angular momentum [kg m^2/s] about the CoM, world axes, at the
+    #: controller's touchdown and lift-off of this stride
+    angular_momentum_touchdown: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    angular_momentum_liftoff: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
     complete: bool = False
     status: str = "running"
 
@@ -184,7 +189,6 @@ class G1Runner(G1Loop):
         self.in_flight = True
         self._t_event = 0.0
         self._stance = None
-        self.joint_limit_fallbacks = 0
         self._fallback_tick = False
         for side in g1.SIDES:
             self.wbc.set_contact(side, False)
@@ -193,16 +197,11 @@ class G1Runner(G1Loop):
             # the pelvis keeps roll and pitch; its yaw is left to the hips, so the stance
             # sole is not asked for the yaw moment that holding it against the swinging
             # leg would need (MuJoCo's point contacts cannot always give it)
-            self.wbc.trunk_task.mask.set_axises("xy", "world")
+            self.wbc.free_trunk_yaw()
         if config.run.arm_weight >= 0.0:
             # arms held more loosely than the waist: the QP may swing them against the
             # legs' angular momentum (pitch); the waist keeps the upper-body weight
-            gains = self.config.gains
-            self.wbc.upper_body_task.configure("upper_body", "soft", config.run.arm_weight)
-            self._waist_task = self.wbc.solver.add_joints_task()
-            self._waist_task.set_joints({n: self.posture[n] for n in g1.WAIST_JOINTS})
-            self._waist_task.configure("waist", "soft", gains.upper_body_weight)
-            self._waist_task.kp = gains.posture_kp
+            self.wbc.set_arm_weight(config.run.arm_weight)
         trailing = _OTHER[self.td_side]
         self._plan_trailing(trailing, self._sole(trailing), np.zeros(3))
         self._plan_touchdown(self.td_side, self._sole(self.td_side), np.zeros(3))
@@ -232,12 +231,10 @@ class G1Runner(G1Loop):
             end_velocity=np.array([0.0, 0.0, run.touchdown_velocity_ratio * min(vz_td, 0.0)]),
         )
         self._swing_t0[side] = self.t
-        self._configure_swing(side, self.config.gains.swing_weight)
-
-    def _set_foot_kp(self, side: str, kp: float) -> None:
-        task = self.wbc.foot_task[side]
-        task.position().kp = kp
-        task.orientation().kp = kp
+        weight = run.touchdown_swing_weight
+        if weight < 0.0:
+            weight = self.wbc.gains.swing_weight
+        self.wbc.set_swing_weights(side, weight, weight)
 
     def _plan_trailing(self, side: str, start: np.ndarray, start_vel: np.ndarray,
                        end_x: float | None = None, duration: float | None = None) -> None:
@@ -268,9 +265,7 @@ class G1Runner(G1Loop):
     def _configure_swing(self, side: str, orientation_weight: float) -> None:
         """A swinging sole's task weights: position ``swing_weight``, orientation as given
         (a trailing sole need not stay flat; the touchdown sole must)."""
-        if not self.wbc.contact[side].active:
-            self.wbc.foot_task[side].configure(
-                f"{side}_foot", "soft", self.config.gains.swing_weight, orientation_weight)
+        self.wbc.set_swing_weights(side, self.wbc.gains.swing_weight, orientation_weight)
 
     def _swing_state(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._swing[side].sample(self.t - self._swing_t0[side])
@@ -303,7 +298,7 @@ class G1Runner(G1Loop):
         self._sole_hold[side] = sole
         self.stance_side = side
         self.wbc.set_contact(side, True)
-        self._set_foot_kp(side, run.stance_foot_kp)
+        self.wbc.set_foot_kp(side, run.stance_foot_kp)
         self.wbc.set_com_active(True)
         trailing = _OTHER[side]
         ps, vs, _ = self._swing_state(trailing)
@@ -315,6 +310,7 @@ class G1Runner(G1Loop):
             self._stride.t_touchdown = self.t
             self._stride.measured_touchdown_angle = math.atan2(
                 float(com[2]), float(sole[0] - com[0]))
+            self._stride.angular_momentum_touchdown = self.angular_momentum()
 
     def _lifting_off(self, com: np.ndarray, since: float) -> bool:
         stance = self._stance
@@ -329,7 +325,7 @@ class G1Runner(G1Loop):
     def _start_flight(self) -> None:
         lifted = self.stance_side
         self.wbc.set_contact(lifted, False)
-        self._set_foot_kp(lifted, self.config.gains.foot_kp)
+        self.wbc.set_foot_kp(lifted, self.wbc.gains.foot_kp)
         self.wbc.set_com_active(False)
         self.in_flight = True
         self._t_event = self.t
@@ -342,6 +338,7 @@ class G1Runner(G1Loop):
         self.stance_side = None
         if self._stride is not None:
             self._stride.t_liftoff = self.t
+            self._stride.angular_momentum_liftoff = self.angular_momentum()
 
     # -- one tick ------------------------------------------------------------------------
 
@@ -375,9 +372,8 @@ class G1Runner(G1Loop):
         for side in g1.SIDES:
             if side != self.stance_side:
                 self.wbc.set_foot_target(side, *self._swing_state(side))
-        self.wbc.trunk_task.R_world_frame = np.eye(3)
+        self.wbc.set_trunk_target(np.eye(3))
 
-        self._fallback_tick = False
         result = self._solve()
         data.ctrl[self.index.mj_ctrl] = result.tau
         mj.mj_step(model, data)
@@ -401,29 +397,29 @@ class G1Runner(G1Loop):
         self._record(com, ref, phase, self.in_flight, forces, result)
 
     def _solve(self):
-        """The QP; with ``joint_limit_fallback``, a failed QP is solved again without
-        Placo's joint-limit constraints (MuJoCo still enforces the joint ranges; torque
-        limits stay), counted in :attr:`joint_limit_fallbacks`."""
-        result = self.wbc.solve()
-        if result.ok or not self.run_cfg.joint_limit_fallback:
-            return result
-        self.wbc.solver.enable_joint_limits(False)
-        try:
-            retry = self.wbc.solve()
-        finally:
-            self.wbc.solver.enable_joint_limits(True)
-        if retry.ok:
-            self.wbc.failures -= 1  # counted once, as a fallback
-            self.joint_limit_fallbacks += 1
-            self._fallback_tick = True
-            return retry
+        """The QP; with ``joint_limit_fallback``, a failed QP is solved again without the
+        joint-limit constraints (counted per stride)."""
+        if self.run_cfg.joint_limit_fallback:
+            result, self._fallback_tick = self.wbc.solve_with_fallback()
+        else:
+            result, self._fallback_tick = self.wbc.solve(), False
         return result
+
+    @property
+    def joint_limit_fallbacks(self) -> int:
+        """Ticks solved only without the joint-limit constraints, since the start."""
+        return self.wbc.joint_limit_fallbacks
 
     # -- strides -------------------------------------------------------------------------
 
     def at_apex(self) -> bool:
         """In flight with the CoM no longer rising, for the first time this flight."""
         return self.in_flight and not self._apex_seen and float(self._com_vel[2]) <= 0.0
+
+    def angular_momentum(self) -> np.ndarray:
+        """Centroidal angular momentum [kg m^2/s] about the CoM, world axes, now."""
+        robot = self.robot
+        return (np.asarray(robot.centroidal_map()) @ np.asarray(robot.state.qd))[3:].copy()
 
     def apex_state(self) -> tuple[float, float]:
         """``(forward CoM speed [m/s], CoM height [m])`` now."""

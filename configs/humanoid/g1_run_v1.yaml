@@ -1,0 +1,108 @@
+# Running G1 on the momentum-aware whole-body QP (controllers/momentum_wbc.py): the
+# template and `run` section of configs/humanoid/g1_run.yaml, a `momentum_wbc` section.
+# Loaded strictly by controllers.running.load_run_config.
+description: >
+  One-legged SLIP running of the G1 with centroidal angular momentum regulation:
+  alternating stance legs, swing sole placed at the agent's touchdown angle, CoM tracking
+  the template's stance from the measured touchdown.
+
+slip:
+  mass: 33.34          # URDF mass [kg]
+  # l0 [m]: CoM to the sole with the bent-leg posture b = 0.33 rad (as for hopping).
+  rest_length: 0.671
+  # k [N/m]: one leg carries the whole stance force when running (omega = 21.2 rad/s,
+  # stance about 0.17 s).
+  stiffness: 15000.0
+  gravity: 9.81
+  # E [J] = m g (l0 + h) + m v^2 / 2 with the apex h = 2 cm above l0 at v = 1.5 m/s.
+  # The template is conservative: a slower apex is higher (1.0 m/s: 6.3 cm above l0).
+  energy: 239.4
+
+posture:
+  bend: 0.33
+
+momentum_wbc:
+  # Task gains [1/s^2] and weights [-]; the CoM (linear momentum) weighs most.
+  com_kp: 900.0
+  com_weight: 1000.0
+  # CAM regulation dk/dt = -cam_gain (k - k_ref) [1/s], weights per world axis
+  # (x roll, y pitch, z yaw); k_ref turns the pelvis upright at cam_orientation_gain [1/s].
+  cam_gain: 10.0
+  cam_orientation_gain: 2.0
+  cam_weight_x: 10.0
+  cam_weight_y: 100.0
+  cam_weight_z: 100.0
+  # Pelvis orientation: roll and yaw held, pitch left mostly to the CAM task.
+  trunk_kp: 400.0
+  trunk_weight_x: 300.0
+  trunk_weight_y: 3.0
+  trunk_weight_z: 300.0
+  flight_trunk_weight: 1.0
+  waist_weight: 1.0
+  arm_weight: 0.1
+  foot_kp: 1000.0
+  swing_weight: 100.0
+  swing_orientation_weight: 100.0
+  posture_kp: 400.0
+  posture_weight: 0.001
+  torque_cost: 0.0001
+  force_weight: 0.0
+  mu: 0.8
+  cop_fraction: 1.0
+  min_normal_force: 0.0
+  # Sole moments per sole axis: roll and yaw expensive, pitch nearly free (the centre
+  # of pressure moves along the sole to regulate the pitch momentum).
+  moment_weight_x: 300.0
+  moment_weight_y: 0.001
+  moment_weight_z: 300.0
+  qdd_safe: 100.0
+  # Joint-limit safety; a QP infeasible with it is solved again without (counted).
+  joint_limits: true
+  dt: 0.001
+
+run:
+  # Apex speed [m/s] the robot starts with (a flight apex at the template's apex height).
+  initial_speed: 1.0
+  # Touchdown angle used before an agent gives one [deg].
+  touchdown_angle_deg: 82.0
+  # Lateral distance of the touchdown sole from the CoM [m] and lateral velocity gain [s].
+  lateral_offset: 0.02
+  lateral_gain: 0.32
+  # Height of the swing sole when it passes under the hip [m] (0.06: the trailing sole
+  # grazes the floor more often; 0.12 no better) and the clearance bump [m].
+  swing_height: 0.1
+  clearance: 0.0
+  # The trailing sole rises to swing_height within this time [s]. Measured (deadbeat,
+  # one episode of 30 strides from each of 0.8/0.85/0.9/0.95/1.0 m/s, strides before a
+  # fall, swing_height 0.1): 0.18 -> 19+7+17+30+30, 0.22 -> 12+11+30+30+30,
+  # 0.26 -> 18+30+30+30+30, 0.3 -> 18+14+30+20+17, 0.35 -> 8+12+10+30+12.
+  lift_time: 0.26
+  # Lateral CoM speed at the start, towards the first stance sole [m/s].
+  initial_lateral_speed: 0.1
+  # The first apex is this much higher than the template's [m]: a longer first flight
+  # gives the touchdown leg time to swing out from the standing posture.
+  initial_drop: 0.02
+  energy_regulation: bottom
+  # Forward speed of the lifted trailing sole as a fraction of the CoM's: below 1 the
+  # trailing leg swings back relative to the hip in flight, against the touchdown leg.
+  trailing_speed_ratio: 0.0
+  # A flight shorter than this is contact chatter [s]; lift-off at the latest this long
+  # after the template's lift-off [s].
+  min_flight: 0.005
+  liftoff_timeout: 0.05
+  first_side: right
+  # Swing sole: touchdown vertical speed as a fraction of the CoM's; stance sole gain.
+  touchdown_velocity_ratio: 1.0
+  stance_foot_kp: 1000.0
+  # Orientation weight of the trailing sole (the touchdown sole keeps swing_weight).
+  trailing_orientation_weight: 1.0
+  # A QP infeasible under Placo's joint-limit constraints is solved again without them
+  # (torque limits kept; MuJoCo enforces the joint ranges). Counted per stride.
+  joint_limit_fallback: true
+  # Leave the pelvis yaw to the hips (the stance sole then needs no yaw moment).
+  free_trunk_yaw: false
+  # Weight of the arm posture [-] (negative: the arms share the upper-body weight with
+  # the waist). Measured (deadbeat, 30 strides from 0.8/0.9/1.0 m/s, strides before a
+  # fall): shared 3+19+12, 0.3 -> 4+8+17, 0.1 -> 12+9+18, 0.03 -> 4+9+8, 0.01 -> 4+5+7;
+  # with lift_time 0.15 and 0.1: 9+16+21.
+  arm_weight: 0.1

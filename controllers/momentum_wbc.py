@@ -1,0 +1,518 @@
+"""Momentum-aware whole-body inverse dynamics of the G1, one QP per 1 ms tick.
+
+The QP is built each tick on ``placo.Problem`` from pinocchio quantities of the
+``placo.RobotWrapper`` (Placo's own ``DynamicsSolver`` has no centroidal-momentum task
+and one moment weight for all three sole axes). The decision variable is
+
+    x = [qdd (nv), w_left (6), w_right (6)],
+
+the generalised accelerations (pinocchio free-flyer convention, base twist in the base
+frame) and each sole's contact wrench ``w = [f; m]`` at the sole frame's origin (the
+centre of the sole rectangle), in world axes. The joint torques are affine in ``x``:
+
+    tau = M_j qdd + h_j - J_cj^T w                  (rows of the actuated joints),
+
+so they are not variables. Hard constraints:
+
+- floating-base dynamics ``M_b qdd + h_b = J_cb^T w`` (the six unactuated rows of
+  ``M qdd + h = S^T tau + J_c^T w``);
+- torque limits ``|tau_i| <= tau_max_i`` (URDF efforts, never relaxed);
+- per contact, in the sole's own axes ``w_s = diag(R^T, R^T) w``: unilateral
+  ``f_z >= min_normal_force``, the friction pyramid ``|f_x|, |f_y| <= mu f_z`` and the
+  centre of pressure inside the sole ``|m_x| <= (W/2) f_z``, ``|m_y| <= (L/2) f_z``;
+  a sole that is not a contact has ``w = 0``;
+- a contact sole's acceleration ``J qdd + dJ qd = -kp e - kd v`` (it holds its pose);
+- joint-limit safety (optional): the velocity towards a limit after the tick stays
+  below ``sqrt(2 qdd_safe d)``, ``d`` the distance to that limit [rad].
+
+Soft tasks, each a weighted least-squares term ``w |A x + b|^2``, with accelerations
+``a* = a_ref + kp (x_ref - x) + kd (v_ref - v)``, ``kd = 2 sqrt(kp)``:
+
+- ``com``: CoM acceleration from the linear momentum, ``(A_lin qdd + dA_lin qd) / m =
+  a*_com`` (stance only: in flight the CoM is ballistic whatever the joints do);
+- ``cam``: centroidal angular momentum regulation ``A_ang qdd + dA_ang qd = -K_L (k -
+  k_ref)``, ``k = A_ang qd`` [kg m^2/s] about the CoM in world axes, one weight per
+  axis (``A_G`` from ``pinocchio.computeCentroidalMap``, ``dA_G qd`` from
+  ``computeCentroidalMomentumTimeVariation`` at ``qdd = 0``). The reference turns the
+  pelvis back upright as a rigid body would: ``k_ref = I_G K_R log(R_ref R^T)``, with
+  ``I_G`` the rotational part of the centroidal composite rigid-body inertia
+  (``pinocchio.ccrba``) and ``K_R`` = ``cam_orientation_gain`` [1/s];
+- ``trunk``: pelvis orientation, ``J_w qdd + dJ_w qd = kp log(R_ref R^T) - kd w``;
+- ``swing``: a swinging sole's position and orientation (flat, yaw 0);
+- ``posture``: every joint towards the reference posture (small weight), the waist and
+  the arms with their own weights;
+- ``moments``: the contact moments in the sole's axes, one weight per axis (roll and
+  yaw high; pitch low, so the centre of pressure may move along the 17 cm sole, the
+  cheapest lever on the pitch momentum);
+- ``force``: optionally the stance force held at a reference (the template's);
+- ``torque``: ``torque_cost |tau|^2``.
+
+A QP that fails (Placo raises, or the result is not finite) is counted in
+:attr:`MomentumWbc.failures` and the last valid torques are returned; with joint-limit
+safety on, the QP is first solved again without it (counted in
+:attr:`MomentumWbc.joint_limit_fallbacks`; MuJoCo still enforces the joint ranges).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from slip_gym.robots import g1
+
+if TYPE_CHECKING:
+    import placo
+
+__all__ = ["MomentumGains", "MomentumWbc", "MomentumWbcResult"]
+
+_AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class MomentumGains:
+    """Gains [1/s^2, 1/s], weights [-] and contact model of :class:`MomentumWbc`.
+
+    ``cam_weight_*`` and ``trunk_weight_*`` weigh the CAM and pelvis-orientation tasks
+    per world axis (x roll, y pitch, z yaw; in flight the pelvis has
+    ``flight_trunk_weight`` on every axis); ``moment_weight_*`` weigh the contact
+    moments per sole axis.
+    """
+
+    com_kp: float = 900.0
+    com_weight: float = 10.0
+    cam_gain: float = 10.0
+    cam_orientation_gain: float = 0.0
+    cam_weight_x: float = 1.0
+    cam_weight_y: float = 1.0
+    cam_weight_z: float = 1.0
+    trunk_kp: float = 400.0
+    trunk_weight_x: float = 100.0
+    trunk_weight_y: float = 100.0
+    trunk_weight_z: float = 100.0
+    flight_trunk_weight: float = 1.0
+    waist_weight: float = 1.0
+    arm_weight: float = 0.1
+    foot_kp: float = 1000.0
+    swing_weight: float = 100.0
+    swing_orientation_weight: float = 100.0
+    posture_kp: float = 100.0
+    posture_weight: float = 1e-3
+    torque_cost: float = 1e-4
+    force_weight: float = 0.0
+    mu: float = 0.8
+    #: the centre of pressure is kept within this fraction of the sole's half length
+    #: and half width (1: the whole rectangle)
+    cop_fraction: float = 1.0
+    min_normal_force: float = 0.0
+    moment_weight_x: float = 300.0
+    moment_weight_y: float = 1.0
+    moment_weight_z: float = 300.0
+    qdd_safe: float = 100.0
+    joint_limits: bool = True
+    dt: float = 0.001
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "joint_limits":
+                if not isinstance(value, bool):
+                    raise ValueError(f"MomentumGains.joint_limits must be a bool, got {value!r}")
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"MomentumGains.{f.name} must be a number, got {value!r}")
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"MomentumGains.{f.name} must be finite and >= 0, got {value!r}")
+        if self.dt <= 0.0:
+            raise ValueError(f"MomentumGains.dt must be > 0, got {self.dt!r}")
+        if not 0.0 < self.cop_fraction <= 1.0:
+            raise ValueError(f"MomentumGains.cop_fraction must be in (0, 1], got "
+                             f"{self.cop_fraction!r}")
+
+
+@dataclass(frozen=True)
+class MomentumWbcResult:
+    """One tick's solution: joint torques [N m] (:data:`g1.JOINT_NAMES` order), whether
+    the QP succeeded, ``qdd`` (pinocchio order), each sole's wrench ``[f; m]`` (world
+    axes, at the sole frame), and the CPU times [s] of building and solving the QP."""
+
+    tau: np.ndarray
+    ok: bool
+    qdd: np.ndarray
+    wrench: dict[str, np.ndarray]
+    build_cpu_time: float
+    solve_cpu_time: float
+    joint_limit_fallback: bool = False
+
+    @property
+    def solve_time(self) -> float:  # the name the loop's log uses
+        return self.build_cpu_time + self.solve_cpu_time
+
+
+def _expression(A: np.ndarray, b: np.ndarray):
+    import placo
+
+    e = placo.Expression()
+    e.A = A
+    e.b = b
+    return e
+
+
+def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Rotation vector [rad] of ``R_ref R^T`` (world axes)."""
+    import pinocchio as pin
+
+    return np.asarray(pin.log3(R_ref @ R.T))
+
+
+class MomentumWbc:
+    """The momentum-aware QP (see the module docstring) on a Placo robot.
+
+    Targets are set between ticks (``set_*``); :meth:`solve` builds and solves one QP
+    from the state given to :meth:`set_state`.
+    """
+
+    def __init__(
+        self, robot: placo.RobotWrapper, gains: MomentumGains, posture: dict[str, float]
+    ) -> None:
+        import pinocchio as pin
+
+        self.robot = robot
+        self.gains = gains
+        self.model = robot.model
+        self.pin_data = pin.Data(self.model)
+        self.nv = self.model.nv
+        self.mass = float(robot.total_mass())
+        self.failures = 0
+        self.joint_limit_fallbacks = 0
+        self._v_index = np.array([robot.get_joint_v_offset(n) for n in g1.JOINT_NAMES])
+        self._q_index = np.array([robot.get_joint_offset(n) for n in g1.JOINT_NAMES])
+        self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
+        lower, upper = [], []
+        for name in g1.JOINT_NAMES:
+            lo, hi = robot.get_joint_limits(name)
+            lower.append(lo)
+            upper.append(hi)
+        self.q_lower, self.q_upper = np.array(lower), np.array(upper)
+        self.posture = np.array([posture[n] for n in g1.JOINT_NAMES])
+        waist = set(g1.WAIST_JOINTS)
+        arms = {*g1.ARM_JOINTS["left"], *g1.ARM_JOINTS["right"]}
+        self._waist_mask = np.array([n in waist for n in g1.JOINT_NAMES])
+        self._arm_mask = np.array([n in arms for n in g1.JOINT_NAMES])
+        self.contact = {s: True for s in g1.SIDES}  # both soles on the floor at first
+        robot.update_kinematics()
+        self.foot_target = {s: (self._frame_T(g1.SOLE_FRAMES[s])[:3, 3].copy(), np.zeros(3),
+                                np.zeros(3)) for s in g1.SIDES}
+        self.com_target = (np.asarray(robot.com_world(), float).copy(), np.zeros(3),
+                           np.zeros(3))
+        self.com_active = True
+        self.trunk_target = np.eye(3)
+        self.trunk_yaw_free = False
+        self.cam_target = np.zeros(3)
+        self.force_target: dict[str, np.ndarray | None] = {s: None for s in g1.SIDES}
+        self.foot_kp = {s: gains.foot_kp for s in g1.SIDES}
+        self.swing_weights = {s: (gains.swing_weight, gains.swing_orientation_weight)
+                              for s in g1.SIDES}
+        self.arm_weight = gains.arm_weight
+        self._last_tau = np.zeros(len(g1.JOINT_NAMES))
+        self.last_cam = np.zeros(3)
+        n = self.nv + 12
+        self._n = n
+        self._problem = None
+
+    # -- state and targets ----------------------------------------------------------------
+
+    def _frame_T(self, frame: str) -> np.ndarray:
+        return np.asarray(self.robot.get_T_world_frame(frame))
+
+    def set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """The measured pinocchio state (see :func:`g1.mujoco_to_placo_state`)."""
+        self.robot.state.q = q
+        self.robot.state.qd = qd
+        self.robot.update_kinematics()
+
+    def set_contact(self, side: str, active: bool) -> None:
+        """Make a sole a contact (it holds its pose, its wrench is free) or a swing sole."""
+        self.contact[side] = bool(active)
+
+    def set_foot_target(self, side: str, position: np.ndarray,
+                        velocity: np.ndarray | None = None,
+                        acceleration: np.ndarray | None = None) -> None:
+        """Sole target [m, m/s, m/s^2], world frame; the sole is kept flat (yaw 0)."""
+        self.foot_target[side] = (
+            np.asarray(position, float),
+            np.zeros(3) if velocity is None else np.asarray(velocity, float),
+            np.zeros(3) if acceleration is None else np.asarray(acceleration, float),
+        )
+
+    def set_com_target(self, position: np.ndarray, velocity: np.ndarray | None = None,
+                       acceleration: np.ndarray | None = None) -> None:
+        """CoM target [m, m/s, m/s^2] in the world frame."""
+        self.com_target = (
+            np.asarray(position, float),
+            np.zeros(3) if velocity is None else np.asarray(velocity, float),
+            np.zeros(3) if acceleration is None else np.asarray(acceleration, float),
+        )
+
+    def set_com_active(self, active: bool) -> None:
+        """CoM task on (stance) or off (flight); the trunk weight follows (in flight the
+        legs can only swing if the trunk may counter-rotate a little)."""
+        self.com_active = bool(active)
+
+    def set_force_target(self, side: str, force: np.ndarray | None) -> None:
+        """Reference contact force [N] (world) for the soft force task, or None."""
+        self.force_target[side] = None if force is None else np.asarray(force, float)
+
+    def set_trunk_target(self, rotation: np.ndarray) -> None:
+        """Pelvis orientation target (world frame rotation matrix)."""
+        self.trunk_target = np.asarray(rotation, float)
+
+    def free_trunk_yaw(self) -> None:
+        """Leave the pelvis yaw free (the trunk task keeps roll and pitch)."""
+        self.trunk_yaw_free = True
+
+    def set_foot_kp(self, side: str, kp: float) -> None:
+        """Stiffness [1/s^2] of a sole's pose task (contact or swing)."""
+        self.foot_kp[side] = float(kp)
+
+    def set_swing_weights(self, side: str, position: float, orientation: float) -> None:
+        """Task weights of a swinging sole's position and orientation."""
+        self.swing_weights[side] = (float(position), float(orientation))
+
+    def set_arm_weight(self, weight: float) -> None:
+        """Weight of the arm posture [-] (the waist keeps ``waist_weight``)."""
+        self.arm_weight = float(weight)
+
+    def solve_with_fallback(self) -> tuple[MomentumWbcResult, bool]:
+        """:meth:`solve` (which falls back without the joint-limit constraints itself);
+        returns the result and whether that fallback gave it."""
+        result = self.solve()
+        return result, result.joint_limit_fallback
+
+    # -- quantities -------------------------------------------------------------------
+
+    def centroidal_momentum(self) -> np.ndarray:
+        """``[m v_CoM; k]`` [kg m/s, kg m^2/s] about the CoM, world axes."""
+        return np.asarray(self.robot.centroidal_map()) @ np.asarray(self.robot.state.qd)
+
+    def _centroidal(self) -> tuple[np.ndarray, np.ndarray]:
+        """``A_G`` (6 x nv) and ``dA_G qd`` (6) at the current state."""
+        import pinocchio as pin
+
+        robot = self.robot
+        q, qd = np.asarray(robot.state.q), np.asarray(robot.state.qd)
+        pin.computeCentroidalMomentumTimeVariation(self.model, self.pin_data, q, qd,
+                                                   np.zeros(self.nv))
+        return np.asarray(robot.centroidal_map()), np.asarray(self.pin_data.dhg.vector)
+
+    # -- the QP --------------------------------------------------------------------------
+
+    def build(self, joint_limits: bool) -> tuple[placo.Problem, placo.Variable]:
+        """Build this tick's QP (returns the problem and its variable)."""
+        import placo
+
+        g = self.gains
+        robot = self.robot
+        nv, n = self.nv, self._n
+        qd = np.asarray(robot.state.qd)
+        q = np.asarray(robot.state.q)
+        M = np.asarray(robot.mass_matrix())
+        h = np.asarray(robot.non_linear_effects())
+        A_G, dAv = self._centroidal()
+        self.last_cam = A_G[3:] @ qd
+        R_t = self._frame_T(g1.TRUNK_FRAME)[:3, :3]
+        e_t = _rotation_error(self.trunk_target, R_t)
+        cam_ref = self.cam_target
+        if g.cam_orientation_gain > 0.0:
+            import pinocchio as pin
+
+            pin.ccrba(self.model, self.pin_data, q, qd)
+            I_G = np.asarray(self.pin_data.Ig.inertia)
+            cam_ref = cam_ref + I_G @ (g.cam_orientation_gain * e_t)
+
+        problem = placo.Problem()
+        x = problem.add_variable(n)
+        J_sole, bias_sole, T_sole = {}, {}, {}
+        for side in g1.SIDES:
+            frame = g1.SOLE_FRAMES[side]
+            J_sole[side] = np.asarray(robot.frame_jacobian(frame, "local_world_aligned"))
+            bias_sole[side] = np.asarray(
+                robot.frame_jacobian_time_variation(frame, "local_world_aligned")) @ qd
+            T_sole[side] = self._frame_T(frame)
+
+        # dynamics: M qdd + h - J_c^T w = S^T tau
+        D = np.zeros((nv, n))
+        D[:, :nv] = M
+        for k, side in enumerate(g1.SIDES):
+            D[:, nv + 6 * k: nv + 6 * k + 6] = -J_sole[side].T
+        problem.add_constraint(_expression(D[:6], h[:6]) == 0)
+        tau_A = D[6:][self._v_index - 6]
+        tau_b = h[6:][self._v_index - 6]
+        problem.add_limit(_expression(tau_A, tau_b), self.limits)
+        if g.torque_cost > 0.0:
+            problem.add_constraint(_expression(tau_A, tau_b) == 0).configure(
+                "soft", g.torque_cost)
+
+        # contacts and soles
+        moment_w = np.sqrt([g.moment_weight_x, g.moment_weight_y, g.moment_weight_z])
+        half_w = 0.5 * g1.SOLE_WIDTH * g.cop_fraction
+        half_l = 0.5 * g1.SOLE_LENGTH * g.cop_fraction
+        for k, side in enumerate(g1.SIDES):
+            col = nv + 6 * k
+            J, bias, T = J_sole[side], bias_sole[side], T_sole[side]
+            v_sole = J @ qd
+            p_ref, v_ref, a_ref = self.foot_target[side]
+            e_rot = _rotation_error(np.eye(3), T[:3, :3])
+            A = np.zeros((6, n))
+            A[:, :nv] = J
+            kp = self.foot_kp[side]
+            kd = 2.0 * math.sqrt(kp)
+            if self.contact[side]:
+                target = np.concatenate([kp * (p_ref - T[:3, 3]) - kd * v_sole[:3],
+                                         kp * e_rot - kd * v_sole[3:]])
+                problem.add_constraint(_expression(A, bias - target) == 0)
+                # the wrench in the sole's axes: w_s = blockdiag(R^T, R^T) w
+                Rt = T[:3, :3].T
+                W = np.zeros((6, n))
+                W[:3, col:col + 3] = Rt
+                W[3:, col + 3:col + 6] = Rt
+                fz = W[2]
+                rows = [fz,
+                        mu_row(fz, W[0], g.mu, +1), mu_row(fz, W[0], g.mu, -1),
+                        mu_row(fz, W[1], g.mu, +1), mu_row(fz, W[1], g.mu, -1),
+                        half_w * fz - W[3], half_w * fz + W[3],
+                        half_l * fz - W[4], half_l * fz + W[4]]
+                lower = np.zeros(len(rows))
+                lower[0] = -g.min_normal_force
+                problem.add_constraint(_expression(np.array(rows), lower) >= 0)
+                problem.add_constraint(
+                    _expression(moment_w[:, None] * W[3:], np.zeros(3)) == 0
+                ).configure("soft", 1.0)
+                force = self.force_target[side]
+                if force is not None and g.force_weight > 0.0:
+                    F = np.zeros((3, n))
+                    F[:, col:col + 3] = np.eye(3)
+                    problem.add_constraint(_expression(F, -force) == 0).configure(
+                        "soft", g.force_weight)
+            else:
+                Z = np.zeros((6, n))
+                Z[:, col:col + 6] = np.eye(6)
+                problem.add_constraint(_expression(Z, np.zeros(6)) == 0)
+                target_lin = a_ref + kp * (p_ref - T[:3, 3]) + kd * (v_ref - v_sole[:3])
+                target_ang = kp * e_rot - kd * v_sole[3:]
+                w_pos, w_rot = self.swing_weights[side]
+                problem.add_constraint(_expression(A[:3], bias[:3] - target_lin) == 0
+                                       ).configure("soft", w_pos)
+                problem.add_constraint(_expression(A[3:], bias[3:] - target_ang) == 0
+                                       ).configure("soft", w_rot)
+
+        # centre of mass (linear momentum) and centroidal angular momentum
+        if self.com_active and g.com_weight > 0.0:
+            p_ref, v_ref, a_ref = self.com_target
+            com = np.asarray(robot.com_world())
+            v_com = A_G[:3] @ qd / self.mass
+            a_star = a_ref + g.com_kp * (p_ref - com) + 2.0 * math.sqrt(g.com_kp) * (
+                v_ref - v_com)
+            C = np.zeros((3, n))
+            C[:, :nv] = A_G[:3] / self.mass
+            problem.add_constraint(_expression(C, dAv[:3] / self.mass - a_star) == 0
+                                   ).configure("soft", g.com_weight)
+        cam_w = np.sqrt([g.cam_weight_x, g.cam_weight_y, g.cam_weight_z])
+        if np.any(cam_w > 0.0):
+            K = np.zeros((3, n))
+            K[:, :nv] = A_G[3:]
+            b = dAv[3:] + g.cam_gain * (self.last_cam - cam_ref)
+            problem.add_constraint(_expression(cam_w[:, None] * K, cam_w * b) == 0
+                                   ).configure("soft", 1.0)
+
+        # trunk orientation
+        J_t = np.asarray(robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned"))[3:]
+        bias_t = np.asarray(robot.frame_jacobian_time_variation(
+            g1.TRUNK_FRAME, "local_world_aligned"))[3:] @ qd
+        w_t = J_t @ qd
+        a_t = g.trunk_kp * e_t - 2.0 * math.sqrt(g.trunk_kp) * w_t
+        if self.com_active:
+            trunk_w = np.sqrt([g.trunk_weight_x, g.trunk_weight_y, g.trunk_weight_z])
+        else:
+            trunk_w = np.full(3, math.sqrt(g.flight_trunk_weight))
+        if self.trunk_yaw_free:
+            trunk_w[2] = 0.0
+        T_rows = np.zeros((3, n))
+        T_rows[:, :nv] = trunk_w[:, None] * J_t
+        problem.add_constraint(_expression(T_rows, trunk_w * (bias_t - a_t)) == 0).configure(
+            "soft", 1.0)
+
+        # posture: qdd_j = kp (q_ref - q) - kd qd_j, the waist and arms weighted apart
+        qj = q[self._q_index]
+        qdj = qd[self._v_index]
+        a_post = g.posture_kp * (self.posture - qj) - 2.0 * math.sqrt(g.posture_kp) * qdj
+        P = np.zeros((len(qj), n))
+        P[np.arange(len(qj)), self._v_index] = 1.0
+        weights = np.full(len(qj), g.posture_weight)
+        weights[self._waist_mask] = max(g.waist_weight, g.posture_weight)
+        weights[self._arm_mask] = max(self.arm_weight, g.posture_weight)
+        sw = np.sqrt(weights)
+        problem.add_constraint(_expression(sw[:, None] * P, -sw * a_post) == 0).configure(
+            "soft", 1.0)
+
+        if joint_limits:
+            # qd + qdd dt <= sqrt(2 qdd_safe (q_max - q)), and the same towards q_min
+            up = np.sqrt(2.0 * g.qdd_safe * np.maximum(self.q_upper - qj, 0.0))
+            down = np.sqrt(2.0 * g.qdd_safe * np.maximum(qj - self.q_lower, 0.0))
+            problem.add_constraint(_expression(-P * g.dt, up - qdj) >= 0)
+            problem.add_constraint(_expression(P * g.dt, down + qdj) >= 0)
+        return problem, x
+
+    def solve(self) -> MomentumWbcResult:
+        """Build and solve the QP; on failure count it and return the last valid torques."""
+        import placo  # noqa: F401  (QPError is raised as RuntimeError)
+
+        attempts = (True, False) if self.gains.joint_limits else (False,)
+        build_time = solve_time = 0.0
+        for joint_limits in attempts:
+            t0 = time.thread_time()
+            problem, x = self.build(joint_limits)
+            t1 = time.thread_time()
+            ok = True
+            try:
+                problem.solve()
+                sol = np.asarray(x.value)
+                ok = bool(np.all(np.isfinite(sol)))
+            except RuntimeError:
+                ok = False
+            t2 = time.thread_time()
+            build_time += t1 - t0
+            solve_time += t2 - t1
+            if ok:
+                break
+        if not ok:
+            self.failures += 1
+            return MomentumWbcResult(self._last_tau.copy(), False, np.zeros(self.nv),
+                                     {s: np.zeros(6) for s in g1.SIDES}, build_time,
+                                     solve_time)
+        fallback = self.gains.joint_limits and not joint_limits
+        self.joint_limit_fallbacks += int(fallback)
+        qdd = sol[:self.nv]
+        # a sole that is not a contact has w = 0 (held by an equality to round-off)
+        wrench = {s: sol[self.nv + 6 * k: self.nv + 6 * k + 6].copy() if self.contact[s]
+                  else np.zeros(6) for k, s in enumerate(g1.SIDES)}
+        tau = self.torques(qdd, wrench)
+        self._last_tau = tau.copy()
+        return MomentumWbcResult(tau, True, qdd, wrench, build_time, solve_time, fallback)
+
+    def torques(self, qdd: np.ndarray, wrench: dict[str, np.ndarray]) -> np.ndarray:
+        """``tau = (M qdd + h - sum J_c^T w)`` on the actuated joints [N m]."""
+        robot = self.robot
+        rhs = np.asarray(robot.mass_matrix()) @ qdd + np.asarray(robot.non_linear_effects())
+        for side in g1.SIDES:
+            J = np.asarray(robot.frame_jacobian(g1.SOLE_FRAMES[side], "local_world_aligned"))
+            rhs = rhs - J.T @ wrench[side]
+        return rhs[self._v_index]
+
+
+def mu_row(fz: np.ndarray, ft: np.ndarray, mu: float, sign: float) -> np.ndarray:
+    """Row of ``mu f_z - sign f_t >= 0`` (one face of the friction pyramid)."""
+    return mu * fz - sign * ft

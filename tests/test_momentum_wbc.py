@@ -1,0 +1,164 @@
+"""The momentum-aware whole-body QP: dynamics identity, CAM map against finite
+differences, contact model, failures counted, standing on it."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("placo")
+pin = pytest.importorskip("pinocchio")
+
+from slip_gym.controllers.g1_loop import G1Loop, load_humanoid_config, stand_metrics  # noqa: E402
+from slip_gym.controllers.momentum_wbc import MomentumGains, MomentumWbc  # noqa: E402
+from slip_gym.robots import g1  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def stance_state():
+    """A perturbed standing state: the robot, its posture and a state with velocity."""
+    robot = g1.make_placo_robot()
+    posture = g1.bent_leg_posture(0.33)
+    for name, value in posture.items():
+        robot.set_joint(name, value)
+    robot.update_kinematics()
+    rng = np.random.default_rng(7)
+    q = np.asarray(robot.state.q).copy()
+    q[7:] += rng.normal(0.0, 0.05, q.size - 7)
+    qd = rng.normal(0.0, 0.5, robot.model.nv)
+    return robot, posture, q, qd
+
+
+def _wbc(robot, posture, q, qd, contacts=("left", "right"), **gains):
+    wbc = MomentumWbc(robot, MomentumGains(**gains), posture)
+    wbc.set_state(q, qd)
+    for side in g1.SIDES:
+        wbc.set_contact(side, side in contacts)
+        wbc.set_foot_target(side, np.asarray(robot.get_T_world_frame(g1.SOLE_FRAMES[side]))[:3, 3])
+    wbc.set_com_target(np.asarray(robot.com_world()) + np.array([0.01, 0.0, 0.02]))
+    return wbc
+
+
+@pytest.mark.parametrize("contacts", [("left", "right"), ("right",), ()])
+def test_torques_satisfy_the_floating_base_dynamics(stance_state, contacts):
+    """M qdd + h = S^T tau + J_c^T w to 1e-8, torques inside the URDF limits."""
+    robot, posture, q, qd = stance_state
+    wbc = _wbc(robot, posture, q, qd, contacts)
+    result = wbc.solve()
+    assert result.ok
+    M = np.asarray(robot.mass_matrix())
+    h = np.asarray(robot.non_linear_effects())
+    lhs = M @ result.qdd + h
+    rhs = np.zeros(robot.model.nv)
+    rhs[wbc._v_index] = result.tau
+    for side in g1.SIDES:
+        J = np.asarray(robot.frame_jacobian(g1.SOLE_FRAMES[side], "local_world_aligned"))
+        rhs += J.T @ result.wrench[side]
+        if side not in contacts:
+            assert np.all(result.wrench[side] == 0.0)
+    np.testing.assert_allclose(lhs, rhs, atol=1e-8)
+    assert np.all(np.abs(result.tau) <= wbc.limits + 1e-9)
+    if not contacts:
+        # in flight the centroidal momentum changes by gravity alone
+        A_G, dAv = wbc._centroidal()
+        rate = A_G @ result.qdd + dAv
+        np.testing.assert_allclose(rate, [0.0, 0.0, -wbc.mass * 9.81, 0.0, 0.0, 0.0],
+                                   atol=1e-6)
+
+
+def test_contact_wrench_inside_the_friction_pyramid_and_the_sole(stance_state):
+    robot, posture, q, qd = stance_state
+    gains = MomentumGains()
+    result = _wbc(robot, posture, q, qd).solve()
+    assert result.ok
+    for side in g1.SIDES:
+        R = np.asarray(robot.get_T_world_frame(g1.SOLE_FRAMES[side]))[:3, :3]
+        f, m = R.T @ result.wrench[side][:3], R.T @ result.wrench[side][3:]
+        assert f[2] >= -1e-9
+        assert abs(f[0]) <= gains.mu * f[2] + 1e-9 and abs(f[1]) <= gains.mu * f[2] + 1e-9
+        assert abs(m[0]) <= 0.5 * g1.SOLE_WIDTH * f[2] + 1e-9
+        assert abs(m[1]) <= 0.5 * g1.SOLE_LENGTH * f[2] + 1e-9
+
+
+def test_centroidal_momentum_rate_against_finite_differences(stance_state):
+    """The CAM task's map: A_G(q) qdd + dA_G(q, qd) qd is the time derivative of
+    k = A_G(q) qd, checked by a central difference along (qd, qdd)."""
+    robot, posture, q, qd = stance_state
+    wbc = _wbc(robot, posture, q, qd)
+    rng = np.random.default_rng(3)
+    qdd = rng.normal(0.0, 2.0, robot.model.nv)
+    A_G, dAv = wbc._centroidal()
+    predicted = A_G @ qdd + dAv
+    model = robot.model
+    data = pin.Data(model)
+
+    def momentum(t):
+        q_t = pin.integrate(model, q, qd * t + 0.5 * qdd * t * t)
+        return np.asarray(pin.computeCentroidalMap(model, data, q_t)) @ (qd + qdd * t)
+
+    eps = 1e-6
+    numeric = (momentum(eps) - momentum(-eps)) / (2.0 * eps)
+    np.testing.assert_allclose(predicted, numeric, rtol=1e-5, atol=1e-5)
+    # and the momentum the controller reports is A_G qd
+    np.testing.assert_allclose(wbc.centroidal_momentum(), A_G @ qd, atol=1e-12)
+
+
+def test_infeasible_qp_is_reported_and_counted(stance_state):
+    robot, posture, q, qd = stance_state
+    wbc = _wbc(robot, posture, q, qd)
+    first = wbc.solve()
+    assert first.ok
+    # a normal force no sole may give with the torques it has: the QP is infeasible
+    wbc.gains = dataclasses.replace(wbc.gains, min_normal_force=1e5)
+    result = wbc.solve()
+    assert not result.ok
+    assert wbc.failures == 1
+    np.testing.assert_array_equal(result.tau, first.tau)  # the last valid torques
+
+
+def test_per_axis_moment_weights_move_the_centre_of_pressure(stance_state):
+    """A low pitch-moment weight lets the QP use the sole's length to regulate the
+    pitch momentum; a high one keeps the centre of pressure central."""
+    robot, posture, q, qd = stance_state
+
+    def pitch_moment(weight):
+        wbc = _wbc(robot, posture, q, qd, ("right",), moment_weight_y=weight,
+                   cam_weight_y=100.0)
+        wbc.cam_target = np.array([0.0, 3.0, 0.0])
+        result = wbc.solve()
+        assert result.ok
+        R = np.asarray(robot.get_T_world_frame(g1.SOLE_FRAMES["right"]))[:3, :3]
+        return abs(float((R.T @ result.wrench["right"][3:])[1]))
+
+    assert pitch_moment(1e-3) > 3.0 * pitch_moment(1e3)
+
+
+def test_bad_gains_are_rejected():
+    with pytest.raises(ValueError, match="cam_gain"):
+        MomentumGains(cam_gain=-1.0)
+    with pytest.raises(ValueError, match="cop_fraction"):
+        MomentumGains(cop_fraction=0.0)
+    with pytest.raises(ValueError, match="joint_limits"):
+        MomentumGains(joint_limits=1)
+    with pytest.raises(ValueError, match="torque_cost"):
+        MomentumGains(torque_cost=math.nan)
+
+
+def test_standing_on_the_momentum_qp_with_a_push():
+    """The standing loop on the momentum QP: no fall, back within 1 cm after a 40 N x
+    0.1 s push, torques inside the limits."""
+    config = dataclasses.replace(load_humanoid_config(), momentum=MomentumGains())
+    loop = G1Loop(config, "stand")
+    assert isinstance(loop.wbc, MomentumWbc)
+    loop.push = (0.5, 0.1, np.array([40.0, 0.0, 0.0]))
+    log = loop.run(2.0)
+    assert not log.fell
+    metrics = stand_metrics(loop, log)
+    assert 1e-4 < metrics["com_excursion_after_push_max"] < 0.03
+    assert np.linalg.norm(np.asarray(log.com)[-1] - loop.stand_target) < 0.01
+    assert loop.wbc.failures == 0
+    assert np.all(np.abs(np.asarray(log.tau)) <= loop.limits + 1e-6)
