@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
-from slip_gym.controllers.phases import Phase, PhaseMachine
 from slip_gym.controllers.momentum_wbc import MomentumGains, MomentumWbc
+from slip_gym.controllers.phases import Phase, PhaseMachine
 from slip_gym.controllers.placo_wbc import PlacoWbc, WbcGains
 from slip_gym.controllers.slip_embedding import (
     StanceReference,
