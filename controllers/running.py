@@ -47,7 +47,10 @@ from slip_gym.controllers.g1_loop import G1Loop, HumanoidConfig, humanoid_config
 from slip_gym.controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.robots import g1
 
-__all__ = ["G1Runner", "RunConfig", "RunSettings", "Stride", "load_run_config"]
+__all__ = ["PUSH_DURATION", "G1Runner", "RunConfig", "RunSettings", "Stride", "load_run_config"]
+
+#: A push's impulse is applied at the pelvis as a constant force over this time [s].
+PUSH_DURATION = 0.1
 
 _SIGN = {"left": 1.0, "right": -1.0}
 _OTHER = {"left": "right", "right": "left"}
@@ -71,6 +74,9 @@ class RunSettings:
     stance_foot_kp: float = 1000.0
     trailing_orientation_weight: float = 100.0
     touchdown_swing_weight: float = -1.0
+    fall_pelvis_height: float = 0.4
+    fall_tilt_deg: float = 45.0
+    fall_knee_height: float = 0.03
     joint_limit_fallback: bool = False
     free_trunk_yaw: bool = False
     arm_weight: float = -1.0
@@ -95,7 +101,8 @@ class RunSettings:
                      "lift_time", "initial_lateral_speed", "initial_drop",
                      "touchdown_velocity_ratio", "stance_foot_kp",
                      "trailing_orientation_weight", "trailing_speed_ratio",
-                     "min_flight", "liftoff_timeout", "liftoff_min_fraction"):
+                     "min_flight", "liftoff_timeout", "liftoff_min_fraction",
+                     "fall_pelvis_height", "fall_tilt_deg", "fall_knee_height"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RunSettings.{name} must be finite and >= 0, got {value!r}")
@@ -190,6 +197,9 @@ class G1Runner(G1Loop):
         self._t_event = 0.0
         self._stance = None
         self._fallback_tick = False
+        #: pushes as (stride index, seconds after that stride's apex, impulse [N s])
+        self.pushes: list[tuple[int, float, np.ndarray]] = []
+        self._push_windows: list[tuple[float, float, np.ndarray]] = []
         for side in g1.SIDES:
             self.wbc.set_contact(side, False)
         self.wbc.set_com_active(False)
@@ -376,6 +386,7 @@ class G1Runner(G1Loop):
 
         result = self._solve()
         data.ctrl[self.index.mj_ctrl] = result.tau
+        data.xfrc_applied[self.pelvis_id, :3] = self._push_force()
         mj.mj_step(model, data)
         self.t += model.opt.timestep
 
@@ -405,6 +416,14 @@ class G1Runner(G1Loop):
             result, self._fallback_tick = self.wbc.solve(), False
         return result
 
+    def _push_force(self) -> np.ndarray:
+        """The sum of the pushes acting now [N], world frame."""
+        force = np.zeros(3)
+        for start, stop, f in self._push_windows:
+            if start <= self.t < stop:
+                force += f
+        return force
+
     @property
     def joint_limit_fallbacks(self) -> int:
         """Ticks solved only without the joint-limit constraints, since the start."""
@@ -426,18 +445,20 @@ class G1Runner(G1Loop):
         return float(self._com_vel[0]), float(self.robot.com_world()[2])
 
     def fall_reason(self) -> str | None:
-        """Why the robot counts as fallen, or None: pelvis below 0.4 m, pelvis tilt over
-        45 deg (its z axis from the vertical; a yaw does not count), or a body other than
-        the feet reaching the floor (only the foot spheres collide in the model, so this
-        is checked on the geoms' bounding spheres)."""
-        data = self.data
-        if data.qpos[2] < 0.4:
+        """Why the robot counts as fallen, or None (thresholds in the run config): pelvis
+        below ``fall_pelvis_height`` [m], pelvis tilt over ``fall_tilt_deg`` (its z axis
+        from the vertical; a yaw does not count), or a body other than the feet reaching
+        the floor (only the foot spheres collide in the model, so this is checked on the
+        geoms' bounding spheres, and the knee origins below ``fall_knee_height`` [m])."""
+        data, run = self.data, self.run_cfg
+        if data.qpos[2] < run.fall_pelvis_height:
             return "fall_pelvis_height"
         tilt = g1.pelvis_tilt(data.qpos[3:7])
-        if tilt > math.radians(45.0):
+        if tilt > math.radians(run.fall_tilt_deg):
             return "fall_trunk_tilt"
         low = data.geom_xpos[self._body_geoms, 2] - self.model.geom_rbound[self._body_geoms]
-        if np.any(low < 0.0) or np.any(data.xpos[self._knee_bodies_ids, 2] < 0.03):
+        knees = data.xpos[self._knee_bodies_ids, 2]
+        if np.any(low < 0.0) or np.any(knees < run.fall_knee_height):
             return "fall_body_contact"
         return None
 
@@ -470,6 +491,12 @@ class G1Runner(G1Loop):
         self._apex_seen = True
         v, z = self.apex_state()
         stride = Stride(v, z, self.angle, self.td_side, self.t)
+        index = len(self.strides)
+        for k, delay, impulse in self.pushes:
+            if k == index:
+                start = self.t + delay
+                self._push_windows.append((start, start + PUSH_DURATION,
+                                           np.asarray(impulse, float) / PUSH_DURATION))
         self._stride = stride
         every = max(round(1.0 / (fps * self.model.opt.timestep)), 1)
         ticks = round(max_seconds / self.model.opt.timestep)

@@ -34,3 +34,9 @@ if "slip_gym/HumanoidRun-v0" not in registry:
         entry_point="slip_gym.envs.humanoid_run_v0:HumanoidRunEnv",
         max_episode_steps=60,
     )
+if "slip_gym/HumanoidRun-v1" not in registry:
+    register(
+        id="slip_gym/HumanoidRun-v1",
+        entry_point="slip_gym.envs.humanoid_run_v1:HumanoidRunV1Env",
+        max_episode_steps=60,
+    )
