@@ -9,7 +9,16 @@ namespace::
 
 from gymnasium.envs.registration import register, registry
 
-from slip_gym.slip import SlipParams, Status, StrideTrajectory, return_map, stride_trajectory
+from slip_gym.slip import (
+    SlipParams,
+    Status,
+    StrideTrajectory,
+    StrideTrajectory3D,
+    return_map,
+    return_map_3d,
+    stride_trajectory,
+    stride_trajectory_3d,
+)
 
 __version__ = "0.1.0"
 
@@ -17,9 +26,12 @@ __all__ = [
     "SlipParams",
     "Status",
     "StrideTrajectory",
+    "StrideTrajectory3D",
     "__version__",
     "return_map",
+    "return_map_3d",
     "stride_trajectory",
+    "stride_trajectory_3d",
 ]
 
 if "slip_gym/SlipReturnMap-v0" not in registry:

@@ -7,6 +7,12 @@ from slip_gym.slip.return_map import (
     return_map_codes,
     stride_trajectory,
 )
+from slip_gym.slip.return_map_3d import (
+    StrideTrajectory3D,
+    return_map_3d,
+    return_map_3d_codes,
+    stride_trajectory_3d,
+)
 from slip_gym.slip.status import STATUS_NAMES, Status
 
 __all__ = [
@@ -14,7 +20,11 @@ __all__ = [
     "SlipParams",
     "Status",
     "StrideTrajectory",
+    "StrideTrajectory3D",
     "return_map",
+    "return_map_3d",
+    "return_map_3d_codes",
     "return_map_codes",
     "stride_trajectory",
+    "stride_trajectory_3d",
 ]
