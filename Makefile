@@ -47,6 +47,7 @@ compare: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_return_map.py
+	$(BIN)/python benchmarks/bench_return_map_3d.py
 	$(BIN)/python benchmarks/bench_env.py
 	$(BIN)/python benchmarks/bench_dataset.py
 	$(BIN)/slip-gym train ppo --out artifacts/bench-ppo --quiet
