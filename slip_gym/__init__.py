@@ -40,6 +40,12 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
         max_episode_steps=200,
     )
+if "slip_gym/SlipReturnMap3D-v0" not in registry:
+    register(
+        id="slip_gym/SlipReturnMap3D-v0",
+        entry_point="slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv",
+        max_episode_steps=200,
+    )
 if "slip_gym/HumanoidRun-v0" not in registry:
     register(
         id="slip_gym/HumanoidRun-v0",

@@ -74,7 +74,9 @@ class SlipConfig:
     are built for; ``target_min``/``target_max`` [m/s] (default: the speed bounds) bound
     the apex speeds the envs start from and the targets they ask for: a band of speeds
     that some angle in the bounds can hold (a fixed point of the map), so that a held
-    target stays reachable.
+    target stays reachable. ``azimuth_max`` [rad] bounds the leg azimuth of the spatial
+    model, ``|psi| <= azimuth_max`` (measured from the apex velocity, positive to the
+    left; default 20 degrees).
     """
 
     name: str
@@ -85,6 +87,7 @@ class SlipConfig:
     speed_max: float
     target_min: float | None = None
     target_max: float | None = None
+    azimuth_max: float = math.radians(20.0)
 
     def __post_init__(self) -> None:
         if self.target_min is None:
@@ -92,7 +95,7 @@ class SlipConfig:
         if self.target_max is None:
             object.__setattr__(self, "target_max", self.speed_max)
         for field in ("angle_min", "angle_max", "speed_min", "speed_max", "target_min",
-                      "target_max"):
+                      "target_max", "azimuth_max"):
             value = getattr(self, field)
             if not (isinstance(value, int | float) and math.isfinite(value)):
                 raise ValueError(f"SlipConfig.{field} must be a finite number, got {value!r}")
@@ -101,6 +104,8 @@ class SlipConfig:
                 f"need 0 < angle_min < angle_max <= pi/2, got angle_min={self.angle_min!r}, "
                 f"angle_max={self.angle_max!r}"
             )
+        if not 0.0 < self.azimuth_max < math.pi / 2:
+            raise ValueError(f"need 0 < azimuth_max < pi/2, got azimuth_max={self.azimuth_max!r}")
         if not 0.0 <= self.speed_min < self.speed_max <= self.params.max_apex_speed:
             raise ValueError(
                 f"need 0 <= speed_min < speed_max <= max_apex_speed="
@@ -116,7 +121,7 @@ class SlipConfig:
 
 _SLIP_KEYS = frozenset({"params", "bounds", "description"})
 _BOUND_KEYS = frozenset({"angle_min_deg", "angle_max_deg", "speed_min", "speed_max"})
-_OPTIONAL_BOUND_KEYS = frozenset({"target_min", "target_max"})
+_OPTIONAL_BOUND_KEYS = frozenset({"target_min", "target_max", "azimuth_max_deg"})
 
 
 def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
@@ -144,4 +149,5 @@ def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
         speed_max=float(bounds["speed_max"]),
         target_min=float(bounds["target_min"]) if "target_min" in bounds else None,
         target_max=float(bounds["target_max"]) if "target_max" in bounds else None,
+        azimuth_max=math.radians(float(bounds.get("azimuth_max_deg", 20.0))),
     )

@@ -36,10 +36,12 @@ from slip_gym.slip.return_map import _as_float_array, _check_params
 from slip_gym.slip.status import STATUS_NAMES, status_names
 
 __all__ = [
+    "Stride3D",
     "StrideTrajectory3D",
     "return_map_3d",
     "return_map_3d_codes",
     "rotate_z",
+    "stride_3d",
     "stride_trajectory_3d",
     "wrap_angle",
 ]
@@ -122,6 +124,51 @@ def return_map_3d(
         return out[0], out[1], STATUS_NAMES[out[2]]
     v_next, dtheta, codes = return_map_3d_codes(apex_speed, touchdown_angle, azimuth, params)
     return v_next, dtheta, status_names(codes)
+
+
+@dataclass(frozen=True)
+class Stride3D:
+    """The facts of one spatial stride, in the velocity frame of its first apex (x along
+    the apex velocity, y to the left, the first apex above the origin).
+
+    ``foot`` and ``next_apex`` are horizontal positions [m] (NaN where they do not
+    exist); ``stride_time`` [s] runs apex to apex; ``angular_momentum_z`` [kg m^2/s] is
+    ``L_z = m v l0 cos(a) sin(psi)`` about the vertical through the foot.
+    """
+
+    next_apex_speed: float
+    heading_change: float
+    status: str
+    foot: tuple[float, float]
+    next_apex: tuple[float, float]
+    stride_time: float
+    angular_momentum_z: float
+
+
+def stride_3d(
+    apex_speed: float, touchdown_angle: float, azimuth: float, params: SlipParams
+) -> Stride3D:
+    """One spatial stride with its positions and times (see :class:`Stride3D`); the same
+    kernel and numbers as :func:`return_map_3d`."""
+    m, k, l0, g, E = _check_params(params)
+    v, a, psi = float(apex_speed), float(touchdown_angle), float(azimuth)
+    out = _dyn3.stride_scalar_3d(v, a, psi, m, k, l0, g, E)
+    v_next, dtheta, code, t_fall, t_stance = out[:5]
+    nan = math.nan
+    foot = next_apex = (nan, nan)
+    stride_time = lz = nan
+    if math.isfinite(t_fall):
+        c = l0 * math.cos(a)
+        foot = (v * t_fall + c * math.cos(psi), c * math.sin(psi))
+        lz = m * v * c * math.sin(psi)
+    if code == _dyn.OK:
+        x, y, _z, vx, vy, vz = out[5:11]
+        t_up = vz / g
+        next_apex = (foot[0] + x + vx * t_up, foot[1] + y + vy * t_up)
+        stride_time = t_fall + t_stance + t_up
+    return Stride3D(next_apex_speed=v_next, heading_change=dtheta, status=STATUS_NAMES[code],
+                    foot=foot, next_apex=next_apex, stride_time=stride_time,
+                    angular_momentum_z=lz)
 
 
 @dataclass(frozen=True)

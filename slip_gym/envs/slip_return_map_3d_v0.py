@@ -1,0 +1,358 @@
+"""``slip_gym/SlipReturnMap3D-v0``: the spatial SLIP return map as a steering task.
+
+One step is one stride, apex to apex. The agent sees
+``[apex_speed, target_speed, target_heading_change]`` (m/s, m/s, rad) at a flight apex
+and answers ``[touchdown_angle, azimuth]`` (rad): the angle from the horizontal ground
+and the leg azimuth from the apex velocity, positive to the left (see
+:mod:`slip_gym.slip.return_map_3d`). The exact spatial return map gives the next apex
+speed ``v'`` and heading change ``dtheta``.
+
+Reward (terms in ``info``): the horizontal velocity at the next apex, expressed in the
+frame of the current one, ``v'_h = v' (cos dtheta, sin dtheta)``, is compared with the
+target ``v*_h = v* (cos dtheta*, sin dtheta*)``::
+
+    reward          = reward_tracking + reward_failure
+    reward_tracking = -|v'_h - v*_h| / v*
+                    = -sqrt(v'^2 + v*^2 - 2 v' v* cos(dtheta - dtheta*)) / v*
+                                                           (0 on a failed stride)
+    reward_failure  = -failure_penalty * n_left            (0 on a successful stride)
+
+with ``n_left`` the strides the failure forfeits, this one included, as in
+``SlipReturnMap-v0``. ``info`` also holds the speed error ``v' - v*`` [m/s], the heading
+error ``dtheta - dtheta*`` [rad], the world heading and apex position after the stride
+(so a path can be drawn), the foot position, the stride time and the angular momentum
+``L_z`` about the vertical through the foot.
+
+Targets: at reset and every ``target_hold_strides`` strides a target pair
+``(v*, dtheta*)`` is drawn from what the current apex can reach with the bounded action:
+``reachable_samples`` actions are drawn uniformly from the action box, simulated, and the
+first whose next speed lies in ``target_band`` becomes the target (when none does, the
+one nearest to the band). The pair is held: a held ``dtheta*`` asks for the same turn at
+every stride (a circle). ``reset(options={"target_schedule": [(v, dtheta), ...]})``
+replaces it with given targets, one per stride (the last one held).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from slip_gym.config import SlipConfig, load_slip_config
+from slip_gym.slip import dynamics_3d as _dyn3
+from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map_3d import stride_3d, wrap_angle
+
+__all__ = ["SlipReturnMap3DEnv", "velocity_error"]
+
+_DEFAULT_HORIZON = 200
+
+
+def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
+                   target_heading_change: Any) -> Any:
+    """``|v'_h - v*_h|`` [m/s]: the distance of the horizontal velocity vectors
+    ``v' (cos dtheta, sin dtheta)`` and ``v* (cos dtheta*, sin dtheta*)`` (numpy-friendly)."""
+    d = np.asarray(heading_change) - np.asarray(target_heading_change)
+    # v'^2 + v*^2 - 2 v' v* cos(d), written as a sum of squares that stays >= 0
+    sq = (np.asarray(speed) - target_speed) ** 2 + 4.0 * speed * target_speed * np.sin(0.5 * d) ** 2
+    out = np.sqrt(sq)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+class SlipReturnMap3DEnv(gym.Env):
+    """Spatial SLIP return-map environment (see the module docstring).
+
+    Args:
+        params: a :class:`SlipParams`, or the name (or YAML path) of a set in
+            ``configs/slip/`` whose bounds then give the defaults below.
+        angle_min, angle_max: touchdown-angle bounds [rad]. Default: the named config's,
+            or 62 and 74 degrees for a bare ``SlipParams``.
+        azimuth_max: azimuth bound [rad], ``|psi| <= azimuth_max``. Default: the config's
+            (20 degrees for ``human``).
+        speed_range: (low, high) apex speeds [m/s] a reset starts from. Default: the
+            config's ``target_min``/``target_max``, or 0.45 and 0.78 of
+            ``params.max_apex_speed`` for a bare ``SlipParams``.
+        target_band: (low, high) [m/s] the drawn target speeds must lie in; default
+            ``speed_range``.
+        target_hold_strides: K, strides each drawn target is held for.
+        failure_penalty: cost of each stride forfeited by a failure.
+        reachable_samples: actions drawn from the action box to find a reachable target.
+        render_mode: ``None`` or ``"rgb_array"`` (the last stride from above and from the
+            side).
+
+    Observation ``Box([0, 0, -pi], [v_max, v_max, pi])`` float32, ``v_max =
+    params.max_apex_speed``. After a failed stride the observation repeats the last apex
+    speed.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(
+        self,
+        params: SlipParams | str = "human",
+        angle_min: float | None = None,
+        angle_max: float | None = None,
+        azimuth_max: float | None = None,
+        speed_range: tuple[float, float] | None = None,
+        target_band: tuple[float, float] | None = None,
+        target_hold_strides: int = 5,
+        failure_penalty: float = 1.0,
+        reachable_samples: int = 32,
+        render_mode: str | None = None,
+    ) -> None:
+        if isinstance(params, SlipParams):
+            p = params
+            base = SlipConfig(name="custom", params=p, angle_min=math.radians(62.0),
+                              angle_max=math.radians(74.0), speed_min=0.45 * p.max_apex_speed,
+                              speed_max=0.78 * p.max_apex_speed)
+        else:
+            base = load_slip_config(params)
+        cfg = SlipConfig(
+            name=base.name,
+            params=base.params,
+            angle_min=base.angle_min if angle_min is None else float(angle_min),
+            angle_max=base.angle_max if angle_max is None else float(angle_max),
+            speed_min=base.target_min if speed_range is None else float(speed_range[0]),
+            speed_max=base.target_max if speed_range is None else float(speed_range[1]),
+            azimuth_max=base.azimuth_max if azimuth_max is None else float(azimuth_max),
+        )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not (isinstance(target_hold_strides, int) and target_hold_strides >= 1):
+            raise ValueError(
+                f"target_hold_strides must be an int >= 1, got {target_hold_strides!r}"
+            )
+        if not (math.isfinite(failure_penalty) and failure_penalty >= 0.0):
+            raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
+        if not (isinstance(reachable_samples, int) and reachable_samples >= 1):
+            raise ValueError(f"reachable_samples must be an int >= 1, got {reachable_samples!r}")
+        band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
+        if not (len(band) == 2 and all(math.isfinite(b) for b in band) and band[0] <= band[1]):
+            raise ValueError(
+                f"target_band must be finite (low, high) with low <= high, got {band!r}"
+            )
+
+        self.config = cfg
+        self.slip_params: SlipParams = cfg.params
+        self.target_band = (float(band[0]), float(band[1]))
+        self.target_hold_strides = target_hold_strides
+        self.failure_penalty = float(failure_penalty)
+        self.reachable_samples = reachable_samples
+        self.render_mode = render_mode
+
+        p = self.slip_params
+        self._args = (p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
+        v_high = np.nextafter(np.float32(p.max_apex_speed), np.float32(np.inf))
+        pi32 = np.float32(math.pi)
+        self.observation_space = spaces.Box(
+            low=np.array([0.0, 0.0, -pi32], np.float32),
+            high=np.array([v_high, v_high, pi32], np.float32), dtype=np.float32,
+        )
+        self.action_space = spaces.Box(
+            low=np.array([cfg.angle_min, -cfg.azimuth_max], np.float32),
+            high=np.array([cfg.angle_max, cfg.azimuth_max], np.float32), dtype=np.float32,
+        )
+        self._lo = self.action_space.low.astype(np.float64)
+        self._hi = self.action_space.high.astype(np.float64)
+
+        self._apex_speed = math.nan
+        self._heading = 0.0
+        self._position = np.zeros(2)
+        self._target = (math.nan, math.nan)
+        self._strides = 0
+        self._schedule: list[tuple[float, float]] | None = None
+        self._last_stride: tuple[float, float, float, float, np.ndarray] | None = None
+
+    # -- schedule -----------------------------------------------------------------------
+
+    def reachable_targets(self, speed: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` actions drawn uniformly from the action box (``np_random``) and the
+        ``(n, 2)`` array of the (v', dtheta) they reach from ``speed`` (NaN rows where
+        the stride fails)."""
+        actions = self.np_random.uniform(self._lo, self._hi, size=(n, 2))
+        v_next = np.empty(n)
+        dtheta = np.empty(n)
+        codes = np.empty(n, np.int8)
+        _dyn3.return_map_3d_batch(np.full(n, float(speed)), actions[:, 0].copy(),
+                                  actions[:, 1].copy(), *self._args, v_next, dtheta, codes)
+        return actions, np.column_stack([v_next, dtheta])
+
+    def _draw_target(self, speed: float) -> tuple[float, float]:
+        _actions, reach = self.reachable_targets(speed, self.reachable_samples)
+        band_lo, band_hi = self.target_band
+        ok = np.isfinite(reach[:, 0])
+        inside = ok & (reach[:, 0] >= band_lo) & (reach[:, 0] <= band_hi)
+        if inside.any():
+            v, d = reach[np.flatnonzero(inside)[0]]
+            return float(v), float(d)
+        if ok.any():
+            gap = np.where(ok, np.maximum(band_lo - reach[:, 0], reach[:, 0] - band_hi), np.inf)
+            v, d = reach[int(np.argmin(gap))]
+            return float(v), float(d)
+        return float(min(max(speed, band_lo), band_hi)), 0.0
+
+    def _next_target(self, speed: float) -> tuple[float, float]:
+        if self._schedule is not None:
+            return self._schedule[min(self._strides, len(self._schedule) - 1)]
+        if self._strides % self.target_hold_strides == 0:
+            return self._draw_target(speed)
+        return self._target
+
+    # -- gymnasium API ------------------------------------------------------------------
+
+    def _obs(self) -> np.ndarray:
+        return np.array([self._apex_speed, *self._target], dtype=np.float32)
+
+    def _parse_schedule(self, schedule: Any) -> list[tuple[float, float]]:
+        v_max = self.slip_params.max_apex_speed
+        try:
+            arr = np.asarray(schedule, dtype=np.float64).reshape(-1, 2)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"target_schedule must be a sequence of (speed, heading_change) pairs, "
+                f"got {schedule!r}"
+            ) from None
+        if arr.shape[0] == 0 or not (
+            np.all(np.isfinite(arr)) and np.all(arr[:, 0] > 0.0) and np.all(arr[:, 0] <= v_max)
+            and np.all(np.abs(arr[:, 1]) <= math.pi)
+        ):
+            raise ValueError(
+                f"target_schedule must be non-empty (speed, heading_change) pairs with speeds "
+                f"in (0, {v_max:.6g}] and |heading_change| <= pi, got {schedule!r}"
+            )
+        return [(float(v), float(d)) for v, d in arr]
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start at a flight apex at the origin.
+
+        ``options``: ``apex_speed`` [m/s] to start from (else drawn uniformly from
+        ``speed_range``); ``heading`` [rad] of the first apex velocity (default 0);
+        ``target_schedule``: a sequence of ``(speed, heading_change)`` targets, one per
+        stride.
+        """
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"apex_speed", "heading", "target_schedule"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
+        v_max = self.slip_params.max_apex_speed
+        if "apex_speed" in options:
+            v0 = float(options["apex_speed"])
+            if not (math.isfinite(v0) and 0.0 <= v0 <= v_max):
+                raise ValueError(f"apex_speed must be finite and in [0, {v_max:.6g}], got {v0!r}")
+        else:
+            v0 = float(self.np_random.uniform(self.config.speed_min, self.config.speed_max))
+        heading = float(options.get("heading", 0.0))
+        if not math.isfinite(heading):
+            raise ValueError(f"heading must be finite, got {heading!r}")
+        schedule = options.get("target_schedule")
+        self._schedule = None if schedule is None else self._parse_schedule(schedule)
+        self._apex_speed = v0
+        self._heading = float(wrap_angle(heading))
+        self._position = np.zeros(2)
+        self._strides = 0
+        self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
+        self._last_stride = None
+        info = {
+            "apex_speed": v0,
+            "target_speed": self._target[0],
+            "target_heading_change": self._target[1],
+            "heading": self._heading,
+            "apex_position": self._position.copy(),
+            "apex_height": float(self.slip_params.apex_height(v0)),
+        }
+        return self._obs(), info
+
+    def _parse_action(self, action: Any) -> tuple[float, float]:
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.size != 2:
+            raise ValueError(
+                f"action must hold [touchdown_angle, azimuth], got shape {np.shape(action)}"
+            )
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()!r}")
+        return float(a[0]), float(a[1])
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if math.isnan(self._apex_speed):
+            raise RuntimeError("call reset() before step()")
+        angle, azimuth = self._parse_action(action)
+        lo, hi = self._lo, self._hi
+        clipped = not (lo[0] <= angle <= hi[0] and lo[1] <= azimuth <= hi[1])
+        angle = min(max(angle, self._lo[0]), self._hi[0])
+        azimuth = min(max(azimuth, self._lo[1]), self._hi[1])
+
+        v = self._apex_speed
+        target_speed, target_turn = self._target
+        stride = stride_3d(v, angle, azimuth, self.slip_params)
+        origin = self._position.copy()
+        heading = self._heading
+        to_world = np.array([[math.cos(heading), -math.sin(heading)],
+                             [math.sin(heading), math.cos(heading)]])
+        foot = origin + to_world @ np.asarray(stride.foot)
+        self._last_stride = (v, angle, azimuth, heading, origin)
+        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
+        ok = stride.status == "ok"
+        if ok:
+            v_next, turn = stride.next_apex_speed, stride.heading_change
+            error = velocity_error(v_next, turn, target_speed, target_turn)
+            reward_tracking = -error / target_speed
+            reward_failure = 0.0
+            speed_error = v_next - target_speed
+            heading_error = float(wrap_angle(turn - target_turn))
+            self._apex_speed = float(v_next)
+            self._heading = float(wrap_angle(heading + turn))
+            self._position = origin + to_world @ np.asarray(stride.next_apex)
+            apex_height = float(self.slip_params.apex_height(v_next))
+        else:
+            error = speed_error = heading_error = apex_height = math.nan
+            reward_tracking = 0.0
+            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
+            reward_failure = -self.failure_penalty * n_left
+        self._strides += 1
+        if ok:
+            self._target = self._next_target(self._apex_speed)
+        info = {
+            "apex_speed": v,
+            "next_apex_speed": float(stride.next_apex_speed),
+            "heading_change": float(stride.heading_change),
+            "target_speed": target_speed,
+            "target_heading_change": target_turn,
+            "next_target_speed": self._target[0],
+            "next_target_heading_change": self._target[1],
+            "touchdown_angle": angle,
+            "azimuth": azimuth,
+            "status": stride.status,
+            "action_clipped": clipped,
+            "heading": self._heading,
+            "apex_position": self._position.copy(),
+            "apex_height": apex_height,
+            "foot_position": foot,
+            "stride_time": float(stride.stride_time),
+            "angular_momentum_z": float(stride.angular_momentum_z),
+            "velocity_error": error,
+            "speed_error": speed_error,
+            "heading_error": heading_error,
+            "reward_tracking": reward_tracking,
+            "reward_failure": reward_failure,
+        }
+        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
+            return None
+        from slip_gym.render import render_stride_3d
+
+        if self._last_stride is None:
+            return render_stride_3d(self.slip_params, self._apex_speed, None, None,
+                                    heading=self._heading, start=tuple(self._position))
+        v, angle, azimuth, heading, origin = self._last_stride
+        return render_stride_3d(self.slip_params, v, angle, azimuth, heading=heading,
+                                start=tuple(origin))
+
