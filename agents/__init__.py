@@ -13,9 +13,12 @@ from pathlib import Path
 from typing import Any
 
 from slip_gym.agents.base import (
+    AgentBase,
     AgentConfig,
     FootPlacementAgent,
     ParamsMismatchError,
+    SteeringAgent,
+    SteeringConfig,
     load_agent_config,
     read_metadata,
 )
@@ -23,9 +26,13 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "AGENTS",
+    "STEERING_AGENTS",
+    "AgentBase",
     "AgentConfig",
     "FootPlacementAgent",
     "ParamsMismatchError",
+    "SteeringAgent",
+    "SteeringConfig",
     "agent_class",
     "load",
     "load_agent_config",
@@ -40,10 +47,17 @@ AGENTS: dict[str, str] = {
     "inverse_net": "slip_gym.agents.inverse_net:InverseNetAgent",
     "ppo": "slip_gym.agents.ppo:PPOAgent",
     "raibert": "slip_gym.agents.raibert:RaibertAgent",
+    "deadbeat_3d": "slip_gym.agents.deadbeat_3d:Deadbeat3DAgent",
+    "lookup_table_3d": "slip_gym.agents.lookup_table_3d:LookupTable3DAgent",
+    "inverse_net_3d": "slip_gym.agents.inverse_net_3d:InverseNet3DAgent",
+    "ppo_3d": "slip_gym.agents.ppo_3d:PPO3DAgent",
+    "raibert_3d": "slip_gym.agents.raibert_3d:Raibert3DAgent",
 }
+#: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
+STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))
 
 
-def agent_class(name: str) -> type[FootPlacementAgent]:
+def agent_class(name: str) -> type[AgentBase]:
     """The class implementing agent ``name``."""
     if name not in AGENTS:
         raise ValueError(f"unknown agent {name!r}; available: {sorted(AGENTS)}")
@@ -51,11 +65,12 @@ def agent_class(name: str) -> type[FootPlacementAgent]:
     return getattr(importlib.import_module(module), cls)
 
 
-def make(name: str, params: SlipParams | None = None, **config: Any) -> FootPlacementAgent:
+def make(name: str, params: SlipParams | None = None, **config: Any) -> AgentBase:
     """Build agent ``name`` for ``params`` (default: the ``human`` SLIP).
 
     ``config`` overrides the fields of the agent's config dataclass. Deadbeat, lookup
-    table and Raibert are ready to use; ``inverse_net`` and ``ppo`` need ``train()``.
+    table and Raibert (planar and ``_3d``) are ready to use; ``inverse_net``, ``ppo``
+    and their ``_3d`` forms need ``train()``.
     """
     cls = agent_class(name)
     if params is None:
@@ -64,7 +79,7 @@ def make(name: str, params: SlipParams | None = None, **config: Any) -> FootPlac
     return cls(params, cfg)
 
 
-def load(directory: str | Path, params: SlipParams | None = None) -> FootPlacementAgent:
+def load(directory: str | Path, params: SlipParams | None = None) -> AgentBase:
     """Restore a saved agent; with ``params``, refuse it if it was built for others."""
     directory = Path(directory)
     meta = read_metadata(directory)

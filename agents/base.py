@@ -1,11 +1,19 @@
 """The foot-placement agent interface, agent configs and the saved-agent format.
 
-An agent maps a flight apex ``[apex_speed, target_speed]`` (m/s) to a touchdown angle
-(rad, from the horizontal ground, in the running direction). Every agent offers
+A planar agent (:class:`FootPlacementAgent`) maps a flight apex
+``[apex_speed, target_speed]`` (m/s) to a touchdown angle (rad, from the horizontal
+ground, in the running direction); a steering agent (:class:`SteeringAgent`) maps
+``[apex_speed, target_speed, target_heading_change]`` (m/s, m/s, rad) to
+``[touchdown_angle, azimuth]`` (rad; the azimuth from the apex velocity, positive to the
+left) for the spatial SLIP. Every agent offers
 
-- ``touchdown_angle(apex_speed, target_speed)``: numpy broadcasting, float64 radians;
+- ``touchdown_angle(apex_speed, target_speed)`` (planar) or
+  ``touchdown_action(apex_speed, target_speed, target_heading_change)`` (steering):
+  numpy broadcasting, float64 radians;
 - ``predict(observation, state=None, episode_start=None, deterministic=True)``: the
   stable-baselines3 signature, so ``evaluate_policy`` drives any agent.
+
+Both share :class:`AgentBase`: parameters, the params check and persistence.
 
 A saved agent is a directory::
 
@@ -37,9 +45,12 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "METADATA_FILE",
+    "AgentBase",
     "AgentConfig",
     "FootPlacementAgent",
     "ParamsMismatchError",
+    "SteeringAgent",
+    "SteeringConfig",
     "load_agent_config",
     "read_metadata",
 ]
@@ -113,6 +124,40 @@ class AgentConfig:
         return cls(**converted)
 
 
+@dataclass(frozen=True)
+class SteeringConfig(AgentConfig):
+    """The operating region of a steering agent: :class:`AgentConfig`'s plus
+    ``azimuth_max_deg`` (``|psi| <= azimuth_max``, degrees; the human set's 20) and
+    ``heading_max_deg``: the largest target heading change per stride [deg] the agent is
+    built for (larger ones are answered as this one)."""
+
+    azimuth_max_deg: float = 20.0
+    heading_max_deg: float = 30.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not 0.0 < self.azimuth_max_deg < 90.0:
+            raise ValueError(
+                f"{type(self).__name__}.azimuth_max_deg must be in (0, 90), got "
+                f"{self.azimuth_max_deg!r}"
+            )
+        if not 0.0 < self.heading_max_deg <= 90.0:
+            raise ValueError(
+                f"{type(self).__name__}.heading_max_deg must be in (0, 90], got "
+                f"{self.heading_max_deg!r}"
+            )
+
+    @property
+    def azimuth_max(self) -> float:
+        """Azimuth bound [rad]."""
+        return math.radians(self.azimuth_max_deg)
+
+    @property
+    def heading_max(self) -> float:
+        """Largest target heading change served [rad]."""
+        return math.radians(self.heading_max_deg)
+
+
 def load_agent_config(kind: str, path: str | Path | None = None) -> dict[str, Any]:
     """The YAML overrides for an agent: ``path`` or ``configs/agents/<kind>.yaml``."""
     file = Path(path) if path is not None else CONFIG_DIR / "agents" / f"{kind}.yaml"
@@ -134,11 +179,10 @@ def _params_text(params: SlipParams) -> str:
     return ", ".join(f"{k}={v:.10g}" for k, v in params.as_dict().items())
 
 
-class FootPlacementAgent(ABC):
-    """Base class of all foot-placement agents.
-
-    Subclasses set ``kind`` and ``config_class``, implement :meth:`touchdown_angle`,
-    and, when they hold learned or computed data, ``_save_payload``/``_load_payload``.
+class AgentBase(ABC):
+    """What every agent shares: the SLIP it serves, its config, the params check and
+    persistence. Subclasses set ``kind`` and ``config_class`` and, when they hold learned
+    or computed data, implement ``_save_payload``/``_load_payload``.
     """
 
     kind: ClassVar[str]
@@ -170,43 +214,6 @@ class FootPlacementAgent(ABC):
         """``train_samples`` (samples or environment steps learnt from) and
         ``train_seconds`` (wall-clock training time); None where there was no training."""
         return {"train_samples": None, "train_seconds": None}
-
-    # -- policy -------------------------------------------------------------------------
-
-    @abstractmethod
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
-        """Touchdown angle [rad] that should take ``apex_speed`` to ``target_speed``.
-
-        Broadcasts like numpy; two scalars give a float, otherwise a float64 array.
-        """
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """stable-baselines3 interface: ``[apex_speed, target_speed]`` -> ``[angle]``.
-
-        ``observation`` has shape (2,) or (n, 2); the action has shape (1,) or (n, 1),
-        float32 like the environment's action space. ``state`` is returned unchanged
-        (agents are memoryless); ``deterministic`` is ignored except by ``ppo``.
-        """
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape == (2,):
-            angle = self.touchdown_angle(float(obs[0]), float(obs[1]))
-            return np.array([angle], dtype=np.float32), state
-        if obs.shape[-1] != 2 or obs.ndim not in (1, 2):
-            raise ValueError(
-                f"observation must have shape (2,) or (n, 2), got {obs.shape}"
-            )
-        flat = obs.reshape(-1, 2)
-        angle = np.asarray(self.touchdown_angle(flat[:, 0], flat[:, 1]), dtype=np.float32)
-        action = angle.reshape(-1, 1)
-        return (action[0] if obs.ndim == 1 else action), state
 
     # -- parameters ---------------------------------------------------------------------
 
@@ -283,11 +290,11 @@ class FootPlacementAgent(ABC):
         return target
 
     @classmethod
-    def _restore(cls, directory: Path, metadata: dict[str, Any]) -> FootPlacementAgent:
+    def _restore(cls, directory: Path, metadata: dict[str, Any]) -> AgentBase:
         params = SlipParams.from_dict(metadata["slip_params"])
         config = cls.config_class.from_dict(metadata["config"], f"{directory}/{METADATA_FILE}")
         agent = cls.__new__(cls)
-        FootPlacementAgent.__init__(agent, params, config)
+        AgentBase.__init__(agent, params, config)
         agent.dataset_hash = metadata.get("dataset_hash")
         agent.info = dict(metadata.get("info") or {})
         agent._load_payload(directory)
@@ -295,6 +302,94 @@ class FootPlacementAgent(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(params=({_params_text(self.params)}))"
+
+
+class FootPlacementAgent(AgentBase):
+    """Base class of the planar foot-placement agents: implement :meth:`touchdown_angle`."""
+
+    # -- policy -------------------------------------------------------------------------
+
+    @abstractmethod
+    def touchdown_angle(
+        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
+    ) -> np.ndarray | float:
+        """Touchdown angle [rad] that should take ``apex_speed`` to ``target_speed``.
+
+        Broadcasts like numpy; two scalars give a float, otherwise a float64 array.
+        """
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """stable-baselines3 interface: ``[apex_speed, target_speed]`` -> ``[angle]``.
+
+        ``observation`` has shape (2,) or (n, 2); the action has shape (1,) or (n, 1),
+        float32 like the environment's action space. ``state`` is returned unchanged
+        (agents are memoryless); ``deterministic`` is ignored except by ``ppo``.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape == (2,):
+            angle = self.touchdown_angle(float(obs[0]), float(obs[1]))
+            return np.array([angle], dtype=np.float32), state
+        if obs.shape[-1] != 2 or obs.ndim not in (1, 2):
+            raise ValueError(
+                f"observation must have shape (2,) or (n, 2), got {obs.shape}"
+            )
+        flat = obs.reshape(-1, 2)
+        angle = np.asarray(self.touchdown_angle(flat[:, 0], flat[:, 1]), dtype=np.float32)
+        action = angle.reshape(-1, 1)
+        return (action[0] if obs.ndim == 1 else action), state
+
+
+class SteeringAgent(AgentBase):
+    """Base class of the steering agents of the spatial SLIP: implement
+    :meth:`touchdown_action`."""
+
+    config_class: ClassVar[type[AgentConfig]] = SteeringConfig
+    config: SteeringConfig
+
+    @abstractmethod
+    def touchdown_action(
+        self,
+        apex_speed: np.ndarray | float,
+        target_speed: np.ndarray | float,
+        target_heading_change: np.ndarray | float,
+    ) -> tuple[np.ndarray | float, np.ndarray | float]:
+        """``(touchdown_angle, azimuth)`` [rad] that should take the apex at
+        ``apex_speed`` to ``target_speed`` with the heading turned by
+        ``target_heading_change``.
+
+        Broadcasts like numpy; three scalars give two floats, otherwise float64 arrays.
+        """
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """stable-baselines3 interface: ``[apex_speed, target_speed,
+        target_heading_change]`` -> ``[touchdown_angle, azimuth]``.
+
+        ``observation`` has shape (3,) or (n, 3); the action has shape (2,) or (n, 2),
+        float32 like the environment's action space. ``state`` is returned unchanged;
+        ``deterministic`` is ignored except by ``ppo_3d``.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape == (3,):
+            angle, azimuth = self.touchdown_action(float(obs[0]), float(obs[1]), float(obs[2]))
+            return np.array([angle, azimuth], dtype=np.float32), state
+        if obs.shape[-1] != 3 or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape (3,) or (n, 3), got {obs.shape}")
+        flat = obs.reshape(-1, 3)
+        angle, azimuth = self.touchdown_action(flat[:, 0], flat[:, 1], flat[:, 2])
+        action = np.column_stack([np.asarray(angle), np.asarray(azimuth)]).astype(np.float32)
+        return action, state
 
 
 def _json_default(value: Any) -> Any:

@@ -1,0 +1,177 @@
+"""``lookup_table_3d``: deadbeat actions tabulated over ``(v, v*, |dtheta*|)``.
+
+A regular grid over the apex speed, the target speed (both ``[speed_min, speed_max]``)
+and the magnitude of the target heading change (``[0, heading_max]``) holds the
+:mod:`deadbeat_3d <slip_gym.agents.deadbeat_3d>` action ``(alpha, psi)`` at every node
+(an unreachable node holds the action that came closest). The mirror symmetry of the
+map (``v'`` even, ``dtheta`` odd in ``psi``) halves the table: a query with
+``dtheta* < 0`` reads the node values at ``|dtheta*|`` and flips the azimuth's sign,
+
+    alpha(v, v*, dtheta*) = A(v, v*, |dtheta*|),   psi = sign(dtheta*) P(v, v*, |dtheta*|).
+
+Queries are answered by trilinear interpolation (or the nearest node), clamped to the
+grid. The table stores ``2 n_speed n_target n_heading`` numbers; the default
+10 x 10 x 11 x 2 = 2 200 is the budget of the 3-20-50-20-2 network of
+``inverse_net_3d`` (2 192), while 46 points per axis, the planar table's resolution,
+would take 2 x 46^3 = 194 672.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+
+from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.deadbeat_3d import solve_batch_3d
+from slip_gym.slip.params import SlipParams
+
+__all__ = ["LookupTable3DAgent", "LookupTable3DConfig"]
+
+_INTERPOLATIONS = ("trilinear", "nearest")
+
+
+@dataclass(frozen=True)
+class LookupTable3DConfig(SteeringConfig):
+    """``n_speed`` x ``n_target`` x ``n_heading`` nodes; ``interpolation``:
+    ``trilinear`` or ``nearest``."""
+
+    n_speed: int = 10
+    n_target: int = 10
+    n_heading: int = 11
+    interpolation: str = "trilinear"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("n_speed", "n_target", "n_heading"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 2):
+                raise ValueError(f"LookupTable3DConfig.{name} must be an int >= 2, got {value!r}")
+        if self.interpolation not in _INTERPOLATIONS:
+            raise ValueError(
+                f"LookupTable3DConfig.interpolation must be one of {_INTERPOLATIONS}, "
+                f"got {self.interpolation!r}"
+            )
+
+
+@nb.njit(cache=True)
+def _coord(x, x_min, dx, n):
+    u = min(max((x - x_min) / dx, 0.0), n - 1.0)
+    i = min(int(u), n - 2)
+    return i, u - i, u
+
+
+@nb.njit(cache=True)
+def _lookup3(v, t, d, table, v_min, dv, t_min, dt, dh, nearest):
+    """(alpha, psi) at (v, t, d) from ``table`` (n_v, n_t, n_h, 2)."""
+    nv, nt, nh = table.shape[0], table.shape[1], table.shape[2]
+    sign = -1.0 if d < 0.0 else 1.0
+    i, fu, u = _coord(v, v_min, dv, nv)
+    j, fw, w = _coord(t, t_min, dt, nt)
+    q, fh, h = _coord(abs(d), 0.0, dh, nh)
+    if nearest:
+        node = table[int(u + 0.5), int(w + 0.5), int(h + 0.5)]
+        return node[0], sign * node[1]
+    out0 = 0.0
+    out1 = 0.0
+    for di in range(2):
+        cu = fu if di else 1.0 - fu
+        for dj in range(2):
+            cw = fw if dj else 1.0 - fw
+            for dq in range(2):
+                c = cu * cw * (fh if dq else 1.0 - fh)
+                out0 += c * table[i + di, j + dj, q + dq, 0]
+                out1 += c * table[i + di, j + dj, q + dq, 1]
+    return out0, sign * out1
+
+
+@nb.njit(cache=True)
+def _lookup3_many(v, t, d, table, v_min, dv, t_min, dt, dh, nearest, out_a, out_p):
+    for n in range(v.shape[0]):
+        out_a[n], out_p[n] = _lookup3(v[n], t[n], d[n], table, v_min, dv, t_min, dt, dh,
+                                      nearest)
+
+
+class LookupTable3DAgent(SteeringAgent):
+    """Deadbeat actions tabulated on a grid (see the module docstring)."""
+
+    kind: ClassVar[str] = "lookup_table_3d"
+    config_class: ClassVar[type[AgentConfig]] = LookupTable3DConfig
+    config: LookupTable3DConfig
+
+    def __init__(self, params: SlipParams, config: LookupTable3DConfig) -> None:
+        super().__init__(params, config)
+        c = config
+        speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
+        targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
+        headings = np.linspace(0.0, c.heading_max, c.n_heading)
+        vv, tt, hh = np.meshgrid(speeds, targets, headings, indexing="ij")
+        res = solve_batch_3d(vv, tt, hh, params, c.angle_min, c.angle_max, c.azimuth_max)
+        mid = 0.5 * (c.angle_min + c.angle_max)
+        angle = np.where(np.isfinite(res.angle), res.angle, mid)
+        azimuth = np.where(np.isfinite(res.azimuth), res.azimuth, 0.0)
+        self.table = np.stack([angle, azimuth], axis=-1)
+        self.info = {"stored_numbers": self.stored_numbers,
+                     "reachable_nodes": int(res.reachable.sum())}
+        self._setup()
+
+    def _setup(self) -> None:
+        c = self.config
+        self.table = np.ascontiguousarray(self.table, np.float64)
+        span = c.speed_max - c.speed_min
+        self._args = (self.table, float(c.speed_min), span / (c.n_speed - 1),
+                      float(c.speed_min), span / (c.n_target - 1),
+                      c.heading_max / (c.n_heading - 1), c.interpolation == "nearest")
+
+    @property
+    def stored_numbers(self) -> int:
+        """Table entries, two per node (the grid limits are configuration)."""
+        c = self.config
+        return int(2 * c.n_speed * c.n_target * c.n_heading)
+
+    def touchdown_action(
+        self,
+        apex_speed: np.ndarray | float,
+        target_speed: np.ndarray | float,
+        target_heading_change: np.ndarray | float,
+    ) -> tuple[np.ndarray | float, np.ndarray | float]:
+        if type(apex_speed) is float and type(target_speed) is float \
+                and type(target_heading_change) is float:
+            return _lookup3(apex_speed, target_speed, target_heading_change, *self._args)
+        scalar = all(np.isscalar(x) for x in (apex_speed, target_speed, target_heading_change))
+        v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                      np.asarray(target_speed, np.float64),
+                                      np.asarray(target_heading_change, np.float64))
+        flat = [np.ascontiguousarray(x).ravel() for x in (v, t, d)]
+        out_a = np.empty(flat[0].shape[0])
+        out_p = np.empty(flat[0].shape[0])
+        _lookup3_many(*flat, *self._args, out_a, out_p)
+        if scalar:
+            return float(out_a[0]), float(out_p[0])
+        return out_a.reshape(v.shape), out_p.reshape(v.shape)
+
+    def _save_payload(self, directory: Path) -> None:
+        np.save(directory / "table.npy", self.table)
+
+    def _load_payload(self, directory: Path) -> None:
+        table = np.load(directory / "table.npy", allow_pickle=False)
+        c = self.config
+        expect = (c.n_speed, c.n_target, c.n_heading, 2)
+        if table.shape != expect:
+            raise ValueError(
+                f"{directory}: table shape {table.shape} does not match the config {expect}"
+            )
+        if not np.all(np.isfinite(table)):
+            raise ValueError(f"{directory}: table holds non-finite values")
+        self.table = table
+        self._setup()
+
+    def metadata(self) -> dict[str, Any]:
+        meta = super().metadata()
+        meta["info"]["stored_numbers"] = self.stored_numbers
+        return meta
+
+
