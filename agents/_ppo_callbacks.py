@@ -11,7 +11,7 @@ from tqdm import tqdm
 
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 
-__all__ = ["ProgressCallback", "TrackingCallback"]
+__all__ = ["ProgressCallback", "SteeringTrackingCallback", "TrackingCallback"]
 
 
 class TrackingCallback(BaseCallback):
@@ -131,3 +131,71 @@ class ProgressCallback(BaseCallback):
     def _on_training_end(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+class SteeringTrackingCallback(BaseCallback):
+    """The steering form of :class:`TrackingCallback` for ``ppo_3d``.
+
+    ``slip3d/velocity_error``, ``slip3d/speed_error``, ``slip3d/heading_error_deg``
+    (means of the training strides of each rollout: relative velocity-vector error,
+    relative speed error, absolute heading error) and ``slip3d/failure_rate``;
+    ``eval/speed_median``, ``eval/heading_median_deg`` (and p95, failure rate) of the
+    deterministic policy on ``n_targets`` held-out reachable targets every
+    ``eval_freq`` calls.
+    """
+
+    def __init__(self, agent: Any, eval_freq: int, n_targets: int, seed: int) -> None:
+        from slip_gym.agents.evaluation_3d import reachable_targets
+
+        super().__init__(verbose=0)
+        self.agent = agent
+        self.eval_freq = eval_freq
+        c = agent.config
+        self.targets = reachable_targets(agent.params, n_targets, c.speed_min, c.speed_max,
+                                         c.angle_min, c.angle_max, c.azimuth_max,
+                                         c.heading_max, seed=54321 + seed)
+        self.history: list[dict[str, float]] = []
+        self._rows: list[tuple[float, float, float]] = []
+        self._failures = 0
+        self._strides = 0
+
+    def evaluate_now(self) -> dict[str, float]:
+        from slip_gym.agents.evaluation_3d import agent_steering_stats
+
+        stats = agent_steering_stats(self.agent, *self.targets)
+        record = {"timesteps": int(self.agent.model.num_timesteps), **stats.as_dict()}
+        self.history.append(record)
+        return record
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", []):
+            if "velocity_error" not in info:
+                continue
+            self._strides += 1
+            if info["status"] == "ok":
+                target = info["target_speed"]
+                self._rows.append((info["velocity_error"] / target,
+                                   abs(info["speed_error"]) / target,
+                                   abs(info["heading_error"])))
+            else:
+                self._failures += 1
+        if self.n_calls % self.eval_freq == 0:
+            record = self.evaluate_now()
+            self.logger.record("eval/speed_median", record["speed_median"])
+            self.logger.record("eval/speed_p95", record["speed_p95"])
+            self.logger.record("eval/heading_median_deg", math.degrees(record["heading_median"]))
+            self.logger.record("eval/heading_p95_deg", math.degrees(record["heading_p95"]))
+            self.logger.record("eval/failure_rate", record["failure_rate"])
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._rows:
+            rows = np.asarray(self._rows)
+            self.logger.record("slip3d/velocity_error", float(rows[:, 0].mean()))
+            self.logger.record("slip3d/speed_error", float(rows[:, 1].mean()))
+            self.logger.record("slip3d/heading_error_deg", float(np.degrees(rows[:, 2]).mean()))
+        if self._strides:
+            self.logger.record("slip3d/failure_rate", self._failures / self._strides)
+        self._rows.clear()
+        self._failures = 0
+        self._strides = 0

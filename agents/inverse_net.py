@@ -103,15 +103,16 @@ class MlpWeights:
 
     ``sizes`` (L+1,) int64 layer widths; ``theta``: for each layer the transposed
     weight matrix (in, out) row-major, then the bias; ``x_mean``/``x_std`` input standardisation;
-    ``y_mean``/``y_std`` output de-standardisation.
+    ``y_mean``/``y_std`` output de-standardisation (floats for one output, arrays of
+    the output width for several).
     """
 
     sizes: np.ndarray
     theta: np.ndarray
     x_mean: np.ndarray
     x_std: np.ndarray
-    y_mean: float
-    y_std: float
+    y_mean: float | np.ndarray
+    y_std: float | np.ndarray
 
     @property
     def n_parameters(self) -> int:
@@ -131,14 +132,20 @@ class MlpWeights:
             theta=np.ascontiguousarray(data["theta"], np.float64),
             x_mean=np.ascontiguousarray(data["x_mean"], np.float64),
             x_std=np.ascontiguousarray(data["x_std"], np.float64),
-            y_mean=float(data["y_mean"]),
-            y_std=float(data["y_std"]),
+            y_mean=_float_or_array(data["y_mean"]),
+            y_std=_float_or_array(data["y_std"]),
         )
+
+
+def _float_or_array(value: Any) -> float | np.ndarray:
+    arr = np.asarray(value, np.float64)
+    return float(arr) if arr.ndim == 0 else np.ascontiguousarray(arr)
 
 
 @nb.njit(cache=True, inline="always")
 def _layers(a, b, theta, sizes):
-    """Run the standardised input in ``a`` through the layers; returns the output.
+    """Run the standardised input in ``a`` through the layers; returns the buffer whose
+    first ``sizes[-1]`` entries hold the output.
 
     Weights are stored transposed, (in, out) row-major, so the inner loop runs over
     contiguous outputs and vectorises.
@@ -162,7 +169,7 @@ def _layers(a, b, theta, sizes):
                     b[o] = 0.0
         off = bias + n_out
         a, b = b, a
-    return a[0]
+    return a
 
 
 @nb.njit(cache=True, nogil=True)
@@ -176,7 +183,7 @@ def _forward(x, x_mean, x_std, theta, sizes, y_mean, y_std, lo, hi, out):
     for i in range(x.shape[0]):
         for j in range(sizes[0]):
             a[j] = (x[i, j] - x_mean[j]) / x_std[j]
-        y = _layers(a, b, theta, sizes) * y_std + y_mean
+        y = _layers(a, b, theta, sizes)[0] * y_std + y_mean
         out[i] = min(max(y, lo), hi)
 
 
@@ -187,7 +194,7 @@ def _forward_pair(v, t, x_mean, x_std, theta, sizes, y_mean, y_std, lo, hi):
     b = np.empty(64)
     a[0] = (v - x_mean[0]) / x_std[0]
     a[1] = (t - x_mean[1]) / x_std[1]
-    y = _layers(a, b, theta, sizes) * y_std + y_mean
+    y = _layers(a, b, theta, sizes)[0] * y_std + y_mean
     return min(max(y, lo), hi)
 
 
@@ -259,7 +266,7 @@ def _build_torch(sizes: tuple[int, ...], dropout: float) -> Any:
 
 
 def _export(model: Any, sizes: tuple[int, ...], x_mean: np.ndarray, x_std: np.ndarray,
-            y_mean: float, y_std: float) -> MlpWeights:
+            y_mean: float | np.ndarray, y_std: float | np.ndarray) -> MlpWeights:
     import torch.nn as nn
 
     parts = []
@@ -270,7 +277,7 @@ def _export(model: Any, sizes: tuple[int, ...], x_mean: np.ndarray, x_std: np.nd
     return MlpWeights(
         sizes=np.asarray(sizes, np.int64), theta=np.ascontiguousarray(np.concatenate(parts)),
         x_mean=np.asarray(x_mean, np.float64), x_std=np.asarray(x_std, np.float64),
-        y_mean=float(y_mean), y_std=float(y_std),
+        y_mean=_float_or_array(y_mean), y_std=_float_or_array(y_std),
     )
 
 
@@ -315,7 +322,8 @@ def train_mlp(
 ) -> tuple[MlpWeights, dict[str, Any], Any]:
     """Fit ``y ~ MLP(x)`` with MSE and Adam; returns the best-validation weights, a
     training summary (epochs, seconds, losses in standardised units, stop reason) and
-    the torch model (eval mode)."""
+    the torch model (eval mode). ``y`` is (n,) for one output or (n, k) for k, each
+    column standardised on its own."""
     import torch
     from tqdm import tqdm
 
@@ -329,12 +337,18 @@ def train_mlp(
     x_mean = x[tr_idx].mean(axis=0)
     x_std = x[tr_idx].std(axis=0)
     x_std[x_std == 0.0] = 1.0
-    y_mean = float(y[tr_idx].mean())
-    y_std = float(y[tr_idx].std()) or 1.0
+    if y.ndim == 1:
+        y_mean: float | np.ndarray = float(y[tr_idx].mean())
+        y_std: float | np.ndarray = float(y[tr_idx].std()) or 1.0
+        yt = torch.from_numpy(((y - y_mean) / y_std).astype(np.float32)).unsqueeze(1)
+    else:
+        y_mean = y[tr_idx].mean(axis=0)
+        y_std = y[tr_idx].std(axis=0)
+        y_std[y_std == 0.0] = 1.0
+        yt = torch.from_numpy(((y - y_mean) / y_std).astype(np.float32))
     xt = torch.from_numpy(((x - x_mean) / x_std).astype(np.float32))
-    yt = torch.from_numpy(((y - y_mean) / y_std).astype(np.float32)).unsqueeze(1)
     x_tr, y_tr, x_val, y_val = xt[tr_idx], yt[tr_idx], xt[val_idx], yt[val_idx]
-    sizes = (x.shape[1], *hidden, 1)
+    sizes = (x.shape[1], *hidden, 1 if y.ndim == 1 else y.shape[1])
     model = _build_torch(sizes, dropout)
     opt = torch.optim.Adam(model.parameters(), lr=learning_rate)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
@@ -405,7 +419,8 @@ def train_mlp(
         "epochs": epoch + 1,
         "seconds": time.perf_counter() - t0,
         "best_val_mse_std": best,
-        "val_rmse_rad": math.sqrt(best) * y_std,
+        "val_rmse_rad": (math.sqrt(best) * y_std if y.ndim == 1
+                         else (math.sqrt(best) * np.asarray(y_std)).tolist()),
         "last_train_mse_std": train_loss,
         "stop_reason": reason,
         "n_train": int(n_tr),

@@ -51,6 +51,7 @@ __all__ = [
     "ENV_IDS",
     "PPOAgent",
     "PPOConfig",
+    "PPOTraining",
     "ScaledEnv",
     "latest_checkpoint",
     "make_training_env",
@@ -59,9 +60,12 @@ __all__ = [
 MODEL_FILE = "model.zip"
 TEMPLATE_ENV = "slip_gym/SlipReturnMap-v0"
 ROBOT_ENV = "slip_gym/HumanoidRun-v0"
+STEERING_ENV = "slip_gym/SlipReturnMap3D-v0"
 #: Training environments -> the ``env_kwargs`` each accepts.
 ENV_IDS: dict[str, frozenset[str]] = {
     TEMPLATE_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
+                             "target_band"}),
+    STEERING_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
                              "target_band"}),
     ROBOT_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band",
                           "max_stride_seconds", "run_config"}),
@@ -85,6 +89,9 @@ class PPOConfig(AgentConfig):
     ``init_log_std``: when fine-tuning from a saved agent, the exploration log-std the
     copied policy restarts from (None keeps the saved one); ``torch_threads``.
     """
+
+    #: The training environments this agent's policy can act in.
+    env_ids: ClassVar[tuple[str, ...]] = (TEMPLATE_ENV, ROBOT_ENV)
 
     env_id: str = TEMPLATE_ENV
     vec_env: str = "dummy"
@@ -126,9 +133,10 @@ class PPOConfig(AgentConfig):
             )
         if not 0.0 <= self.gamma <= 1.0:
             raise ValueError(f"PPOConfig.gamma must be in [0, 1], got {self.gamma!r}")
-        if self.env_id not in ENV_IDS:
+        if self.env_id not in self.env_ids:
             raise ValueError(
-                f"PPOConfig.env_id must be one of {sorted(ENV_IDS)}, got {self.env_id!r}"
+                f"{type(self).__name__}.env_id must be one of {sorted(self.env_ids)}, got "
+                f"{self.env_id!r}"
             )
         if self.vec_env not in ("dummy", "subproc"):
             raise ValueError(f"PPOConfig.vec_env must be 'dummy' or 'subproc', got "
@@ -229,61 +237,29 @@ def run_config_record(config: PPOConfig) -> dict[str, Any]:
             "content": load_yaml(path)}
 
 
-class PPOAgent(FootPlacementAgent):
-    """A PPO policy (see the module docstring); ``train()`` before use."""
+class PPOTraining:
+    """PPO training and persistence shared by ``ppo`` and ``ppo_3d``: a subclass supplies
+    the environment factory (:meth:`_env_factory`) and the tracking callback
+    (:meth:`_tracking_callback`); ``self.model`` is the SB3 ``PPO``."""
 
-    kind: ClassVar[str] = "ppo"
-    config_class: ClassVar[type[AgentConfig]] = PPOConfig
-    config: PPOConfig
-
-    def __init__(self, params: SlipParams, config: PPOConfig) -> None:
-        super().__init__(params, config)
-        self.model: Any = None
-
-    # -- policy -------------------------------------------------------------------------
+    model: Any
+    params: SlipParams
+    config: Any
+    info: dict[str, Any]
+    kind: ClassVar[str]
 
     def _model(self) -> Any:
         if self.model is None:
-            raise RuntimeError("ppo is not trained: call train() or agents.load()")
+            raise RuntimeError(f"{self.kind} is not trained: call train() or agents.load()")
         return self.model
 
-    def _scaled_obs(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
-        c = self.config
-        mid = 0.5 * (c.speed_min + c.speed_max)
-        half = 0.5 * (c.speed_max - c.speed_min)
-        return np.column_stack([(v - mid) / half, (t - mid) / half]).astype(np.float32)
+    def _env_factory(self) -> Any:
+        """A picklable zero-argument callable building one training environment."""
+        raise NotImplementedError
 
-    def _angle(self, action: np.ndarray) -> np.ndarray:
-        c = self.config
-        a = np.clip(np.asarray(action, np.float64).reshape(-1), -1.0, 1.0)
-        return c.angle_min + 0.5 * (a + 1.0) * (c.angle_max - c.angle_min)
-
-    def _act(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
-        action, _ = self._model().predict(self._scaled_obs(v, t), deterministic=deterministic)
-        return self._angle(action)
-
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
-        scalar = np.isscalar(apex_speed) and np.isscalar(target_speed)
-        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                   np.asarray(target_speed, np.float64))
-        out = self._act(v.ravel(), t.ravel(), deterministic=True)
-        return float(out[0]) if scalar else out.reshape(v.shape)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """As :meth:`FootPlacementAgent.predict`; ``deterministic=False`` samples."""
-        obs = np.asarray(observation, np.float64)
-        flat = obs.reshape(-1, 2)
-        angle = self._act(flat[:, 0], flat[:, 1], deterministic).astype(np.float32)
-        action = angle.reshape(-1, 1)
-        return (action[0] if obs.ndim == 1 else action), state
+    def _tracking_callback(self, eval_freq: int) -> Any:
+        """The callback that logs and evaluates tracking during training."""
+        raise NotImplementedError
 
     @property
     def stored_numbers(self) -> int:
@@ -302,23 +278,20 @@ class PPOAgent(FootPlacementAgent):
     # -- training -----------------------------------------------------------------------
 
     def make_env(self) -> Any:
-        """One training environment (:class:`ScaledEnv` over ``config.env_id``)."""
-        return make_training_env(self.params, self.config)
+        """One training environment (scaled observation and action over ``config.env_id``)."""
+        return self._env_factory()()
 
     def _vec_env(self, n_envs: int, seed: int) -> Any:
-        from functools import partial
-
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
         cls = SubprocVecEnv if self.config.vec_env == "subproc" and n_envs > 1 else DummyVecEnv
-        return make_vec_env(partial(make_training_env, self.params, self.config),
-                            n_envs=n_envs, seed=seed, vec_env_cls=cls)
+        return make_vec_env(self._env_factory(), n_envs=n_envs, seed=seed, vec_env_cls=cls)
 
-    def _check_init(self, init: FootPlacementAgent, directory: Path) -> PPOAgent:
+    def _check_init(self, init: Any, directory: Path) -> Any:
         """Refuse an init agent whose scaling or networks differ from this config's."""
-        if not isinstance(init, PPOAgent):
-            raise ValueError(f"--init {directory}: a {init.kind} agent, not a ppo one")
+        if type(init) is not type(self):
+            raise ValueError(f"--init {directory}: a {init.kind} agent, not a {self.kind} one")
         self.check_params(init.params, f"the agent to fine-tune from {directory}")
         mine, theirs = self.config, init.config
         for name in ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max", "net_arch"):
@@ -359,7 +332,7 @@ class PPOAgent(FootPlacementAgent):
         )
 
         from slip_gym import agents
-        from slip_gym.agents._ppo_callbacks import ProgressCallback, TrackingCallback
+        from slip_gym.agents._ppo_callbacks import ProgressCallback
 
         c = self.config
         torch.set_num_threads(max(1, c.torch_threads))
@@ -368,7 +341,7 @@ class PPOAgent(FootPlacementAgent):
         ckpt_dir.mkdir(parents=True, exist_ok=True)
         total = int(total_timesteps or c.total_timesteps)
         init_record: dict[str, Any] | None = None
-        init_agent: PPOAgent | None = None
+        init_agent: Any = None
         if init is not None:
             init_agent = self._check_init(agents.load(init), Path(init))
             training = init_agent.info.get("training", {})
@@ -412,10 +385,7 @@ class PPOAgent(FootPlacementAgent):
         self.model = model
         remaining = max(0, total - int(model.num_timesteps))
         per_call = c.n_envs
-        tracking = TrackingCallback(self, eval_freq=max(1, c.eval_freq // per_call),
-                                    n_pairs=c.eval_pairs, seed=c.seed,
-                                    prefix="robot" if c.on_robot else "slip",
-                                    per_stride=c.on_robot)
+        tracking = self._tracking_callback(max(1, c.eval_freq // per_call))
         callbacks = [
             tracking,
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
@@ -462,3 +432,68 @@ class PPOAgent(FootPlacementAgent):
         from stable_baselines3 import PPO
 
         self.model = PPO.load(directory / MODEL_FILE, device="cpu")
+
+
+class PPOAgent(PPOTraining, FootPlacementAgent):
+    """A PPO policy (see the module docstring); ``train()`` before use."""
+
+    kind: ClassVar[str] = "ppo"
+    config_class: ClassVar[type[AgentConfig]] = PPOConfig
+    config: PPOConfig
+
+    def __init__(self, params: SlipParams, config: PPOConfig) -> None:
+        super().__init__(params, config)
+        self.model: Any = None
+
+    def _env_factory(self) -> Any:
+        from functools import partial
+
+        return partial(make_training_env, self.params, self.config)
+
+    def _tracking_callback(self, eval_freq: int) -> Any:
+        from slip_gym.agents._ppo_callbacks import TrackingCallback
+
+        c = self.config
+        return TrackingCallback(self, eval_freq=eval_freq, n_pairs=c.eval_pairs, seed=c.seed,
+                                prefix="robot" if c.on_robot else "slip",
+                                per_stride=c.on_robot)
+
+    # -- policy -------------------------------------------------------------------------
+
+    def _scaled_obs(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
+        c = self.config
+        mid = 0.5 * (c.speed_min + c.speed_max)
+        half = 0.5 * (c.speed_max - c.speed_min)
+        return np.column_stack([(v - mid) / half, (t - mid) / half]).astype(np.float32)
+
+    def _angle(self, action: np.ndarray) -> np.ndarray:
+        c = self.config
+        a = np.clip(np.asarray(action, np.float64).reshape(-1), -1.0, 1.0)
+        return c.angle_min + 0.5 * (a + 1.0) * (c.angle_max - c.angle_min)
+
+    def _act(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
+        action, _ = self._model().predict(self._scaled_obs(v, t), deterministic=deterministic)
+        return self._angle(action)
+
+    def touchdown_angle(
+        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
+    ) -> np.ndarray | float:
+        scalar = np.isscalar(apex_speed) and np.isscalar(target_speed)
+        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                   np.asarray(target_speed, np.float64))
+        out = self._act(v.ravel(), t.ravel(), deterministic=True)
+        return float(out[0]) if scalar else out.reshape(v.shape)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """As :meth:`FootPlacementAgent.predict`; ``deterministic=False`` samples."""
+        obs = np.asarray(observation, np.float64)
+        flat = obs.reshape(-1, 2)
+        angle = self._act(flat[:, 0], flat[:, 1], deterministic).astype(np.float32)
+        action = angle.reshape(-1, 1)
+        return (action[0] if obs.ndim == 1 else action), state

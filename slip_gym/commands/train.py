@@ -11,7 +11,8 @@ from typing import Any
 
 from slip_gym.config import load_slip_config
 
-AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert")
+AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
+               "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d")
 
 
 def build_agent(kind: str, config: str | Path | None, params_name: str) -> Any:
@@ -25,15 +26,27 @@ def build_agent(kind: str, config: str | Path | None, params_name: str) -> Any:
         "speed_min": slip.speed_min,
         "speed_max": slip.speed_max,
     }
+    if kind in agents.STEERING_AGENTS:
+        bounds["azimuth_max_deg"] = math.degrees(slip.azimuth_max)
     overrides = agents.load_agent_config(kind, config)
     return agents.make(kind, params=slip.params, **{**bounds, **overrides})
 
 
 def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict[str, float]:
-    """Tracking figures on ``n_pairs`` held-out feasible pairs (see agents.evaluation)."""
+    """Tracking figures on ``n_pairs`` held-out feasible pairs (see agents.evaluation);
+    for a steering agent, speed and heading errors on held-out reachable targets (see
+    agents.evaluation_3d)."""
+    from slip_gym.agents import SteeringAgent
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 
     c = agent.config
+    if isinstance(agent, SteeringAgent):
+        from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
+
+        targets = reachable_targets(agent.params, n_pairs, c.speed_min, c.speed_max,
+                                    c.angle_min, c.angle_max, c.azimuth_max, c.heading_max,
+                                    seed=seed)
+        return agent_steering_stats(agent, *targets).as_dict()
     v0, target, _ = feasible_pairs(agent.params, n_pairs, c.speed_min, c.speed_max,
                                    c.angle_min, c.angle_max, seed=seed)
     return agent_stats(agent, v0, target).as_dict()
@@ -41,6 +54,7 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
 
 def run(args: argparse.Namespace) -> int:
     from slip_gym.agents.evaluation import TrackingStats
+    from slip_gym.agents.evaluation_3d import SteeringStats
 
     out = Path(args.out)
     agent = build_agent(args.agent, args.config, args.params)
@@ -51,7 +65,12 @@ def run(args: argparse.Namespace) -> int:
         dataset = load_dataset(args.dataset) if args.dataset else None
         out.mkdir(parents=True, exist_ok=True)
         agent.train(dataset=dataset, log_dir=out / "tensorboard", progress=not args.quiet)
-    elif args.agent == "ppo":
+    elif args.agent == "inverse_net_3d":
+        if args.dataset or args.resume or args.total_steps or args.init:
+            raise ValueError("inverse_net_3d takes no --dataset/--resume/--total-steps/--init")
+        out.mkdir(parents=True, exist_ok=True)
+        agent.train(log_dir=out / "tensorboard", progress=not args.quiet)
+    elif args.agent in ("ppo", "ppo_3d"):
         agent.train(out_dir=out, resume=args.resume, total_timesteps=args.total_steps,
                     progress=not args.quiet, init=args.init)
     elif args.dataset or args.resume or args.total_steps or args.init:
@@ -61,10 +80,11 @@ def run(args: argparse.Namespace) -> int:
     agent.info["build_or_train_seconds"] = seconds
     agent.info["evaluation"] = {"n_pairs": args.eval_pairs, **stats}
     path = agent.save(out)
-    line = TrackingStats(**{**stats, "n": int(stats["n"])}).line()
+    stats_class = SteeringStats if "speed_median" in stats else TrackingStats
+    line = stats_class(**{**stats, "n": int(stats["n"])}).line()
     print(f"{args.agent}: built/trained in {seconds:.1f} s, saved to {path}")
     print(f"held-out tracking error on the template: {line}")
-    if args.agent == "inverse_net":
+    if args.agent in ("inverse_net", "inverse_net_3d"):
         print("training: " + json.dumps(agent.info.get("training", {})))
     robot = agent.info.get("training", {}).get("robot_strides")
     if robot is not None:
@@ -80,8 +100,11 @@ def register(subparsers: Any) -> None:
         help="build or train a foot-placement agent and save it",
         description="Build (deadbeat, lookup_table, raibert) or train (inverse_net, ppo) "
         "an agent from configs/agents/<agent>.yaml and the SLIP parameter set, evaluate it "
-        "on held-out feasible pairs of the template and save it atomically to --out "
-        "(TensorBoard logs in OUT/tensorboard, PPO checkpoints in OUT/checkpoints). PPO "
+        "on held-out feasible pairs of the template and save it atomically to --out. The "
+        "_3d agents steer the spatial SLIP (slip_gym/SlipReturnMap3D-v0): they are "
+        "evaluated on held-out reachable (speed, heading change) targets by their speed and "
+        "heading errors. TensorBoard logs go to OUT/tensorboard, PPO checkpoints to "
+        "OUT/checkpoints. PPO "
         "trains on the env its config's env_id names: slip_gym/SlipReturnMap-v0 (the "
         "template) or slip_gym/HumanoidRun-v0 (the G1, one step per stride, e.g. "
         "configs/agents/ppo_g1_robot.yaml), from scratch or from --init.",
@@ -93,11 +116,13 @@ def register(subparsers: Any) -> None:
     p.add_argument("--params", default="human",
                    help="SLIP parameter set in configs/slip/ or a YAML path (default: human)")
     p.add_argument("--dataset", default=None,
-                   help="inverse_net: train on this .npz (default: generate one per config)")
+                   help="inverse_net: train on this .npz (default: generate one per config; "
+                   "inverse_net_3d always generates its own)")
     p.add_argument("--resume", default=None,
-                   help="ppo: resume from this checkpoint .zip (or 'latest' in OUT/checkpoints)")
+                   help="ppo, ppo_3d: resume from this checkpoint .zip (or 'latest' in "
+                   "OUT/checkpoints)")
     p.add_argument("--total-steps", type=int, default=None,
-                   help="ppo: environment steps, strides on the robot (overrides config "
+                   help="ppo, ppo_3d: environment steps, strides on the robot (overrides config "
                    "total_timesteps)")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
