@@ -11,6 +11,7 @@ Algorithm (compiled):
 
 1. the mirror symmetry (``v'`` even, ``dtheta`` odd in ``psi``) lets us solve for
    ``|dtheta*|`` and flip the azimuth's sign, so the answer is exactly mirror symmetric;
+   a straight target (``dtheta* = 0``) is the planar deadbeat angle with ``psi = 0``;
 2. decoupled guess: the planar deadbeat angle for the speed
    (:func:`slip_gym.agents.deadbeat._solve_one`), and ``psi_0 = dtheta* / G`` with the
    steering gain ``G = d dtheta / d psi`` at ``(v, alpha_0, psi = 0)``;
@@ -143,6 +144,10 @@ def _solve_one_3d(v, vt, dt, lo_a, hi_a, pmax, n_scan, tol, max_iter, m, k, l0, 
     a0, _r, code = _solve_one(v, vt, lo_a, hi_a, n_scan, 1e-12, 1e-13, m, k, l0, g, E)
     if code == NO_VALID_ANGLE or not math.isfinite(a0):
         a0 = 0.5 * (lo_a + hi_a)
+    if dabs == 0.0:  # straight on: the symmetric answer, the planar deadbeat with psi = 0
+        rv, rd = _residual(v, a0, 0.0, vt, 0.0, m, k, l0, g, E)
+        outcome = REACHED if abs(rv) <= tol else UNREACHED
+        return a0, 0.0, rv, rd, outcome
     psi0 = 0.0
     d1 = stride_scalar_3d(v, a0, 1e-6, m, k, l0, g, E)
     if d1[2] == 0 and d1[1] != 0.0:

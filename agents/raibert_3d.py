@@ -86,7 +86,7 @@ class Raibert3DAgent(SteeringAgent):
             self.lateral_gain = -x_f / (steering_gain(self.params, mid, angle) * mid)
         else:
             self.lateral_gain = float(c.lateral_gain)
-        self.info = {"stance_time": self.stance_time, "lateral_gain": self.lateral_gain}
+        self.info.update(stance_time=self.stance_time, lateral_gain=self.lateral_gain)
 
     def _load_payload(self, directory: object) -> None:
         self._setup()

@@ -1,0 +1,196 @@
+"""Steering agents: judged by simulating the action they return on the spatial map;
+mirror symmetry, round trips, refusals, SB3 predict and the train command."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from slip_gym import SlipParams, agents, return_map_3d
+from slip_gym.agents.base import METADATA_FILE, ParamsMismatchError
+from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
+
+HUMAN = SlipParams.named("human")
+
+
+@pytest.fixture(scope="module")
+def targets():
+    c = agents.SteeringConfig()
+    return reachable_targets(HUMAN, 400, c.speed_min, c.speed_max, c.angle_min, c.angle_max,
+                             c.azimuth_max, c.heading_max, seed=7)
+
+
+@pytest.fixture(scope="module")
+def tiny_net():
+    agent = agents.make("inverse_net_3d", max_epochs=3, hidden=(8, 8, 8), n_samples=4000,
+                        chunk=4096, batch_size=256)
+    agent.train(progress=False)
+    return agent
+
+
+@pytest.fixture(scope="module")
+def tiny_ppo(tmp_path_factory):
+    agent = agents.make("ppo_3d", total_timesteps=512, n_envs=2, n_steps=128, batch_size=64,
+                        n_epochs=1, eval_freq=10_000, eval_episodes=0, eval_pairs=50,
+                        checkpoint_freq=10_000)
+    agent.train(tmp_path_factory.mktemp("ppo3d"), progress=False)
+    return agent
+
+
+def _ready(name, tiny_net, tiny_ppo):
+    if name == "inverse_net_3d":
+        return tiny_net
+    if name == "ppo_3d":
+        return tiny_ppo
+    if name == "lookup_table_3d":
+        return agents.make(name, n_speed=4, n_target=4, n_heading=3)
+    return agents.make(name)
+
+
+ALL = ["deadbeat_3d", "lookup_table_3d", "raibert_3d", "inverse_net_3d", "ppo_3d"]
+
+
+def test_deadbeat_3d_hits_reachable_targets(targets):
+    agent = agents.make("deadbeat_3d")
+    v, t, d = targets
+    res = agent.solve(v, t, d)
+    assert res.reachable.all()
+    v1, d1, s1 = return_map_3d(v, res.angle, res.azimuth, HUMAN)
+    assert np.all(s1 == "ok")
+    assert np.max(np.abs(v1 - t)) <= 1e-9
+    assert np.max(np.abs(d1 - d)) <= 1e-9
+    c = agent.config
+    assert np.all((res.angle >= c.angle_min) & (res.angle <= c.angle_max))
+    assert np.all(np.abs(res.azimuth) <= c.azimuth_max)
+    a, psi = agent.touchdown_action(float(v[0]), float(t[0]), float(d[0]))
+    assert (a, psi) == (res.angle[0], res.azimuth[0])
+
+
+def test_deadbeat_3d_reference_and_unreachable():
+    agent = agents.make("deadbeat_3d")
+    v1, d1, _ = return_map_3d(5.0, math.radians(68), math.radians(10), HUMAN)
+    a, psi = agent.touchdown_action(5.0, v1, d1)
+    assert a == pytest.approx(math.radians(68), abs=1e-9)
+    assert psi == pytest.approx(math.radians(10), abs=1e-9)
+    res = agent.solve(5.0, 5.0, math.radians(60))  # far beyond the box at 5 m/s
+    assert not res.reachable and abs(res.azimuth) <= agent.config.azimuth_max + 1e-12
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_mirror_symmetry_of_the_answer(name, targets, tiny_net, tiny_ppo):
+    agent = _ready(name, tiny_net, tiny_ppo)
+    v, t, d = (x[:50] for x in targets)
+    a1, p1 = agent.touchdown_action(v, t, d)
+    a2, p2 = agent.touchdown_action(v, t, -d)
+    if name == "ppo_3d":  # a learnt policy: symmetric only as far as it learnt it
+        assert np.all(np.isfinite(a1)) and np.all(np.isfinite(p2))
+        return
+    np.testing.assert_allclose(a2, a1, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p2, -p1, rtol=0, atol=1e-12)
+    _a0, p0 = agent.touchdown_action(v, t, np.zeros_like(d))
+    assert np.all(np.abs(p0) <= 1e-12)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_round_trip_predict_and_refusal(name, targets, tiny_net, tiny_ppo, tmp_path):
+    agent = _ready(name, tiny_net, tiny_ppo)
+    path = agent.save(tmp_path / name)
+    loaded = agents.load(path)
+    assert type(loaded) is type(agent) and loaded.config == agent.config
+    v, t, d = (x[:20] for x in targets)
+    for x, y in zip(loaded.touchdown_action(v, t, d), agent.touchdown_action(v, t, d),
+                    strict=True):
+        np.testing.assert_array_equal(x, y)
+    obs = np.column_stack([v, t, d]).astype(np.float32)
+    action, state = loaded.predict(obs)
+    assert action.shape == (20, 2) and action.dtype == np.float32 and state is None
+    single, _ = loaded.predict(obs[0])
+    assert single.shape == (2,)
+    meta = json.loads((path / METADATA_FILE).read_text())
+    assert meta["kind"] == name and meta["slip_params"] == HUMAN.as_dict()
+    with pytest.raises(ParamsMismatchError, match="stiffness"):
+        agents.load(path, params=HUMAN.replace(stiffness=21000.0))
+    with pytest.raises(ValueError, match="shape"):
+        loaded.predict(np.zeros((4, 2)))
+
+
+def test_agents_drive_the_env():
+    # targets drawn afresh at every stride are reachable from the apex they start at
+    env = gym.make("slip_gym/SlipReturnMap3D-v0", target_hold_strides=1)
+    agent = agents.make("deadbeat_3d")
+    obs, _ = env.reset(seed=3)
+    for _ in range(20):
+        action, _ = agent.predict(obs)
+        obs, _reward, terminated, _trunc, info = env.step(action)
+        assert not terminated
+        # float32 observations and actions: the velocity error is round-off of those
+        assert info["velocity_error"] < 1e-4
+    agent.check_env(env)
+    with pytest.raises(ParamsMismatchError):
+        agent.check_env(gym.make("slip_gym/SlipReturnMap3D-v0",
+                                 params=HUMAN.replace(mass=81.0)))
+
+
+def test_lookup_table_3d_nodes_hold_deadbeat_actions():
+    table = agents.make("lookup_table_3d", n_speed=3, n_target=3, n_heading=3)
+    c = table.config
+    v, t, h = 4.1, 4.1, 0.5 * c.heading_max  # the middle node
+    a, psi = table.touchdown_action(v, t, h)
+    exact = agents.make("deadbeat_3d").solve(v, t, h)
+    assert a == pytest.approx(float(exact.angle), abs=1e-12)
+    assert psi == pytest.approx(float(exact.azimuth), abs=1e-12)
+    assert table.stored_numbers == 2 * 27
+    assert agents.make("lookup_table_3d").stored_numbers == 2200
+
+
+def test_inverse_net_3d_sizes_and_tamper(tiny_net, tmp_path):
+    assert tiny_net.stored_numbers == 3 * 8 + 8 + 8 * 8 + 8 + 8 * 8 + 8 + 8 * 2 + 2
+    assert agents.make("inverse_net_3d").config.hidden == (20, 50, 20)
+    path = tiny_net.save(tmp_path / "net")
+    with np.load(path / "weights.npz") as data:
+        arrays = dict(data)
+    arrays["theta"] = arrays["theta"][:-1]
+    np.savez(path / "weights.npz", **arrays)
+    with pytest.raises(ValueError, match="does not match"):
+        agents.load(path)
+    with pytest.raises(RuntimeError, match="not trained"):
+        agents.make("inverse_net_3d").touchdown_action(4.0, 4.0, 0.0)
+
+
+def test_evaluation_counts_failures(targets):
+    class Bad(agents.SteeringAgent):
+        kind = "bad"
+
+        def touchdown_action(self, v, t, d):
+            return np.full(np.shape(v), 1.5), np.zeros(np.shape(v))
+
+    stats = agent_steering_stats(Bad(HUMAN, agents.SteeringConfig()), *targets)
+    assert stats.failure_rate > 0.5 and math.isinf(stats.speed_max)
+
+
+def test_config_errors_are_named():
+    with pytest.raises(ValueError, match="azimuth_max_deg"):
+        agents.make("deadbeat_3d", azimuth_max_deg=95.0)
+    with pytest.raises(ValueError, match="unknown key"):
+        agents.make("raibert_3d", wobble=1)
+    with pytest.raises(ValueError, match="env_id"):
+        agents.make("ppo_3d", env_id="slip_gym/SlipReturnMap-v0")
+    with pytest.raises(ValueError, match="env_id"):
+        agents.make("ppo", env_id="slip_gym/SlipReturnMap3D-v0")
+
+
+def test_train_command_builds_steering_agents(tmp_path, capsys):
+    from slip_gym.cli import main
+
+    assert main(["train", "raibert_3d", "--out", str(tmp_path / "r"), "--quiet",
+                 "--eval-pairs", "200"]) == 0
+    out = capsys.readouterr().out
+    assert "heading median" in out
+    loaded = agents.load(tmp_path / "r")
+    assert loaded.kind == "raibert_3d"
+    assert loaded.config.azimuth_max_deg == pytest.approx(20.0)
+    assert loaded.info["evaluation"]["n_pairs"] == 200
