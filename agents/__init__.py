@@ -26,6 +26,7 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "AGENTS",
+    "PLANAR_AGENTS",
     "STEERING_AGENTS",
     "AgentBase",
     "AgentConfig",
@@ -55,6 +56,8 @@ AGENTS: dict[str, str] = {
 }
 #: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
 STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))
+#: The planar agents (``SlipReturnMap-v0``, ``HumanoidRun-v*``).
+PLANAR_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name not in STEERING_AGENTS)
 
 
 def agent_class(name: str) -> type[AgentBase]:

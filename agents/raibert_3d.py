@@ -28,10 +28,10 @@ import numpy as np
 
 from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
 from slip_gym.agents.raibert import steady_stance_time
+from slip_gym.slip.analysis_3d import steering_gain
 from slip_gym.slip.params import SlipParams
-from slip_gym.slip.return_map_3d import return_map_3d
 
-__all__ = ["Raibert3DAgent", "Raibert3DConfig", "steering_gain"]
+__all__ = ["Raibert3DAgent", "Raibert3DConfig"]
 
 
 @dataclass(frozen=True)
@@ -55,15 +55,6 @@ class Raibert3DConfig(SteeringConfig):
                 f"Raibert3DConfig.stance_time must be positive, got {self.stance_time!r}")
 
 
-def steering_gain(params: SlipParams, speed: float, angle: float, step: float = 1e-6) -> float:
-    """``d dtheta / d psi`` [-] at ``psi = 0`` (central difference; ``dtheta`` is odd)."""
-    _v, plus, s_plus = return_map_3d(speed, angle, step, params)
-    _v, minus, s_minus = return_map_3d(speed, angle, -step, params)
-    if s_plus != "ok" or s_minus != "ok":
-        return math.nan
-    return (plus - minus) / (2.0 * step)
-
-
 class Raibert3DAgent(SteeringAgent):
     """Neutral point plus proportional velocity correction (see the module docstring)."""
 
@@ -83,7 +74,7 @@ class Raibert3DAgent(SteeringAgent):
         if c.lateral_gain is None:
             x_f = mid * self.stance_time / 2.0
             angle = math.acos(min(x_f / self.params.rest_length, 1.0))
-            self.lateral_gain = -x_f / (steering_gain(self.params, mid, angle) * mid)
+            self.lateral_gain = -x_f / (steering_gain(mid, angle, self.params) * mid)
         else:
             self.lateral_gain = float(c.lateral_gain)
         self.info.update(stance_time=self.stance_time, lateral_gain=self.lateral_gain)

@@ -31,10 +31,20 @@ def _agent(name, tmp_path):
     return agents.make(name)
 
 
-@pytest.mark.parametrize("name", sorted(agents.AGENTS))
+@pytest.mark.parametrize("name", sorted(agents.PLANAR_AGENTS))
 def test_evaluate_policy_runs(name, tmp_path):
     agent = _agent(name, tmp_path)
     env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=20)
+    agent.check_env(env)
+    env.reset(seed=0)
+    mean, std = evaluate_policy(agent, env, n_eval_episodes=2, deterministic=True, warn=False)
+    assert np.isfinite(mean) and np.isfinite(std)
+
+
+@pytest.mark.parametrize("name", ["deadbeat_3d", "lookup_table_3d", "raibert_3d"])
+def test_evaluate_policy_runs_steering_agents(name):
+    agent = agents.make(name)
+    env = gym.make("slip_gym/SlipReturnMap3D-v0", max_episode_steps=20)
     agent.check_env(env)
     env.reset(seed=0)
     mean, std = evaluate_policy(agent, env, n_eval_episodes=2, deterministic=True, warn=False)

@@ -32,6 +32,31 @@ def register(sub: argparse._SubParsersAction) -> None:
                     metavar=("LOW", "HIGH"), help="apex speed axis [m/s] (default: 2 6)")
     rm.set_defaults(func=_return_map)
 
+    r3 = kinds.add_parser(
+        "return-map-3d",
+        help="steering of the spatial SLIP: gain, reachable set, heading multiplier",
+        description="Write steering.png (heading change against leg azimuth at several "
+        "apex speeds, with the steering gain d dtheta / d psi at psi = 0), "
+        "reachable_set_3d.png (the next apex (speed, heading change) reachable from one "
+        "apex over the action box) and heading_multiplier.png (how a heading error grows "
+        "over a stride: neutral with the azimuth measured from the velocity, 1 - G with a "
+        "world-fixed azimuth).",
+    )
+    r3.add_argument("--params", default="human",
+                    help="named SLIP parameter set in configs/slip/ or a YAML path; its "
+                    "angle and azimuth bounds set the action box (default: %(default)s)")
+    r3.add_argument("--out", type=Path, default=Path("results/plots"),
+                    help="output folder (default: %(default)s)")
+    r3.add_argument("--speeds", type=float, nargs="+", default=[3.5, 4.0, 4.5, 5.0],
+                    metavar="V", help="apex speeds [m/s] of the steering curves "
+                    "(default: 3.5 4 4.5 5)")
+    r3.add_argument("--angle", type=float, default=68.0, metavar="DEG",
+                    help="touchdown angle [deg] of the steering curves and the multiplier "
+                    "(default: %(default)s)")
+    r3.add_argument("--apex-speed", type=float, default=4.5, metavar="V",
+                    help="apex speed [m/s] of the reachable set (default: %(default)s)")
+    r3.set_defaults(func=_return_map_3d)
+
 
 def _return_map(args: argparse.Namespace) -> int:
     import matplotlib
@@ -47,4 +72,33 @@ def _return_map(args: argparse.Namespace) -> int:
     )
     b = save_figure(plot_status_map(params), args.out / "status_map.png")
     print(f"wrote {a}\nwrote {b}")
+    return 0
+
+
+def _return_map_3d(args: argparse.Namespace) -> int:
+    import math
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from slip_gym.config import load_slip_config
+    from slip_gym.plots import (
+        plot_heading_multiplier,
+        plot_reachable_set_3d,
+        plot_steering,
+        save_figure,
+    )
+
+    cfg = load_slip_config(args.params)
+    box = (math.degrees(cfg.angle_min), math.degrees(cfg.angle_max))
+    psi_max = math.degrees(cfg.azimuth_max)
+    paths = [
+        save_figure(plot_steering(cfg.params, tuple(args.speeds), args.angle, psi_max),
+                    args.out / "steering.png"),
+        save_figure(plot_reachable_set_3d(cfg.params, args.apex_speed, box, psi_max),
+                    args.out / "reachable_set_3d.png"),
+        save_figure(plot_heading_multiplier(cfg.params, angle_deg=args.angle),
+                    args.out / "heading_multiplier.png"),
+    ]
+    print("\n".join(f"wrote {p}" for p in paths))
     return 0

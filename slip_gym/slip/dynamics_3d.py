@@ -235,7 +235,7 @@ def reachable_box_3d(v, angle_lo, angle_hi, psi_max, n_angle, n_psi, m, k, l0, g
     for i in range(n_angle):
         alpha = angle_lo + (angle_hi - angle_lo) * i / max(n_angle - 1, 1)
         for j in range(n_psi):
-            psi = -psi_max + 2.0 * psi_max * j / max(n_psi - 1, 1)
+            psi = psi_max * (2 * j - (n_psi - 1)) / max(n_psi - 1, 1)  # mirror-exact
             status, x, y, z, vx, vy, vz, _ = _touchdown_3d(v, alpha, psi, m, k, l0, g, E)
             if status == OK:
                 status, x, y, z, vx, vy, vz, _, _ = _stance_3d(x, y, z, vx, vy, vz, m, k, l0,
