@@ -89,7 +89,10 @@ class CompareConfig:
     results). Episodes: ``strides`` strides from an apex speed drawn in
     ``start_speed_range``, targets drawn uniformly in ``target_band`` and held for
     ``target_hold`` strides; the same list of episodes for every agent and seed
-    ``s`` (episode ``e`` of seed ``s`` is seeded by ``(seed_base + s, e)``)."""
+    ``s`` (episode ``e`` of seed ``s`` is seeded by ``(seed_base + s, e)``). On the
+    steering env (``SlipReturnMap3D-v0``) each target is a pair: the speed from
+    ``target_band`` and the heading change per stride [deg] from
+    ``target_heading_band_deg``."""
 
     name: str = "default"
     env_id: str = "slip_gym/SlipReturnMap-v0"
@@ -104,6 +107,7 @@ class CompareConfig:
     target_hold: int = 5
     target_band: tuple[float, float] = (3.8, 5.1)
     start_speed_range: tuple[float, float] = (4.0, 5.0)
+    target_heading_band_deg: tuple[float, float] = (-5.0, 5.0)
     settle_tolerance: float = 0.02
     latency_queries: int = 2000
     bootstrap_reps: int = 2000
@@ -129,10 +133,19 @@ class CompareConfig:
             lo, hi = getattr(self, key)
             if not (0 < lo <= hi and math.isfinite(hi)):
                 raise ValueError(f"compare config: {key} must be 0 < low <= high, got {(lo, hi)}")
+        lo, hi = self.target_heading_band_deg
+        if not (-90.0 < lo <= hi < 90.0):
+            raise ValueError("compare config: target_heading_band_deg must be -90 < low <= "
+                             f"high < 90, got {(lo, hi)}")
         if not 0 < self.settle_tolerance < 1:
             raise ValueError(
                 f"compare config: settle_tolerance must be in (0, 1), got {self.settle_tolerance}"
             )
+
+    @property
+    def steering(self) -> bool:
+        """Whether the comparison runs on the steering env (targets are speed-turn pairs)."""
+        return self.env_id.split("/")[-1].startswith("SlipReturnMap3D")
 
     def as_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -142,6 +155,7 @@ class CompareConfig:
         d["variants"] = [dataclasses.asdict(v) for v in self.variants]
         d["target_band"] = list(self.target_band)
         d["start_speed_range"] = list(self.start_speed_range)
+        d["target_heading_band_deg"] = list(self.target_heading_band_deg)
         return d
 
     def replace(self, **changes: Any) -> CompareConfig:
@@ -171,7 +185,7 @@ def _compare_from_data(path: Path, data: dict[str, Any]) -> CompareConfig:
             out.append(VariantSpec(name=str(item["name"]), scale=dict(item.get("scale") or {}),
                                    obs_noise_std=float(item.get("obs_noise_std", 0.0))))
         variants = tuple(out)
-    for key in ("target_band", "start_speed_range"):
+    for key in ("target_band", "start_speed_range", "target_heading_band_deg"):
         if key in data:
             data[key] = tuple(float(x) for x in data[key])
     return CompareConfig(name=path.stem, agents=agents, variants=variants, **data)

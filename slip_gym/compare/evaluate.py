@@ -28,14 +28,22 @@ class EvalJob:
     config: CompareConfig
 
 
-def episode_plan(config: CompareConfig, seed_index: int, episode: int) -> tuple[float, list[float]]:
-    """(start apex speed, per-stride targets) of one episode: identical for every agent."""
+def episode_plan(config: CompareConfig, seed_index: int,
+                 episode: int) -> tuple[float, list[Any]]:
+    """(start apex speed, per-stride targets) of one episode: identical for every agent.
+
+    Targets are speeds [m/s], or on the steering env (speed [m/s], heading change per
+    stride [rad]) pairs."""
     rng = np.random.default_rng([config.seed_base + seed_index, episode])
     v0 = float(rng.uniform(*config.start_speed_range))
     n_targets = math.ceil(config.strides / config.target_hold)
     targets = rng.uniform(*config.target_band, size=n_targets)
-    schedule = np.repeat(targets, config.target_hold)[: config.strides]
-    return v0, [float(t) for t in schedule]
+    speeds = np.repeat(targets, config.target_hold)[: config.strides]
+    if not config.steering:
+        return v0, [float(t) for t in speeds]
+    turns = np.radians(rng.uniform(*config.target_heading_band_deg, size=n_targets))
+    turns = np.repeat(turns, config.target_hold)[: config.strides]
+    return v0, [(float(v), float(d)) for v, d in zip(speeds, turns, strict=True)]
 
 
 def _make_env(config: CompareConfig, variant: VariantSpec):
@@ -48,8 +56,11 @@ def _make_env(config: CompareConfig, variant: VariantSpec):
     base = load_slip_config(config.params)
     env_params = variant.apply(base.params)
     kwargs.setdefault("params", env_params)
-    if "angle_min" not in kwargs and config.env_id.endswith("SlipReturnMap-v0"):
+    if "angle_min" not in kwargs and (config.steering or config.env_id.endswith(
+            "SlipReturnMap-v0")):
         kwargs["angle_min"], kwargs["angle_max"] = base.angle_min, base.angle_max
+    if config.steering:
+        kwargs.setdefault("azimuth_max", base.azimuth_max)
     return gym.make(config.env_id, max_episode_steps=config.strides, **kwargs)
 
 
@@ -61,9 +72,13 @@ def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
     agent = agent_registry.load(job.agent_dir)
     env = _make_env(cfg, job.variant)
     noise_rng = np.random.default_rng([cfg.seed_base + job.seed_index, 7919])
-    cols: dict[str, list] = {k: [] for k in (
-        "episode", "stride", "apex_speed", "target_speed", "next_apex_speed", "angle",
-        "status", "tracking_error")}
+    steering = cfg.steering
+    names = ["episode", "stride", "apex_speed", "target_speed", "next_apex_speed", "angle",
+             "status", "tracking_error"]
+    if steering:
+        names += ["target_heading_change", "heading_change", "azimuth", "heading",
+                  "x", "y", "speed_error", "heading_error"]
+    cols: dict[str, list] = {k: [] for k in names}
     for episode in range(cfg.episodes):
         v0, schedule = episode_plan(cfg, job.seed_index, episode)
         obs, _ = env.reset(
@@ -83,8 +98,23 @@ def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
             cols["next_apex_speed"].append(float(info["next_apex_speed"]))
             cols["angle"].append(float(info["touchdown_angle"]))
             cols["status"].append(str(info["status"]))
-            cols["tracking_error"].append(
-                float(info["tracking_error"]) if info["status"] == "ok" else math.nan)
+            ok = info["status"] == "ok"
+            if steering:
+                # the steering error: the velocity-vector distance relative to the target
+                cols["tracking_error"].append(
+                    float(info["velocity_error"]) / info["target_speed"] if ok else math.nan)
+                cols["target_heading_change"].append(float(info["target_heading_change"]))
+                cols["heading_change"].append(float(info["heading_change"]))
+                cols["azimuth"].append(float(info["azimuth"]))
+                cols["heading"].append(float(info["heading"]))
+                cols["x"].append(float(info["apex_position"][0]))
+                cols["y"].append(float(info["apex_position"][1]))
+                cols["speed_error"].append(
+                    abs(float(info["speed_error"])) / info["target_speed"] if ok else math.nan)
+                cols["heading_error"].append(abs(float(info["heading_error"])) if ok
+                                             else math.nan)
+            else:
+                cols["tracking_error"].append(float(info["tracking_error"]) if ok else math.nan)
             obs = obs_next
             if terminated or truncated:
                 break
@@ -95,18 +125,26 @@ def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
 
 
 def measure_latency(agent: Any, config: CompareConfig, n: int | None = None) -> np.ndarray:
-    """Seconds per single ``touchdown_angle(float, float)`` query, ``n`` queries over
-    observations drawn from the target band."""
+    """Seconds per single ``touchdown_angle(float, float)`` query (steering agents:
+    ``touchdown_action(float, float, float)``), ``n`` queries over observations drawn
+    from the target bands."""
     n = n or config.latency_queries
     rng = np.random.default_rng(12345)
     v = rng.uniform(*config.target_band, n).tolist()
     t = rng.uniform(*config.target_band, n).tolist()
-    for i in range(min(50, n)):  # warm up caches and JITs
-        agent.touchdown_angle(v[i], t[i])
+    if config.steering:
+        d = np.radians(rng.uniform(*config.target_heading_band_deg, n)).tolist()
+        queries = [(a, b, c) for a, b, c in zip(v, t, d, strict=True)]
+        fn = agent.touchdown_action
+    else:
+        queries = [(a, b) for a, b in zip(v, t, strict=True)]
+        fn = agent.touchdown_angle
+    for q in queries[:50]:  # warm up caches and JITs
+        fn(*q)
     out = np.empty(n)
     clock = time.perf_counter
-    for i in range(n):
+    for i, q in enumerate(queries):
         t0 = clock()
-        agent.touchdown_angle(v[i], t[i])
+        fn(*q)
         out[i] = clock() - t0
     return out

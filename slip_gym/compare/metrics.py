@@ -8,6 +8,9 @@ Definitions (``e`` is the relative tracking error ``|v_next - v*| / v*`` of a st
   stride and every stride it forfeits counted as ``e = 1`` (a 100 % error); stratified
   bootstrap over seeds (:mod:`slip_gym.compare.stats`).
 - ``failures_per_100``: failed strides per 100 strides run; CI by bootstrap over seeds.
+- on the steering env ``e`` is the velocity-vector error ``|v'_h - v*_h| / v*`` (speed
+  and turn together), and :func:`steering_metrics` adds the speed and heading errors
+  apart.
 - ``settle_strides_median``: strides from a target change (or an episode's start) until
   the first stride that ends within ``settle_tolerance`` of the target (1 = at once);
   a segment that never gets there counts as its length + 1. ``settled_fraction``: the
@@ -23,7 +26,7 @@ import numpy as np
 
 from slip_gym.compare.stats import bootstrap_ci, iqm, stratified_bootstrap_ci
 
-__all__ = ["agent_metrics", "episode_scores", "settle_strides"]
+__all__ = ["agent_metrics", "episode_scores", "settle_strides", "steering_metrics"]
 
 
 def episode_scores(records: list[dict[str, np.ndarray]], episodes: int, strides: int) -> np.ndarray:
@@ -96,4 +99,20 @@ def agent_metrics(
         "error_iqm_ci_high": iqm_hi,
         "settle_strides_median": float(np.median(counts)) if counts else nan,
         "settled_fraction": float(np.mean(settled)) if settled else nan,
+    }
+
+
+def steering_metrics(records: list[dict[str, np.ndarray]]) -> dict[str, float]:
+    """Speed and heading columns of a steering comparison (successful strides): the
+    relative speed error ``|v' - v*| / v*`` and the heading error ``|dtheta - dtheta*|``
+    [deg], median and 95th percentile."""
+    ok = np.concatenate([r["status"] == "ok" for r in records])
+    speed = np.concatenate([r["speed_error"] for r in records])[ok]
+    heading = np.degrees(np.concatenate([r["heading_error"] for r in records])[ok])
+    nan = math.nan
+    return {
+        "speed_error_median": float(np.median(speed)) if speed.size else nan,
+        "speed_error_p95": float(np.percentile(speed, 95)) if speed.size else nan,
+        "heading_error_median_deg": float(np.median(heading)) if heading.size else nan,
+        "heading_error_p95_deg": float(np.percentile(heading, 95)) if heading.size else nan,
     }

@@ -9,7 +9,8 @@ import numpy as np
 
 from slip_gym.plots import save_figure
 
-__all__ = ["plot_error_cdf", "plot_latency", "plot_stored_numbers", "plot_tracking"]
+__all__ = ["plot_error_cdf", "plot_heading_tracking", "plot_latency", "plot_paths",
+           "plot_stored_numbers", "plot_tracking"]
 
 
 def _colors(names: list[str]) -> dict[str, tuple]:
@@ -109,5 +110,54 @@ def plot_stored_numbers(rows: list[dict], path: Path) -> Path:
     ax.set_ylabel("median relative tracking error [%]")
     ax.grid(alpha=0.3, which="both")
     ax.set_title("accuracy against memory", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_paths(episodes: dict[str, dict[str, np.ndarray]], path: Path,
+               title: str = "one shared episode") -> Path:
+    """The apex positions of one episode seen from above, every agent (x: failure)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
+    colors = _colors(list(episodes))
+    for name, rec in episodes.items():
+        ok = rec["status"] == "ok"
+        x = np.concatenate([[0.0], rec["x"][ok]])
+        y = np.concatenate([[0.0], rec["y"][ok]])
+        ax.plot(x, y, "o-", ms=2.5, lw=1.2, color=colors[name], label=name)
+        if not ok.all():
+            ax.plot(x[-1], y[-1], "x", ms=10, color=colors[name])
+    ax.plot([0.0], [0.0], "ks", ms=6)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"apex path, {title} (square: start, x: failed stride)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_heading_tracking(episodes: dict[str, dict[str, np.ndarray]], path: Path,
+                          title: str = "one shared episode") -> Path:
+    """Heading change per stride against its target over one episode, every agent."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.4), dpi=120)
+    colors = _colors(list(episodes))
+    longest = max(episodes.values(), key=lambda r: len(r["stride"]))
+    n_max = len(longest["stride"])
+    ax.step(np.arange(1, n_max + 1), np.degrees(longest["target_heading_change"]), where="mid",
+            color="black", lw=2.2, alpha=0.6, label="target")
+    for name, rec in episodes.items():
+        ok = rec["status"] == "ok"
+        ax.plot(rec["stride"][ok] + 1, np.degrees(rec["heading_change"][ok]), "o-", ms=3,
+                lw=1.2, color=colors[name], label=name)
+    ax.set_xlabel("stride")
+    ax.set_ylabel("heading change per stride [deg, + left]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=3)
+    ax.set_title(f"heading tracking, {title}", fontsize=9)
     fig.tight_layout()
     return save_figure(fig, path)

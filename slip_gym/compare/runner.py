@@ -35,10 +35,11 @@ import yaml
 from slip_gym.compare.config import AgentSpec, CompareConfig
 from slip_gym.compare.evaluate import EvalJob, measure_latency, run_eval_job
 from slip_gym.compare.executor import make_executor
-from slip_gym.compare.metrics import agent_metrics
+from slip_gym.compare.metrics import agent_metrics, steering_metrics
 from slip_gym.io import atomic_path, atomic_write_text
 
-__all__ = ["SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job", "run_compare"]
+__all__ = ["STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job",
+           "run_compare"]
 
 SUMMARY_COLUMNS = (
     "agent", "variant", "strides", "failures", "failures_per_100", "failures_per_100_ci_low",
@@ -46,6 +47,9 @@ SUMMARY_COLUMNS = (
     "error_iqm_ci_high", "settle_strides_median", "settled_fraction", "stored_numbers",
     "train_samples",
 )
+#: Extra columns of a steering comparison (``SlipReturnMap3D-v0``).
+STEERING_COLUMNS = ("speed_error_median", "speed_error_p95", "heading_error_median_deg",
+                    "heading_error_p95_deg")
 TIMING_COLUMNS = ("agent", "latency_median_us", "latency_p99_us", "build_seconds",
                   "train_seconds", "cached")
 
@@ -60,7 +64,7 @@ class BuildJob:
 
 def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
     """The agent's config: the SLIP set's bounds, then its YAML, then inline overrides."""
-    from slip_gym.agents import load_agent_config
+    from slip_gym.agents import STEERING_AGENTS, load_agent_config
     from slip_gym.config import CONFIG_DIR, load_slip_config
 
     slip = load_slip_config(params_name)
@@ -70,6 +74,8 @@ def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
         "speed_min": slip.speed_min,
         "speed_max": slip.speed_max,
     }
+    if spec.kind in STEERING_AGENTS:
+        cfg["azimuth_max_deg"] = math.degrees(slip.azimuth_max)
     if spec.config is not None:
         cfg.update(load_agent_config(spec.kind, spec.config))
     elif (CONFIG_DIR / "agents" / f"{spec.kind}.yaml").is_file():
@@ -111,9 +117,9 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     agent = agents.make(job.spec.kind, params=params, **job.config)
     training = directory.with_name(directory.name + ".training")
-    if job.spec.kind == "inverse_net":
+    if job.spec.kind in ("inverse_net", "inverse_net_3d"):
         agent.train(log_dir=training / "tensorboard", progress=False)
-    elif job.spec.kind == "ppo":
+    elif job.spec.kind in ("ppo", "ppo_3d"):
         agent.train(out_dir=training, progress=False)
     agent.save(directory)
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
@@ -181,8 +187,10 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict]) ->
 
     lines = [f"# Comparison `{config.name}` on `{config.env_id}`", "",
              f"{config.seeds} seeds x {config.episodes} episodes x {config.strides} strides "
-             f"per agent and variant; targets in {list(config.target_band)} m/s held "
-             f"{config.target_hold} strides. Errors in % of the target; IQM with a 95 % "
+             f"per agent and variant; targets in {list(config.target_band)} m/s"
+             + (f" and {list(config.target_heading_band_deg)} deg of turn per stride"
+                if config.steering else "")
+             + f" held {config.target_hold} strides. Errors in % of the target; IQM with a 95 % "
              "stratified-bootstrap CI over seeds (failed and forfeited strides count 100 %).",
              "",
              "| agent | variant | median err % | p95 err % | IQM err % [95 % CI] | "
@@ -195,6 +203,16 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict]) ->
             f" | {r['failures_per_100']:.3g} [{r['failures_per_100_ci_low']:.3g}, "
             f"{r['failures_per_100_ci_high']:.3g}] | {r['settle_strides_median']:.3g} "
             f"| {100 * r['settled_fraction']:.0f} % | {r['stored_numbers']} |")
+    if config.steering:
+        lines += ["", "Steering: the error above is the velocity-vector error "
+                  "|v'_h - v*_h| / v*; speed and heading errors apart (successful strides):",
+                  "", "| agent | variant | speed err median % | speed err p95 % | "
+                  "heading err median [deg] | heading err p95 [deg] |",
+                  "| --- | --- | ---: | ---: | ---: | ---: |"]
+        for r in summary:
+            lines.append(f"| {r['agent']} | {r['variant']} | {pct(r['speed_error_median'])} | "
+                         f"{pct(r['speed_error_p95'])} | {r['heading_error_median_deg']:.3g} | "
+                         f"{r['heading_error_p95_deg']:.3g} |")
     lines += ["", "| agent | latency median [us] | latency p99 [us] | build [s] | cached |",
               "| --- | ---: | ---: | ---: | --- |"]
     for t in timing:
@@ -251,12 +269,15 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
             key = (b.spec.name, variant.name)
             m = agent_metrics(records[key], config.episodes, config.strides,
                               config.settle_tolerance, config.bootstrap_reps)
+            if config.steering:
+                m = {**m, **steering_metrics(records[key])}
             metrics[key] = m
             summary.append({"agent": b.spec.name, "variant": variant.name, **m,
                             "stored_numbers": facts["stored_numbers"],
                             "train_samples": facts["train_samples"]})
 
-    atomic_write_text(out / "summary.csv", _csv_text(summary, SUMMARY_COLUMNS))
+    columns = SUMMARY_COLUMNS + (STEERING_COLUMNS if config.steering else ())
+    atomic_write_text(out / "summary.csv", _csv_text(summary, columns))
     atomic_write_text(out / "timing.csv", _csv_text(timing, TIMING_COLUMNS))
     atomic_write_text(out / "config.yaml", yaml.safe_dump(config.as_dict(), sort_keys=False))
     atomic_write_text(out / "versions.json", json.dumps(_versions(), indent=2))
@@ -281,6 +302,12 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
             [r for r in summary if r["variant"] == nominal],
             plot_dir / "accuracy_vs_stored_numbers.png"),
     }
+    if config.steering:
+        first = {a: _first_episode(records[(a, nominal)][0]) for a in latency}
+        images["paths"] = plots.plot_paths(first, plot_dir / "paths.png",
+                                           title=f"seed 0, episode 0 ({nominal}), from above")
+        images["heading_tracking"] = plots.plot_heading_tracking(
+            first, plot_dir / "heading_tracking.png", title=f"seed 0, episode 0 ({nominal})")
     if config.tensorboard:
         tb = out / "tensorboard"
         if tb.exists():

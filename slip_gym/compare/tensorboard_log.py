@@ -13,10 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["EPISODE_TAGS", "STRIDE_TAGS", "run_name", "write_runs"]
+__all__ = ["EPISODE_TAGS", "STEERING_STRIDE_TAGS", "STRIDE_TAGS", "run_name", "write_runs"]
 
 STRIDE_TAGS = ("eval/tracking_error", "eval/apex_speed", "eval/target_speed",
                "eval/touchdown_angle_deg")
+#: Further per-stride tags of a steering comparison.
+STEERING_STRIDE_TAGS = ("eval/azimuth_deg", "eval/target_heading_change_deg",
+                        "eval/heading_change_deg", "eval/speed_error", "eval/heading_error_deg")
 EPISODE_TAGS = ("eval/episode_error", "eval/episode_failures", "eval/episode_strides")
 
 
@@ -31,6 +34,8 @@ def _layout(agents: list[str]) -> dict:
         "episode error": ["Multiline", [r"eval/episode_error"]],
         "episode failures": ["Multiline", [r"eval/episode_failures"]],
         "apex speed": ["Multiline", [r"eval/apex_speed", r"eval/target_speed"]],
+        "heading change": ["Multiline", [r"eval/heading_change_deg",
+                                         r"eval/target_heading_change_deg"]],
     }
     return {"comparison (" + ", ".join(agents) + ")": charts}
 
@@ -66,6 +71,16 @@ def write_runs(
                     w.add_scalar("eval/apex_speed", rec["apex_speed"][i], step)
                     w.add_scalar("eval/target_speed", rec["target_speed"][i], step)
                     w.add_scalar("eval/touchdown_angle_deg", np.degrees(rec["angle"][i]), step)
+                    if "heading_change" in rec:  # steering: the turn and the path
+                        w.add_scalar("eval/azimuth_deg", np.degrees(rec["azimuth"][i]), step)
+                        w.add_scalar("eval/target_heading_change_deg",
+                                     np.degrees(rec["target_heading_change"][i]), step)
+                        if rec["status"][i] == "ok":
+                            w.add_scalar("eval/heading_change_deg",
+                                         np.degrees(rec["heading_change"][i]), step)
+                            w.add_scalar("eval/speed_error", rec["speed_error"][i], step)
+                            w.add_scalar("eval/heading_error_deg",
+                                         np.degrees(rec["heading_error"][i]), step)
             for e in np.unique(rec["episode"]).tolist():
                 m = rec["episode"] == e
                 ok = rec["status"][m] == "ok"
