@@ -1,0 +1,89 @@
+"""The steering comparison: shared speed-turn schedules, steering columns, paths, TensorBoard."""
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slip_gym.compare import AgentSpec, CompareConfig, run_compare
+from slip_gym.compare.config import load_compare_config
+from slip_gym.compare.evaluate import episode_plan
+from slip_gym.compare.runner import STEERING_COLUMNS
+
+
+def steering_config(tmp_path, **changes):
+    cfg = CompareConfig(
+        name="tiny_steering", env_id="slip_gym/SlipReturnMap3D-v0",
+        agents=(AgentSpec("deadbeat_3d", "deadbeat_3d"),
+                AgentSpec("table", "lookup_table_3d",
+                          overrides={"n_speed": 4, "n_target": 4, "n_heading": 3}),
+                AgentSpec("raibert_3d", "raibert_3d")),
+        seeds=2, episodes=2, strides=10, target_hold=5, target_band=(4.2, 4.8),
+        target_heading_band_deg=(-4.0, 4.0), start_speed_range=(4.3, 4.7), backend="serial",
+        workers=1, artifacts=str(tmp_path / "artifacts"), latency_queries=50,
+        bootstrap_reps=100,
+    )
+    return cfg.replace(**changes)
+
+
+@pytest.fixture(scope="module")
+def steering_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("steering")
+    cfg = steering_config(tmp)
+    return cfg, run_compare(cfg, tmp / "out", progress=False)
+
+
+def test_schedule_is_shared_pairs_held():
+    cfg = steering_config(Path("/nonexistent"))
+    assert cfg.steering
+    v0, plan = episode_plan(cfg, 0, 1)
+    assert plan == episode_plan(cfg, 0, 1)[1] and len(plan) == cfg.strides
+    assert all(len(p) == 2 for p in plan) and plan[0] == plan[4] != plan[5]
+    assert all(4.2 <= v <= 4.8 and abs(math.degrees(d)) <= 4.0 for v, d in plan)
+    assert 4.3 <= v0 <= 4.7
+    with pytest.raises(ValueError, match="target_heading_band_deg"):
+        cfg.replace(target_heading_band_deg=(5.0, -5.0))
+
+
+def test_steering_results(steering_run):
+    _cfg, result = steering_run
+    out = result.out
+    with open(out / "summary.csv") as fh:
+        rows = {r["agent"]: r for r in csv.DictReader(fh)}
+    assert set(STEERING_COLUMNS) <= set(next(iter(rows.values())))
+    assert float(rows["deadbeat_3d"]["speed_error_median"]) < 1e-5
+    assert float(rows["deadbeat_3d"]["heading_error_median_deg"]) < 1e-4
+    assert float(rows["raibert_3d"]["speed_error_median"]) > 0.01
+    assert rows["table"]["stored_numbers"] == str(2 * 4 * 4 * 3)
+    for plot in ("paths", "heading_tracking", "speed_tracking"):
+        assert (out / "plots" / f"{plot}.png").stat().st_size > 1000
+    rec = result.records[("deadbeat_3d", "nominal")][0]
+    ep = rec["episode"] == 0
+    # the path advances about one stride length per stride and turns as asked
+    steps = np.hypot(np.diff(rec["x"][ep]), np.diff(rec["y"][ep]))
+    assert np.all((steps > 1.0) & (steps < 4.0))
+    np.testing.assert_allclose(rec["heading_change"][ep], rec["target_heading_change"][ep],
+                               atol=1e-5)
+    assert "heading change per stride" not in (out / "summary.md").read_text()
+    assert "heading err median" in (out / "summary.md").read_text()
+
+
+def test_steering_tensorboard_tags(steering_run):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    _cfg, result = steering_run
+    run = result.out / "tensorboard" / "SlipReturnMap3D-v0__deadbeat_3d__nominal__seed00"
+    acc = EventAccumulator(str(run))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"eval/heading_change_deg", "eval/target_heading_change_deg", "eval/azimuth_deg",
+            "eval/speed_error", "eval/heading_error_deg", "eval/tracking_error"} <= tags
+
+
+def test_steering_preset_loads():
+    cfg = load_compare_config("steering")
+    assert cfg.steering and cfg.env_id == "slip_gym/SlipReturnMap3D-v0"
+    assert {a.kind for a in cfg.agents} == {"deadbeat_3d", "lookup_table_3d", "inverse_net_3d",
+                                            "ppo_3d", "raibert_3d"}
