@@ -34,6 +34,7 @@ import numpy as np
 from gymnasium import spaces
 
 from slip_gym.config import SlipConfig, load_slip_config
+from slip_gym.envs._stride_task import check_task_options
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
@@ -101,25 +102,14 @@ class SlipReturnMapEnv(gym.Env):
                 speed_min=base.target_min if speed_range is None else float(speed_range[0]),
                 speed_max=base.target_max if speed_range is None else float(speed_range[1]),
             )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if not (isinstance(target_hold_strides, int) and target_hold_strides >= 1):
-            raise ValueError(
-                f"target_hold_strides must be an int >= 1, got {target_hold_strides!r}"
-            )
-        if not (math.isfinite(failure_penalty) and failure_penalty >= 0.0):
-            raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
-        if not (isinstance(reachable_samples, int) and reachable_samples >= 2):
-            raise ValueError(f"reachable_samples must be an int >= 2, got {reachable_samples!r}")
         band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
-        if not (len(band) == 2 and all(math.isfinite(b) for b in band) and band[0] <= band[1]):
-            raise ValueError(
-                f"target_band must be finite (low, high) with low <= high, got {band!r}"
-            )
+        band = check_task_options(render_mode, self.metadata["render_modes"],
+                                  target_hold_strides, failure_penalty, reachable_samples,
+                                  2, band)
 
         self.config = cfg
         self.slip_params: SlipParams = cfg.params
-        self.target_band = (float(band[0]), float(band[1]))
+        self.target_band = band
         self.target_hold_strides = target_hold_strides
         self.failure_penalty = float(failure_penalty)
         self.reachable_samples = reachable_samples

@@ -1,0 +1,42 @@
+"""What the stride-level SLIP environments share: the checks of their task options."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["check_task_options"]
+
+
+def check_task_options(
+    render_mode: str | None,
+    render_modes: list[str],
+    target_hold_strides: Any,
+    failure_penalty: Any,
+    reachable_samples: Any,
+    min_samples: int,
+    band: Any,
+) -> tuple[float, float]:
+    """Raise ``ValueError`` naming the first bad option; returns the target band as floats.
+
+    ``render_mode`` None or one of ``render_modes``; ``target_hold_strides`` an int >= 1;
+    ``failure_penalty`` finite and >= 0; ``reachable_samples`` an int >= ``min_samples``;
+    ``band`` a finite (low, high) with low <= high.
+    """
+    if render_mode is not None and render_mode not in render_modes:
+        raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+    if not (isinstance(target_hold_strides, int) and target_hold_strides >= 1):
+        raise ValueError(
+            f"target_hold_strides must be an int >= 1, got {target_hold_strides!r}"
+        )
+    if not (math.isfinite(failure_penalty) and failure_penalty >= 0.0):
+        raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
+    if not (isinstance(reachable_samples, int) and reachable_samples >= min_samples):
+        raise ValueError(
+            f"reachable_samples must be an int >= {min_samples}, got {reachable_samples!r}"
+        )
+    if not (len(band) == 2 and all(math.isfinite(b) for b in band) and band[0] <= band[1]):
+        raise ValueError(
+            f"target_band must be finite (low, high) with low <= high, got {band!r}"
+        )
+    return float(band[0]), float(band[1])
