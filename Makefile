@@ -52,6 +52,8 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_dataset.py
 	$(BIN)/slip-gym train ppo --out artifacts/bench-ppo --quiet
 	$(BIN)/python benchmarks/bench_agents.py --ppo artifacts/bench-ppo
+	$(BIN)/slip-gym train ppo_3d --out artifacts/bench-ppo3d --quiet
+	$(BIN)/python benchmarks/bench_agents_3d.py --ppo artifacts/bench-ppo3d
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid.py
 	for a in deadbeat lookup_table raibert inverse_net ppo; do \
 	  $(BIN)/slip-gym train $$a --params g1 --config configs/agents/$${a}_g1.yaml \
@@ -64,6 +66,7 @@ bench: $(STAMP)
 
 plots: $(STAMP)
 	$(BIN)/slip-gym plot return-map --out docs/img
+	$(BIN)/slip-gym plot return-map-3d --out docs/img
 	$(BIN)/python benchmarks/bench_humanoid.py --plots docs/img
 
 clean:

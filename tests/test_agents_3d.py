@@ -194,3 +194,15 @@ def test_train_command_builds_steering_agents(tmp_path, capsys):
     assert loaded.kind == "raibert_3d"
     assert loaded.config.azimuth_max_deg == pytest.approx(20.0)
     assert loaded.info["evaluation"]["n_pairs"] == 200
+
+
+def test_evaluate_command_on_a_steering_agent(tmp_path, capsys):
+    from slip_gym.cli import main
+
+    agents.make("raibert_3d").save(tmp_path / "r")
+    assert main(["evaluate", str(tmp_path / "r"), "--n-pairs", "200", "--episodes", "2",
+                 "--json", str(tmp_path / "r.json")]) == 0
+    result = json.loads((tmp_path / "r.json").read_text())
+    assert result["kind"] == "raibert_3d" and result["tracking"]["n"] == 200
+    assert result["evaluate_policy"]["episodes"] == 2
+    assert "heading median" in capsys.readouterr().out

@@ -12,22 +12,33 @@ from slip_gym.config import atomic_write_text, load_slip_config
 
 
 def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> dict[str, float]:
-    """Mean and std of the episode return of ``agent`` in ``SlipReturnMap-v0``, and the
-    mean tracking error over its strides (stable-baselines3 ``evaluate_policy``)."""
+    """Mean and std of the episode return of ``agent`` in ``SlipReturnMap-v0`` (a steering
+    agent: ``SlipReturnMap3D-v0``), and the mean tracking error over its strides
+    (stable-baselines3 ``evaluate_policy``; in 3D the velocity-vector error relative to
+    the target speed)."""
     import gymnasium as gym
     from stable_baselines3.common.evaluation import evaluate_policy
 
     import slip_gym  # noqa: F401  (registers the environments)
+    from slip_gym.agents import SteeringAgent
 
     slip = load_slip_config(params_name)
-    env = gym.make("slip_gym/SlipReturnMap-v0", params=params_name,
-                   angle_min=slip.angle_min, angle_max=slip.angle_max)
+    steering = isinstance(agent, SteeringAgent)
+    if steering:
+        env = gym.make("slip_gym/SlipReturnMap3D-v0", params=params_name,
+                       angle_min=slip.angle_min, angle_max=slip.angle_max,
+                       azimuth_max=slip.azimuth_max)
+    else:
+        env = gym.make("slip_gym/SlipReturnMap-v0", params=params_name,
+                       angle_min=slip.angle_min, angle_max=slip.angle_max)
     agent.check_env(env)
     errors: list[float] = []
 
     def collect(locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
         info = locals_["info"]
-        if "tracking_error" in info and math.isfinite(info["tracking_error"]):
+        if steering and info.get("status") == "ok":
+            errors.append(float(info["velocity_error"]) / float(info["target_speed"]))
+        elif "tracking_error" in info and math.isfinite(info["tracking_error"]):
             errors.append(float(info["tracking_error"]))
 
     env.reset(seed=seed)
@@ -49,10 +60,23 @@ def run(args: argparse.Namespace) -> int:
     params = load_slip_config(args.params).params
     agent = agents.load(args.agent_dir, params=params)
     c = agent.config
-    v0, target, _ = feasible_pairs(agent.params, args.n_pairs, c.speed_min, c.speed_max,
-                                   c.angle_min, c.angle_max, seed=args.seed)
-    stats = agent_stats(agent, v0, target)
-    latency = measure_latency(agent.touchdown_angle, v0, target, max_queries=500)
+    if isinstance(agent, agents.SteeringAgent):
+        from slip_gym.agents.evaluation_3d import (
+            agent_steering_stats,
+            measure_latency_3d,
+            reachable_targets,
+        )
+
+        targets = reachable_targets(agent.params, args.n_pairs, c.speed_min, c.speed_max,
+                                    c.angle_min, c.angle_max, c.azimuth_max, c.heading_max,
+                                    seed=args.seed)
+        stats: Any = agent_steering_stats(agent, *targets)
+        latency = measure_latency_3d(agent.touchdown_action, *targets, max_queries=500)
+    else:
+        v0, target, _ = feasible_pairs(agent.params, args.n_pairs, c.speed_min, c.speed_max,
+                                       c.angle_min, c.angle_max, seed=args.seed)
+        stats = agent_stats(agent, v0, target)
+        latency = measure_latency(agent.touchdown_angle, v0, target, max_queries=500)
     result: dict[str, Any] = {
         "agent_dir": str(Path(args.agent_dir)),
         "kind": agent.kind,
@@ -65,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes > 0:
         env_result = evaluate_in_env(agent, args.params, args.episodes, args.seed)
         result["evaluate_policy"] = env_result
-        print(f"  evaluate_policy ({args.episodes} episodes of SlipReturnMap-v0): return "
+        print(f"  evaluate_policy ({args.episodes} episodes): return "
               f"{env_result['mean_return']:.3f} +- {env_result['std_return']:.3f}, mean stride "
               f"tracking error {100 * env_result['mean_stride_tracking_error']:.3f} %")
     if args.json:
@@ -80,12 +104,15 @@ def register(subparsers: Any) -> None:
         description="Load a saved agent (refused if it was built for other SLIP parameters "
         "than --params), simulate its angles on held-out feasible (v0, target) pairs with "
         "the exact return map, time single queries and run stable-baselines3 "
-        "evaluate_policy on SlipReturnMap-v0.",
+        "evaluate_policy on SlipReturnMap-v0. A steering (_3d) agent is judged on held-out "
+        "reachable (speed, heading change) targets of the spatial map and in "
+        "SlipReturnMap3D-v0.",
     )
     p.add_argument("agent_dir", help="directory of a saved agent (with agent.json)")
     p.add_argument("--params", default="human",
                    help="SLIP parameter set the agent must serve (default: human)")
-    p.add_argument("--n-pairs", type=int, default=5000, help="held-out pairs (default: 5000)")
+    p.add_argument("--n-pairs", type=int, default=5000,
+                   help="held-out pairs (steering agents: targets) (default: 5000)")
     p.add_argument("--seed", type=int, default=12345, help="seed of the held-out pairs")
     p.add_argument("--episodes", type=int, default=10,
                    help="evaluate_policy episodes (0 to skip; default: 10)")
