@@ -129,7 +129,8 @@ class SteeringConfig(AgentConfig):
     """The operating region of a steering agent: :class:`AgentConfig`'s plus
     ``azimuth_max_deg`` (``|psi| <= azimuth_max``, degrees; the human set's 20) and
     ``heading_max_deg``: the largest target heading change per stride [deg] the agent is
-    built for (larger ones are answered as this one)."""
+    built for: the range a table or a network covers (beyond it they extrapolate or
+    clamp) and the held-out targets it is evaluated on span."""
 
     azimuth_max_deg: float = 20.0
     heading_max_deg: float = 30.0
