@@ -206,3 +206,18 @@ def test_evaluate_command_on_a_steering_agent(tmp_path, capsys):
     assert result["kind"] == "raibert_3d" and result["tracking"]["n"] == 200
     assert result["evaluate_policy"]["episodes"] == 2
     assert "heading median" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_trained_inverse_net_3d_meets_its_accuracy_targets():
+    """The default network (about 2 min on 2 cores): median speed error <= 0.3 % and
+    median heading error <= 0.1 deg on 20 000 held-out reachable targets."""
+    net = agents.make("inverse_net_3d")
+    net.train(progress=False)
+    c = net.config
+    held_out = reachable_targets(HUMAN, 20_000, c.speed_min, c.speed_max, c.angle_min,
+                                 c.angle_max, c.azimuth_max, c.heading_max, seed=2026)
+    stats = agent_steering_stats(net, *held_out)
+    assert stats.speed_median <= 0.003
+    assert math.degrees(stats.heading_median) <= 0.1
+    assert stats.failure_rate <= 0.005
