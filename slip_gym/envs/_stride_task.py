@@ -1,11 +1,43 @@
-"""What the stride-level SLIP environments share: the checks of their task options."""
+"""What the stride-level SLIP environments share: their operating region and the checks
+of their task options."""
 
 from __future__ import annotations
 
 import math
 from typing import Any
 
-__all__ = ["check_task_options"]
+from slip_gym.config import SlipConfig, load_slip_config
+from slip_gym.slip.params import SlipParams
+
+__all__ = ["check_task_options", "task_config"]
+
+
+def task_config(
+    params: SlipParams | str,
+    angle_min: float | None,
+    angle_max: float | None,
+    speed_range: tuple[float, float] | None,
+    azimuth_max: float | None = None,
+) -> SlipConfig:
+    """The env's operating region: a named set's bounds (``speed_range`` defaulting to its
+    target band), or for a bare :class:`SlipParams` 62-74 degrees and 0.45-0.78 of
+    ``max_apex_speed``, each overridden by the arguments given."""
+    if isinstance(params, SlipParams):
+        p = params
+        base = SlipConfig(name="custom", params=p, angle_min=math.radians(62.0),
+                          angle_max=math.radians(74.0), speed_min=0.45 * p.max_apex_speed,
+                          speed_max=0.78 * p.max_apex_speed)
+    else:
+        base = load_slip_config(params)
+    return SlipConfig(
+        name=base.name,
+        params=base.params,
+        angle_min=base.angle_min if angle_min is None else float(angle_min),
+        angle_max=base.angle_max if angle_max is None else float(angle_max),
+        speed_min=base.target_min if speed_range is None else float(speed_range[0]),
+        speed_max=base.target_max if speed_range is None else float(speed_range[1]),
+        azimuth_max=base.azimuth_max if azimuth_max is None else float(azimuth_max),
+    )
 
 
 def check_task_options(

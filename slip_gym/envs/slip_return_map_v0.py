@@ -33,8 +33,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.config import SlipConfig, load_slip_config
-from slip_gym.envs._stride_task import check_task_options
+from slip_gym.envs._stride_task import check_task_options, task_config
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
@@ -82,26 +81,7 @@ class SlipReturnMapEnv(gym.Env):
         reachable_samples: int = 9,
         render_mode: str | None = None,
     ) -> None:
-        if isinstance(params, SlipParams):
-            p = params
-            cfg = SlipConfig(
-                name="custom",
-                params=p,
-                angle_min=math.radians(62.0) if angle_min is None else float(angle_min),
-                angle_max=math.radians(74.0) if angle_max is None else float(angle_max),
-                speed_min=0.45 * p.max_apex_speed if speed_range is None else speed_range[0],
-                speed_max=0.78 * p.max_apex_speed if speed_range is None else speed_range[1],
-            )
-        else:
-            base = load_slip_config(params)
-            cfg = SlipConfig(
-                name=base.name,
-                params=base.params,
-                angle_min=base.angle_min if angle_min is None else float(angle_min),
-                angle_max=base.angle_max if angle_max is None else float(angle_max),
-                speed_min=base.target_min if speed_range is None else float(speed_range[0]),
-                speed_max=base.target_max if speed_range is None else float(speed_range[1]),
-            )
+        cfg = task_config(params, angle_min, angle_max, speed_range)
         band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
         band = check_task_options(render_mode, self.metadata["render_modes"],
                                   target_hold_strides, failure_penalty, reachable_samples,
