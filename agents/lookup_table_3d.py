@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
+from tqdm import tqdm
 
 from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
 from slip_gym.agents.deadbeat_3d import solve_batch_3d
@@ -109,13 +110,25 @@ class LookupTable3DAgent(SteeringAgent):
         targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
         headings = np.linspace(0.0, c.heading_max, c.n_heading)
         vv, tt, hh = np.meshgrid(speeds, targets, headings, indexing="ij")
-        res = solve_batch_3d(vv, tt, hh, params, c.angle_min, c.angle_max, c.azimuth_max)
+        flat = [x.ravel() for x in (vv, tt, hh)]
+        n = flat[0].size
+        angle, azimuth = np.empty(n), np.empty(n)
+        reached = 0
+        chunk = 2048
+        # a large grid takes minutes (46^3 nodes: 282 s measured on a loaded 2-core machine)
+        with tqdm(total=n, desc="lookup_table_3d", unit="node", disable=n < 20_000) as bar:
+            for lo in range(0, n, chunk):
+                part = slice(lo, min(n, lo + chunk))
+                res = solve_batch_3d(flat[0][part], flat[1][part], flat[2][part], params,
+                                     c.angle_min, c.angle_max, c.azimuth_max)
+                angle[part], azimuth[part] = res.angle, res.azimuth
+                reached += int(res.reachable.sum())
+                bar.update(part.stop - part.start)
         mid = 0.5 * (c.angle_min + c.angle_max)
-        angle = np.where(np.isfinite(res.angle), res.angle, mid)
-        azimuth = np.where(np.isfinite(res.azimuth), res.azimuth, 0.0)
+        angle = np.where(np.isfinite(angle), angle, mid).reshape(vv.shape)
+        azimuth = np.where(np.isfinite(azimuth), azimuth, 0.0).reshape(vv.shape)
         self.table = np.stack([angle, azimuth], axis=-1)
-        self.info = {"stored_numbers": self.stored_numbers,
-                     "reachable_nodes": int(res.reachable.sum())}
+        self.info = {"stored_numbers": self.stored_numbers, "reachable_nodes": reached}
         self._setup()
 
     def _setup(self) -> None:
