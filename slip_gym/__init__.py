@@ -9,7 +9,16 @@ namespace::
 
 from gymnasium.envs.registration import register, registry
 
-from slip_gym.slip import SlipParams, Status, StrideTrajectory, return_map, stride_trajectory
+from slip_gym.slip import (
+    SlipParams,
+    Status,
+    StrideTrajectory,
+    StrideTrajectory3D,
+    return_map,
+    return_map_3d,
+    stride_trajectory,
+    stride_trajectory_3d,
+)
 
 __version__ = "0.1.0"
 
@@ -17,15 +26,24 @@ __all__ = [
     "SlipParams",
     "Status",
     "StrideTrajectory",
+    "StrideTrajectory3D",
     "__version__",
     "return_map",
+    "return_map_3d",
     "stride_trajectory",
+    "stride_trajectory_3d",
 ]
 
 if "slip_gym/SlipReturnMap-v0" not in registry:
     register(
         id="slip_gym/SlipReturnMap-v0",
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
+        max_episode_steps=200,
+    )
+if "slip_gym/SlipReturnMap3D-v0" not in registry:
+    register(
+        id="slip_gym/SlipReturnMap3D-v0",
+        entry_point="slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv",
         max_episode_steps=200,
     )
 if "slip_gym/HumanoidRun-v0" not in registry:
