@@ -162,10 +162,19 @@ def _expression(A: np.ndarray, b: np.ndarray):
 
 
 def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Rotation vector [rad] of ``R_ref R^T`` (world axes)."""
-    import pinocchio as pin
+    """Rotation vector [rad] of ``E = R_ref R^T`` (world axes): ``theta / (2 sin theta)
+    vee(E - E^T)``, ``cos theta = (tr E - 1) / 2``."""
+    E = R_ref @ R.T
+    vee = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    cos = min(max(0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0), -1.0), 1.0)
+    theta = math.acos(cos)
+    if theta < 1e-6:
+        return 0.5 * vee
+    if theta > math.pi - 1e-3:  # near a half turn the skew part vanishes
+        import pinocchio as pin
 
-    return np.asarray(pin.log3(R_ref @ R.T))
+        return np.asarray(pin.log3(E))
+    return (theta / (2.0 * math.sin(theta))) * vee
 
 
 class MomentumWbc:
@@ -221,7 +230,9 @@ class MomentumWbc:
         self.last_cam = np.zeros(3)
         n = self.nv + 12
         self._n = n
-        self._problem = None
+        #: selects the actuated joints' accelerations from x
+        self._select = np.zeros((len(g1.JOINT_NAMES), n))
+        self._select[np.arange(len(g1.JOINT_NAMES)), self._v_index] = 1.0
 
     # -- state and targets ----------------------------------------------------------------
 
@@ -311,7 +322,12 @@ class MomentumWbc:
     # -- the QP --------------------------------------------------------------------------
 
     def build(self, joint_limits: bool) -> tuple[placo.Problem, placo.Variable]:
-        """Build this tick's QP (returns the problem and its variable)."""
+        """Build this tick's QP (returns the problem and its variable).
+
+        The rows are stacked into one equality block, one inequality block (``>= 0``),
+        the torque limits and one soft block whose rows carry ``sqrt(weight)``: the same
+        cost as one soft constraint per task, with a few calls into Placo per tick.
+        """
         import placo
 
         g = self.gains
@@ -332,9 +348,18 @@ class MomentumWbc:
             pin.ccrba(self.model, self.pin_data, q, qd)
             I_G = np.asarray(self.pin_data.Ig.inertia)
             cam_ref = cam_ref + I_G @ (g.cam_orientation_gain * e_t)
+        eq_A, eq_b, ineq_A, ineq_b, soft_A, soft_b = [], [], [], [], [], []
 
-        problem = placo.Problem()
-        x = problem.add_variable(n)
+        def soft(rows: np.ndarray, b: np.ndarray, weight) -> None:
+            """Rows acting on qdd (nv columns) or on all n columns, weight(s) >= 0."""
+            w = np.sqrt(weight)
+            if rows.shape[1] == nv:
+                full = np.zeros((rows.shape[0], n))
+                full[:, :nv] = rows
+                rows = full
+            soft_A.append(rows * (w[:, None] if np.ndim(w) else w))
+            soft_b.append(b * w)
+
         J_sole, bias_sole, T_sole = {}, {}, {}
         for side in g1.SIDES:
             frame = g1.SOLE_FRAMES[side]
@@ -348,16 +373,15 @@ class MomentumWbc:
         D[:, :nv] = M
         for k, side in enumerate(g1.SIDES):
             D[:, nv + 6 * k: nv + 6 * k + 6] = -J_sole[side].T
-        problem.add_constraint(_expression(D[:6], h[:6]) == 0)
-        tau_A = D[6:][self._v_index - 6]
-        tau_b = h[6:][self._v_index - 6]
-        problem.add_limit(_expression(tau_A, tau_b), self.limits)
+        eq_A.append(D[:6])
+        eq_b.append(h[:6])
+        tau_A = D[self._v_index]
+        tau_b = h[self._v_index]
         if g.torque_cost > 0.0:
-            problem.add_constraint(_expression(tau_A, tau_b) == 0).configure(
-                "soft", g.torque_cost)
+            soft(tau_A, tau_b, g.torque_cost)
 
         # contacts and soles
-        moment_w = np.sqrt([g.moment_weight_x, g.moment_weight_y, g.moment_weight_z])
+        moment_w = np.array([g.moment_weight_x, g.moment_weight_y, g.moment_weight_z])
         half_w = 0.5 * g1.SOLE_WIDTH * g.cop_fraction
         half_l = 0.5 * g1.SOLE_LENGTH * g.cop_fraction
         for k, side in enumerate(g1.SIDES):
@@ -366,48 +390,45 @@ class MomentumWbc:
             v_sole = J @ qd
             p_ref, v_ref, a_ref = self.foot_target[side]
             e_rot = _rotation_error(np.eye(3), T[:3, :3])
-            A = np.zeros((6, n))
-            A[:, :nv] = J
             kp = self.foot_kp[side]
             kd = 2.0 * math.sqrt(kp)
             if self.contact[side]:
                 target = np.concatenate([kp * (p_ref - T[:3, 3]) - kd * v_sole[:3],
                                          kp * e_rot - kd * v_sole[3:]])
-                problem.add_constraint(_expression(A, bias - target) == 0)
+                A = np.zeros((6, n))
+                A[:, :nv] = J
+                eq_A.append(A)
+                eq_b.append(bias - target)
                 # the wrench in the sole's axes: w_s = blockdiag(R^T, R^T) w
                 Rt = T[:3, :3].T
                 W = np.zeros((6, n))
                 W[:3, col:col + 3] = Rt
                 W[3:, col + 3:col + 6] = Rt
                 fz = W[2]
-                rows = [fz,
-                        mu_row(fz, W[0], g.mu, +1), mu_row(fz, W[0], g.mu, -1),
-                        mu_row(fz, W[1], g.mu, +1), mu_row(fz, W[1], g.mu, -1),
-                        half_w * fz - W[3], half_w * fz + W[3],
-                        half_l * fz - W[4], half_l * fz + W[4]]
-                lower = np.zeros(len(rows))
+                ineq_A.append(np.array([
+                    fz,
+                    g.mu * fz - W[0], g.mu * fz + W[0], g.mu * fz - W[1], g.mu * fz + W[1],
+                    half_w * fz - W[3], half_w * fz + W[3],
+                    half_l * fz - W[4], half_l * fz + W[4]]))
+                lower = np.zeros(9)
                 lower[0] = -g.min_normal_force
-                problem.add_constraint(_expression(np.array(rows), lower) >= 0)
-                problem.add_constraint(
-                    _expression(moment_w[:, None] * W[3:], np.zeros(3)) == 0
-                ).configure("soft", 1.0)
+                ineq_b.append(lower)
+                soft(W[3:], np.zeros(3), moment_w)
                 force = self.force_target[side]
                 if force is not None and g.force_weight > 0.0:
                     F = np.zeros((3, n))
                     F[:, col:col + 3] = np.eye(3)
-                    problem.add_constraint(_expression(F, -force) == 0).configure(
-                        "soft", g.force_weight)
+                    soft(F, -force, g.force_weight)
             else:
                 Z = np.zeros((6, n))
                 Z[:, col:col + 6] = np.eye(6)
-                problem.add_constraint(_expression(Z, np.zeros(6)) == 0)
+                eq_A.append(Z)
+                eq_b.append(np.zeros(6))
                 target_lin = a_ref + kp * (p_ref - T[:3, 3]) + kd * (v_ref - v_sole[:3])
                 target_ang = kp * e_rot - kd * v_sole[3:]
                 w_pos, w_rot = self.swing_weights[side]
-                problem.add_constraint(_expression(A[:3], bias[:3] - target_lin) == 0
-                                       ).configure("soft", w_pos)
-                problem.add_constraint(_expression(A[3:], bias[3:] - target_ang) == 0
-                                       ).configure("soft", w_rot)
+                soft(J[:3], bias[:3] - target_lin, w_pos)
+                soft(J[3:], bias[3:] - target_ang, w_rot)
 
         # centre of mass (linear momentum) and centroidal angular momentum
         if self.com_active and g.com_weight > 0.0:
@@ -416,54 +437,49 @@ class MomentumWbc:
             v_com = A_G[:3] @ qd / self.mass
             a_star = a_ref + g.com_kp * (p_ref - com) + 2.0 * math.sqrt(g.com_kp) * (
                 v_ref - v_com)
-            C = np.zeros((3, n))
-            C[:, :nv] = A_G[:3] / self.mass
-            problem.add_constraint(_expression(C, dAv[:3] / self.mass - a_star) == 0
-                                   ).configure("soft", g.com_weight)
-        cam_w = np.sqrt([g.cam_weight_x, g.cam_weight_y, g.cam_weight_z])
+            soft(A_G[:3] / self.mass, dAv[:3] / self.mass - a_star, g.com_weight)
+        cam_w = np.array([g.cam_weight_x, g.cam_weight_y, g.cam_weight_z])
         if np.any(cam_w > 0.0):
-            K = np.zeros((3, n))
-            K[:, :nv] = A_G[3:]
-            b = dAv[3:] + g.cam_gain * (self.last_cam - cam_ref)
-            problem.add_constraint(_expression(cam_w[:, None] * K, cam_w * b) == 0
-                                   ).configure("soft", 1.0)
+            soft(A_G[3:], dAv[3:] + g.cam_gain * (self.last_cam - cam_ref), cam_w)
 
         # trunk orientation
         J_t = np.asarray(robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned"))[3:]
         bias_t = np.asarray(robot.frame_jacobian_time_variation(
             g1.TRUNK_FRAME, "local_world_aligned"))[3:] @ qd
-        w_t = J_t @ qd
-        a_t = g.trunk_kp * e_t - 2.0 * math.sqrt(g.trunk_kp) * w_t
+        a_t = g.trunk_kp * e_t - 2.0 * math.sqrt(g.trunk_kp) * (J_t @ qd)
         if self.com_active:
-            trunk_w = np.sqrt([g.trunk_weight_x, g.trunk_weight_y, g.trunk_weight_z])
+            trunk_w = np.array([g.trunk_weight_x, g.trunk_weight_y, g.trunk_weight_z])
         else:
-            trunk_w = np.full(3, math.sqrt(g.flight_trunk_weight))
+            trunk_w = np.full(3, g.flight_trunk_weight)
         if self.trunk_yaw_free:
             trunk_w[2] = 0.0
-        T_rows = np.zeros((3, n))
-        T_rows[:, :nv] = trunk_w[:, None] * J_t
-        problem.add_constraint(_expression(T_rows, trunk_w * (bias_t - a_t)) == 0).configure(
-            "soft", 1.0)
+        soft(J_t, bias_t - a_t, trunk_w)
 
         # posture: qdd_j = kp (q_ref - q) - kd qd_j, the waist and arms weighted apart
         qj = q[self._q_index]
         qdj = qd[self._v_index]
         a_post = g.posture_kp * (self.posture - qj) - 2.0 * math.sqrt(g.posture_kp) * qdj
-        P = np.zeros((len(qj), n))
-        P[np.arange(len(qj)), self._v_index] = 1.0
         weights = np.full(len(qj), g.posture_weight)
         weights[self._waist_mask] = max(g.waist_weight, g.posture_weight)
         weights[self._arm_mask] = max(self.arm_weight, g.posture_weight)
-        sw = np.sqrt(weights)
-        problem.add_constraint(_expression(sw[:, None] * P, -sw * a_post) == 0).configure(
-            "soft", 1.0)
+        soft(self._select, -a_post, weights)
 
         if joint_limits:
             # qd + qdd dt <= sqrt(2 qdd_safe (q_max - q)), and the same towards q_min
             up = np.sqrt(2.0 * g.qdd_safe * np.maximum(self.q_upper - qj, 0.0))
             down = np.sqrt(2.0 * g.qdd_safe * np.maximum(qj - self.q_lower, 0.0))
-            problem.add_constraint(_expression(-P * g.dt, up - qdj) >= 0)
-            problem.add_constraint(_expression(P * g.dt, down + qdj) >= 0)
+            ineq_A.append(-self._select * g.dt)
+            ineq_b.append(up - qdj)
+            ineq_A.append(self._select * g.dt)
+            ineq_b.append(down + qdj)
+
+        problem = placo.Problem()
+        x = problem.add_variable(n)
+        problem.add_constraint(_expression(np.vstack(eq_A), np.concatenate(eq_b)) == 0)
+        problem.add_constraint(_expression(np.vstack(ineq_A), np.concatenate(ineq_b)) >= 0)
+        problem.add_limit(_expression(tau_A, tau_b), self.limits)
+        problem.add_constraint(_expression(np.vstack(soft_A), np.concatenate(soft_b)) == 0
+                               ).configure("soft", 1.0)
         return problem, x
 
     def solve(self) -> MomentumWbcResult:
@@ -513,6 +529,3 @@ class MomentumWbc:
         return rhs[self._v_index]
 
 
-def mu_row(fz: np.ndarray, ft: np.ndarray, mu: float, sign: float) -> np.ndarray:
-    """Row of ``mu f_z - sign f_t >= 0`` (one face of the friction pyramid)."""
-    return mu * fz - sign * ft

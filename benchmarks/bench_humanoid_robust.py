@@ -1,0 +1,221 @@
+"""Robustness of the G1 running on HumanoidRun-v1, as a user gets it.
+
+Three measurements, printed as tables (and written with ``--json``):
+
+1. **Default episodes**: ``gymnasium.make("slip_gym/HumanoidRun-v1")``, ``reset(seed=s)``
+   with no options (start speed and targets drawn over the SLIP set's target band),
+   ``--strides`` strides per episode, for each agent. Per agent: falls, strides run,
+   the mean apex-speed error over strides at least two strides after a target change,
+   the shortest flight of a completed stride, the median |pitch CAM| at lift-off,
+   QP failures, joint-limit fallbacks, the peak torque ratio and the real-time factor
+   (simulated time / CPU time of the episode's stepping, one process per episode).
+2. **Pushes** at a steady ``--push-speed``: forward and backward ``--push-sagittal``
+   N s, left and right ``--push-lateral`` N s, each at stride ``--push-stride`` and
+   0, 0.05, 0.1 and 0.15 s after its apex; an episode counts when it runs
+   ``--push-strides`` strides without a fall (deadbeat places the strides).
+3. **Per-tick CPU split** over all default episodes: MuJoCo step, QP build, QP solve and
+   the rest (Python: sensing, planning, logging).
+
+    MUJOCO_GL=egl python benchmarks/bench_humanoid_robust.py --agents-dir artifacts/g1 \\
+        --json results/humanoid_robust.json
+
+Agents: deadbeat, lookup_table and raibert are built when ``--agents-dir`` lacks them;
+inverse_net and ppo must be trained first (``slip-gym train inverse_net --params g1
+--config configs/agents/inverse_net_g1.yaml --out artifacts/g1/inverse_net``, the same
+for ppo). ``--workers`` runs episodes in parallel processes; each episode's real-time
+factor is its own process's CPU time, so it is a one-core figure either way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ENV_ID = "slip_gym/HumanoidRun-v1"
+PUSH_TIMES = (0.0, 0.05, 0.1, 0.15)
+
+
+def get_agent(name: str, agents_dir: Path | None):
+    from slip_gym import agents
+    from slip_gym.commands.train import build_agent
+    from slip_gym.config import CONFIG_DIR
+
+    if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
+        return agents.load(agents_dir / name)
+    if name in ("deadbeat", "lookup_table", "raibert"):
+        return build_agent(name, CONFIG_DIR / "agents" / f"{name}_g1.yaml", "g1")
+    return None
+
+
+def episode(job: dict) -> dict:
+    """One episode: ``job`` names the agent, seed, strides and reset options."""
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401
+
+    agent = get_agent(job["agent"], job["agents_dir"])
+    env = gym.make(ENV_ID, max_episode_steps=job["strides"])
+    obs, _ = env.reset(seed=job["seed"], options=job.get("options"))
+    rows = []
+    cpu0 = time.process_time()
+    for _ in range(job["strides"]):
+        action, _ = agent.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        rows.append(info)
+        if terminated or truncated:
+            break
+    cpu = time.process_time() - cpu0
+    runner = env.unwrapped.runner
+    sim = runner.t
+    split = dict(runner.cpu_time)
+    env.close()
+    changes = [i for i in range(1, len(rows)) if rows[i]["target_speed"]
+               != rows[i - 1]["target_speed"]]
+    settled = []
+    for i, r in enumerate(rows):
+        since = i - max([c for c in changes if c <= i], default=0)
+        if r["status"] == "ok" and since >= 2:
+            settled.append(r["tracking_error"])
+    ok = [r for r in rows if r["status"] == "ok"]
+    return {
+        "agent": job["agent"], "seed": job["seed"], "strides": len(ok),
+        "status": rows[-1]["status"] if rows else "none",
+        "fell": any(r["status"] != "ok" for r in rows),
+        "settled_errors": settled,
+        "flights": [r["flight_time"] for r in ok],
+        "cam_liftoff": [list(map(float, r["angular_momentum_liftoff"])) for r in ok],
+        "qp_failures": int(sum(r["qp_failures"] for r in rows)),
+        "joint_limit_fallbacks": int(sum(r["joint_limit_fallbacks"] for r in rows)),
+        "peak_torque_ratio": float(max((r["peak_torque_ratio"] for r in rows), default=0)),
+        "sim_time": sim, "cpu_time": cpu, "cpu_split": split,
+    }
+
+
+def summarise(results: list[dict]) -> dict:
+    errors = [e for r in results for e in r["settled_errors"]]
+    flights = [f for r in results for f in r["flights"]]
+    cam = np.array([c for r in results for c in r["cam_liftoff"]]).reshape(-1, 3)
+    return {
+        "episodes": len(results),
+        "falls": int(sum(r["fell"] for r in results)),
+        "strides": int(sum(r["strides"] for r in results)),
+        "error_mean_pct": 100 * float(np.mean(errors)) if errors else math.nan,
+        "flight_min_s": float(min(flights)) if flights else math.nan,
+        "cam_pitch_liftoff_median": float(np.median(np.abs(cam[:, 1]))) if len(cam) else math.nan,
+        "qp_failures": int(sum(r["qp_failures"] for r in results)),
+        "joint_limit_fallbacks": int(sum(r["joint_limit_fallbacks"] for r in results)),
+        "peak_torque_ratio": float(max(r["peak_torque_ratio"] for r in results)),
+        "rtf_cpu": float(sum(r["sim_time"] for r in results)
+                         / max(sum(r["cpu_time"] for r in results), 1e-9)),
+        "end_statuses": sorted({r["status"] for r in results if r["fell"]}),
+    }
+
+
+def run_jobs(jobs: list[dict], workers: int) -> list[dict]:
+    from tqdm import tqdm
+
+    if workers <= 1:
+        return [episode(j) for j in tqdm(jobs, desc="episodes", unit="ep")]
+    with ProcessPoolExecutor(workers) as pool:
+        return list(tqdm(pool.map(episode, jobs), total=len(jobs), desc="episodes",
+                         unit="ep"))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("--agents", nargs="+",
+                        default=["deadbeat", "inverse_net", "lookup_table", "ppo", "raibert"],
+                        help="agents (folders of --agents-dir; deadbeat, lookup_table and "
+                        "raibert are built when missing)")
+    parser.add_argument("--agents-dir", type=Path, default=None,
+                        help="folder of saved G1 agents, one sub-folder each")
+    parser.add_argument("--seeds", type=int, default=20, help="default episodes per agent")
+    parser.add_argument("--seed0", type=int, default=0, help="first seed")
+    parser.add_argument("--strides", type=int, default=60, help="strides per default episode")
+    parser.add_argument("--push-speed", type=float, default=0.9,
+                        help="steady speed of the push episodes [m/s]")
+    parser.add_argument("--push-sagittal", type=float, default=10.0,
+                        help="forward/backward push impulse [N s]")
+    parser.add_argument("--push-lateral", type=float, default=5.0,
+                        help="left/right push impulse [N s]")
+    parser.add_argument("--push-stride", type=int, default=5, help="stride of the push")
+    parser.add_argument("--push-strides", type=int, default=15,
+                        help="strides a push episode must run without a fall")
+    parser.add_argument("--no-pushes", action="store_true", help="skip the push episodes")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="parallel episode processes (default 1)")
+    parser.add_argument("--json", type=Path, default=None, help="write all figures here")
+    args = parser.parse_args()
+    for name in ("seeds", "strides", "push_strides", "workers"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    available = [a for a in args.agents if get_agent(a, args.agents_dir) is not None]
+    for a in sorted(set(args.agents) - set(available)):
+        print(f"{a}: not trained (no {a}/agent.json in --agents-dir), skipped")
+    jobs = [{"agent": a, "seed": s, "strides": args.strides, "agents_dir": args.agents_dir}
+            for a in available for s in range(args.seed0, args.seed0 + args.seeds)]
+    results = run_jobs(jobs, args.workers)
+    table = {a: summarise([r for r in results if r["agent"] == a]) for a in available}
+    print(f"\n{ENV_ID}, default reset(seed=s), seeds {args.seed0}-{args.seed0 + args.seeds - 1}"
+          f", {args.strides} strides")
+    print(f"{'agent':<13}{'falls':>7}{'strides':>9}{'err %':>7}{'fl min':>8}{'|Ly| lo':>8}"
+          f"{'QPfail':>7}{'JLfb':>6}{'tau/lim':>8}{'RTF':>6}  fall statuses")
+    for a, s in table.items():
+        print(f"{a:<13}{s['falls']:>4}/{s['episodes']:<2}{s['strides']:>9}"
+              f"{s['error_mean_pct']:>7.1f}{s['flight_min_s'] * 1e3:>7.0f}m"
+              f"{s['cam_pitch_liftoff_median']:>8.2f}{s['qp_failures']:>7}"
+              f"{s['joint_limit_fallbacks']:>6}{s['peak_torque_ratio']:>8.2f}"
+              f"{s['rtf_cpu']:>6.2f}  {', '.join(s['end_statuses'])}")
+    split = {k: sum(r["cpu_split"][k] for r in results) for k in results[0]["cpu_split"]}
+    ticks = sum(r["sim_time"] for r in results) / 1e-3
+    print("\nper-tick CPU [us]: " + ", ".join(
+        f"{k} {1e6 * v / ticks:.0f}" for k, v in split.items())
+        + f", other Python {1e6 * (split['tick'] - split['mujoco_step'] - split['qp_build'] - split['qp_solve']) / ticks:.0f}")
+
+    pushes = None
+    if not args.no_pushes:
+        directions = {"forward": [args.push_sagittal, 0, 0],
+                      "backward": [-args.push_sagittal, 0, 0],
+                      "left": [0, args.push_lateral, 0], "right": [0, -args.push_lateral, 0]}
+        push_jobs = [
+            {"agent": "deadbeat", "seed": 0, "strides": args.push_strides,
+             "agents_dir": args.agents_dir, "direction": d, "time": t,
+             "options": {"apex_speed": args.push_speed, "target_schedule": [args.push_speed],
+                         "pushes": [{"stride": args.push_stride, "time": t, "impulse": imp}]}}
+            for d, imp in directions.items() for t in PUSH_TIMES]
+        push_results = run_jobs(push_jobs, args.workers)
+        pushes = []
+        print(f"\npushes at {args.push_speed} m/s, stride {args.push_stride}, "
+              f"{args.push_strides} strides (deadbeat): strides run")
+        for job, res in zip(push_jobs, push_results, strict=True):
+            pushes.append({"direction": job["direction"], "time": job["time"],
+                           "strides": res["strides"], "fell": res["fell"],
+                           "status": res["status"]})
+        for d in directions:
+            row = [p for p in pushes if p["direction"] == d]
+            print(f"  {d:<9}" + "  ".join(f"t={p['time']:.2f}: {p['strides']:>2}"
+                                          f"{'' if not p['fell'] else ' (' + p['status'] + ')'}"
+                                          for p in row))
+        survived = sum(not p["fell"] for p in pushes)
+        print(f"  {survived}/{len(pushes)} push episodes ran {args.push_strides} strides")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"default": table, "episodes": results,
+                                         "cpu_split_s": split, "pushes": pushes},
+                                        indent=1, default=str))
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
