@@ -476,7 +476,8 @@ class MomentumWbc:
         problem = placo.Problem()
         x = problem.add_variable(n)
         problem.add_constraint(_expression(np.vstack(eq_A), np.concatenate(eq_b)) == 0)
-        problem.add_constraint(_expression(np.vstack(ineq_A), np.concatenate(ineq_b)) >= 0)
+        if ineq_A:  # none in flight without joint-limit safety
+            problem.add_constraint(_expression(np.vstack(ineq_A), np.concatenate(ineq_b)) >= 0)
         problem.add_limit(_expression(tau_A, tau_b), self.limits)
         problem.add_constraint(_expression(np.vstack(soft_A), np.concatenate(soft_b)) == 0
                                ).configure("soft", 1.0)

@@ -43,11 +43,12 @@ def _wbc(robot, posture, q, qd, contacts=("left", "right"), **gains):
     return wbc
 
 
+@pytest.mark.parametrize("joint_limits", [True, False])
 @pytest.mark.parametrize("contacts", [("left", "right"), ("right",), ()])
-def test_torques_satisfy_the_floating_base_dynamics(stance_state, contacts):
+def test_torques_satisfy_the_floating_base_dynamics(stance_state, contacts, joint_limits):
     """M qdd + h = S^T tau + J_c^T w to 1e-8, torques inside the URDF limits."""
     robot, posture, q, qd = stance_state
-    wbc = _wbc(robot, posture, q, qd, contacts)
+    wbc = _wbc(robot, posture, q, qd, contacts, joint_limits=joint_limits)
     result = wbc.solve()
     assert result.ok
     M = np.asarray(robot.mass_matrix())
