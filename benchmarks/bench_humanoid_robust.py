@@ -179,9 +179,10 @@ def main() -> None:
               f"{s['rtf_cpu']:>6.2f}  {', '.join(s['end_statuses'])}")
     split = {k: sum(r["cpu_split"][k] for r in results) for k in results[0]["cpu_split"]}
     ticks = sum(r["sim_time"] for r in results) / 1e-3
+    other = split["tick"] - split["mujoco_step"] - split["qp_build"] - split["qp_solve"]
     print("\nper-tick CPU [us]: " + ", ".join(
         f"{k} {1e6 * v / ticks:.0f}" for k, v in split.items())
-        + f", other Python {1e6 * (split['tick'] - split['mujoco_step'] - split['qp_build'] - split['qp_solve']) / ticks:.0f}")
+        + f", other Python {1e6 * other / ticks:.0f}")
 
     pushes = None
     if not args.no_pushes:
