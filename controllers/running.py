@@ -74,7 +74,6 @@ class RunSettings:
     touchdown_velocity_ratio: float = 1.0
     stance_foot_kp: float = 1000.0
     trailing_orientation_weight: float = 100.0
-    touchdown_swing_weight: float = -1.0
     fall_pelvis_height: float = 0.4
     fall_tilt_deg: float = 45.0
     fall_knee_height: float = 0.03
@@ -245,9 +244,7 @@ class G1Runner(G1Loop):
             end_velocity=np.array([0.0, 0.0, run.touchdown_velocity_ratio * min(vz_td, 0.0)]),
         )
         self._swing_t0[side] = self.t
-        weight = run.touchdown_swing_weight
-        if weight < 0.0:
-            weight = self.wbc.gains.swing_weight
+        weight = self.wbc.gains.swing_weight
         self.wbc.set_swing_weights(side, weight, weight)
 
     def _plan_trailing(self, side: str, start: np.ndarray, start_vel: np.ndarray,

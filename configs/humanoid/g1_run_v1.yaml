@@ -28,14 +28,14 @@ momentum_wbc:
   # CAM regulation dk/dt = -cam_gain (k - k_ref) [1/s], weights per world axis
   # (x roll, y pitch, z yaw); k_ref turns the pelvis upright at cam_orientation_gain [1/s].
   cam_gain: 10.0
-  cam_orientation_gain: 2.0
+  cam_orientation_gain: 5.0
   cam_weight_x: 10.0
   cam_weight_y: 100.0
   cam_weight_z: 100.0
-  # Pelvis orientation: roll and yaw held, pitch left mostly to the CAM task.
+  # Pelvis orientation, per world axis; in flight every axis has flight_trunk_weight.
   trunk_kp: 400.0
   trunk_weight_x: 300.0
-  trunk_weight_y: 3.0
+  trunk_weight_y: 300.0
   trunk_weight_z: 300.0
   flight_trunk_weight: 1.0
   waist_weight: 1.0
@@ -61,48 +61,26 @@ momentum_wbc:
   dt: 0.001
 
 run:
-  # Apex speed [m/s] the robot starts with (a flight apex at the template's apex height).
-  initial_speed: 1.0
-  # Touchdown angle used before an agent gives one [deg].
-  touchdown_angle_deg: 82.0
-  # Lateral distance of the touchdown sole from the CoM [m] and lateral velocity gain [s].
-  lateral_offset: 0.02
-  lateral_gain: 0.32
-  # Height of the swing sole when it passes under the hip [m] (0.06: the trailing sole
-  # grazes the floor more often; 0.12 no better) and the clearance bump [m].
-  swing_height: 0.1
-  clearance: 0.0
-  # The trailing sole rises to swing_height within this time [s]. Measured (deadbeat,
-  # one episode of 30 strides from each of 0.8/0.85/0.9/0.95/1.0 m/s, strides before a
-  # fall, swing_height 0.1): 0.18 -> 19+7+17+30+30, 0.22 -> 12+11+30+30+30,
-  # 0.26 -> 18+30+30+30+30, 0.3 -> 18+14+30+20+17, 0.35 -> 8+12+10+30+12.
-  lift_time: 0.26
-  # Lateral CoM speed at the start, towards the first stance sole [m/s].
-  initial_lateral_speed: 0.1
-  # The first apex is this much higher than the template's [m]: a longer first flight
-  # gives the touchdown leg time to swing out from the standing posture.
-  initial_drop: 0.02
-  energy_regulation: bottom
-  # Forward speed of the lifted trailing sole as a fraction of the CoM's: below 1 the
-  # trailing leg swings back relative to the hip in flight, against the touchdown leg.
-  trailing_speed_ratio: 0.0
-  # A flight shorter than this is contact chatter [s]; lift-off at the latest this long
-  # after the template's lift-off [s].
-  min_flight: 0.005
-  liftoff_timeout: 0.05
+  initial_speed: 1.0            # apex speed [m/s] when reset gives none
+  touchdown_angle_deg: 82.0     # touchdown angle before an agent gives one [deg]
+  lateral_offset: 0.02          # touchdown sole beside the CoM [m]
+  lateral_gain: 0.32            # lateral velocity gain of the touchdown point [s]
+  swing_height: 0.06            # trailing sole height when it passes under the hip [m]
+  clearance: 0.0                # clearance bump of the swing curve [m]
+  lift_time: 0.12               # the trailing sole rises to swing_height within [s]
+  initial_lateral_speed: 0.1    # lateral CoM speed at the start, towards the first sole [m/s]
+  initial_drop: 0.02            # first apex above the template's [m]
+  energy_regulation: bottom     # stance reference reaches E at maximum compression
+  trailing_speed_ratio: 0.0     # lifted trailing sole's forward speed / the CoM's
+  min_flight: 0.005             # shorter flights are contact chatter [s]
+  liftoff_timeout: 0.05         # lift-off at the latest this long after the template's [s]
   first_side: right
-  # Swing sole: touchdown vertical speed as a fraction of the CoM's; stance sole gain.
-  touchdown_velocity_ratio: 1.0
-  stance_foot_kp: 1000.0
-  # Orientation weight of the trailing sole (the touchdown sole keeps swing_weight).
-  trailing_orientation_weight: 1.0
-  # A QP infeasible under Placo's joint-limit constraints is solved again without them
-  # (torque limits kept; MuJoCo enforces the joint ranges). Counted per stride.
-  joint_limit_fallback: true
-  # Leave the pelvis yaw to the hips (the stance sole then needs no yaw moment).
+  touchdown_velocity_ratio: 1.0 # touchdown sole's vertical speed / the CoM's
+  stance_foot_kp: 1000.0        # stance sole pose gain [1/s^2]
+  trailing_orientation_weight: 1.0  # trailing sole orientation weight
+  joint_limit_fallback: true    # counted per stride (see momentum_wbc.joint_limits)
   free_trunk_yaw: false
-  # Weight of the arm posture [-] (negative: the arms share the upper-body weight with
-  # the waist). Measured (deadbeat, 30 strides from 0.8/0.9/1.0 m/s, strides before a
-  # fall): shared 3+19+12, 0.3 -> 4+8+17, 0.1 -> 12+9+18, 0.03 -> 4+9+8, 0.01 -> 4+5+7;
-  # with lift_time 0.15 and 0.1: 9+16+21.
-  arm_weight: 0.1
+  arm_weight: 0.1               # arm posture weight (the waist keeps waist_weight)
+  fall_pelvis_height: 0.4       # fall: pelvis below [m]
+  fall_tilt_deg: 45.0           # fall: pelvis z axis this far from the vertical [deg]
+  fall_knee_height: 0.03        # fall: a knee origin below [m]
