@@ -224,9 +224,17 @@ def make_mujoco_model(settings: ContactSettings | None = None) -> mujoco.MjModel
         spec.body(FOOT_BODIES[side]).add_site(
             name=SOLE_FRAMES[side], pos=list(SOLE_OFFSET), size=[0.01, 0.01, 0.01]
         )
+    # a checkerboard of 0.25 m squares, so a video shows the speed over the ground
+    spec.add_texture(
+        name="checker", type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.62, 0.66, 0.7],
+        rgb2=[0.42, 0.46, 0.5], width=256, height=256,
+    )
+    floor_material = spec.add_material(name="checker", texrepeat=[2, 2], texuniform=True)
+    floor_material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "checker"
     spec.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-        contype=0, conaffinity=1, rgba=[0.55, 0.6, 0.65, 1.0],
+        contype=0, conaffinity=1, material="checker",
         friction=[settings.friction, 0.005, 0.0001],
         solref=[settings.solref_timeconst, settings.solref_dampratio],
         solimp=[*settings.solimp, 0.5, 2.0],

@@ -1,0 +1,149 @@
+"""Where the G1's centroidal angular momentum (CAM) comes from, on HumanoidRun-v0 and v1.
+
+One steady episode per environment at ``--speed`` (deadbeat places ``--strides``
+strides, the first ``--skip`` are not counted). Per stride, the pitch component
+``k_y`` [kg m^2/s] of the CAM ``k = A_G,ang(q) qd`` about the CoM (world axes):
+
+- **impact**: its change from the last tick before the stance sole's first MuJoCo
+  contact force to ``--impact-ms`` after it (the touchdown impulse);
+- **stance**: its change from there to the controller's lift-off (the ground moment
+  about the CoM integrated over the stance);
+- **lift-off split**: ``k`` at lift-off as the sum of the columns of ``A_G,ang`` times
+  the joint velocities of each group: the floating base (the whole body turning and
+  moving as one), the stance leg's joints, the swing leg's, the waist's and the arms'.
+
+Printed as medians of the absolute values over the strides (the two stance legs
+alternate, so signed medians would cancel), with ``--json`` for every stride::
+
+    MUJOCO_GL=egl python benchmarks/bench_humanoid_momentum.py --json results/momentum.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+GROUPS = ("base", "stance_leg", "swing_leg", "waist", "arms")
+
+
+def measure(env_id: str, speed: float, strides: int, impact_ms: float) -> list[dict]:
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401
+    from slip_gym.commands.train import build_agent
+    from slip_gym.config import CONFIG_DIR
+    from slip_gym.robots import g1
+
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
+    env = gym.make(env_id, max_episode_steps=strides)
+    obs, _ = env.reset(seed=0, options={"apex_speed": speed, "target_schedule": [speed]})
+    runner = env.unwrapped.runner
+    robot = runner.robot
+
+    def v_index(names) -> np.ndarray:
+        return np.array([robot.get_joint_v_offset(n) for n in names], dtype=int)
+
+    columns = {
+        "left": v_index(g1.LEG_JOINTS["left"]), "right": v_index(g1.LEG_JOINTS["right"]),
+        "waist": v_index(g1.WAIST_JOINTS),
+        "arms": v_index((*g1.ARM_JOINTS["left"], *g1.ARM_JOINTS["right"])),
+    }
+    ticks: list[tuple[float, np.ndarray, dict[str, float], bool]] = []
+    step = runner.step
+
+    def recorded_step() -> None:
+        step()
+        A = np.asarray(robot.centroidal_map())[3:]
+        qd = np.asarray(robot.state.qd)
+        force = runner.log.force[-1]
+        ticks.append((runner.t, A, qd, {"left": force[0], "right": force[1]}))
+
+    runner.step = recorded_step
+    for _ in range(strides):
+        action, _ = agent.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    env.close()
+    t = np.array([x[0] for x in ticks])
+    rows = []
+    for stride in runner.strides:
+        if not stride.complete:
+            continue
+        side = stride.side
+        i_td = int(np.searchsorted(t, stride.t_touchdown))
+        # the stance sole's first contact: back from the controller's touchdown
+        i0 = i_td
+        while i0 > 0 and ticks[i0 - 1][3][side] > 0.0:
+            i0 -= 1
+        i1 = min(i0 + round(impact_ms), len(ticks) - 1)
+        i_lo = min(int(np.searchsorted(t, stride.t_liftoff)), len(ticks) - 1)
+
+        def k(i: int) -> np.ndarray:
+            return ticks[i][1] @ ticks[i][2]
+
+        before = k(max(i0 - 1, 0))
+        A, qd = ticks[i_lo][1], ticks[i_lo][2]
+        other = "left" if side == "right" else "right"
+        split = {
+            "base": A[:, :6] @ qd[:6],
+            "stance_leg": A[:, columns[side]] @ qd[columns[side]],
+            "swing_leg": A[:, columns[other]] @ qd[columns[other]],
+            "waist": A[:, columns["waist"]] @ qd[columns["waist"]],
+            "arms": A[:, columns["arms"]] @ qd[columns["arms"]],
+        }
+        rows.append({
+            "impact_y": float(k(i1)[1] - before[1]),
+            "stance_y": float(k(i_lo)[1] - k(i1)[1]),
+            "liftoff_y": float(k(i_lo)[1]),
+            **{f"liftoff_{g}_y": float(v[1]) for g, v in split.items()},
+        })
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("--envs", nargs="+",
+                        default=["slip_gym/HumanoidRun-v0", "slip_gym/HumanoidRun-v1"],
+                        help="environment ids")
+    parser.add_argument("--speed", type=float, default=0.9, help="steady target [m/s]")
+    parser.add_argument("--strides", type=int, default=16, help="strides per episode")
+    parser.add_argument("--skip", type=int, default=3, help="settling strides not counted")
+    parser.add_argument("--impact-ms", type=float, default=10.0,
+                        help="length of the touchdown impact window [ms]")
+    parser.add_argument("--json", type=Path, default=None, help="write every stride here")
+    args = parser.parse_args()
+
+    out = {}
+    print(f"pitch CAM k_y [kg m^2/s], {args.speed} m/s, medians over strides "
+          f"{args.skip}..{args.strides - 1}")
+    print(f"{'env':<26}{'n':>3}{'|impact|':>8}{'|stance|':>8}{'|lift-off|':>11}  "
+          + "  ".join(f"|{g}|" for g in GROUPS))
+    for env_id in args.envs:
+        rows = measure(env_id, args.speed, args.strides, args.impact_ms)[args.skip:]
+        out[env_id] = rows
+        if not rows:
+            print(f"{env_id:<26} no completed stride after {args.skip}")
+            continue
+
+        def med(key: str, absolute: bool = False, rows=rows) -> float:
+            values = np.array([r[key] for r in rows])
+            return float(np.median(np.abs(values) if absolute else values))
+
+        print(f"{env_id:<26}{len(rows):>3}{med('impact_y', True):>8.2f}"
+              f"{med('stance_y', True):>8.2f}"
+              f"{med('liftoff_y', True):>11.2f}  "
+              + "  ".join(f"{med(f'liftoff_{g}_y', True):>{len(g) + 2}.2f}" for g in GROUPS))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(out, indent=1))
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
