@@ -22,8 +22,6 @@ import dataclasses
 import json
 import math
 import os
-import shutil
-import tempfile
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -33,6 +31,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
+from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -252,34 +251,28 @@ class FootPlacementAgent(ABC):
     #: (training logs written there before the agent itself).
     KEEP_ON_SAVE: ClassVar[tuple[str, ...]] = ("tensorboard", "checkpoints")
 
-    def save(self, directory: str | Path) -> Path:
-        """Save atomically to ``directory`` (replacing an agent already there).
+    def save(self, directory: str | Path, force: bool = False) -> Path:
+        """Save atomically to ``directory``.
 
-        The payload and ``agent.json`` are written into a temporary sibling, which is
-        then renamed onto ``directory``; sub-folders named in ``KEEP_ON_SAVE`` (training
-        logs) are moved across first.
+        ``directory`` must be absent, empty, a saved agent (replaced as a whole) or hold
+        only the ``KEEP_ON_SAVE`` folders of a training; anything else raises
+        :class:`~slip_gym.io.OutputNotOursError` naming it unless ``force``. The payload
+        and ``agent.json`` are written into a temporary sibling, which is then renamed
+        onto ``directory``; the ``KEEP_ON_SAVE`` sub-folders (training logs) are moved
+        across first.
         """
-        target = Path(directory).resolve()
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.tmp-"))
-        try:
-            os.chmod(tmp, 0o755)  # mkdtemp makes it private; an agent is a plain folder
+        target = Path(directory).absolute()
+        check_output_dir(target, (METADATA_FILE,), self.KEEP_ON_SAVE, force, "agent folder")
+        if force and target.exists() and not target.is_dir():
+            target.unlink()
+        with staged_dir(target) as tmp:
+            os.chmod(tmp, 0o755)  # an agent is a plain folder
             self._save_payload(tmp)
             text = json.dumps(self.metadata(), indent=2, sort_keys=True, default=_json_default)
             (tmp / METADATA_FILE).write_text(text + "\n", encoding="utf-8")
             for name in self.KEEP_ON_SAVE:
                 if (target / name).is_dir() and not (tmp / name).exists():
                     os.replace(target / name, tmp / name)
-            if target.exists():
-                old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
-                os.replace(target, old / "agent")
-                os.replace(tmp, target)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.replace(tmp, target)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
         return target
 
     @classmethod

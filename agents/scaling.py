@@ -39,10 +39,14 @@ from slip_gym.agents.evaluation import tracking_stats
 from slip_gym.agents.inverse_net import mlp_forward, train_mlp
 from slip_gym.agents.lookup_table import table_lookup
 from slip_gym.config import atomic_write_text, check_keys
+from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["ScalingConfig", "run_scaling"]
+__all__ = ["SCALING_MARKER", "ScalingConfig", "run_scaling", "run_scaling_into"]
+
+#: A file every scaling output holds: a folder with it is an earlier output.
+SCALING_MARKER = "scaling.json"
 
 
 @dataclass(frozen=True)
@@ -164,6 +168,19 @@ def _table_2d(params: SlipParams, c: ScalingConfig, n: int) -> np.ndarray:
     vv, tt = np.meshgrid(speeds, speeds, indexing="ij")
     res = solve_batch(vv, tt, params, amin, amax)
     return np.where(np.isnan(res.angle), 0.5 * (amin + amax), res.angle)
+
+
+def run_scaling_into(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
+                     progress: bool = True, force: bool = False) -> list[dict[str, Any]]:
+    """:func:`run_scaling` into a temporary sibling of ``out_dir``, moved onto it at the
+    end. ``out_dir`` must be absent, empty or an earlier scaling output; any other
+    folder or file raises :class:`~slip_gym.io.OutputNotOursError` unless ``force``."""
+    out = Path(out_dir)
+    check_output_dir(out, (SCALING_MARKER,), (), force, "output folder")
+    if force and out.exists() and not out.is_dir():
+        out.unlink()
+    with staged_dir(out) as tmp:
+        return run_scaling(params, config, tmp, progress=progress)
 
 
 def run_scaling(params: SlipParams, config: ScalingConfig, out_dir: str | Path,

@@ -1,14 +1,30 @@
-"""Atomic file output: readers see the old file or the new one, never a part."""
+"""Safe output: atomic files and folders, and no writing over what is not ours.
+
+Readers see the old file (or folder) or the new one, never a part; a command that
+writes an output folder first checks that the folder is absent, empty or one of its
+own earlier outputs (:func:`check_output_dir`), so a mistyped ``--out`` never deletes
+someone's files.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write_text"]
+__all__ = [
+    "OutputNotOursError",
+    "atomic_path",
+    "atomic_write_text",
+    "check_output_dir",
+    "check_output_file",
+    "replace_dir",
+    "staged_dir",
+]
 
 
 def _umask() -> int:
@@ -38,3 +54,112 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     """Write a text file atomically (UTF-8)."""
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+class OutputNotOursError(ValueError):
+    """An output path holds something this command did not write; ``--force`` replaces it."""
+
+
+def _listing(path: Path, limit: int = 4) -> str:
+    names = sorted(p.name for p in path.iterdir())
+    shown = ", ".join(names[:limit])
+    return shown + (f", ... ({len(names)} entries)" if len(names) > limit else "")
+
+
+def check_output_dir(
+    path: str | Path,
+    markers: Iterable[str],
+    allowed: Iterable[str] = (),
+    force: bool = False,
+    what: str = "output folder",
+) -> Path:
+    """Refuse an output folder that is not ours, before anything is written to it.
+
+    ``path`` may be absent, an empty folder, a folder holding one of ``markers`` (a file
+    this command writes, e.g. ``agent.json``: an earlier output of the same command), or
+    a folder holding nothing but ``allowed`` entries (e.g. the logs of an interrupted
+    training). Anything else (another file, a folder of other files) raises
+    :class:`OutputNotOursError` naming it, unless ``force``. Returns ``path``.
+    """
+    path = Path(path)
+    if force or not (path.exists() or path.is_symlink()):
+        return path
+    if not path.is_dir():
+        raise OutputNotOursError(
+            f"{what} {path} is a file, not a folder; choose another path or pass --force to "
+            f"replace it"
+        )
+    entries = {p.name for p in path.iterdir()}
+    if not entries or entries & set(markers) or entries <= set(allowed):
+        return path
+    raise OutputNotOursError(
+        f"{what} {path} holds files this command did not write ({_listing(path)}); choose "
+        f"an empty or new folder, or pass --force to replace its contents"
+    )
+
+
+def check_output_file(
+    path: str | Path, is_ours: Callable[[Path], bool], force: bool = False,
+    what: str = "output file",
+) -> Path:
+    """Refuse to overwrite ``path`` unless it is absent, ``is_ours(path)`` or ``force``;
+    a folder is always refused (a file cannot replace it)."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputNotOursError(f"{what} {path} is a folder; give a file path")
+    if force or not path.exists() or is_ours(path):
+        return path
+    raise OutputNotOursError(
+        f"{what} {path} exists and was not written by this command; choose another path or "
+        f"pass --force to replace it"
+    )
+
+
+def replace_dir(new: str | Path, target: str | Path, attempts: int = 20) -> Path:
+    """Move the finished folder ``new`` onto ``target`` (a sibling), replacing what is
+    there as a whole: a reader sees the old folder or the new one, never a mix.
+
+    The old folder is renamed aside, ``new`` renamed into place, then the old one
+    deleted. When another writer puts a folder at ``target`` in between (two runs into
+    one output), the swap is retried, so the folder always holds one run's files: the
+    last to finish wins.
+    """
+    new, target = Path(new), Path(target)
+    for _ in range(attempts):
+        old: Path | None = None
+        if target.exists() or target.is_symlink():
+            old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
+            try:
+                os.replace(target, old / "previous")
+            except FileNotFoundError:  # another writer moved it first
+                shutil.rmtree(old, ignore_errors=True)
+                old = None
+        try:
+            os.rename(new, target)
+        except OSError as err:
+            if old is not None and not target.exists():
+                os.replace(old / "previous", target)  # put back what was there
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+            if target.exists() and err.errno in (errno.ENOTEMPTY, errno.EEXIST):
+                continue  # another writer committed in between: swap again
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return target
+    raise OSError(f"could not move {new} onto {target}: other writers kept replacing it")
+
+
+@contextlib.contextmanager
+def staged_dir(target: str | Path) -> Iterator[Path]:
+    """Yield an empty temporary folder beside ``target``; on success it replaces
+    ``target`` (:func:`replace_dir`), on error it is deleted and ``target`` is untouched."""
+    target = Path(target).absolute()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.tmp-"))
+    try:
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; outputs are plain
+        yield tmp
+        replace_dir(tmp, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

@@ -169,3 +169,36 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
     loaded = _compare_from_data(tmp_path / "c.yaml", data)
     assert loaded.agents[0].directory == str(saved)
     assert loaded.as_dict()["agents"]["g"]["directory"] == str(saved)
+
+
+def test_rerun_into_one_folder_leaves_nothing_stale(tmp_path):
+    """A second run with fewer agents replaces the folder as a whole (no old records)."""
+    first = tiny_config(tmp_path, seeds=1, episodes=1, strides=4, tensorboard=False)
+    out = tmp_path / "out"
+    run_compare(first, out, progress=False)
+    assert len(list((out / "records").iterdir())) == 3
+    second = first.replace(agents=(AgentSpec("raibert", "raibert"),))
+    run_compare(second, out, progress=False)
+    assert [p.name for p in (out / "records").iterdir()] == ["raibert__nominal.npz"]
+    with open(out / "summary.csv") as fh:
+        assert [r["agent"] for r in csv.DictReader(fh)] == ["raibert"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["artifacts", "out"]
+
+
+def test_failed_run_keeps_the_old_results(tmp_path, monkeypatch):
+    import slip_gym.compare.runner as runner
+
+    cfg = tiny_config(tmp_path, seeds=1, episodes=1, strides=4, tensorboard=False,
+                      agents=(AgentSpec("raibert", "raibert"),))
+    out = tmp_path / "out"
+    run_compare(cfg, out, progress=False)
+    before = (out / "summary.csv").read_bytes()
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("interrupted")
+
+    monkeypatch.setattr(runner, "agent_metrics", broken)
+    with pytest.raises(RuntimeError):
+        run_compare(cfg, out, progress=False)
+    assert (out / "summary.csv").read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["artifacts", "out"]

@@ -20,7 +20,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "a YAML path; a preset with 'experiment: scaling' runs the 2- vs 3-input "
                    "scaling experiment instead (only --out and --quiet apply to it)")
     p.add_argument("--out", type=Path, default=None,
-                   help="results folder (default: results/<config name>)")
+                   help="results folder (default: results/<config name>): new, empty or an "
+                   "earlier results folder, which is replaced as a whole when the run "
+                   "completes; any other folder or file is refused")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--backend", choices=("serial", "process", "ray"), default=None,
                    help="where jobs run: in this process, a local process pool, or a Ray "
                    "cluster (default: the config's, normally process)")
@@ -57,21 +61,22 @@ def _run(args: argparse.Namespace) -> int:
         changes["tensorboard"] = False
     config = config.replace(**changes)
     out = args.out or Path("results") / config.name
-    result = run_compare(config, out, progress=not args.quiet)
+    result = run_compare(config, out, progress=not args.quiet, force=args.force)
     print((result.out / "summary.md").read_text())
     print(f"results in {result.out}")
     return 0
 
 
 def _run_scaling(preset, args: argparse.Namespace) -> int:
-    from slip_gym.agents.scaling import ScalingConfig, run_scaling
+    from slip_gym.agents.scaling import ScalingConfig, run_scaling_into
     from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
     path = preset.config or CONFIG_DIR / "agents" / "scaling.yaml"
     data = {**load_yaml(path), **preset.overrides}
     config = ScalingConfig.from_dict(data, str(path))
     out = args.out or Path("results") / preset.name
-    run_scaling(load_slip_config(preset.params).params, config, out, progress=not args.quiet)
+    run_scaling_into(load_slip_config(preset.params).params, config, out,
+                     progress=not args.quiet, force=args.force)
     print((Path(out) / "scaling.md").read_text())
     print(f"results in {out}")
     return 0

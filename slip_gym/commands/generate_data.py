@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
@@ -26,8 +27,25 @@ def dataset_config_for(params_name: str, overrides: dict[str, Any]) -> Any:
     return DatasetConfig.from_dict({**base, **overrides}, "dataset config")
 
 
+def _is_dataset(path: Path) -> bool:
+    """Whether ``path`` is an ``.npz`` written by ``generate-data`` (x, y, metadata)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            return {"x.npy", "y.npy", "metadata.npy"} <= set(z.namelist())
+    except (OSError, zipfile.BadZipFile):
+        return False
+
+
 def run(args: argparse.Namespace) -> int:
     from slip_gym.agents.dataset import generate_dataset, save_dataset
+    from slip_gym.io import check_output_file
+
+    out_path = Path(args.out)
+    if out_path.suffix != ".npz":
+        raise ValueError(f"--out must be a .npz path, got {args.out!r}")
+    check_output_file(out_path, _is_dataset, args.force, "--out")
 
     path = args.config if args.config is not None else CONFIG_DIR / "agents" / "dataset.yaml"
     overrides = load_yaml(path)
@@ -54,7 +72,11 @@ def register(subparsers: Any) -> None:
         "strides on the increasing branch whose next speed lies in the target range, and "
         "save x=[v0, v1], y=angle0 with metadata (params, ranges, seed, counts, hash).",
     )
-    p.add_argument("--out", required=True, help="output .npz path")
+    p.add_argument("--out", required=True,
+                   help="output .npz path: new, or a dataset written earlier (replaced); any "
+                   "other file is refused")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out even when it is not a dataset")
     p.add_argument("--params", default="human",
                    help="SLIP parameter set in configs/slip/ or a YAML path (default: human)")
     p.add_argument("--config", default=None,

@@ -24,7 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="named SLIP parameter set in configs/slip/ or a YAML path "
                     "(default: %(default)s)")
     rm.add_argument("--out", type=Path, default=Path("results/plots"),
-                    help="output folder (default: %(default)s)")
+                    help="output folder (default: %(default)s): new, empty or one holding "
+                    "these figures already (only they are replaced); any other folder or "
+                    "file is refused")
+    rm.add_argument("--force", action="store_true",
+                    help="write into --out even when it holds other files (those are kept; "
+                    "a file at --out is replaced by the folder)")
     rm.add_argument("--angles", type=float, nargs="+", default=[62, 65, 68, 71, 74],
                     metavar="DEG", help="touchdown angles in degrees from the horizontal "
                     "(default: 62 65 68 71 74)")
@@ -38,13 +43,18 @@ def _return_map(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
     from slip_gym.config import load_slip_config
+    from slip_gym.io import check_output_dir
     from slip_gym.plots import plot_return_map, plot_status_map, save_figure
 
+    names = ("return_map.png", "status_map.png")
+    check_output_dir(args.out, names, (), args.force, "--out")
+    if args.force and args.out.exists() and not args.out.is_dir():
+        args.out.unlink()
     params = load_slip_config(args.params).params
     a = save_figure(
         plot_return_map(params, tuple(args.angles), tuple(args.speed_range)),
-        args.out / "return_map.png",
+        args.out / names[0],
     )
-    b = save_figure(plot_status_map(params), args.out / "status_map.png")
+    b = save_figure(plot_status_map(params), args.out / names[1])
     print(f"wrote {a}\nwrote {b}")
     return 0

@@ -10,7 +10,7 @@ from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
 
 def run(args: argparse.Namespace) -> int:
-    from slip_gym.agents.scaling import ScalingConfig, run_scaling
+    from slip_gym.agents.scaling import ScalingConfig, run_scaling_into
 
     path = args.config if args.config is not None else CONFIG_DIR / "agents" / "scaling.yaml"
     overrides = load_yaml(path)
@@ -19,7 +19,8 @@ def run(args: argparse.Namespace) -> int:
                          n_valid=20_000, train_seconds=5.0, max_epochs=10, n_pairs=500)
     config = ScalingConfig.from_dict(overrides, str(path))
     params = load_slip_config(args.params).params
-    rows = run_scaling(params, config, args.out, progress=not args.quiet)
+    rows = run_scaling_into(params, config, args.out, progress=not args.quiet,
+                            force=args.force)
     out = Path(args.out)
     print((out / "scaling.md").read_text())
     print(f"wrote {out / 'scaling.png'}, scaling.csv, scaling.md, scaling.json "
@@ -36,7 +37,11 @@ def register(subparsers: Any) -> None:
         "tracking error on held-out feasible samples with the exact return map, and write "
         "scaling.png, scaling.csv, scaling.md and scaling.json to --out.",
     )
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--out", required=True,
+                   help="output folder: new, empty or an earlier scaling output (replaced "
+                   "as a whole); any other folder or file is refused")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,
                    help="scaling YAML (default: configs/agents/scaling.yaml)")
     p.add_argument("--params", default="human",

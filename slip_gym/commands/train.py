@@ -40,9 +40,16 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
 
 
 def run(args: argparse.Namespace) -> int:
+    from slip_gym.agents.base import METADATA_FILE, FootPlacementAgent
     from slip_gym.agents.evaluation import TrackingStats
+    from slip_gym.io import check_output_dir
 
     out = Path(args.out)
+    # before any training log is written there: never into a folder that is not ours
+    check_output_dir(out, (METADATA_FILE,), FootPlacementAgent.KEEP_ON_SAVE, args.force,
+                     "--out")
+    if args.force and out.exists() and not out.is_dir():
+        out.unlink()
     agent = build_agent(args.agent, args.config, args.params)
     t0 = time.perf_counter()
     if args.agent == "inverse_net":
@@ -60,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     stats = quick_evaluation(agent, n_pairs=args.eval_pairs)
     agent.info["build_or_train_seconds"] = seconds
     agent.info["evaluation"] = {"n_pairs": args.eval_pairs, **stats}
-    path = agent.save(out)
+    path = agent.save(out, force=args.force)
     line = TrackingStats(**{**stats, "n": int(stats["n"])}).line()
     print(f"{args.agent}: built/trained in {seconds:.1f} s, saved to {path}")
     print(f"held-out tracking error on the template: {line}")
@@ -87,7 +94,11 @@ def register(subparsers: Any) -> None:
         "configs/agents/ppo_g1_robot.yaml), from scratch or from --init.",
     )
     p.add_argument("agent", choices=AGENT_NAMES, help="agent to build or train")
-    p.add_argument("--out", required=True, help="directory to save the agent to")
+    p.add_argument("--out", required=True,
+                   help="directory to save the agent to: new, empty, or a saved agent "
+                   "(replaced); any other folder or file is refused")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,
                    help="agent YAML (default: configs/agents/<agent>.yaml)")
     p.add_argument("--params", default="human",

@@ -36,9 +36,10 @@ from slip_gym.compare.config import AgentSpec, CompareConfig
 from slip_gym.compare.evaluate import EvalJob, measure_latency, run_eval_job
 from slip_gym.compare.executor import make_executor
 from slip_gym.compare.metrics import agent_metrics
-from slip_gym.io import atomic_path, atomic_write_text
+from slip_gym.io import atomic_path, atomic_write_text, check_output_dir, staged_dir
 
-__all__ = ["SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job", "run_compare"]
+__all__ = ["RESULTS_MARKER", "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job",
+           "run_compare"]
 
 SUMMARY_COLUMNS = (
     "agent", "variant", "strides", "failures", "failures_per_100", "failures_per_100_ci_low",
@@ -203,15 +204,37 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict]) ->
     return "\n".join(lines) + "\n"
 
 
-def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -> CompareResult:
-    """Run the whole comparison and write the results folder ``out``."""
+#: A file every results folder holds: a folder with it is an earlier comparison's.
+RESULTS_MARKER = "summary.csv"
+
+
+def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
+                force: bool = False) -> CompareResult:
+    """Run the whole comparison and write the results folder ``out``.
+
+    ``out`` must be absent, empty or an earlier results folder (it is replaced as a
+    whole); any other folder or file raises
+    :class:`~slip_gym.io.OutputNotOursError` unless ``force``. The results are written
+    into a temporary sibling and moved onto ``out`` at the end, so ``out`` always holds
+    one complete run: nothing of an older run stays, two runs into one folder never mix
+    (the last to finish wins) and a failed run leaves the old results as they were.
+    """
+    out = Path(out)
+    check_output_dir(out, (RESULTS_MARKER,), (), force, "results folder")
+    if force and out.exists() and not out.is_dir():
+        out.unlink()
+    with staged_dir(out) as tmp:
+        result = _run_compare(config, tmp, progress)
+    result.out = out
+    return result
+
+
+def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareResult:
     from tqdm.auto import tqdm
 
     from slip_gym.compare import plots
     from slip_gym.compare.tensorboard_log import write_runs
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     artifacts = Path(config.artifacts)
     t_start = time.perf_counter()
 
@@ -282,10 +305,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
             plot_dir / "accuracy_vs_stored_numbers.png"),
     }
     if config.tensorboard:
-        tb = out / "tensorboard"
-        if tb.exists():
-            shutil.rmtree(tb)
-        write_runs(tb, config.env_id, records, metrics, config.strides,
+        write_runs(out / "tensorboard", config.env_id, records, metrics, config.strides,
                    stride_scalars=config.stride_scalars, images=images)
     atomic_write_text(out / "summary.md", _markdown(config, summary, timing)
                       + f"\nTotal wall time: {time.perf_counter() - t_start:.0f} s.\n")
