@@ -9,21 +9,26 @@ SLIP it serves and config overrides (strict: an unknown key is an error);
 from __future__ import annotations
 
 import importlib
+import pickle
+import zipfile
 from pathlib import Path
 from typing import Any
 
 from slip_gym.agents.base import (
     AgentConfig,
+    AgentFileError,
     FootPlacementAgent,
     ParamsMismatchError,
     load_agent_config,
     read_metadata,
+    verify_saved_agent,
 )
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "AGENTS",
     "AgentConfig",
+    "AgentFileError",
     "FootPlacementAgent",
     "ParamsMismatchError",
     "agent_class",
@@ -65,13 +70,25 @@ def make(name: str, params: SlipParams | None = None, **config: Any) -> FootPlac
 
 
 def load(directory: str | Path, params: SlipParams | None = None) -> FootPlacementAgent:
-    """Restore a saved agent; with ``params``, refuse it if it was built for others."""
+    """Restore a saved agent; with ``params``, refuse it if it was built for others.
+
+    An agent whose ``agent.json`` or payload changed since it was saved, of an unknown
+    format, or whose files cannot be read raises :class:`AgentFileError` naming it.
+    """
     directory = Path(directory)
     meta = read_metadata(directory)
-    kind = meta.get("kind")
+    kind = meta["kind"]
     if kind not in AGENTS:
-        raise ValueError(f"{directory}: unknown agent kind {kind!r}")
-    agent = agent_class(kind)._restore(directory, meta)
+        raise AgentFileError(f"{directory}: unknown agent kind {kind!r}")
+    verify_saved_agent(directory, meta)
+    try:
+        agent = agent_class(kind)._restore(directory, meta)
+    except AgentFileError:
+        raise
+    except (OSError, EOFError, KeyError, TypeError, ValueError, zipfile.BadZipFile,
+            pickle.UnpicklingError) as err:
+        raise AgentFileError(f"{directory}: cannot restore the {kind} agent "
+                             f"({type(err).__name__}: {err})") from None
     if params is not None:
         agent.check_params(params, "the requested parameters")
     return agent

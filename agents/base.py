@@ -19,6 +19,7 @@ the old agent or the new one, never half of one.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -37,18 +38,30 @@ from slip_gym.slip.params import SlipParams
 __all__ = [
     "METADATA_FILE",
     "AgentConfig",
+    "AgentFileError",
     "FootPlacementAgent",
     "ParamsMismatchError",
     "load_agent_config",
+    "payload_digest",
     "read_metadata",
+    "verify_saved_agent",
 ]
 
 METADATA_FILE = "agent.json"
-FORMAT_VERSION = 1
+#: 2: ``agent.json`` holds ``payload_sha256``, a digest of itself and the payload files.
+FORMAT_VERSION = 2
+#: Formats this version reads (1: before the digest; loaded unverified, with a warning).
+READABLE_FORMATS = (1, 2)
+DIGEST_KEY = "payload_sha256"
 
 
 class ParamsMismatchError(ValueError):
     """An agent built for one SLIP is used with another."""
+
+
+class AgentFileError(ValueError):
+    """A saved agent cannot be used as it is: unreadable, corrupt, edited since it was
+    saved, or of an unknown format. The message names the directory or file."""
 
 
 @dataclass(frozen=True)
@@ -121,12 +134,75 @@ def load_agent_config(kind: str, path: str | Path | None = None) -> dict[str, An
 
 
 def read_metadata(directory: str | Path) -> dict[str, Any]:
-    """The ``agent.json`` of a saved agent."""
+    """The ``agent.json`` of a saved agent (a mapping with ``kind``, ``slip_params`` and
+    ``config``; anything else raises :class:`AgentFileError` naming the file)."""
     file = Path(directory) / METADATA_FILE
     if not file.is_file():
         raise FileNotFoundError(f"{directory} is not a saved agent (no {METADATA_FILE})")
-    with open(file, encoding="utf-8") as fh:
-        return json.load(fh)
+    try:
+        with open(file, encoding="utf-8") as fh:
+            meta = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise AgentFileError(f"{file}: not readable as JSON ({err})") from None
+    if not isinstance(meta, dict):
+        raise AgentFileError(f"{file}: must hold a JSON object, got {type(meta).__name__}")
+    for key, kind in (("kind", str), ("slip_params", dict), ("config", dict)):
+        if key not in meta:
+            raise AgentFileError(f"{file}: missing {key!r}")
+        if not isinstance(meta[key], kind):
+            raise AgentFileError(f"{file}: {key!r} must be a {kind.__name__}, got "
+                                 f"{type(meta[key]).__name__}")
+    return meta
+
+
+def _payload_files(directory: Path, skip: tuple[str, ...]) -> list[Path]:
+    files = []
+    for path in sorted(directory.rglob("*")):
+        rel = path.relative_to(directory)
+        if rel.parts[0] in skip or rel.name == METADATA_FILE or not path.is_file():
+            continue
+        files.append(path)
+    return files
+
+
+def payload_digest(directory: str | Path, metadata: dict[str, Any],
+                   skip: tuple[str, ...] = ("tensorboard", "checkpoints")) -> str:
+    """sha256 over ``agent.json`` (all but its digest) and every payload file (name and
+    bytes; the training-log folders ``skip`` are not part of the agent)."""
+    directory = Path(directory)
+    h = hashlib.sha256()
+    meta = {k: v for k, v in metadata.items() if k != DIGEST_KEY}
+    h.update(json.dumps(meta, sort_keys=True, default=_json_default).encode())
+    for path in _payload_files(directory, skip):
+        h.update(b"\0" + path.relative_to(directory).as_posix().encode() + b"\0")
+        with open(path, "rb") as fh:
+            h.update(hashlib.file_digest(fh, "sha256").digest())
+    return h.hexdigest()
+
+
+def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
+    """Refuse an unknown ``format_version``, and a format-2 agent whose files or
+    ``agent.json`` changed since it was saved (:class:`AgentFileError`)."""
+    import warnings
+
+    version = metadata.get("format_version")
+    if isinstance(version, bool) or version not in READABLE_FORMATS:
+        raise AgentFileError(
+            f"{directory}: unknown agent format_version {version!r} (this version of "
+            f"slip_gym reads {list(READABLE_FORMATS)})"
+        )
+    if version == 1:
+        warnings.warn(f"{directory}: saved before agents carried a digest (format 1); loaded "
+                      "unverified; save it again to add one", UserWarning, stacklevel=3)
+        return
+    expected = metadata.get(DIGEST_KEY)
+    if not isinstance(expected, str):
+        raise AgentFileError(f"{directory}: {METADATA_FILE} has no {DIGEST_KEY}")
+    if payload_digest(directory, metadata) != expected:
+        raise AgentFileError(
+            f"{directory}: {METADATA_FILE} or the payload files changed since the agent was "
+            f"saved (digest mismatch); refusing to load it"
+        )
 
 
 def _params_text(params: SlipParams) -> str:
@@ -268,7 +344,9 @@ class FootPlacementAgent(ABC):
         with staged_dir(target) as tmp:
             os.chmod(tmp, 0o755)  # an agent is a plain folder
             self._save_payload(tmp)
-            text = json.dumps(self.metadata(), indent=2, sort_keys=True, default=_json_default)
+            meta = self.metadata()
+            meta[DIGEST_KEY] = payload_digest(tmp, meta, self.KEEP_ON_SAVE)
+            text = json.dumps(meta, indent=2, sort_keys=True, default=_json_default)
             (tmp / METADATA_FILE).write_text(text + "\n", encoding="utf-8")
             for name in self.KEEP_ON_SAVE:
                 if (target / name).is_dir() and not (tmp / name).exists():

@@ -14,9 +14,14 @@ charges a failure for every stride it forfeits), so the default discount is
 Training (:meth:`PPOAgent.train`) logs to ``OUT/tensorboard`` (SB3's ``train/`` and
 ``rollout/`` tags plus ``slip/tracking_error`` of the training strides and
 ``eval/tracking_median``/``eval/tracking_p95`` on held-out feasible pairs), runs
-``EvalCallback`` (best model in ``OUT/checkpoints/best_model.zip``) and
-``CheckpointCallback`` (``OUT/checkpoints/ppo_<steps>_steps.zip``), and can resume
-from a checkpoint, continuing the step count and the TensorBoard run.
+``EvalCallback`` (best model in ``OUT/checkpoints/run-<hash>/best_model.zip``) and
+``CheckpointCallback`` (``OUT/checkpoints/run-<hash>/ppo_<steps>_steps.zip``), and can
+resume from a checkpoint, continuing the step count and the TensorBoard run. Each run keeps
+its checkpoints in its own folder, ``OUT/checkpoints/run-<hash>/``, with ``run.json``
+(the SLIP parameters and the config but ``total_timesteps``): ``resume="latest"``
+takes the newest checkpoint of *this* config, and a checkpoint of another config is
+refused. A saved agent is loaded without unpickling anything from its zip: the policy
+is rebuilt from ``agent.json`` and only the tensors are read.
 
 On the robot (``env_id: slip_gym/HumanoidRun-v0``, one step = one G1 stride, about
 0.3 s of CPU) the same agent trains stride by stride, from scratch or fine-tuned from a
@@ -52,8 +57,13 @@ __all__ = [
     "PPOAgent",
     "PPOConfig",
     "ScaledEnv",
+    "checkpoint_problem",
     "latest_checkpoint",
+    "load_ppo_weights",
     "make_training_env",
+    "policy_spaces",
+    "run_directory",
+    "run_record",
 ]
 
 MODEL_FILE = "model.zip"
@@ -152,14 +162,95 @@ class PPOConfig(AgentConfig):
         return self.env_id == ROBOT_ENV
 
 
+def checkpoint_problem(path: str | Path) -> str | None:
+    """Why ``path`` is not a usable checkpoint (truncated, not a zip, no weights), or
+    None when it is one. Nothing in it is unpickled."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+            missing = sorted({"data", "policy.pth"} - names)
+            if missing:
+                return f"it has no {', '.join(missing)}"
+            bad = archive.testzip()
+            if bad is not None:
+                return f"its member {bad} is corrupt"
+    except (OSError, zipfile.BadZipFile, EOFError) as err:
+        return f"it is not a readable zip file ({err})"
+    return None
+
+
 def latest_checkpoint(directory: str | Path) -> Path | None:
-    """The checkpoint with the most steps in ``directory`` (``ppo_<steps>_steps.zip``)."""
-    best: tuple[int, Path] | None = None
+    """The usable checkpoint with the most steps in ``directory``
+    (``ppo_<steps>_steps.zip``); a truncated or corrupt one is skipped with a warning
+    naming it."""
+    import warnings
+
+    found = []
     for path in Path(directory).glob("ppo_*_steps.zip"):
         m = re.fullmatch(r"ppo_(\d+)_steps\.zip", path.name)
-        if m and (best is None or int(m.group(1)) > best[0]):
-            best = (int(m.group(1)), path)
-    return None if best is None else best[1]
+        if m:
+            found.append((int(m.group(1)), path))
+    for _, path in sorted(found, reverse=True):
+        problem = checkpoint_problem(path)
+        if problem is None:
+            return path
+        warnings.warn(f"skipping checkpoint {path}: {problem}", UserWarning, stacklevel=2)
+    return None
+
+
+#: The record of a training run kept in its checkpoint folder: SLIP parameters and the
+#: config (without ``total_timesteps``, which a resumed run may extend).
+RUN_FILE = "run.json"
+
+
+def run_record(params: SlipParams, config: PPOConfig) -> dict[str, Any]:
+    """What a run's checkpoints depend on: resuming under anything else is refused."""
+    cfg = json.loads(json.dumps(config.as_dict(), default=list))
+    cfg.pop("total_timesteps")
+    return {"slip_params": params.as_dict(), "config": cfg}
+
+
+def run_directory(out_dir: str | Path, params: SlipParams, config: PPOConfig) -> Path:
+    """``OUT/checkpoints/run-<hash>``: the checkpoint folder of this run's record, so
+    runs with other configs in one ``OUT`` never share (or overwrite) checkpoints."""
+    text = json.dumps(run_record(params, config), sort_keys=True)
+    return Path(out_dir) / "checkpoints" / f"run-{hashlib.sha256(text.encode()).hexdigest()[:12]}"
+
+
+def _record_differences(saved: dict[str, Any], mine: dict[str, Any]) -> list[str]:
+    out = []
+    for section in ("slip_params", "config"):
+        a, b = saved.get(section) or {}, mine[section]
+        for key in sorted(set(a) | set(b)):
+            if a.get(key) != b.get(key):
+                out.append(f"{key}: {a.get(key, '(absent)')!r} there, {b.get(key, '(absent)')!r} "
+                           "here")
+    return out
+
+
+def policy_spaces(params: SlipParams, config: PPOConfig) -> tuple[spaces.Box, spaces.Box]:
+    """The policy's observation and action spaces (scaled, see the module docstring)."""
+    mid = 0.5 * (config.speed_min + config.speed_max)
+    half = 0.5 * (config.speed_max - config.speed_min)
+    lim = np.float32((params.max_apex_speed - mid) / half + 1.0)
+    return (spaces.Box(-lim, lim, shape=(2,), dtype=np.float32),
+            spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32))
+
+
+class _SpacesEnv(gym.Env):
+    """Only the policy's spaces: what a PPO needs to exist for inference."""
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Box) -> None:
+        self.observation_space = observation_space
+        self.action_space = action_space
+
+    def reset(self, *, seed: int | None = None, options: Any = None) -> tuple[Any, dict]:
+        raise RuntimeError("a loaded ppo agent is not trained further through this env")
+
+    def step(self, action: Any) -> Any:
+        raise RuntimeError("a loaded ppo agent is not trained further through this env")
 
 
 class ScaledEnv(gym.Wrapper):
@@ -171,10 +262,8 @@ class ScaledEnv(gym.Wrapper):
         self._obs_half = 0.5 * (config.speed_max - config.speed_min)
         self._a_lo = config.angle_min
         self._a_span = config.angle_max - config.angle_min
-        v_max = env.unwrapped.slip_params.max_apex_speed
-        lim = np.float32((v_max - self._obs_mid) / self._obs_half + 1.0)
-        self.observation_space = spaces.Box(-lim, lim, shape=(2,), dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space, self.action_space = policy_spaces(
+            env.unwrapped.slip_params, config)
 
     def _obs(self, obs: np.ndarray) -> np.ndarray:
         return ((obs - self._obs_mid) / self._obs_half).astype(np.float32)
@@ -330,6 +419,59 @@ class PPOAgent(FootPlacementAgent):
                 )
         return init
 
+    def _new_model(self, env: Any, seed: int | None = None,
+                   tensorboard_log: str | None = None) -> Any:
+        """A PPO with this config's hyperparameters and networks on ``env``."""
+        import warnings
+
+        from stable_baselines3 import PPO
+
+        c = self.config
+        with warnings.catch_warnings():
+            # the batch-size divisibility note concerns training envs, not a loaded policy
+            warnings.filterwarnings("ignore", message=".*mini-batch size.*")
+            return PPO(
+                "MlpPolicy", env, learning_rate=c.learning_rate, n_steps=c.n_steps,
+                batch_size=c.batch_size, n_epochs=c.n_epochs, gamma=c.gamma,
+                gae_lambda=c.gae_lambda, clip_range=c.clip_range, ent_coef=c.ent_coef,
+                vf_coef=c.vf_coef, max_grad_norm=c.max_grad_norm, seed=seed,
+                policy_kwargs={"net_arch": list(c.net_arch), "log_std_init": c.log_std_init},
+                tensorboard_log=tensorboard_log, device="cpu", verbose=0,
+            )
+
+    def _resume_path(self, resume: str | Path, out: Path, run_dir: Path,
+                     record: dict[str, Any]) -> Path:
+        """The checkpoint to resume from; refused when it was trained under another
+        config or SLIP set (its folder's ``run.json``)."""
+        if str(resume) == "latest":
+            path = latest_checkpoint(run_dir) if run_dir.is_dir() else None
+            if path is not None:
+                return path
+            message = f"no checkpoint of this config to resume from in {run_dir}"
+            others = sorted(d for d in (out / "checkpoints").glob("run-*")
+                            if (d / RUN_FILE).is_file() and d != run_dir)
+            if others:
+                diffs = _record_differences(json.loads((others[-1] / RUN_FILE).read_text()),
+                                            record)
+                message += (f"; {out / 'checkpoints'} holds runs of other configs, e.g. "
+                            f"{others[-1].name} ({'; '.join(diffs)})")
+            raise FileNotFoundError(message)
+        path = Path(resume)
+        if not path.is_file():
+            raise FileNotFoundError(f"no checkpoint to resume from: {resume}")
+        problem = checkpoint_problem(path)
+        if problem is not None:
+            raise ValueError(f"cannot resume from {path}: {problem}")
+        run_file = path.parent / RUN_FILE
+        if not run_file.is_file():
+            raise ValueError(f"cannot resume from {path}: no {RUN_FILE} beside it records the "
+                             "config it was trained with")
+        diffs = _record_differences(json.loads(run_file.read_text()), record)
+        if diffs:
+            raise ValueError(f"cannot resume from {path}: it was trained with other "
+                             f"settings ({'; '.join(diffs)})")
+        return path
+
     def train(
         self,
         out_dir: str | Path,
@@ -340,18 +482,19 @@ class PPOAgent(FootPlacementAgent):
     ) -> dict[str, Any]:
         """Train (or resume) for ``total_timesteps`` environment steps in all.
 
-        ``resume``: a checkpoint ``.zip``, or ``"latest"`` for the newest one in
-        ``out_dir/checkpoints``. ``init``: the directory of a saved ``ppo`` agent
-        (same SLIP parameters, bounds and ``net_arch``) whose weights start the
-        training, e.g. a template-trained agent fine-tuned here on the robot; the step
-        count starts at 0. With both, ``resume`` restores the weights and the record of
-        ``init`` kept in ``checkpoints/init.json`` is checked against ``init``. Returns
+        ``resume``: a checkpoint ``.zip`` of a run with this config and SLIP set, or
+        ``"latest"`` for the newest usable one in this run's folder
+        ``out_dir/checkpoints/run-<hash>`` (:func:`run_directory`). ``init``: the
+        directory of a saved ``ppo`` agent (same SLIP parameters, bounds and
+        ``net_arch``) whose weights start the training, e.g. a template-trained agent
+        fine-tuned here on the robot; the step count starts at 0. With both, ``resume``
+        restores the weights and the record of ``init`` kept in the run folder's
+        ``init.json`` is checked against ``init``. Returns
         a summary (steps, seconds, last evaluation).
         """
         import time
 
         import torch
-        from stable_baselines3 import PPO
         from stable_baselines3.common.callbacks import (
             CallbackList,
             CheckpointCallback,
@@ -364,8 +507,6 @@ class PPOAgent(FootPlacementAgent):
         c = self.config
         torch.set_num_threads(max(1, c.torch_threads))
         out = Path(out_dir)
-        ckpt_dir = out / "checkpoints"
-        ckpt_dir.mkdir(parents=True, exist_ok=True)
         total = int(total_timesteps or c.total_timesteps)
         init_record: dict[str, Any] | None = None
         init_agent: PPOAgent | None = None
@@ -376,16 +517,19 @@ class PPOAgent(FootPlacementAgent):
                            "env_id": init_agent.config.env_id,
                            "timesteps": training.get("timesteps"),
                            "saved_at": agents.read_metadata(init).get("saved_at")}
+        record = run_record(self.params, c)
+        run_dir = run_directory(out, self.params, c)
+        path = None if resume is None else self._resume_path(resume, out, run_dir, record)
         env = self._vec_env(c.n_envs, c.seed)
         eval_env = self._vec_env(1, c.seed + 10_000) if c.eval_episodes > 0 else None
-        if resume is not None:
-            path = latest_checkpoint(ckpt_dir) if str(resume) == "latest" else Path(resume)
-            if path is None or not Path(path).is_file():
-                raise FileNotFoundError(f"no checkpoint to resume from: {resume}")
-            model = PPO.load(path, env=env, device="cpu",
-                             tensorboard_log=str(out / "tensorboard"))
+        model = self._new_model(env, seed=c.seed, tensorboard_log=str(out / "tensorboard"))
+        if path is not None:
+            facts = load_ppo_weights(model, path)
+            model.num_timesteps = facts["num_timesteps"]
+            model._n_updates = facts["n_updates"]
             resumed_from = str(path)
-            record_file = ckpt_dir / INIT_RECORD
+            run_dir = path.parent
+            record_file = run_dir / INIT_RECORD
             saved = json.loads(record_file.read_text()) if record_file.is_file() else None
             if init_record is not None and (saved or {}).get("directory") != \
                     init_record["directory"]:
@@ -393,22 +537,19 @@ class PPOAgent(FootPlacementAgent):
                                  f"(its init: {saved})")
             init_record = saved
         else:
-            model = PPO(
-                "MlpPolicy", env, learning_rate=c.learning_rate, n_steps=c.n_steps,
-                batch_size=c.batch_size, n_epochs=c.n_epochs, gamma=c.gamma,
-                gae_lambda=c.gae_lambda, clip_range=c.clip_range, ent_coef=c.ent_coef,
-                vf_coef=c.vf_coef, max_grad_norm=c.max_grad_norm, seed=c.seed,
-                policy_kwargs={"net_arch": list(c.net_arch), "log_std_init": c.log_std_init},
-                tensorboard_log=str(out / "tensorboard"), device="cpu", verbose=0,
-            )
             resumed_from = None
-            (ckpt_dir / INIT_RECORD).unlink(missing_ok=True)  # a record of an older run
+            run_dir.mkdir(parents=True, exist_ok=True)
+            # an earlier run of this very config in OUT: its checkpoints give way
+            for old in [*run_dir.glob("ppo_*_steps.zip"), run_dir / "best_model.zip",
+                        run_dir / "evaluations.npz", run_dir / INIT_RECORD]:
+                old.unlink(missing_ok=True)
+            (run_dir / RUN_FILE).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
             if init_agent is not None:
                 model.policy.load_state_dict(init_agent._model().policy.state_dict())
                 if c.init_log_std is not None:
                     with torch.no_grad():
                         model.policy.log_std.fill_(float(c.init_log_std))
-                (ckpt_dir / INIT_RECORD).write_text(json.dumps(init_record, indent=1) + "\n")
+                (run_dir / INIT_RECORD).write_text(json.dumps(init_record, indent=1) + "\n")
         self.model = model
         remaining = max(0, total - int(model.num_timesteps))
         per_call = c.n_envs
@@ -419,22 +560,22 @@ class PPOAgent(FootPlacementAgent):
         callbacks = [
             tracking,
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
-                               save_path=str(ckpt_dir), name_prefix="ppo"),
+                               save_path=str(run_dir), name_prefix="ppo"),
             ProgressCallback(total=remaining, disable=not progress,
                              unit="stride" if c.on_robot else "step"),
         ]
         if eval_env is not None:
             callbacks.append(EvalCallback(
                 eval_env, n_eval_episodes=c.eval_episodes,
-                eval_freq=max(1, c.eval_freq // per_call), best_model_save_path=str(ckpt_dir),
-                log_path=str(ckpt_dir), deterministic=True, verbose=0))
+                eval_freq=max(1, c.eval_freq // per_call), best_model_save_path=str(run_dir),
+                log_path=str(run_dir), deterministic=True, verbose=0))
         t0 = time.perf_counter()
         if remaining > 0:
             model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
                         tb_log_name="ppo", reset_num_timesteps=resume is None)
         seconds = time.perf_counter() - t0
         final = tracking.evaluate_now()
-        model.save(ckpt_dir / f"ppo_{int(model.num_timesteps)}_steps.zip")
+        model.save(run_dir / f"ppo_{int(model.num_timesteps)}_steps.zip")
         env.close()
         if eval_env is not None:
             eval_env.close()
@@ -459,6 +600,49 @@ class PPOAgent(FootPlacementAgent):
         self._model().save(directory / MODEL_FILE)
 
     def _load_payload(self, directory: Path) -> None:
-        from stable_baselines3 import PPO
+        """Rebuild the policy from ``agent.json``'s config and load only its tensors:
+        nothing in ``model.zip`` is unpickled (SB3's ``PPO.load`` would unpickle the
+        zip's ``data``, running whatever code it names)."""
+        from stable_baselines3.common.vec_env import DummyVecEnv
 
-        self.model = PPO.load(directory / MODEL_FILE, device="cpu")
+        obs_space, act_space = policy_spaces(self.params, self.config)
+        env = DummyVecEnv([lambda: _SpacesEnv(obs_space, act_space)])
+        model = self._new_model(env)
+        load_ppo_weights(model, directory / MODEL_FILE)
+        self.model = model
+
+
+def load_ppo_weights(model: Any, path: str | Path) -> dict[str, int]:
+    """Load the tensors of an SB3 PPO zip (policy and optimizer state) into ``model``.
+
+    Only the ``.pth`` members are read, with ``torch.load(weights_only=True)``; the
+    pickled entries of ``data`` are never deserialised (of it, only the plain JSON
+    step counts are read). Returns ``num_timesteps`` and ``n_updates``. A file that is
+    not such a zip, or whose tensors do not fit ``model``, raises ``ValueError``
+    naming it.
+    """
+    import pickle
+    import zipfile
+
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    problem = checkpoint_problem(path)
+    if problem is not None:
+        raise ValueError(f"{path}: not a usable PPO file: {problem}")
+    try:
+        _, params, _ = load_from_zip_file(path, load_data=False, device="cpu")
+        model.set_parameters(params, exact_match=True, device="cpu")
+    except (RuntimeError, ValueError, KeyError, TypeError, EOFError, OSError,
+            pickle.UnpicklingError) as err:
+        raise ValueError(f"{path}: its tensors do not fit the network of the agent's config "
+                         f"({type(err).__name__}: {err})") from None
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except (ValueError, OSError, zipfile.BadZipFile) as err:
+        raise ValueError(f"{path}: its data entry is not JSON ({err})") from None
+    counts = {"num_timesteps": data.get("num_timesteps", 0), "n_updates": data.get("_n_updates", 0)}
+    for key, value in counts.items():
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f"{path}: {key} must be an int >= 0, got {value!r}")
+    return counts

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from slip_gym import agents
-from slip_gym.agents.ppo import latest_checkpoint
+from slip_gym.agents.ppo import latest_checkpoint, run_directory
 
 TINY = dict(total_timesteps=256, n_envs=2, n_steps=64, batch_size=64, n_epochs=2,
             eval_freq=128, checkpoint_freq=128, eval_pairs=50, eval_episodes=1,
@@ -23,10 +23,12 @@ def trained(tmp_path_factory):
 
 
 def test_tiny_training_runs_and_logs(trained):
-    _, summary, out = trained
+    agent, summary, out = trained
     assert summary["timesteps"] == 256
     assert summary["evaluations"] and "median" in summary["final_tracking"]
-    assert latest_checkpoint(out / "checkpoints").name == "ppo_256_steps.zip"
+    run_dir = run_directory(out, agent.params, agent.config)
+    assert latest_checkpoint(run_dir).name == "ppo_256_steps.zip"
+    assert (run_dir / "run.json").is_file()
     events = list((out / "tensorboard").rglob("events.out.tfevents*"))
     assert events
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from slip_gym import agents
-from slip_gym.agents.ppo import ROBOT_ENV, TEMPLATE_ENV, PPOConfig
+from slip_gym.agents.ppo import ROBOT_ENV, TEMPLATE_ENV, PPOConfig, run_directory
 from slip_gym.cli import main
 from slip_gym.commands.train import build_agent
 from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
@@ -130,8 +130,10 @@ def test_fine_tuning_on_the_robot_end_to_end(template_ppo, capsys):
     assert training["init"]["env_id"] == TEMPLATE_ENV
     run_cfg = CONFIG_DIR / "humanoid" / "g1_run.yaml"
     assert training["run_config"]["content"] == load_yaml(run_cfg)
-    assert json.loads((out / "checkpoints" / "init.json").read_text()) == training["init"]
-    assert (out / "checkpoints" / "ppo_8_steps.zip").is_file()
+    loaded = agents.load(out)
+    run_dir = run_directory(out, loaded.params, loaded.config)
+    assert json.loads((run_dir / "init.json").read_text()) == training["init"]
+    assert (run_dir / "ppo_8_steps.zip").is_file()
 
     tuned = agents.load(out)
     start = agents.load(init)
@@ -162,7 +164,7 @@ def test_fine_tuning_on_the_robot_end_to_end(template_ppo, capsys):
 
 def test_resuming_a_fine_tuning_keeps_its_init(template_ppo, tmp_path):
     """Resume at the step count already reached (no stride to run): the init record comes
-    back from checkpoints/init.json; another --init is refused."""
+    back from the run folder's init.json; another --init is refused."""
     import shutil
 
     out = template_ppo / "robot"
@@ -191,8 +193,9 @@ def test_training_from_scratch_on_the_robot(tmp_path):
     summary = agent.train(tmp_path / "out", progress=False)
     assert summary["init"] is None and summary["timesteps"] == 16
     assert summary["robot_strides"]["strides"] == 16
-    assert (tmp_path / "out" / "checkpoints" / "evaluations.npz").is_file()
-    assert not (tmp_path / "out" / "checkpoints" / "init.json").exists()
+    run_dir = run_directory(tmp_path / "out", agent.params, agent.config)
+    assert (run_dir / "evaluations.npz").is_file()
+    assert not (run_dir / "init.json").exists()
     # log_std_init applies to a fresh policy (init_log_std only to a copied one)
     assert abs(float(agent.model.policy.log_std.detach()[0]) - cfg["log_std_init"]) < 0.05
 
