@@ -1,7 +1,8 @@
 """Foot-placement agents: one interface, one module per agent.
 
-``make(name, params=SlipParams(...), **config)`` builds an agent from its name, the
-SLIP it serves and config overrides (strict: an unknown key is an error);
+``make(name, params=SlipParams(...), **config)`` (or ``env=env``, ``slip="g1"``) builds
+an agent from its name, the SLIP it serves with that set's bounds, and config overrides
+(strict: an unknown key is an error);
 ``load(directory)`` restores a saved one. Agent modules are imported on first use, so
 ``import agents`` does not import torch or stable-baselines3.
 """
@@ -9,6 +10,7 @@ SLIP it serves and config overrides (strict: an unknown key is an error);
 from __future__ import annotations
 
 import importlib
+import math
 import pickle
 import zipfile
 from pathlib import Path
@@ -23,6 +25,7 @@ from slip_gym.agents.base import (
     read_metadata,
     verify_saved_agent,
 )
+from slip_gym.config import SlipConfig, find_slip_config, load_slip_config
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -56,16 +59,80 @@ def agent_class(name: str) -> type[FootPlacementAgent]:
     return getattr(importlib.import_module(module), cls)
 
 
-def make(name: str, params: SlipParams | None = None, **config: Any) -> FootPlacementAgent:
-    """Build agent ``name`` for ``params`` (default: the ``human`` SLIP).
+_BOUND_KEYS = ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max")
 
-    ``config`` overrides the fields of the agent's config dataclass. Deadbeat, lookup
-    table and Raibert are ready to use; ``inverse_net`` and ``ppo`` need ``train()``.
+
+def _bounds_of(slip: SlipConfig) -> dict[str, float]:
+    return {"angle_min_deg": math.degrees(slip.angle_min),
+            "angle_max_deg": math.degrees(slip.angle_max),
+            "speed_min": slip.speed_min, "speed_max": slip.speed_max}
+
+
+def _env_bounds(env: Any) -> tuple[SlipParams, dict[str, float]]:
+    """The SLIP and bounds an environment (or its ``unwrapped``) runs with: its action
+    space for the angles, the named set's speed bounds (else the env's start speeds)."""
+    u = getattr(env, "unwrapped", env)
+    params = getattr(u, "slip_params", None)
+    if not isinstance(params, SlipParams):
+        raise TypeError(f"env must be a slip_gym environment with slip_params, got "
+                        f"{type(env).__name__}")
+    low, high = float(u.action_space.low[0]), float(u.action_space.high[0])
+    named = find_slip_config(params)
+    bounds = {"angle_min_deg": math.degrees(low), "angle_max_deg": math.degrees(high)}
+    if named is not None:
+        exact = _bounds_of(named)
+        if abs(math.radians(exact["angle_min_deg"]) - low) < 1e-6:
+            bounds["angle_min_deg"] = exact["angle_min_deg"]
+        if abs(math.radians(exact["angle_max_deg"]) - high) < 1e-6:
+            bounds["angle_max_deg"] = exact["angle_max_deg"]
+        bounds.update(speed_min=named.speed_min, speed_max=named.speed_max)
+    else:
+        bounds.update(speed_min=u.config.speed_min, speed_max=u.config.speed_max)
+    return params, bounds
+
+
+def make(name: str, params: SlipParams | None = None, *, env: Any = None,
+         slip: SlipConfig | str | None = None, **config: Any) -> FootPlacementAgent:
+    """Build agent ``name`` for one SLIP and its operating region.
+
+    The SLIP and the default bounds (``angle_min_deg``, ``angle_max_deg``,
+    ``speed_min``, ``speed_max``) come from one of: ``env`` (a slip_gym environment:
+    its ``slip_params``, its action bounds, its named set's speed bounds), ``slip`` (a
+    :class:`~slip_gym.config.SlipConfig` or the name of a set in ``configs/slip/``),
+    ``params`` (the named set they belong to; parameters of no named set need the four
+    bounds in ``config``), or nothing (the ``human`` set). ``config`` overrides the
+    fields of the agent's config dataclass (strict: an unknown key is an error).
+    Deadbeat, lookup table and Raibert are ready to use; ``inverse_net`` and ``ppo``
+    need ``train()``.
     """
     cls = agent_class(name)
-    if params is None:
-        params = SlipParams.named("human")
-    cfg = cls.config_class.from_dict(dict(config), f"agents.make({name!r})")
+    where = f"agents.make({name!r})"
+    if sum(x is not None for x in (params, env, slip)) > 1:
+        raise ValueError(f"{where}: give one of params, slip and env")
+    if env is not None:
+        params, bounds = _env_bounds(env)
+    elif slip is not None:
+        if not isinstance(slip, SlipConfig):
+            slip = load_slip_config(slip)
+        params, bounds = slip.params, _bounds_of(slip)
+    else:
+        if params is None:
+            params = SlipParams.named("human")
+        if not isinstance(params, SlipParams):
+            raise TypeError(f"{where}: params must be a SlipParams, got {type(params).__name__}")
+        named = find_slip_config(params)
+        if named is not None:
+            bounds = _bounds_of(named)
+        else:
+            missing = [k for k in _BOUND_KEYS if k not in config]
+            if missing:
+                raise ValueError(
+                    f"{where}: the SLIP parameters ({params}) belong to no named set in "
+                    f"configs/slip/, so the agent's bounds are unknown: give {missing}, "
+                    f"slip=SlipConfig(...) or env=..."
+                )
+            bounds = {}
+    cfg = cls.config_class.from_dict({**bounds, **config}, where)
     return cls(params, cfg)
 
 

@@ -22,6 +22,7 @@ __all__ = [
     "SlipConfig",
     "atomic_write_text",
     "check_keys",
+    "find_slip_config",
     "load_slip_config",
     "load_yaml",
     "resolve_config_path",
@@ -145,3 +146,13 @@ def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
         target_min=float(bounds["target_min"]) if "target_min" in bounds else None,
         target_max=float(bounds["target_max"]) if "target_max" in bounds else None,
     )
+
+
+def find_slip_config(params: SlipParams) -> SlipConfig | None:
+    """The named set in ``configs/slip/`` whose parameters equal ``params`` (with its
+    bounds), or None when they belong to none."""
+    for path in sorted((CONFIG_DIR / "slip").glob("*.yaml")):
+        slip = load_slip_config(path)
+        if slip.params == params:
+            return slip
+    return None

@@ -40,7 +40,8 @@ def test_train_and_evaluate_lookup_table(tmp_path, capsys):
 
 
 def test_evaluate_refuses_other_params(tmp_path, capsys):
-    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0)).save(
+    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0),
+                angle_min_deg=62.0, angle_max_deg=74.0, speed_min=3.0, speed_max=5.2).save(
         tmp_path / "r")
     assert main(["evaluate", str(tmp_path / "r"), "--episodes", "0"]) == 2
     err = capsys.readouterr().err

@@ -156,7 +156,8 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
         run_build_job(BuildJob(AgentSpec("x", "deadbeat", directory=str(saved)), "human", {},
                                str(saved)))
     other = tmp_path / "other"
-    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0)).save(other)
+    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0),
+                angle_min_deg=62.0, angle_max_deg=74.0, speed_min=3.0, speed_max=5.2).save(other)
     with pytest.raises(agents.ParamsMismatchError):
         run_build_job(BuildJob(AgentSpec("y", "raibert", directory=str(other)), "human", {},
                                str(other)))

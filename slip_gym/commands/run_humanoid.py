@@ -167,12 +167,14 @@ def summarise(loop: Any, log: Any) -> dict[str, float]:
     }
 
 
-def _make_agent(name: str) -> Any:
+def _make_agent(name: str, params: Any) -> Any:
+    """A saved agent (refused unless built for ``params``, the robot's template) or one
+    built on the spot for the G1."""
     from slip_gym import agents
 
     path = Path(name)
     if (path / "agent.json").is_file():
-        return agents.load(path)
+        return agents.load(path, params=params)
     if name not in ("deadbeat", "lookup_table", "raibert"):
         raise ValueError(f"--agent {name!r}: not a saved agent directory, and only deadbeat, "
                          "lookup_table and raibert are built on the spot (train the others "
@@ -188,8 +190,8 @@ def _run_strides(args: argparse.Namespace) -> int:
 
     from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
 
-    agent = _make_agent(args.agent or "deadbeat")
     env = HumanoidRunEnv(run_config=args.config)
+    agent = _make_agent(args.agent or "deadbeat", env.slip_params)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
     recorder = VideoRecorder(env.runner.model) if args.video else None
