@@ -7,7 +7,7 @@ namespace::
     env = gym.make("slip_gym:slip_gym/SlipReturnMap-v0")
 """
 
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import WrapperSpec, register, registry
 
 from slip_gym.slip import SlipParams, Status, StrideTrajectory, return_map, stride_trajectory
 
@@ -22,15 +22,21 @@ __all__ = [
     "stride_trajectory",
 ]
 
+#: Applied by gym.make after its TimeLimit: tells the env the episode limit in force,
+#: which its failure penalty counts against (slip_gym.envs.stride_task).
+EPISODE_HORIZON = WrapperSpec("EpisodeHorizon", "slip_gym.envs.stride_task:EpisodeHorizon", {})
+
 if "slip_gym/SlipReturnMap-v0" not in registry:
     register(
         id="slip_gym/SlipReturnMap-v0",
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
         max_episode_steps=200,
+        additional_wrappers=(EPISODE_HORIZON,),
     )
 if "slip_gym/HumanoidRun-v0" not in registry:
     register(
         id="slip_gym/HumanoidRun-v0",
         entry_point="slip_gym.envs.humanoid_run_v0:HumanoidRunEnv",
         max_episode_steps=60,
+        additional_wrappers=(EPISODE_HORIZON,),
     )

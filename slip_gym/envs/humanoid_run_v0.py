@@ -14,10 +14,14 @@ Reward (terms in ``info``), as in ``SlipReturnMap-v0``::
     reward_tracking = -|v_next - v_target| / v_target              (0 on a failed stride)
     reward_failure  = -failure_penalty * n_left                    (0 on a successful stride)
 
-A stride fails, terminating the episode, on a fall (``status`` ``fall_pelvis_height``:
-pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis z axis over 45 deg from the vertical, a
-yaw does not count; ``fall_body_contact``: a body other than the feet reaches the floor)
-or when no apex follows within ``max_stride_seconds`` (``timeout``).
+``n_left`` counts against the episode limit in force (the ``TimeLimit`` of
+``gym.make(..., max_episode_steps=H)``, else the constructor's ``max_episode_steps``,
+else 60; :mod:`slip_gym.envs.stride_task`). A stride fails, terminating the episode,
+with status ``backward`` when its next apex has a negative forward speed, or on a fall
+(``status`` ``fall_pelvis_height``: pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis z
+axis over 45 deg from the vertical, a yaw does not count; ``fall_body_contact``: a body
+other than the feet reaches the floor) or when no apex follows within
+``max_stride_seconds`` (``timeout``).
 
 Reset: the robot starts at a flight apex with forward speed ``apex_speed`` (option, or
 drawn from ``speed_range``, by default the SLIP set's target band ``target_min`` to
@@ -58,15 +62,14 @@ import numpy as np
 
 from slip_gym.config import load_slip_config
 from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
+from slip_gym.envs.stride_task import EpisodeHorizonMixin, refuse_copy, stride_status
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map
 
 __all__ = ["HumanoidRunEnv"]
 
-_DEFAULT_HORIZON = 60
 
-
-class HumanoidRunEnv(gym.Env):
+class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
     """The G1 running stride by stride (see the module docstring).
 
     Args:
@@ -78,9 +81,15 @@ class HumanoidRunEnv(gym.Env):
             ``SlipReturnMap-v0``.
         max_stride_seconds: simulated time [s] after which a stride without apex fails.
         render_mode: ``None`` or ``"rgb_array"``; ``width``/``height`` of the frames.
+        max_episode_steps: the episode horizon of the failure penalty when no
+            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
+
+    The env holds a MuJoCo model and a Placo solver: it cannot be pickled or
+    deep-copied (a ``TypeError`` says so); make another one instead.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
+    DEFAULT_HORIZON = 60
 
     def __init__(
         self,
@@ -94,8 +103,11 @@ class HumanoidRunEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 360,
+        max_episode_steps: int | None = None,
     ) -> None:
         from slip_gym.controllers.running import load_run_config
+
+        self._init_episode_horizon(max_episode_steps)
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
@@ -196,13 +208,12 @@ class HumanoidRunEnv(gym.Env):
         prediction = float(return_map(v, angle, self.slip_params)[0]) if v > 0 else math.nan
         stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
                                         frame_callback=self.frame_callback)
-        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
-        terminated = stride.status != "ok"
+        status = stride_status(stride.status, stride.next_apex_speed)
+        terminated = status != "ok"
         if terminated:
             tracking_error = math.nan
             reward_tracking = 0.0
-            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
-            reward_failure = -self.failure_penalty * n_left
+            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
         else:
             self._apex_speed = stride.next_apex_speed
             tracking_error = abs(stride.next_apex_speed - target) / target
@@ -227,7 +238,7 @@ class HumanoidRunEnv(gym.Env):
             "joint_limit_fallbacks": stride.joint_limit_fallbacks,
             "torque_saturation_time": stride.saturation_time,
             "peak_torque_ratio": stride.peak_torque_ratio,
-            "status": stride.status,
+            "status": status,
             "tracking_error": tracking_error,
             "reward_tracking": reward_tracking,
             "reward_failure": reward_failure,
@@ -257,6 +268,9 @@ class HumanoidRunEnv(gym.Env):
         self._camera.lookat[:] = [pelvis[0], pelvis[1], 0.55]
         self._renderer.update_scene(self.runner.data, camera=self._camera)
         return self._renderer.render().copy()
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        refuse_copy(self)
 
     def close(self) -> None:
         if self._renderer is not None:

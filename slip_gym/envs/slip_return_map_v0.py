@@ -11,8 +11,10 @@ Reward (terms in ``info``)::
     reward_failure  = -failure_penalty * n_left                (0 on a successful stride)
 
 where ``n_left`` is the number of strides the failure forfeits, this one included
-(``max_episode_steps - strides_before``, at least 1), so that ending an episode early
-never pays: each forfeited stride costs ``failure_penalty`` (default 1.0, a 100 %
+(``H - strides_before``, at least 1, with ``H`` the episode limit in force: the
+``TimeLimit`` of ``gym.make(..., max_episode_steps=H)``, else the constructor's
+``max_episode_steps``, else 200; see :mod:`slip_gym.envs.stride_task`), so that ending
+an episode early never pays: each forfeited stride costs ``failure_penalty`` (default 1.0, a 100 %
 tracking error). A failed stride terminates the episode with ``info["status"]`` naming
 the failure.
 
@@ -34,16 +36,15 @@ import numpy as np
 from gymnasium import spaces
 
 from slip_gym.config import SlipConfig, load_slip_config
+from slip_gym.envs.stride_task import EpisodeHorizonMixin
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
 __all__ = ["SlipReturnMapEnv"]
 
-_DEFAULT_HORIZON = 200
 
-
-class SlipReturnMapEnv(gym.Env):
+class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
     """SLIP return-map environment (see the module docstring for reward and schedule).
 
     Args:
@@ -61,6 +62,8 @@ class SlipReturnMapEnv(gym.Env):
         failure_penalty: cost of each stride forfeited by a failure.
         reachable_samples: angles sampled to find the reachable speeds.
         render_mode: ``None`` or ``"rgb_array"`` (draws the last stride).
+        max_episode_steps: the episode horizon of the failure penalty when no
+            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
 
     Observation ``Box([0, 0], [v_max, v_max])`` float32 with ``v_max =
     params.max_apex_speed`` (the apex on the ground). After a failed stride the
@@ -68,6 +71,7 @@ class SlipReturnMapEnv(gym.Env):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
+    DEFAULT_HORIZON = 200
 
     def __init__(
         self,
@@ -80,7 +84,9 @@ class SlipReturnMapEnv(gym.Env):
         failure_penalty: float = 1.0,
         reachable_samples: int = 9,
         render_mode: str | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
+        self._init_episode_horizon(max_episode_steps)
         if isinstance(params, SlipParams):
             p = params
             cfg = SlipConfig(
@@ -254,7 +260,6 @@ class SlipReturnMapEnv(gym.Env):
         v_next, code = _dyn.stride_scalar(v, angle, *self._args)[:2]
         self._last_stride = (v, angle)
         status = STATUS_NAMES[code]
-        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
         if code == _dyn.OK:
             tracking_error = abs(v_next - target) / target
             reward_tracking = -tracking_error
@@ -265,8 +270,7 @@ class SlipReturnMapEnv(gym.Env):
         else:
             tracking_error = math.nan
             reward_tracking = 0.0
-            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
-            reward_failure = -self.failure_penalty * n_left
+            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
             terminated = True
             apex_height = math.nan
         self._strides += 1

@@ -1,0 +1,96 @@
+"""The failure penalty counts against the episode limit in force; a backward stride ends
+the episode on the robot as on the template; the humanoid env refuses to be copied."""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import slip_gym  # noqa: F401  (registers the envs)
+from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
+from slip_gym.envs.stride_task import forfeited_strides, stride_status
+
+DEG = math.pi / 180.0
+
+
+def _fail_at_second_stride(env):
+    """Stride 1 ok (3.0 m/s, 74 deg), stride 2 backward (62 deg at about 2.98 m/s)."""
+    env.reset(seed=0, options={"apex_speed": 3.0, "target_schedule": [3.0]})
+    _, _, terminated, _, info = env.step(np.array([74 * DEG], np.float32))
+    assert info["status"] == "ok" and not terminated
+    _, reward, terminated, _, info = env.step(np.array([62 * DEG], np.float32))
+    assert info["status"] == "backward" and terminated
+    return reward, info
+
+
+@pytest.mark.parametrize("limit", [10, 1000])
+def test_failure_penalty_uses_the_limit_of_gym_make(limit):
+    env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=limit)
+    reward, info = _fail_at_second_stride(env)
+    assert info["reward_failure"] == -(limit - 1)
+    assert reward == info["reward_failure"]
+
+
+def test_failure_penalty_of_the_registered_limit_and_of_the_constructor():
+    reward, _ = _fail_at_second_stride(gym.make("slip_gym/SlipReturnMap-v0"))
+    assert reward == -199
+    reward, _ = _fail_at_second_stride(SlipReturnMapEnv(max_episode_steps=7))
+    assert reward == -6
+    reward, _ = _fail_at_second_stride(SlipReturnMapEnv())
+    assert reward == -199
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        SlipReturnMapEnv(max_episode_steps=0)
+
+
+def test_the_limit_survives_a_remake_from_the_spec():
+    env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=12)
+    again = gym.make(env.spec)
+    assert again.unwrapped.episode_horizon == 12
+
+
+def test_shared_rules():
+    assert stride_status("ok", -0.371) == "backward"
+    assert stride_status("ok", 0.0) == "ok"
+    assert stride_status("fall_trunk_tilt", -1.0) == "fall_trunk_tilt"
+    assert forfeited_strides(10, 1) == 9 and forfeited_strides(10, 12) == 1
+
+
+def test_humanoid_takes_the_limit_of_gym_make_without_a_reset():
+    assert gym.make("slip_gym/HumanoidRun-v0").unwrapped.episode_horizon == 60
+    assert gym.make("slip_gym/HumanoidRun-v0",
+                    max_episode_steps=7).unwrapped.episode_horizon == 7
+
+
+def test_humanoid_backward_stride_ends_the_episode():
+    """reset(seed=0), then the lowest angle twice: the second stride goes backward
+    (about 2 s reset + 2 strides)."""
+    env = gym.make("slip_gym/HumanoidRun-v0", max_episode_steps=7)
+    obs, _ = env.reset(seed=0)
+    low = env.action_space.low
+    infos, rewards, ended = [], [], False
+    for _ in range(2):
+        obs, reward, terminated, _, info = env.step(low)
+        infos.append(info)
+        rewards.append(reward)
+        if terminated:
+            ended = True
+            break
+    assert ended, [i["status"] for i in infos]
+    last = infos[-1]
+    assert last["next_apex_speed"] < 0.0
+    assert last["status"] == "backward"
+    assert last["reward_failure"] == -(7 - (len(infos) - 1))
+    # the observation repeats the last apex speed: a backward stride has no next apex
+    assert obs[0] > 0.0
+
+
+def test_humanoid_env_refuses_pickle_and_deepcopy():
+    env = gym.make("slip_gym/HumanoidRun-v0").unwrapped
+    for attempt in (lambda: pickle.dumps(env), lambda: copy.deepcopy(env)):
+        with pytest.raises(TypeError, match="cannot be pickled or deep-copied"):
+            attempt()
