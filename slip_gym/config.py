@@ -7,6 +7,7 @@ the file, so a typo never silently falls back to a default.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,12 +20,14 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "CONFIG_DIR",
+    "ConfigLoader",
     "SlipConfig",
     "atomic_write_text",
     "check_keys",
     "find_slip_config",
     "load_slip_config",
     "load_yaml",
+    "parse_yaml",
     "resolve_config_path",
 ]
 
@@ -49,9 +52,50 @@ def resolve_config_path(name_or_path: str | Path, group: str) -> Path:
     return candidate
 
 
+class ConfigLoader(yaml.SafeLoader):
+    """PyYAML's safe loader for hand-written configs: no anchors or aliases (a few
+    nested aliases expand to gigabytes: the "billion laughs"), and YAML 1.2 floats, so
+    ``3e-4`` is a number (YAML 1.1 reads it as a string)."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+            kind = "alias" if isinstance(event, yaml.AliasEvent) else "anchor"
+            raise yaml.composer.ComposerError(
+                None, None, f"YAML {kind} {'*&'[kind == 'anchor']}{event.anchor} not allowed "
+                "in a config (write the values out)", event.start_mark)
+        return super().compose_node(parent, index)
+
+
+ConfigLoader.yaml_implicit_resolvers = {
+    k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+ConfigLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str, where: str = "<string>") -> Any:
+    """Parse config text with :class:`ConfigLoader`; a syntax error, an anchor or an
+    alias raises ``ValueError`` naming ``where`` and the line."""
+    try:
+        return yaml.load(text, Loader=ConfigLoader)  # ConfigLoader is a SafeLoader
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        line = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise ValueError(f"{where}:{line}: {problem}") from None
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh) or {}
+    """A YAML config file as a mapping (:func:`parse_yaml`; empty file: ``{}``)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not UTF-8 text ({err})") from None
+    data = parse_yaml(text, str(path)) or {}
     if not isinstance(data, dict):
         raise ValueError(f"{path}: top level must be a mapping, got {type(data).__name__}")
     return data
