@@ -4,6 +4,9 @@ An agent maps a flight apex ``[apex_speed, target_speed]`` (m/s) to a touchdown 
 (rad, from the horizontal ground, in the running direction). Every agent offers
 
 - ``touchdown_angle(apex_speed, target_speed)``: numpy broadcasting, float64 radians;
+  two scalars (Python or numpy numbers, 0-d arrays) give a float through a fast scalar
+  path; a NaN or infinite speed gives a NaN angle (every agent: no angle is right for a
+  speed that is not a speed, and a NaN action is refused by the envs);
 - ``predict(observation, state=None, episode_start=None, deterministic=True)``: the
   stable-baselines3 signature, so ``evaluate_policy`` drives any agent.
 
@@ -41,7 +44,9 @@ __all__ = [
     "AgentFileError",
     "FootPlacementAgent",
     "ParamsMismatchError",
+    "as_scalar",
     "load_agent_config",
+    "nan_where_not_finite",
     "payload_digest",
     "read_metadata",
     "verify_saved_agent",
@@ -205,6 +210,34 @@ def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
         )
 
 
+def as_scalar(value: Any) -> float | None:
+    """``value`` as a Python float when it is a single real number (float, int, numpy
+    scalar, 0-d array), else None (arrays, sequences and anything else)."""
+    kind = type(value)
+    if kind is float:
+        return value
+    if kind in _NUMBER_TYPES:
+        return float(value)
+    if kind is np.ndarray and value.ndim == 0 and value.dtype.kind in "fiu":
+        return float(value)
+    return None
+
+
+#: Exact types :func:`as_scalar` converts (a set lookup: cheaper than ``isinstance``).
+_NUMBER_TYPES = frozenset({int, np.float16, np.float32, np.float64, np.longdouble, np.int8,
+                           np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32,
+                           np.uint64})
+
+
+def nan_where_not_finite(apex_speed: np.ndarray, target_speed: np.ndarray,
+                         angle: np.ndarray) -> np.ndarray:
+    """``angle`` with NaN wherever a speed is NaN or infinite (the agents' rule)."""
+    bad = ~(np.isfinite(apex_speed) & np.isfinite(target_speed))
+    if bad.any():
+        angle = np.where(bad, np.nan, angle)
+    return angle
+
+
 def _params_text(params: SlipParams) -> str:
     return ", ".join(f"{k}={v:.10g}" for k, v in params.as_dict().items())
 
@@ -254,7 +287,8 @@ class FootPlacementAgent(ABC):
     ) -> np.ndarray | float:
         """Touchdown angle [rad] that should take ``apex_speed`` to ``target_speed``.
 
-        Broadcasts like numpy; two scalars give a float, otherwise a float64 array.
+        Broadcasts like numpy; two scalars (see :func:`as_scalar`) give a float,
+        otherwise a float64 array; NaN where a speed is NaN or infinite.
         """
 
     def predict(

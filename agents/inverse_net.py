@@ -26,7 +26,12 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.base import (
+    AgentConfig,
+    FootPlacementAgent,
+    as_scalar,
+    nan_where_not_finite,
+)
 from slip_gym.agents.dataset import Dataset, DatasetConfig, generate_dataset
 from slip_gym.slip.params import SlipParams
 
@@ -510,17 +515,21 @@ class InverseNetAgent(FootPlacementAgent):
         self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
     ) -> np.ndarray | float:
         single = self._single
-        if single is not None and type(apex_speed) is float and type(target_speed) is float:
-            return single(apex_speed, target_speed)
+        vs, ts = as_scalar(apex_speed), as_scalar(target_speed)
+        scalar = vs is not None and ts is not None
+        if scalar and single is not None:
+            if not (math.isfinite(vs) and math.isfinite(ts)):
+                return math.nan
+            return single(vs, ts)
         w = self._weights()
         c = self.config
-        scalar = np.isscalar(apex_speed) and np.isscalar(target_speed)
         v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
                                    np.asarray(target_speed, np.float64))
         x = np.column_stack([v.ravel(), t.ravel()])
         out = np.empty(x.shape[0])
         _forward(x, w.x_mean, w.x_std, w.theta, w.sizes, w.y_mean, w.y_std,
                  c.angle_min, c.angle_max, out)
+        out = nan_where_not_finite(x[:, 0], x[:, 1], out)
         return float(out[0]) if scalar else out.reshape(v.shape)
 
     def torch_model(self) -> Any:

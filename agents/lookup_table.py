@@ -15,6 +15,7 @@ integer cell ``(i, j)`` and fractions ``(fu, fw)``::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -22,7 +23,7 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent, as_scalar
 from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.slip.params import SlipParams
 
@@ -131,16 +132,24 @@ class LookupTableAgent(FootPlacementAgent):
     def touchdown_angle(
         self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
     ) -> np.ndarray | float:
-        if type(apex_speed) is float and type(target_speed) is float:
-            return _lookup(apex_speed, target_speed, *self._args)
-        scalar = np.isscalar(apex_speed) and np.isscalar(target_speed)
+        v, t = as_scalar(apex_speed), as_scalar(target_speed)
+        if v is not None and t is not None:
+            if not (math.isfinite(v) and math.isfinite(t)):
+                return math.nan
+            return _lookup(v, t, *self._args)
         vb, tb = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
                                      np.asarray(target_speed, np.float64))
         vf = np.ascontiguousarray(vb).ravel()
         tf = np.ascontiguousarray(tb).ravel()
-        out = np.empty(vf.shape[0])
-        _lookup_many(vf, tf, *self._args, out)
-        return float(out[0]) if scalar else out.reshape(vb.shape)
+        ok = np.isfinite(vf) & np.isfinite(tf)
+        out = np.full(vf.shape[0], np.nan)
+        if ok.all():
+            _lookup_many(vf, tf, *self._args, out)
+        else:
+            part = np.empty(int(ok.sum()))
+            _lookup_many(vf[ok], tf[ok], *self._args, part)
+            out[ok] = part
+        return out.reshape(vb.shape)
 
     def _save_payload(self, directory: Path) -> None:
         np.save(directory / "table.npy", self.table)

@@ -49,7 +49,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.base import (
+    AgentConfig,
+    FootPlacementAgent,
+    as_scalar,
+    nan_where_not_finite,
+)
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -348,16 +353,21 @@ class PPOAgent(FootPlacementAgent):
         return c.angle_min + 0.5 * (a + 1.0) * (c.angle_max - c.angle_min)
 
     def _act(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
+        ok = np.isfinite(v) & np.isfinite(t)
+        if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
+            v = np.where(ok, v, self.config.speed_min)
+            t = np.where(ok, t, self.config.speed_min)
         action, _ = self._model().predict(self._scaled_obs(v, t), deterministic=deterministic)
         return self._angle(action)
 
     def touchdown_angle(
         self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
     ) -> np.ndarray | float:
-        scalar = np.isscalar(apex_speed) and np.isscalar(target_speed)
+        scalar = as_scalar(apex_speed) is not None and as_scalar(target_speed) is not None
         v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
                                    np.asarray(target_speed, np.float64))
         out = self._act(v.ravel(), t.ravel(), deterministic=True)
+        out = nan_where_not_finite(v.ravel(), t.ravel(), out)
         return float(out[0]) if scalar else out.reshape(v.shape)
 
     def predict(
@@ -369,8 +379,11 @@ class PPOAgent(FootPlacementAgent):
     ) -> tuple[np.ndarray, Any]:
         """As :meth:`FootPlacementAgent.predict`; ``deterministic=False`` samples."""
         obs = np.asarray(observation, np.float64)
+        if obs.shape[-1:] != (2,) or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape (2,) or (n, 2), got {obs.shape}")
         flat = obs.reshape(-1, 2)
-        angle = self._act(flat[:, 0], flat[:, 1], deterministic).astype(np.float32)
+        angle = self._act(flat[:, 0], flat[:, 1], deterministic)
+        angle = nan_where_not_finite(flat[:, 0], flat[:, 1], angle).astype(np.float32)
         action = angle.reshape(-1, 1)
         return (action[0] if obs.ndim == 1 else action), state
 

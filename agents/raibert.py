@@ -22,7 +22,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent
+from slip_gym.agents.base import (
+    AgentConfig,
+    FootPlacementAgent,
+    as_scalar,
+    nan_where_not_finite,
+)
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 
@@ -87,14 +92,23 @@ class RaibertAgent(FootPlacementAgent):
     def touchdown_angle(
         self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
     ) -> np.ndarray | float:
+        v, t = as_scalar(apex_speed), as_scalar(target_speed)
+        if v is not None and t is not None:
+            return self._scalar_angle(v, t)
+        return self._batch_angle(np.asarray(apex_speed, np.float64),
+                                 np.asarray(target_speed, np.float64))
+
+    def _scalar_angle(self, v: float, t: float) -> float:
+        if not (math.isfinite(v) and math.isfinite(t)):
+            return math.nan
         c = self.config
-        l0 = self.params.rest_length
-        if type(apex_speed) is float and type(target_speed) is float:
-            x_f = apex_speed * self.stance_time / 2.0 + c.gain * (apex_speed - target_speed)
-            ratio = min(max(x_f / l0, -1.0), 1.0)
-            return min(max(math.acos(ratio), c.angle_min), c.angle_max)
-        v = np.asarray(apex_speed, np.float64)
-        t = np.asarray(target_speed, np.float64)
         x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
-        angle = np.clip(np.arccos(np.clip(x_f / l0, -1.0, 1.0)), c.angle_min, c.angle_max)
-        return float(angle) if angle.ndim == 0 else angle
+        ratio = min(max(x_f / self.params.rest_length, -1.0), 1.0)
+        return min(max(math.acos(ratio), c.angle_min), c.angle_max)
+
+    def _batch_angle(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
+        c = self.config
+        x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
+        angle = np.clip(np.arccos(np.clip(x_f / self.params.rest_length, -1.0, 1.0)),
+                        c.angle_min, c.angle_max)
+        return nan_where_not_finite(v, t, angle)
