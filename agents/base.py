@@ -34,7 +34,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
+from slip_gym.config import CONFIG_DIR, check_field_types, check_keys, load_yaml
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
 
@@ -84,6 +84,7 @@ class AgentConfig:
     speed_max: float = 5.2
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if isinstance(value, float | int) and not isinstance(value, bool):

@@ -38,7 +38,7 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
-from slip_gym.config import check_keys
+from slip_gym.config import check_field_types, check_keys
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
@@ -78,6 +78,7 @@ class DatasetConfig:
     energy_max: float | None = None
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         if not (isinstance(self.n_valid, int) and self.n_valid >= 1):
             raise ValueError(f"DatasetConfig.n_valid must be an int >= 1, got {self.n_valid!r}")
         if not 0.0 <= self.speed_min < self.speed_max:

@@ -38,7 +38,7 @@ from slip_gym.agents.deadbeat import REACHED, _solve_one, solve_batch
 from slip_gym.agents.evaluation import tracking_stats
 from slip_gym.agents.inverse_net import mlp_forward, train_mlp
 from slip_gym.agents.lookup_table import table_lookup
-from slip_gym.config import atomic_write_text, check_keys
+from slip_gym.config import atomic_write_text, check_field_types, check_keys
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -68,6 +68,9 @@ class ScalingConfig:
     n_pairs: int = 5000
     seed: int = 0
     torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        check_field_types(self, "ScalingConfig")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "scaling config") -> ScalingConfig:

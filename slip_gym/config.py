@@ -6,8 +6,12 @@ the file, so a typo never silently falls back to a default.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 import re
+import types
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,9 +25,12 @@ from slip_gym.slip.params import SlipParams
 __all__ = [
     "CONFIG_DIR",
     "ConfigLoader",
+    "ConfigTypeError",
     "SlipConfig",
     "atomic_write_text",
+    "check_field_types",
     "check_keys",
+    "coerce_value",
     "find_slip_config",
     "load_slip_config",
     "load_yaml",
@@ -157,6 +164,92 @@ class SlipConfig:
                 f"need 0 <= target_min < target_max <= max_apex_speed, got target_min="
                 f"{self.target_min!r}, target_max={self.target_max!r}"
             )
+
+
+class ConfigTypeError(TypeError, ValueError):
+    """A config value of the wrong type (a ``TypeError`` and, for callers that catch
+    config mistakes as such, a ``ValueError``)."""
+
+
+def _type_name(hint: Any) -> str:
+    return getattr(hint, "__name__", None) or str(hint).replace("typing.", "")
+
+
+def coerce_value(value: Any, hint: Any, name: str) -> Any:
+    """``value`` checked against the annotation ``hint`` (float, int, bool, str, their
+    ``| None``, ``tuple[X, ...]``, ``tuple[X, Y]``, ``dict[...]``, ``Any``), converted
+    where the conversion loses nothing (int -> float, an integral float -> int, a list
+    -> tuple). Anything else raises :class:`ConfigTypeError` naming ``name``."""
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if hint is Any:
+        return value
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return coerce_value(value, arg, name)
+            except ConfigTypeError as err:
+                errors.append(err)
+        raise ConfigTypeError(f"{name} must be {_type_name(hint)}, got {value!r}")
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigTypeError(f"{name} must be a number, got {value!r}")
+        try:
+            return float(value)
+        except OverflowError:
+            raise ConfigTypeError(f"{name} is too large for a float: {value!r}") from None
+    if hint is int:
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigTypeError(f"{name} must be an integer, got {value!r}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigTypeError(f"{name} must be true or false, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigTypeError(f"{name} must be a string, got {value!r}")
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigTypeError(f"{name} must be a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(coerce_value(v, args[0], f"{name}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigTypeError(f"{name} must hold {len(args)} values, got {value!r}")
+        return tuple(coerce_value(v, a, f"{name}[{i}]")
+                     for i, (v, a) in enumerate(zip(value, args, strict=True)))
+    if origin is dict or hint is dict:
+        if not isinstance(value, dict):
+            raise ConfigTypeError(f"{name} must be a mapping, got {value!r}")
+        return value
+    if isinstance(hint, type) and not isinstance(value, hint):
+        raise ConfigTypeError(f"{name} must be a {hint.__name__}, got {value!r}")
+    return value
+
+
+@functools.cache
+def _field_hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def check_field_types(obj: Any, where: str | None = None) -> None:
+    """Check (and losslessly convert, see :func:`coerce_value`) every field of the
+    dataclass ``obj`` against its annotation; call it first in ``__post_init__``."""
+    hints = _field_hints(type(obj))
+    prefix = where or type(obj).__name__
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        checked = coerce_value(value, hints[f.name], f"{prefix}.{f.name}")
+        if checked is not value:
+            object.__setattr__(obj, f.name, checked)
 
 
 _SLIP_KEYS = frozenset({"params", "bounds", "description"})

@@ -9,7 +9,7 @@ someone's files.
 from __future__ import annotations
 
 import contextlib
-import errno
+import fcntl
 import os
 import shutil
 import tempfile
@@ -115,39 +115,34 @@ def check_output_file(
     )
 
 
-def replace_dir(new: str | Path, target: str | Path, attempts: int = 20) -> Path:
+def replace_dir(new: str | Path, target: str | Path) -> Path:
     """Move the finished folder ``new`` onto ``target`` (a sibling), replacing what is
     there as a whole: a reader sees the old folder or the new one, never a mix.
 
-    The old folder is renamed aside, ``new`` renamed into place, then the old one
-    deleted. When another writer puts a folder at ``target`` in between (two runs into
-    one output), the swap is retried, so the folder always holds one run's files: the
-    last to finish wins.
+    Under an exclusive ``flock`` of the parent folder (held for the two renames only),
+    the old folder is renamed aside and ``new`` renamed into place; the old one is then
+    deleted. Two runs into one output therefore never mix: the last to finish wins.
     """
     new, target = Path(new), Path(target)
-    for _ in range(attempts):
-        old: Path | None = None
+    old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
+    fd = os.open(target.parent, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        moved = False
         if target.exists() or target.is_symlink():
-            old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
-            try:
-                os.replace(target, old / "previous")
-            except FileNotFoundError:  # another writer moved it first
-                shutil.rmtree(old, ignore_errors=True)
-                old = None
+            os.replace(target, old / "previous")
+            moved = True
         try:
             os.rename(new, target)
-        except OSError as err:
-            if old is not None and not target.exists():
+        except OSError:
+            if moved:
                 os.replace(old / "previous", target)  # put back what was there
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
-            if target.exists() and err.errno in (errno.ENOTEMPTY, errno.EEXIST):
-                continue  # another writer committed in between: swap again
             raise
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        return target
-    raise OSError(f"could not move {new} onto {target}: other writers kept replacing it")
+    finally:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+        shutil.rmtree(old, ignore_errors=True)
+    return target
 
 
 @contextlib.contextmanager

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from slip_gym.config import check_keys, load_yaml, resolve_config_path
+from slip_gym.config import check_field_types, check_keys, load_yaml, resolve_config_path
 
 __all__ = [
     "AgentSpec",
@@ -39,6 +39,7 @@ class AgentSpec:
     directory: str | None = None
 
     def __post_init__(self) -> None:
+        check_field_types(self, f"agents.{self.name}")
         if self.directory is not None and (self.config is not None or self.overrides):
             raise ValueError(f"agents.{self.name}: a saved 'directory' takes no config or "
                              "overrides (it is used as it was trained)")
@@ -65,6 +66,7 @@ class VariantSpec:
     obs_noise_std: float = 0.0
 
     def __post_init__(self) -> None:
+        check_field_types(self, f"variant {self.name!r}")
         for key, value in self.scale.items():
             if key not in _PARAM_FIELDS:
                 raise ValueError(f"variant {self.name!r}: unknown SlipParams field {key!r}")
@@ -115,6 +117,7 @@ class CompareConfig:
     stride_scalars: bool = True
 
     def __post_init__(self) -> None:
+        check_field_types(self, "compare config")
         if not self.agents:
             raise ValueError("compare config: 'agents' must name at least one agent")
         names = [a.name for a in self.agents]
