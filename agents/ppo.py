@@ -139,8 +139,22 @@ class PPOConfig(AgentConfig):
             raise ValueError(
                 f"PPOConfig.eval_episodes must be an int >= 0, got {self.eval_episodes!r}"
             )
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ValueError(f"PPOConfig.gamma must be in [0, 1], got {self.gamma!r}")
+        if not self.net_arch or min(self.net_arch) < 1:
+            raise ValueError(f"PPOConfig.net_arch must be one or more widths >= 1, got "
+                             f"{self.net_arch!r}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"PPOConfig.{name} must be in [0, 1], got "
+                                 f"{getattr(self, name)!r}")
+        for name in ("learning_rate", "clip_range", "max_grad_norm"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"PPOConfig.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("ent_coef", "vf_coef"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"PPOConfig.{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.batch_size < 2:
+            raise ValueError(f"PPOConfig.batch_size must be >= 2 (advantages are "
+                             f"normalised per batch), got {self.batch_size!r}")
         if self.env_id not in ENV_IDS:
             raise ValueError(
                 f"PPOConfig.env_id must be one of {sorted(ENV_IDS)}, got {self.env_id!r}"

@@ -33,8 +33,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as err:
-        print(f"slip-gym {args.command}: error: {err}", file=sys.stderr)
+    except (ValueError, TypeError, OSError) as err:
+        # bad input (values, types, files, permissions): one line naming it
+        text = str(err) if not isinstance(err, OSError) or not err.filename else \
+            f"{err.strerror or err}: {err.filename}"
+        print(f"slip-gym {args.command}: error: {text}", file=sys.stderr)
         return 2
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from slip_gym.commands import positive_int
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -28,13 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backend", choices=("serial", "process", "ray"), default=None,
                    help="where jobs run: in this process, a local process pool, or a Ray "
                    "cluster (default: the config's, normally process)")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=positive_int, default=None,
                    help="parallel jobs for the process pool / local Ray (default: config)")
     p.add_argument("--ray-address", default=None,
                    help="Ray cluster address for --backend ray ('auto', 'ray://host:10001'); "
                    "empty: start a local Ray instance")
-    p.add_argument("--seeds", type=int, default=None, help="override the number of seeds")
-    p.add_argument("--episodes", type=int, default=None,
+    p.add_argument("--seeds", type=positive_int, default=None, help="override the number of seeds")
+    p.add_argument("--episodes", type=positive_int, default=None,
                    help="override the episodes per seed")
     p.add_argument("--artifacts", default=None,
                    help="folder of cached agents (default: the config's, normally artifacts/)")

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import subprocess
+import os
 import sys
 from pathlib import Path
+
+from slip_gym.commands import port
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -16,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "RESULTS itself if it holds event files) on localhost until interrupted.",
     )
     p.add_argument("results", type=Path, help="a results folder written by slip-gym compare")
-    p.add_argument("--port", type=int, default=6006, help="port (default: %(default)s)")
+    p.add_argument("--port", type=port, default=6006, help="port (default: %(default)s)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to bind (default: %(default)s, this machine only)")
     p.set_defaults(func=_run)
@@ -36,9 +38,10 @@ def tensorboard_command(results: Path, port: int, host: str) -> list[str]:
 
 
 def _run(args: argparse.Namespace) -> int:
+    """Replace this process by TensorBoard (``exec``): a signal to ``slip-gym dashboard``
+    (Ctrl-C, ``kill -TERM``) reaches TensorBoard itself, so no server outlives it."""
     cmd = tensorboard_command(args.results, args.port, args.host)
-    print(f"TensorBoard at http://{args.host}:{args.port}/ (Ctrl-C to stop)")
-    try:
-        return subprocess.call(cmd)
-    except KeyboardInterrupt:
-        return 0
+    print(f"TensorBoard at http://{args.host}:{args.port}/ (Ctrl-C to stop)", flush=True)
+    sys.stderr.flush()
+    os.execv(cmd[0], cmd)
+    return 0  # not reached: execv does not return

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from slip_gym.commands import positive_float
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
@@ -30,10 +32,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     rm.add_argument("--force", action="store_true",
                     help="write into --out even when it holds other files (those are kept; "
                     "a file at --out is replaced by the folder)")
-    rm.add_argument("--angles", type=float, nargs="+", default=[62, 65, 68, 71, 74],
+    rm.add_argument("--angles", type=positive_float, nargs="+", default=[62, 65, 68, 71, 74],
                     metavar="DEG", help="touchdown angles in degrees from the horizontal "
                     "(default: 62 65 68 71 74)")
-    rm.add_argument("--speed-range", type=float, nargs=2, default=[2.0, 6.0],
+    rm.add_argument("--speed-range", type=positive_float, nargs=2, default=[2.0, 6.0],
                     metavar=("LOW", "HIGH"), help="apex speed axis [m/s] (default: 2 6)")
     rm.set_defaults(func=_return_map)
 

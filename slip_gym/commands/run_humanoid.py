@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from slip_gym.commands import finite_float, positive_float, positive_int
+
 __all__ = ["VideoRecorder", "plot_run", "register", "summarise"]
 
 
@@ -35,12 +37,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="run mode: deadbeat, lookup_table or raibert (built on the G1 "
                         "template, configs/agents/<name>_g1.yaml) or a directory saved by "
                         "`slip-gym train ... --params g1` (default: deadbeat)")
-    parser.add_argument("--targets", type=float, nargs="+", default=[0.9], metavar="V",
+    parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
                         "(default: %(default)s)")
-    parser.add_argument("--hold", type=int, default=10,
+    parser.add_argument("--hold", type=positive_int, default=10,
                         help="run mode: strides per target (default: %(default)s)")
-    parser.add_argument("--seconds", type=float, default=4.0, metavar="S",
+    parser.add_argument("--seconds", type=positive_float, default=4.0, metavar="S",
                         help="simulated duration [s] (default: %(default)s)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE",
                         help="write an mp4 video of the run (MuJoCo offscreen renderer; "
@@ -51,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="humanoid config (default: configs/humanoid/g1.yaml; run mode: "
                         "configs/humanoid/g1_run.yaml)")
-    parser.add_argument("--push", type=float, default=None, metavar="N",
+    parser.add_argument("--push", type=finite_float, default=None, metavar="N",
                         help="stand mode: horizontal push at the pelvis along +x [N], for "
                         "the duration and start time of the config's 'stand' section "
                         "(default: the config's push_force; 0 for none)")

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from slip_gym.commands import positive_int
 from slip_gym.config import load_slip_config
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert")
@@ -107,14 +108,14 @@ def register(subparsers: Any) -> None:
                    help="inverse_net: train on this .npz (default: generate one per config)")
     p.add_argument("--resume", default=None,
                    help="ppo: resume from this checkpoint .zip (or 'latest' in OUT/checkpoints)")
-    p.add_argument("--total-steps", type=int, default=None,
+    p.add_argument("--total-steps", type=positive_int, default=None,
                    help="ppo: environment steps, strides on the robot (overrides config "
                    "total_timesteps)")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "
                    "parameters, bounds and net_arch must match")
-    p.add_argument("--eval-pairs", type=int, default=2000,
+    p.add_argument("--eval-pairs", type=positive_int, default=2000,
                    help="held-out pairs for the final evaluation (default: 2000)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)

@@ -46,7 +46,16 @@ class AgentSpec:
 
     @classmethod
     def from_dict(cls, name: str, data: dict[str, Any] | None, where: str) -> AgentSpec:
+        if data is not None and not isinstance(data, dict):
+            raise ValueError(f"{where}: agents.{name} must be a mapping (kind, config, "
+                             f"overrides, directory), got {data!r:.80}")
+        if not isinstance(name, str):
+            raise ValueError(f"{where}: agent names must be strings, got {name!r}")
         data = dict(data or {})
+        for key in ("overrides",):
+            if data.get(key) is not None and not isinstance(data[key], dict):
+                raise ValueError(f"{where}: agents.{name}.{key} must be a mapping, got "
+                                 f"{data[key]!r:.80}")
         check_keys(data, {"kind", "config", "overrides", "directory"}, f"{where}: agents.{name}")
         directory = data.get("directory")
         return cls(name=name, kind=str(data.get("kind", name)), config=data.get("config"),
@@ -70,6 +79,9 @@ class VariantSpec:
         for key, value in self.scale.items():
             if key not in _PARAM_FIELDS:
                 raise ValueError(f"variant {self.name!r}: unknown SlipParams field {key!r}")
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"variant {self.name!r}: scale.{key} must be a number, got "
+                                 f"{value!r}")
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"variant {self.name!r}: scale.{key} must be > 0, got {value!r}")
         if not (math.isfinite(self.obs_noise_std) and self.obs_noise_std >= 0):
@@ -150,6 +162,37 @@ class CompareConfig:
     def replace(self, **changes: Any) -> CompareConfig:
         return dataclasses.replace(self, **changes)
 
+    def check_targets_reachable(self, samples: int = 25) -> None:
+        """Refuse a ``target_band`` that no agent can reach: one that misses every next
+        apex speed the SLIP set's template reaches, with an angle in its bounds, from
+        the start speeds and the set's speed range (a generous superset of what an
+        episode visits)."""
+        import numpy as np
+
+        from slip_gym.config import load_slip_config
+        from slip_gym.slip.dynamics import reachable_range
+
+        slip = load_slip_config(self.params)
+        p = slip.params
+        lo = min(self.start_speed_range[0], slip.speed_min)
+        hi = min(max(self.start_speed_range[1], slip.speed_max), p.max_apex_speed)
+        reach_lo, reach_hi = math.inf, -math.inf
+        for v in np.linspace(lo, hi, samples):
+            a, b = reachable_range(float(v), slip.angle_min, slip.angle_max, 17, p.mass,
+                                   p.stiffness, p.rest_length, p.gravity, p.energy)
+            if math.isfinite(a):
+                reach_lo, reach_hi = min(reach_lo, a), max(reach_hi, b)
+        band_lo, band_hi = self.target_band
+        if not (reach_lo <= band_hi and band_lo <= reach_hi):
+            reach = (f"{reach_lo:.3g}-{reach_hi:.3g} m/s" if math.isfinite(reach_lo)
+                     else "none")
+            raise ValueError(
+                f"compare config {self.name!r}: target_band {list(self.target_band)} m/s "
+                f"cannot be reached: from apex speeds {lo:.3g}-{hi:.3g} m/s with angles in "
+                f"[{math.degrees(slip.angle_min):.4g}, {math.degrees(slip.angle_max):.4g}] deg "
+                f"the {slip.name} template reaches {reach}"
+            )
+
 
 _TOP_KEYS = frozenset(f.name for f in dataclasses.fields(CompareConfig)) - {"name"}
 
@@ -161,23 +204,51 @@ def load_compare_config(name_or_path: str | Path) -> CompareConfig:
 
 
 def _compare_from_data(path: Path, data: dict[str, Any]) -> CompareConfig:
+    try:
+        return _parse_compare(path, data)
+    except ValueError as err:
+        raise _named(path, err) from None
+
+
+def _parse_compare(path: Path, data: dict[str, Any]) -> CompareConfig:
     where = str(path)
     check_keys(data, _TOP_KEYS, where)
-    agent_items = (data.pop("agents", {}) or {}).items()
-    agents = tuple(AgentSpec.from_dict(n, d, where) for n, d in agent_items)
+    agents_raw = data.pop("agents", {}) or {}
+    if not isinstance(agents_raw, dict):
+        raise ValueError(f"{where}: agents must be a mapping of name -> spec (e.g. "
+                         f"'deadbeat: {{kind: deadbeat}}'), got a {type(agents_raw).__name__}")
+    agents = tuple(AgentSpec.from_dict(n, d, where) for n, d in agents_raw.items())
     variants_raw = data.pop("variants", None)
     variants = (VariantSpec("nominal"),)
     if variants_raw is not None:
+        if not isinstance(variants_raw, list):
+            raise ValueError(f"{where}: variants must be a list of mappings, got "
+                             f"{variants_raw!r:.80}")
         out = []
-        for item in variants_raw:
-            check_keys(item, {"name", "scale", "obs_noise_std"}, f"{where}: variants")
-            out.append(VariantSpec(name=str(item["name"]), scale=dict(item.get("scale") or {}),
-                                   obs_noise_std=float(item.get("obs_noise_std", 0.0))))
+        for i, item in enumerate(variants_raw):
+            if not isinstance(item, dict):
+                raise ValueError(f"{where}: variants[{i}] must be a mapping, got {item!r:.80}")
+            check_keys(item, {"name", "scale", "obs_noise_std"}, f"{where}: variants[{i}]")
+            if not isinstance(item.get("name"), str) or not item["name"]:
+                raise ValueError(f"{where}: variants[{i}] needs a 'name' (a string), got "
+                                 f"{item.get('name')!r}")
+            scale = item.get("scale") or {}
+            if not isinstance(scale, dict):
+                raise ValueError(f"{where}: variants[{i}].scale must be a mapping, got "
+                                 f"{scale!r:.80}")
+            out.append(VariantSpec(name=item["name"], scale=dict(scale),
+                                   obs_noise_std=item.get("obs_noise_std", 0.0)))
         variants = tuple(out)
     for key in ("target_band", "start_speed_range"):
-        if key in data:
-            data[key] = tuple(float(x) for x in data[key])
+        if key in data and not isinstance(data[key], list | tuple):
+            raise ValueError(f"{where}: {key} must be a pair [low, high] of speeds in m/s, "
+                             f"got {data[key]!r:.80}")
     return CompareConfig(name=path.stem, agents=agents, variants=variants, **data)
+
+
+def _named(path: Path, err: ValueError) -> ValueError:
+    """``err`` with the file's name in front, unless it names it already."""
+    return err if str(path) in str(err) else ValueError(f"{path}: {err}")
 
 
 @dataclass(frozen=True)

@@ -220,6 +220,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
     (the last to finish wins) and a failed run leaves the old results as they were.
     """
     out = Path(out)
+    config.check_targets_reachable()
     check_output_dir(out, (RESULTS_MARKER,), (), force, "results folder")
     if force and out.exists() and not out.is_dir():
         out.unlink()

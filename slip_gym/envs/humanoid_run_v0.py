@@ -62,7 +62,17 @@ import numpy as np
 
 from slip_gym.config import load_slip_config
 from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
-from slip_gym.envs.stride_task import EpisodeHorizonMixin, refuse_copy, stride_status
+from slip_gym.envs.stride_task import (
+    EpisodeHorizonMixin,
+    action_angle,
+    check_options,
+    check_seed,
+    int_arg,
+    number_arg,
+    refuse_copy,
+    speed_pair_arg,
+    stride_status,
+)
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map
 
@@ -110,13 +120,25 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         self._init_episode_horizon(max_episode_steps)
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if not (math.isfinite(max_stride_seconds) and max_stride_seconds > 0.0):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r:.80}")
+        if number_arg("max_stride_seconds", max_stride_seconds) <= 0.0:
             raise ValueError(f"max_stride_seconds must be > 0, got {max_stride_seconds!r}")
+        width, height = int_arg("width", width, 1), int_arg("height", height, 1)
+        if run_config is not None and not isinstance(run_config, str | Path):
+            raise TypeError(f"run_config must be a path or None, got {run_config!r:.80}")
+        if not isinstance(params, str | Path | SlipParams):
+            raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
+                            f"{params!r:.80}")
         self.run_config = load_run_config(run_config)
-        slip = load_slip_config("g1" if isinstance(params, SlipParams) else params)
+        try:
+            slip = load_slip_config("g1" if isinstance(params, SlipParams) else params)
+        except (ValueError, FileNotFoundError) as err:
+            raise ValueError(f"params: {err}") from None
         if isinstance(params, SlipParams) and params != slip.params:
             raise ValueError(f"params {params} differ from the G1 template {slip.params}")
+        if target_band is None and speed_range is not None:
+            # the template env's band defaults to its start range: say which argument
+            speed_pair_arg("speed_range", speed_range, slip.params.max_apex_speed)
         if slip.params != self.run_config.humanoid.slip:
             raise ValueError(
                 f"the SLIP set {params!r} ({slip.params}) differs from the run config's "
@@ -125,7 +147,7 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         # the template env draws the targets (reachable speeds of the template)
         self._template = SlipReturnMapEnv(
             slip.params, angle_min=slip.angle_min, angle_max=slip.angle_max,
-            speed_range=speed_range or (slip.target_min, slip.target_max),
+            speed_range=(slip.target_min, slip.target_max) if speed_range is None else speed_range,
             target_band=target_band, target_hold_strides=target_hold_strides,
             failure_penalty=failure_penalty,
         )
@@ -173,11 +195,9 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         """Start the robot at a flight apex (see the module docstring for ``options``)."""
         from slip_gym.controllers.running import G1Runner
 
+        check_seed(seed)
+        options = check_options(options, frozenset({"apex_speed", "target_schedule"}))
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"apex_speed", "target_schedule"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
         # the template env shares the generator: drawn targets follow the seed
         self._template.np_random = self.np_random
         template_opts = {k: options[k] for k in ("apex_speed", "target_schedule")
@@ -196,12 +216,7 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.runner is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.size != 1:
-            raise ValueError(f"action must hold one touchdown angle, got shape {np.shape(action)}")
-        angle = float(a[0])
-        if not math.isfinite(angle):
-            raise ValueError(f"touchdown angle must be finite, got {angle!r}")
+        angle = action_angle(action)
         clipped = angle < self._angle_lo or angle > self._angle_hi
         angle = min(max(angle, self._angle_lo), self._angle_hi)
         v, target = self._apex_speed, self._target

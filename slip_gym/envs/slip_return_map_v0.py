@@ -29,6 +29,7 @@ schedule.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -36,12 +37,39 @@ import numpy as np
 from gymnasium import spaces
 
 from slip_gym.config import SlipConfig, load_slip_config
-from slip_gym.envs.stride_task import EpisodeHorizonMixin
+from slip_gym.envs.stride_task import (
+    EpisodeHorizonMixin,
+    action_angle,
+    check_options,
+    check_seed,
+    int_arg,
+    number_arg,
+    speed_pair_arg,
+)
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
-__all__ = ["SlipReturnMapEnv"]
+__all__ = ["SlipReturnMapEnv", "target_schedule_arg"]
+
+_RESET_OPTIONS = frozenset({"apex_speed", "target_schedule"})
+
+
+def target_schedule_arg(schedule: Any, v_max: float) -> list[float]:
+    """``options['target_schedule']``: a non-empty sequence of speeds in (0, v_max]."""
+    name = "options['target_schedule']"
+    if isinstance(schedule, str | bytes | dict):
+        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}")
+    try:
+        array = np.atleast_1d(np.asarray(schedule, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}") from None
+    values = [float(t) for t in array.reshape(-1)]
+    if array.ndim != 1 or not values or not all(
+            math.isfinite(t) and 0.0 < t <= v_max for t in values):
+        raise ValueError(f"{name} must be non-empty speeds in (0, {v_max:.6g}], got "
+                         f"{schedule!r:.80}")
+    return values
 
 
 class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
@@ -88,40 +116,44 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
     ) -> None:
         self._init_episode_horizon(max_episode_steps)
         if isinstance(params, SlipParams):
+            base = None
             p = params
-            cfg = SlipConfig(
-                name="custom",
-                params=p,
-                angle_min=math.radians(62.0) if angle_min is None else float(angle_min),
-                angle_max=math.radians(74.0) if angle_max is None else float(angle_max),
-                speed_min=0.45 * p.max_apex_speed if speed_range is None else speed_range[0],
-                speed_max=0.78 * p.max_apex_speed if speed_range is None else speed_range[1],
-            )
+        elif isinstance(params, str | Path):
+            try:
+                base = load_slip_config(params)
+            except (ValueError, FileNotFoundError) as err:
+                raise ValueError(f"params: {err}") from None
+            p = base.params
         else:
-            base = load_slip_config(params)
-            cfg = SlipConfig(
-                name=base.name,
-                params=base.params,
-                angle_min=base.angle_min if angle_min is None else float(angle_min),
-                angle_max=base.angle_max if angle_max is None else float(angle_max),
-                speed_min=base.target_min if speed_range is None else float(speed_range[0]),
-                speed_max=base.target_max if speed_range is None else float(speed_range[1]),
-            )
+            raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
+                            f"{params!r:.80}")
+        v_max = p.max_apex_speed
+        lo_default = math.radians(62.0) if base is None else base.angle_min
+        hi_default = math.radians(74.0) if base is None else base.angle_max
+        angle_lo = lo_default if angle_min is None else number_arg("angle_min", angle_min)
+        angle_hi = hi_default if angle_max is None else number_arg("angle_max", angle_max)
+        if not 0.0 < angle_lo < angle_hi <= math.pi / 2:
+            raise ValueError(f"need 0 < angle_min < angle_max <= pi/2, got angle_min="
+                             f"{angle_lo!r}, angle_max={angle_hi!r}")
+        if speed_range is not None:
+            starts = speed_pair_arg("speed_range", speed_range, v_max)
+            if starts[0] == starts[1]:
+                raise ValueError(f"speed_range must have low < high, got {speed_range!r}")
+        elif base is None:
+            starts = (0.45 * v_max, 0.78 * v_max)
+        else:
+            starts = (base.target_min, base.target_max)
+        cfg = SlipConfig(name="custom" if base is None else base.name, params=p,
+                         angle_min=angle_lo, angle_max=angle_hi, speed_min=starts[0],
+                         speed_max=starts[1])
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if not (isinstance(target_hold_strides, int) and target_hold_strides >= 1):
-            raise ValueError(
-                f"target_hold_strides must be an int >= 1, got {target_hold_strides!r}"
-            )
-        if not (math.isfinite(failure_penalty) and failure_penalty >= 0.0):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r:.80}")
+        int_arg("target_hold_strides", target_hold_strides, 1)
+        if number_arg("failure_penalty", failure_penalty) < 0.0:
             raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
-        if not (isinstance(reachable_samples, int) and reachable_samples >= 2):
-            raise ValueError(f"reachable_samples must be an int >= 2, got {reachable_samples!r}")
-        band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
-        if not (len(band) == 2 and all(math.isfinite(b) for b in band) and band[0] <= band[1]):
-            raise ValueError(
-                f"target_band must be finite (low, high) with low <= high, got {band!r}"
-            )
+        int_arg("reachable_samples", reachable_samples, 2)
+        band = (cfg.speed_min, cfg.speed_max) if target_band is None else \
+            speed_pair_arg("target_band", target_band, v_max)
 
         self.config = cfg
         self.slip_params: SlipParams = cfg.params
@@ -193,17 +225,16 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         ``speed_range`` among the speeds from which the target band is reachable);
         ``target_schedule``: a sequence of targets [m/s], one per stride.
         """
+        check_seed(seed)
+        options = check_options(options, _RESET_OPTIONS)
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"apex_speed", "target_schedule"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
         v_max = self.slip_params.max_apex_speed
         interval = None
         if "apex_speed" in options:
-            v0 = float(options["apex_speed"])
-            if not (math.isfinite(v0) and 0.0 <= v0 <= v_max):
-                raise ValueError(f"apex_speed must be finite and in [0, {v_max:.6g}], got {v0!r}")
+            v0 = number_arg("options['apex_speed']", options["apex_speed"])
+            if not 0.0 <= v0 <= v_max:
+                raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got "
+                                 f"{v0!r}")
         else:
             lo, hi = self.config.speed_min, self.config.speed_max
             for _ in range(100):
@@ -213,12 +244,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
                     break
         schedule = options.get("target_schedule")
         if schedule is not None:
-            values = [float(t) for t in np.atleast_1d(np.asarray(schedule, dtype=np.float64))]
-            if not values or not all(math.isfinite(t) and 0.0 < t <= v_max for t in values):
-                raise ValueError(
-                    f"target_schedule must be non-empty speeds in (0, {v_max:.6g}], "
-                    f"got {schedule!r}"
-                )
+            values = target_schedule_arg(schedule, v_max)
             self._schedule = values
         else:
             self._schedule = None
@@ -241,17 +267,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
-        if isinstance(action, np.ndarray) and action.shape == (1,):
-            angle = float(action[0])
-        else:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-            if a.size != 1:
-                raise ValueError(
-                    f"action must hold one touchdown angle, got shape {np.shape(action)}"
-                )
-            angle = float(a[0])
-        if not math.isfinite(angle):
-            raise ValueError(f"touchdown angle must be finite, got {angle!r}")
+        angle = action_angle(action)
         clipped = angle < self._angle_lo or angle > self._angle_hi
         angle = min(max(angle, self._angle_lo), self._angle_hi)
 

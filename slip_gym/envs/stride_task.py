@@ -1,5 +1,7 @@
 """What every stride-level environment shares: the episode horizon behind the failure
-penalty, and the stride outcomes that end an episode.
+penalty, the stride outcomes that end an episode, and the checks of constructor
+arguments, reset options and actions (every bad value a ``TypeError`` or
+``ValueError`` naming the argument).
 
 A failed stride forfeits the rest of the episode, so it costs::
 
@@ -23,16 +25,23 @@ import math
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from slip_gym.slip.status import Status
 
 __all__ = [
     "EpisodeHorizon",
     "EpisodeHorizonMixin",
+    "action_angle",
     "check_max_episode_steps",
+    "check_options",
+    "check_seed",
     "forfeited_strides",
+    "int_arg",
     "is_finite_number",
+    "number_arg",
     "refuse_copy",
+    "speed_pair_arg",
     "stride_status",
     "time_limit_of",
 ]
@@ -123,5 +132,80 @@ def refuse_copy(env: Any) -> None:
 
 def is_finite_number(value: Any) -> bool:
     """Whether ``value`` is a real number (not a bool) with a finite value."""
-    return (not isinstance(value, bool) and isinstance(value, int | float)
+    return (not isinstance(value, bool) and isinstance(value, int | float | np.floating
+                                                          | np.integer)
             and math.isfinite(value))
+
+
+def number_arg(name: str, value: Any) -> float:
+    """``value`` as a finite float; ``TypeError``/``ValueError`` naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise TypeError(f"{name} must be a number, got {value!r:.80}")
+    try:
+        out = float(value)
+    except OverflowError:
+        raise ValueError(f"{name} must be finite, got {value!r:.40}") from None
+    if not math.isfinite(out):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return out
+
+
+def int_arg(name: str, value: Any, minimum: int) -> int:
+    """``value`` as an int >= ``minimum`` (bools refused), naming ``name`` on error."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name} must be an int >= {minimum}, got {value!r:.80}")
+    if value < minimum:
+        raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def speed_pair_arg(name: str, value: Any, v_max: float) -> tuple[float, float]:
+    """``(low, high)`` speeds [m/s] with ``0 < low <= high <= v_max`` (the largest apex
+    speed of the SLIP's energy): a band outside it holds no apex at all."""
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != 2:
+        raise TypeError(f"{name} must be a pair (low, high) of speeds, got {value!r:.80}")
+    low, high = (number_arg(f"{name}[{i}]", v) for i, v in enumerate(value))
+    if not 0.0 < low <= high <= v_max:
+        raise ValueError(f"{name} must satisfy 0 < low <= high <= {v_max:.4g} m/s (the "
+                         f"largest apex speed of the SLIP's energy), got {value!r}")
+    return low, high
+
+
+def check_seed(seed: Any) -> None:
+    """``reset(seed=...)``: None or an int >= 0 (``TypeError``/``ValueError``)."""
+    if seed is not None:
+        int_arg("seed", seed, 0)
+
+
+def check_options(options: Any, allowed: frozenset[str]) -> dict[str, Any]:
+    """``reset(options=...)``: None or a mapping with only ``allowed`` keys."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise TypeError(f"options must be a dict or None, got {options!r:.80}")
+    unknown = set(options) - allowed
+    if unknown:
+        raise ValueError(f"options: unknown reset option(s) {sorted(map(str, unknown))}; "
+                         f"allowed: {sorted(allowed)}")
+    return dict(options)
+
+
+def action_angle(action: Any) -> float:
+    """The touchdown angle [rad] an action holds: one finite number (an array of shape
+    (1,), a 1-element sequence or a scalar); ``TypeError``/``ValueError`` naming it."""
+    if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+        angle = float(action[0])
+    else:
+        try:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise TypeError(f"action must be one touchdown angle [rad], got {action!r:.80}"
+                            ) from None
+        if a.size != 1 or action is None:
+            raise ValueError(f"action must hold one touchdown angle, got shape "
+                             f"{np.shape(action)}" if action is not None else
+                             "action must hold one touchdown angle, got None")
+        angle = float(a[0])
+    if not math.isfinite(angle):
+        raise ValueError(f"action: the touchdown angle must be finite, got {angle!r}")
+    return angle

@@ -42,14 +42,17 @@ class SlipParams:
     def __post_init__(self) -> None:
         for name in _FIELDS:
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                try:
-                    value = float(value)
-                except (TypeError, ValueError):
-                    raise ValueError(
-                        f"SlipParams.{name} must be a number, got {value!r}"
-                    ) from None
-            value = float(value)
+            if isinstance(value, bool | str | bytes):
+                raise ValueError(f"SlipParams.{name} must be a number, got {value!r}")
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"SlipParams.{name} must be a number, got {value!r}") from None
+            except OverflowError:
+                raise ValueError(
+                    f"SlipParams.{name} must be finite and positive, got a number too large "
+                    f"for a float ({value!r:.40})"
+                ) from None
             if not math.isfinite(value) or value <= 0.0:
                 raise ValueError(
                     f"SlipParams.{name} must be finite and positive, got {value!r}"

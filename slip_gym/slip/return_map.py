@@ -16,7 +16,11 @@ from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES, Status, status_names
 
-__all__ = ["StrideTrajectory", "return_map", "return_map_codes", "stride_trajectory"]
+__all__ = ["MAX_TRAJECTORY_SAMPLES", "StrideTrajectory", "return_map", "return_map_codes",
+           "stride_trajectory"]
+
+#: The most samples :func:`stride_trajectory` allocates for one stride.
+MAX_TRAJECTORY_SAMPLES = 2_000_000
 
 
 def _check_params(params: SlipParams) -> tuple[float, float, float, float, float]:
@@ -26,10 +30,15 @@ def _check_params(params: SlipParams) -> tuple[float, float, float, float, float
 
 
 def _as_float_array(value: object, name: str) -> np.ndarray:
+    if type(value) is not np.ndarray:
+        if value is None or np.asarray(value).dtype.kind not in "biuf":
+            raise TypeError(f"{name} must be numeric, got {value!r:.80}")
+    elif value.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must be numeric, got an array of dtype {value.dtype}")
     try:
         return np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as err:
-        raise TypeError(f"{name} must be numeric, got {value!r}") from err
+        raise TypeError(f"{name} must be numeric, got {value!r:.80}") from err
 
 
 def return_map_codes(
@@ -133,9 +142,20 @@ def stride_trajectory(
     than the return map's own, so ``next_apex_speed`` agrees with it to integration
     accuracy (about 1e-10 m/s); touchdown, lift-off and apex are always samples.
     """
+    if isinstance(dt, bool) or not isinstance(dt, int | float):
+        raise TypeError(f"dt must be a number, got {dt!r}")
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt must be finite and positive, got {dt!r}")
     m, k, l0, g, E = _check_params(params)
+    # the stance buffer holds up to MAX_STANCE_HALF_PERIODS half periods, the flights
+    # fall from at most the highest apex: refuse a dt that would need gigabytes
+    longest = (_dyn.MAX_STANCE_HALF_PERIODS * math.pi / math.sqrt(k / m)
+               + 2.0 * math.sqrt(2.0 * E / (m * g) / g))
+    if longest / dt > MAX_TRAJECTORY_SAMPLES:
+        raise ValueError(
+            f"dt={dt!r} s would need up to {longest / dt:.3g} samples for one stride (at most "
+            f"{MAX_TRAJECTORY_SAMPLES:.0e}); use dt >= {longest / MAX_TRAJECTORY_SAMPLES:.2g} s"
+        )
     v = float(apex_speed)
     alpha = float(touchdown_angle)
     code, t_fall, stance = _dyn.stance_samples(v, alpha, m, k, l0, g, E, dt)
