@@ -119,17 +119,21 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
 
         self._init_episode_horizon(max_episode_steps)
 
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        if render_mode is not None and not (isinstance(render_mode, str)
+                                            and render_mode in self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r:.80}")
         if number_arg("max_stride_seconds", max_stride_seconds) <= 0.0:
             raise ValueError(f"max_stride_seconds must be > 0, got {max_stride_seconds!r}")
-        width, height = int_arg("width", width, 1), int_arg("height", height, 1)
+        width, height = int_arg("width", width, 1, 16384), int_arg("height", height, 1, 16384)
         if run_config is not None and not isinstance(run_config, str | Path):
             raise TypeError(f"run_config must be a path or None, got {run_config!r:.80}")
         if not isinstance(params, str | Path | SlipParams):
             raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
                             f"{params!r:.80}")
-        self.run_config = load_run_config(run_config)
+        try:
+            self.run_config = load_run_config(run_config)
+        except (OSError, ValueError) as err:
+            raise ValueError(f"run_config: {err}") from None
         try:
             slip = load_slip_config("g1" if isinstance(params, SlipParams) else params)
         except (ValueError, FileNotFoundError) as err:

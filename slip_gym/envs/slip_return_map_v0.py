@@ -62,7 +62,7 @@ def target_schedule_arg(schedule: Any, v_max: float) -> list[float]:
         raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}")
     try:
         array = np.atleast_1d(np.asarray(schedule, dtype=np.float64))
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}") from None
     values = [float(t) for t in array.reshape(-1)]
     if array.ndim != 1 or not values or not all(
@@ -146,12 +146,13 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         cfg = SlipConfig(name="custom" if base is None else base.name, params=p,
                          angle_min=angle_lo, angle_max=angle_hi, speed_min=starts[0],
                          speed_max=starts[1])
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        if render_mode is not None and not (isinstance(render_mode, str)
+                                            and render_mode in self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r:.80}")
         int_arg("target_hold_strides", target_hold_strides, 1)
         if number_arg("failure_penalty", failure_penalty) < 0.0:
             raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
-        int_arg("reachable_samples", reachable_samples, 2)
+        int_arg("reachable_samples", reachable_samples, 2, 100_000)
         band = (cfg.speed_min, cfg.speed_max) if target_band is None else \
             speed_pair_arg("target_band", target_band, v_max)
 

@@ -150,21 +150,29 @@ def number_arg(name: str, value: Any) -> float:
     return out
 
 
-def int_arg(name: str, value: Any, minimum: int) -> int:
-    """``value`` as an int >= ``minimum`` (bools refused), naming ``name`` on error."""
+def int_arg(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
+    """``value`` as an int in [minimum, maximum] (bools refused), naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise TypeError(f"{name} must be an int >= {minimum}, got {value!r:.80}")
     if value < minimum:
-        raise ValueError(f"{name} must be an int >= {minimum}, got {value!r}")
+        raise ValueError(f"{name} must be an int >= {minimum}, got {value!r:.40}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{name} must be an int in [{minimum}, {maximum}], got {value!r:.40}")
     return int(value)
 
 
 def speed_pair_arg(name: str, value: Any, v_max: float) -> tuple[float, float]:
     """``(low, high)`` speeds [m/s] with ``0 < low <= high <= v_max`` (the largest apex
     speed of the SLIP's energy): a band outside it holds no apex at all."""
-    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != 2:
+    items = None
+    if not isinstance(value, str | bytes | dict):
+        try:
+            items = list(value)
+        except TypeError:
+            items = None
+    if items is None or len(items) != 2:
         raise TypeError(f"{name} must be a pair (low, high) of speeds, got {value!r:.80}")
-    low, high = (number_arg(f"{name}[{i}]", v) for i, v in enumerate(value))
+    low, high = (number_arg(f"{name}[{i}]", v) for i, v in enumerate(items))
     if not 0.0 < low <= high <= v_max:
         raise ValueError(f"{name} must satisfy 0 < low <= high <= {v_max:.4g} m/s (the "
                          f"largest apex speed of the SLIP's energy), got {value!r}")
@@ -198,7 +206,7 @@ def action_angle(action: Any) -> float:
     else:
         try:
             a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise TypeError(f"action must be one touchdown angle [rad], got {action!r:.80}"
                             ) from None
         if a.size != 1 or action is None:
