@@ -97,7 +97,7 @@ def test_corrupt_cached_artifact_is_rebuilt(tmp_path):
                         bootstrap_reps=50, tensorboard=False)
     run_compare(cfg, tmp_path / "a", progress=False)
     (cached,) = (tmp_path / "artifacts").iterdir()
-    (cached / "agent.json").write_text('{"kind": "raibert", "slip_params": ')  # truncated
+    (cached / "agent.json").write_text("[1, 2]")  # not an agent.json any more
     result = run_compare(cfg, tmp_path / "b", progress=False)
     assert not result.timing[0]["cached"]
 

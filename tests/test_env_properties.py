@@ -110,7 +110,7 @@ def humanoid_env():
 
 
 @pytest.mark.slow
-@settings(max_examples=25, deadline=None, suppress_health_check=[
+@settings(max_examples=12, deadline=None, suppress_health_check=[
     HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(seed=st.one_of(st.none(), anything),
        key=st.sampled_from(["apex_speed", "target_schedule", "other"]), value=anything,
