@@ -60,17 +60,12 @@ def test_slip_constructor(name, value):
         env.step(env.action_space.sample())
 
 
-@pytest.fixture(scope="module")
-def slip_env():
-    return gym.make("slip_gym/SlipReturnMap-v0")
-
-
-@settings(max_examples=300, deadline=None, suppress_health_check=[
-    HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.one_of(st.none(), anything),
        key=st.sampled_from(["apex_speed", "target_schedule", "other", None]),
        value=anything)
-def test_slip_reset(slip_env, seed, key, value):
+def test_slip_reset(seed, key, value):
+    slip_env = gym.make("slip_gym/SlipReturnMap-v0")
     options = None if key is None else {key: value}
     name = "seed" if _bad_seed(seed) else "options"
     out = _try(lambda: slip_env.reset(seed=seed, options=options), name)
@@ -83,10 +78,10 @@ def _bad_seed(seed) -> bool:
     return seed is not None and not (type(seed) is int and seed >= 0)
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[
-    HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(action=anything)
-def test_slip_step(slip_env, action):
+def test_slip_step(action):
+    slip_env = gym.make("slip_gym/SlipReturnMap-v0")
     slip_env.reset(seed=1)
     out = _try(lambda: slip_env.step(action), "action")
     if out is not None:
