@@ -57,3 +57,35 @@ def test_dashboard_serves_every_run_and_tag(tmp_path):
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+
+
+@pytest.mark.slow
+def test_term_signal_stops_the_server(tmp_path):
+    """`kill -TERM` on `slip-gym dashboard` stops TensorBoard: nothing keeps the port."""
+    import os
+    import signal
+    import sys
+
+    (tmp_path / "tensorboard").mkdir()
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "slip_gym.cli", "dashboard", str(tmp_path),
+                             "--port", str(port)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            try:
+                _get(f"http://127.0.0.1:{port}/data/runs")
+                break
+            except OSError:
+                time.sleep(1.0)
+        else:
+            pytest.fail("TensorBoard did not start")
+        os.kill(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=30)
+        time.sleep(1.0)
+        with pytest.raises(OSError):
+            _get(f"http://127.0.0.1:{port}/data/runs")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
