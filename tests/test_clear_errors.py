@@ -100,6 +100,10 @@ def test_corrupt_cached_artifact_is_rebuilt(tmp_path):
     (cached / "agent.json").write_text("[1, 2]")  # not an agent.json any more
     result = run_compare(cfg, tmp_path / "b", progress=False)
     assert not result.timing[0]["cached"]
+    (cached / "agent.json").unlink()  # a half-deleted cache entry
+    (cached / "stray.npy").write_bytes(b"x")
+    result = run_compare(cfg, tmp_path / "c", progress=False)
+    assert not result.timing[0]["cached"] and not (cached / "stray.npy").exists()
 
 
 # -- types --------------------------------------------------------------------------------

@@ -116,7 +116,7 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
         agent.train(log_dir=training / "tensorboard", progress=False)
     elif job.spec.kind == "ppo":
         agent.train(out_dir=training, progress=False)
-    agent.save(directory)
+    agent.save(directory, force=True)  # the cache folder's name is ours (its config hash)
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
 
 
