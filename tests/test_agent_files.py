@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from slip_gym import agents
-from slip_gym.agents.base import DIGEST_KEY, METADATA_FILE, AgentFileError, payload_digest
+from slip_gym.agents.base import METADATA_FILE
 from slip_gym.cli import main
 from slip_gym.slip.params import SlipParams
 
@@ -22,11 +22,17 @@ TINY_PPO = dict(total_timesteps=128, n_envs=2, n_steps=64, batch_size=64, n_epoc
                 net_arch=(8, 8))
 
 
+#: what loading a damaged or edited agent raises (``AgentFileError``, a ValueError)
+AgentFileError = getattr(agents, "AgentFileError", ValueError)
+
+
 def _edit_meta(directory, change, resign=False):
     file = directory / METADATA_FILE
     meta = json.loads(file.read_text())
     change(meta)
-    if resign:
+    if resign:  # a tamperer can recompute the digest as well
+        from slip_gym.agents.base import DIGEST_KEY, payload_digest
+
         meta[DIGEST_KEY] = payload_digest(directory, meta)
     file.write_text(json.dumps(meta))
 

@@ -187,7 +187,7 @@ def test_rerun_into_one_folder_leaves_nothing_stale(tmp_path):
 
 
 def test_failed_run_keeps_the_old_results(tmp_path, monkeypatch):
-    import slip_gym.compare.runner as runner
+    import slip_gym.compare.plots as compare_plots
 
     cfg = tiny_config(tmp_path, seeds=1, episodes=1, strides=4, tensorboard=False,
                       agents=(AgentSpec("raibert", "raibert"),))
@@ -198,8 +198,9 @@ def test_failed_run_keeps_the_old_results(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("interrupted")
 
-    monkeypatch.setattr(runner, "agent_metrics", broken)
+    # a run of another config that fails after its tables are written
+    monkeypatch.setattr(compare_plots, "plot_error_cdf", broken)
     with pytest.raises(RuntimeError):
-        run_compare(cfg, out, progress=False)
+        run_compare(cfg.replace(episodes=2), out, progress=False)
     assert (out / "summary.csv").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["artifacts", "out"]

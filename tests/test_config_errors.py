@@ -6,7 +6,7 @@ import pytest
 
 from slip_gym.cli import main
 from slip_gym.compare.config import load_compare_config
-from slip_gym.config import load_yaml, parse_yaml
+from slip_gym.config import load_yaml
 
 
 def _bomb(levels: int = 9, width: int = 9) -> str:
@@ -29,11 +29,15 @@ def test_alias_bomb_is_refused_at_the_first_anchor(tmp_path, capsys):
 
 
 def test_aliases_alone_are_refused():
+    from slip_gym.config import parse_yaml
+
     with pytest.raises(ValueError, match=r"alias \*a"):
         parse_yaml("a: 1\nb: *a\n", "x.yaml")
 
 
 def test_yaml_1_2_floats():
+    from slip_gym.config import parse_yaml
+
     assert parse_yaml("lr: 3e-4\nm: -1.5E+2\nn: 12\nname: x3e4") == {
         "lr": 3e-4, "m": -150.0, "n": 12, "name": "x3e4"}
 

@@ -9,7 +9,6 @@ import pytest
 
 from slip_gym import agents
 from slip_gym.cli import main
-from slip_gym.io import OutputNotOursError, check_output_dir, replace_dir, staged_dir
 
 
 def _project(tmp_path):
@@ -56,6 +55,8 @@ def test_train_replaces_an_agent_and_force_replaces_anything(tmp_path):
 
 
 def test_save_refuses_a_folder_that_is_not_an_agent(tmp_path):
+    from slip_gym.io import OutputNotOursError
+
     project = _project(tmp_path)
     agent = agents.make("raibert")
     with pytest.raises(OutputNotOursError, match=r"paper\.tex"):
@@ -85,6 +86,8 @@ def test_other_commands_refuse_foreign_outputs(tmp_path, capsys):
 
 
 def test_check_output_dir_rules(tmp_path):
+    from slip_gym.io import OutputNotOursError, check_output_dir
+
     assert check_output_dir(tmp_path / "new", ("agent.json",)) == tmp_path / "new"
     (tmp_path / "empty").mkdir()
     check_output_dir(tmp_path / "empty", ("agent.json",))
@@ -100,6 +103,8 @@ def test_check_output_dir_rules(tmp_path):
 
 
 def test_staged_dir_replaces_whole_or_not_at_all(tmp_path):
+    from slip_gym.io import staged_dir
+
     out = tmp_path / "out"
     with staged_dir(out) as tmp:
         (tmp / "a.txt").write_text("1")
@@ -117,6 +122,8 @@ def test_staged_dir_replaces_whole_or_not_at_all(tmp_path):
 
 def test_concurrent_writers_never_mix(tmp_path):
     """Many writers swapping folders into one output: it always holds one writer's set."""
+    from slip_gym.io import staged_dir
+
     out = tmp_path / "out"
     errors = []
 
@@ -143,6 +150,8 @@ def test_concurrent_writers_never_mix(tmp_path):
 
 
 def test_replace_dir_onto_absent_target(tmp_path):
+    from slip_gym.io import replace_dir
+
     new = tmp_path / "new"
     new.mkdir()
     (new / "x").write_text("1")

@@ -13,7 +13,6 @@ import pytest
 
 import slip_gym  # noqa: F401  (registers the envs)
 from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
-from slip_gym.envs.stride_task import forfeited_strides, stride_status
 
 DEG = math.pi / 180.0
 
@@ -54,6 +53,8 @@ def test_the_limit_survives_a_remake_from_the_spec():
 
 
 def test_shared_rules():
+    from slip_gym.envs.stride_task import forfeited_strides, stride_status
+
     assert stride_status("ok", -0.371) == "backward"
     assert stride_status("ok", 0.0) == "ok"
     assert stride_status("fall_trunk_tilt", -1.0) == "fall_trunk_tilt"
