@@ -17,10 +17,13 @@ from pathlib import Path
 from typing import Any
 
 from slip_gym.agents.base import (
+    AgentBase,
     AgentConfig,
     AgentFileError,
     FootPlacementAgent,
     ParamsMismatchError,
+    SteeringAgent,
+    SteeringConfig,
     load_agent_config,
     read_metadata,
     verify_saved_agent,
@@ -30,10 +33,15 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "AGENTS",
+    "PLANAR_AGENTS",
+    "STEERING_AGENTS",
+    "AgentBase",
     "AgentConfig",
     "AgentFileError",
     "FootPlacementAgent",
     "ParamsMismatchError",
+    "SteeringAgent",
+    "SteeringConfig",
     "agent_class",
     "load",
     "load_agent_config",
@@ -48,10 +56,19 @@ AGENTS: dict[str, str] = {
     "inverse_net": "slip_gym.agents.inverse_net:InverseNetAgent",
     "ppo": "slip_gym.agents.ppo:PPOAgent",
     "raibert": "slip_gym.agents.raibert:RaibertAgent",
+    "deadbeat_3d": "slip_gym.agents.deadbeat_3d:Deadbeat3DAgent",
+    "lookup_table_3d": "slip_gym.agents.lookup_table_3d:LookupTable3DAgent",
+    "inverse_net_3d": "slip_gym.agents.inverse_net_3d:InverseNet3DAgent",
+    "ppo_3d": "slip_gym.agents.ppo_3d:PPO3DAgent",
+    "raibert_3d": "slip_gym.agents.raibert_3d:Raibert3DAgent",
 }
+#: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
+STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))
+#: The planar agents (``SlipReturnMap-v0``, ``HumanoidRun-v*``).
+PLANAR_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name not in STEERING_AGENTS)
 
 
-def agent_class(name: str) -> type[FootPlacementAgent]:
+def agent_class(name: str) -> type[AgentBase]:
     """The class implementing agent ``name``."""
     if name not in AGENTS:
         raise ValueError(f"unknown agent {name!r}; available: {sorted(AGENTS)}")
@@ -65,6 +82,7 @@ _BOUND_KEYS = ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max")
 def _bounds_of(slip: SlipConfig) -> dict[str, float]:
     return {"angle_min_deg": math.degrees(slip.angle_min),
             "angle_max_deg": math.degrees(slip.angle_max),
+            "azimuth_max_deg": math.degrees(slip.azimuth_max),
             "speed_min": slip.speed_min, "speed_max": slip.speed_max}
 
 
@@ -79,12 +97,16 @@ def _env_bounds(env: Any) -> tuple[SlipParams, dict[str, float]]:
     low, high = float(u.action_space.low[0]), float(u.action_space.high[0])
     named = find_slip_config(params)
     bounds = {"angle_min_deg": math.degrees(low), "angle_max_deg": math.degrees(high)}
+    if u.action_space.shape == (2,):  # the spatial SLIP: [angle, azimuth]
+        bounds["azimuth_max_deg"] = math.degrees(float(u.action_space.high[1]))
     if named is not None:
         exact = _bounds_of(named)
         if abs(math.radians(exact["angle_min_deg"]) - low) < 1e-6:
             bounds["angle_min_deg"] = exact["angle_min_deg"]
         if abs(math.radians(exact["angle_max_deg"]) - high) < 1e-6:
             bounds["angle_max_deg"] = exact["angle_max_deg"]
+        if abs(exact["azimuth_max_deg"] - bounds.get("azimuth_max_deg", math.inf)) < 1e-4:
+            bounds["azimuth_max_deg"] = exact["azimuth_max_deg"]
         bounds.update(speed_min=named.speed_min, speed_max=named.speed_max)
     else:
         bounds.update(speed_min=u.config.speed_min, speed_max=u.config.speed_max)
@@ -92,18 +114,19 @@ def _env_bounds(env: Any) -> tuple[SlipParams, dict[str, float]]:
 
 
 def make(name: str, params: SlipParams | None = None, *, env: Any = None,
-         slip: SlipConfig | str | None = None, **config: Any) -> FootPlacementAgent:
+         slip: SlipConfig | str | None = None, **config: Any) -> AgentBase:
     """Build agent ``name`` for one SLIP and its operating region.
 
     The SLIP and the default bounds (``angle_min_deg``, ``angle_max_deg``,
-    ``speed_min``, ``speed_max``) come from one of: ``env`` (a slip_gym environment:
+    ``speed_min``, ``speed_max`` and, for a steering agent, ``azimuth_max_deg``) come
+    from one of: ``env`` (a slip_gym environment:
     its ``slip_params``, its action bounds, its named set's speed bounds), ``slip`` (a
     :class:`~slip_gym.config.SlipConfig` or the name of a set in ``configs/slip/``),
     ``params`` (the named set they belong to; parameters of no named set need the four
     bounds in ``config``), or nothing (the ``human`` set). ``config`` overrides the
     fields of the agent's config dataclass (strict: an unknown key is an error).
-    Deadbeat, lookup table and Raibert are ready to use; ``inverse_net`` and ``ppo``
-    need ``train()``.
+    Deadbeat, lookup table and Raibert (planar and ``_3d``) are ready to use;
+    ``inverse_net``, ``ppo`` and their ``_3d`` forms need ``train()``.
     """
     cls = agent_class(name)
     where = f"agents.make({name!r})"
@@ -132,11 +155,13 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
                     f"slip=SlipConfig(...) or env=..."
                 )
             bounds = {}
+    fields = cls.config_class.field_names()
+    bounds = {k: v for k, v in bounds.items() if k in fields}
     cfg = cls.config_class.from_dict({**bounds, **config}, where)
     return cls(params, cfg)
 
 
-def load(directory: str | Path, params: SlipParams | None = None) -> FootPlacementAgent:
+def load(directory: str | Path, params: SlipParams | None = None) -> AgentBase:
     """Restore a saved agent; with ``params``, refuse it if it was built for others.
 
     An agent whose ``agent.json`` or payload changed since it was saved, of an unknown

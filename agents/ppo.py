@@ -61,6 +61,7 @@ __all__ = [
     "ENV_IDS",
     "PPOAgent",
     "PPOConfig",
+    "PPOTraining",
     "ScaledEnv",
     "checkpoint_problem",
     "latest_checkpoint",
@@ -74,9 +75,12 @@ __all__ = [
 MODEL_FILE = "model.zip"
 TEMPLATE_ENV = "slip_gym/SlipReturnMap-v0"
 ROBOT_ENV = "slip_gym/HumanoidRun-v0"
+STEERING_ENV = "slip_gym/SlipReturnMap3D-v0"
 #: Training environments -> the ``env_kwargs`` each accepts.
 ENV_IDS: dict[str, frozenset[str]] = {
     TEMPLATE_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
+                             "target_band"}),
+    STEERING_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
                              "target_band"}),
     ROBOT_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band",
                           "max_stride_seconds", "run_config"}),
@@ -100,6 +104,9 @@ class PPOConfig(AgentConfig):
     ``init_log_std``: when fine-tuning from a saved agent, the exploration log-std the
     copied policy restarts from (None keeps the saved one); ``torch_threads``.
     """
+
+    #: The training environments this agent's policy can act in.
+    env_ids: ClassVar[tuple[str, ...]] = (TEMPLATE_ENV, ROBOT_ENV)
 
     env_id: str = TEMPLATE_ENV
     vec_env: str = "dummy"
@@ -155,9 +162,10 @@ class PPOConfig(AgentConfig):
         if self.batch_size < 2:
             raise ValueError(f"PPOConfig.batch_size must be >= 2 (advantages are "
                              f"normalised per batch), got {self.batch_size!r}")
-        if self.env_id not in ENV_IDS:
+        if self.env_id not in self.env_ids:
             raise ValueError(
-                f"PPOConfig.env_id must be one of {sorted(ENV_IDS)}, got {self.env_id!r}"
+                f"{type(self).__name__}.env_id must be one of {sorted(self.env_ids)}, got "
+                f"{self.env_id!r}"
             )
         if self.vec_env not in ("dummy", "subproc"):
             raise ValueError(f"PPOConfig.vec_env must be 'dummy' or 'subproc', got "
@@ -337,69 +345,34 @@ def run_config_record(config: PPOConfig) -> dict[str, Any]:
             "content": load_yaml(path)}
 
 
-class PPOAgent(FootPlacementAgent):
-    """A PPO policy (see the module docstring); ``train()`` before use."""
+class PPOTraining:
+    """PPO training and persistence shared by ``ppo`` and ``ppo_3d``: a subclass supplies
+    the environment factory (:meth:`_env_factory`), the tracking callback
+    (:meth:`_tracking_callback`) and the policy's spaces (:meth:`_policy_spaces`);
+    ``self.model`` is the SB3 ``PPO``."""
 
-    kind: ClassVar[str] = "ppo"
-    config_class: ClassVar[type[AgentConfig]] = PPOConfig
-    config: PPOConfig
-
-    def __init__(self, params: SlipParams, config: PPOConfig) -> None:
-        super().__init__(params, config)
-        self.model: Any = None
-
-    # -- policy -------------------------------------------------------------------------
+    model: Any
+    params: SlipParams
+    config: Any
+    info: dict[str, Any]
+    kind: ClassVar[str]
 
     def _model(self) -> Any:
         if self.model is None:
-            raise RuntimeError("ppo is not trained: call train() or agents.load()")
+            raise RuntimeError(f"{self.kind} is not trained: call train() or agents.load()")
         return self.model
 
-    def _scaled_obs(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
-        c = self.config
-        mid = 0.5 * (c.speed_min + c.speed_max)
-        half = 0.5 * (c.speed_max - c.speed_min)
-        return np.column_stack([(v - mid) / half, (t - mid) / half]).astype(np.float32)
+    def _env_factory(self) -> Any:
+        """A picklable zero-argument callable building one training environment."""
+        raise NotImplementedError
 
-    def _angle(self, action: np.ndarray) -> np.ndarray:
-        c = self.config
-        a = np.clip(np.asarray(action, np.float64).reshape(-1), -1.0, 1.0)
-        return c.angle_min + 0.5 * (a + 1.0) * (c.angle_max - c.angle_min)
+    def _tracking_callback(self, eval_freq: int) -> Any:
+        """The callback that logs and evaluates tracking during training."""
+        raise NotImplementedError
 
-    def _act(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
-        ok = np.isfinite(v) & np.isfinite(t)
-        if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
-            v = np.where(ok, v, self.config.speed_min)
-            t = np.where(ok, t, self.config.speed_min)
-        action, _ = self._model().predict(self._scaled_obs(v, t), deterministic=deterministic)
-        return self._angle(action)
-
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
-        scalar = as_scalar(apex_speed) is not None and as_scalar(target_speed) is not None
-        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                   np.asarray(target_speed, np.float64))
-        out = self._act(v.ravel(), t.ravel(), deterministic=True)
-        out = nan_where_not_finite(v.ravel(), t.ravel(), out)
-        return float(out[0]) if scalar else out.reshape(v.shape)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """As :meth:`FootPlacementAgent.predict`; ``deterministic=False`` samples."""
-        obs = np.asarray(observation, np.float64)
-        if obs.shape[-1:] != (2,) or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape (2,) or (n, 2), got {obs.shape}")
-        flat = obs.reshape(-1, 2)
-        angle = self._act(flat[:, 0], flat[:, 1], deterministic)
-        angle = nan_where_not_finite(flat[:, 0], flat[:, 1], angle).astype(np.float32)
-        action = angle.reshape(-1, 1)
-        return (action[0] if obs.ndim == 1 else action), state
+    def _policy_spaces(self) -> tuple[spaces.Box, spaces.Box]:
+        """The policy's (scaled) observation and action spaces, from the config alone."""
+        raise NotImplementedError
 
     @property
     def stored_numbers(self) -> int:
@@ -418,23 +391,20 @@ class PPOAgent(FootPlacementAgent):
     # -- training -----------------------------------------------------------------------
 
     def make_env(self) -> Any:
-        """One training environment (:class:`ScaledEnv` over ``config.env_id``)."""
-        return make_training_env(self.params, self.config)
+        """One training environment (scaled observation and action over ``config.env_id``)."""
+        return self._env_factory()()
 
     def _vec_env(self, n_envs: int, seed: int) -> Any:
-        from functools import partial
-
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
         cls = SubprocVecEnv if self.config.vec_env == "subproc" and n_envs > 1 else DummyVecEnv
-        return make_vec_env(partial(make_training_env, self.params, self.config),
-                            n_envs=n_envs, seed=seed, vec_env_cls=cls)
+        return make_vec_env(self._env_factory(), n_envs=n_envs, seed=seed, vec_env_cls=cls)
 
-    def _check_init(self, init: FootPlacementAgent, directory: Path) -> PPOAgent:
+    def _check_init(self, init: Any, directory: Path) -> Any:
         """Refuse an init agent whose scaling or networks differ from this config's."""
-        if not isinstance(init, PPOAgent):
-            raise ValueError(f"--init {directory}: a {init.kind} agent, not a ppo one")
+        if type(init) is not type(self):
+            raise ValueError(f"--init {directory}: a {init.kind} agent, not a {self.kind} one")
         self.check_params(init.params, f"the agent to fine-tune from {directory}")
         mine, theirs = self.config, init.config
         for name in ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max", "net_arch"):
@@ -529,14 +499,14 @@ class PPOAgent(FootPlacementAgent):
         )
 
         from slip_gym import agents
-        from slip_gym.agents._ppo_callbacks import ProgressCallback, TrackingCallback
+        from slip_gym.agents._ppo_callbacks import ProgressCallback
 
         c = self.config
         torch.set_num_threads(max(1, c.torch_threads))
         out = Path(out_dir)
         total = int(total_timesteps or c.total_timesteps)
         init_record: dict[str, Any] | None = None
-        init_agent: PPOAgent | None = None
+        init_agent: Any = None
         if init is not None:
             init_agent = self._check_init(agents.load(init), Path(init))
             training = init_agent.info.get("training", {})
@@ -580,10 +550,7 @@ class PPOAgent(FootPlacementAgent):
         self.model = model
         remaining = max(0, total - int(model.num_timesteps))
         per_call = c.n_envs
-        tracking = TrackingCallback(self, eval_freq=max(1, c.eval_freq // per_call),
-                                    n_pairs=c.eval_pairs, seed=c.seed,
-                                    prefix="robot" if c.on_robot else "slip",
-                                    per_stride=c.on_robot)
+        tracking = self._tracking_callback(max(1, c.eval_freq // per_call))
         callbacks = [
             tracking,
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
@@ -632,11 +599,88 @@ class PPOAgent(FootPlacementAgent):
         zip's ``data``, running whatever code it names)."""
         from stable_baselines3.common.vec_env import DummyVecEnv
 
-        obs_space, act_space = policy_spaces(self.params, self.config)
+        obs_space, act_space = self._policy_spaces()
         env = DummyVecEnv([lambda: _SpacesEnv(obs_space, act_space)])
         model = self._new_model(env)
         load_ppo_weights(model, directory / MODEL_FILE)
         self.model = model
+
+
+
+class PPOAgent(PPOTraining, FootPlacementAgent):
+    """A PPO policy (see the module docstring); ``train()`` before use."""
+
+    kind: ClassVar[str] = "ppo"
+    config_class: ClassVar[type[AgentConfig]] = PPOConfig
+    config: PPOConfig
+
+    def __init__(self, params: SlipParams, config: PPOConfig) -> None:
+        super().__init__(params, config)
+        self.model: Any = None
+
+    def _env_factory(self) -> Any:
+        from functools import partial
+
+        return partial(make_training_env, self.params, self.config)
+
+    def _tracking_callback(self, eval_freq: int) -> Any:
+        from slip_gym.agents._ppo_callbacks import TrackingCallback
+
+        c = self.config
+        return TrackingCallback(self, eval_freq=eval_freq, n_pairs=c.eval_pairs, seed=c.seed,
+                                prefix="robot" if c.on_robot else "slip",
+                                per_stride=c.on_robot)
+
+    def _policy_spaces(self) -> tuple[spaces.Box, spaces.Box]:
+        return policy_spaces(self.params, self.config)
+
+    # -- policy -------------------------------------------------------------------------
+
+    def _scaled_obs(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
+        c = self.config
+        mid = 0.5 * (c.speed_min + c.speed_max)
+        half = 0.5 * (c.speed_max - c.speed_min)
+        return np.column_stack([(v - mid) / half, (t - mid) / half]).astype(np.float32)
+
+    def _angle(self, action: np.ndarray) -> np.ndarray:
+        c = self.config
+        a = np.clip(np.asarray(action, np.float64).reshape(-1), -1.0, 1.0)
+        return c.angle_min + 0.5 * (a + 1.0) * (c.angle_max - c.angle_min)
+
+    def _act(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
+        ok = np.isfinite(v) & np.isfinite(t)
+        if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
+            v = np.where(ok, v, self.config.speed_min)
+            t = np.where(ok, t, self.config.speed_min)
+        action, _ = self._model().predict(self._scaled_obs(v, t), deterministic=deterministic)
+        return self._angle(action)
+
+    def touchdown_angle(
+        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
+    ) -> np.ndarray | float:
+        scalar = as_scalar(apex_speed) is not None and as_scalar(target_speed) is not None
+        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                   np.asarray(target_speed, np.float64))
+        out = self._act(v.ravel(), t.ravel(), deterministic=True)
+        out = nan_where_not_finite(v.ravel(), t.ravel(), out)
+        return float(out[0]) if scalar else out.reshape(v.shape)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """As :meth:`FootPlacementAgent.predict`; ``deterministic=False`` samples."""
+        obs = np.asarray(observation, np.float64)
+        if obs.shape[-1:] != (2,) or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape (2,) or (n, 2), got {obs.shape}")
+        flat = obs.reshape(-1, 2)
+        angle = self._act(flat[:, 0], flat[:, 1], deterministic)
+        angle = nan_where_not_finite(flat[:, 0], flat[:, 1], angle).astype(np.float32)
+        action = angle.reshape(-1, 1)
+        return (action[0] if obs.ndim == 1 else action), state
 
 
 def load_ppo_weights(model: Any, path: str | Path) -> dict[str, int]:

@@ -9,7 +9,16 @@ namespace::
 
 from gymnasium.envs.registration import WrapperSpec, register, registry
 
-from slip_gym.slip import SlipParams, Status, StrideTrajectory, return_map, stride_trajectory
+from slip_gym.slip import (
+    SlipParams,
+    Status,
+    StrideTrajectory,
+    StrideTrajectory3D,
+    return_map,
+    return_map_3d,
+    stride_trajectory,
+    stride_trajectory_3d,
+)
 
 __version__ = "0.1.0"
 
@@ -17,9 +26,12 @@ __all__ = [
     "SlipParams",
     "Status",
     "StrideTrajectory",
+    "StrideTrajectory3D",
     "__version__",
     "return_map",
+    "return_map_3d",
     "stride_trajectory",
+    "stride_trajectory_3d",
 ]
 
 #: Applied by gym.make after its TimeLimit: tells the env the episode limit in force,
@@ -33,10 +45,24 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
         max_episode_steps=200,
         additional_wrappers=(EPISODE_HORIZON,),
     )
+if "slip_gym/SlipReturnMap3D-v0" not in registry:
+    register(
+        id="slip_gym/SlipReturnMap3D-v0",
+        entry_point="slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv",
+        max_episode_steps=200,
+        additional_wrappers=(EPISODE_HORIZON,),
+    )
 if "slip_gym/HumanoidRun-v0" not in registry:
     register(
         id="slip_gym/HumanoidRun-v0",
         entry_point="slip_gym.envs.humanoid_run_v0:HumanoidRunEnv",
+        max_episode_steps=60,
+        additional_wrappers=(EPISODE_HORIZON,),
+    )
+if "slip_gym/HumanoidRun-v1" not in registry:
+    register(
+        id="slip_gym/HumanoidRun-v1",
+        entry_point="slip_gym.envs.humanoid_run_v1:HumanoidRunV1Env",
         max_episode_steps=60,
         additional_wrappers=(EPISODE_HORIZON,),
     )

@@ -3,9 +3,7 @@ one line naming the file for every kind of damage."""
 
 from __future__ import annotations
 
-import base64
 import json
-import pickle
 import shutil
 import zipfile
 
@@ -120,34 +118,10 @@ def test_corrupt_payload_with_a_matching_digest_names_the_file(table_dir, tmp_pa
 # -- PPO: nothing from the zip is unpickled ---------------------------------------------
 
 
-class _Payload:
-    """Unpickling it creates a file: evidence that code from the zip ran."""
-
-    def __init__(self, marker):
-        self.marker = str(marker)
-
-    def __reduce__(self):
-        return (open, (self.marker, "w"))
-
-
-def _tamper_zip(src, dst, marker):
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "data":
-                meta = json.loads(data)
-                meta["policy_class"] = {
-                    ":type:": "<class 'abc.ABCMeta'>",
-                    ":serialized:": base64.b64encode(pickle.dumps(_Payload(marker))).decode(),
-                }
-                data = json.dumps(meta).encode()
-            zout.writestr(item, data)
-
-
-def test_tampered_ppo_zip_runs_no_code(ppo_dir, tmp_path):
+def test_tampered_ppo_zip_runs_no_code(ppo_dir, tmp_path, tamper_ppo_zip):
     d = _copy(ppo_dir, tmp_path)
     marker = tmp_path / "code_ran"
-    _tamper_zip(ppo_dir / "model.zip", d / "model.zip", marker)
+    tamper_ppo_zip(ppo_dir / "model.zip", d / "model.zip", marker)
     _edit_meta(d, lambda m: None, resign=True)  # a tamperer can re-sign agent.json too
     agent = agents.load(d)
     assert not marker.exists()
@@ -156,7 +130,7 @@ def test_tampered_ppo_zip_runs_no_code(ppo_dir, tmp_path):
     np.testing.assert_array_equal(agent.touchdown_angle(v, t), original.touchdown_angle(v, t))
 
 
-def test_tampered_checkpoint_runs_no_code_on_resume(ppo_dir, tmp_path):
+def test_tampered_checkpoint_runs_no_code_on_resume(ppo_dir, tmp_path, tamper_ppo_zip):
     from slip_gym.agents.ppo import latest_checkpoint, run_directory
 
     agent = agents.make("ppo", **{**TINY_PPO, "total_timesteps": 256})
@@ -165,7 +139,7 @@ def test_tampered_checkpoint_runs_no_code_on_resume(ppo_dir, tmp_path):
     run_dir = run_directory(out, agent.params, agent.config)
     newest = latest_checkpoint(run_dir)
     marker = tmp_path / "code_ran"
-    _tamper_zip(newest, tmp_path / "t.zip", marker)
+    tamper_ppo_zip(newest, tmp_path / "t.zip", marker)
     shutil.move(tmp_path / "t.zip", newest)
     summary = agent.train(out, resume="latest", progress=False)
     assert not marker.exists()

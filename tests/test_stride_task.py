@@ -95,3 +95,36 @@ def test_humanoid_env_refuses_pickle_and_deepcopy():
     for attempt in (lambda: pickle.dumps(env), lambda: copy.deepcopy(env)):
         with pytest.raises(TypeError, match="cannot be pickled or deep-copied"):
             attempt()
+
+
+@pytest.mark.parametrize("limit", [None, 10, 1000])
+def test_steering_env_failure_penalty_uses_the_limit_in_force(limit):
+    """With no azimuth the spatial stride is the planar one: 3.0 m/s at 74 deg, then
+    62 deg goes backward at stride 2, forfeiting H - 1 strides."""
+    from slip_gym.envs.slip_return_map_3d_v0 import SlipReturnMap3DEnv
+
+    kwargs = {} if limit is None else {"max_episode_steps": limit}
+    env = gym.make("slip_gym/SlipReturnMap3D-v0", **kwargs)
+    horizon = 200 if limit is None else limit
+    assert env.unwrapped.episode_horizon == horizon
+    env.reset(seed=0, options={"apex_speed": 3.0, "target_schedule": [(3.0, 0.0)]})
+    _, _, terminated, _, info = env.step(np.array([74 * DEG, 0.0], np.float32))
+    assert info["status"] == "ok" and not terminated
+    _, reward, terminated, _, info = env.step(np.array([62 * DEG, 0.0], np.float32))
+    assert terminated and info["status"] == "backward"
+    assert reward == info["reward_failure"] == -(horizon - 1)
+    assert SlipReturnMap3DEnv(max_episode_steps=7).episode_horizon == 7
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        SlipReturnMap3DEnv(max_episode_steps=0)
+
+
+def test_humanoid_v1_takes_the_limit_and_refuses_pickle():
+    env = gym.make("slip_gym/HumanoidRun-v1", max_episode_steps=9).unwrapped
+    assert env.episode_horizon == 9
+    for attempt in (lambda: pickle.dumps(env), lambda: copy.deepcopy(env)):
+        with pytest.raises(TypeError, match="HumanoidRunV1Env cannot be pickled"):
+            attempt()
+    with pytest.raises(ValueError, match="options"):
+        env.reset(seed=0, options={"other": 1})
+    with pytest.raises(ValueError, match="pushes"):
+        env.reset(seed=0, options={"pushes": "strong"})

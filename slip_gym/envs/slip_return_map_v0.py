@@ -29,22 +29,20 @@ schedule.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.config import SlipConfig, load_slip_config
 from slip_gym.envs.stride_task import (
     EpisodeHorizonMixin,
     action_angle,
     check_options,
     check_seed,
-    int_arg,
+    check_task_options,
     number_arg,
-    speed_pair_arg,
+    task_config,
 )
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
@@ -115,50 +113,14 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         max_episode_steps: int | None = None,
     ) -> None:
         self._init_episode_horizon(max_episode_steps)
-        if isinstance(params, SlipParams):
-            base = None
-            p = params
-        elif isinstance(params, str | Path):
-            try:
-                base = load_slip_config(params)
-            except (ValueError, FileNotFoundError) as err:
-                raise ValueError(f"params: {err}") from None
-            p = base.params
-        else:
-            raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
-                            f"{params!r:.80}")
-        v_max = p.max_apex_speed
-        lo_default = math.radians(62.0) if base is None else base.angle_min
-        hi_default = math.radians(74.0) if base is None else base.angle_max
-        angle_lo = lo_default if angle_min is None else number_arg("angle_min", angle_min)
-        angle_hi = hi_default if angle_max is None else number_arg("angle_max", angle_max)
-        if not 0.0 < angle_lo < angle_hi <= math.pi / 2:
-            raise ValueError(f"need 0 < angle_min < angle_max <= pi/2, got angle_min="
-                             f"{angle_lo!r}, angle_max={angle_hi!r}")
-        if speed_range is not None:
-            starts = speed_pair_arg("speed_range", speed_range, v_max)
-            if starts[0] == starts[1]:
-                raise ValueError(f"speed_range must have low < high, got {speed_range!r}")
-        elif base is None:
-            starts = (0.45 * v_max, 0.78 * v_max)
-        else:
-            starts = (base.target_min, base.target_max)
-        cfg = SlipConfig(name="custom" if base is None else base.name, params=p,
-                         angle_min=angle_lo, angle_max=angle_hi, speed_min=starts[0],
-                         speed_max=starts[1])
-        if render_mode is not None and not (isinstance(render_mode, str)
-                                            and render_mode in self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r:.80}")
-        int_arg("target_hold_strides", target_hold_strides, 1)
-        if number_arg("failure_penalty", failure_penalty) < 0.0:
-            raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
-        int_arg("reachable_samples", reachable_samples, 2, 100_000)
-        band = (cfg.speed_min, cfg.speed_max) if target_band is None else \
-            speed_pair_arg("target_band", target_band, v_max)
+        cfg = task_config(params, angle_min, angle_max, speed_range)
+        band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
+                                  target_hold_strides, failure_penalty, reachable_samples,
+                                  2, target_band)
 
         self.config = cfg
         self.slip_params: SlipParams = cfg.params
-        self.target_band = (float(band[0]), float(band[1]))
+        self.target_band = band
         self.target_hold_strides = target_hold_strides
         self.failure_penalty = float(failure_penalty)
         self.reachable_samples = reachable_samples

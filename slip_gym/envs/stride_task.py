@@ -1,7 +1,7 @@
-"""What every stride-level environment shares: the episode horizon behind the failure
-penalty, the stride outcomes that end an episode, and the checks of constructor
-arguments, reset options and actions (every bad value a ``TypeError`` or
-``ValueError`` naming the argument).
+"""What every stride-level environment shares: its operating region (:func:`task_config`),
+the episode horizon behind the failure penalty, the stride outcomes that end an episode,
+and the checks of constructor arguments, task options, reset options and actions (every
+bad value a ``TypeError`` or ``ValueError`` naming the argument).
 
 A failed stride forfeits the rest of the episode, so it costs::
 
@@ -22,11 +22,14 @@ where such a stride has no next apex in the running direction.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from slip_gym.config import SlipConfig, load_slip_config
+from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import Status
 
 __all__ = [
@@ -36,6 +39,7 @@ __all__ = [
     "check_max_episode_steps",
     "check_options",
     "check_seed",
+    "check_task_options",
     "forfeited_strides",
     "int_arg",
     "is_finite_number",
@@ -43,6 +47,7 @@ __all__ = [
     "refuse_copy",
     "speed_pair_arg",
     "stride_status",
+    "task_config",
     "time_limit_of",
 ]
 
@@ -217,3 +222,79 @@ def action_angle(action: Any) -> float:
     if not math.isfinite(angle):
         raise ValueError(f"action: the touchdown angle must be finite, got {angle!r}")
     return angle
+
+
+def task_config(
+    params: SlipParams | str | Path,
+    angle_min: Any,
+    angle_max: Any,
+    speed_range: Any,
+    azimuth_max: Any = None,
+) -> SlipConfig:
+    """The env's operating region: a named set's bounds (``speed_range`` defaulting to its
+    target band), or for a bare :class:`SlipParams` 62-74 degrees, 20 degrees of azimuth
+    and 0.45-0.78 of ``max_apex_speed``, each overridden by the arguments given (checked:
+    ``0 < angle_min < angle_max <= pi/2``, ``0 < azimuth_max < pi/2``,
+    ``0 < low < high <= max_apex_speed``)."""
+    if isinstance(params, SlipParams):
+        p = params
+        base = SlipConfig(name="custom", params=p, angle_min=math.radians(62.0),
+                          angle_max=math.radians(74.0), speed_min=0.45 * p.max_apex_speed,
+                          speed_max=0.78 * p.max_apex_speed)
+    elif isinstance(params, str | Path):
+        try:
+            base = load_slip_config(params)
+        except (ValueError, FileNotFoundError) as err:
+            raise ValueError(f"params: {err}") from None
+        p = base.params
+    else:
+        raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
+                        f"{params!r:.80}")
+    angle_lo = base.angle_min if angle_min is None else number_arg("angle_min", angle_min)
+    angle_hi = base.angle_max if angle_max is None else number_arg("angle_max", angle_max)
+    if not 0.0 < angle_lo < angle_hi <= math.pi / 2:
+        raise ValueError(f"need 0 < angle_min < angle_max <= pi/2, got angle_min="
+                         f"{angle_lo!r}, angle_max={angle_hi!r}")
+    psi_max = base.azimuth_max if azimuth_max is None else number_arg("azimuth_max",
+                                                                        azimuth_max)
+    if not 0.0 < psi_max < math.pi / 2:
+        raise ValueError(f"azimuth_max must be in (0, pi/2), got {azimuth_max!r}")
+    if speed_range is not None:
+        starts = speed_pair_arg("speed_range", speed_range, p.max_apex_speed)
+        if starts[0] == starts[1]:
+            raise ValueError(f"speed_range must have low < high, got {speed_range!r}")
+    else:
+        starts = (base.target_min, base.target_max)
+    return SlipConfig(name=base.name, params=p, angle_min=angle_lo, angle_max=angle_hi,
+                      speed_min=starts[0], speed_max=starts[1], azimuth_max=psi_max)
+
+
+def check_task_options(
+    cfg: SlipConfig,
+    render_mode: Any,
+    render_modes: list[str],
+    target_hold_strides: Any,
+    failure_penalty: Any,
+    reachable_samples: Any,
+    min_samples: int,
+    target_band: Any,
+) -> tuple[float, float]:
+    """Raise ``TypeError``/``ValueError`` naming the first bad option; returns the target
+    band [m/s] as floats (default: ``cfg``'s start speeds).
+
+    ``render_mode`` None or one of ``render_modes``; ``target_hold_strides`` an int >= 1;
+    ``failure_penalty`` finite and >= 0; ``reachable_samples`` an int in
+    [``min_samples``, 100000]; ``target_band`` None or speeds
+    ``0 < low <= high <= max_apex_speed``.
+    """
+    if render_mode is not None and not (isinstance(render_mode, str)
+                                        and render_mode in render_modes):
+        raise ValueError(f"render_mode must be None or one of {render_modes}, got "
+                         f"{render_mode!r:.80}")
+    int_arg("target_hold_strides", target_hold_strides, 1)
+    if number_arg("failure_penalty", failure_penalty) < 0.0:
+        raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
+    int_arg("reachable_samples", reachable_samples, min_samples, 100_000)
+    if target_band is None:
+        return float(cfg.speed_min), float(cfg.speed_max)
+    return speed_pair_arg("target_band", target_band, cfg.params.max_apex_speed)
