@@ -9,7 +9,10 @@ left) for the spatial SLIP. Every agent offers
 
 - ``touchdown_angle(apex_speed, target_speed)`` (planar) or
   ``touchdown_action(apex_speed, target_speed, target_heading_change)`` (steering):
-  numpy broadcasting, float64 radians;
+  numpy broadcasting, float64 radians; scalars (Python or numpy numbers, 0-d arrays)
+  give floats through a fast scalar path; a NaN or infinite input gives a NaN action
+  (every agent: no angle is right for a speed that is not a speed, and a NaN action is
+  refused by the envs);
 - ``predict(observation, state=None, episode_start=None, deterministic=True)``: the
   stable-baselines3 signature, so ``evaluate_policy`` drives any agent.
 
@@ -27,11 +30,10 @@ the old agent or the new one, never half of one.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import os
-import shutil
-import tempfile
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -40,27 +42,44 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
+from slip_gym.config import CONFIG_DIR, check_field_types, check_keys, load_yaml
+from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "METADATA_FILE",
     "AgentBase",
     "AgentConfig",
+    "AgentFileError",
     "FootPlacementAgent",
     "ParamsMismatchError",
     "SteeringAgent",
     "SteeringConfig",
+    "as_scalar",
     "load_agent_config",
+    "nan_action_where_not_finite",
+    "nan_where_not_finite",
+    "payload_digest",
     "read_metadata",
+    "steering_scalars",
+    "verify_saved_agent",
 ]
 
 METADATA_FILE = "agent.json"
-FORMAT_VERSION = 1
+#: 2: ``agent.json`` holds ``payload_sha256``, a digest of itself and the payload files.
+FORMAT_VERSION = 2
+#: Formats this version reads (1: before the digest; loaded unverified, with a warning).
+READABLE_FORMATS = (1, 2)
+DIGEST_KEY = "payload_sha256"
 
 
 class ParamsMismatchError(ValueError):
     """An agent built for one SLIP is used with another."""
+
+
+class AgentFileError(ValueError):
+    """A saved agent cannot be used as it is: unreadable, corrupt, edited since it was
+    saved, or of an unknown format. The message names the directory or file."""
 
 
 @dataclass(frozen=True)
@@ -78,6 +97,7 @@ class AgentConfig:
     speed_max: float = 5.2
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if isinstance(value, float | int) and not isinstance(value, bool):
@@ -168,12 +188,125 @@ def load_agent_config(kind: str, path: str | Path | None = None) -> dict[str, An
 
 
 def read_metadata(directory: str | Path) -> dict[str, Any]:
-    """The ``agent.json`` of a saved agent."""
+    """The ``agent.json`` of a saved agent (a mapping with ``kind``, ``slip_params`` and
+    ``config``; anything else raises :class:`AgentFileError` naming the file)."""
     file = Path(directory) / METADATA_FILE
     if not file.is_file():
         raise FileNotFoundError(f"{directory} is not a saved agent (no {METADATA_FILE})")
-    with open(file, encoding="utf-8") as fh:
-        return json.load(fh)
+    try:
+        with open(file, encoding="utf-8") as fh:
+            meta = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise AgentFileError(f"{file}: not readable as JSON ({err})") from None
+    if not isinstance(meta, dict):
+        raise AgentFileError(f"{file}: must hold a JSON object, got {type(meta).__name__}")
+    for key, kind in (("kind", str), ("slip_params", dict), ("config", dict)):
+        if key not in meta:
+            raise AgentFileError(f"{file}: missing {key!r}")
+        if not isinstance(meta[key], kind):
+            raise AgentFileError(f"{file}: {key!r} must be a {kind.__name__}, got "
+                                 f"{type(meta[key]).__name__}")
+    return meta
+
+
+def _payload_files(directory: Path, skip: tuple[str, ...]) -> list[Path]:
+    files = []
+    for path in sorted(directory.rglob("*")):
+        rel = path.relative_to(directory)
+        if rel.parts[0] in skip or rel.name == METADATA_FILE or not path.is_file():
+            continue
+        files.append(path)
+    return files
+
+
+def payload_digest(directory: str | Path, metadata: dict[str, Any],
+                   skip: tuple[str, ...] = ("tensorboard", "checkpoints")) -> str:
+    """sha256 over ``agent.json`` (all but its digest) and every payload file (name and
+    bytes; the training-log folders ``skip`` are not part of the agent)."""
+    directory = Path(directory)
+    h = hashlib.sha256()
+    meta = {k: v for k, v in metadata.items() if k != DIGEST_KEY}
+    h.update(json.dumps(meta, sort_keys=True, default=_json_default).encode())
+    for path in _payload_files(directory, skip):
+        h.update(b"\0" + path.relative_to(directory).as_posix().encode() + b"\0")
+        with open(path, "rb") as fh:
+            h.update(hashlib.file_digest(fh, "sha256").digest())
+    return h.hexdigest()
+
+
+def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
+    """Refuse an unknown ``format_version``, and a format-2 agent whose files or
+    ``agent.json`` changed since it was saved (:class:`AgentFileError`)."""
+    import warnings
+
+    version = metadata.get("format_version")
+    if isinstance(version, bool) or version not in READABLE_FORMATS:
+        raise AgentFileError(
+            f"{directory}: unknown agent format_version {version!r} (this version of "
+            f"slip_gym reads {list(READABLE_FORMATS)})"
+        )
+    if version == 1:
+        warnings.warn(f"{directory}: saved before agents carried a digest (format 1); loaded "
+                      "unverified; save it again to add one", UserWarning, stacklevel=3)
+        return
+    expected = metadata.get(DIGEST_KEY)
+    if not isinstance(expected, str):
+        raise AgentFileError(f"{directory}: {METADATA_FILE} has no {DIGEST_KEY}")
+    if payload_digest(directory, metadata) != expected:
+        raise AgentFileError(
+            f"{directory}: {METADATA_FILE} or the payload files changed since the agent was "
+            f"saved (digest mismatch); refusing to load it"
+        )
+
+
+def as_scalar(value: Any) -> float | None:
+    """``value`` as a Python float when it is a single real number (float, int, numpy
+    scalar, 0-d array), else None (arrays, sequences and anything else)."""
+    kind = type(value)
+    if kind is float:
+        return value
+    if kind in _NUMBER_TYPES:
+        return float(value)
+    if kind is np.ndarray and value.ndim == 0 and value.dtype.kind in "fiu":
+        return float(value)
+    return None
+
+
+#: Exact types :func:`as_scalar` converts (a set lookup: cheaper than ``isinstance``).
+_NUMBER_TYPES = frozenset({int, np.float16, np.float32, np.float64, np.longdouble, np.int8,
+                           np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32,
+                           np.uint64})
+
+
+def nan_where_not_finite(apex_speed: np.ndarray, target_speed: np.ndarray,
+                         angle: np.ndarray) -> np.ndarray:
+    """``angle`` with NaN wherever a speed is NaN or infinite (the agents' rule)."""
+    bad = ~(np.isfinite(apex_speed) & np.isfinite(target_speed))
+    if bad.any():
+        angle = np.where(bad, np.nan, angle)
+    return angle
+
+
+def steering_scalars(apex_speed: Any, target_speed: Any,
+                     target_heading_change: Any) -> tuple[float, float, float] | None:
+    """The three inputs of a steering agent as Python floats when each is a single
+    number (see :func:`as_scalar`), else None."""
+    v, t, d = as_scalar(apex_speed), as_scalar(target_speed), as_scalar(target_heading_change)
+    if v is None or t is None or d is None:
+        return None
+    return v, t, d
+
+
+def nan_action_where_not_finite(
+    inputs: tuple[np.ndarray, ...], angle: np.ndarray, azimuth: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(angle, azimuth)`` with NaN wherever one of the (broadcast) ``inputs`` is NaN or
+    infinite: the steering agents' form of :func:`nan_where_not_finite`."""
+    bad = ~np.logical_and.reduce([np.isfinite(x) for x in inputs])
+    if bad.any():
+        angle = np.where(bad, np.nan, angle)
+        azimuth = np.where(bad, np.nan, azimuth)
+    return angle, azimuth
 
 
 def _params_text(params: SlipParams) -> str:
@@ -260,34 +393,30 @@ class AgentBase(ABC):
     #: (training logs written there before the agent itself).
     KEEP_ON_SAVE: ClassVar[tuple[str, ...]] = ("tensorboard", "checkpoints")
 
-    def save(self, directory: str | Path) -> Path:
-        """Save atomically to ``directory`` (replacing an agent already there).
+    def save(self, directory: str | Path, force: bool = False) -> Path:
+        """Save atomically to ``directory``.
 
-        The payload and ``agent.json`` are written into a temporary sibling, which is
-        then renamed onto ``directory``; sub-folders named in ``KEEP_ON_SAVE`` (training
-        logs) are moved across first.
+        ``directory`` must be absent, empty, a saved agent (replaced as a whole) or hold
+        only the ``KEEP_ON_SAVE`` folders of a training; anything else raises
+        :class:`~slip_gym.io.OutputNotOursError` naming it unless ``force``. The payload
+        and ``agent.json`` are written into a temporary sibling, which is then renamed
+        onto ``directory``; the ``KEEP_ON_SAVE`` sub-folders (training logs) are moved
+        across first.
         """
-        target = Path(directory).resolve()
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.tmp-"))
-        try:
-            os.chmod(tmp, 0o755)  # mkdtemp makes it private; an agent is a plain folder
+        target = Path(directory).absolute()
+        check_output_dir(target, (METADATA_FILE,), self.KEEP_ON_SAVE, force, "agent folder")
+        if force and target.exists() and not target.is_dir():
+            target.unlink()
+        with staged_dir(target) as tmp:
+            os.chmod(tmp, 0o755)  # an agent is a plain folder
             self._save_payload(tmp)
-            text = json.dumps(self.metadata(), indent=2, sort_keys=True, default=_json_default)
+            meta = self.metadata()
+            meta[DIGEST_KEY] = payload_digest(tmp, meta, self.KEEP_ON_SAVE)
+            text = json.dumps(meta, indent=2, sort_keys=True, default=_json_default)
             (tmp / METADATA_FILE).write_text(text + "\n", encoding="utf-8")
             for name in self.KEEP_ON_SAVE:
                 if (target / name).is_dir() and not (tmp / name).exists():
                     os.replace(target / name, tmp / name)
-            if target.exists():
-                old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old-"))
-                os.replace(target, old / "agent")
-                os.replace(tmp, target)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.replace(tmp, target)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
         return target
 
     @classmethod
@@ -316,7 +445,8 @@ class FootPlacementAgent(AgentBase):
     ) -> np.ndarray | float:
         """Touchdown angle [rad] that should take ``apex_speed`` to ``target_speed``.
 
-        Broadcasts like numpy; two scalars give a float, otherwise a float64 array.
+        Broadcasts like numpy; two scalars (see :func:`as_scalar`) give a float,
+        otherwise a float64 array; NaN where a speed is NaN or infinite.
         """
 
     def predict(
@@ -364,7 +494,8 @@ class SteeringAgent(AgentBase):
         ``apex_speed`` to ``target_speed`` with the heading turned by
         ``target_heading_change``.
 
-        Broadcasts like numpy; three scalars give two floats, otherwise float64 arrays.
+        Broadcasts like numpy; three scalars (see :func:`as_scalar`) give two floats,
+        otherwise float64 arrays; NaN where an input is NaN or infinite.
         """
 
     def predict(

@@ -18,6 +18,7 @@ would take 2 x 46^3 = 194 672.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -26,7 +27,13 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.base import (
+    AgentConfig,
+    SteeringAgent,
+    SteeringConfig,
+    nan_action_where_not_finite,
+    steering_scalars,
+)
 from slip_gym.agents.deadbeat_3d import solve_batch_3d
 from slip_gym.slip.params import SlipParams
 
@@ -151,10 +158,12 @@ class LookupTable3DAgent(SteeringAgent):
         target_speed: np.ndarray | float,
         target_heading_change: np.ndarray | float,
     ) -> tuple[np.ndarray | float, np.ndarray | float]:
-        if type(apex_speed) is float and type(target_speed) is float \
-                and type(target_heading_change) is float:
-            return _lookup3(apex_speed, target_speed, target_heading_change, *self._args)
-        scalar = all(np.isscalar(x) for x in (apex_speed, target_speed, target_heading_change))
+        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
+        if scalars is not None:
+            if not all(map(math.isfinite, scalars)):
+                return math.nan, math.nan
+            v, t, d = scalars
+            return _lookup3(v, t, d, *self._args)
         v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
                                       np.asarray(target_speed, np.float64),
                                       np.asarray(target_heading_change, np.float64))
@@ -162,8 +171,7 @@ class LookupTable3DAgent(SteeringAgent):
         out_a = np.empty(flat[0].shape[0])
         out_p = np.empty(flat[0].shape[0])
         _lookup3_many(*flat, *self._args, out_a, out_p)
-        if scalar:
-            return float(out_a[0]), float(out_p[0])
+        out_a, out_p = nan_action_where_not_finite(tuple(flat), out_a, out_p)
         return out_a.reshape(v.shape), out_p.reshape(v.shape)
 
     def _save_payload(self, directory: Path) -> None:

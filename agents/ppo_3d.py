@@ -24,11 +24,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig, as_scalar
 from slip_gym.agents.ppo import STEERING_ENV, PPOConfig, PPOTraining
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["PPO3DAgent", "PPO3DConfig", "ScaledSteeringEnv", "make_steering_env"]
+__all__ = ["PPO3DAgent", "PPO3DConfig", "ScaledSteeringEnv", "make_steering_env",
+           "steering_policy_spaces"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,18 @@ class PPO3DConfig(PPOConfig, SteeringConfig):
     env_ids: ClassVar[tuple[str, ...]] = (STEERING_ENV,)
 
     env_id: str = STEERING_ENV
+
+
+def steering_policy_spaces(params: SlipParams,
+                           config: PPO3DConfig) -> tuple[spaces.Box, spaces.Box]:
+    """The policy's observation and action spaces (scaled, see the module docstring)."""
+    mid = 0.5 * (config.speed_min + config.speed_max)
+    half = 0.5 * (config.speed_max - config.speed_min)
+    lim_v = (params.max_apex_speed - mid) / half + 1.0
+    lim_h = math.pi / config.heading_max
+    high = np.array([lim_v, lim_v, lim_h], np.float32)
+    return (spaces.Box(-high, high, dtype=np.float32),
+            spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32))
 
 
 class ScaledSteeringEnv(gym.Wrapper):
@@ -52,12 +65,8 @@ class ScaledSteeringEnv(gym.Wrapper):
         self._a_lo = config.angle_min
         self._a_span = config.angle_max - config.angle_min
         self._psi = config.azimuth_max
-        v_max = env.unwrapped.slip_params.max_apex_speed
-        lim_v = (v_max - self._mid) / self._half + 1.0
-        lim_h = math.pi / self._heading
-        high = np.array([lim_v, lim_v, lim_h], np.float32)
-        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.observation_space, self.action_space = steering_policy_spaces(
+            env.unwrapped.slip_params, config)
 
     def scale_obs(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, np.float64)
@@ -113,6 +122,9 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
         return SteeringTrackingCallback(self, eval_freq=eval_freq, n_targets=c.eval_pairs,
                                         seed=c.seed)
 
+    def _policy_spaces(self) -> tuple[spaces.Box, spaces.Box]:
+        return steering_policy_spaces(self.params, self.config)
+
     def _scaling(self) -> ScaledSteeringEnv:
         """The observation/action map (an env built once; a restored agent has none yet)."""
         if getattr(self, "_scaler", None) is None:
@@ -120,9 +132,16 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
         return self._scaler
 
     def _act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        """Actions for the rows of ``obs``; NaN rows where an input is NaN or infinite."""
         scaler = self._scaling()
+        ok = np.all(np.isfinite(obs), axis=1)
+        if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
+            obs = np.where(ok[:, None], obs, [self.config.speed_min, self.config.speed_min, 0.0])
         action, _ = self._model().predict(scaler.scale_obs(obs), deterministic=deterministic)
-        return scaler.action(action)
+        out = scaler.action(action)
+        if not ok.all():
+            out[~ok] = np.nan
+        return out
 
     def touchdown_action(
         self,
@@ -130,7 +149,8 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
         target_speed: np.ndarray | float,
         target_heading_change: np.ndarray | float,
     ) -> tuple[np.ndarray | float, np.ndarray | float]:
-        scalar = all(np.isscalar(x) for x in (apex_speed, target_speed, target_heading_change))
+        scalar = all(as_scalar(x) is not None
+                     for x in (apex_speed, target_speed, target_heading_change))
         v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
                                       np.asarray(target_speed, np.float64),
                                       np.asarray(target_heading_change, np.float64))
@@ -148,5 +168,7 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
     ) -> tuple[np.ndarray, Any]:
         """As :meth:`SteeringAgent.predict`; ``deterministic=False`` samples."""
         obs = np.asarray(observation, np.float64)
+        if obs.shape[-1:] != (3,) or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape (3,) or (n, 3), got {obs.shape}")
         action = self._act(obs.reshape(-1, 3), deterministic).astype(np.float32)
         return (action[0] if obs.ndim == 1 else action), state

@@ -26,7 +26,13 @@ from typing import ClassVar
 
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.base import (
+    AgentConfig,
+    SteeringAgent,
+    SteeringConfig,
+    nan_action_where_not_finite,
+    steering_scalars,
+)
 from slip_gym.agents.raibert import steady_stance_time
 from slip_gym.slip.analysis_3d import steering_gain
 from slip_gym.slip.params import SlipParams
@@ -90,20 +96,22 @@ class Raibert3DAgent(SteeringAgent):
     ) -> tuple[np.ndarray | float, np.ndarray | float]:
         c = self.config
         l0 = self.params.rest_length
-        if all(type(x) is float for x in (apex_speed, target_speed, target_heading_change)):
-            x_f = apex_speed * self.stance_time / 2.0 + c.gain * (apex_speed - target_speed)
-            y_f = -self.lateral_gain * target_speed * math.sin(target_heading_change)
+        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
+        if scalars is not None:
+            if not all(map(math.isfinite, scalars)):
+                return math.nan, math.nan
+            v, t, d = scalars
+            x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
+            y_f = -self.lateral_gain * t * math.sin(d)
             ratio = min(math.hypot(x_f, y_f) / l0, 1.0)
             angle = min(max(math.acos(ratio), c.angle_min), c.angle_max)
             return angle, min(max(math.atan2(y_f, x_f), -c.azimuth_max), c.azimuth_max)
-        v = np.asarray(apex_speed, np.float64)
-        t = np.asarray(target_speed, np.float64)
-        d = np.asarray(target_heading_change, np.float64)
+        v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                      np.asarray(target_speed, np.float64),
+                                      np.asarray(target_heading_change, np.float64))
         x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
         y_f = -self.lateral_gain * t * np.sin(d)
         ratio = np.clip(np.hypot(x_f, y_f) / l0, -1.0, 1.0)
         angle = np.clip(np.arccos(ratio), c.angle_min, c.angle_max)
         azimuth = np.clip(np.arctan2(y_f, x_f), -c.azimuth_max, c.azimuth_max)
-        if angle.ndim == 0:
-            return float(angle), float(azimuth)
-        return angle, azimuth
+        return nan_action_where_not_finite((v, t, d), angle, azimuth)

@@ -156,7 +156,8 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
         run_build_job(BuildJob(AgentSpec("x", "deadbeat", directory=str(saved)), "human", {},
                                str(saved)))
     other = tmp_path / "other"
-    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0)).save(other)
+    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0),
+                angle_min_deg=62.0, angle_max_deg=74.0, speed_min=3.0, speed_max=5.2).save(other)
     with pytest.raises(agents.ParamsMismatchError):
         run_build_job(BuildJob(AgentSpec("y", "raibert", directory=str(other)), "human", {},
                                str(other)))
@@ -169,3 +170,37 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
     loaded = _compare_from_data(tmp_path / "c.yaml", data)
     assert loaded.agents[0].directory == str(saved)
     assert loaded.as_dict()["agents"]["g"]["directory"] == str(saved)
+
+
+def test_rerun_into_one_folder_leaves_nothing_stale(tmp_path):
+    """A second run with fewer agents replaces the folder as a whole (no old records)."""
+    first = tiny_config(tmp_path, seeds=1, episodes=1, strides=4, tensorboard=False)
+    out = tmp_path / "out"
+    run_compare(first, out, progress=False)
+    assert len(list((out / "records").iterdir())) == 3
+    second = first.replace(agents=(AgentSpec("raibert", "raibert"),))
+    run_compare(second, out, progress=False)
+    assert [p.name for p in (out / "records").iterdir()] == ["raibert__nominal.npz"]
+    with open(out / "summary.csv") as fh:
+        assert [r["agent"] for r in csv.DictReader(fh)] == ["raibert"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["artifacts", "out"]
+
+
+def test_failed_run_keeps_the_old_results(tmp_path, monkeypatch):
+    import slip_gym.compare.plots as compare_plots
+
+    cfg = tiny_config(tmp_path, seeds=1, episodes=1, strides=4, tensorboard=False,
+                      agents=(AgentSpec("raibert", "raibert"),))
+    out = tmp_path / "out"
+    run_compare(cfg, out, progress=False)
+    before = (out / "summary.csv").read_bytes()
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("interrupted")
+
+    # a run of another config that fails after its tables are written
+    monkeypatch.setattr(compare_plots, "plot_error_cdf", broken)
+    with pytest.raises(RuntimeError):
+        run_compare(cfg.replace(episodes=2), out, progress=False)
+    assert (out / "summary.csv").read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["artifacts", "out"]

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from slip_gym.commands import finite_float, positive_float, positive_int
+
 __all__ = ["VideoRecorder", "plot_run", "register", "summarise"]
 
 
@@ -35,12 +37,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="run mode: deadbeat, lookup_table or raibert (built on the G1 "
                         "template, configs/agents/<name>_g1.yaml) or a directory saved by "
                         "`slip-gym train ... --params g1` (default: deadbeat)")
-    parser.add_argument("--targets", type=float, nargs="+", default=[0.9], metavar="V",
+    parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
                         "(default: %(default)s)")
-    parser.add_argument("--hold", type=int, default=10,
+    parser.add_argument("--hold", type=positive_int, default=10,
                         help="run mode: strides per target (default: %(default)s)")
-    parser.add_argument("--seconds", type=float, default=4.0, metavar="S",
+    parser.add_argument("--seconds", type=positive_float, default=4.0, metavar="S",
                         help="simulated duration [s] (default: %(default)s)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE",
                         help="write an mp4 video of the run (MuJoCo offscreen renderer; "
@@ -51,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="humanoid config (default: configs/humanoid/g1.yaml; run mode: "
                         "configs/humanoid/g1_run.yaml)")
-    parser.add_argument("--push", type=float, default=None, metavar="N",
+    parser.add_argument("--push", type=finite_float, default=None, metavar="N",
                         help="stand mode: horizontal push at the pelvis along +x [N], for "
                         "the duration and start time of the config's 'stand' section "
                         "(default: the config's push_force; 0 for none)")
@@ -167,12 +169,14 @@ def summarise(loop: Any, log: Any) -> dict[str, float]:
     }
 
 
-def _make_agent(name: str) -> Any:
+def _make_agent(name: str, params: Any) -> Any:
+    """A saved agent (refused unless built for ``params``, the robot's template) or one
+    built on the spot for the G1."""
     from slip_gym import agents
 
     path = Path(name)
     if (path / "agent.json").is_file():
-        return agents.load(path)
+        return agents.load(path, params=params)
     if name not in ("deadbeat", "lookup_table", "raibert"):
         raise ValueError(f"--agent {name!r}: not a saved agent directory, and only deadbeat, "
                          "lookup_table and raibert are built on the spot (train the others "
@@ -188,8 +192,8 @@ def _run_strides(args: argparse.Namespace) -> int:
 
     from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
 
-    agent = _make_agent(args.agent or "deadbeat")
     env = HumanoidRunEnv(run_config=args.config)
+    agent = _make_agent(args.agent or "deadbeat", env.slip_params)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
     recorder = VideoRecorder(env.runner.model) if args.video else None

@@ -34,11 +34,13 @@ import numpy as np
 
 from slip_gym.config import CONFIG_DIR
 from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
+from slip_gym.envs.stride_task import check_options, check_seed
 from slip_gym.slip.params import SlipParams
 
 __all__ = ["HumanoidRunV1Env", "parse_pushes"]
 
 _PUSH_KEYS = {"stride", "time", "impulse"}
+_RESET_OPTIONS = frozenset({"apex_speed", "target_schedule", "pushes"})
 
 
 def parse_pushes(pushes: Any) -> list[tuple[int, float, np.ndarray]]:
@@ -80,9 +82,10 @@ def parse_pushes(pushes: Any) -> list[tuple[int, float, np.ndarray]]:
 class HumanoidRunV1Env(HumanoidRunEnv):
     """The G1 running stride by stride on the momentum-aware QP (module docstring).
 
-    Args: as :class:`~slip_gym.envs.humanoid_run_v0.HumanoidRunEnv`; ``run_config``
-    defaults to ``configs/humanoid/g1_run_v1.yaml`` and must configure a
-    ``momentum_wbc``.
+    Args: as :class:`~slip_gym.envs.humanoid_run_v0.HumanoidRunEnv` (every keyword,
+    ``max_episode_steps`` included, is passed on); ``run_config`` defaults to
+    ``configs/humanoid/g1_run_v1.yaml`` and must configure a ``momentum_wbc``. Like v0
+    it cannot be pickled or deep-copied (a ``TypeError`` says why).
     """
 
     def __init__(
@@ -102,7 +105,8 @@ class HumanoidRunV1Env(HumanoidRunEnv):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """As v0, plus the ``pushes`` option (see the module docstring)."""
-        options = dict(options or {})
+        check_seed(seed)
+        options = check_options(options, _RESET_OPTIONS)
         pushes = parse_pushes(options.pop("pushes")) if "pushes" in options else []
         obs, info = super().reset(seed=seed, options=options)
         self._pushes = pushes
