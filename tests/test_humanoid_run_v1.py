@@ -11,10 +11,10 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("placo")
 
-import slip_gym  # noqa: E402, F401
-from slip_gym.controllers.momentum_wbc import MomentumWbc  # noqa: E402
-from slip_gym.controllers.running import PUSH_DURATION, G1Runner, load_run_config  # noqa: E402
-from slip_gym.envs.humanoid_run_v1 import parse_pushes  # noqa: E402
+import slip_gym  # noqa: F401
+from slip_gym.controllers.momentum_wbc import MomentumWbc
+from slip_gym.controllers.running import PUSH_DURATION, G1Runner, load_run_config
+from slip_gym.envs.humanoid_run_v1 import parse_pushes
 
 
 def test_registered_with_the_v0_spaces():
@@ -100,7 +100,7 @@ def test_one_stride_reports_the_angular_momentum():
     """One stride from a default reset: every v0 key, the CAM at touchdown and lift-off
     as 3-vectors equal to the runner's records, the push impulse of the stride."""
     env = gym.make("slip_gym/HumanoidRun-v1")
-    obs, _ = env.reset(seed=0, options={
+    env.reset(seed=0, options={
         "pushes": [{"stride": 0, "time": 0.3, "impulse": [0.5, 0.0, 0.0]}]})
     _, reward, terminated, _, info = env.step(np.array([math.radians(82.0)], np.float32))
     assert not terminated, info["status"]
@@ -118,3 +118,13 @@ def test_one_stride_reports_the_angular_momentum():
     cpu = env.unwrapped.runner.cpu_time
     assert cpu["tick"] >= cpu["mujoco_step"] + cpu["qp_build"] + cpu["qp_solve"] > 0.0
     env.close()
+
+
+def test_video_caption_is_drawn_in_the_corner():
+    from slip_gym.commands.run_humanoid import _draw_caption
+
+    frame = np.full((240, 320, 3), 128, np.uint8)
+    out = _draw_caption(frame, "CoM speed 0.90 m/s   target 0.90 m/s")
+    assert out.shape == frame.shape and out.dtype == np.uint8
+    assert np.any(out[:30, :200] != 128)  # the caption band
+    np.testing.assert_array_equal(out[60:], frame[60:])  # the rest untouched

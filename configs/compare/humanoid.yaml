@@ -1,9 +1,8 @@
-# All agents on HumanoidRun-v0 (the G1 in MuJoCo under the Placo running controller),
+# All agents on HumanoidRun-v1 (the G1 in MuJoCo under the momentum-aware whole-body QP),
 # each built or trained on the G1 template (configs/slip/g1.yaml, --params g1). One
-# stride costs about 0.35 s of simulation at a real-time factor near 1 on one core, so
-# this is small: 2 seeds x 2 episodes x 30 strides per agent (about 1 min per agent
-# and seed on one core, plus the robot's 2-3 s model build per episode).
-env_id: slip_gym/HumanoidRun-v0
+# stride costs about 0.35 s of simulation; 5 seeds x 2 episodes x 30 strides per agent,
+# so each 95 % interval has 5 seeds behind it.
+env_id: slip_gym/HumanoidRun-v1
 params: g1
 agents:
   deadbeat: {config: configs/agents/deadbeat_g1.yaml}
@@ -11,7 +10,7 @@ agents:
   inverse_net: {config: configs/agents/inverse_net_g1.yaml}
   raibert: {config: configs/agents/raibert_g1.yaml}
   ppo: {config: configs/agents/ppo_g1.yaml}     # trained on the template (about 4.5 min)
-seeds: 2
+seeds: 5
 episodes: 2
 strides: 30
 target_hold: 10

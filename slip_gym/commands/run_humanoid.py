@@ -2,7 +2,7 @@
 
 ``--mode stand`` stands (optionally absorbing a push at the pelvis); ``--mode hop`` hops
 in place on both legs, each stance following the SLIP template of
-``configs/humanoid/g1.yaml``; ``--mode run`` runs on ``HumanoidRun-v0`` with the strides
+``configs/humanoid/g1.yaml``; ``--mode run`` runs on ``HumanoidRun-v1`` with the strides
 placed by ``--agent`` (a name, built on the G1 template, or a saved agent directory)
 towards ``--targets``. ``--video`` records an mp4 through MuJoCo's offscreen
 renderer (set ``MUJOCO_GL=egl`` on a machine without a display); ``--plot`` writes a PNG
@@ -52,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "reference against the robot")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="humanoid config (default: configs/humanoid/g1.yaml; run mode: "
-                        "configs/humanoid/g1_run.yaml)")
+                        "configs/humanoid/g1_run_v1.yaml, HumanoidRun-v1)")
     parser.add_argument("--push", type=finite_float, default=None, metavar="N",
                         help="stand mode: horizontal push at the pelvis along +x [N], for "
                         "the duration and start time of the config's 'stand' section "
@@ -61,9 +61,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 class VideoRecorder:
-    """Frames of a run through MuJoCo's offscreen renderer, a camera following the pelvis."""
+    """Frames of a run through MuJoCo's offscreen renderer, a camera following the pelvis.
 
-    def __init__(self, model: Any, width: int = 640, height: int = 480) -> None:
+    ``caption(loop) -> str``, when given, is drawn in the top-left corner of each frame
+    (e.g. the CoM speed and the target).
+    """
+
+    def __init__(self, model: Any, width: int = 640, height: int = 480,
+                 caption: Any = None) -> None:
         import mujoco
 
         self.mujoco = mujoco
@@ -73,13 +78,17 @@ class VideoRecorder:
         self.camera.distance = 2.2
         self.camera.azimuth = 135.0
         self.camera.elevation = -12.0
+        self.caption = caption
         self.frames: list[np.ndarray] = []
 
     def __call__(self, loop: Any) -> None:
         pelvis = loop.data.qpos[:3]
         self.camera.lookat[:] = [pelvis[0], pelvis[1], 0.55]
         self.renderer.update_scene(loop.data, camera=self.camera)
-        self.frames.append(self.renderer.render().copy())
+        frame = self.renderer.render().copy()
+        if self.caption is not None:
+            frame = _draw_caption(frame, self.caption(loop))
+        self.frames.append(frame)
 
     def save(self, path: Path, fps: float = 30.0) -> Path:
         import imageio.v2 as imageio
@@ -90,6 +99,19 @@ class VideoRecorder:
             for frame in self.frames:
                 writer.append_data(frame)
         return path
+
+
+def _draw_caption(frame: np.ndarray, text: str) -> np.ndarray:
+    """``frame`` with ``text`` in white on a dark band at its top-left corner."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image)
+    font = ImageFont.load_default(size=max(frame.shape[0] // 24, 10))
+    left, top, right, bottom = draw.textbbox((10, 8), text, font=font)
+    draw.rectangle((left - 6, top - 4, right + 6, bottom + 4), fill=(20, 20, 20))
+    draw.text((10, 8), text, fill=(255, 255, 255), font=font)
+    return np.asarray(image)
 
 
 def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
@@ -190,13 +212,18 @@ def _make_agent(name: str, params: Any) -> Any:
 def _run_strides(args: argparse.Namespace) -> int:
     import math
 
-    from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
+    from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
 
-    env = HumanoidRunEnv(run_config=args.config)
+    env = HumanoidRunV1Env(run_config=args.config)
     agent = _make_agent(args.agent or "deadbeat", env.slip_params)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
-    recorder = VideoRecorder(env.runner.model) if args.video else None
+
+    def caption(runner: Any) -> str:
+        return (f"CoM speed {runner._com_vel[0]:.2f} m/s   target {env._target:.2f} m/s   "
+                f"t = {runner.t:.2f} s")
+
+    recorder = VideoRecorder(env.runner.model, caption=caption) if args.video else None
     env.frame_callback = recorder
     rows = []
     for i in range(len(targets)):
