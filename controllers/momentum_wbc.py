@@ -137,7 +137,8 @@ class MomentumGains:
 class MomentumWbcResult:
     """One tick's solution: joint torques [N m] (:data:`g1.JOINT_NAMES` order), whether
     the QP succeeded, ``qdd`` (pinocchio order), each sole's wrench ``[f; m]`` (world
-    axes, at the sole frame), and the CPU times [s] of building and solving the QP."""
+    axes, at the sole frame), and the times [s] of building and solving the QP
+    (``time.perf_counter``)."""
 
     tau: np.ndarray
     ok: bool
@@ -490,9 +491,9 @@ class MomentumWbc:
         attempts = (True, False) if self.gains.joint_limits else (False,)
         build_time = solve_time = 0.0
         for joint_limits in attempts:
-            t0 = time.thread_time()
+            t0 = time.perf_counter()
             problem, x = self.build(joint_limits)
-            t1 = time.thread_time()
+            t1 = time.perf_counter()
             ok = True
             try:
                 problem.solve()
@@ -500,7 +501,7 @@ class MomentumWbc:
                 ok = bool(np.all(np.isfinite(sol)))
             except RuntimeError:
                 ok = False
-            t2 = time.thread_time()
+            t2 = time.perf_counter()
             build_time += t1 - t0
             solve_time += t2 - t1
             if ok:

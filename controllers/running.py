@@ -200,8 +200,9 @@ class G1Runner(G1Loop):
         #: pushes as (stride index, seconds after that stride's apex, impulse [N s])
         self.pushes: list[tuple[int, float, np.ndarray]] = []
         self._push_windows: list[tuple[float, float, np.ndarray]] = []
-        #: CPU time of this thread [s] spent per part of the ticks so far: the whole
-        #: tick, MuJoCo's step, building and solving the QP (the rest is Python)
+        #: time [s] spent per part of the ticks so far (``time.perf_counter``: on a core
+        #: of its own, the CPU time): the whole tick, MuJoCo's step, building and
+        #: solving the QP (the rest is Python)
         self.cpu_time = {"tick": 0.0, "mujoco_step": 0.0, "qp_build": 0.0, "qp_solve": 0.0}
         for side in g1.SIDES:
             self.wbc.set_contact(side, False)
@@ -355,7 +356,7 @@ class G1Runner(G1Loop):
 
     def step(self) -> None:
         """One 1 ms tick: events, task targets, QP, MuJoCo step, log."""
-        tick_start = time.thread_time()
+        tick_start = time.perf_counter()
         mj, model, data = self.mujoco, self.model, self.data
         forces, phase, com = self._sense()
         vz = float(self._com_vel[2])
@@ -389,10 +390,10 @@ class G1Runner(G1Loop):
         result = self._solve()
         data.ctrl[self.index.mj_ctrl] = result.tau
         data.xfrc_applied[self.pelvis_id, :3] = self._push_force()
-        step_start = time.thread_time()
+        step_start = time.perf_counter()
         mj.mj_step(model, data)
         cpu = self.cpu_time
-        cpu["mujoco_step"] += time.thread_time() - step_start
+        cpu["mujoco_step"] += time.perf_counter() - step_start
         cpu["qp_build"] += getattr(result, "build_cpu_time", 0.0)  # Placo's: in the solve
         cpu["qp_solve"] += result.solve_cpu_time
         self.t += model.opt.timestep
@@ -413,7 +414,7 @@ class G1Runner(G1Loop):
                 stride.other_foot_contacts += 1
 
         self._record(com, ref, phase, self.in_flight, forces, result)
-        cpu["tick"] += time.thread_time() - tick_start
+        cpu["tick"] += time.perf_counter() - tick_start
 
     def _solve(self):
         """The QP; with ``joint_limit_fallback``, a failed QP is solved again without the
