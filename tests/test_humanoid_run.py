@@ -102,7 +102,8 @@ def test_compare_config_runs_every_agent_on_the_humanoid():
     from slip_gym.compare.config import load_compare_config
 
     cfg = load_compare_config("humanoid")
-    assert cfg.env_id == "slip_gym/HumanoidRun-v0" and cfg.params == "g1"
+    assert cfg.env_id == "slip_gym/HumanoidRun-v1" and cfg.params == "g1"
+    assert cfg.seeds >= 5  # a 95 % interval from two seeds is only their min and max
     assert {a.kind for a in cfg.agents} == {"deadbeat", "lookup_table", "inverse_net", "raibert",
                                             "ppo"}
 
