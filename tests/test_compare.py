@@ -16,7 +16,7 @@ def tiny_config(tmp_path, **changes):
         name="tiny",
         agents=(AgentSpec("deadbeat", "deadbeat"), AgentSpec("lookup_table", "lookup_table"),
                 AgentSpec("raibert", "raibert")),
-        seeds=3, episodes=2, strides=10, target_hold=4, backend="serial", workers=1,
+        seeds=2, episodes=5, strides=10, target_hold=4, backend="serial", workers=1,
         artifacts=str(tmp_path / "artifacts"), latency_queries=100, bootstrap_reps=200,
     )
     return cfg.replace(**changes)
@@ -32,9 +32,11 @@ def tiny_run(tmp_path_factory):
 def test_results_folder(tiny_run):
     cfg, result, _ = tiny_run
     out = result.out
-    for name in ("summary.csv", "summary.md", "timing.csv", "config.yaml", "versions.json"):
+    for name in ("summary.csv", "paired.csv", "summary.md", "timing.csv", "config.yaml",
+                 "versions.json"):
         assert (out / name).is_file(), name
-    for plot in ("error_cdf", "speed_tracking", "latency", "accuracy_vs_stored_numbers"):
+    for plot in ("error_cdf", "speed_tracking", "latency", "accuracy_vs_stored_numbers",
+                 "performance_profile"):
         assert (out / "plots" / f"{plot}.png").stat().st_size > 1000
     with open(out / "summary.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -44,9 +46,70 @@ def test_results_folder(tiny_run):
         assert int(r["strides"]) <= cfg.seeds * cfg.episodes * cfg.strides
         lo, mid, hi = (float(r[k]) for k in ("error_iqm_ci_low", "error_iqm", "error_iqm_ci_high"))
         assert lo <= mid <= hi
+        assert int(r["train_seeds"]) == 1 and int(r["samples_per_stratum"]) == cfg.episodes
     deadbeat = rows[0]
     assert float(deadbeat["error_median"]) < 1e-4  # exact inverse where reachable
-    assert "| deadbeat |" in (out / "summary.md").read_text()
+    md = (out / "summary.md").read_text()
+    assert "| deadbeat |" in md
+    assert "Ranking (nominal, by IQM" in md and "**deadbeat** > **lookup_table** (P = " in md
+
+
+def test_paired_csv_matches_the_records(tiny_run):
+    """paired.csv: every pair once, better-ranked first; P and the difference recomputed
+    from the per-stride records; P(X, Y) = 1 - P(Y, X) by construction."""
+    from slip_gym.compare.metrics import episode_scores
+    from slip_gym.compare.runner import PAIRED_COLUMNS
+
+    cfg, result, _ = tiny_run
+    with open(result.out / "paired.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == PAIRED_COLUMNS
+    assert [(r["agent"], r["other"]) for r in rows] == [
+        ("deadbeat", "lookup_table"), ("deadbeat", "raibert"), ("lookup_table", "raibert")]
+    for r in rows:
+        x = episode_scores(result.records[(r["agent"], "nominal")], cfg.episodes, cfg.strides)
+        y = episode_scores(result.records[(r["other"], "nominal")], cfg.episodes, cfg.strides)
+        wins, ties = int(np.sum(x < y)), int(np.sum(x == y))
+        assert (int(r["wins"]), int(r["ties"])) == (wins, ties)
+        assert float(r["probability_of_improvement"]) == pytest.approx(
+            (wins + 0.5 * ties) / x.size)
+        assert float(r["error_difference"]) == pytest.approx(float(np.mean(x - y)))
+        lo, hi = float(r["probability_of_improvement_ci_low"]), float(
+            r["probability_of_improvement_ci_high"])
+        assert 0.0 <= lo <= float(r["probability_of_improvement"]) <= hi <= 1.0
+    raibert = [r for r in rows if r["other"] == "raibert"]
+    assert all(float(r["probability_of_improvement"]) == 1.0 for r in raibert)
+
+
+def test_every_agent_runs_the_same_episodes_within_a_seed(tiny_run):
+    """Within an evaluation seed every agent starts each episode at the same speed with
+    the same target schedule; the seeds draw different episode lists."""
+    cfg, result, _ = tiny_run
+    for s in range(cfg.seeds):
+        plans = []
+        for a in cfg.agents:
+            rec = result.records[(a.name, "nominal")][0][s]
+            first = rec["stride"] == 0
+            assert np.array_equal(rec["episode"][first], np.arange(cfg.episodes))
+            plans.append((rec["apex_speed"][first], rec["target_speed"][rec["episode"] == 0]))
+        for v0, targets in plans[1:]:
+            assert np.array_equal(v0, plans[0][0])
+            n = min(len(targets), len(plans[0][1]))
+            assert np.array_equal(targets[:n], plans[0][1][:n])
+    v0_seed0 = result.records[("deadbeat", "nominal")][0][0]["apex_speed"][:1]
+    v0_seed1 = result.records[("deadbeat", "nominal")][0][1]["apex_speed"][:1]
+    assert v0_seed0 != v0_seed1
+
+
+def test_no_interval_from_fewer_than_five_samples_per_stratum(tmp_path):
+    cfg = tiny_config(tmp_path, seeds=2, episodes=3, tensorboard=False)
+    result = run_compare(cfg, tmp_path / "few", progress=False)
+    for r in result.summary:
+        assert r["samples_per_stratum"] == 3
+        assert math.isnan(r["error_iqm_ci_low"]) and math.isnan(r["failures_per_100_ci_high"])
+    assert all(math.isnan(p["probability_of_improvement_ci_low"]) for p in result.paired)
+    md = (result.out / "summary.md").read_text()
+    assert "(values: " in md and "too few samples for a CI" in md
 
 
 def test_tensorboard_runs_tags_and_hparams(tiny_run):
@@ -55,9 +118,8 @@ def test_tensorboard_runs_tags_and_hparams(tiny_run):
     cfg, result, _ = tiny_run
     tb = result.out / "tensorboard"
     runs = sorted(p.name for p in tb.iterdir())
-    expected = sorted(f"SlipReturnMap-v0__{a.name}__nominal__seed{s:02d}"
-                      for a in cfg.agents for s in range(cfg.seeds))
-    assert runs == expected  # no stray extra runs
+    expected = sorted(f"SlipReturnMap-v0__{a.name}__nominal" for a in cfg.agents)
+    assert runs == expected  # one run per agent and variant, no stray extra runs
     for run in runs:
         ea = EventAccumulator(str(tb / run))
         ea.Reload()
@@ -67,7 +129,8 @@ def test_tensorboard_runs_tags_and_hparams(tiny_run):
             assert tag in tags, (run, tag)
         hp = ea.PluginTagToContent("hparams")
         assert sum(1 for k in hp if k.endswith("session_start_info")) == 1
-        assert len(ea.Scalars("eval/episode_error")) == cfg.episodes
+        assert len(ea.Scalars("eval/episode_error")) == cfg.seeds * cfg.episodes
+        assert len(ea.Scalars("final/error_iqm")) == 1
 
 
 def test_same_config_same_summary(tiny_run, tmp_path):
@@ -169,3 +232,32 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
     loaded = _compare_from_data(tmp_path / "c.yaml", data)
     assert loaded.agents[0].directory == str(saved)
     assert loaded.as_dict()["agents"]["g"]["directory"] == str(saved)
+
+
+def test_training_seeds_train_each_random_agent_several_times(tmp_path):
+    """train_seeds 2: inverse_net trained with seeds 0 and 1 (two artifacts, different
+    weights), deadbeat built once; each copy runs every evaluation seed's episodes."""
+    from slip_gym.compare.runner import train_seed_count
+
+    net = AgentSpec("inverse_net", "inverse_net", overrides={
+        "max_epochs": 1, "hidden": [8], "dataset": {"n_valid": 4000, "workers": 1}})
+    cfg = tiny_config(tmp_path, train_seeds=2, seeds=1, episodes=5, tensorboard=False,
+                      agents=(AgentSpec("deadbeat", "deadbeat"), net))
+    assert train_seed_count(cfg.agents[0], cfg) == 1 and train_seed_count(net, cfg) == 2
+    result = run_compare(cfg, tmp_path / "out", progress=False)
+    rows = {r["agent"]: r for r in result.summary}
+    assert rows["inverse_net"]["train_seeds"] == 2 and rows["deadbeat"]["train_seeds"] == 1
+    assert rows["inverse_net"]["samples_per_stratum"] == 2 * cfg.episodes
+    assert len(result.records[("inverse_net", "nominal")]) == 2
+    built = sorted(p.name for p in (tmp_path / "artifacts").iterdir()
+                   if p.name.startswith("inverse_net-") and p.is_dir()
+                   and not p.name.endswith(".training"))
+    assert len(built) == 2
+    from slip_gym import agents
+
+    seeds = sorted(agents.load(tmp_path / "artifacts" / b).config.seed for b in built)
+    assert seeds == [0, 1]
+    a, b = (result.records[("inverse_net", "nominal")][t][0]["angle"] for t in range(2))
+    assert not np.array_equal(a, b)  # two trainings, two policies
+    with open(result.out / "summary.csv") as fh:
+        assert "train_seeds" in next(csv.reader(fh))

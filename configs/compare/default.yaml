@@ -1,4 +1,5 @@
-# All five agents on SlipReturnMap-v0 (human runner), 10 seeds x 20 episodes x 30 strides.
+# All five agents on SlipReturnMap-v0 (human runner), 10 evaluation seeds x 20 episodes x
+# 30 strides; inverse_net and ppo trained with 3 seeds each (every copy evaluated).
 env_id: slip_gym/SlipReturnMap-v0
 params: human
 agents:
@@ -8,6 +9,7 @@ agents:
   ppo: {}
   raibert: {}
 seeds: 10
+train_seeds: 3
 episodes: 20
 strides: 30
 target_hold: 5

@@ -29,7 +29,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ray-address", default=None,
                    help="Ray cluster address for --backend ray ('auto', 'ray://host:10001'); "
                    "empty: start a local Ray instance")
-    p.add_argument("--seeds", type=int, default=None, help="override the number of seeds")
+    p.add_argument("--seeds", type=int, default=None,
+                   help="override the number of evaluation seeds")
+    p.add_argument("--train-seeds", type=int, default=None,
+                   help="override how many times each agent with random training "
+                   "(inverse_net, ppo) is trained, seeds seed, seed + 1, ...")
     p.add_argument("--episodes", type=int, default=None,
                    help="override the episodes per seed")
     p.add_argument("--artifacts", default=None,
@@ -51,7 +55,8 @@ def _run(args: argparse.Namespace) -> int:
         return _run_scaling(config, args)
     changes = {k: v for k, v in {
         "backend": args.backend, "workers": args.workers, "ray_address": args.ray_address,
-        "seeds": args.seeds, "episodes": args.episodes, "artifacts": args.artifacts,
+        "seeds": args.seeds, "train_seeds": args.train_seeds, "episodes": args.episodes,
+        "artifacts": args.artifacts,
     }.items() if v is not None}
     if args.no_tensorboard:
         changes["tensorboard"] = False

@@ -88,8 +88,14 @@ class CompareConfig:
     """Everything a comparison run depends on (the resolved copy is written with the
     results). Episodes: ``strides`` strides from an apex speed drawn in
     ``start_speed_range``, targets drawn uniformly in ``target_band`` and held for
-    ``target_hold`` strides; the same list of episodes for every agent and seed
-    ``s`` (episode ``e`` of seed ``s`` is seeded by ``(seed_base + s, e)``)."""
+    ``target_hold`` strides. Each evaluation seed ``s`` has its own list of episodes
+    (episode ``e`` of seed ``s`` is drawn from ``(seed_base + s, e)``), and every agent
+    and training seed runs that same list, so agents are compared episode by episode.
+
+    ``train_seeds``: how many times an agent whose training is random (its config has
+    a ``seed``: ``inverse_net``, ``ppo``) is trained, with seeds ``seed, seed + 1,
+    ...``; every trained copy is evaluated on every evaluation seed. Agents without
+    randomness (and saved ``directory`` agents) are built once."""
 
     name: str = "default"
     env_id: str = "slip_gym/SlipReturnMap-v0"
@@ -98,6 +104,7 @@ class CompareConfig:
     agents: tuple[AgentSpec, ...] = ()
     variants: tuple[VariantSpec, ...] = (VariantSpec("nominal"),)
     seeds: int = 10
+    train_seeds: int = 1
     seed_base: int = 1000
     episodes: int = 20
     strides: int = 30
@@ -120,7 +127,7 @@ class CompareConfig:
         names = [a.name for a in self.agents]
         if len(set(names)) != len(names):
             raise ValueError(f"compare config: duplicate agent names {names}")
-        for key in ("seeds", "episodes", "strides", "target_hold", "latency_queries",
+        for key in ("seeds", "train_seeds", "episodes", "strides", "target_hold", "latency_queries",
                     "bootstrap_reps", "workers"):
             value = getattr(self, key)
             if not (isinstance(value, int) and value >= 1):

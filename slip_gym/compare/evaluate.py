@@ -1,4 +1,5 @@
-"""Evaluation jobs: one agent, one seed, one variant, every episode of the config.
+"""Evaluation jobs: one trained agent, one evaluation seed, one variant, every episode
+of the config.
 
 A job runs in a worker process (or a Ray task), loads the agent from its artifact
 directory, drives the environment through ``gymnasium.make`` with the shared target
@@ -26,10 +27,13 @@ class EvalJob:
     variant: VariantSpec
     seed_index: int
     config: CompareConfig
+    train_seed: int = 0
 
 
 def episode_plan(config: CompareConfig, seed_index: int, episode: int) -> tuple[float, list[float]]:
-    """(start apex speed, per-stride targets) of one episode: identical for every agent."""
+    """(start apex speed, per-stride targets) of episode ``episode`` of evaluation seed
+    ``seed_index``: the same for every agent and training seed; each evaluation seed
+    draws its own list."""
     rng = np.random.default_rng([config.seed_base + seed_index, episode])
     v0 = float(rng.uniform(*config.start_speed_range))
     n_targets = math.ceil(config.strides / config.target_hold)

@@ -2,12 +2,16 @@
 
 Definitions (``e`` is the relative tracking error ``|v_next - v*| / v*`` of a stride):
 
+Records come as ``records[train_seed][eval_seed]``, one dict of per-stride arrays each.
+
 - ``error_median``, ``error_p95``: over all successful strides of all seeds.
-- ``error_iqm`` and its 95 % CI: IQM of the (seed x episode) matrix of episode scores,
-  an episode's score being the mean of ``e`` over its planned strides with a failed
-  stride and every stride it forfeits counted as ``e = 1`` (a 100 % error); stratified
-  bootstrap over seeds (:mod:`slip_gym.compare.stats`).
-- ``failures_per_100``: failed strides per 100 strides run; CI by bootstrap over seeds.
+- ``error_iqm`` and its 95 % CI: IQM of the (training seed x evaluation seed x episode)
+  array of episode scores, an episode's score being the mean of ``e`` over its planned
+  strides with a failed stride and every stride it forfeits counted as ``e = 1`` (a
+  100 % error); stratified bootstrap (:mod:`slip_gym.compare.stats`). With fewer than
+  :data:`~slip_gym.compare.stats.MIN_SAMPLES_PER_STRATUM` samples per stratum the CI
+  columns are NaN (``samples_per_stratum`` says how many there were).
+- ``failures_per_100``: failed strides per 100 strides run; CI by the same bootstrap.
 - ``settle_strides_median``: strides from a target change (or an episode's start) until
   the first stride that ends within ``settle_tolerance`` of the target (1 = at once);
   a segment that never gets there counts as its length + 1. ``settled_fraction``: the
@@ -21,20 +25,36 @@ import math
 
 import numpy as np
 
-from slip_gym.compare.stats import bootstrap_ci, iqm, stratified_bootstrap_ci
+from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, iqm, stratified_bootstrap_ci
 
-__all__ = ["agent_metrics", "episode_scores", "settle_strides"]
+__all__ = ["Records", "agent_metrics", "episode_failures", "episode_scores", "settle_strides"]
+
+#: ``records[train_seed][eval_seed]``: per-stride arrays of one evaluation job.
+Records = list[list[dict[str, np.ndarray]]]
 
 
-def episode_scores(records: list[dict[str, np.ndarray]], episodes: int, strides: int) -> np.ndarray:
-    """(seeds, episodes) matrix of mean error per planned stride (failures count 1)."""
-    out = np.ones((len(records), episodes))
-    for s, rec in enumerate(records):
-        for e in range(episodes):
-            m = rec["episode"] == e
-            ok = rec["status"][m] == "ok"
-            errs = rec["tracking_error"][m][ok]
-            out[s, e] = (errs.sum() + (strides - ok.sum())) / strides
+def episode_scores(records: Records, episodes: int, strides: int) -> np.ndarray:
+    """(train seeds, eval seeds, episodes) array of mean error per planned stride
+    (failures and forfeited strides count 1)."""
+    out = np.ones((len(records), len(records[0]), episodes))
+    for t, per_seed in enumerate(records):
+        for s, rec in enumerate(per_seed):
+            for e in range(episodes):
+                m = rec["episode"] == e
+                ok = rec["status"][m] == "ok"
+                errs = rec["tracking_error"][m][ok]
+                out[t, s, e] = (errs.sum() + (strides - ok.sum())) / strides
+    return out
+
+
+def episode_failures(records: Records, episodes: int) -> np.ndarray:
+    """(train seeds, eval seeds, episodes, 2): failed strides and strides run."""
+    out = np.zeros((len(records), len(records[0]), episodes, 2))
+    for t, per_seed in enumerate(records):
+        for s, rec in enumerate(per_seed):
+            for e in range(episodes):
+                m = rec["episode"] == e
+                out[t, s, e] = (np.count_nonzero(rec["status"][m] != "ok"), m.sum())
     return out
 
 
@@ -59,26 +79,35 @@ def settle_strides(rec: dict[str, np.ndarray], tolerance: float) -> tuple[list[i
     return counts, settled
 
 
+def _failure_rate(replicates: np.ndarray) -> np.ndarray:
+    fails = replicates[..., 0].reshape(len(replicates), -1).sum(axis=1)
+    run = replicates[..., 1].reshape(len(replicates), -1).sum(axis=1)
+    return 100.0 * fails / np.maximum(run, 1)
+
+
 def agent_metrics(
-    records: list[dict[str, np.ndarray]],
+    records: Records,
     episodes: int,
     strides: int,
     settle_tolerance: float,
     bootstrap_reps: int,
 ) -> dict[str, float]:
     """The deterministic metric columns of ``summary.csv`` for one agent and variant."""
-    statuses = np.concatenate([r["status"] for r in records])
-    errors = np.concatenate([r["tracking_error"] for r in records])
+    flat = [rec for per_seed in records for rec in per_seed]
+    statuses = np.concatenate([r["status"] for r in flat])
+    errors = np.concatenate([r["tracking_error"] for r in flat])
     ok_errors = errors[statuses == "ok"]
-    per_seed_fail = np.array([
-        100.0 * np.count_nonzero(r["status"] != "ok") / max(len(r["status"]), 1)
-        for r in records
-    ])
     scores = episode_scores(records, episodes, strides)
-    iqm_lo, iqm_hi = stratified_bootstrap_ci(scores, reps=bootstrap_reps, seed=0)
-    fail_lo, fail_hi = bootstrap_ci(per_seed_fail, reps=bootstrap_reps, seed=1)
+    n_stratum = int(scores.shape[0] * scores.shape[2])
+    if n_stratum >= MIN_SAMPLES_PER_STRATUM:
+        iqm_lo, iqm_hi = stratified_bootstrap_ci(scores, reps=bootstrap_reps, seed=0)
+        fail_lo, fail_hi = stratified_bootstrap_ci(
+            episode_failures(records, episodes), statistic=_failure_rate,
+            reps=bootstrap_reps, seed=1)
+    else:
+        iqm_lo = iqm_hi = fail_lo = fail_hi = math.nan
     counts, settled = [], []
-    for r in records:
+    for r in flat:
         c, s = settle_strides(r, settle_tolerance)
         counts += c
         settled += s
@@ -96,4 +125,6 @@ def agent_metrics(
         "error_iqm_ci_high": iqm_hi,
         "settle_strides_median": float(np.median(counts)) if counts else nan,
         "settled_fraction": float(np.mean(settled)) if settled else nan,
+        "train_seeds": len(records),
+        "samples_per_stratum": n_stratum,
     }

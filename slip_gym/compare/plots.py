@@ -9,7 +9,8 @@ import numpy as np
 
 from slip_gym.plots import save_figure
 
-__all__ = ["plot_error_cdf", "plot_latency", "plot_stored_numbers", "plot_tracking"]
+__all__ = ["plot_error_cdf", "plot_latency", "plot_performance_profile", "plot_stored_numbers",
+           "plot_tracking"]
 
 
 def _colors(names: list[str]) -> dict[str, tuple]:
@@ -38,6 +39,39 @@ def plot_error_cdf(errors: dict[str, np.ndarray], path: Path) -> Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     ax.set_title("tracking error distribution (successful strides)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_performance_profile(scores: dict[str, np.ndarray], path: Path,
+                             reps: int = 500) -> Path:
+    """Performance profiles (Agarwal et al. 2021): the fraction of episodes whose error
+    (mean over planned strides, failures counting 100 %) is at most tau, over tau, with a
+    95 % stratified-bootstrap band (:mod:`slip_gym.compare.stats`)."""
+    import matplotlib.pyplot as plt
+
+    from slip_gym.compare.stats import performance_profile, stratified_bootstrap_ci
+
+    finite = np.concatenate([s.ravel() for s in scores.values()])
+    finite = finite[np.isfinite(finite) & (finite > 0)]
+    lo = max(float(finite.min()) if finite.size else 1e-6, 1e-9) * 100.0
+    taus = np.geomspace(lo * 0.5, 100.0 * 1.05, 160)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
+    colors = _colors(list(scores))
+    for name, s in scores.items():
+        pct = np.asarray(s, dtype=np.float64) * 100.0
+        ax.plot(taus, performance_profile(pct, taus), color=colors[name], lw=1.6, label=name)
+        band = np.array([stratified_bootstrap_ci(
+            pct, statistic=lambda r, t=t: (r.reshape(len(r), -1) <= t).mean(axis=1),
+            reps=reps, seed=3) for t in taus[::4]])
+        ax.fill_between(taus[::4], band[:, 0], band[:, 1], color=colors[name], alpha=0.2, lw=0)
+    ax.set_xscale("log")
+    ax.set_xlabel("tau: episode error [%] (mean over planned strides, a failure counts 100 %)")
+    ax.set_ylabel("fraction of episodes with error <= tau")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("performance profiles (95 % stratified-bootstrap bands)", fontsize=9)
     fig.tight_layout()
     return save_figure(fig, path)
 

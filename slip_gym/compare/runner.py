@@ -4,20 +4,24 @@ episodes, write the results folder.
 Results folder::
 
     summary.csv     deterministic metrics per (agent, variant): same config -> same bytes
+    paired.csv      per variant and pair of agents: probability of improvement and paired
+                    difference of episode errors, with stratified-bootstrap intervals
     timing.csv      wall-clock figures (query latency, build time): machine-dependent
-    summary.md      both tables, readable
+    summary.md      the ranking and the tables, readable
     config.yaml     the resolved config
     versions.json   package versions, git revision, machine
     plots/          PNG figures
     records/        per-stride records, one .npz per (agent, variant)
-    tensorboard/    one run per (agent, variant, seed)
+    tensorboard/    one run per (agent, variant)
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import hashlib
 import io
+import itertools
 import json
 import math
 import os
@@ -35,16 +39,24 @@ import yaml
 from slip_gym.compare.config import AgentSpec, CompareConfig
 from slip_gym.compare.evaluate import EvalJob, measure_latency, run_eval_job
 from slip_gym.compare.executor import make_executor
-from slip_gym.compare.metrics import agent_metrics
+from slip_gym.compare.metrics import Records, agent_metrics, episode_scores
+from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, paired_statistics
 from slip_gym.io import atomic_path, atomic_write_text
 
-__all__ = ["SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job", "run_compare"]
+__all__ = ["PAIRED_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job",
+           "run_compare", "train_seed_count"]
 
 SUMMARY_COLUMNS = (
-    "agent", "variant", "strides", "failures", "failures_per_100", "failures_per_100_ci_low",
-    "failures_per_100_ci_high", "error_median", "error_p95", "error_iqm", "error_iqm_ci_low",
-    "error_iqm_ci_high", "settle_strides_median", "settled_fraction", "stored_numbers",
-    "train_samples",
+    "agent", "variant", "train_seeds", "strides", "failures", "failures_per_100",
+    "failures_per_100_ci_low", "failures_per_100_ci_high", "error_median", "error_p95",
+    "error_iqm", "error_iqm_ci_low", "error_iqm_ci_high", "samples_per_stratum",
+    "settle_strides_median", "settled_fraction", "stored_numbers", "train_samples",
+)
+PAIRED_COLUMNS = (
+    "variant", "agent", "other", "episodes", "wins", "ties", "losses",
+    "probability_of_improvement", "probability_of_improvement_ci_low",
+    "probability_of_improvement_ci_high", "error_difference", "error_difference_ci_low",
+    "error_difference_ci_high",
 )
 TIMING_COLUMNS = ("agent", "latency_median_us", "latency_p99_us", "build_seconds",
                   "train_seconds", "cached")
@@ -76,6 +88,30 @@ def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
         cfg.update(load_agent_config(spec.kind))
     cfg.update(spec.overrides)
     return cfg
+
+
+def train_seed_count(spec: AgentSpec, config: CompareConfig) -> int:
+    """``config.train_seeds`` for an agent whose training is random (its config has a
+    ``seed`` field), else 1 (also for a saved ``directory`` agent)."""
+    from slip_gym import agents
+
+    if spec.directory is not None:
+        return 1
+    fields = {f.name for f in dataclasses.fields(agents.agent_class(spec.kind).config_class)}
+    return config.train_seeds if "seed" in fields else 1
+
+
+def _seeded_config(spec: AgentSpec, cfg: dict[str, Any], train_seed: int) -> dict[str, Any]:
+    """The agent's config for training seed ``train_seed`` (seed ``base + train_seed``)."""
+    if train_seed == 0:
+        return cfg
+    from slip_gym import agents
+
+    base = cfg.get("seed")
+    if base is None:
+        cls = agents.agent_class(spec.kind).config_class
+        base = next(f.default for f in dataclasses.fields(cls) if f.name == "seed")
+    return {**cfg, "seed": int(base) + train_seed}
 
 
 def _artifact_dir(root: Path, spec: AgentSpec, params_name: str, cfg: dict[str, Any]) -> Path:
@@ -129,10 +165,13 @@ def _agent_facts(directory: Path) -> dict[str, Any]:
 
 @dataclass
 class CompareResult:
+    """What :func:`run_compare` wrote; ``records[(agent, variant)][train_seed][seed]``."""
+
     out: Path
     summary: list[dict[str, Any]]
     timing: list[dict[str, Any]]
-    records: dict[tuple[str, str], list[dict[str, np.ndarray]]]
+    records: dict[tuple[str, str], Records]
+    paired: list[dict[str, Any]] = dataclasses.field(default_factory=list)
 
 
 def _fmt(value: Any) -> str:
@@ -175,32 +214,117 @@ def _versions() -> dict[str, Any]:
             "cpus": os.cpu_count()}
 
 
-def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict]) -> str:
-    def pct(x: Any) -> str:
-        return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.3g}"
+def _pct(x: Any) -> str:
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.3g}"
 
+
+def _values(scores: np.ndarray, limit: int = 20) -> str:
+    """The samples themselves, in %, where too few for an interval."""
+    v = [f"{100 * x:.3g}" for x in np.sort(scores.ravel())]
+    shown = ", ".join(v[:limit]) + (f", ... ({len(v)} in all)" if len(v) > limit else "")
+    return f"values: {shown}"
+
+
+def _ranking_lines(variant: str, rows: list[dict], paired: list[dict]) -> list[str]:
+    """The agents in IQM order, each neighbour pair with its probability of improvement."""
+    order = [r["agent"] for r in rows]
+    by_pair = {(p["agent"], p["other"]): p for p in paired if p["variant"] == variant}
+    parts = [f"**{order[0]}**"]
+    for a, b in itertools.pairwise(order):
+        p = by_pair[(a, b)]
+        ci = (f" [{p['probability_of_improvement_ci_low']:.2f}, "
+              f"{p['probability_of_improvement_ci_high']:.2f}]"
+              if not math.isnan(p["probability_of_improvement_ci_low"]) else "")
+        parts.append(f"> **{b}** (P = {p['probability_of_improvement']:.2f}{ci}, lower error in "
+                     f"{p['wins']} of {p['episodes']} episodes)")
+    return [f"Ranking ({variant}, by IQM; P: probability that the agent before has the lower "
+            f"episode error than the one after): " + " ".join(parts), ""]
+
+
+def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict],
+              paired: list[dict], scores: dict[tuple[str, str], np.ndarray]) -> str:
+    pct = _pct
+    seeded = sorted({r["agent"] for r in summary if r["train_seeds"] > 1})
+    trained = (f"; {', '.join(seeded)} trained with {config.train_seeds} seeds, each trained "
+               "copy evaluated on every evaluation seed" if seeded else "")
     lines = [f"# Comparison `{config.name}` on `{config.env_id}`", "",
-             f"{config.seeds} seeds x {config.episodes} episodes x {config.strides} strides "
-             f"per agent and variant; targets in {list(config.target_band)} m/s held "
-             f"{config.target_hold} strides. Errors in % of the target; IQM with a 95 % "
-             "stratified-bootstrap CI over seeds (failed and forfeited strides count 100 %).",
-             "",
-             "| agent | variant | median err % | p95 err % | IQM err % [95 % CI] | "
-             "failures /100 strides [CI] | settle strides (median) | settled | stored numbers |",
-             "| --- | --- | ---: | ---: | --- | --- | ---: | ---: | ---: |"]
+             f"{config.seeds} evaluation seeds x {config.episodes} episodes x {config.strides} "
+             f"strides per agent and variant{trained}. Each evaluation seed draws its own "
+             "episodes (start speed, targets in "
+             f"{list(config.target_band)} m/s held {config.target_hold} strides); every agent "
+             "runs the same ones. Errors in % of the target; an episode's error is the mean "
+             "over its planned strides, a failed or forfeited stride counting 100 %. IQM with "
+             "a 95 % stratified-bootstrap CI (strata: evaluation seeds; resampled: episodes "
+             "and training seeds); no CI from fewer than "
+             f"{MIN_SAMPLES_PER_STRATUM} samples per stratum (the values instead).", ""]
+    for variant in config.variants:
+        rows = sorted((r for r in summary if r["variant"] == variant.name),
+                      key=lambda r: (r["error_iqm"], r["failures_per_100"]))
+        if len(rows) > 1:
+            lines += _ranking_lines(variant.name, rows, paired)
+    lines += ["| agent | variant | train seeds | median err % | p95 err % | IQM err % [95 % CI] "
+              "| failures /100 strides [CI] | settle strides (median) | settled | "
+              "stored numbers |",
+              "| --- | --- | ---: | ---: | ---: | --- | --- | ---: | ---: | ---: |"]
     for r in summary:
+        if math.isnan(r["error_iqm_ci_low"]):
+            iqm_cell = f"{pct(r['error_iqm'])} ({_values(scores[(r['agent'], r['variant'])])})"
+            fail_cell = f"{r['failures_per_100']:.3g}"
+        else:
+            iqm_cell = (f"{pct(r['error_iqm'])} [{pct(r['error_iqm_ci_low'])}, "
+                        f"{pct(r['error_iqm_ci_high'])}]")
+            fail_cell = (f"{r['failures_per_100']:.3g} [{r['failures_per_100_ci_low']:.3g}, "
+                         f"{r['failures_per_100_ci_high']:.3g}]")
         lines.append(
-            f"| {r['agent']} | {r['variant']} | {pct(r['error_median'])} | {pct(r['error_p95'])} "
-            f"| {pct(r['error_iqm'])} [{pct(r['error_iqm_ci_low'])}, {pct(r['error_iqm_ci_high'])}]"
-            f" | {r['failures_per_100']:.3g} [{r['failures_per_100_ci_low']:.3g}, "
-            f"{r['failures_per_100_ci_high']:.3g}] | {r['settle_strides_median']:.3g} "
-            f"| {100 * r['settled_fraction']:.0f} % | {r['stored_numbers']} |")
+            f"| {r['agent']} | {r['variant']} | {r['train_seeds']} | {pct(r['error_median'])} "
+            f"| {pct(r['error_p95'])} | {iqm_cell} | {fail_cell} "
+            f"| {r['settle_strides_median']:.3g} | {100 * r['settled_fraction']:.0f} % "
+            f"| {r['stored_numbers']} |")
+    if paired:
+        lines += ["", "Paired comparison (`paired.csv`): P = probability that `agent` has the "
+                  "lower episode error than `other` (ties count half), with its 95 % "
+                  "stratified-bootstrap CI; episodes where `agent` is lower / tied / higher; "
+                  "mean paired difference of episode errors (agent - other) in % with its CI.",
+                  "", "| variant | agent | other | P [95 % CI] | lower / tied / higher | "
+                  "error difference % [95 % CI] |", "| --- | --- | --- | --- | --- | --- |"]
+        for p in paired:
+            if math.isnan(p["probability_of_improvement_ci_low"]):
+                poi = f"{p['probability_of_improvement']:.3f} (too few samples for a CI)"
+                diff = f"{pct(p['error_difference'])}"
+            else:
+                poi = (f"{p['probability_of_improvement']:.3f} "
+                       f"[{p['probability_of_improvement_ci_low']:.3f}, "
+                       f"{p['probability_of_improvement_ci_high']:.3f}]")
+                diff = (f"{pct(p['error_difference'])} [{pct(p['error_difference_ci_low'])}, "
+                        f"{pct(p['error_difference_ci_high'])}]")
+            lines.append(f"| {p['variant']} | {p['agent']} | {p['other']} | {poi} | "
+                         f"{p['wins']} / {p['ties']} / {p['losses']} | {diff} |")
     lines += ["", "| agent | latency median [us] | latency p99 [us] | build [s] | cached |",
               "| --- | ---: | ---: | ---: | --- |"]
     for t in timing:
         lines.append(f"| {t['agent']} | {t['latency_median_us']:.3g} | {t['latency_p99_us']:.3g}"
                      f" | {t['build_seconds']:.3g} | {t['cached']} |")
     return "\n".join(lines) + "\n"
+
+
+def _paired_rows(config: CompareConfig, summary: list[dict],
+                 scores: dict[tuple[str, str], np.ndarray]) -> list[dict[str, Any]]:
+    """Every pair of agents per variant, the better-ranked (lower IQM) one first."""
+    out = []
+    for v_index, variant in enumerate(config.variants):
+        rows = sorted((r for r in summary if r["variant"] == variant.name),
+                      key=lambda r: (r["error_iqm"], r["failures_per_100"]))
+        for i, a in enumerate(rows):
+            for b in rows[i + 1:]:
+                x, y = scores[(a["agent"], variant.name)], scores[(b["agent"], variant.name)]
+                stats = paired_statistics(x, y, reps=config.bootstrap_reps, seed=17 + v_index)
+                if min(x.shape[0], y.shape[0]) * x.shape[2] < MIN_SAMPLES_PER_STRATUM:
+                    for key in stats:
+                        if key.endswith(("_ci_low", "_ci_high")):
+                            stats[key] = math.nan
+                out.append({"variant": variant.name, "agent": a["agent"], "other": b["agent"],
+                            **stats})
+    return out
 
 
 def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -> CompareResult:
@@ -215,54 +339,74 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
     artifacts = Path(config.artifacts)
     t_start = time.perf_counter()
 
-    builds = []
+    builds: list[BuildJob] = []
+    seeds_of: dict[str, int] = {}
     for spec in config.agents:
+        seeds_of[spec.name] = train_seed_count(spec, config)
         if spec.directory is not None:
             builds.append(BuildJob(spec, config.params, {}, spec.directory))
             continue
         cfg = _resolved_agent_config(spec, config.params)
-        builds.append(BuildJob(spec, config.params, cfg,
-                               str(_artifact_dir(artifacts, spec, config.params, cfg))))
+        for t in range(seeds_of[spec.name]):
+            seeded = _seeded_config(spec, cfg, t)
+            builds.append(BuildJob(spec, config.params, seeded,
+                                   str(_artifact_dir(artifacts, spec, config.params, seeded))))
+    train_index: list[int] = []  # the training seed of each build
+    for i, b in enumerate(builds):
+        train_index.append(sum(1 for c in builds[:i] if c.spec is b.spec))
     with make_executor(config.backend, config.workers, config.ray_address) as ex:
         with tqdm(total=len(builds), desc="build agents", disable=not progress) as bar:
             built = ex.map(run_build_job, builds, progress=bar.update)
-        jobs = [EvalJob(b.spec.name, b.directory, variant, s, config)
-                for b in builds for variant in config.variants for s in range(config.seeds)]
+        jobs = [EvalJob(b.spec.name, b.directory, variant, s, config, t)
+                for b, t in zip(builds, train_index, strict=True)
+                for variant in config.variants for s in range(config.seeds)]
         with tqdm(total=len(jobs), desc="evaluate", disable=not progress) as bar:
             results = ex.map(run_eval_job, jobs, progress=bar.update)
 
-    records: dict[tuple[str, str], list[dict[str, np.ndarray]]] = {}
+    records: dict[tuple[str, str], Records] = {}
     for job, rec in zip(jobs, results, strict=True):
-        records.setdefault((job.agent_name, job.variant.name), []).append(rec)
+        per_train = records.setdefault((job.agent_name, job.variant.name), [])
+        if job.train_seed == len(per_train):
+            per_train.append([])
+        per_train[job.train_seed].append(rec)
 
     from slip_gym import agents
 
-    summary, timing, metrics = [], [], {}
+    summary, timing, metrics, scores = [], [], {}, {}
     latency: dict[str, np.ndarray] = {}
-    for b, info in zip(builds, built, strict=True):
-        facts = _agent_facts(Path(b.directory))
-        lat = measure_latency(agents.load(b.directory), config)
-        latency[b.spec.name] = lat
-        timing.append({"agent": b.spec.name, "latency_median_us": float(np.median(lat) * 1e6),
+    for spec in config.agents:
+        mine = [(b, info) for b, info in zip(builds, built, strict=True) if b.spec is spec]
+        first = Path(mine[0][0].directory)
+        facts = _agent_facts(first)
+        lat = measure_latency(agents.load(first), config)
+        latency[spec.name] = lat
+        train_seconds = [_agent_facts(Path(b.directory))["train_seconds"] for b, _ in mine]
+        timing.append({"agent": spec.name, "latency_median_us": float(np.median(lat) * 1e6),
                        "latency_p99_us": float(np.percentile(lat, 99) * 1e6),
-                       "build_seconds": info["build_seconds"],
-                       "train_seconds": facts["train_seconds"], "cached": info["cached"]})
+                       "build_seconds": sum(info["build_seconds"] for _, info in mine),
+                       "train_seconds": (None if any(t is None for t in train_seconds)
+                                         else sum(train_seconds)),
+                       "cached": all(info["cached"] for _, info in mine)})
         for variant in config.variants:
-            key = (b.spec.name, variant.name)
+            key = (spec.name, variant.name)
             m = agent_metrics(records[key], config.episodes, config.strides,
                               config.settle_tolerance, config.bootstrap_reps)
             metrics[key] = m
-            summary.append({"agent": b.spec.name, "variant": variant.name, **m,
+            scores[key] = episode_scores(records[key], config.episodes, config.strides)
+            summary.append({"agent": spec.name, "variant": variant.name, **m,
                             "stored_numbers": facts["stored_numbers"],
                             "train_samples": facts["train_samples"]})
+    paired = _paired_rows(config, summary, scores)
 
     atomic_write_text(out / "summary.csv", _csv_text(summary, SUMMARY_COLUMNS))
+    atomic_write_text(out / "paired.csv", _csv_text(paired, PAIRED_COLUMNS))
     atomic_write_text(out / "timing.csv", _csv_text(timing, TIMING_COLUMNS))
     atomic_write_text(out / "config.yaml", yaml.safe_dump(config.as_dict(), sort_keys=False))
     atomic_write_text(out / "versions.json", json.dumps(_versions(), indent=2))
     (out / "records").mkdir(exist_ok=True)
-    for (agent, variant), per_seed in records.items():
-        flat = {f"seed{s:02d}_{k}": v for s, rec in enumerate(per_seed) for k, v in rec.items()}
+    for (agent, variant), per_train in records.items():
+        flat = {f"train{t:02d}_seed{s:02d}_{k}": v for t, per_seed in enumerate(per_train)
+                for s, rec in enumerate(per_seed) for k, v in rec.items()}
         with atomic_path(out / "records" / f"{agent}__{variant}.npz") as tmp:
             with open(tmp, "wb") as fh:
                 np.savez_compressed(fh, **flat)
@@ -270,12 +414,17 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
     nominal = config.variants[0].name
     plot_dir = out / "plots"
     images = {
+        "performance_profile": plots.plot_performance_profile(
+            {a: scores[(a, nominal)] for a in latency}, plot_dir / "performance_profile.png",
+            reps=min(500, config.bootstrap_reps)),
         "error_cdf": plots.plot_error_cdf(
-            {a: np.concatenate([r["tracking_error"] for r in records[(a, nominal)]])
-             for a in latency}, plot_dir / "error_cdf.png"),
+            {a: np.concatenate([r["tracking_error"] for per_seed in records[(a, nominal)]
+                                for r in per_seed]) for a in latency},
+            plot_dir / "error_cdf.png"),
         "speed_tracking": plots.plot_tracking(
-            {a: _first_episode(records[(a, nominal)][0]) for a in latency},
-            plot_dir / "speed_tracking.png", title=f"seed 0, episode 0 ({nominal})"),
+            {a: _first_episode(records[(a, nominal)][0][0]) for a in latency},
+            plot_dir / "speed_tracking.png",
+            title=f"evaluation seed 0, episode 0 ({nominal}; training seed 0)"),
         "latency": plots.plot_latency(latency, plot_dir / "latency.png"),
         "accuracy_vs_stored_numbers": plots.plot_stored_numbers(
             [r for r in summary if r["variant"] == nominal],
@@ -287,9 +436,9 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
             shutil.rmtree(tb)
         write_runs(tb, config.env_id, records, metrics, config.strides,
                    stride_scalars=config.stride_scalars, images=images)
-    atomic_write_text(out / "summary.md", _markdown(config, summary, timing)
+    atomic_write_text(out / "summary.md", _markdown(config, summary, timing, paired, scores)
                       + f"\nTotal wall time: {time.perf_counter() - t_start:.0f} s.\n")
-    return CompareResult(out, summary, timing, records)
+    return CompareResult(out, summary, timing, records, paired)
 
 
 def _first_episode(rec: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -1,10 +1,21 @@
-"""TensorBoard output of a comparison: one run per (agent, variant, seed).
+"""TensorBoard output of a comparison: one run per (agent, variant).
 
-Each run holds ``eval/`` scalars per stride (step = episode * strides + stride) and per
-episode (step = episode), one hparams entry whose metrics are the agent's final
-figures, and, in the first run only, the custom-scalars layout (every agent on one
-chart per metric) and the comparison plots as images. Nothing else is written, so the
-folder holds exactly those runs.
+Few runs, so TensorBoard's default selection (every run, up to 40) shows every agent
+on every chart when the dashboard opens. In each run:
+
+- ``eval/episode_error``, ``eval/episode_failures``, ``eval/episode_strides`` per
+  episode, at step ``seed * episodes + episode`` (the same episode at the same step
+  for every agent; the mean over the agent's training seeds), and with several
+  training seeds each one's episode errors as ``train_seed/episode_error_<t>``;
+- ``eval/tracking_error``, ``eval/apex_speed``, ``eval/target_speed``,
+  ``eval/touchdown_angle_deg`` per stride of training seed 0, at step ``(seed *
+  episodes + episode) * strides + stride``;
+- ``final/<metric>`` and one hparams session (agent, variant, training seeds) whose
+  metrics are that row's own ``summary.csv`` figures.
+
+The first run also holds the custom-scalars layout (every agent on one chart per
+metric) and the comparison plots as images. Nothing else is written, so the folder
+holds exactly those runs.
 """
 
 from __future__ import annotations
@@ -13,32 +24,48 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["EPISODE_TAGS", "STRIDE_TAGS", "run_name", "write_runs"]
+from slip_gym.compare.metrics import Records, episode_failures, episode_scores
+
+__all__ = ["EPISODE_TAGS", "HPARAM_METRICS", "STRIDE_TAGS", "run_name", "write_runs"]
 
 STRIDE_TAGS = ("eval/tracking_error", "eval/apex_speed", "eval/target_speed",
                "eval/touchdown_angle_deg")
 EPISODE_TAGS = ("eval/episode_error", "eval/episode_failures", "eval/episode_strides")
+#: The hparams metrics, in the order the HPARAMS table shows them.
+HPARAM_METRICS = ("error_iqm", "error_iqm_ci_low", "error_iqm_ci_high", "error_median",
+                  "error_p95", "failures_per_100", "failures_per_100_ci_low",
+                  "failures_per_100_ci_high", "settle_strides_median", "settled_fraction",
+                  "strides", "failures")
 
 
-def run_name(env_id: str, agent: str, variant: str, seed: int) -> str:
+def run_name(env_id: str, agent: str, variant: str) -> str:
     env = env_id.split("/")[-1]
-    return f"{env}__{agent}__{variant}__seed{seed:02d}"
+    return f"{env}__{agent}__{variant}"
 
 
 def _layout(agents: list[str]) -> dict:
     charts = {
-        "tracking error (per stride)": ["Multiline", [r"eval/tracking_error"]],
-        "episode error": ["Multiline", [r"eval/episode_error"]],
+        "episode error (mean over training seeds)": ["Multiline", [r"eval/episode_error"]],
+        "tracking error (per stride, training seed 0)": ["Multiline", [r"eval/tracking_error"]],
         "episode failures": ["Multiline", [r"eval/episode_failures"]],
         "apex speed": ["Multiline", [r"eval/apex_speed", r"eval/target_speed"]],
     }
     return {"comparison (" + ", ".join(agents) + ")": charts}
 
 
+def _hparams_summaries(agent: str, variant: str, train_seeds: int):
+    """Experiment, session-start and session-end summaries of one hparams row. Every run
+    declares the same metric list (``final/<metric>``), so the columns agree."""
+    from torch.utils.tensorboard.summary import hparams
+
+    return hparams({"agent": agent, "variant": variant, "train_seeds": train_seeds},
+                   {f"final/{m}": 0.0 for m in HPARAM_METRICS})
+
+
 def write_runs(
     logdir: Path,
     env_id: str,
-    records: dict[tuple[str, str], list[dict[str, np.ndarray]]],
+    records: dict[tuple[str, str], Records],
     metrics: dict[tuple[str, str], dict[str, float]],
     strides: int,
     stride_scalars: bool = True,
@@ -46,48 +73,49 @@ def write_runs(
 ) -> list[str]:
     """Write every run; returns their names."""
     from torch.utils.tensorboard import SummaryWriter
-    from torch.utils.tensorboard.summary import hparams
 
     names = []
     first = True
     agents = sorted({a for a, _ in records})
-    for (agent, variant), per_seed in records.items():
-        final = {f"final/{k}": float(v) for k, v in metrics[(agent, variant)].items()
-                 if isinstance(v, int | float) and np.isfinite(v)}
-        for seed, rec in enumerate(per_seed):
-            name = run_name(env_id, agent, variant, seed)
-            names.append(name)
-            w = SummaryWriter(log_dir=str(logdir / name))
-            steps = rec["episode"] * strides + rec["stride"]
-            if stride_scalars:
+    for (agent, variant), per_train in records.items():
+        m = metrics[(agent, variant)]
+        final = {k: float(m[k]) for k in HPARAM_METRICS if np.isfinite(m[k])}
+        name = run_name(env_id, agent, variant)
+        names.append(name)
+        w = SummaryWriter(log_dir=str(logdir / name))
+        n_seeds = len(per_train[0])
+        episodes = int(max(r["episode"].max() for r in per_train[0] if r["episode"].size) + 1)
+        scores = episode_scores(per_train, episodes, strides)  # (T, S, E)
+        fails = episode_failures(per_train, episodes)          # (T, S, E, 2)
+        for s in range(n_seeds):
+            for e in range(episodes):
+                step = s * episodes + e
+                w.add_scalar("eval/episode_error", scores[:, s, e].mean(), step)
+                w.add_scalar("eval/episode_failures", fails[:, s, e, 0].mean(), step)
+                w.add_scalar("eval/episode_strides", fails[:, s, e, 1].mean(), step)
+                if len(per_train) > 1:
+                    for t in range(len(per_train)):
+                        w.add_scalar(f"train_seed/episode_error_{t}", scores[t, s, e], step)
+        if stride_scalars:
+            for s, rec in enumerate(per_train[0]):
+                steps = (s * episodes + rec["episode"]) * strides + rec["stride"]
                 for i, step in enumerate(steps.tolist()):
                     if rec["status"][i] == "ok":
                         w.add_scalar("eval/tracking_error", rec["tracking_error"][i], step)
                     w.add_scalar("eval/apex_speed", rec["apex_speed"][i], step)
                     w.add_scalar("eval/target_speed", rec["target_speed"][i], step)
                     w.add_scalar("eval/touchdown_angle_deg", np.degrees(rec["angle"][i]), step)
-            for e in np.unique(rec["episode"]).tolist():
-                m = rec["episode"] == e
-                ok = rec["status"][m] == "ok"
-                score = (rec["tracking_error"][m][ok].sum() + strides - ok.sum()) / strides
-                w.add_scalar("eval/episode_error", score, e)
-                w.add_scalar("eval/episode_failures", float((~ok).sum()), e)
-                w.add_scalar("eval/episode_strides", float(m.sum()), e)
-            exp, ssi, sei = hparams(
-                {"agent": agent, "variant": variant, "seed": seed}, final
-            )
-            w.file_writer.add_summary(exp)
-            w.file_writer.add_summary(ssi)
-            w.file_writer.add_summary(sei)
-            for tag, value in final.items():
-                w.add_scalar(tag, value, 0)
-            if first:
-                w.add_custom_scalars(_layout(agents))
-                for tag, path in (images or {}).items():
-                    from PIL import Image
+        for summary in _hparams_summaries(agent, variant, len(per_train)):
+            w.file_writer.add_summary(summary)
+        for tag, value in final.items():
+            w.add_scalar(f"final/{tag}", value, 0)
+        if first:
+            w.add_custom_scalars(_layout(agents))
+            for tag, path in (images or {}).items():
+                from PIL import Image
 
-                    img = np.asarray(Image.open(path).convert("RGB"))
-                    w.add_image(f"plots/{tag}", img, 0, dataformats="HWC")
-                first = False
-            w.close()
+                img = np.asarray(Image.open(path).convert("RGB"))
+                w.add_image(f"plots/{tag}", img, 0, dataformats="HWC")
+            first = False
+        w.close()
     return names
