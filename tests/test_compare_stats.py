@@ -80,8 +80,8 @@ def test_paired_interval_sees_a_consistent_small_gain():
     assert s["probability_of_improvement"] == 1.0 and s["wins"] == 200
     assert s["probability_of_improvement_ci_low"] == 1.0
     assert s["error_difference_ci_high"] < 0
-    lo_x, hi_x = stratified_bootstrap_ci(x, reps=500)
-    lo_y, hi_y = stratified_bootstrap_ci(y, reps=500)
+    _, hi_x = stratified_bootstrap_ci(x, reps=500)
+    lo_y, _ = stratified_bootstrap_ci(y, reps=500)
     assert lo_y < hi_x  # unpaired IQM intervals overlap
 
 
