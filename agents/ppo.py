@@ -77,8 +77,10 @@ class PPOConfig(AgentConfig):
     ``env_id``: the training environment, ``slip_gym/SlipReturnMap-v0`` (template) or
     ``slip_gym/HumanoidRun-v0`` (the G1, one step per stride); ``env_kwargs``: passed
     to it (keys per env in :data:`ENV_IDS`); ``total_timesteps``: environment steps
-    (strides); ``n_envs``: parallel environments, stepped in this process
-    (``vec_env: dummy``) or one process each (``subproc``); ``net_arch``: hidden widths
+    (strides); ``n_envs``: parallel environments, stepped in this process one by one
+    (``vec_env: dummy``), one process each (``subproc``) or, on the template, all in one
+    call of the batched return map (``batched``: the ``vector_entry_point`` env, the
+    same transitions as ``dummy``); ``net_arch``: hidden widths
     of policy and value networks; ``eval_freq``/``checkpoint_freq``: in environment
     steps; ``eval_episodes``: EvalCallback episodes on the training env (0: none);
     ``eval_pairs``: held-out template pairs of the tracking-error evaluation;
@@ -130,9 +132,12 @@ class PPOConfig(AgentConfig):
             raise ValueError(
                 f"PPOConfig.env_id must be one of {sorted(ENV_IDS)}, got {self.env_id!r}"
             )
-        if self.vec_env not in ("dummy", "subproc"):
-            raise ValueError(f"PPOConfig.vec_env must be 'dummy' or 'subproc', got "
+        if self.vec_env not in ("dummy", "subproc", "batched"):
+            raise ValueError(f"PPOConfig.vec_env must be 'dummy', 'subproc' or 'batched', got "
                              f"{self.vec_env!r}")
+        if self.vec_env == "batched" and self.env_id != TEMPLATE_ENV:
+            raise ValueError(f"PPOConfig.vec_env 'batched' needs env_id {TEMPLATE_ENV}, got "
+                             f"{self.env_id!r}")
         if self.init_log_std is not None and not (
             isinstance(self.init_log_std, float | int) and -20.0 <= self.init_log_std <= 2.0
         ):
@@ -305,12 +310,23 @@ class PPOAgent(FootPlacementAgent):
         """One training environment (:class:`ScaledEnv` over ``config.env_id``)."""
         return make_training_env(self.params, self.config)
 
-    def _vec_env(self, n_envs: int, seed: int) -> Any:
+    def _vec_env(self, n_envs: int, seed: int, batched: bool = False) -> Any:
         from functools import partial
 
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+        c = self.config
+        if batched and c.vec_env == "batched":
+            from slip_gym.agents._batched_vec_env import BatchedVecEnv
+
+            env = BatchedVecEnv(
+                TEMPLATE_ENV, n_envs, 0.5 * (c.speed_min + c.speed_max),
+                0.5 * (c.speed_max - c.speed_min), c.angle_min, c.angle_max - c.angle_min,
+                params=self.params, angle_min=c.angle_min, angle_max=c.angle_max,
+                speed_range=(c.speed_min, c.speed_max), **dict(c.env_kwargs))
+            env.seed(seed)
+            return env
         cls = SubprocVecEnv if self.config.vec_env == "subproc" and n_envs > 1 else DummyVecEnv
         return make_vec_env(partial(make_training_env, self.params, self.config),
                             n_envs=n_envs, seed=seed, vec_env_cls=cls)
@@ -376,7 +392,7 @@ class PPOAgent(FootPlacementAgent):
                            "env_id": init_agent.config.env_id,
                            "timesteps": training.get("timesteps"),
                            "saved_at": agents.read_metadata(init).get("saved_at")}
-        env = self._vec_env(c.n_envs, c.seed)
+        env = self._vec_env(c.n_envs, c.seed, batched=True)
         eval_env = self._vec_env(1, c.seed + 10_000) if c.eval_episodes > 0 else None
         if resume is not None:
             path = latest_checkpoint(ckpt_dir) if str(resume) == "latest" else Path(resume)

@@ -1,16 +1,21 @@
-"""SlipReturnMap-v0 steps per second through ``gymnasium.make`` (all default wrappers).
+"""SlipReturnMap-v0 steps per second: one env through ``gymnasium.make``, 64 envs in
+Gymnasium's ``SyncVectorEnv`` and in the batched ``vector_entry_point`` env (one call of
+the compiled return map per step), and PPO training wall time with SB3's
+``DummyVecEnv`` against the batched env.
 
 Two policies: a fixed 68-degree angle (episodes run long, so steps dominate) and
 uniform random angles drawn in advance (episodes end after a few strides, so resets
-count too). Reset latency is printed on its own.
+count too). Everything runs on one core (the process is pinned to its first allowed
+CPU), the ratios are against the sync vector env measured in the same run.
 
-    python benchmarks/bench_env.py [--steps N]
+    python benchmarks/bench_env.py [--steps N] [--num-envs 64] [--ppo-steps N]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
 
@@ -18,6 +23,8 @@ import gymnasium as gym
 import numpy as np
 
 import slip_gym  # noqa: F401  (registers the env)
+
+ENV = "slip_gym/SlipReturnMap-v0"
 
 
 def run(env: gym.Env, actions: np.ndarray) -> tuple[float, int]:
@@ -32,12 +39,72 @@ def run(env: gym.Env, actions: np.ndarray) -> tuple[float, int]:
     return len(actions) / (time.perf_counter() - t0), resets
 
 
+def run_vector(env, actions: np.ndarray) -> tuple[float, int]:
+    """Env steps per second of a vector env (autoreset inside); ``actions`` (T, N, 1)."""
+    env.reset(seed=0)
+    ends = 0
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        ends += int(np.count_nonzero(terminated | truncated))
+    return actions.shape[0] * actions.shape[1] / (time.perf_counter() - t0), ends
+
+
+def bench_vector(num_envs: int, steps: int, repeats: int) -> None:
+    space = gym.make(ENV).action_space
+    rng = np.random.default_rng(1)
+    t = max(1, steps // num_envs)
+    policies = {
+        "fixed 68 deg": np.full((t, num_envs, 1), math.radians(68), np.float32),
+        "random angles": rng.uniform(space.low, space.high, (t, num_envs, 1)).astype(np.float32),
+    }
+    for name, actions in policies.items():
+        rates = {}
+        for mode in ("sync", "vector_entry_point"):
+            env = gym.make_vec(ENV, num_envs=num_envs, vectorization_mode=mode)
+            run_vector(env, actions[: max(1, t // 10)])  # warm up (JIT, caches)
+            rates[mode] = statistics.median(run_vector(env, actions)[0] for _ in range(repeats))
+            env.close()
+        print(f"{name}, {num_envs} envs: SyncVectorEnv {rates['sync']:,.0f} steps/s, "
+              f"vector_entry_point {rates['vector_entry_point']:,.0f} steps/s "
+              f"({rates['vector_entry_point'] / rates['sync']:.1f}x)")
+
+
+def bench_ppo(steps: int) -> None:
+    import torch
+
+    from slip_gym import agents
+
+    weights, seconds = {}, {}
+    for vec in ("dummy", "batched"):
+        agent = agents.make("ppo", total_timesteps=steps, vec_env=vec, eval_freq=10**9,
+                            checkpoint_freq=10**9, eval_episodes=0, eval_pairs=50)
+        out = f"/tmp/bench_env_ppo_{os.getpid()}_{vec}"
+        t0 = time.perf_counter()
+        agent.train(out_dir=out, progress=False)
+        seconds[vec] = time.perf_counter() - t0
+        weights[vec] = [p.detach().clone() for p in agent.model.policy.parameters()]
+    same = all(torch.equal(a, b) for a, b in zip(weights["dummy"], weights["batched"],
+                                                 strict=True))
+    print(f"PPO (configs/agents/ppo.yaml, 8 envs), {steps} steps: DummyVecEnv "
+          f"{seconds['dummy']:.1f} s, batched {seconds['batched']:.1f} s "
+          f"({seconds['dummy'] / seconds['batched']:.2f}x); identical weights: {same}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=50_000, help="steps per run (default 50000)")
+    parser.add_argument("--steps", type=int, default=50_000,
+                        help="env steps per run (default 50000)")
     parser.add_argument("--repeats", type=int, default=3, help="runs per policy (default 3)")
+    parser.add_argument("--num-envs", type=int, default=64,
+                        help="sub-environments of the vector envs (default 64)")
+    parser.add_argument("--ppo-steps", type=int, default=20_480,
+                        help="PPO training steps per vec env kind (default 20480; 0: skip)")
     args = parser.parse_args()
-    env = gym.make("slip_gym/SlipReturnMap-v0")
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
+    env = gym.make(ENV)
     env.reset(seed=0)
     fixed = np.full((args.steps, 1), math.radians(68), np.float32)
     rng = np.random.default_rng(0)
@@ -51,6 +118,9 @@ def main() -> None:
     for i in range(2000):
         env.reset(seed=i)
     print(f"reset: {(time.perf_counter() - t0) / 2000 * 1e6:.0f} us per call")
+    bench_vector(args.num_envs, 4 * args.steps, args.repeats)
+    if args.ppo_steps > 0:
+        bench_ppo(args.ppo_steps)
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
     register(
         id="slip_gym/SlipReturnMap-v0",
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
+        vector_entry_point="slip_gym.envs.slip_return_map_v0_vector:SlipReturnMapVectorEnv",
         max_episode_steps=200,
     )
 if "slip_gym/HumanoidRun-v0" not in registry:

@@ -73,3 +73,19 @@ def test_default_config_reaches_two_percent(tmp_path):
     v, t, _ = feasible_pairs(agent.params, 2000, c.speed_min, c.speed_max, c.angle_min,
                              c.angle_max, seed=99)
     assert agent_stats(agent, v, t).median <= 0.02
+
+
+def test_batched_vec_env_trains_the_same_weights(tmp_path):
+    """vec_env batched (one return-map call for all envs) gives DummyVecEnv's training:
+    the same transitions, so the same weights."""
+    import torch
+
+    tiny = {**TINY, "eval_episodes": 0, "total_timesteps": 384, "n_envs": 3}
+    weights = []
+    for vec in ("dummy", "batched"):
+        agent = agents.make("ppo", vec_env=vec, **tiny)
+        agent.train(tmp_path / vec, progress=False)
+        weights.append([p.detach().clone() for p in agent.model.policy.parameters()])
+    assert all(torch.equal(a, b) for a, b in zip(*weights, strict=True))
+    with pytest.raises(ValueError, match="batched"):
+        agents.make("ppo", vec_env="batched", env_id="slip_gym/HumanoidRun-v0")

@@ -2,6 +2,7 @@
 # Observation scaled to about [-1, 1] and action in [-1, 1] by a fixed affine map (no VecNormalize).
 total_timesteps: 499712  # 244 rollouts of 2048 steps: the largest multiple <= 500 000
 n_envs: 8
+vec_env: batched      # all 8 strides in one call of the batched return map (same transitions as dummy)
 learning_rate: 3.0e-4
 n_steps: 256          # per environment and rollout: 2048 steps per update
 batch_size: 256

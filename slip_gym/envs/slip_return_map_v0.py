@@ -22,6 +22,19 @@ bounds, intersected with ``target_band`` (when the two do not overlap, the reach
 speed nearest the band). ``reset(options={"target_schedule": [...]})`` replaces it with
 given targets, one per stride (the last one held), as used for comparing agents on one
 schedule.
+
+``info["is_success"]`` after every stride: whether every stride of the episode so far
+succeeded and ended within ``success_tolerance`` (default 0.02, a 2 % tracking error)
+of its target; read at an episode's end (as stable-baselines3's ``EvalCallback``
+does), it says whether the whole episode tracked its targets.
+
+The action box is the touchdown angle in radians (62-74 degrees for ``human``), not
+``[-1, 1]``: for a generic RL algorithm, wrap the env in
+``gymnasium.wrappers.RescaleAction(env, -1.0, 1.0)``.
+
+``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives
+:class:`~slip_gym.envs.slip_return_map_v0_vector.SlipReturnMapVectorEnv`, which steps
+all N strides in one call of the batched return map.
 """
 
 from __future__ import annotations
@@ -38,9 +51,52 @@ from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
-__all__ = ["SlipReturnMapEnv"]
+__all__ = ["SlipReturnMapEnv", "band_interval", "draw_start", "draw_target", "target_interval"]
 
 _DEFAULT_HORIZON = 200
+
+
+def target_interval(
+    speed: float, angle_lo: float, angle_hi: float, samples: int, args: tuple[float, ...],
+    band: tuple[float, float],
+) -> tuple[float, float, bool]:
+    """(low, high, overlaps): the speeds reachable from ``speed`` with ``samples`` angles
+    in ``[angle_lo, angle_hi]``, within ``band``; when they miss the band, the reachable
+    speed nearest to it (twice)."""
+    lo, hi = _dyn.reachable_range(speed, angle_lo, angle_hi, samples, *args)
+    return band_interval(speed, lo, hi, band)
+
+
+def band_interval(speed: float, lo: float, hi: float,
+                  band: tuple[float, float]) -> tuple[float, float, bool]:
+    """:func:`target_interval` from the reachable range ``(lo, hi)`` (NaN: none)."""
+    band_lo, band_hi = band
+    if math.isnan(lo):
+        nearest = min(max(speed, band_lo), band_hi)
+        return nearest, nearest, False
+    a, b = max(lo, band_lo), min(hi, band_hi)
+    if a > b:
+        nearest = hi if hi < band_lo else lo
+        return nearest, nearest, False
+    return a, b, True
+
+
+def draw_start(rng: np.random.Generator, speed_range: tuple[float, float],
+               interval_of: Any) -> tuple[float, tuple[float, float, bool]]:
+    """A start apex speed drawn uniformly in ``speed_range`` among those from which the
+    target band is reachable (at most 100 tries), and its target interval."""
+    for _ in range(100):
+        v0 = float(rng.uniform(*speed_range))
+        interval = interval_of(v0)
+        if interval[2]:
+            break
+    return v0, interval
+
+
+def draw_target(rng: np.random.Generator, interval: tuple[float, float, bool]) -> float:
+    """A target drawn uniformly in ``interval`` (no draw when it is one point)."""
+    a, b, _ = interval
+    return float(a) if a == b else float(rng.uniform(a, b))
 
 
 class SlipReturnMapEnv(gym.Env):
@@ -60,6 +116,8 @@ class SlipReturnMapEnv(gym.Env):
         target_hold_strides: K, strides each drawn target is held for.
         failure_penalty: cost of each stride forfeited by a failure.
         reachable_samples: angles sampled to find the reachable speeds.
+        success_tolerance: the relative tracking error every stride of a successful
+            episode stays within (``info["is_success"]``).
         render_mode: ``None`` or ``"rgb_array"`` (draws the last stride).
 
     Observation ``Box([0, 0], [v_max, v_max])`` float32 with ``v_max =
@@ -79,6 +137,7 @@ class SlipReturnMapEnv(gym.Env):
         target_hold_strides: int = 5,
         failure_penalty: float = 1.0,
         reachable_samples: int = 9,
+        success_tolerance: float = 0.02,
         render_mode: str | None = None,
     ) -> None:
         if isinstance(params, SlipParams):
@@ -109,6 +168,10 @@ class SlipReturnMapEnv(gym.Env):
             )
         if not (math.isfinite(failure_penalty) and failure_penalty >= 0.0):
             raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
+        if not (math.isfinite(success_tolerance) and success_tolerance >= 0.0):
+            raise ValueError(
+                f"success_tolerance must be finite and >= 0, got {success_tolerance!r}"
+            )
         if not (isinstance(reachable_samples, int) and reachable_samples >= 2):
             raise ValueError(f"reachable_samples must be an int >= 2, got {reachable_samples!r}")
         band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
@@ -123,6 +186,7 @@ class SlipReturnMapEnv(gym.Env):
         self.target_hold_strides = target_hold_strides
         self.failure_penalty = float(failure_penalty)
         self.reachable_samples = reachable_samples
+        self.success_tolerance = float(success_tolerance)
         self.render_mode = render_mode
 
         p = self.slip_params
@@ -143,28 +207,16 @@ class SlipReturnMapEnv(gym.Env):
         self._strides = 0
         self._schedule: list[float] | None = None
         self._last_stride: tuple[float, float] | None = None
+        self._all_within = True
 
     # -- schedule -----------------------------------------------------------------------
 
     def _target_interval(self, speed: float) -> tuple[float, float, bool]:
-        """(low, high, overlaps): the reachable speeds from ``speed`` within the band;
-        when they miss the band, the reachable speed nearest to it (twice)."""
-        lo, hi = _dyn.reachable_range(
-            speed, self._angle_lo, self._angle_hi, self.reachable_samples, *self._args
-        )
-        band_lo, band_hi = self.target_band
-        if math.isnan(lo):
-            nearest = min(max(speed, band_lo), band_hi)
-            return nearest, nearest, False
-        a, b = max(lo, band_lo), min(hi, band_hi)
-        if a > b:
-            nearest = hi if hi < band_lo else lo
-            return nearest, nearest, False
-        return a, b, True
+        return target_interval(speed, self._angle_lo, self._angle_hi, self.reachable_samples,
+                               self._args, self.target_band)
 
     def _draw_target(self, interval: tuple[float, float, bool]) -> float:
-        a, b, _ = interval
-        return float(a) if a == b else float(self.np_random.uniform(a, b))
+        return draw_target(self.np_random, interval)
 
     def _next_target(self, speed: float) -> float:
         if self._schedule is not None:
@@ -199,12 +251,9 @@ class SlipReturnMapEnv(gym.Env):
             if not (math.isfinite(v0) and 0.0 <= v0 <= v_max):
                 raise ValueError(f"apex_speed must be finite and in [0, {v_max:.6g}], got {v0!r}")
         else:
-            lo, hi = self.config.speed_min, self.config.speed_max
-            for _ in range(100):
-                v0 = float(self.np_random.uniform(lo, hi))
-                interval = self._target_interval(v0)
-                if interval[2]:
-                    break
+            v0, interval = draw_start(self.np_random,
+                                      (self.config.speed_min, self.config.speed_max),
+                                      self._target_interval)
         schedule = options.get("target_schedule")
         if schedule is not None:
             values = [float(t) for t in np.atleast_1d(np.asarray(schedule, dtype=np.float64))]
@@ -225,6 +274,7 @@ class SlipReturnMapEnv(gym.Env):
                 interval = self._target_interval(v0)
             self._target = self._draw_target(interval)
         self._last_stride = None
+        self._all_within = True
         info = {
             "apex_speed": v0,
             "target_speed": self._target,
@@ -270,6 +320,7 @@ class SlipReturnMapEnv(gym.Env):
             terminated = True
             apex_height = math.nan
         self._strides += 1
+        self._all_within = self._all_within and tracking_error <= self.success_tolerance
         if not terminated:
             self._target = self._next_target(self._apex_speed)
         info = {
@@ -283,6 +334,7 @@ class SlipReturnMapEnv(gym.Env):
             "tracking_error": tracking_error,
             "reward_tracking": reward_tracking,
             "reward_failure": reward_failure,
+            "is_success": self._all_within,
         }
         return self._obs(), reward_tracking + reward_failure, terminated, False, info
 

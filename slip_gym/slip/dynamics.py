@@ -252,3 +252,10 @@ def reachable_range(v, angle_lo, angle_hi, samples, m, k, l0, g, E):
     if lo > hi:
         return math.nan, math.nan
     return lo, hi
+
+
+@nb.njit(cache=True)
+def reachable_range_batch(v, angle_lo, angle_hi, samples, m, k, l0, g, E, out_lo, out_hi):
+    """:func:`reachable_range` for every speed of the flat array ``v`` (one core)."""
+    for n in range(v.shape[0]):
+        out_lo[n], out_hi[n] = reachable_range(v[n], angle_lo, angle_hi, samples, m, k, l0, g, E)

@@ -1,0 +1,110 @@
+"""The batched vector env (``vector_entry_point``) against N sync envs: the same
+observations, rewards, terminations, truncations and infos for the same seeds."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import slip_gym  # noqa: F401
+from slip_gym.envs.slip_return_map_v0_vector import SlipReturnMapVectorEnv
+
+ENV = "slip_gym/SlipReturnMap-v0"
+
+
+def _same_info(a: dict, b: dict, where: str) -> None:
+    assert set(a) == set(b), (where, sorted(set(a) ^ set(b)))
+    for key in a:
+        if isinstance(a[key], dict):
+            _same_info(a[key], b[key], f"{where} {key}")
+            continue
+        x, y = np.asarray(a[key]), np.asarray(b[key])
+        assert x.dtype == y.dtype, (where, key, x.dtype, y.dtype)
+        if x.dtype == object:
+            assert len(x) == len(y)
+            for u, v in zip(x, y, strict=True):
+                assert (u is None and v is None) or np.array_equal(u, v), (where, key, u, v)
+        else:
+            np.testing.assert_array_equal(x, y, err_msg=f"{where} {key}")
+
+
+def _pair(n: int, **kwargs):
+    vec = gym.make_vec(ENV, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    mode = kwargs.pop("autoreset_mode", AutoresetMode.NEXT_STEP)
+    sync = gym.make_vec(ENV, num_envs=n, vectorization_mode="sync",
+                        vector_kwargs={"autoreset_mode": mode}, **kwargs)
+    return vec, sync
+
+
+def _run_both(vec, sync, steps: int, seed: int, low: float, high: float, options=None):
+    o1, i1 = vec.reset(seed=seed, options=options)
+    o2, i2 = sync.reset(seed=seed, options=options)
+    np.testing.assert_array_equal(o1, o2)
+    _same_info(i1, i2, "reset")
+    rng = np.random.default_rng(seed)
+    ends = 0
+    for t in range(steps):
+        actions = rng.uniform(low, high, (vec.num_envs, 1)).astype(np.float32)
+        r1, r2 = vec.step(actions), sync.step(actions)
+        for j, name in enumerate(("obs", "reward", "terminated", "truncated")):
+            np.testing.assert_array_equal(r1[j], r2[j], err_msg=f"step {t} {name}")
+        _same_info(r1[4], r2[4], f"step {t}")
+        ends += int(np.sum(r1[2] | r1[3]))
+    return ends
+
+
+def test_make_vec_uses_the_vector_entry_point():
+    env = gym.make_vec(ENV, num_envs=4, vectorization_mode="vector_entry_point")
+    assert isinstance(env.unwrapped, SlipReturnMapVectorEnv)
+    assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert env.observation_space.shape == (4, 2) and env.action_space.shape == (4, 1)
+    assert env.single_action_space == gym.make(ENV).action_space
+    env.close()
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_same_trajectories_as_sync_envs(mode):
+    """Random angles over the whole box: many failures, so autoresets every few steps."""
+    vec, sync = _pair(8, autoreset_mode=mode)
+    space = vec.single_action_space
+    ends = _run_both(vec, sync, 400, seed=5, low=float(space.low[0]), high=float(space.high[0]))
+    assert ends > 50
+
+
+def test_same_trajectories_with_truncation_kwargs_and_options():
+    """Long episodes (angles near the fixed point), truncation at 25 strides, other env
+    kwargs, a reset with a given start and schedule, and a masked reset."""
+    vec, sync = _pair(6, max_episode_steps=25, target_hold_strides=3, failure_penalty=0.5)
+    ends = _run_both(vec, sync, 200, seed=11, low=1.17, high=1.21)
+    assert ends >= 6 * (200 // 26)  # the truncations
+    options = {"apex_speed": 4.6, "target_schedule": [4.5, 4.7, 4.4]}
+    _run_both(vec, sync, 60, seed=2, low=1.17, high=1.21, options=options)
+    mask = np.array([True, False, True, False, False, True])
+    o1, i1 = vec.reset(options={"reset_mask": mask})
+    o2, i2 = sync.reset(options={"reset_mask": mask.copy()})
+    np.testing.assert_array_equal(o1, o2)
+    _same_info(i1, i2, "masked reset")
+
+
+def test_seeding_reproduces_and_differs():
+    a = gym.make_vec(ENV, num_envs=3, vectorization_mode="vector_entry_point")
+    b = gym.make_vec(ENV, num_envs=3, vectorization_mode="vector_entry_point")
+    oa, _ = a.reset(seed=7)
+    ob, _ = b.reset(seed=7)
+    np.testing.assert_array_equal(oa, ob)
+    assert len({tuple(row) for row in oa.tolist()}) == 3  # seeds 7, 8, 9
+    oc, _ = b.reset(seed=8)
+    np.testing.assert_array_equal(oc[0], oa[1])
+
+
+def test_bad_actions_are_refused_by_name():
+    env = gym.make_vec(ENV, num_envs=3, vectorization_mode="vector_entry_point")
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.full((3, 1), 1.2))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="env 1"):
+        env.step(np.array([[1.2], [np.nan], [1.2]]))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.full((2, 1), 1.2))
+    with pytest.raises(ValueError, match="render"):
+        SlipReturnMapVectorEnv(2, render_mode="rgb_array")
