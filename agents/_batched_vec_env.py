@@ -113,7 +113,10 @@ class BatchedVecEnv(VecEnv):
         raise AttributeError(f"the batched env has no per-env method {method_name!r}")
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
-        return [False] * len(self._indices(indices))
+        from stable_baselines3.common.monitor import Monitor
+
+        # Monitor's episode record is in the infos, as if each env were wrapped in it
+        return [wrapper_class is Monitor] * len(self._indices(indices))
 
     def _indices(self, indices: Any) -> list[int]:
         if indices is None:

@@ -113,15 +113,17 @@ class TrackingCallback(BaseCallback):
 class ProgressCallback(BaseCallback):
     """A tqdm bar over environment steps (SB3's own bar needs ``rich``)."""
 
-    def __init__(self, total: int, disable: bool = False, unit: str = "step") -> None:
+    def __init__(self, total: int, disable: bool = False, unit: str = "step",
+                 desc: str = "ppo") -> None:
         super().__init__(verbose=0)
         self.total = total
+        self.desc = desc
         self.disable = disable
         self.unit = unit
         self.bar: Any = None
 
     def _on_training_start(self) -> None:
-        self.bar = tqdm(total=self.total, desc="ppo", unit=self.unit, disable=self.disable)
+        self.bar = tqdm(total=self.total, desc=self.desc, unit=self.unit, disable=self.disable)
 
     def _on_step(self) -> bool:
         if self.bar is not None:

@@ -353,7 +353,8 @@ def train_mlp(
     loss_fn = torch.nn.MSELoss()
     n_tr = x_tr.shape[0]
     gen = torch.Generator().manual_seed(seed)
-    bar = tqdm(range(max_epochs), desc="inverse_net", unit="epoch", disable=not progress)
+    bar = tqdm(range(max_epochs), desc=f"inverse_net seed {seed}", unit="epoch",
+               disable=not progress)
     epoch = 0
     train_loss = math.nan
     for epoch in bar:

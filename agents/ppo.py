@@ -393,7 +393,8 @@ class PPOAgent(FootPlacementAgent):
                            "timesteps": training.get("timesteps"),
                            "saved_at": agents.read_metadata(init).get("saved_at")}
         env = self._vec_env(c.n_envs, c.seed, batched=True)
-        eval_env = self._vec_env(1, c.seed + 10_000) if c.eval_episodes > 0 else None
+        eval_env = (self._vec_env(1, c.seed + 10_000, batched=True) if c.eval_episodes > 0
+                    else None)
         if resume is not None:
             path = latest_checkpoint(ckpt_dir) if str(resume) == "latest" else Path(resume)
             if path is None or not Path(path).is_file():
@@ -437,7 +438,7 @@ class PPOAgent(FootPlacementAgent):
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
                                save_path=str(ckpt_dir), name_prefix="ppo"),
             ProgressCallback(total=remaining, disable=not progress,
-                             unit="stride" if c.on_robot else "step"),
+                             unit="stride" if c.on_robot else "step", desc=f"ppo seed {c.seed}"),
         ]
         if eval_env is not None:
             callbacks.append(EvalCallback(

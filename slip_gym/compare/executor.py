@@ -52,9 +52,15 @@ class SerialExecutor(Executor):
         return out
 
 
-def _init_worker() -> None:
+def _init_worker(slots: Any = None) -> None:
     # One BLAS/torch thread per worker: the pool already uses every core.
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if slots is not None:
+        # each worker draws its progress bars on its own terminal line, below the pool's
+        with slots.get_lock():
+            slot = slots.value
+            slots.value += 1
+        os.environ["TQDM_POSITION"] = str(slot + 1)
     try:
         import torch
 
@@ -64,16 +70,19 @@ def _init_worker() -> None:
 
 
 class ProcessExecutor(Executor):
-    """A local process pool (``spawn``: no state leaks from the parent)."""
+    """A local process pool (``spawn``: no state leaks from the parent). Worker ``n``'s
+    tqdm bars (a job's own progress) draw on terminal line ``n + 1``."""
 
     def __init__(self, workers: int | None = None) -> None:
         import multiprocessing
 
         self.workers = workers or os.cpu_count() or 1
+        context = multiprocessing.get_context("spawn")
         self._pool = ProcessPoolExecutor(
             max_workers=self.workers,
-            mp_context=multiprocessing.get_context("spawn"),
+            mp_context=context,
             initializer=_init_worker,
+            initargs=(context.Value("i", 0),),
         )
 
     def map(self, fn, args, progress=None):

@@ -64,10 +64,13 @@ TIMING_COLUMNS = ("agent", "latency_median_us", "latency_p99_us", "build_seconds
 
 @dataclass(frozen=True)
 class BuildJob:
+    """Build or load one agent; ``progress``: show the training's own progress bars."""
+
     spec: AgentSpec
     params_name: str
     config: dict[str, Any]
     directory: str
+    progress: bool = False
 
 
 def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
@@ -148,9 +151,9 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     agent = agents.make(job.spec.kind, params=params, **job.config)
     training = directory.with_name(directory.name + ".training")
     if job.spec.kind == "inverse_net":
-        agent.train(log_dir=training / "tensorboard", progress=False)
+        agent.train(log_dir=training / "tensorboard", progress=job.progress)
     elif job.spec.kind == "ppo":
-        agent.train(out_dir=training, progress=False)
+        agent.train(out_dir=training, progress=job.progress)
     agent.save(directory)
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
 
@@ -341,6 +344,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
 
     builds: list[BuildJob] = []
     seeds_of: dict[str, int] = {}
+    show_training = progress and config.backend != "ray"  # Ray workers' stderr is not ours
     for spec in config.agents:
         seeds_of[spec.name] = train_seed_count(spec, config)
         if spec.directory is not None:
@@ -350,7 +354,8 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
         for t in range(seeds_of[spec.name]):
             seeded = _seeded_config(spec, cfg, t)
             builds.append(BuildJob(spec, config.params, seeded,
-                                   str(_artifact_dir(artifacts, spec, config.params, seeded))))
+                                   str(_artifact_dir(artifacts, spec, config.params, seeded)),
+                                   progress=show_training))
     train_index: list[int] = []  # the training seed of each build
     for i, b in enumerate(builds):
         train_index.append(sum(1 for c in builds[:i] if c.spec is b.spec))
