@@ -28,6 +28,8 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
         vector_entry_point="slip_gym.envs.slip_return_map_v0_vector:SlipReturnMapVectorEnv",
         max_episode_steps=200,
+        # an episode return of -2: a mean tracking error of 1 % over 200 strides, no failure
+        reward_threshold=-2.0,
     )
 if "slip_gym/HumanoidRun-v0" not in registry:
     register(

@@ -198,3 +198,57 @@ def test_default_band_is_holdable_deadbeat_never_falls():
             obs, _, terminated, _, info = env.step(action)
             assert not terminated, info["status"]
             assert cfg.target_min - 1e-6 <= info["next_target_speed"] <= cfg.target_max + 1e-6
+
+
+def test_is_success_every_stride_within_tolerance():
+    """is_success: True while every stride ends within success_tolerance of its target;
+    a stride outside it, or a failure, makes it False for the rest of the episode."""
+    from slip_gym import agents
+
+    env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=20)
+    agent = agents.make("deadbeat", params=env.unwrapped.slip_params)
+    obs, _ = env.reset(seed=3)
+    truncated = False
+    while not truncated:
+        obs, _, terminated, truncated, info = env.step([agent.touchdown_angle(*obs)])
+        assert not terminated and info["is_success"] is True
+    env.reset(seed=3)
+    lo = float(env.action_space.low[0])
+    _, _, _, _, info = env.step([lo])
+    first = info["tracking_error"] <= env.unwrapped.success_tolerance
+    assert info["is_success"] == first
+    obs, _, _, _, info = env.step([agent.touchdown_angle(*obs)])
+    assert info["is_success"] == first  # sticks once lost
+    strict = gym.make("slip_gym/SlipReturnMap-v0", success_tolerance=0.0)
+    strict.reset(seed=0)
+    assert strict.step([math.radians(68)])[4]["is_success"] is False
+    with pytest.raises(ValueError, match="success_tolerance"):
+        gym.make("slip_gym/SlipReturnMap-v0", success_tolerance=-1.0)
+
+
+def test_registration_has_a_reward_threshold_and_vector_entry_point():
+    spec = gym.spec("slip_gym/SlipReturnMap-v0")
+    assert spec.reward_threshold is not None and -10.0 < spec.reward_threshold < 0.0
+    assert spec.vector_entry_point.endswith(":SlipReturnMapVectorEnv")
+
+
+def test_render_fps_is_the_stride_rate():
+    """One frame per stride at 1 / T frames per second, T the stride period in the middle
+    of the start speeds: a RecordVideo clip plays in simulated time."""
+    from slip_gym.slip.analysis import stride_period
+    from slip_gym.slip.return_map import stride_trajectory
+
+    env = gym.make("slip_gym/SlipReturnMap-v0", render_mode="rgb_array")
+    u = env.unwrapped
+    v = 0.5 * (u.config.speed_min + u.config.speed_max)
+    period = stride_period(u.slip_params, v, u._angle_lo, u._angle_hi)
+    assert env.metadata["render_fps"] == pytest.approx(1.0 / period)
+    assert 0.3 < period < 1.5
+    # the period belongs to a stride that (nearly) holds the speed
+    from slip_gym import return_map
+
+    angles = np.linspace(u._angle_lo, u._angle_hi, 241)
+    v_next, _ = return_map(np.full(241, v), angles, u.slip_params)
+    best = float(angles[np.nanargmin(np.abs(v_next - v))])
+    assert abs(float(return_map(v, best, u.slip_params)[0]) - v) < 0.01
+    assert stride_trajectory(v, best, u.slip_params).apex_time == pytest.approx(period)

@@ -153,3 +153,43 @@ def test_deadbeat_runs_thirty_strides_with_flight():
     assert min(i["flight_time"] for i in infos) >= 0.03
     assert np.mean([i["tracking_error"] for i in infos[2:]]) <= 0.10
     assert all(i["peak_torque_ratio"] <= 1.0 + 1e-9 for i in infos)
+
+
+@pytest.mark.slow
+def test_record_video_plays_in_simulated_time(tmp_path):
+    """RecordVideo on HumanoidRun (one frame per stride at the template's stride rate):
+    the clip spans the simulated time of its strides to within 10 %. In rgb_array_list
+    mode render() returns every frame of the strides at 30 Hz of simulated time."""
+    from gymnasium.wrappers import RecordVideo
+
+    from slip_gym.commands.train import build_agent
+
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
+    strides = 12
+    env = RecordVideo(gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array",
+                               max_episode_steps=strides),
+                      str(tmp_path), episode_trigger=lambda e: True, disable_logger=True)
+    obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
+    t0 = env.unwrapped.runner.t
+    for _ in range(strides):
+        obs, _, terminated, _, info = env.step(agent.predict(obs)[0])
+        assert not terminated, info["status"]
+    sim = info["sim_time"] - t0
+    fps = env.metadata["render_fps"]
+    env.close()
+    import imageio.v3 as iio
+
+    (clip,) = tmp_path.glob("*.mp4")
+    frames = sum(1 for _ in iio.imiter(clip))
+    assert frames == strides + 1  # the reset's apex and one per stride
+    assert abs(strides / fps - sim) <= 0.10 * sim, (strides / fps, sim)
+
+    env = gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array_list")
+    assert env.metadata["render_fps"] == 30
+    obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
+    t0 = env.unwrapped.runner.t
+    total = 0
+    for _ in range(3):
+        obs, _, terminated, _, info = env.step(agent.predict(obs)[0])
+        total += len(env.render())
+    assert abs(total - 30 * (info["sim_time"] - t0)) <= 3

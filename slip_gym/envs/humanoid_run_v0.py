@@ -44,7 +44,12 @@ joint within 1 % of its limit), ``peak_torque_ratio``, ``status``, ``tracking_er
 ``reward_failure``, ``sim_time`` [s].
 
 ``render_mode="rgb_array"``: MuJoCo's offscreen renderer, a camera tracking the pelvis
-(set ``MUJOCO_GL=egl`` without a display).
+(set ``MUJOCO_GL=egl`` without a display), one frame per step (the apex a stride ends
+at); ``metadata["render_fps"]`` is the template's strides per second (as in
+``SlipReturnMap-v0``), so ``RecordVideo`` plays in simulated time. For every frame of
+a stride, ``render_mode="rgb_array_list"``: ``render()`` returns the frames drawn at
+``frame_fps`` (30) Hz of simulated time during the steps since the last call, for
+``gymnasium.utils.save_video.save_video(frames, fps=30)``.
 """
 
 from __future__ import annotations
@@ -77,10 +82,14 @@ class HumanoidRunEnv(gym.Env):
         speed_range, target_band, target_hold_strides, failure_penalty: as in
             ``SlipReturnMap-v0``.
         max_stride_seconds: simulated time [s] after which a stride without apex fails.
-        render_mode: ``None`` or ``"rgb_array"``; ``width``/``height`` of the frames.
+        render_mode: ``None``, ``"rgb_array"`` or ``"rgb_array_list"``; ``width``/``height``
+            of the frames.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "rgb_array_list"],
+                                          "render_fps": 30}
+    #: frames per second of simulated time in ``rgb_array_list`` mode
+    frame_fps = 30.0
 
     def __init__(
         self,
@@ -98,7 +107,8 @@ class HumanoidRunEnv(gym.Env):
         from slip_gym.controllers.running import load_run_config
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+            raise ValueError(f"render_mode must be None, 'rgb_array' or 'rgb_array_list', "
+                             f"got {render_mode!r}")
         if not (math.isfinite(max_stride_seconds) and max_stride_seconds > 0.0):
             raise ValueError(f"max_stride_seconds must be > 0, got {max_stride_seconds!r}")
         self.run_config = load_run_config(run_config)
@@ -119,6 +129,9 @@ class HumanoidRunEnv(gym.Env):
         )
         self.slip_params = slip.params
         self.config = self._template.config
+        fps = self.frame_fps if render_mode == "rgb_array_list" else \
+            self._template.metadata["render_fps"]
+        self.metadata = {**self.metadata, "render_fps": fps}
         self.target_hold_strides = target_hold_strides
         self.failure_penalty = float(failure_penalty)
         self.max_stride_seconds = float(max_stride_seconds)
@@ -133,6 +146,7 @@ class HumanoidRunEnv(gym.Env):
         #: (video recording); None for none
         self.frame_callback = None
         self._renderer = None
+        self._frames: list[np.ndarray] = []
         self._apex_speed = math.nan
         self._target = math.nan
         self._strides = 0
@@ -175,6 +189,7 @@ class HumanoidRunEnv(gym.Env):
         self._schedule = self._template._schedule
         self._target = float(tinfo["target_speed"])
         self.runner = G1Runner(self.run_config, initial_speed=v0)
+        self._frames = []
         self._apex_speed, apex_height = self.runner.apex_state()
         self._strides = 0
         info = {"apex_speed": self._apex_speed, "target_speed": self._target,
@@ -195,7 +210,8 @@ class HumanoidRunEnv(gym.Env):
         v, target = self._apex_speed, self._target
         prediction = float(return_map(v, angle, self.slip_params)[0]) if v > 0 else math.nan
         stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
-                                        frame_callback=self.frame_callback)
+                                        frame_callback=self._stride_frame_callback(),
+                                        fps=self.frame_fps)
         horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
         terminated = stride.status != "ok"
         if terminated:
@@ -235,12 +251,34 @@ class HumanoidRunEnv(gym.Env):
         }
         return self._obs(), reward_tracking + reward_failure, terminated, False, info
 
-    def render(self) -> np.ndarray | None:
+    def _stride_frame_callback(self) -> Any:
+        """What the runner calls at ``frame_fps`` inside a step: the user's
+        ``frame_callback`` and, in ``rgb_array_list`` mode, a frame for :meth:`render`."""
+        if self.render_mode != "rgb_array_list":
+            return self.frame_callback
+        user = self.frame_callback
+
+        def callback(runner: Any) -> None:
+            self._frames.append(self._draw())
+            if user is not None:
+                user(runner)
+
+        return callback
+
+    def render(self) -> np.ndarray | list[np.ndarray] | None:
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
             return None
         if self.runner is None:
             raise RuntimeError("call reset() before render()")
+        if self.render_mode == "rgb_array_list":
+            frames = self._frames or [self._draw()]
+            self._frames = []
+            return frames
+        return self._draw()
+
+    def _draw(self) -> np.ndarray:
+        """The current state as one RGB frame (height, width, 3)."""
         import mujoco
 
         if self._renderer is None or self._renderer_model is not self.runner.model:

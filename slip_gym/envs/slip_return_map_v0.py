@@ -48,6 +48,7 @@ from gymnasium import spaces
 
 from slip_gym.config import SlipConfig, load_slip_config
 from slip_gym.slip import dynamics as _dyn
+from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
@@ -118,7 +119,11 @@ class SlipReturnMapEnv(gym.Env):
         reachable_samples: angles sampled to find the reachable speeds.
         success_tolerance: the relative tracking error every stride of a successful
             episode stays within (``info["is_success"]``).
-        render_mode: ``None`` or ``"rgb_array"`` (draws the last stride).
+        render_mode: ``None`` or ``"rgb_array"`` (draws the last stride). One frame per
+            stride, so ``metadata["render_fps"]`` is this instance's strides per second:
+            ``1 / T`` with ``T`` the apex-to-apex time of the stride that holds the
+            middle of ``speed_range`` (:func:`~slip_gym.slip.analysis.stride_period`),
+            and ``RecordVideo`` plays in simulated time.
 
     Observation ``Box([0, 0], [v_max, v_max])`` float32 with ``v_max =
     params.max_apex_speed`` (the apex on the ground). After a failed stride the
@@ -201,6 +206,10 @@ class SlipReturnMapEnv(gym.Env):
         )
         self._angle_lo = float(self.action_space.low[0])
         self._angle_hi = float(self.action_space.high[0])
+        period = stride_period(p, 0.5 * (cfg.speed_min + cfg.speed_max), self._angle_lo,
+                               self._angle_hi)
+        if math.isfinite(period) and period > 0:
+            self.metadata = {**self.metadata, "render_fps": 1.0 / period}
 
         self._apex_speed = math.nan
         self._target = math.nan

@@ -27,6 +27,7 @@ __all__ = [
     "map_slope",
     "max_touchdown_speed",
     "reachable_speed_range",
+    "stride_period",
 ]
 
 
@@ -174,3 +175,18 @@ def fixed_point_curve(
         if fixed_point_flight(fp.speed, fp.angle, params) >= min_flight
     ]
     return sorted(points, key=lambda fp: fp.speed)
+
+
+def stride_period(params: SlipParams, speed: float, angle_lo: float, angle_hi: float,
+                  samples: int = 241) -> float:
+    """Apex-to-apex time [s] of the stride at ``speed`` [m/s] whose angle in ``[angle_lo,
+    angle_hi]`` (``samples`` of them) comes closest to holding the speed, ``v_next =
+    v``: the gait's stride period near that speed. NaN if no sampled stride succeeds."""
+    from slip_gym.slip.return_map import stride_trajectory
+
+    angles = np.linspace(angle_lo, angle_hi, samples)
+    v_next, codes = return_map_codes(np.full(samples, float(speed)), angles, params)
+    gap = np.where(codes == _dyn.OK, np.abs(v_next - speed), np.inf)
+    if not np.isfinite(gap).any():
+        return math.nan
+    return float(stride_trajectory(speed, float(angles[np.argmin(gap)]), params).apex_time)
