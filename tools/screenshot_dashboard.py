@@ -1,16 +1,17 @@
-"""Screenshot the TensorBoard comparison chart of a results folder with headless Chromium.
+"""Screenshot a results folder's TensorBoard dashboard with headless Chromium, as a
+user opening ``slip-gym dashboard RESULTS`` sees it.
 
-    python tools/screenshot_dashboard.py results/default docs/img/dashboard.png
+    python tools/screenshot_dashboard.py results/compare docs/img/dashboard.png
 
-Starts ``slip-gym dashboard``'s TensorBoard on a free localhost port, waits until every
-run is served, then lets Debian's ``chromium`` render the custom-scalars page.
+Starts ``slip-gym dashboard``'s TensorBoard on the results folder itself (every run, no
+selection) on a free localhost port, waits until every run is served, then lets
+Debian's ``chromium`` render the page (default: the one TensorBoard opens on).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import re
 import shutil
 import socket
 import subprocess
@@ -19,7 +20,7 @@ import time
 import urllib.request
 from pathlib import Path
 
-from slip_gym.commands.dashboard import tensorboard_command
+from slip_gym.commands.dashboard import logdir_of, tensorboard_command
 
 
 def _free_port() -> int:
@@ -32,13 +33,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", type=Path, help="results folder of slip-gym compare")
     parser.add_argument("out", type=Path, help="PNG to write")
-    parser.add_argument("--page", default="custom_scalars",
-                        help="TensorBoard dashboard to show (default: custom_scalars)")
+    parser.add_argument("--page", default="",
+                        help="TensorBoard dashboard to show, e.g. scalars, custom_scalars, "
+                        "hparams (default: none given, the page TensorBoard opens on)")
     parser.add_argument("--size", default="1400,1000", help="window W,H (default 1400,1000)")
-    parser.add_argument("--runs", default="seed00",
-                        help="regex of the runs to show (default: seed00, one line per agent; "
-                        "TensorBoard unticks every run of a folder with more than 40), served "
-                        "from a temporary folder of links")
     parser.add_argument("--wait-ms", type=int, default=20000,
                         help="virtual time Chromium gives the page to load (default 20000)")
     args = parser.parse_args()
@@ -46,13 +44,8 @@ def main() -> None:
     if chromium is None:
         raise SystemExit("needs Debian's chromium: apt-get install chromium")
     port = _free_port()
-    shown = tempfile.TemporaryDirectory()
-    runs = set()
-    for run in (args.results / "tensorboard").iterdir():
-        if re.search(args.runs, run.name):
-            (Path(shown.name) / run.name).symlink_to(run.resolve())
-            runs.add(run.name)
-    tb = subprocess.Popen(tensorboard_command(Path(shown.name), port, "127.0.0.1"),
+    runs = {run.name for run in logdir_of(args.results).iterdir() if run.is_dir()}
+    tb = subprocess.Popen(tensorboard_command(args.results, port, "127.0.0.1"),
                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
@@ -73,13 +66,12 @@ def main() -> None:
                 "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
                 f"--window-size={args.size}", f"--virtual-time-budget={args.wait_ms}",
                 f"--screenshot={args.out.resolve()}",
-                f"http://127.0.0.1:{port}/#{args.page}",
+                f"http://127.0.0.1:{port}/" + (f"#{args.page}" if args.page else ""),
             ], check=True, timeout=180, capture_output=True)
         print(f"wrote {args.out}")
     finally:
         tb.terminate()
         tb.wait(timeout=20)
-        shown.cleanup()
 
 
 if __name__ == "__main__":

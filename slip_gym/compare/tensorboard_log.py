@@ -31,10 +31,11 @@ __all__ = ["EPISODE_TAGS", "HPARAM_METRICS", "STRIDE_TAGS", "run_name", "write_r
 STRIDE_TAGS = ("eval/tracking_error", "eval/apex_speed", "eval/target_speed",
                "eval/touchdown_angle_deg")
 EPISODE_TAGS = ("eval/episode_error", "eval/episode_failures", "eval/episode_strides")
-#: The hparams metrics, in the order the HPARAMS table shows them.
-HPARAM_METRICS = ("error_iqm", "error_iqm_ci_low", "error_iqm_ci_high", "error_median",
-                  "error_p95", "failures_per_100", "failures_per_100_ci_low",
-                  "failures_per_100_ci_high", "settle_strides_median", "settled_fraction",
+#: The hparams metrics, in the order the HPARAMS table shows them (TensorBoard ticks the
+#: first five when the page opens: the error figures and the failure rate).
+HPARAM_METRICS = ("error_iqm", "error_median", "error_p95", "failures_per_100",
+                  "settle_strides_median", "error_iqm_ci_low", "error_iqm_ci_high",
+                  "failures_per_100_ci_low", "failures_per_100_ci_high", "settled_fraction",
                   "strides", "failures")
 
 
