@@ -32,13 +32,21 @@ def plot_error_cdf(errors: dict[str, np.ndarray], path: Path) -> Path:
             continue
         ax.step(np.maximum(e, 1e-6), np.arange(1, e.size + 1) / e.size, where="post",
                 color=colors[name], label=name, lw=1.6)
+    return _finish_fraction_plot(fig, ax, path, "relative tracking error of the next apex "
+                                 "speed [%]", "fraction of strides",
+                                 "tracking error distribution (successful strides)", 1.0)
+
+
+def _finish_fraction_plot(fig, ax, path: Path, xlabel: str, ylabel: str, title: str,
+                          top: float) -> Path:
+    """Log-x axes of a fraction (0 to ``top``) against an error in %, saved to ``path``."""
     ax.set_xscale("log")
-    ax.set_xlabel("relative tracking error of the next apex speed [%]")
-    ax.set_ylabel("fraction of strides")
-    ax.set_ylim(0, 1.0)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(0, top)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    ax.set_title("tracking error distribution (successful strides)", fontsize=9)
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return save_figure(fig, path)
 
@@ -65,15 +73,10 @@ def plot_performance_profile(scores: dict[str, np.ndarray], path: Path,
             pct, statistic=lambda r, t=t: (r.reshape(len(r), -1) <= t).mean(axis=1),
             reps=reps, seed=3) for t in taus[::4]])
         ax.fill_between(taus[::4], band[:, 0], band[:, 1], color=colors[name], alpha=0.2, lw=0)
-    ax.set_xscale("log")
-    ax.set_xlabel("tau: episode error [%] (mean over planned strides, a failure counts 100 %)")
-    ax.set_ylabel("fraction of episodes with error <= tau")
-    ax.set_ylim(0, 1.02)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    ax.set_title("performance profiles (95 % stratified-bootstrap bands)", fontsize=9)
-    fig.tight_layout()
-    return save_figure(fig, path)
+    return _finish_fraction_plot(
+        fig, ax, path, "tau: episode error [%] (mean over planned strides, a failure counts "
+        "100 %)", "fraction of episodes with error <= tau",
+        "performance profiles (95 % stratified-bootstrap bands)", 1.02)
 
 
 def plot_tracking(episodes: dict[str, dict[str, np.ndarray]], path: Path,

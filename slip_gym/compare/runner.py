@@ -221,6 +221,15 @@ def _pct(x: Any) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.3g}"
 
 
+def _with_ci(row: dict[str, Any], key: str, fmt: Any) -> str:
+    """``value [low, high]`` of ``row[key]`` and its ``_ci_low``/``_ci_high`` (just the
+    value where there is no interval)."""
+    lo, hi = row[f"{key}_ci_low"], row[f"{key}_ci_high"]
+    if math.isnan(lo):
+        return fmt(row[key])
+    return f"{fmt(row[key])} [{fmt(lo)}, {fmt(hi)}]"
+
+
 def _values(scores: np.ndarray, limit: int = 20) -> str:
     """The samples themselves, in %, where too few for an interval."""
     v = [f"{100 * x:.3g}" for x in np.sort(scores.ravel())]
@@ -272,12 +281,9 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict],
     for r in summary:
         if math.isnan(r["error_iqm_ci_low"]):
             iqm_cell = f"{pct(r['error_iqm'])} ({_values(scores[(r['agent'], r['variant'])])})"
-            fail_cell = f"{r['failures_per_100']:.3g}"
         else:
-            iqm_cell = (f"{pct(r['error_iqm'])} [{pct(r['error_iqm_ci_low'])}, "
-                        f"{pct(r['error_iqm_ci_high'])}]")
-            fail_cell = (f"{r['failures_per_100']:.3g} [{r['failures_per_100_ci_low']:.3g}, "
-                         f"{r['failures_per_100_ci_high']:.3g}]")
+            iqm_cell = _with_ci(r, "error_iqm", pct)
+        fail_cell = _with_ci(r, "failures_per_100", lambda x: f"{x:.3g}")
         lines.append(
             f"| {r['agent']} | {r['variant']} | {r['train_seeds']} | {pct(r['error_median'])} "
             f"| {pct(r['error_p95'])} | {iqm_cell} | {fail_cell} "
@@ -291,15 +297,10 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict],
                   "", "| variant | agent | other | P [95 % CI] | lower / tied / higher | "
                   "error difference % [95 % CI] |", "| --- | --- | --- | --- | --- | --- |"]
         for p in paired:
+            poi = _with_ci(p, "probability_of_improvement", lambda x: f"{x:.3f}")
             if math.isnan(p["probability_of_improvement_ci_low"]):
-                poi = f"{p['probability_of_improvement']:.3f} (too few samples for a CI)"
-                diff = f"{pct(p['error_difference'])}"
-            else:
-                poi = (f"{p['probability_of_improvement']:.3f} "
-                       f"[{p['probability_of_improvement_ci_low']:.3f}, "
-                       f"{p['probability_of_improvement_ci_high']:.3f}]")
-                diff = (f"{pct(p['error_difference'])} [{pct(p['error_difference_ci_low'])}, "
-                        f"{pct(p['error_difference_ci_high'])}]")
+                poi += " (too few samples for a CI)"
+            diff = _with_ci(p, "error_difference", pct)
             lines.append(f"| {p['variant']} | {p['agent']} | {p['other']} | {poi} | "
                          f"{p['wins']} / {p['ties']} / {p['losses']} | {diff} |")
     lines += ["", "| agent | latency median [us] | latency p99 [us] | build [s] | cached |",
