@@ -1,7 +1,10 @@
 """SlipReturnMap-v0 steps per second: one env through ``gymnasium.make``, 64 envs in
 Gymnasium's ``SyncVectorEnv`` and in the batched ``vector_entry_point`` env (one call of
 the compiled return map per step), and PPO training wall time with SB3's
-``DummyVecEnv`` against the batched env.
+``DummyVecEnv`` against the batched env. With the default target schedule a new target
+is drawn every 5 strides from the speeds 9 sampled angles reach, so a step costs about
+1 + 9/5 strides of the return map in either vector env; a third case holds each target
+for the whole episode to show the stepping alone.
 
 Two policies: a fixed 68-degree angle (episodes run long, so steps dominate) and
 uniform random angles drawn in advance (episodes end after a few strides, so resets
@@ -54,14 +57,18 @@ def bench_vector(num_envs: int, steps: int, repeats: int) -> None:
     space = gym.make(ENV).action_space
     rng = np.random.default_rng(1)
     t = max(1, steps // num_envs)
-    policies = {
-        "fixed 68 deg": np.full((t, num_envs, 1), math.radians(68), np.float32),
-        "random angles": rng.uniform(space.low, space.high, (t, num_envs, 1)).astype(np.float32),
+    fixed = np.full((t, num_envs, 1), math.radians(68), np.float32)
+    cases = {
+        "fixed 68 deg": (fixed, {}),
+        "random angles": (rng.uniform(space.low, space.high, (t, num_envs, 1)).astype(
+            np.float32), {}),
+        # a target drawn only at reset: no 9-stride reachable-range search every 5 strides
+        "fixed 68 deg, targets held all episode": (fixed, {"target_hold_strides": 200}),
     }
-    for name, actions in policies.items():
+    for name, (actions, kwargs) in cases.items():
         rates = {}
         for mode in ("sync", "vector_entry_point"):
-            env = gym.make_vec(ENV, num_envs=num_envs, vectorization_mode=mode)
+            env = gym.make_vec(ENV, num_envs=num_envs, vectorization_mode=mode, **kwargs)
             run_vector(env, actions[: max(1, t // 10)])  # warm up (JIT, caches)
             rates[mode] = statistics.median(run_vector(env, actions)[0] for _ in range(repeats))
             env.close()

@@ -15,7 +15,6 @@ ENV = "slip_gym/SlipReturnMap-v0"
 @pytest.mark.slow
 def test_rl_zoo_trains_ppo_from_the_shipped_file(tmp_path):
     pytest.importorskip("rl_zoo3")
-    import yaml
     from gymnasium.wrappers import RescaleAction
     from stable_baselines3 import PPO
     from stable_baselines3.common.evaluation import evaluate_policy
@@ -32,8 +31,8 @@ def test_rl_zoo_trains_ppo_from_the_shipped_file(tmp_path):
     run = tmp_path / "ppo" / "slip_gym-SlipReturnMap-v0_1"
     model = PPO.load(run / "slip_gym-SlipReturnMap-v0.zip", device="cpu")
     assert model.num_timesteps == steps and model.gamma == 0.0
-    used = yaml.safe_load((run / "slip_gym-SlipReturnMap-v0" / "config.yml").read_text())
-    assert "RescaleAction" in str(dict(used))
+    used = (run / "slip_gym-SlipReturnMap-v0" / "config.yml").read_text()
+    assert "gymnasium.wrappers.RescaleAction" in used and "failure_penalty" in used
 
     def make():
         return RescaleAction(gym.make(ENV, failure_penalty=0.05, max_episode_steps=30),

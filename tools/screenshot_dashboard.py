@@ -5,7 +5,8 @@ user opening ``slip-gym dashboard RESULTS`` sees it.
 
 Starts ``slip-gym dashboard``'s TensorBoard on the results folder itself (every run, no
 selection) on a free localhost port, waits until every run is served, then lets
-Debian's ``chromium`` render the page (default: the one TensorBoard opens on).
+Debian's ``chromium`` render the page (default: the one TensorBoard opens on; its charts
+drawn as SVG, since headless Chromium has no WebGL).
 """
 
 from __future__ import annotations
@@ -66,7 +67,8 @@ def main() -> None:
                 "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
                 f"--window-size={args.size}", f"--virtual-time-budget={args.wait_ms}",
                 f"--screenshot={args.out.resolve()}",
-                f"http://127.0.0.1:{port}/" + (f"#{args.page}" if args.page else ""),
+                # forceSVG: TensorBoard's SVG line charts (headless Chromium draws no WebGL)
+                f"http://127.0.0.1:{port}/?forceSVG=true" + (f"#{args.page}" if args.page else ""),
             ], check=True, timeout=180, capture_output=True)
         print(f"wrote {args.out}")
     finally:
