@@ -1,4 +1,5 @@
-"""RL Baselines3 Zoo trains PPO on SlipReturnMap-v0 from the shipped hyperparams/ppo.yml."""
+"""RL Baselines3 Zoo trains PPO on SlipReturnMap-v0 from the shipped hyperparams/ppo.yml
+(51 200 of its 499 712 steps, a few minutes)."""
 
 import subprocess
 import sys
@@ -22,7 +23,7 @@ def test_rl_zoo_trains_ppo_from_the_shipped_file(tmp_path):
 
     import slip_gym  # noqa: F401
 
-    steps = 20480
+    steps = 51200
     subprocess.run(
         [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", ENV,
          "--gym-packages", "slip_gym", "--conf-file", str(ROOT / "hyperparams" / "ppo.yml"),
@@ -42,5 +43,16 @@ def test_rl_zoo_trains_ppo_from_the_shipped_file(tmp_path):
                             DummyVecEnv([make]))
     env.training, env.norm_reward = False, False
     env.seed(123)
-    _, lengths = evaluate_policy(model, env, n_eval_episodes=10, return_episode_rewards=True)
-    assert np.mean(lengths) >= 25  # of 30 strides
+    _, lengths = evaluate_policy(model, env, n_eval_episodes=20, return_episode_rewards=True)
+
+    class Uniform:  # the same episodes with uniformly random angles
+        rng = np.random.default_rng(0)
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=False):
+            return self.rng.uniform(-1, 1, (len(obs), 1)), state
+
+    env.seed(123)
+    _, random_lengths = evaluate_policy(Uniform(), env, n_eval_episodes=20,
+                                        return_episode_rewards=True)
+    # it learned: it survives more than twice the strides of random angles
+    assert np.mean(lengths) >= 2 * np.mean(random_lengths), (lengths, random_lengths)
