@@ -11,8 +11,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "compare",
         help="compare foot-placement agents on one set of episodes",
         description="Build or load every agent of the config (cached artifacts are reused, "
-        "missing ones trained with their configs), evaluate all of them on the same "
-        "episodes and seeds, and write summary.csv/md, timing.csv, config.yaml, "
+        "missing ones trained with their configs, agents with random training once per "
+        "training seed), evaluate all of them on the same episodes of every evaluation "
+        "seed, and write summary.csv/md, paired.csv (probability of improvement and paired "
+        "error difference of every pair of agents), timing.csv, config.yaml, "
         "versions.json, plots/ and tensorboard/ into the output folder.",
     )
     p.add_argument("--config", required=True,
