@@ -78,24 +78,28 @@ def bench_vector(num_envs: int, steps: int, repeats: int) -> None:
 
 
 def bench_ppo(steps: int) -> None:
+    """PPO training wall time, DummyVecEnv against the batched env; a short training of
+    each first, so neither pays the imports and JIT warm-up."""
     import torch
 
     from slip_gym import agents
 
-    weights, seconds = {}, {}
-    for vec in ("dummy", "batched"):
-        agent = agents.make("ppo", total_timesteps=steps, vec_env=vec, eval_freq=10**9,
+    def train(vec: str, n: int, tag: str):
+        agent = agents.make("ppo", total_timesteps=n, vec_env=vec, eval_freq=10**9,
                             checkpoint_freq=10**9, eval_episodes=0, eval_pairs=50)
-        out = f"/tmp/bench_env_ppo_{os.getpid()}_{vec}"
         t0 = time.perf_counter()
-        agent.train(out_dir=out, progress=False)
-        seconds[vec] = time.perf_counter() - t0
-        weights[vec] = [p.detach().clone() for p in agent.model.policy.parameters()]
-    same = all(torch.equal(a, b) for a, b in zip(weights["dummy"], weights["batched"],
-                                                 strict=True))
+        agent.train(out_dir=f"/tmp/bench_env_ppo_{os.getpid()}_{vec}_{tag}", progress=False)
+        return time.perf_counter() - t0, [p.detach().clone() for p in
+                                          agent.model.policy.parameters()]
+
+    for vec in ("dummy", "batched"):
+        train(vec, 2048, "warmup")
+    (t_dummy, w_dummy), (t_batched, w_batched) = (train(v, steps, "timed")
+                                                  for v in ("dummy", "batched"))
+    same = all(torch.equal(a, b) for a, b in zip(w_dummy, w_batched, strict=True))
     print(f"PPO (configs/agents/ppo.yaml, 8 envs), {steps} steps: DummyVecEnv "
-          f"{seconds['dummy']:.1f} s, batched {seconds['batched']:.1f} s "
-          f"({seconds['dummy'] / seconds['batched']:.2f}x); identical weights: {same}")
+          f"{t_dummy:.1f} s, batched {t_batched:.1f} s ({t_dummy / t_batched:.2f}x); "
+          f"identical weights: {same}")
 
 
 def main() -> None:
@@ -105,8 +109,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="runs per policy (default 3)")
     parser.add_argument("--num-envs", type=int, default=64,
                         help="sub-environments of the vector envs (default 64)")
-    parser.add_argument("--ppo-steps", type=int, default=20_480,
-                        help="PPO training steps per vec env kind (default 20480; 0: skip)")
+    parser.add_argument("--ppo-steps", type=int, default=51_200,
+                        help="PPO training steps per vec env kind (default 51200; 0: skip)")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
