@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from typing import Any, ClassVar
 
+import numba as nb
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -45,6 +46,51 @@ _RESET_KEYS = ("apex_speed", "target_speed", "apex_height")
 
 
 _STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
+
+@nb.njit(cache=True)
+def _step_kernel(speed, target, strides, all_within, live, angle, penalty, tol, horizon,
+                 two, m, k, l0, g, E, out_v, out_code, out_ok, out_error, out_tracking,
+                 out_failure, out_height):
+    """One stride of every live sub-environment: the return map, the reward terms of
+    :class:`SlipReturnMapEnv.step` and the apex height; ``speed``, ``strides`` and
+    ``all_within`` are updated in place.
+
+    ``two`` is 2.0, passed at run time so that ``v ** two`` stays libm's ``pow``, which
+    Python's float ``**`` in the single env calls (a constant 2 compiles to ``v * v``,
+    which differs in the last bit for about 0.1 % of speeds)."""
+    nan = math.nan
+    no_record = np.empty((0, 5))
+    for i in range(speed.shape[0]):
+        out_ok[i] = False
+        out_height[i] = nan
+        if not live[i]:
+            out_v[i] = 0.0
+            out_code[i] = 0
+            out_error[i] = nan
+            out_tracking[i] = 0.0
+            out_failure[i] = 0.0
+            continue
+        status, x, y, vx, vy, _ = _dyn._touchdown(speed[i], angle[i], m, k, l0, g, E)
+        if status == _dyn.OK:
+            status, x, y, vx, vy, _, _ = _dyn._stance(x, y, vx, vy, m, k, l0, g, no_record,
+                                                      0.0)
+        out_code[i] = status
+        if status == _dyn.OK:
+            out_v[i] = vx
+            err = abs(vx - target[i]) / target[i]
+            out_ok[i] = True
+            out_error[i] = err
+            out_tracking[i] = -err
+            out_failure[i] = 0.0
+            speed[i] = vx
+            out_height[i] = (E - 0.5 * m * vx**two) / (m * g)
+        else:
+            out_v[i] = nan
+            out_error[i] = nan
+            out_tracking[i] = 0.0
+            out_failure[i] = -penalty * max(1, horizon - strides[i])
+        strides[i] += 1
+        all_within[i] = all_within[i] and out_error[i] <= tol
 
 
 def _masked(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
@@ -267,29 +313,19 @@ class SlipReturnMapVectorEnv(VectorEnv):
         resetting = self._autoreset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP \
             else np.zeros(n, bool)
         live = ~resetting
-        v = self._speed.copy()
         target = self._target.copy()
-        _dyn.return_map_batch(v, angle, *self._args, self._out_v, self._out_status)
-        v_next, codes = self._out_v.copy(), self._out_status.copy()
-        ok = (codes == _dyn.OK) & live
-        failed = (codes != _dyn.OK) & live
-
-        error = np.where(ok, np.abs(v_next - target) / target, np.nan)
-        reward_tracking = np.where(ok, -error, 0.0)
-        n_left = np.maximum(1, _DEFAULT_HORIZON - self._strides)
-        reward_failure = np.where(failed, -self._env.failure_penalty * n_left, 0.0)
-        self._speed[ok] = v_next[ok]
-        self._strides[live] += 1
-        self._all_within[live] &= error[live] <= self._env.success_tolerance
+        v_next, codes, ok = np.empty(n), np.empty(n, np.int64), np.empty(n, bool)
+        error, reward_tracking, reward_failure, apex_height = (np.empty(n) for _ in range(4))
+        _step_kernel(self._speed, target, self._strides, self._all_within, live, angle,
+                     self._env.failure_penalty, self._env.success_tolerance, _DEFAULT_HORIZON,
+                     2.0, *self._args, v_next, codes, ok, error, reward_tracking, reward_failure,
+                     apex_height)
         self._new_targets(np.flatnonzero(ok))
-        terminated = failed
+        terminated = live & ~ok
         truncated = live & (self._strides >= self.max_episode_steps) \
             if self.max_episode_steps is not None else np.zeros(n, bool)
-        rewards = np.where(live, reward_tracking + reward_failure, 0.0)
+        rewards = reward_tracking + reward_failure
 
-        apex_height = np.full(n, np.nan)
-        ok_idx = np.flatnonzero(ok)
-        apex_height[ok_idx] = self._apex_heights(v_next[ok_idx])
         step_values = {"next_apex_speed": v_next, "target_speed": target,
                        "next_target_speed": self._target.copy(), "touchdown_angle": angle,
                        "apex_height": apex_height, "tracking_error": error,
