@@ -36,7 +36,8 @@ enforced by the QP. Each stride is recorded as a :class:`Stride`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +48,10 @@ from slip_gym.controllers.g1_loop import G1Loop, HumanoidConfig, humanoid_config
 from slip_gym.controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.robots import g1
 
-__all__ = ["G1Runner", "RunConfig", "RunSettings", "Stride", "load_run_config"]
+__all__ = ["PUSH_DURATION", "G1Runner", "RunConfig", "RunSettings", "Stride", "load_run_config"]
+
+#: A push's impulse is applied at the pelvis as a constant force over this time [s].
+PUSH_DURATION = 0.1
 
 _SIGN = {"left": 1.0, "right": -1.0}
 _OTHER = {"left": "right", "right": "left"}
@@ -70,6 +74,9 @@ class RunSettings:
     touchdown_velocity_ratio: float = 1.0
     stance_foot_kp: float = 1000.0
     trailing_orientation_weight: float = 100.0
+    fall_pelvis_height: float = 0.4
+    fall_tilt_deg: float = 45.0
+    fall_knee_height: float = 0.03
     joint_limit_fallback: bool = False
     free_trunk_yaw: bool = False
     arm_weight: float = -1.0
@@ -94,7 +101,8 @@ class RunSettings:
                      "lift_time", "initial_lateral_speed", "initial_drop",
                      "touchdown_velocity_ratio", "stance_foot_kp",
                      "trailing_orientation_weight", "trailing_speed_ratio",
-                     "min_flight", "liftoff_timeout", "liftoff_min_fraction"):
+                     "min_flight", "liftoff_timeout", "liftoff_min_fraction",
+                     "fall_pelvis_height", "fall_tilt_deg", "fall_knee_height"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RunSettings.{name} must be finite and >= 0, got {value!r}")
@@ -142,6 +150,10 @@ class Stride:
     saturation_time: float = 0.0  # any joint within 1 % of its torque limit
     peak_torque_ratio: float = 0.0
     other_foot_contacts: int = 0  # ticks the swing sole touched the floor during stance
+    #: centroidal angular momentum [kg m^2/s] about the CoM, world axes, at the
+    #: controller's touchdown and lift-off of this stride
+    angular_momentum_touchdown: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    angular_momentum_liftoff: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
     complete: bool = False
     status: str = "running"
 
@@ -184,8 +196,13 @@ class G1Runner(G1Loop):
         self.in_flight = True
         self._t_event = 0.0
         self._stance = None
-        self.joint_limit_fallbacks = 0
         self._fallback_tick = False
+        #: pushes as (stride index, seconds after that stride's apex, impulse [N s])
+        self.pushes: list[tuple[int, float, np.ndarray]] = []
+        self._push_windows: list[tuple[float, float, np.ndarray]] = []
+        #: CPU time of this thread [s] spent per part of the ticks so far: the whole
+        #: tick, MuJoCo's step, building and solving the QP (the rest is Python)
+        self.cpu_time = {"tick": 0.0, "mujoco_step": 0.0, "qp_build": 0.0, "qp_solve": 0.0}
         for side in g1.SIDES:
             self.wbc.set_contact(side, False)
         self.wbc.set_com_active(False)
@@ -193,16 +210,11 @@ class G1Runner(G1Loop):
             # the pelvis keeps roll and pitch; its yaw is left to the hips, so the stance
             # sole is not asked for the yaw moment that holding it against the swinging
             # leg would need (MuJoCo's point contacts cannot always give it)
-            self.wbc.trunk_task.mask.set_axises("xy", "world")
+            self.wbc.free_trunk_yaw()
         if config.run.arm_weight >= 0.0:
             # arms held more loosely than the waist: the QP may swing them against the
             # legs' angular momentum (pitch); the waist keeps the upper-body weight
-            gains = self.config.gains
-            self.wbc.upper_body_task.configure("upper_body", "soft", config.run.arm_weight)
-            self._waist_task = self.wbc.solver.add_joints_task()
-            self._waist_task.set_joints({n: self.posture[n] for n in g1.WAIST_JOINTS})
-            self._waist_task.configure("waist", "soft", gains.upper_body_weight)
-            self._waist_task.kp = gains.posture_kp
+            self.wbc.set_arm_weight(config.run.arm_weight)
         trailing = _OTHER[self.td_side]
         self._plan_trailing(trailing, self._sole(trailing), np.zeros(3))
         self._plan_touchdown(self.td_side, self._sole(self.td_side), np.zeros(3))
@@ -232,12 +244,8 @@ class G1Runner(G1Loop):
             end_velocity=np.array([0.0, 0.0, run.touchdown_velocity_ratio * min(vz_td, 0.0)]),
         )
         self._swing_t0[side] = self.t
-        self._configure_swing(side, self.config.gains.swing_weight)
-
-    def _set_foot_kp(self, side: str, kp: float) -> None:
-        task = self.wbc.foot_task[side]
-        task.position().kp = kp
-        task.orientation().kp = kp
+        weight = self.wbc.gains.swing_weight
+        self.wbc.set_swing_weights(side, weight, weight)
 
     def _plan_trailing(self, side: str, start: np.ndarray, start_vel: np.ndarray,
                        end_x: float | None = None, duration: float | None = None) -> None:
@@ -268,9 +276,7 @@ class G1Runner(G1Loop):
     def _configure_swing(self, side: str, orientation_weight: float) -> None:
         """A swinging sole's task weights: position ``swing_weight``, orientation as given
         (a trailing sole need not stay flat; the touchdown sole must)."""
-        if not self.wbc.contact[side].active:
-            self.wbc.foot_task[side].configure(
-                f"{side}_foot", "soft", self.config.gains.swing_weight, orientation_weight)
+        self.wbc.set_swing_weights(side, self.wbc.gains.swing_weight, orientation_weight)
 
     def _swing_state(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._swing[side].sample(self.t - self._swing_t0[side])
@@ -303,7 +309,7 @@ class G1Runner(G1Loop):
         self._sole_hold[side] = sole
         self.stance_side = side
         self.wbc.set_contact(side, True)
-        self._set_foot_kp(side, run.stance_foot_kp)
+        self.wbc.set_foot_kp(side, run.stance_foot_kp)
         self.wbc.set_com_active(True)
         trailing = _OTHER[side]
         ps, vs, _ = self._swing_state(trailing)
@@ -315,6 +321,7 @@ class G1Runner(G1Loop):
             self._stride.t_touchdown = self.t
             self._stride.measured_touchdown_angle = math.atan2(
                 float(com[2]), float(sole[0] - com[0]))
+            self._stride.angular_momentum_touchdown = self.angular_momentum()
 
     def _lifting_off(self, com: np.ndarray, since: float) -> bool:
         stance = self._stance
@@ -329,7 +336,7 @@ class G1Runner(G1Loop):
     def _start_flight(self) -> None:
         lifted = self.stance_side
         self.wbc.set_contact(lifted, False)
-        self._set_foot_kp(lifted, self.config.gains.foot_kp)
+        self.wbc.set_foot_kp(lifted, self.wbc.gains.foot_kp)
         self.wbc.set_com_active(False)
         self.in_flight = True
         self._t_event = self.t
@@ -342,11 +349,13 @@ class G1Runner(G1Loop):
         self.stance_side = None
         if self._stride is not None:
             self._stride.t_liftoff = self.t
+            self._stride.angular_momentum_liftoff = self.angular_momentum()
 
     # -- one tick ------------------------------------------------------------------------
 
     def step(self) -> None:
         """One 1 ms tick: events, task targets, QP, MuJoCo step, log."""
+        tick_start = time.thread_time()
         mj, model, data = self.mujoco, self.model, self.data
         forces, phase, com = self._sense()
         vz = float(self._com_vel[2])
@@ -375,12 +384,17 @@ class G1Runner(G1Loop):
         for side in g1.SIDES:
             if side != self.stance_side:
                 self.wbc.set_foot_target(side, *self._swing_state(side))
-        self.wbc.trunk_task.R_world_frame = np.eye(3)
+        self.wbc.set_trunk_target(np.eye(3))
 
-        self._fallback_tick = False
         result = self._solve()
         data.ctrl[self.index.mj_ctrl] = result.tau
+        data.xfrc_applied[self.pelvis_id, :3] = self._push_force()
+        step_start = time.thread_time()
         mj.mj_step(model, data)
+        cpu = self.cpu_time
+        cpu["mujoco_step"] += time.thread_time() - step_start
+        cpu["qp_build"] += getattr(result, "build_cpu_time", 0.0)  # Placo's: in the solve
+        cpu["qp_solve"] += result.solve_cpu_time
         self.t += model.opt.timestep
 
         stride = self._stride
@@ -399,25 +413,29 @@ class G1Runner(G1Loop):
                 stride.other_foot_contacts += 1
 
         self._record(com, ref, phase, self.in_flight, forces, result)
+        cpu["tick"] += time.thread_time() - tick_start
 
     def _solve(self):
-        """The QP; with ``joint_limit_fallback``, a failed QP is solved again without
-        Placo's joint-limit constraints (MuJoCo still enforces the joint ranges; torque
-        limits stay), counted in :attr:`joint_limit_fallbacks`."""
-        result = self.wbc.solve()
-        if result.ok or not self.run_cfg.joint_limit_fallback:
-            return result
-        self.wbc.solver.enable_joint_limits(False)
-        try:
-            retry = self.wbc.solve()
-        finally:
-            self.wbc.solver.enable_joint_limits(True)
-        if retry.ok:
-            self.wbc.failures -= 1  # counted once, as a fallback
-            self.joint_limit_fallbacks += 1
-            self._fallback_tick = True
-            return retry
+        """The QP; with ``joint_limit_fallback``, a failed QP is solved again without the
+        joint-limit constraints (counted per stride)."""
+        if self.run_cfg.joint_limit_fallback:
+            result, self._fallback_tick = self.wbc.solve_with_fallback()
+        else:
+            result, self._fallback_tick = self.wbc.solve(), False
         return result
+
+    def _push_force(self) -> np.ndarray:
+        """The sum of the pushes acting now [N], world frame."""
+        force = np.zeros(3)
+        for start, stop, f in self._push_windows:
+            if start <= self.t < stop:
+                force += f
+        return force
+
+    @property
+    def joint_limit_fallbacks(self) -> int:
+        """Ticks solved only without the joint-limit constraints, since the start."""
+        return self.wbc.joint_limit_fallbacks
 
     # -- strides -------------------------------------------------------------------------
 
@@ -425,23 +443,30 @@ class G1Runner(G1Loop):
         """In flight with the CoM no longer rising, for the first time this flight."""
         return self.in_flight and not self._apex_seen and float(self._com_vel[2]) <= 0.0
 
+    def angular_momentum(self) -> np.ndarray:
+        """Centroidal angular momentum [kg m^2/s] about the CoM, world axes, now."""
+        robot = self.robot
+        return (np.asarray(robot.centroidal_map()) @ np.asarray(robot.state.qd))[3:].copy()
+
     def apex_state(self) -> tuple[float, float]:
         """``(forward CoM speed [m/s], CoM height [m])`` now."""
         return float(self._com_vel[0]), float(self.robot.com_world()[2])
 
     def fall_reason(self) -> str | None:
-        """Why the robot counts as fallen, or None: pelvis below 0.4 m, pelvis tilt over
-        45 deg (its z axis from the vertical; a yaw does not count), or a body other than
-        the feet reaching the floor (only the foot spheres collide in the model, so this
-        is checked on the geoms' bounding spheres)."""
-        data = self.data
-        if data.qpos[2] < 0.4:
+        """Why the robot counts as fallen, or None (thresholds in the run config): pelvis
+        below ``fall_pelvis_height`` [m], pelvis tilt over ``fall_tilt_deg`` (its z axis
+        from the vertical; a yaw does not count), or a body other than the feet reaching
+        the floor (only the foot spheres collide in the model, so this is checked on the
+        geoms' bounding spheres, and the knee origins below ``fall_knee_height`` [m])."""
+        data, run = self.data, self.run_cfg
+        if data.qpos[2] < run.fall_pelvis_height:
             return "fall_pelvis_height"
         tilt = g1.pelvis_tilt(data.qpos[3:7])
-        if tilt > math.radians(45.0):
+        if tilt > math.radians(run.fall_tilt_deg):
             return "fall_trunk_tilt"
         low = data.geom_xpos[self._body_geoms, 2] - self.model.geom_rbound[self._body_geoms]
-        if np.any(low < 0.0) or np.any(data.xpos[self._knee_bodies_ids, 2] < 0.03):
+        knees = data.xpos[self._knee_bodies_ids, 2]
+        if np.any(low < 0.0) or np.any(knees < run.fall_knee_height):
             return "fall_body_contact"
         return None
 
@@ -474,6 +499,12 @@ class G1Runner(G1Loop):
         self._apex_seen = True
         v, z = self.apex_state()
         stride = Stride(v, z, self.angle, self.td_side, self.t)
+        index = len(self.strides)
+        for k, delay, impulse in self.pushes:
+            if k == index:
+                start = self.t + delay
+                self._push_windows.append((start, start + PUSH_DURATION,
+                                           np.asarray(impulse, float) / PUSH_DURATION))
         self._stride = stride
         every = max(round(1.0 / (fps * self.model.opt.timestep)), 1)
         ticks = round(max_seconds / self.model.opt.timestep)

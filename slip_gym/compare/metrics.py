@@ -12,6 +12,9 @@ Records come as ``records[train_seed][eval_seed]``, one dict of per-stride array
   :data:`~slip_gym.compare.stats.MIN_SAMPLES_PER_STRATUM` samples per stratum the CI
   columns are NaN (``samples_per_stratum`` says how many there were).
 - ``failures_per_100``: failed strides per 100 strides run; CI by the same bootstrap.
+- on the steering env ``e`` is the velocity-vector error ``|v'_h - v*_h| / v*`` (speed
+  and turn together), and :func:`steering_metrics` adds the speed and heading errors
+  apart.
 - ``settle_strides_median``: strides from a target change (or an episode's start) until
   the first stride that ends within ``settle_tolerance`` of the target (1 = at once);
   a segment that never gets there counts as its length + 1. ``settled_fraction``: the
@@ -27,10 +30,14 @@ import numpy as np
 
 from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, iqm, stratified_bootstrap_ci
 
-__all__ = ["Records", "agent_metrics", "episode_failures", "episode_scores", "settle_strides"]
+__all__ = ["STEERING_METRICS", "Records", "agent_metrics", "episode_failures", "episode_scores",
+           "settle_strides", "steering_metrics"]
 
 #: ``records[train_seed][eval_seed]``: per-stride arrays of one evaluation job.
 Records = list[list[dict[str, np.ndarray]]]
+#: The columns :func:`steering_metrics` adds on the steering env.
+STEERING_METRICS = ("speed_error_median", "speed_error_p95", "heading_error_median_deg",
+                    "heading_error_p95_deg")
 
 
 def episode_scores(records: Records, episodes: int, strides: int) -> np.ndarray:
@@ -127,4 +134,21 @@ def agent_metrics(
         "settled_fraction": float(np.mean(settled)) if settled else nan,
         "train_seeds": len(records),
         "samples_per_stratum": n_stratum,
+    }
+
+
+def steering_metrics(records: Records) -> dict[str, float]:
+    """Speed and heading columns of a steering comparison (successful strides of every
+    training and evaluation seed): the relative speed error ``|v' - v*| / v*`` and the
+    heading error ``|dtheta - dtheta*|`` [deg], median and 95th percentile."""
+    flat = [r for per_seed in records for r in per_seed]
+    ok = np.concatenate([r["status"] == "ok" for r in flat])
+    speed = np.concatenate([r["speed_error"] for r in flat])[ok]
+    heading = np.degrees(np.concatenate([r["heading_error"] for r in flat])[ok])
+    nan = math.nan
+    return {
+        "speed_error_median": float(np.median(speed)) if speed.size else nan,
+        "speed_error_p95": float(np.percentile(speed, 95)) if speed.size else nan,
+        "heading_error_median_deg": float(np.median(heading)) if heading.size else nan,
+        "heading_error_p95_deg": float(np.percentile(heading, 95)) if heading.size else nan,
     }

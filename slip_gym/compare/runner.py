@@ -39,12 +39,18 @@ import yaml
 from slip_gym.compare.config import AgentSpec, CompareConfig
 from slip_gym.compare.evaluate import EvalJob, measure_latency, run_eval_job
 from slip_gym.compare.executor import make_executor
-from slip_gym.compare.metrics import Records, agent_metrics, episode_scores
+from slip_gym.compare.metrics import (
+    STEERING_METRICS,
+    Records,
+    agent_metrics,
+    episode_scores,
+    steering_metrics,
+)
 from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, paired_statistics
 from slip_gym.io import atomic_path, atomic_write_text
 
-__all__ = ["PAIRED_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job",
-           "run_compare", "train_seed_count"]
+__all__ = ["PAIRED_COLUMNS", "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult",
+           "run_build_job", "run_compare", "train_seed_count"]
 
 SUMMARY_COLUMNS = (
     "agent", "variant", "train_seeds", "strides", "failures", "failures_per_100",
@@ -58,6 +64,8 @@ PAIRED_COLUMNS = (
     "probability_of_improvement_ci_high", "error_difference", "error_difference_ci_low",
     "error_difference_ci_high",
 )
+#: Extra columns of a steering comparison (``SlipReturnMap3D-v0``).
+STEERING_COLUMNS = STEERING_METRICS
 TIMING_COLUMNS = ("agent", "latency_median_us", "latency_p99_us", "build_seconds",
                   "train_seconds", "cached")
 
@@ -75,7 +83,7 @@ class BuildJob:
 
 def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
     """The agent's config: the SLIP set's bounds, then its YAML, then inline overrides."""
-    from slip_gym.agents import load_agent_config
+    from slip_gym.agents import STEERING_AGENTS, load_agent_config
     from slip_gym.config import CONFIG_DIR, load_slip_config
 
     slip = load_slip_config(params_name)
@@ -85,6 +93,8 @@ def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
         "speed_min": slip.speed_min,
         "speed_max": slip.speed_max,
     }
+    if spec.kind in STEERING_AGENTS:
+        cfg["azimuth_max_deg"] = math.degrees(slip.azimuth_max)
     if spec.config is not None:
         cfg.update(load_agent_config(spec.kind, spec.config))
     elif (CONFIG_DIR / "agents" / f"{spec.kind}.yaml").is_file():
@@ -150,9 +160,9 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     agent = agents.make(job.spec.kind, params=params, **job.config)
     training = directory.with_name(directory.name + ".training")
-    if job.spec.kind == "inverse_net":
+    if job.spec.kind in ("inverse_net", "inverse_net_3d"):
         agent.train(log_dir=training / "tensorboard", progress=job.progress)
-    elif job.spec.kind == "ppo":
+    elif job.spec.kind in ("ppo", "ppo_3d"):
         agent.train(out_dir=training, progress=job.progress)
     agent.save(directory)
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
@@ -263,7 +273,10 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict],
              f"{config.seeds} evaluation seeds x {config.episodes} episodes x {config.strides} "
              f"strides per agent and variant{trained}. Each evaluation seed draws its own "
              "episodes (start speed, targets in "
-             f"{list(config.target_band)} m/s held {config.target_hold} strides); every agent "
+             f"{list(config.target_band)} m/s"
+             + (f" and {list(config.target_heading_band_deg)} deg of turn per stride"
+                if config.steering else "")
+             + f" held {config.target_hold} strides); every agent "
              "runs the same ones. Errors in % of the target; an episode's error is the mean "
              "over its planned strides, a failed or forfeited stride counting 100 %. IQM with "
              "a 95 % stratified-bootstrap CI (strata: evaluation seeds; resampled: episodes "
@@ -289,6 +302,16 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict],
             f"| {pct(r['error_p95'])} | {iqm_cell} | {fail_cell} "
             f"| {r['settle_strides_median']:.3g} | {100 * r['settled_fraction']:.0f} % "
             f"| {r['stored_numbers']} |")
+    if config.steering:
+        lines += ["", "Steering: the error above is the velocity-vector error "
+                  "|v'_h - v*_h| / v*; speed and heading errors apart (successful strides):",
+                  "", "| agent | variant | speed err median % | speed err p95 % | "
+                  "heading err median [deg] | heading err p95 [deg] |",
+                  "| --- | --- | ---: | ---: | ---: | ---: |"]
+        for r in summary:
+            lines.append(f"| {r['agent']} | {r['variant']} | {pct(r['speed_error_median'])} | "
+                         f"{pct(r['speed_error_p95'])} | {r['heading_error_median_deg']:.3g} | "
+                         f"{r['heading_error_p95_deg']:.3g} |")
     if paired:
         lines += ["", "Paired comparison (`paired.csv`): P = probability that `agent` has the "
                   "lower episode error than `other` (ties count half), with its 95 % "
@@ -397,6 +420,8 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
             key = (spec.name, variant.name)
             m = agent_metrics(records[key], config.episodes, config.strides,
                               config.settle_tolerance, config.bootstrap_reps)
+            if config.steering:
+                m = {**m, **steering_metrics(records[key])}
             metrics[key] = m
             scores[key] = episode_scores(records[key], config.episodes, config.strides)
             summary.append({"agent": spec.name, "variant": variant.name, **m,
@@ -404,7 +429,8 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
                             "train_samples": facts["train_samples"]})
     paired = _paired_rows(config, summary, scores)
 
-    atomic_write_text(out / "summary.csv", _csv_text(summary, SUMMARY_COLUMNS))
+    columns = SUMMARY_COLUMNS + (STEERING_COLUMNS if config.steering else ())
+    atomic_write_text(out / "summary.csv", _csv_text(summary, columns))
     atomic_write_text(out / "paired.csv", _csv_text(paired, PAIRED_COLUMNS))
     atomic_write_text(out / "timing.csv", _csv_text(timing, TIMING_COLUMNS))
     atomic_write_text(out / "config.yaml", yaml.safe_dump(config.as_dict(), sort_keys=False))
@@ -436,6 +462,13 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
             [r for r in summary if r["variant"] == nominal],
             plot_dir / "accuracy_vs_stored_numbers.png"),
     }
+    if config.steering:
+        first = {a: _first_episode(records[(a, nominal)][0][0]) for a in latency}
+        shown = f"evaluation seed 0, episode 0 ({nominal}; training seed 0)"
+        images["paths"] = plots.plot_paths(first, plot_dir / "paths.png",
+                                           title=f"{shown}, from above")
+        images["heading_tracking"] = plots.plot_heading_tracking(
+            first, plot_dir / "heading_tracking.png", title=shown)
     if config.tensorboard:
         tb = out / "tensorboard"
         if tb.exists():

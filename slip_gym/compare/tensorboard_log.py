@@ -9,9 +9,12 @@ on every chart when the dashboard opens. In each run:
   training seeds each one's episode errors as ``train_seed/episode_error_<t>``;
 - ``eval/tracking_error``, ``eval/apex_speed``, ``eval/target_speed``,
   ``eval/touchdown_angle_deg`` per stride of training seed 0, at step ``(seed *
-  episodes + episode) * strides + stride``;
+  episodes + episode) * strides + stride``; on the steering env also
+  :data:`STEERING_STRIDE_TAGS` (the azimuth, the heading change and its target, the
+  speed and heading errors);
 - ``final/<metric>`` and one hparams session (agent, variant, training seeds) whose
-  metrics are that row's own ``summary.csv`` figures.
+  metrics are that row's own ``summary.csv`` figures (on the steering env with the
+  speed and heading error columns).
 
 The first run also holds the custom-scalars layout (every agent on one chart per
 metric) and the comparison plots as images. Nothing else is written, so the folder
@@ -24,12 +27,16 @@ from pathlib import Path
 
 import numpy as np
 
-from slip_gym.compare.metrics import Records, episode_failures, episode_scores
+from slip_gym.compare.metrics import STEERING_METRICS, Records, episode_failures, episode_scores
 
-__all__ = ["EPISODE_TAGS", "HPARAM_METRICS", "STRIDE_TAGS", "run_name", "write_runs"]
+__all__ = ["EPISODE_TAGS", "HPARAM_METRICS", "STEERING_STRIDE_TAGS", "STRIDE_TAGS", "run_name",
+           "write_runs"]
 
 STRIDE_TAGS = ("eval/tracking_error", "eval/apex_speed", "eval/target_speed",
                "eval/touchdown_angle_deg")
+#: Further per-stride tags of a steering comparison.
+STEERING_STRIDE_TAGS = ("eval/azimuth_deg", "eval/target_heading_change_deg",
+                        "eval/heading_change_deg", "eval/speed_error", "eval/heading_error_deg")
 EPISODE_TAGS = ("eval/episode_error", "eval/episode_failures", "eval/episode_strides")
 #: The hparams metrics, in the order the HPARAMS table shows them (TensorBoard ticks the
 #: first five when the page opens: the error figures and the failure rate).
@@ -44,23 +51,30 @@ def run_name(env_id: str, agent: str, variant: str) -> str:
     return f"{env}__{agent}__{variant}"
 
 
-def _layout(agents: list[str]) -> dict:
+def _layout(agents: list[str], steering: bool) -> dict:
     charts = {
         "episode error (mean over training seeds)": ["Multiline", [r"eval/episode_error"]],
         "tracking error (per stride, training seed 0)": ["Multiline", [r"eval/tracking_error"]],
         "episode failures": ["Multiline", [r"eval/episode_failures"]],
         "apex speed": ["Multiline", [r"eval/apex_speed", r"eval/target_speed"]],
     }
+    if steering:
+        charts["heading change"] = ["Multiline", [r"eval/heading_change_deg",
+                                                  r"eval/target_heading_change_deg"]]
+        charts["speed and heading errors"] = ["Multiline", [r"eval/speed_error",
+                                                            r"eval/heading_error_deg"]]
     return {"comparison (" + ", ".join(agents) + ")": charts}
 
 
-def _hparams_summaries(agent: str, variant: str, train_seeds: int):
+def _hparams_summaries(agent: str, variant: str, train_seeds: int,
+                       metric_names: tuple[str, ...]):
     """Experiment, session-start and session-end summaries of one hparams row. Every run
-    declares the same metric list (``final/<metric>``), so the columns agree."""
+    of a comparison declares the same metric list (``final/<metric>``), so the columns
+    agree."""
     from torch.utils.tensorboard.summary import hparams
 
     return hparams({"agent": agent, "variant": variant, "train_seeds": train_seeds},
-                   {f"final/{m}": 0.0 for m in HPARAM_METRICS})
+                   {f"final/{m}": 0.0 for m in metric_names})
 
 
 def write_runs(
@@ -80,7 +94,9 @@ def write_runs(
     agents = sorted({a for a, _ in records})
     for (agent, variant), per_train in records.items():
         m = metrics[(agent, variant)]
-        final = {k: float(m[k]) for k in HPARAM_METRICS if np.isfinite(m[k])}
+        steering = all(k in m for k in STEERING_METRICS)
+        metric_names = HPARAM_METRICS + (STEERING_METRICS if steering else ())
+        final = {k: float(m[k]) for k in metric_names if np.isfinite(m[k])}
         name = run_name(env_id, agent, variant)
         names.append(name)
         w = SummaryWriter(log_dir=str(logdir / name))
@@ -106,12 +122,22 @@ def write_runs(
                     w.add_scalar("eval/apex_speed", rec["apex_speed"][i], step)
                     w.add_scalar("eval/target_speed", rec["target_speed"][i], step)
                     w.add_scalar("eval/touchdown_angle_deg", np.degrees(rec["angle"][i]), step)
-        for summary in _hparams_summaries(agent, variant, len(per_train)):
+                    if "heading_change" in rec:  # steering: the turn and the path
+                        w.add_scalar("eval/azimuth_deg", np.degrees(rec["azimuth"][i]), step)
+                        w.add_scalar("eval/target_heading_change_deg",
+                                     np.degrees(rec["target_heading_change"][i]), step)
+                        if rec["status"][i] == "ok":
+                            w.add_scalar("eval/heading_change_deg",
+                                         np.degrees(rec["heading_change"][i]), step)
+                            w.add_scalar("eval/speed_error", rec["speed_error"][i], step)
+                            w.add_scalar("eval/heading_error_deg",
+                                         np.degrees(rec["heading_error"][i]), step)
+        for summary in _hparams_summaries(agent, variant, len(per_train), metric_names):
             w.file_writer.add_summary(summary)
         for tag, value in final.items():
             w.add_scalar(f"final/{tag}", value, 0)
         if first:
-            w.add_custom_scalars(_layout(agents))
+            w.add_custom_scalars(_layout(agents, steering))
             for tag, path in (images or {}).items():
                 from PIL import Image
 
