@@ -34,7 +34,13 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.base import (
+    AgentConfig,
+    SteeringAgent,
+    SteeringConfig,
+    nan_action_where_not_finite,
+    steering_scalars,
+)
 from slip_gym.agents.deadbeat import NO_VALID_ANGLE, REACHED, _solve_one
 from slip_gym.slip.dynamics_3d import stride_scalar_3d
 from slip_gym.slip.params import SlipParams
@@ -266,12 +272,17 @@ class Deadbeat3DAgent(SteeringAgent):
     ) -> tuple[np.ndarray | float, np.ndarray | float]:
         c = self.config
         p = self.params
-        if all(isinstance(x, float | int) for x in (apex_speed, target_speed,
-                                                    target_heading_change)):
+        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
+        if scalars is not None:
+            if not all(map(math.isfinite, scalars)):
+                return math.nan, math.nan
+            v, t, d = scalars
             a, psi, _rv, _rd, _c = _solve_one_3d(
-                float(apex_speed), float(target_speed), float(target_heading_change),
-                c.angle_min, c.angle_max, c.azimuth_max, c.n_scan, c.tol, c.max_newton,
-                p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
+                v, t, d, c.angle_min, c.angle_max, c.azimuth_max, c.n_scan, c.tol,
+                c.max_newton, p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
             return a, psi
         res = self.solve(apex_speed, target_speed, target_heading_change)
-        return res.angle, res.azimuth
+        inputs = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                     np.asarray(target_speed, np.float64),
+                                     np.asarray(target_heading_change, np.float64))
+        return nan_action_where_not_finite(tuple(inputs), res.angle, res.azimuth)

@@ -35,7 +35,13 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.base import (
+    AgentConfig,
+    SteeringAgent,
+    SteeringConfig,
+    nan_action_where_not_finite,
+    steering_scalars,
+)
 from slip_gym.agents.inverse_net import MlpWeights, _layers, train_mlp
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import return_map_3d_codes
@@ -203,9 +209,12 @@ class InverseNet3DAgent(SteeringAgent):
         target_heading_change: np.ndarray | float,
     ) -> tuple[np.ndarray | float, np.ndarray | float]:
         args = self._args()
-        if all(type(x) is float for x in (apex_speed, target_speed, target_heading_change)):
-            return _forward_scalar(apex_speed, target_speed, target_heading_change, *args)
-        scalar = all(np.isscalar(x) for x in (apex_speed, target_speed, target_heading_change))
+        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
+        if scalars is not None:
+            if not all(map(math.isfinite, scalars)):
+                return math.nan, math.nan
+            v, t, d = scalars
+            return _forward_scalar(v, t, d, *args)
         v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
                                       np.asarray(target_speed, np.float64),
                                       np.asarray(target_heading_change, np.float64))
@@ -213,8 +222,7 @@ class InverseNet3DAgent(SteeringAgent):
         out_a = np.empty(flat[0].shape[0])
         out_p = np.empty(flat[0].shape[0])
         _forward_many(*flat, *args, out_a, out_p)
-        if scalar:
-            return float(out_a[0]), float(out_p[0])
+        out_a, out_p = nan_action_where_not_finite(tuple(flat), out_a, out_p)
         return out_a.reshape(v.shape), out_p.reshape(v.shape)
 
     def _save_payload(self, directory: Path) -> None:

@@ -6,7 +6,12 @@ the file, so a typo never silently falls back to a default.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
+import re
+import types
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,11 +24,17 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "CONFIG_DIR",
+    "ConfigLoader",
+    "ConfigTypeError",
     "SlipConfig",
     "atomic_write_text",
+    "check_field_types",
     "check_keys",
+    "coerce_value",
+    "find_slip_config",
     "load_slip_config",
     "load_yaml",
+    "parse_yaml",
     "resolve_config_path",
 ]
 
@@ -48,9 +59,50 @@ def resolve_config_path(name_or_path: str | Path, group: str) -> Path:
     return candidate
 
 
+class ConfigLoader(yaml.SafeLoader):
+    """PyYAML's safe loader for hand-written configs: no anchors or aliases (a few
+    nested aliases expand to gigabytes: the "billion laughs"), and YAML 1.2 floats, so
+    ``3e-4`` is a number (YAML 1.1 reads it as a string)."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+            kind = "alias" if isinstance(event, yaml.AliasEvent) else "anchor"
+            raise yaml.composer.ComposerError(
+                None, None, f"YAML {kind} {'*&'[kind == 'anchor']}{event.anchor} not allowed "
+                "in a config (write the values out)", event.start_mark)
+        return super().compose_node(parent, index)
+
+
+ConfigLoader.yaml_implicit_resolvers = {
+    k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+ConfigLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str, where: str = "<string>") -> Any:
+    """Parse config text with :class:`ConfigLoader`; a syntax error, an anchor or an
+    alias raises ``ValueError`` naming ``where`` and the line."""
+    try:
+        return yaml.load(text, Loader=ConfigLoader)  # ConfigLoader is a SafeLoader
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        line = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise ValueError(f"{where}:{line}: {problem}") from None
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh) or {}
+    """A YAML config file as a mapping (:func:`parse_yaml`; empty file: ``{}``)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not UTF-8 text ({err})") from None
+    data = parse_yaml(text, str(path)) or {}
     if not isinstance(data, dict):
         raise ValueError(f"{path}: top level must be a mapping, got {type(data).__name__}")
     return data
@@ -119,6 +171,92 @@ class SlipConfig:
             )
 
 
+class ConfigTypeError(TypeError, ValueError):
+    """A config value of the wrong type (a ``TypeError`` and, for callers that catch
+    config mistakes as such, a ``ValueError``)."""
+
+
+def _type_name(hint: Any) -> str:
+    return getattr(hint, "__name__", None) or str(hint).replace("typing.", "")
+
+
+def coerce_value(value: Any, hint: Any, name: str) -> Any:
+    """``value`` checked against the annotation ``hint`` (float, int, bool, str, their
+    ``| None``, ``tuple[X, ...]``, ``tuple[X, Y]``, ``dict[...]``, ``Any``), converted
+    where the conversion loses nothing (int -> float, an integral float -> int, a list
+    -> tuple). Anything else raises :class:`ConfigTypeError` naming ``name``."""
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if hint is Any:
+        return value
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return coerce_value(value, arg, name)
+            except ConfigTypeError as err:
+                errors.append(err)
+        raise ConfigTypeError(f"{name} must be {_type_name(hint)}, got {value!r}")
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigTypeError(f"{name} must be a number, got {value!r}")
+        try:
+            return float(value)
+        except OverflowError:
+            raise ConfigTypeError(f"{name} is too large for a float: {value!r}") from None
+    if hint is int:
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigTypeError(f"{name} must be an integer, got {value!r}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigTypeError(f"{name} must be true or false, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigTypeError(f"{name} must be a string, got {value!r}")
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigTypeError(f"{name} must be a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(coerce_value(v, args[0], f"{name}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigTypeError(f"{name} must hold {len(args)} values, got {value!r}")
+        return tuple(coerce_value(v, a, f"{name}[{i}]")
+                     for i, (v, a) in enumerate(zip(value, args, strict=True)))
+    if origin is dict or hint is dict:
+        if not isinstance(value, dict):
+            raise ConfigTypeError(f"{name} must be a mapping, got {value!r}")
+        return value
+    if isinstance(hint, type) and not isinstance(value, hint):
+        raise ConfigTypeError(f"{name} must be a {hint.__name__}, got {value!r}")
+    return value
+
+
+@functools.cache
+def _field_hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def check_field_types(obj: Any, where: str | None = None) -> None:
+    """Check (and losslessly convert, see :func:`coerce_value`) every field of the
+    dataclass ``obj`` against its annotation; call it first in ``__post_init__``."""
+    hints = _field_hints(type(obj))
+    prefix = where or type(obj).__name__
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        checked = coerce_value(value, hints[f.name], f"{prefix}.{f.name}")
+        if checked is not value:
+            object.__setattr__(obj, f.name, checked)
+
+
 _SLIP_KEYS = frozenset({"params", "bounds", "description"})
 _BOUND_KEYS = frozenset({"angle_min_deg", "angle_max_deg", "speed_min", "speed_max"})
 _OPTIONAL_BOUND_KEYS = frozenset({"target_min", "target_max", "azimuth_max_deg"})
@@ -151,3 +289,13 @@ def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
         target_max=float(bounds["target_max"]) if "target_max" in bounds else None,
         azimuth_max=math.radians(float(bounds.get("azimuth_max_deg", 20.0))),
     )
+
+
+def find_slip_config(params: SlipParams) -> SlipConfig | None:
+    """The named set in ``configs/slip/`` whose parameters equal ``params`` (with its
+    bounds), or None when they belong to none."""
+    for path in sorted((CONFIG_DIR / "slip").glob("*.yaml")):
+        slip = load_slip_config(path)
+        if slip.params == params:
+            return slip
+    return None

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from slip_gym import SlipParams, agents, return_map_3d
-from slip_gym.agents.base import METADATA_FILE, ParamsMismatchError
+from slip_gym.agents.base import DIGEST_KEY, METADATA_FILE, ParamsMismatchError, payload_digest
 from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 
 HUMAN = SlipParams.named("human")
@@ -155,7 +155,13 @@ def test_inverse_net_3d_sizes_and_tamper(tiny_net, tmp_path):
         arrays = dict(data)
     arrays["theta"] = arrays["theta"][:-1]
     np.savez(path / "weights.npz", **arrays)
-    with pytest.raises(ValueError, match="does not match"):
+    with pytest.raises(agents.AgentFileError, match="digest mismatch"):
+        agents.load(path)
+    # a tamperer who recomputes the digest still meets the shape check
+    meta = json.loads((path / METADATA_FILE).read_text())
+    meta[DIGEST_KEY] = payload_digest(path, meta)
+    (path / METADATA_FILE).write_text(json.dumps(meta))
+    with pytest.raises(agents.AgentFileError, match="does not match"):
         agents.load(path)
     with pytest.raises(RuntimeError, match="not trained"):
         agents.make("inverse_net_3d").touchdown_action(4.0, 4.0, 0.0)
@@ -221,3 +227,83 @@ def test_trained_inverse_net_3d_meets_its_accuracy_targets():
     assert stats.speed_median <= 0.003
     assert math.degrees(stats.heading_median) <= 0.1
     assert stats.failure_rate <= 0.005
+
+
+# -- the hardened agent contract, steering form -----------------------------------------
+
+NUMPY_SCALARS = [np.float64(4.5), np.float32(4.5), np.array(4.5), np.int64(4)]
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_numpy_scalars_give_floats_and_non_finite_inputs_nan(name, tiny_net, tiny_ppo):
+    agent = _ready(name, tiny_net, tiny_ppo)
+    expected = agent.touchdown_action(4.5, 4.6, 0.05)
+    for value in NUMPY_SCALARS:
+        answer = agent.touchdown_action(value, np.float32(4.6), np.float64(0.05))
+        assert all(type(x) is float for x in answer), (value, answer)
+    answer = agent.touchdown_action(np.float64(4.5), np.float64(4.6), np.float64(0.05))
+    assert answer == pytest.approx(expected, abs=1e-6)
+    for bad in (math.nan, math.inf, -math.inf):
+        for args in ((bad, 4.5, 0.0), (4.5, bad, 0.0), (4.5, 4.5, bad)):
+            a, psi = agent.touchdown_action(*args)
+            assert math.isnan(a) and math.isnan(psi), (args, a, psi)
+        a, psi = agent.touchdown_action(np.array([4.5, bad]), 4.5, np.array([0.0, 0.0]))
+        assert np.isfinite(a[0]) and np.isfinite(psi[0])
+        assert np.isnan(a[1]) and np.isnan(psi[1])
+        action, _ = agent.predict(np.array([4.5, 4.5, bad], np.float32))
+        assert action.shape == (2,) and np.all(np.isnan(action))
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_steering_agents_save_the_hashed_format(name, tiny_net, tiny_ppo, tmp_path):
+    from slip_gym.agents.base import FORMAT_VERSION
+
+    agent = _ready(name, tiny_net, tiny_ppo)
+    path = agent.save(tmp_path / name)
+    meta = json.loads((path / METADATA_FILE).read_text())
+    assert meta["format_version"] == FORMAT_VERSION and meta[DIGEST_KEY] == payload_digest(
+        path, meta)
+    meta["slip_params"]["stiffness"] = 21000.0
+    (path / METADATA_FILE).write_text(json.dumps(meta))
+    with pytest.raises(agents.AgentFileError, match="digest mismatch"):
+        agents.load(path)
+    meta[DIGEST_KEY] = payload_digest(path, {**meta, "format_version": 99})
+    meta["format_version"] = 99
+    (path / METADATA_FILE).write_text(json.dumps(meta))
+    with pytest.raises(agents.AgentFileError, match="format_version 99"):
+        agents.load(path)
+    # an output folder that is not an agent's is refused, not replaced
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "paper.tex").write_text("x")
+    with pytest.raises(ValueError, match="notes"):
+        agent.save(tmp_path / "notes")
+    assert (tmp_path / "notes" / "paper.tex").read_text() == "x"
+
+
+def test_ppo_3d_load_unpickles_nothing(tiny_ppo, tmp_path, tamper_ppo_zip):
+    import shutil
+
+    saved = tiny_ppo.save(tmp_path / "ppo3d")
+    tampered = tmp_path / "tampered"
+    shutil.copytree(saved, tampered)
+    marker = tmp_path / "code_ran"
+    tamper_ppo_zip(saved / "model.zip", tampered / "model.zip", marker)
+    meta = json.loads((tampered / METADATA_FILE).read_text())
+    meta[DIGEST_KEY] = payload_digest(tampered, meta)  # re-signed as a tamperer could
+    (tampered / METADATA_FILE).write_text(json.dumps(meta))
+    loaded = agents.load(tampered)
+    assert not marker.exists()
+    v, t, d = np.full(4, 4.5), np.linspace(4.0, 5.0, 4), np.linspace(-0.1, 0.1, 4)
+    for x, y in zip(loaded.touchdown_action(v, t, d), tiny_ppo.touchdown_action(v, t, d),
+                    strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_steering_agents_take_the_bounds_of_the_env():
+    env = gym.make("slip_gym/SlipReturnMap3D-v0", azimuth_max=math.radians(12.0))
+    agent = agents.make("deadbeat_3d", env=env)
+    assert agent.config.azimuth_max_deg == pytest.approx(12.0, abs=1e-4)
+    assert agent.params == env.unwrapped.slip_params
+    assert agents.make("raibert_3d", slip="human").config.azimuth_max_deg == pytest.approx(20.0)
+    # a planar agent built from the same env ignores the azimuth bound
+    assert agents.make("deadbeat", env=gym.make("slip_gym/SlipReturnMap-v0")).config

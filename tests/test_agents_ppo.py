@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from slip_gym import agents
-from slip_gym.agents.ppo import latest_checkpoint
+from slip_gym.agents.ppo import latest_checkpoint, run_directory
 
 TINY = dict(total_timesteps=256, n_envs=2, n_steps=64, batch_size=64, n_epochs=2,
             eval_freq=128, checkpoint_freq=128, eval_pairs=50, eval_episodes=1,
@@ -23,10 +23,12 @@ def trained(tmp_path_factory):
 
 
 def test_tiny_training_runs_and_logs(trained):
-    _, summary, out = trained
+    agent, summary, out = trained
     assert summary["timesteps"] == 256
     assert summary["evaluations"] and "median" in summary["final_tracking"]
-    assert latest_checkpoint(out / "checkpoints").name == "ppo_256_steps.zip"
+    run_dir = run_directory(out, agent.params, agent.config)
+    assert latest_checkpoint(run_dir).name == "ppo_256_steps.zip"
+    assert (run_dir / "run.json").is_file()
     events = list((out / "tensorboard").rglob("events.out.tfevents*"))
     assert events
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -89,3 +91,29 @@ def test_batched_vec_env_trains_the_same_weights(tmp_path):
     assert all(torch.equal(a, b) for a, b in zip(*weights, strict=True))
     with pytest.raises(ValueError, match="batched"):
         agents.make("ppo", vec_env="batched", env_id="slip_gym/HumanoidRun-v0")
+
+
+def test_batched_training_saves_loads_and_resumes_as_the_others(tmp_path):
+    """vec_env batched goes through the same persistence: per-run checkpoints with
+    run.json, a format-2 agent.json that loads without unpickling, and resume of this
+    config's run (with EvalCallback on a batched eval env)."""
+    import json
+
+    cfg = {**TINY, "vec_env": "batched", "n_envs": 3}
+    out = tmp_path / "out"
+    agent = agents.make("ppo", **cfg)
+    agent.train(out, progress=False)
+    run_dir = run_directory(out, agent.params, agent.config)
+    assert (run_dir / "run.json").is_file() and latest_checkpoint(run_dir) is not None
+    assert (run_dir / "best_model.zip").is_file()
+    saved = tmp_path / "saved"
+    agent.save(saved)
+    assert json.loads((saved / "agent.json").read_text())["format_version"] == 2
+    loaded = agents.load(saved)
+    assert loaded.config.vec_env == "batched"
+    v, t = np.linspace(4.0, 4.8, 7), np.linspace(4.8, 4.0, 7)
+    np.testing.assert_array_equal(loaded.touchdown_angle(v, t), agent.touchdown_angle(v, t))
+    newest = latest_checkpoint(run_dir)
+    again = agents.make("ppo", **cfg)
+    summary = again.train(out, resume="latest", total_timesteps=768, progress=False)
+    assert summary["resumed_from"] == str(newest) and summary["timesteps"] == 768

@@ -8,6 +8,7 @@ from gymnasium.vector import AutoresetMode
 
 import slip_gym  # noqa: F401
 from slip_gym.envs.slip_return_map_v0_vector import SlipReturnMapVectorEnv
+from slip_gym.envs.stride_task import EpisodeHorizon
 
 ENV = "slip_gym/SlipReturnMap-v0"
 
@@ -31,8 +32,10 @@ def _same_info(a: dict, b: dict, where: str) -> None:
 def _pair(n: int, **kwargs):
     vec = gym.make_vec(ENV, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
     mode = kwargs.pop("autoreset_mode", AutoresetMode.NEXT_STEP)
+    # EpisodeHorizon: each sync env's failure penalty counts against its TimeLimit
     sync = gym.make_vec(ENV, num_envs=n, vectorization_mode="sync",
-                        vector_kwargs={"autoreset_mode": mode}, **kwargs)
+                        vector_kwargs={"autoreset_mode": mode}, wrappers=[EpisodeHorizon],
+                        **kwargs)
     return vec, sync
 
 
@@ -108,3 +111,51 @@ def test_bad_actions_are_refused_by_name():
         env.step(np.full((2, 1), 1.2))
     with pytest.raises(ValueError, match="render"):
         SlipReturnMapVectorEnv(2, render_mode="rgb_array")
+
+
+@pytest.mark.parametrize("limit", [10, 1000])
+def test_failure_penalty_counts_against_the_vector_limit(limit):
+    """As the single env under a TimeLimit: a failure at the second stride forfeits
+    limit - 1 strides (stride 1 ok at 74 deg from 3.0 m/s, stride 2 backward at 62 deg)."""
+    env = gym.make_vec(ENV, num_envs=2, vectorization_mode="vector_entry_point",
+                       max_episode_steps=limit)
+    env.reset(seed=0, options={"apex_speed": 3.0, "target_schedule": [3.0]})
+    deg = np.pi / 180.0
+    _, _, terminated, _, info = env.step(np.full((2, 1), 74 * deg, np.float32))
+    assert not terminated.any() and list(info["status"]) == ["ok", "ok"]
+    _, reward, terminated, _, info = env.step(np.array([[62 * deg], [74 * deg]], np.float32))
+    assert info["status"][0] == "backward" and terminated[0] and not terminated[1]
+    assert reward[0] == info["reward_failure"][0] == -(limit - 1)
+    single = EpisodeHorizon(gym.make(ENV, max_episode_steps=limit))
+    single.reset(seed=0, options={"apex_speed": 3.0, "target_schedule": [3.0]})
+    single.step(np.array([74 * deg], np.float32))
+    assert single.step(np.array([62 * deg], np.float32))[1] == reward[0]
+    unlimited = SlipReturnMapVectorEnv(1, max_episode_steps=None)
+    assert unlimited._env.episode_horizon == SlipReturnMapVectorEnv(1)._env.episode_horizon
+
+
+def test_bad_arguments_are_refused_by_name():
+    """The single env's rules: TypeError/ValueError naming the argument."""
+    for kwargs, error, name in (({"num_envs": 0}, ValueError, "num_envs"),
+                                ({"num_envs": True}, TypeError, "num_envs"),
+                                ({"max_episode_steps": 0}, ValueError, "max_episode_steps"),
+                                ({"failure_penalty": -1.0}, ValueError, "failure_penalty"),
+                                ({"target_band": (1.0,)}, TypeError, "target_band"),
+                                ({"autoreset_mode": "later"}, ValueError, "autoreset_mode")):
+        with pytest.raises(error, match=name):
+            SlipReturnMapVectorEnv(**{"num_envs": 2, **kwargs})
+    env = SlipReturnMapVectorEnv(2)
+    for kwargs, error, name in (({"seed": -1}, ValueError, "seed"),
+                                ({"seed": "a"}, TypeError, "seed"),
+                                ({"seed": [0, -3]}, ValueError, "seed"),
+                                ({"options": {"speed": 4.0}}, ValueError, "speed"),
+                                ({"options": [("apex_speed", 4.0)]}, TypeError, "options"),
+                                ({"options": {"apex_speed": "4"}}, TypeError, "apex_speed"),
+                                ({"options": {"apex_speed": 99.0}}, ValueError, "apex_speed"),
+                                ({"options": {"target_schedule": []}}, ValueError,
+                                 "target_schedule")):
+        with pytest.raises(error, match=name):
+            env.reset(**kwargs)
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="actions"):
+        env.step([["a"], ["b"]])

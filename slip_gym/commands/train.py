@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from slip_gym.commands import positive_int
 from slip_gym.config import load_slip_config
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
@@ -53,10 +54,17 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
 
 
 def run(args: argparse.Namespace) -> int:
+    from slip_gym.agents.base import METADATA_FILE, AgentBase
     from slip_gym.agents.evaluation import TrackingStats
     from slip_gym.agents.evaluation_3d import SteeringStats
+    from slip_gym.io import check_output_dir
 
     out = Path(args.out)
+    # before any training log is written there: never into a folder that is not ours
+    check_output_dir(out, (METADATA_FILE,), AgentBase.KEEP_ON_SAVE, args.force,
+                     "--out")
+    if args.force and out.exists() and not out.is_dir():
+        out.unlink()
     agent = build_agent(args.agent, args.config, args.params)
     t0 = time.perf_counter()
     if args.agent == "inverse_net":
@@ -79,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     stats = quick_evaluation(agent, n_pairs=args.eval_pairs)
     agent.info["build_or_train_seconds"] = seconds
     agent.info["evaluation"] = {"n_pairs": args.eval_pairs, **stats}
-    path = agent.save(out)
+    path = agent.save(out, force=args.force)
     stats_class = SteeringStats if "speed_median" in stats else TrackingStats
     line = stats_class(**{**stats, "n": int(stats["n"])}).line()
     print(f"{args.agent}: built/trained in {seconds:.1f} s, saved to {path}")
@@ -110,7 +118,11 @@ def register(subparsers: Any) -> None:
         "configs/agents/ppo_g1_robot.yaml), from scratch or from --init.",
     )
     p.add_argument("agent", choices=AGENT_NAMES, help="agent to build or train")
-    p.add_argument("--out", required=True, help="directory to save the agent to")
+    p.add_argument("--out", required=True,
+                   help="directory to save the agent to: new, empty, or a saved agent "
+                   "(replaced); any other folder or file is refused")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,
                    help="agent YAML (default: configs/agents/<agent>.yaml)")
     p.add_argument("--params", default="human",
@@ -121,14 +133,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("--resume", default=None,
                    help="ppo, ppo_3d: resume from this checkpoint .zip (or 'latest' in "
                    "OUT/checkpoints)")
-    p.add_argument("--total-steps", type=int, default=None,
+    p.add_argument("--total-steps", type=positive_int, default=None,
                    help="ppo, ppo_3d: environment steps, strides on the robot (overrides config "
                    "total_timesteps)")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "
                    "parameters, bounds and net_arch must match")
-    p.add_argument("--eval-pairs", type=int, default=2000,
+    p.add_argument("--eval-pairs", type=positive_int, default=2000,
                    help="held-out pairs for the final evaluation (default: 2000)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)

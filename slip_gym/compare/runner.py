@@ -47,10 +47,10 @@ from slip_gym.compare.metrics import (
     steering_metrics,
 )
 from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, paired_statistics
-from slip_gym.io import atomic_path, atomic_write_text
+from slip_gym.io import atomic_path, atomic_write_text, check_output_dir, staged_dir
 
-__all__ = ["PAIRED_COLUMNS", "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult",
-           "run_build_job", "run_compare", "train_seed_count"]
+__all__ = ["PAIRED_COLUMNS", "RESULTS_MARKER", "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob",
+           "CompareResult", "run_build_job", "run_compare", "train_seed_count"]
 
 SUMMARY_COLUMNS = (
     "agent", "variant", "train_seeds", "strides", "failures", "failures_per_100",
@@ -164,7 +164,7 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
         agent.train(log_dir=training / "tensorboard", progress=job.progress)
     elif job.spec.kind in ("ppo", "ppo_3d"):
         agent.train(out_dir=training, progress=job.progress)
-    agent.save(directory)
+    agent.save(directory, force=True)  # the cache folder's name is ours (its config hash)
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
 
 
@@ -354,15 +354,38 @@ def _paired_rows(config: CompareConfig, summary: list[dict],
     return out
 
 
-def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -> CompareResult:
-    """Run the whole comparison and write the results folder ``out``."""
+#: A file every results folder holds: a folder with it is an earlier comparison's.
+RESULTS_MARKER = "summary.csv"
+
+
+def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
+                force: bool = False) -> CompareResult:
+    """Run the whole comparison and write the results folder ``out``.
+
+    ``out`` must be absent, empty or an earlier results folder (it is replaced as a
+    whole); any other folder or file raises
+    :class:`~slip_gym.io.OutputNotOursError` unless ``force``. The results are written
+    into a temporary sibling and moved onto ``out`` at the end, so ``out`` always holds
+    one complete run: nothing of an older run stays, two runs into one folder never mix
+    (the last to finish wins) and a failed run leaves the old results as they were.
+    """
+    out = Path(out)
+    config.check_targets_reachable()
+    check_output_dir(out, (RESULTS_MARKER,), (), force, "results folder")
+    if force and out.exists() and not out.is_dir():
+        out.unlink()
+    with staged_dir(out) as tmp:
+        result = _run_compare(config, tmp, progress)
+    result.out = out
+    return result
+
+
+def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareResult:
     from tqdm.auto import tqdm
 
     from slip_gym.compare import plots
     from slip_gym.compare.tensorboard_log import write_runs
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     artifacts = Path(config.artifacts)
     t_start = time.perf_counter()
 
@@ -470,10 +493,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True) -
         images["heading_tracking"] = plots.plot_heading_tracking(
             first, plot_dir / "heading_tracking.png", title=shown)
     if config.tensorboard:
-        tb = out / "tensorboard"
-        if tb.exists():
-            shutil.rmtree(tb)
-        write_runs(tb, config.env_id, records, metrics, config.strides,
+        write_runs(out / "tensorboard", config.env_id, records, metrics, config.strides,
                    stride_scalars=config.stride_scalars, images=images)
     atomic_write_text(out / "summary.md", _markdown(config, summary, timing, paired, scores)
                       + f"\nTotal wall time: {time.perf_counter() - t_start:.0f} s.\n")

@@ -14,10 +14,14 @@ Reward (terms in ``info``), as in ``SlipReturnMap-v0``::
     reward_tracking = -|v_next - v_target| / v_target              (0 on a failed stride)
     reward_failure  = -failure_penalty * n_left                    (0 on a successful stride)
 
-A stride fails, terminating the episode, on a fall (``status`` ``fall_pelvis_height``:
-pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis z axis over 45 deg from the vertical, a
-yaw does not count; ``fall_body_contact``: a body other than the feet reaches the floor)
-or when no apex follows within ``max_stride_seconds`` (``timeout``).
+``n_left`` counts against the episode limit in force (the ``TimeLimit`` of
+``gym.make(..., max_episode_steps=H)``, else the constructor's ``max_episode_steps``,
+else 60; :mod:`slip_gym.envs.stride_task`). A stride fails, terminating the episode,
+with status ``backward`` when its next apex has a negative forward speed, or on a fall
+(``status`` ``fall_pelvis_height``: pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis z
+axis over 45 deg from the vertical, a yaw does not count; ``fall_body_contact``: a body
+other than the feet reaches the floor) or when no apex follows within
+``max_stride_seconds`` (``timeout``).
 
 Reset: the robot starts at a flight apex with forward speed ``apex_speed`` (option, or
 drawn from ``speed_range``, by default the SLIP set's target band ``target_min`` to
@@ -63,15 +67,24 @@ import numpy as np
 
 from slip_gym.config import load_slip_config
 from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
+from slip_gym.envs.stride_task import (
+    EpisodeHorizonMixin,
+    action_angle,
+    check_options,
+    check_seed,
+    int_arg,
+    number_arg,
+    refuse_copy,
+    speed_pair_arg,
+    stride_status,
+)
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map
 
 __all__ = ["HumanoidRunEnv"]
 
-_DEFAULT_HORIZON = 60
 
-
-class HumanoidRunEnv(gym.Env):
+class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
     """The G1 running stride by stride (see the module docstring).
 
     Args:
@@ -84,12 +97,18 @@ class HumanoidRunEnv(gym.Env):
         max_stride_seconds: simulated time [s] after which a stride without apex fails.
         render_mode: ``None``, ``"rgb_array"`` or ``"rgb_array_list"``; ``width``/``height``
             of the frames.
+        max_episode_steps: the episode horizon of the failure penalty when no
+            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
+
+    The env holds a MuJoCo model and a Placo solver: it cannot be pickled or
+    deep-copied (a ``TypeError`` says so); make another one instead.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "rgb_array_list"],
                                           "render_fps": 30}
     #: frames per second of simulated time in ``rgb_array_list`` mode
     frame_fps = 30.0
+    DEFAULT_HORIZON = 60
 
     def __init__(
         self,
@@ -103,18 +122,37 @@ class HumanoidRunEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 360,
+        max_episode_steps: int | None = None,
     ) -> None:
         from slip_gym.controllers.running import load_run_config
 
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        self._init_episode_horizon(max_episode_steps)
+
+        if render_mode is not None and not (isinstance(render_mode, str)
+                                            and render_mode in self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None, 'rgb_array' or 'rgb_array_list', "
-                             f"got {render_mode!r}")
-        if not (math.isfinite(max_stride_seconds) and max_stride_seconds > 0.0):
+                             f"got {render_mode!r:.80}")
+        if number_arg("max_stride_seconds", max_stride_seconds) <= 0.0:
             raise ValueError(f"max_stride_seconds must be > 0, got {max_stride_seconds!r}")
-        self.run_config = load_run_config(run_config)
-        slip = load_slip_config("g1" if isinstance(params, SlipParams) else params)
+        width, height = int_arg("width", width, 1, 16384), int_arg("height", height, 1, 16384)
+        if run_config is not None and not isinstance(run_config, str | Path):
+            raise TypeError(f"run_config must be a path or None, got {run_config!r:.80}")
+        if not isinstance(params, str | Path | SlipParams):
+            raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
+                            f"{params!r:.80}")
+        try:
+            self.run_config = load_run_config(run_config)
+        except (OSError, ValueError) as err:
+            raise ValueError(f"run_config: {err}") from None
+        try:
+            slip = load_slip_config("g1" if isinstance(params, SlipParams) else params)
+        except (ValueError, FileNotFoundError) as err:
+            raise ValueError(f"params: {err}") from None
         if isinstance(params, SlipParams) and params != slip.params:
             raise ValueError(f"params {params} differ from the G1 template {slip.params}")
+        if target_band is None and speed_range is not None:
+            # the template env's band defaults to its start range: say which argument
+            speed_pair_arg("speed_range", speed_range, slip.params.max_apex_speed)
         if slip.params != self.run_config.humanoid.slip:
             raise ValueError(
                 f"the SLIP set {params!r} ({slip.params}) differs from the run config's "
@@ -123,7 +161,7 @@ class HumanoidRunEnv(gym.Env):
         # the template env draws the targets (reachable speeds of the template)
         self._template = SlipReturnMapEnv(
             slip.params, angle_min=slip.angle_min, angle_max=slip.angle_max,
-            speed_range=speed_range or (slip.target_min, slip.target_max),
+            speed_range=(slip.target_min, slip.target_max) if speed_range is None else speed_range,
             target_band=target_band, target_hold_strides=target_hold_strides,
             failure_penalty=failure_penalty,
         )
@@ -175,11 +213,9 @@ class HumanoidRunEnv(gym.Env):
         """Start the robot at a flight apex (see the module docstring for ``options``)."""
         from slip_gym.controllers.running import G1Runner
 
+        check_seed(seed)
+        options = check_options(options, frozenset({"apex_speed", "target_schedule"}))
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"apex_speed", "target_schedule"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
         # the template env shares the generator: drawn targets follow the seed
         self._template.np_random = self.np_random
         template_opts = {k: options[k] for k in ("apex_speed", "target_schedule")
@@ -199,12 +235,7 @@ class HumanoidRunEnv(gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.runner is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.size != 1:
-            raise ValueError(f"action must hold one touchdown angle, got shape {np.shape(action)}")
-        angle = float(a[0])
-        if not math.isfinite(angle):
-            raise ValueError(f"touchdown angle must be finite, got {angle!r}")
+        angle = action_angle(action)
         clipped = angle < self._angle_lo or angle > self._angle_hi
         angle = min(max(angle, self._angle_lo), self._angle_hi)
         v, target = self._apex_speed, self._target
@@ -212,13 +243,12 @@ class HumanoidRunEnv(gym.Env):
         stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
                                         frame_callback=self._stride_frame_callback(),
                                         fps=self.frame_fps)
-        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
-        terminated = stride.status != "ok"
+        status = stride_status(stride.status, stride.next_apex_speed)
+        terminated = status != "ok"
         if terminated:
             tracking_error = math.nan
             reward_tracking = 0.0
-            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
-            reward_failure = -self.failure_penalty * n_left
+            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
         else:
             self._apex_speed = stride.next_apex_speed
             tracking_error = abs(stride.next_apex_speed - target) / target
@@ -243,7 +273,7 @@ class HumanoidRunEnv(gym.Env):
             "joint_limit_fallbacks": stride.joint_limit_fallbacks,
             "torque_saturation_time": stride.saturation_time,
             "peak_torque_ratio": stride.peak_torque_ratio,
-            "status": stride.status,
+            "status": status,
             "tracking_error": tracking_error,
             "reward_tracking": reward_tracking,
             "reward_failure": reward_failure,
@@ -295,6 +325,9 @@ class HumanoidRunEnv(gym.Env):
         self._camera.lookat[:] = [pelvis[0], pelvis[1], 0.55]
         self._renderer.update_scene(self.runner.data, camera=self._camera)
         return self._renderer.render().copy()
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        refuse_copy(self)
 
     def close(self) -> None:
         if self._renderer is not None:

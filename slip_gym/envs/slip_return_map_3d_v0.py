@@ -18,10 +18,13 @@ target ``v*_h = v* (cos dtheta*, sin dtheta*)``::
     reward_failure  = -failure_penalty * n_left            (0 on a successful stride)
 
 with ``n_left`` the strides the failure forfeits, this one included, as in
-``SlipReturnMap-v0``. ``info`` also holds the speed error ``v' - v*`` [m/s], the heading
-error ``dtheta - dtheta*`` [rad], the world heading and apex position after the stride
-(so a path can be drawn), the foot position, the stride time and the angular momentum
-``L_z`` about the vertical through the foot.
+``SlipReturnMap-v0`` (``H - strides_before``, at least 1, with ``H`` the episode limit in
+force: the ``TimeLimit`` of ``gym.make(..., max_episode_steps=H)``, else the
+constructor's ``max_episode_steps``, else 200; see :mod:`slip_gym.envs.stride_task`).
+``info`` also holds the speed error ``v' - v*`` [m/s], the heading error
+``dtheta - dtheta*`` [rad], the world heading and apex position after the stride (so a
+path can be drawn), the foot position, the stride time and the angular momentum ``L_z``
+about the vertical through the foot.
 
 Targets: at reset and every ``target_hold_strides`` strides a target pair
 ``(v*, dtheta*)`` is drawn from what the current apex can reach with the bounded action:
@@ -51,7 +54,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.envs._stride_task import check_task_options, task_config
+from slip_gym.envs.stride_task import (
+    EpisodeHorizonMixin,
+    check_options,
+    check_seed,
+    check_task_options,
+    number_arg,
+    task_config,
+)
 from slip_gym.slip import dynamics_3d as _dyn3
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
@@ -59,7 +69,7 @@ from slip_gym.slip.return_map_3d import stride_3d, wrap_angle
 
 __all__ = ["SlipReturnMap3DEnv", "velocity_error"]
 
-_DEFAULT_HORIZON = 200
+_RESET_OPTIONS = frozenset({"apex_speed", "heading", "target_schedule"})
 
 
 def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
@@ -73,7 +83,7 @@ def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
     return float(out) if np.ndim(out) == 0 else out
 
 
-class SlipReturnMap3DEnv(gym.Env):
+class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
     """Spatial SLIP return-map environment (see the module docstring).
 
     Args:
@@ -95,6 +105,10 @@ class SlipReturnMap3DEnv(gym.Env):
             episode stays within (``info["is_success"]``).
         render_mode: ``None`` or ``"rgb_array"`` (the last stride from above and from the
             side).
+        max_episode_steps: the episode horizon of the failure penalty when no
+            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
+
+    Bad arguments raise a ``TypeError`` or ``ValueError`` naming them.
 
     Observation ``Box([0, 0, -pi], [v_max, v_max, pi])`` float32, ``v_max =
     params.max_apex_speed``. After a failed stride the observation repeats the last apex
@@ -102,6 +116,7 @@ class SlipReturnMap3DEnv(gym.Env):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
+    DEFAULT_HORIZON = 200
 
     def __init__(
         self,
@@ -116,12 +131,13 @@ class SlipReturnMap3DEnv(gym.Env):
         reachable_samples: int = 32,
         success_tolerance: float = 0.02,
         render_mode: str | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
+        self._init_episode_horizon(max_episode_steps)
         cfg = task_config(params, angle_min, angle_max, speed_range, azimuth_max)
-        band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
-        band = check_task_options(render_mode, self.metadata["render_modes"],
+        band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
                                   target_hold_strides, failure_penalty, reachable_samples,
-                                  1, band, success_tolerance=success_tolerance)
+                                  1, target_band, success_tolerance=success_tolerance)
 
         self.config = cfg
         self.slip_params: SlipParams = cfg.params
@@ -202,23 +218,26 @@ class SlipReturnMap3DEnv(gym.Env):
         return np.array([self._apex_speed, *self._target], dtype=np.float32)
 
     def _parse_schedule(self, schedule: Any) -> list[tuple[float, float]]:
+        """``options['target_schedule']``: non-empty ``(speed, heading_change)`` pairs."""
+        name = "options['target_schedule']"
         v_max = self.slip_params.max_apex_speed
         try:
-            arr = np.asarray(schedule, dtype=np.float64).reshape(-1, 2)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"target_schedule must be a sequence of (speed, heading_change) pairs, "
-                f"got {schedule!r}"
-            ) from None
-        if arr.shape[0] == 0 or not (
-            np.all(np.isfinite(arr)) and np.all(arr[:, 0] > 0.0) and np.all(arr[:, 0] <= v_max)
-            and np.all(np.abs(arr[:, 1]) <= math.pi)
+            if isinstance(schedule, str | bytes | dict):
+                raise TypeError
+            arr = np.asarray(schedule, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):
+            raise TypeError(f"{name} must be a sequence of (speed, heading_change) pairs, got "
+                            f"{schedule!r:.80}") from None
+        if arr.size == 0 or arr.size % 2 or not (
+            np.all(np.isfinite(arr)) and np.all(arr.reshape(-1, 2)[:, 0] > 0.0)
+            and np.all(arr.reshape(-1, 2)[:, 0] <= v_max)
+            and np.all(np.abs(arr.reshape(-1, 2)[:, 1]) <= math.pi)
         ):
             raise ValueError(
-                f"target_schedule must be non-empty (speed, heading_change) pairs with speeds "
-                f"in (0, {v_max:.6g}] and |heading_change| <= pi, got {schedule!r}"
+                f"{name} must be non-empty (speed, heading_change) pairs with speeds in "
+                f"(0, {v_max:.6g}] and |heading_change| <= pi, got {schedule!r:.80}"
             )
-        return [(float(v), float(d)) for v, d in arr]
+        return [(float(v), float(d)) for v, d in arr.reshape(-1, 2)]
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -230,21 +249,18 @@ class SlipReturnMap3DEnv(gym.Env):
         ``target_schedule``: a sequence of ``(speed, heading_change)`` targets, one per
         stride.
         """
+        check_seed(seed)
+        options = check_options(options, _RESET_OPTIONS)
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"apex_speed", "heading", "target_schedule"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
         v_max = self.slip_params.max_apex_speed
         if "apex_speed" in options:
-            v0 = float(options["apex_speed"])
-            if not (math.isfinite(v0) and 0.0 <= v0 <= v_max):
-                raise ValueError(f"apex_speed must be finite and in [0, {v_max:.6g}], got {v0!r}")
+            v0 = number_arg("options['apex_speed']", options["apex_speed"])
+            if not 0.0 <= v0 <= v_max:
+                raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got "
+                                 f"{v0!r}")
         else:
             v0 = float(self.np_random.uniform(self.config.speed_min, self.config.speed_max))
-        heading = float(options.get("heading", 0.0))
-        if not math.isfinite(heading):
-            raise ValueError(f"heading must be finite, got {heading!r}")
+        heading = number_arg("options['heading']", options.get("heading", 0.0))
         schedule = options.get("target_schedule")
         self._schedule = None if schedule is None else self._parse_schedule(schedule)
         self._apex_speed = v0
@@ -265,7 +281,13 @@ class SlipReturnMap3DEnv(gym.Env):
         return self._obs(), info
 
     def _parse_action(self, action: Any) -> tuple[float, float]:
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        try:
+            if action is None or isinstance(action, str | bytes | dict):
+                raise TypeError
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError, OverflowError):
+            raise TypeError(f"action must be [touchdown_angle, azimuth] [rad], got "
+                            f"{action!r:.80}") from None
         if a.size != 2:
             raise ValueError(
                 f"action must hold [touchdown_angle, azimuth], got shape {np.shape(action)}"
@@ -292,7 +314,6 @@ class SlipReturnMap3DEnv(gym.Env):
                              [math.sin(heading), math.cos(heading)]])
         foot = origin + to_world @ np.asarray(stride.foot)
         self._last_stride = (v, angle, azimuth, heading, origin)
-        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
         ok = stride.status == "ok"
         if ok:
             v_next, turn = stride.next_apex_speed, stride.heading_change
@@ -308,8 +329,7 @@ class SlipReturnMap3DEnv(gym.Env):
         else:
             error = speed_error = heading_error = apex_height = math.nan
             reward_tracking = 0.0
-            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
-            reward_failure = -self.failure_penalty * n_left
+            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
         self._strides += 1
         self._all_within = (self._all_within and ok
                             and error / target_speed <= self.success_tolerance)

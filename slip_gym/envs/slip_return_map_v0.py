@@ -11,10 +11,16 @@ Reward (terms in ``info``)::
     reward_failure  = -failure_penalty * n_left                (0 on a successful stride)
 
 where ``n_left`` is the number of strides the failure forfeits, this one included
-(``max_episode_steps - strides_before``, at least 1), so that ending an episode early
-never pays: each forfeited stride costs ``failure_penalty`` (default 1.0, a 100 %
-tracking error). A failed stride terminates the episode with ``info["status"]`` naming
-the failure.
+(``H - strides_before``, at least 1, with ``H`` the episode horizon: the ``TimeLimit``
+that :class:`~slip_gym.envs.stride_task.EpisodeHorizon` hands down, else the
+constructor's ``max_episode_steps``, else 200, the registered limit; see
+:mod:`slip_gym.envs.stride_task`), so that ending an episode early never pays: each
+forfeited stride costs ``failure_penalty`` (default 1.0, a 100 % tracking error). This
+id has a ``vector_entry_point``, next to which ``gymnasium.make_vec`` refuses additional
+wrappers, so ``gym.make`` does not apply ``EpisodeHorizon`` here: with another
+``max_episode_steps=H``, wrap the env: ``EpisodeHorizon(gym.make(...,
+max_episode_steps=H))``. The vector env counts against its own ``max_episode_steps``.
+A failed stride terminates the episode with ``info["status"]`` naming the failure.
 
 Target schedule: at reset and every ``target_hold_strides`` strides, the next target is
 drawn uniformly from the speeds the current apex can reach with an angle in the action
@@ -46,15 +52,24 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.envs._stride_task import check_task_options, task_config
+from slip_gym.envs.stride_task import (
+    EpisodeHorizonMixin,
+    action_angle,
+    check_options,
+    check_seed,
+    check_task_options,
+    number_arg,
+    task_config,
+)
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
-__all__ = ["SlipReturnMapEnv", "band_interval", "draw_start", "draw_target", "target_interval"]
+__all__ = ["SlipReturnMapEnv", "band_interval", "draw_start", "draw_target", "target_interval",
+           "target_schedule_arg"]
 
-_DEFAULT_HORIZON = 200
+_RESET_OPTIONS = frozenset({"apex_speed", "target_schedule"})
 
 
 def target_interval(
@@ -100,7 +115,24 @@ def draw_target(rng: np.random.Generator, interval: tuple[float, float, bool]) -
     return float(a) if a == b else float(rng.uniform(a, b))
 
 
-class SlipReturnMapEnv(gym.Env):
+def target_schedule_arg(schedule: Any, v_max: float) -> list[float]:
+    """``options['target_schedule']``: a non-empty sequence of speeds in (0, v_max]."""
+    name = "options['target_schedule']"
+    if isinstance(schedule, str | bytes | dict):
+        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}")
+    try:
+        array = np.atleast_1d(np.asarray(schedule, dtype=np.float64))
+    except (TypeError, ValueError, OverflowError):
+        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}") from None
+    values = [float(t) for t in array.reshape(-1)]
+    if array.ndim != 1 or not values or not all(
+            math.isfinite(t) and 0.0 < t <= v_max for t in values):
+        raise ValueError(f"{name} must be non-empty speeds in (0, {v_max:.6g}], got "
+                         f"{schedule!r:.80}")
+    return values
+
+
+class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
     """SLIP return-map environment (see the module docstring for reward and schedule).
 
     Args:
@@ -124,6 +156,8 @@ class SlipReturnMapEnv(gym.Env):
             ``1 / T`` with ``T`` the apex-to-apex time of the stride that holds the
             middle of ``speed_range`` (:func:`~slip_gym.slip.analysis.stride_period`),
             and ``RecordVideo`` plays in simulated time.
+        max_episode_steps: the episode horizon of the failure penalty when no
+            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
 
     Observation ``Box([0, 0], [v_max, v_max])`` float32 with ``v_max =
     params.max_apex_speed`` (the apex on the ground). After a failed stride the
@@ -131,6 +165,7 @@ class SlipReturnMapEnv(gym.Env):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
+    DEFAULT_HORIZON = 200
 
     def __init__(
         self,
@@ -144,12 +179,13 @@ class SlipReturnMapEnv(gym.Env):
         reachable_samples: int = 9,
         success_tolerance: float = 0.02,
         render_mode: str | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
+        self._init_episode_horizon(max_episode_steps)
         cfg = task_config(params, angle_min, angle_max, speed_range)
-        band = (cfg.speed_min, cfg.speed_max) if target_band is None else target_band
-        band = check_task_options(render_mode, self.metadata["render_modes"],
+        band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
                                   target_hold_strides, failure_penalty, reachable_samples,
-                                  2, band, success_tolerance=success_tolerance)
+                                  2, target_band, success_tolerance=success_tolerance)
 
         self.config = cfg
         self.slip_params: SlipParams = cfg.params
@@ -214,29 +250,23 @@ class SlipReturnMapEnv(gym.Env):
         ``speed_range`` among the speeds from which the target band is reachable);
         ``target_schedule``: a sequence of targets [m/s], one per stride.
         """
+        check_seed(seed)
+        options = check_options(options, _RESET_OPTIONS)
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"apex_speed", "target_schedule"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
         v_max = self.slip_params.max_apex_speed
         interval = None
         if "apex_speed" in options:
-            v0 = float(options["apex_speed"])
-            if not (math.isfinite(v0) and 0.0 <= v0 <= v_max):
-                raise ValueError(f"apex_speed must be finite and in [0, {v_max:.6g}], got {v0!r}")
+            v0 = number_arg("options['apex_speed']", options["apex_speed"])
+            if not 0.0 <= v0 <= v_max:
+                raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got "
+                                 f"{v0!r}")
         else:
             v0, interval = draw_start(self.np_random,
                                       (self.config.speed_min, self.config.speed_max),
                                       self._target_interval)
         schedule = options.get("target_schedule")
         if schedule is not None:
-            values = [float(t) for t in np.atleast_1d(np.asarray(schedule, dtype=np.float64))]
-            if not values or not all(math.isfinite(t) and 0.0 < t <= v_max for t in values):
-                raise ValueError(
-                    f"target_schedule must be non-empty speeds in (0, {v_max:.6g}], "
-                    f"got {schedule!r}"
-                )
+            values = target_schedule_arg(schedule, v_max)
             self._schedule = values
         else:
             self._schedule = None
@@ -260,17 +290,7 @@ class SlipReturnMapEnv(gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
-        if isinstance(action, np.ndarray) and action.shape == (1,):
-            angle = float(action[0])
-        else:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-            if a.size != 1:
-                raise ValueError(
-                    f"action must hold one touchdown angle, got shape {np.shape(action)}"
-                )
-            angle = float(a[0])
-        if not math.isfinite(angle):
-            raise ValueError(f"touchdown angle must be finite, got {angle!r}")
+        angle = action_angle(action)
         clipped = angle < self._angle_lo or angle > self._angle_hi
         angle = min(max(angle, self._angle_lo), self._angle_hi)
 
@@ -279,7 +299,6 @@ class SlipReturnMapEnv(gym.Env):
         v_next, code = _dyn.stride_scalar(v, angle, *self._args)[:2]
         self._last_stride = (v, angle)
         status = STATUS_NAMES[code]
-        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else None
         if code == _dyn.OK:
             tracking_error = abs(v_next - target) / target
             reward_tracking = -tracking_error
@@ -290,8 +309,7 @@ class SlipReturnMapEnv(gym.Env):
         else:
             tracking_error = math.nan
             reward_tracking = 0.0
-            n_left = max(1, (horizon or _DEFAULT_HORIZON) - self._strides)
-            reward_failure = -self.failure_penalty * n_left
+            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
             terminated = True
             apex_height = math.nan
         self._strides += 1

@@ -6,7 +6,11 @@ vectorization_mode="vector_entry_point")`` builds it. Sub-environment ``i`` beha
 exactly as ``gymnasium.make("slip_gym/SlipReturnMap-v0")`` does inside
 ``SyncVectorEnv``: the same dynamics, reward terms, target draws (its own
 ``np_random``, seeded ``seed + i`` by ``reset(seed=seed)``), ``TimeLimit`` truncation
-at ``max_episode_steps`` and ``info`` keys with their ``_key`` masks. Autoreset
+at ``max_episode_steps`` and ``info`` keys with their ``_key`` masks. The failure
+penalty counts the strides a failure forfeits against that same ``max_episode_steps``
+(:func:`~slip_gym.envs.stride_task.forfeited_strides`; without a limit, the single env's
+default horizon), and bad arguments, seeds, options and actions raise the
+``TypeError``/``ValueError`` naming them that the single env raises. Autoreset
 follows Gymnasium's default ``NEXT_STEP`` mode: the step after an episode ends resets
 that sub-environment (reward 0, not terminated, not truncated, the reset's ``info``);
 ``SAME_STEP`` resets at once and puts the last observation and info in
@@ -29,11 +33,18 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from slip_gym.envs.slip_return_map_v0 import (
-    _DEFAULT_HORIZON,
     SlipReturnMapEnv,
     band_interval,
     draw_start,
     draw_target,
+    target_schedule_arg,
+)
+from slip_gym.envs.stride_task import (
+    check_max_episode_steps,
+    check_options,
+    check_seed,
+    int_arg,
+    number_arg,
 )
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.status import STATUS_NAMES
@@ -43,6 +54,7 @@ __all__ = ["SlipReturnMapVectorEnv"]
 _STEP_FLOAT_KEYS = ("next_apex_speed", "target_speed", "next_target_speed", "touchdown_angle",
                     "apex_height", "tracking_error", "reward_tracking", "reward_failure")
 _RESET_KEYS = ("apex_speed", "target_speed", "apex_height")
+_RESET_OPTIONS = frozenset({"apex_speed", "target_schedule", "reset_mask"})
 
 
 _STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
@@ -53,7 +65,8 @@ def _step_kernel(speed, target, strides, all_within, live, angle, penalty, tol, 
                  out_failure, out_height):
     """One stride of every live sub-environment: the return map, the reward terms of
     :class:`SlipReturnMapEnv.step` and the apex height; ``speed``, ``strides`` and
-    ``all_within`` are updated in place.
+    ``all_within`` are updated in place. A failure costs ``penalty * max(1, horizon -
+    strides)`` (:func:`~slip_gym.envs.stride_task.forfeited_strides`).
 
     ``two`` is 2.0, passed at run time so that ``v ** two`` stays libm's ``pow``, which
     Python's float ``**`` in the single env calls (a constant 2 compiles to ``v * v``,
@@ -132,7 +145,8 @@ class SlipReturnMapVectorEnv(VectorEnv):
     Args:
         num_envs: N.
         max_episode_steps: strides after which a sub-environment is truncated
-            (``None``: never), as ``gymnasium.make``'s ``TimeLimit``.
+            (``None``: never), as ``gymnasium.make``'s ``TimeLimit``; also the horizon
+            of the failure penalty (``None``: the single env's default).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default) or ``SAME_STEP``.
         **kwargs: :class:`SlipReturnMapEnv`'s (``params``, bounds, band, hold,
             penalty, ...), the same for every sub-environment; no rendering.
@@ -140,18 +154,19 @@ class SlipReturnMapVectorEnv(VectorEnv):
 
     metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = _DEFAULT_HORIZON,
+    def __init__(self, num_envs: int = 1,
+                 max_episode_steps: int | None = SlipReturnMapEnv.DEFAULT_HORIZON,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  **kwargs: Any) -> None:
-        if not (isinstance(num_envs, int) and num_envs >= 1):
-            raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
-        if max_episode_steps is not None and not (
-                isinstance(max_episode_steps, int) and max_episode_steps >= 1):
-            raise ValueError(f"max_episode_steps must be None or an int >= 1, got "
-                             f"{max_episode_steps!r}")
+        num_envs = int_arg("num_envs", num_envs, 1)
+        max_episode_steps = check_max_episode_steps(max_episode_steps)
         if kwargs.get("render_mode") is not None:
             raise ValueError("the vector env does not render; use gymnasium.make for videos")
-        mode = AutoresetMode(autoreset_mode)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(f"autoreset_mode must be next_step or same_step, got "
+                             f"{autoreset_mode!r:.80}") from None
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode must be next_step or same_step, got {mode}")
         self.metadata = {"autoreset_mode": mode}
@@ -159,6 +174,7 @@ class SlipReturnMapVectorEnv(VectorEnv):
         # one single env holds the validated config, spaces and helpers; its state is unused
         self._env = SlipReturnMapEnv(**kwargs)
         e = self._env
+        e.set_time_limit(max_episode_steps)  # the limit this env truncates at counts
         self.num_envs = num_envs
         self.max_episode_steps = max_episode_steps
         self.slip_params = e.slip_params
@@ -207,22 +223,18 @@ class SlipReturnMapVectorEnv(VectorEnv):
         else:
             self._target[i] = draw_target(rng, interval or e._target_interval(v0))
 
-    def _check_options(self, options: dict[str, Any]) -> None:
-        unknown = set(options) - {"apex_speed", "target_schedule"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}")
+    def _check_options(self, options: dict[str, Any]) -> dict[str, Any]:
+        """The reset options as the single env checks them (``apex_speed`` as a float)."""
         v_max = self.slip_params.max_apex_speed
         if "apex_speed" in options:
-            v0 = float(options["apex_speed"])
-            if not (math.isfinite(v0) and 0.0 <= v0 <= v_max):
-                raise ValueError(f"apex_speed must be finite and in [0, {v_max:.6g}], got {v0!r}")
+            v0 = number_arg("options['apex_speed']", options["apex_speed"])
+            if not 0.0 <= v0 <= v_max:
+                raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got "
+                                 f"{v0!r}")
+            options = {**options, "apex_speed": v0}
         if "target_schedule" in options:
-            values = np.atleast_1d(np.asarray(options["target_schedule"], dtype=np.float64))
-            if values.size == 0 or not np.all(np.isfinite(values) & (values > 0)
-                                              & (values <= v_max)):
-                raise ValueError(f"target_schedule must be non-empty speeds in (0, "
-                                 f"{v_max:.6g}], got {options['target_schedule']!r}")
-            self._schedule = values.ravel()
+            self._schedule = np.asarray(target_schedule_arg(options["target_schedule"], v_max))
+        return options
 
     def _apex_heights(self, speeds: np.ndarray) -> list[float]:
         # per float, as the single env computes it: Python's v**2 (libm pow) differs from
@@ -245,7 +257,7 @@ class SlipReturnMapVectorEnv(VectorEnv):
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every sub-environment (or those of ``options["reset_mask"]``); ``seed``:
         ``None``, an int (``seed + i`` for sub-environment ``i``) or one per env."""
-        options = dict(options or {})
+        options = check_options(options, _RESET_OPTIONS)
         mask = options.pop("reset_mask", None)
         if mask is None:
             mask = np.ones(self.num_envs, bool)
@@ -255,13 +267,19 @@ class SlipReturnMapVectorEnv(VectorEnv):
                              f"({self.num_envs},) with a True, got {mask!r}")
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
-        elif isinstance(seed, int):
-            seeds = [seed + i for i in range(self.num_envs)]
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            check_seed(seed)
+            seeds = [int(seed) + i for i in range(self.num_envs)]
         else:
+            if isinstance(seed, str | bytes | dict) or not hasattr(seed, "__len__"):
+                raise TypeError(f"seed must be None, an int >= 0 or one per env, got "
+                                f"{seed!r:.80}")
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"{len(seeds)} seeds for num_envs={self.num_envs}")
-        self._check_options(options)
+            for s in seeds:
+                check_seed(s)
+        options = self._check_options(options)
         for i in np.flatnonzero(mask):
             self._reset_one(int(i), seeds[i], options)
         self._autoreset[mask] = False
@@ -273,7 +291,11 @@ class SlipReturnMapVectorEnv(VectorEnv):
         return np.stack([self._speed, self._target], axis=1).astype(np.float32)
 
     def _angles(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
-        a = np.asarray(actions, dtype=np.float64)
+        try:
+            a = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):
+            raise TypeError(f"actions must be {self.num_envs} touchdown angles [rad], got "
+                            f"{actions!r:.80}") from None
         if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got {a.shape}")
         a = a.reshape(self.num_envs)
@@ -317,7 +339,8 @@ class SlipReturnMapVectorEnv(VectorEnv):
         v_next, codes, ok = np.empty(n), np.empty(n, np.int64), np.empty(n, bool)
         error, reward_tracking, reward_failure, apex_height = (np.empty(n) for _ in range(4))
         _step_kernel(self._speed, target, self._strides, self._all_within, live, angle,
-                     self._env.failure_penalty, self._env.success_tolerance, _DEFAULT_HORIZON,
+                     self._env.failure_penalty, self._env.success_tolerance,
+                     self._env.episode_horizon,
                      2.0, *self._args, v_next, codes, ok, error, reward_tracking, reward_failure,
                      apex_height)
         self._new_targets(np.flatnonzero(ok))
