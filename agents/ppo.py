@@ -96,8 +96,10 @@ class PPOConfig(AgentConfig):
     ``env_id``: the training environment, ``slip_gym/SlipReturnMap-v0`` (template) or
     ``slip_gym/HumanoidRun-v0`` (the G1, one step per stride); ``env_kwargs``: passed
     to it (keys per env in :data:`ENV_IDS`); ``total_timesteps``: environment steps
-    (strides); ``n_envs``: parallel environments, stepped in this process
-    (``vec_env: dummy``) or one process each (``subproc``); ``net_arch``: hidden widths
+    (strides); ``n_envs``: parallel environments, stepped in this process one by one
+    (``vec_env: dummy``), one process each (``subproc``) or, on the template, all in one
+    call of the batched return map (``batched``: the ``vector_entry_point`` env, the
+    same transitions as ``dummy``); ``net_arch``: hidden widths
     of policy and value networks; ``eval_freq``/``checkpoint_freq``: in environment
     steps; ``eval_episodes``: EvalCallback episodes on the training env (0: none);
     ``eval_pairs``: held-out template pairs of the tracking-error evaluation;
@@ -167,9 +169,12 @@ class PPOConfig(AgentConfig):
                 f"{type(self).__name__}.env_id must be one of {sorted(self.env_ids)}, got "
                 f"{self.env_id!r}"
             )
-        if self.vec_env not in ("dummy", "subproc"):
-            raise ValueError(f"PPOConfig.vec_env must be 'dummy' or 'subproc', got "
+        if self.vec_env not in ("dummy", "subproc", "batched"):
+            raise ValueError(f"PPOConfig.vec_env must be 'dummy', 'subproc' or 'batched', got "
                              f"{self.vec_env!r}")
+        if self.vec_env == "batched" and self.env_id != TEMPLATE_ENV:
+            raise ValueError(f"PPOConfig.vec_env 'batched' needs env_id {TEMPLATE_ENV}, got "
+                             f"{self.env_id!r}")
         if self.init_log_std is not None and not (
             isinstance(self.init_log_std, float | int) and -20.0 <= self.init_log_std <= 2.0
         ):
@@ -394,10 +399,18 @@ class PPOTraining:
         """One training environment (scaled observation and action over ``config.env_id``)."""
         return self._env_factory()()
 
+    def _batched_vec_env(self, n_envs: int, seed: int) -> Any:
+        """All ``n_envs`` training environments stepped by one batched call
+        (``vec_env: batched``); only agents whose env has a batched form implement it."""
+        raise ValueError(f"{self.kind}: vec_env 'batched' is not available for "
+                         f"{self.config.env_id}")
+
     def _vec_env(self, n_envs: int, seed: int) -> Any:
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+        if self.config.vec_env == "batched":
+            return self._batched_vec_env(n_envs, seed)
         cls = SubprocVecEnv if self.config.vec_env == "subproc" and n_envs > 1 else DummyVecEnv
         return make_vec_env(self._env_factory(), n_envs=n_envs, seed=seed, vec_env_cls=cls)
 
@@ -556,7 +569,8 @@ class PPOTraining:
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
                                save_path=str(run_dir), name_prefix="ppo"),
             ProgressCallback(total=remaining, disable=not progress,
-                             unit="stride" if c.on_robot else "step"),
+                             unit="stride" if c.on_robot else "step",
+                             desc=f"{self.kind} seed {c.seed}"),
         ]
         if eval_env is not None:
             callbacks.append(EvalCallback(
@@ -622,6 +636,18 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
         from functools import partial
 
         return partial(make_training_env, self.params, self.config)
+
+    def _batched_vec_env(self, n_envs: int, seed: int) -> Any:
+        from slip_gym.agents._batched_vec_env import BatchedVecEnv
+
+        c = self.config
+        env = BatchedVecEnv(
+            TEMPLATE_ENV, n_envs, 0.5 * (c.speed_min + c.speed_max),
+            0.5 * (c.speed_max - c.speed_min), c.angle_min, c.angle_max - c.angle_min,
+            params=self.params, angle_min=c.angle_min, angle_max=c.angle_max,
+            speed_range=(c.speed_min, c.speed_max), **dict(c.env_kwargs))
+        env.seed(seed)
+        return env
 
     def _tracking_callback(self, eval_freq: int) -> Any:
         from slip_gym.agents._ppo_callbacks import TrackingCallback

@@ -42,14 +42,22 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
     register(
         id="slip_gym/SlipReturnMap-v0",
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
+        vector_entry_point="slip_gym.envs.slip_return_map_v0_vector:SlipReturnMapVectorEnv",
         max_episode_steps=200,
-        additional_wrappers=(EPISODE_HORIZON,),
+        # an episode return of -2: a mean tracking error of 1 % over 200 strides, no failure
+        reward_threshold=-2.0,
+        # no EpisodeHorizon: gymnasium.make_vec refuses a vector_entry_point beside
+        # additional wrappers. The failure penalty counts against the registered 200 (the
+        # env's DEFAULT_HORIZON); the vector env counts against its own max_episode_steps;
+        # EpisodeHorizon(gym.make(..., max_episode_steps=k)) makes it k.
     )
 if "slip_gym/SlipReturnMap3D-v0" not in registry:
     register(
         id="slip_gym/SlipReturnMap3D-v0",
         entry_point="slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv",
         max_episode_steps=200,
+        # as the planar env: a mean velocity error of 1 % over 200 strides, no failure
+        reward_threshold=-2.0,
         additional_wrappers=(EPISODE_HORIZON,),
     )
 if "slip_gym/HumanoidRun-v0" not in registry:

@@ -75,3 +75,45 @@ def test_default_config_reaches_two_percent(tmp_path):
     v, t, _ = feasible_pairs(agent.params, 2000, c.speed_min, c.speed_max, c.angle_min,
                              c.angle_max, seed=99)
     assert agent_stats(agent, v, t).median <= 0.02
+
+
+def test_batched_vec_env_trains_the_same_weights(tmp_path):
+    """vec_env batched (one return-map call for all envs) gives DummyVecEnv's training:
+    the same transitions, so the same weights."""
+    import torch
+
+    tiny = {**TINY, "eval_episodes": 0, "total_timesteps": 384, "n_envs": 3}
+    weights = []
+    for vec in ("dummy", "batched"):
+        agent = agents.make("ppo", vec_env=vec, **tiny)
+        agent.train(tmp_path / vec, progress=False)
+        weights.append([p.detach().clone() for p in agent.model.policy.parameters()])
+    assert all(torch.equal(a, b) for a, b in zip(*weights, strict=True))
+    with pytest.raises(ValueError, match="batched"):
+        agents.make("ppo", vec_env="batched", env_id="slip_gym/HumanoidRun-v0")
+
+
+def test_batched_training_saves_loads_and_resumes_as_the_others(tmp_path):
+    """vec_env batched goes through the same persistence: per-run checkpoints with
+    run.json, a format-2 agent.json that loads without unpickling, and resume of this
+    config's run (with EvalCallback on a batched eval env)."""
+    import json
+
+    cfg = {**TINY, "vec_env": "batched", "n_envs": 3}
+    out = tmp_path / "out"
+    agent = agents.make("ppo", **cfg)
+    agent.train(out, progress=False)
+    run_dir = run_directory(out, agent.params, agent.config)
+    assert (run_dir / "run.json").is_file() and latest_checkpoint(run_dir) is not None
+    assert (run_dir / "best_model.zip").is_file()
+    saved = tmp_path / "saved"
+    agent.save(saved)
+    assert json.loads((saved / "agent.json").read_text())["format_version"] == 2
+    loaded = agents.load(saved)
+    assert loaded.config.vec_env == "batched"
+    v, t = np.linspace(4.0, 4.8, 7), np.linspace(4.8, 4.0, 7)
+    np.testing.assert_array_equal(loaded.touchdown_angle(v, t), agent.touchdown_angle(v, t))
+    newest = latest_checkpoint(run_dir)
+    again = agents.make("ppo", **cfg)
+    summary = again.train(out, resume="latest", total_timesteps=768, progress=False)
+    assert summary["resumed_from"] == str(newest) and summary["timesteps"] == 768

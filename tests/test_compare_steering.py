@@ -59,7 +59,7 @@ def test_steering_results(steering_run):
     assert rows["table"]["stored_numbers"] == str(2 * 4 * 4 * 3)
     for plot in ("paths", "heading_tracking", "speed_tracking"):
         assert (out / "plots" / f"{plot}.png").stat().st_size > 1000
-    rec = result.records[("deadbeat_3d", "nominal")][0]
+    rec = result.records[("deadbeat_3d", "nominal")][0][0]
     ep = rec["episode"] == 0
     # the path advances about one stride length per stride and turns as asked
     steps = np.hypot(np.diff(rec["x"][ep]), np.diff(rec["y"][ep]))
@@ -70,16 +70,53 @@ def test_steering_results(steering_run):
     assert "heading err median" in (out / "summary.md").read_text()
 
 
+def test_steering_paired_statistics(steering_run):
+    """The steering run ranks its agents by paired episodes as the planar one does:
+    paired.csv for every pair, the ranking in summary.md, the performance profiles."""
+    cfg, result = steering_run
+    with open(result.out / "paired.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 3  # 3 agents, 1 variant
+    pairs = {(r["agent"], r["other"]): r for r in rows}
+    better = pairs[("deadbeat_3d", "raibert_3d")]
+    assert float(better["probability_of_improvement"]) > 0.9
+    assert int(better["episodes"]) == cfg.seeds * cfg.episodes
+    assert float(better["error_difference"]) < 0
+    md = (result.out / "summary.md").read_text()
+    assert "Ranking (nominal" in md and "**deadbeat_3d**" in md
+    assert (result.out / "plots" / "performance_profile.png").stat().st_size > 1000
+
+
 def test_steering_tensorboard_tags(steering_run):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     _cfg, result = steering_run
-    run = result.out / "tensorboard" / "SlipReturnMap3D-v0__deadbeat_3d__nominal__seed00"
-    acc = EventAccumulator(str(run))
+    runs = sorted(p.name for p in (result.out / "tensorboard").iterdir())
+    assert runs == sorted(f"SlipReturnMap3D-v0__{a}__nominal"
+                          for a in ("deadbeat_3d", "table", "raibert_3d"))
+    acc = EventAccumulator(
+        str(result.out / "tensorboard" / "SlipReturnMap3D-v0__deadbeat_3d__nominal"))
     acc.Reload()
     tags = set(acc.Tags()["scalars"])
     assert {"eval/heading_change_deg", "eval/target_heading_change_deg", "eval/azimuth_deg",
-            "eval/speed_error", "eval/heading_error_deg", "eval/tracking_error"} <= tags
+            "eval/speed_error", "eval/heading_error_deg", "eval/tracking_error",
+            "eval/episode_error", "final/error_iqm", "final/heading_error_median_deg"} <= tags
+    # the first run holds the dashboard layout, with the steering charts
+    from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
+    from tensorboard.plugins.custom_scalar import layout_pb2
+    from tensorboard.util import tensor_util
+
+    first = result.out / "tensorboard" / "SlipReturnMap3D-v0__deadbeat_3d__nominal"
+    layouts = [layout_pb2.Layout.FromString(tensor_util.make_ndarray(v.tensor).item())
+               for f in first.glob("events.out.tfevents.*")
+               for ev in EventFileLoader(str(f)).Load() for v in ev.summary.value
+               if v.tag == "custom_scalars__config__"]
+    assert len(layouts) == 1
+    charts = {c.title: list(c.multiline.tag) for cat in layouts[0].category for c in cat.chart}
+    assert charts["heading change"] == ["eval/heading_change_deg",
+                                        "eval/target_heading_change_deg"]
+    assert "eval/heading_error_deg" in charts["speed and heading errors"]
+    assert "eval/episode_error" in charts["episode error (mean over training seeds)"]
 
 
 def test_steering_preset_loads():

@@ -181,3 +181,40 @@ def test_render_from_above_and_side():
     img1 = env.render()
     assert img0.shape == img1.shape == (320, 640, 3) and img1.dtype == np.uint8
     assert not np.array_equal(img0, img1)
+
+
+def test_is_success_every_stride_within_tolerance():
+    """is_success: True while every stride's velocity error stays within
+    success_tolerance of the target; a stride outside it or a failure ends it for the
+    episode."""
+    from slip_gym import agents
+
+    env = make(max_episode_steps=10)
+    agent = agents.make("deadbeat_3d", params=env.unwrapped.slip_params)
+    obs, _ = env.reset(seed=0, options={"target_schedule": [(4.5, 0.02)]})
+    truncated = False
+    while not truncated:
+        obs, _, terminated, truncated, info = env.step(agent.predict(obs)[0])
+        assert not terminated and info["is_success"] is True
+        assert info["velocity_error"] / info["target_speed"] <= 0.02
+    env.reset(seed=0, options={"apex_speed": 4.5, "target_schedule": [(4.5, 0.0)]})
+    _, _, _, _, info = env.step(np.radians([62.0, 15.0]))  # far from holding the target
+    assert info["velocity_error"] / info["target_speed"] > 0.02 and info["is_success"] is False
+    obs, _, _, _, info = env.step(agent.predict(obs)[0])
+    assert info["is_success"] is False  # sticks once lost
+    env.reset(seed=0, options={"apex_speed": 5.5, "target_schedule": [(5.0, 0.0)]})
+    assert env.step(np.radians([74.0, 0.0]))[4]["is_success"] is False  # a failure
+    with pytest.raises(ValueError, match="success_tolerance"):
+        make(success_tolerance=math.nan)
+
+
+def test_registration_and_render_rate():
+    """A reward threshold as the planar env's; one frame per stride at the stride rate of
+    the straight gait, which is the planar gait (psi = 0)."""
+    spec = gym.spec(ENV_ID)
+    assert spec.reward_threshold == gym.spec("slip_gym/SlipReturnMap-v0").reward_threshold
+    env = make()
+    planar = gym.make("slip_gym/SlipReturnMap-v0")
+    assert env.unwrapped.metadata["render_fps"] == pytest.approx(
+        planar.unwrapped.metadata["render_fps"])
+    assert 0.5 < env.unwrapped.metadata["render_fps"] < 5.0

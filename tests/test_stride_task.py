@@ -29,10 +29,15 @@ def _fail_at_second_stride(env):
 
 @pytest.mark.parametrize("limit", [10, 1000])
 def test_failure_penalty_uses_the_limit_of_gym_make(limit):
-    env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=limit)
+    """SlipReturnMap-v0 has a vector entry point, beside which gymnasium.make_vec refuses
+    additional wrappers: EpisodeHorizon is applied by hand around gym.make's TimeLimit."""
+    from slip_gym.envs.stride_task import EpisodeHorizon
+
+    env = EpisodeHorizon(gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=limit))
     reward, info = _fail_at_second_stride(env)
     assert info["reward_failure"] == -(limit - 1)
     assert reward == info["reward_failure"]
+    assert not gym.spec("slip_gym/SlipReturnMap-v0").additional_wrappers
 
 
 def test_failure_penalty_of_the_registered_limit_and_of_the_constructor():
@@ -47,9 +52,13 @@ def test_failure_penalty_of_the_registered_limit_and_of_the_constructor():
 
 
 def test_the_limit_survives_a_remake_from_the_spec():
-    env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=12)
+    from slip_gym.envs.stride_task import EpisodeHorizon
+
+    env = EpisodeHorizon(gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=12))
     again = gym.make(env.spec)
     assert again.unwrapped.episode_horizon == 12
+    env = gym.make("slip_gym/SlipReturnMap3D-v0", max_episode_steps=12)
+    assert gym.make(env.spec).unwrapped.episode_horizon == 12
 
 
 def test_shared_rules():

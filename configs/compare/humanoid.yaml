@@ -1,7 +1,8 @@
 # All agents on HumanoidRun-v1 (the G1 in MuJoCo under the momentum-aware whole-body QP),
 # each built or trained on the G1 template (configs/slip/g1.yaml, --params g1). One
-# stride costs about 0.35 s of simulation; 5 seeds x 2 episodes x 30 strides per agent,
-# so each 95 % interval has 5 seeds behind it.
+# stride costs about 0.35 s of simulation; 5 seeds x 5 episodes x 30 strides per agent:
+# 5 evaluation seeds as strata, 5 episodes in each, the fewest a 95 % interval is
+# reported from (MIN_SAMPLES_PER_STRATUM).
 env_id: slip_gym/HumanoidRun-v1
 params: g1
 agents:
@@ -11,7 +12,7 @@ agents:
   raibert: {config: configs/agents/raibert_g1.yaml}
   ppo: {config: configs/agents/ppo_g1.yaml}     # trained on the template (about 4.5 min)
 seeds: 5
-episodes: 2
+episodes: 5
 strides: 30
 target_hold: 10
 target_band: [0.8, 1.05]       # m/s, inside the template's fixed points (0.52-1.19 m/s)

@@ -13,8 +13,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "compare",
         help="compare foot-placement agents on one set of episodes",
         description="Build or load every agent of the config (cached artifacts are reused, "
-        "missing ones trained with their configs), evaluate all of them on the same "
-        "episodes and seeds, and write summary.csv/md, timing.csv, config.yaml, "
+        "missing ones trained with their configs, agents with random training once per "
+        "training seed), evaluate all of them on the same episodes of every evaluation "
+        "seed, and write summary.csv/md, paired.csv (probability of improvement and paired "
+        "error difference of every pair of agents), timing.csv, config.yaml, "
         "versions.json, plots/ and tensorboard/ into the output folder.",
     )
     p.add_argument("--config", required=True,
@@ -35,7 +37,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ray-address", default=None,
                    help="Ray cluster address for --backend ray ('auto', 'ray://host:10001'); "
                    "empty: start a local Ray instance")
-    p.add_argument("--seeds", type=positive_int, default=None, help="override the number of seeds")
+    p.add_argument("--seeds", type=positive_int, default=None,
+                   help="override the number of evaluation seeds")
+    p.add_argument("--train-seeds", type=positive_int, default=None,
+                   help="override how many times each agent with random training "
+                   "(inverse_net, ppo) is trained, seeds seed, seed + 1, ...")
     p.add_argument("--episodes", type=positive_int, default=None,
                    help="override the episodes per seed")
     p.add_argument("--artifacts", default=None,
@@ -57,7 +63,8 @@ def _run(args: argparse.Namespace) -> int:
         return _run_scaling(config, args)
     changes = {k: v for k, v in {
         "backend": args.backend, "workers": args.workers, "ray_address": args.ray_address,
-        "seeds": args.seeds, "episodes": args.episodes, "artifacts": args.artifacts,
+        "seeds": args.seeds, "train_seeds": args.train_seeds, "episodes": args.episodes,
+        "artifacts": args.artifacts,
     }.items() if v is not None}
     if args.no_tensorboard:
         changes["tensorboard"] = False

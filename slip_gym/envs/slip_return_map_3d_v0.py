@@ -33,6 +33,16 @@ first whose next speed lies in ``target_band`` becomes the target (when none doe
 one nearest to the band). The pair is held: a held ``dtheta*`` asks for the same turn at
 every stride (a circle). ``reset(options={"target_schedule": [(v, dtheta), ...]})``
 replaces it with given targets, one per stride (the last one held).
+
+``info["is_success"]`` after every stride: whether every stride of the episode so far
+succeeded with a relative velocity error ``|v'_h - v*_h| / v*`` within
+``success_tolerance`` (default 0.02); read at an episode's end (as stable-baselines3's
+``EvalCallback`` does), it says whether the whole episode tracked its targets.
+
+The action box is in radians, not ``[-1, 1]``: for a generic RL algorithm, wrap the env
+in ``gymnasium.wrappers.RescaleAction(env, -1.0, 1.0)``. ``render_fps`` is the stride
+rate of the straight gait in the middle of the start speeds, so a ``RecordVideo`` clip
+plays in simulated time.
 """
 
 from __future__ import annotations
@@ -53,6 +63,7 @@ from slip_gym.envs.stride_task import (
     task_config,
 )
 from slip_gym.slip import dynamics_3d as _dyn3
+from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import stride_3d, wrap_angle
 
@@ -90,6 +101,8 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         target_hold_strides: K, strides each drawn target is held for.
         failure_penalty: cost of each stride forfeited by a failure.
         reachable_samples: actions drawn from the action box to find a reachable target.
+        success_tolerance: the relative velocity error every stride of a successful
+            episode stays within (``info["is_success"]``).
         render_mode: ``None`` or ``"rgb_array"`` (the last stride from above and from the
             side).
         max_episode_steps: the episode horizon of the failure penalty when no
@@ -116,6 +129,7 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         target_hold_strides: int = 5,
         failure_penalty: float = 1.0,
         reachable_samples: int = 32,
+        success_tolerance: float = 0.02,
         render_mode: str | None = None,
         max_episode_steps: int | None = None,
     ) -> None:
@@ -123,7 +137,7 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         cfg = task_config(params, angle_min, angle_max, speed_range, azimuth_max)
         band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
                                   target_hold_strides, failure_penalty, reachable_samples,
-                                  1, target_band)
+                                  1, target_band, success_tolerance=success_tolerance)
 
         self.config = cfg
         self.slip_params: SlipParams = cfg.params
@@ -131,6 +145,7 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         self.target_hold_strides = target_hold_strides
         self.failure_penalty = float(failure_penalty)
         self.reachable_samples = reachable_samples
+        self.success_tolerance = float(success_tolerance)
         self.render_mode = render_mode
 
         p = self.slip_params
@@ -147,6 +162,11 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         )
         self._lo = self.action_space.low.astype(np.float64)
         self._hi = self.action_space.high.astype(np.float64)
+        # with psi = 0 the spatial stride is the planar one
+        period = stride_period(p, 0.5 * (cfg.speed_min + cfg.speed_max), float(self._lo[0]),
+                               float(self._hi[0]))
+        if math.isfinite(period) and period > 0:
+            self.metadata = {**self.metadata, "render_fps": 1.0 / period}
 
         self._apex_speed = math.nan
         self._heading = 0.0
@@ -155,6 +175,7 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         self._strides = 0
         self._schedule: list[tuple[float, float]] | None = None
         self._last_stride: tuple[float, float, float, float, np.ndarray] | None = None
+        self._all_within = True
 
     # -- schedule -----------------------------------------------------------------------
 
@@ -248,6 +269,7 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         self._strides = 0
         self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
         self._last_stride = None
+        self._all_within = True
         info = {
             "apex_speed": v0,
             "target_speed": self._target[0],
@@ -309,6 +331,8 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
             reward_tracking = 0.0
             reward_failure = self.failure_reward(self.failure_penalty, self._strides)
         self._strides += 1
+        self._all_within = (self._all_within and ok
+                            and error / target_speed <= self.success_tolerance)
         if ok:
             self._target = self._next_target(self._apex_speed)
         info = {
@@ -334,6 +358,7 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
             "heading_error": heading_error,
             "reward_tracking": reward_tracking,
             "reward_failure": reward_failure,
+            "is_success": self._all_within,
         }
         return self._obs(), reward_tracking + reward_failure, not ok, False, info
 

@@ -11,12 +11,16 @@ Reward (terms in ``info``)::
     reward_failure  = -failure_penalty * n_left                (0 on a successful stride)
 
 where ``n_left`` is the number of strides the failure forfeits, this one included
-(``H - strides_before``, at least 1, with ``H`` the episode limit in force: the
-``TimeLimit`` of ``gym.make(..., max_episode_steps=H)``, else the constructor's
-``max_episode_steps``, else 200; see :mod:`slip_gym.envs.stride_task`), so that ending
-an episode early never pays: each forfeited stride costs ``failure_penalty`` (default 1.0, a 100 %
-tracking error). A failed stride terminates the episode with ``info["status"]`` naming
-the failure.
+(``H - strides_before``, at least 1, with ``H`` the episode horizon: the ``TimeLimit``
+that :class:`~slip_gym.envs.stride_task.EpisodeHorizon` hands down, else the
+constructor's ``max_episode_steps``, else 200, the registered limit; see
+:mod:`slip_gym.envs.stride_task`), so that ending an episode early never pays: each
+forfeited stride costs ``failure_penalty`` (default 1.0, a 100 % tracking error). This
+id has a ``vector_entry_point``, next to which ``gymnasium.make_vec`` refuses additional
+wrappers, so ``gym.make`` does not apply ``EpisodeHorizon`` here: with another
+``max_episode_steps=H``, wrap the env: ``EpisodeHorizon(gym.make(...,
+max_episode_steps=H))``. The vector env counts against its own ``max_episode_steps``.
+A failed stride terminates the episode with ``info["status"]`` naming the failure.
 
 Target schedule: at reset and every ``target_hold_strides`` strides, the next target is
 drawn uniformly from the speeds the current apex can reach with an angle in the action
@@ -24,6 +28,19 @@ bounds, intersected with ``target_band`` (when the two do not overlap, the reach
 speed nearest the band). ``reset(options={"target_schedule": [...]})`` replaces it with
 given targets, one per stride (the last one held), as used for comparing agents on one
 schedule.
+
+``info["is_success"]`` after every stride: whether every stride of the episode so far
+succeeded and ended within ``success_tolerance`` (default 0.02, a 2 % tracking error)
+of its target; read at an episode's end (as stable-baselines3's ``EvalCallback``
+does), it says whether the whole episode tracked its targets.
+
+The action box is the touchdown angle in radians (62-74 degrees for ``human``), not
+``[-1, 1]``: for a generic RL algorithm, wrap the env in
+``gymnasium.wrappers.RescaleAction(env, -1.0, 1.0)``.
+
+``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives
+:class:`~slip_gym.envs.slip_return_map_v0_vector.SlipReturnMapVectorEnv`, which steps
+all N strides in one call of the batched return map.
 """
 
 from __future__ import annotations
@@ -45,12 +62,57 @@ from slip_gym.envs.stride_task import (
     task_config,
 )
 from slip_gym.slip import dynamics as _dyn
+from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
-__all__ = ["SlipReturnMapEnv", "target_schedule_arg"]
+__all__ = ["SlipReturnMapEnv", "band_interval", "draw_start", "draw_target", "target_interval",
+           "target_schedule_arg"]
 
 _RESET_OPTIONS = frozenset({"apex_speed", "target_schedule"})
+
+
+def target_interval(
+    speed: float, angle_lo: float, angle_hi: float, samples: int, args: tuple[float, ...],
+    band: tuple[float, float],
+) -> tuple[float, float, bool]:
+    """(low, high, overlaps): the speeds reachable from ``speed`` with ``samples`` angles
+    in ``[angle_lo, angle_hi]``, within ``band``; when they miss the band, the reachable
+    speed nearest to it (twice)."""
+    lo, hi = _dyn.reachable_range(speed, angle_lo, angle_hi, samples, *args)
+    return band_interval(speed, lo, hi, band)
+
+
+def band_interval(speed: float, lo: float, hi: float,
+                  band: tuple[float, float]) -> tuple[float, float, bool]:
+    """:func:`target_interval` from the reachable range ``(lo, hi)`` (NaN: none)."""
+    band_lo, band_hi = band
+    if math.isnan(lo):
+        nearest = min(max(speed, band_lo), band_hi)
+        return nearest, nearest, False
+    a, b = max(lo, band_lo), min(hi, band_hi)
+    if a > b:
+        nearest = hi if hi < band_lo else lo
+        return nearest, nearest, False
+    return a, b, True
+
+
+def draw_start(rng: np.random.Generator, speed_range: tuple[float, float],
+               interval_of: Any) -> tuple[float, tuple[float, float, bool]]:
+    """A start apex speed drawn uniformly in ``speed_range`` among those from which the
+    target band is reachable (at most 100 tries), and its target interval."""
+    for _ in range(100):
+        v0 = float(rng.uniform(*speed_range))
+        interval = interval_of(v0)
+        if interval[2]:
+            break
+    return v0, interval
+
+
+def draw_target(rng: np.random.Generator, interval: tuple[float, float, bool]) -> float:
+    """A target drawn uniformly in ``interval`` (no draw when it is one point)."""
+    a, b, _ = interval
+    return float(a) if a == b else float(rng.uniform(a, b))
 
 
 def target_schedule_arg(schedule: Any, v_max: float) -> list[float]:
@@ -87,7 +149,13 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         target_hold_strides: K, strides each drawn target is held for.
         failure_penalty: cost of each stride forfeited by a failure.
         reachable_samples: angles sampled to find the reachable speeds.
-        render_mode: ``None`` or ``"rgb_array"`` (draws the last stride).
+        success_tolerance: the relative tracking error every stride of a successful
+            episode stays within (``info["is_success"]``).
+        render_mode: ``None`` or ``"rgb_array"`` (draws the last stride). One frame per
+            stride, so ``metadata["render_fps"]`` is this instance's strides per second:
+            ``1 / T`` with ``T`` the apex-to-apex time of the stride that holds the
+            middle of ``speed_range`` (:func:`~slip_gym.slip.analysis.stride_period`),
+            and ``RecordVideo`` plays in simulated time.
         max_episode_steps: the episode horizon of the failure penalty when no
             ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
 
@@ -109,6 +177,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         target_hold_strides: int = 5,
         failure_penalty: float = 1.0,
         reachable_samples: int = 9,
+        success_tolerance: float = 0.02,
         render_mode: str | None = None,
         max_episode_steps: int | None = None,
     ) -> None:
@@ -116,7 +185,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         cfg = task_config(params, angle_min, angle_max, speed_range)
         band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
                                   target_hold_strides, failure_penalty, reachable_samples,
-                                  2, target_band)
+                                  2, target_band, success_tolerance=success_tolerance)
 
         self.config = cfg
         self.slip_params: SlipParams = cfg.params
@@ -124,6 +193,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         self.target_hold_strides = target_hold_strides
         self.failure_penalty = float(failure_penalty)
         self.reachable_samples = reachable_samples
+        self.success_tolerance = float(success_tolerance)
         self.render_mode = render_mode
 
         p = self.slip_params
@@ -138,34 +208,26 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         )
         self._angle_lo = float(self.action_space.low[0])
         self._angle_hi = float(self.action_space.high[0])
+        period = stride_period(p, 0.5 * (cfg.speed_min + cfg.speed_max), self._angle_lo,
+                               self._angle_hi)
+        if math.isfinite(period) and period > 0:
+            self.metadata = {**self.metadata, "render_fps": 1.0 / period}
 
         self._apex_speed = math.nan
         self._target = math.nan
         self._strides = 0
         self._schedule: list[float] | None = None
         self._last_stride: tuple[float, float] | None = None
+        self._all_within = True
 
     # -- schedule -----------------------------------------------------------------------
 
     def _target_interval(self, speed: float) -> tuple[float, float, bool]:
-        """(low, high, overlaps): the reachable speeds from ``speed`` within the band;
-        when they miss the band, the reachable speed nearest to it (twice)."""
-        lo, hi = _dyn.reachable_range(
-            speed, self._angle_lo, self._angle_hi, self.reachable_samples, *self._args
-        )
-        band_lo, band_hi = self.target_band
-        if math.isnan(lo):
-            nearest = min(max(speed, band_lo), band_hi)
-            return nearest, nearest, False
-        a, b = max(lo, band_lo), min(hi, band_hi)
-        if a > b:
-            nearest = hi if hi < band_lo else lo
-            return nearest, nearest, False
-        return a, b, True
+        return target_interval(speed, self._angle_lo, self._angle_hi, self.reachable_samples,
+                               self._args, self.target_band)
 
     def _draw_target(self, interval: tuple[float, float, bool]) -> float:
-        a, b, _ = interval
-        return float(a) if a == b else float(self.np_random.uniform(a, b))
+        return draw_target(self.np_random, interval)
 
     def _next_target(self, speed: float) -> float:
         if self._schedule is not None:
@@ -199,12 +261,9 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
                 raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got "
                                  f"{v0!r}")
         else:
-            lo, hi = self.config.speed_min, self.config.speed_max
-            for _ in range(100):
-                v0 = float(self.np_random.uniform(lo, hi))
-                interval = self._target_interval(v0)
-                if interval[2]:
-                    break
+            v0, interval = draw_start(self.np_random,
+                                      (self.config.speed_min, self.config.speed_max),
+                                      self._target_interval)
         schedule = options.get("target_schedule")
         if schedule is not None:
             values = target_schedule_arg(schedule, v_max)
@@ -220,6 +279,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
                 interval = self._target_interval(v0)
             self._target = self._draw_target(interval)
         self._last_stride = None
+        self._all_within = True
         info = {
             "apex_speed": v0,
             "target_speed": self._target,
@@ -253,6 +313,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
             terminated = True
             apex_height = math.nan
         self._strides += 1
+        self._all_within = self._all_within and tracking_error <= self.success_tolerance
         if not terminated:
             self._target = self._next_target(self._apex_speed)
         info = {
@@ -266,6 +327,7 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
             "tracking_error": tracking_error,
             "reward_tracking": reward_tracking,
             "reward_failure": reward_failure,
+            "is_success": self._all_within,
         }
         return self._obs(), reward_tracking + reward_failure, terminated, False, info
 

@@ -9,10 +9,13 @@ A failed stride forfeits the rest of the episode, so it costs::
 
 with ``H`` the episode limit *in force*: the ``TimeLimit`` that ``gym.make`` applied
 (``max_episode_steps=`` of the call, else the registered one), which
-:class:`EpisodeHorizon` (registered as an additional wrapper of every slip_gym env)
+:class:`EpisodeHorizon` (registered as an additional wrapper of the slip_gym envs)
 hands to the unwrapped env; without a ``TimeLimit`` (a directly constructed env), the
 env's ``max_episode_steps`` constructor argument, else its default. So ending an
-episode early never pays, whatever the limit.
+episode early never pays, whatever the limit. ``SlipReturnMap-v0`` is the exception:
+``gymnasium.make_vec`` refuses its ``vector_entry_point`` beside additional wrappers, so
+there ``EpisodeHorizon`` is applied by hand for a limit other than the registered 200
+(its vector env counts against its own ``max_episode_steps``).
 
 A stride whose next apex has a negative forward speed went backward: it ends the
 episode with status ``backward`` (:func:`stride_status`), as on the SLIP template,
@@ -278,6 +281,7 @@ def check_task_options(
     reachable_samples: Any,
     min_samples: int,
     target_band: Any,
+    success_tolerance: Any = 0.0,
 ) -> tuple[float, float]:
     """Raise ``TypeError``/``ValueError`` naming the first bad option; returns the target
     band [m/s] as floats (default: ``cfg``'s start speeds).
@@ -285,7 +289,8 @@ def check_task_options(
     ``render_mode`` None or one of ``render_modes``; ``target_hold_strides`` an int >= 1;
     ``failure_penalty`` finite and >= 0; ``reachable_samples`` an int in
     [``min_samples``, 100000]; ``target_band`` None or speeds
-    ``0 < low <= high <= max_apex_speed``.
+    ``0 < low <= high <= max_apex_speed``; ``success_tolerance`` (the relative error of
+    ``info["is_success"]``) finite and >= 0.
     """
     if render_mode is not None and not (isinstance(render_mode, str)
                                         and render_mode in render_modes):
@@ -295,6 +300,8 @@ def check_task_options(
     if number_arg("failure_penalty", failure_penalty) < 0.0:
         raise ValueError(f"failure_penalty must be finite and >= 0, got {failure_penalty!r}")
     int_arg("reachable_samples", reachable_samples, min_samples, 100_000)
+    if number_arg("success_tolerance", success_tolerance) < 0.0:
+        raise ValueError(f"success_tolerance must be finite and >= 0, got {success_tolerance!r}")
     if target_band is None:
         return float(cfg.speed_min), float(cfg.speed_max)
     return speed_pair_arg("target_band", target_band, cfg.params.max_apex_speed)
