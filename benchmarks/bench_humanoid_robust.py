@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -123,7 +124,8 @@ def run_jobs(jobs: list[dict], workers: int) -> list[dict]:
 
     if workers <= 1:
         return [episode(j) for j in tqdm(jobs, desc="episodes", unit="ep")]
-    with ProcessPoolExecutor(workers) as pool:
+    # spawned, not forked: a process that forks after torch started its threads hangs
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         return list(tqdm(pool.map(episode, jobs), total=len(jobs), desc="episodes",
                          unit="ep"))
 
@@ -160,7 +162,10 @@ def main() -> None:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
 
     os.environ.setdefault("MUJOCO_GL", "egl")
-    available = [a for a in args.agents if get_agent(a, args.agents_dir) is not None]
+    # checked without loading (the workers load them)
+    built = ("deadbeat", "lookup_table", "raibert")
+    available = [a for a in args.agents if a in built or (
+        args.agents_dir is not None and (args.agents_dir / a / "agent.json").is_file())]
     for a in sorted(set(args.agents) - set(available)):
         print(f"{a}: not trained (no {a}/agent.json in --agents-dir), skipped")
     jobs = [{"agent": a, "seed": s, "strides": args.strides, "agents_dir": args.agents_dir}
