@@ -1,4 +1,4 @@
-"""Every "done when" figure of issue 3, measured in one run.
+"""Every figure of the foot-placement agents, measured in one run.
 
 Each agent's angle on held-out feasible (v0, target) pairs of the ``human`` SLIP is
 simulated with the exact return map (:mod:`agents.evaluation`); latencies are of single

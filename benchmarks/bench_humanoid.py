@@ -1,4 +1,4 @@
-"""The "done when" figures of the G1 humanoid (issue 5), measured and printed.
+"""The standing and hopping figures of the G1 humanoid, measured and printed.
 
     MUJOCO_GL=egl taskset -c 0 python benchmarks/bench_humanoid.py \\
         [--hop-seconds 8] [--plots docs/img] [--video results/humanoid/hop.mp4] [--json F]

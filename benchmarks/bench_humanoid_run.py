@@ -1,4 +1,4 @@
-"""Figures of issue 6: agents placing the G1's strides on HumanoidRun-v0.
+"""Running figures: agents placing the G1's strides on HumanoidRun-v0.
 
 For each agent: one episode on a fixed target schedule (three speeds, each held
 ``--hold`` strides), started at the first target. Printed per agent: strides without a

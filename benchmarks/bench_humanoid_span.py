@@ -1,4 +1,4 @@
-"""The 1 m/s speed span of issue 6, measured: which SLIP templates of the G1 have one,
+"""The 1 m/s speed span, measured: which SLIP templates of the G1 have one,
 and how the G1 runs them.
 
 A SLIP template conserves its energy ``E``, so a slower apex is a higher one: holding
@@ -17,7 +17,7 @@ deadbeat agent of that template places the G1's strides (controllers/running.py,
 shipped configs/humanoid/g1_run.yaml with only ``slip.stiffness`` and ``slip.energy``
 changed): first 10 strides at a constant target at the window's low end, middle and high
 end, each from a fresh start; then one episode stepping mid -> high -> low (10 strides
-each, as the done-when run). Printed: strides before a fall (of 10 / 30), mean apex-speed
+each, as the running benchmark). Printed: strides before a fall (of 10 / 30), mean apex-speed
 error after two settling strides, how far the CoM stays above the template's stance
 (mean over strides of the largest ``z - z_ref`` in stance) and the fraction of stance
 ticks with the waist pitch (35 N m) at its torque limit.

@@ -36,7 +36,7 @@ def _random_state(model, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarr
 def test_total_mass_is_equal(models):
     model, robot, _ = models
     assert math.isclose(float(np.sum(model.body_mass)), robot.total_mass(), rel_tol=1e-9)
-    assert 33.0 < robot.total_mass() < 33.7  # ARCHITECTURE.md: 33.3 kg
+    assert 33.0 < robot.total_mass() < 33.7  # the G1's URDF: 33.3 kg
 
 
 def test_joint_lists_are_equal(models):

@@ -9,7 +9,7 @@ slip:
   # Rest length l0 [m]: CoM to the midpoint of the two soles with hip pitch -b, knee 2b,
   # ankle pitch -b and b = 0.33 rad (Placo FK: 0.668 m at b = 0.35, 0.676 m at b = 0.30).
   # Touching down with mildly bent legs keeps the knee and hip torques inside the URDF
-  # limits (ARCHITECTURE.md: b = 0.35 rad needs at most 65 % of a limit at 3 mg).
+  # limits (b = 0.35 rad needs at most 65 % of a limit at 3 mg).
   rest_length: 0.671
   # Stiffness k [N/m]: omega = sqrt(k/m) = 21.2 rad/s. At the touchdown speed of a 0.1 s
   # flight (0.49 m/s) the leg compresses at most mg/k + sqrt((mg/k)^2 + (v/omega)^2)
