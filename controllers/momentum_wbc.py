@@ -485,9 +485,8 @@ class MomentumWbc:
         return problem, x
 
     def solve(self) -> MomentumWbcResult:
-        """Build and solve the QP; on failure count it and return the last valid torques."""
-        import placo  # noqa: F401  (QPError is raised as RuntimeError)
-
+        """Build and solve the QP; on failure count it and return the last valid torques
+        (Placo raises its ``QPError`` as a ``RuntimeError``)."""
         attempts = (True, False) if self.gains.joint_limits else (False,)
         build_time = solve_time = 0.0
         for joint_limits in attempts:

@@ -138,6 +138,21 @@ def test_per_axis_moment_weights_move_the_centre_of_pressure(stance_state):
     assert pitch_moment(1e-3) > 3.0 * pitch_moment(1e3)
 
 
+def test_force_task_pulls_the_stance_force_to_its_reference(stance_state):
+    """With a reference force and a weight, the one contact's force moves towards it."""
+    robot, posture, q, qd = stance_state
+    reference = np.array([30.0, 0.0, 500.0])
+
+    def force_error(weight):
+        wbc = _wbc(robot, posture, q, qd, ("right",), force_weight=weight)
+        wbc.set_force_target("right", reference)
+        result = wbc.solve()
+        assert result.ok
+        return float(np.linalg.norm(result.wrench["right"][:3] - reference))
+
+    assert force_error(10.0) < 0.5 * force_error(0.0)
+
+
 def test_bad_gains_are_rejected():
     with pytest.raises(ValueError, match="cam_gain"):
         MomentumGains(cam_gain=-1.0)
