@@ -38,21 +38,10 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from bench_humanoid_run import get_agent  # a saved G1 agent, or one built on the spot
 
 ENV_ID = "slip_gym/HumanoidRun-v1"
 PUSH_TIMES = (0.0, 0.05, 0.1, 0.15)
-
-
-def get_agent(name: str, agents_dir: Path | None):
-    from slip_gym import agents
-    from slip_gym.commands.train import build_agent
-    from slip_gym.config import CONFIG_DIR
-
-    if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
-        return agents.load(agents_dir / name)
-    if name in ("deadbeat", "lookup_table", "raibert"):
-        return build_agent(name, CONFIG_DIR / "agents" / f"{name}_g1.yaml", "g1")
-    return None
 
 
 def episode(job: dict) -> dict:
