@@ -70,6 +70,7 @@ if TYPE_CHECKING:
 __all__ = ["MomentumGains", "MomentumWbc", "MomentumWbcResult"]
 
 _AXES = ("x", "y", "z")
+_EYE3 = np.eye(3)
 
 
 @dataclass(frozen=True)
@@ -229,11 +230,26 @@ class MomentumWbc:
         self.arm_weight = gains.arm_weight
         self._last_tau = np.zeros(len(g1.JOINT_NAMES))
         self.last_cam = np.zeros(3)
-        n = self.nv + 12
-        self._n = n
-        #: selects the actuated joints' accelerations from x
-        self._select = np.zeros((len(g1.JOINT_NAMES), n))
-        self._select[np.arange(len(g1.JOINT_NAMES)), self._v_index] = 1.0
+        n = self.nv + 12  # the most columns: qdd and both soles' wrenches
+        nj = len(g1.JOINT_NAMES)
+        self._joint_rows = np.arange(nj)
+        #: joint-limit safety rows: [-dt; dt] on the actuated joints' accelerations
+        self._limit_rows = np.zeros((2 * nj, n))
+        self._limit_rows[self._joint_rows, self._v_index] = -gains.dt
+        self._limit_rows[nj + self._joint_rows, self._v_index] = gains.dt
+        # the soft block, filled each tick: torques, 2 soles (moments and force, or
+        # swing pose), CoM, CAM, trunk, posture
+        rows = nj + 2 * 6 + 3 + 3 + 3 + nj
+        self._soft_A = np.zeros((rows, n))
+        self._soft_b = np.zeros(rows)
+        self._sqrt_moment_w = np.sqrt([gains.moment_weight_x, gains.moment_weight_y,
+                                       gains.moment_weight_z])
+        cam_w = np.array([gains.cam_weight_x, gains.cam_weight_y, gains.cam_weight_z])
+        self._cam_active = bool(np.any(cam_w > 0.0))
+        self._sqrt_cam_w = np.sqrt(cam_w)
+        self._posture_w_key: float | None = None
+        self._posture_w = np.zeros(nj)
+        self._tau_map = (np.zeros((nj, n)), np.zeros(nj))
 
     # -- state and targets ----------------------------------------------------------------
 
@@ -325,19 +341,22 @@ class MomentumWbc:
     def build(self, joint_limits: bool) -> tuple[placo.Problem, placo.Variable]:
         """Build this tick's QP (returns the problem and its variable).
 
-        The rows are stacked into one equality block, one inequality block (``>= 0``),
-        the torque limits and one soft block whose rows carry ``sqrt(weight)``: the same
-        cost as one soft constraint per task, with a few calls into Placo per tick.
+        Only the contact soles have wrench columns (``x = [qdd, w_c...]``, contacts in
+        :data:`g1.SIDES` order). The rows are stacked into one equality block, one
+        inequality block (``>= 0``), the torque limits and one soft block whose rows
+        carry ``sqrt(weight)``: the same cost as one soft constraint per task, with a
+        few calls into Placo per tick. The torques' affine map ``tau = T x + t`` is
+        kept for :meth:`solve`.
         """
         import placo
 
         g = self.gains
         robot = self.robot
-        nv, n = self.nv, self._n
+        nv = self.nv
+        contacts = [side for side in g1.SIDES if self.contact[side]]
+        n = nv + 6 * len(contacts)
         qd = np.asarray(robot.state.qd)
         q = np.asarray(robot.state.q)
-        M = np.asarray(robot.mass_matrix())
-        h = np.asarray(robot.non_linear_effects())
         A_G, dAv = self._centroidal()
         self.last_cam = A_G[3:] @ qd
         R_t = self._frame_T(g1.TRUNK_FRAME)[:3, :3]
@@ -347,20 +366,19 @@ class MomentumWbc:
             import pinocchio as pin
 
             pin.ccrba(self.model, self.pin_data, q, qd)
-            I_G = np.asarray(self.pin_data.Ig.inertia)
-            cam_ref = cam_ref + I_G @ (g.cam_orientation_gain * e_t)
-        eq_A, eq_b, ineq_A, ineq_b, soft_A, soft_b = [], [], [], [], [], []
+            cam_ref = cam_ref + np.asarray(self.pin_data.Ig.inertia) @ (
+                g.cam_orientation_gain * e_t)
 
-        def soft(rows: np.ndarray, b: np.ndarray, weight) -> None:
-            """Rows acting on qdd (nv columns) or on all n columns, weight(s) >= 0."""
-            w = np.sqrt(weight)
-            if rows.shape[1] == nv:
-                full = np.zeros((rows.shape[0], n))
-                full[:, :nv] = rows
-                rows = full
-            soft_A.append(rows * (w[:, None] if np.ndim(w) else w))
-            soft_b.append(b * w)
+        # soft rows go into one preallocated block: S x + sb, each row times sqrt(w)
+        S = self._soft_A
+        S[:, :n] = 0.0
+        sb = self._soft_b
+        r = 0
 
+        # dynamics: M qdd + h - J_c^T w = S^T tau
+        D = np.zeros((nv, n))
+        D[:, :nv] = robot.mass_matrix()
+        h = np.asarray(robot.non_linear_effects())
         J_sole, bias_sole, T_sole = {}, {}, {}
         for side in g1.SIDES:
             frame = g1.SOLE_FRAMES[side]
@@ -368,32 +386,32 @@ class MomentumWbc:
             bias_sole[side] = np.asarray(
                 robot.frame_jacobian_time_variation(frame, "local_world_aligned")) @ qd
             T_sole[side] = self._frame_T(frame)
-
-        # dynamics: M qdd + h - J_c^T w = S^T tau
-        D = np.zeros((nv, n))
-        D[:, :nv] = M
-        for k, side in enumerate(g1.SIDES):
+        for k, side in enumerate(contacts):
             D[:, nv + 6 * k: nv + 6 * k + 6] = -J_sole[side].T
-        eq_A.append(D[:6])
-        eq_b.append(h[:6])
         tau_A = D[self._v_index]
         tau_b = h[self._v_index]
+        self._tau_map = (tau_A, tau_b)
+        eq_A, eq_b, ineq_A, ineq_b = [D[:6]], [h[:6]], [], []
+        nj = tau_A.shape[0]
         if g.torque_cost > 0.0:
-            soft(tau_A, tau_b, g.torque_cost)
+            w = math.sqrt(g.torque_cost)
+            S[r:r + nj, :n] = w * tau_A
+            sb[r:r + nj] = w * tau_b
+            r += nj
 
         # contacts and soles
-        moment_w = np.array([g.moment_weight_x, g.moment_weight_y, g.moment_weight_z])
+        sqrt_moment = self._sqrt_moment_w
         half_w = 0.5 * g1.SOLE_WIDTH * g.cop_fraction
         half_l = 0.5 * g1.SOLE_LENGTH * g.cop_fraction
-        for k, side in enumerate(g1.SIDES):
-            col = nv + 6 * k
+        for side in g1.SIDES:
             J, bias, T = J_sole[side], bias_sole[side], T_sole[side]
             v_sole = J @ qd
             p_ref, v_ref, a_ref = self.foot_target[side]
-            e_rot = _rotation_error(np.eye(3), T[:3, :3])
+            e_rot = _rotation_error(_EYE3, T[:3, :3])
             kp = self.foot_kp[side]
             kd = 2.0 * math.sqrt(kp)
             if self.contact[side]:
+                col = nv + 6 * contacts.index(side)
                 target = np.concatenate([kp * (p_ref - T[:3, 3]) - kd * v_sole[:3],
                                          kp * e_rot - kd * v_sole[3:]])
                 A = np.zeros((6, n))
@@ -414,22 +432,25 @@ class MomentumWbc:
                 lower = np.zeros(9)
                 lower[0] = -g.min_normal_force
                 ineq_b.append(lower)
-                soft(W[3:], np.zeros(3), moment_w)
+                S[r:r + 3, :n] = sqrt_moment[:, None] * W[3:]
+                sb[r:r + 3] = 0.0
+                r += 3
                 force = self.force_target[side]
                 if force is not None and g.force_weight > 0.0:
-                    F = np.zeros((3, n))
-                    F[:, col:col + 3] = np.eye(3)
-                    soft(F, -force, g.force_weight)
+                    w = math.sqrt(g.force_weight)
+                    S[r:r + 3, col:col + 3] = w * _EYE3
+                    sb[r:r + 3] = -w * force
+                    r += 3
             else:
-                Z = np.zeros((6, n))
-                Z[:, col:col + 6] = np.eye(6)
-                eq_A.append(Z)
-                eq_b.append(np.zeros(6))
                 target_lin = a_ref + kp * (p_ref - T[:3, 3]) + kd * (v_ref - v_sole[:3])
                 target_ang = kp * e_rot - kd * v_sole[3:]
                 w_pos, w_rot = self.swing_weights[side]
-                soft(J[:3], bias[:3] - target_lin, w_pos)
-                soft(J[3:], bias[3:] - target_ang, w_rot)
+                w_pos, w_rot = math.sqrt(w_pos), math.sqrt(w_rot)
+                S[r:r + 3, :nv] = w_pos * J[:3]
+                sb[r:r + 3] = w_pos * (bias[:3] - target_lin)
+                S[r + 3:r + 6, :nv] = w_rot * J[3:]
+                sb[r + 3:r + 6] = w_rot * (bias[3:] - target_ang)
+                r += 6
 
         # centre of mass (linear momentum) and centroidal angular momentum
         if self.com_active and g.com_weight > 0.0:
@@ -438,10 +459,15 @@ class MomentumWbc:
             v_com = A_G[:3] @ qd / self.mass
             a_star = a_ref + g.com_kp * (p_ref - com) + 2.0 * math.sqrt(g.com_kp) * (
                 v_ref - v_com)
-            soft(A_G[:3] / self.mass, dAv[:3] / self.mass - a_star, g.com_weight)
-        cam_w = np.array([g.cam_weight_x, g.cam_weight_y, g.cam_weight_z])
-        if np.any(cam_w > 0.0):
-            soft(A_G[3:], dAv[3:] + g.cam_gain * (self.last_cam - cam_ref), cam_w)
+            w = math.sqrt(g.com_weight) / self.mass
+            S[r:r + 3, :nv] = w * A_G[:3]
+            sb[r:r + 3] = w * (dAv[:3] - self.mass * a_star)
+            r += 3
+        if self._cam_active:
+            w = self._sqrt_cam_w
+            S[r:r + 3, :nv] = w[:, None] * A_G[3:]
+            sb[r:r + 3] = w * (dAv[3:] + g.cam_gain * (self.last_cam - cam_ref))
+            r += 3
 
         # trunk orientation
         J_t = np.asarray(robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned"))[3:]
@@ -454,25 +480,26 @@ class MomentumWbc:
             trunk_w = np.full(3, g.flight_trunk_weight)
         if self.trunk_yaw_free:
             trunk_w[2] = 0.0
-        soft(J_t, bias_t - a_t, trunk_w)
+        w = np.sqrt(trunk_w)
+        S[r:r + 3, :nv] = w[:, None] * J_t
+        sb[r:r + 3] = w * (bias_t - a_t)
+        r += 3
 
         # posture: qdd_j = kp (q_ref - q) - kd qd_j, the waist and arms weighted apart
         qj = q[self._q_index]
         qdj = qd[self._v_index]
         a_post = g.posture_kp * (self.posture - qj) - 2.0 * math.sqrt(g.posture_kp) * qdj
-        weights = np.full(len(qj), g.posture_weight)
-        weights[self._waist_mask] = max(g.waist_weight, g.posture_weight)
-        weights[self._arm_mask] = max(self.arm_weight, g.posture_weight)
-        soft(self._select, -a_post, weights)
+        w = self._sqrt_posture_w()
+        S[r + self._joint_rows, self._v_index] = w
+        sb[r:r + nj] = -w * a_post
+        r += nj
 
         if joint_limits:
             # qd + qdd dt <= sqrt(2 qdd_safe (q_max - q)), and the same towards q_min
             up = np.sqrt(2.0 * g.qdd_safe * np.maximum(self.q_upper - qj, 0.0))
             down = np.sqrt(2.0 * g.qdd_safe * np.maximum(qj - self.q_lower, 0.0))
-            ineq_A.append(-self._select * g.dt)
-            ineq_b.append(up - qdj)
-            ineq_A.append(self._select * g.dt)
-            ineq_b.append(down + qdj)
+            ineq_A.append(self._limit_rows[:, :n])
+            ineq_b.append(np.concatenate([up - qdj, down + qdj]))
 
         problem = placo.Problem()
         x = problem.add_variable(n)
@@ -480,9 +507,20 @@ class MomentumWbc:
         if ineq_A:  # none in flight without joint-limit safety
             problem.add_constraint(_expression(np.vstack(ineq_A), np.concatenate(ineq_b)) >= 0)
         problem.add_limit(_expression(tau_A, tau_b), self.limits)
-        problem.add_constraint(_expression(np.vstack(soft_A), np.concatenate(soft_b)) == 0
-                               ).configure("soft", 1.0)
+        problem.add_constraint(_expression(S[:r, :n], sb[:r]) == 0).configure("soft", 1.0)
         return problem, x
+
+    def _sqrt_posture_w(self) -> np.ndarray:
+        """sqrt of the posture weights per joint (waist and arms apart)."""
+        key = self.arm_weight
+        if self._posture_w_key != key:
+            g = self.gains
+            weights = np.full(len(g1.JOINT_NAMES), g.posture_weight)
+            weights[self._waist_mask] = max(g.waist_weight, g.posture_weight)
+            weights[self._arm_mask] = max(self.arm_weight, g.posture_weight)
+            self._posture_w = np.sqrt(weights)
+            self._posture_w_key = key
+        return self._posture_w
 
     def solve(self) -> MomentumWbcResult:
         """Build and solve the QP; on failure count it and return the last valid torques
@@ -512,11 +550,13 @@ class MomentumWbc:
                                      solve_time)
         fallback = self.gains.joint_limits and not joint_limits
         self.joint_limit_fallbacks += int(fallback)
-        qdd = sol[:self.nv]
-        # a sole that is not a contact has w = 0 (held by an equality to round-off)
-        wrench = {s: sol[self.nv + 6 * k: self.nv + 6 * k + 6].copy() if self.contact[s]
-                  else np.zeros(6) for k, s in enumerate(g1.SIDES)}
-        tau = self.torques(qdd, wrench)
+        qdd = sol[:self.nv].copy()
+        # a sole that is not a contact has no wrench column: w = 0
+        wrench = {s: np.zeros(6) for s in g1.SIDES}
+        for k, side in enumerate(s for s in g1.SIDES if self.contact[s]):
+            wrench[side] = sol[self.nv + 6 * k: self.nv + 6 * k + 6].copy()
+        tau_A, tau_b = self._tau_map
+        tau = tau_A @ sol + tau_b
         self._last_tau = tau.copy()
         return MomentumWbcResult(tau, True, qdd, wrench, build_time, solve_time, fallback)
 
