@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
 
     loop = G1Loop(config, "stand")
     s = config.stand
-    loop.push = (s.push_start, s.push_duration, np.array([s.push_force, 0.0, 0.0]))
+    loop.add_push(s.push_start, s.push_duration, np.array([s.push_force, 0.0, 0.0]))
     recorder = VideoRecorder(loop.model) if args.stand_video else None
     log = loop.run(args.stand_seconds, frame_callback=recorder)
     stand = {**summarise(loop, log), **stand_metrics(loop, log)}

@@ -1,9 +1,14 @@
-"""The closed loop: MuJoCo simulates the G1, Placo's whole-body controller drives it.
+"""The closed loop: MuJoCo simulates the G1, a whole-body QP drives it, a gait plans.
 
-One tick (1 ms): read MuJoCo's state and foot contact forces, convert the state to
-Placo's conventions, update the phase machine, set the task targets of the current
-mode (``stand`` or ``hop``), solve the inverse-dynamics QP, write the joint torques as
-MuJoCo motor controls and step MuJoCo once.
+One closed loop for every gait (:class:`G1Loop`). One tick (1 ms): **sense** MuJoCo's
+state and foot contact forces (converted to Placo's conventions, the phase machine
+updated), **plan** (the gait, a :class:`Gait` strategy: :class:`StandGait`,
+:class:`HopGait` or :class:`~slip_gym.controllers.running.RunGait`, turns events into
+task targets), **solve** the inverse-dynamics QP (Placo's ``DynamicsSolver``, or the
+momentum-aware :class:`~slip_gym.controllers.momentum_wbc.MomentumWbc` when the config
+has a ``momentum_wbc`` section), **actuate** (the joint torques as MuJoCo motor
+controls, pushes at the pelvis, one MuJoCo step) and **log**. A :class:`FallDetector`
+with the config's ``fall`` thresholds ends a run.
 
 Hopping on two legs is a SLIP with its stance point at the midpoint of the soles:
 
@@ -26,7 +31,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -44,10 +49,16 @@ from slip_gym.robots import g1
 from slip_gym.slip import SlipParams
 
 __all__ = [
+    "FallDetector",
+    "FallSettings",
     "G1Loop",
+    "Gait",
+    "HopGait",
     "HopSettings",
     "HumanoidConfig",
     "RunLog",
+    "Sensed",
+    "StandGait",
     "StandSettings",
     "hop_metrics",
     "humanoid_config_from_dict",
@@ -98,6 +109,23 @@ class StandSettings:
 
 
 @dataclass(frozen=True)
+class FallSettings:
+    """When the robot counts as fallen (see :class:`FallDetector`): pelvis below
+    ``pelvis_height`` [m], tilted over ``tilt_deg`` [deg], a knee origin below
+    ``knee_height`` [m]."""
+
+    pelvis_height: float = 0.4
+    tilt_deg: float = 45.0
+    knee_height: float = 0.03
+
+    def __post_init__(self) -> None:
+        for name in ("pelvis_height", "tilt_deg", "knee_height"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"FallSettings.{name} must be finite and >= 0, got {value!r}")
+
+
+@dataclass(frozen=True)
 class HumanoidConfig:
     slip: SlipParams
     bend: float
@@ -107,6 +135,8 @@ class HumanoidConfig:
     #: The momentum-aware QP's gains (YAML section ``momentum_wbc``); None: Placo's
     #: ``DynamicsSolver`` with :attr:`gains`.
     momentum: MomentumGains | None = None
+    #: fall thresholds (YAML section ``fall``), for every gait
+    fall: FallSettings = field(default_factory=FallSettings)
 
 
 def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
@@ -118,10 +148,11 @@ def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
 def humanoid_config_from_dict(data: dict[str, Any], path: str) -> HumanoidConfig:
     """Build a :class:`HumanoidConfig` from a loaded YAML mapping (strict; ``path``
     names it in errors)."""
-    check_keys(data, {"description", "slip", "posture", "wbc", "momentum_wbc", "hop", "stand"},
-               str(path))
+    check_keys(data, {"description", "slip", "posture", "wbc", "momentum_wbc", "hop", "stand",
+                      "fall"}, str(path))
     sections = {}
-    for name, cls in (("wbc", WbcGains), ("hop", HopSettings), ("stand", StandSettings)):
+    for name, cls in (("wbc", WbcGains), ("hop", HopSettings), ("stand", StandSettings),
+                      ("fall", FallSettings)):
         section = dict(data.get(name) or {})
         if name == "hop" and "touchdown_angle_deg" in section:
             section["touchdown_angle"] = math.radians(float(section.pop("touchdown_angle_deg")))
@@ -147,6 +178,7 @@ def humanoid_config_from_dict(data: dict[str, Any], path: str) -> HumanoidConfig
         hop=sections["hop"],
         stand=sections["stand"],
         momentum=momentum,
+        fall=sections["fall"],
     )
 
 
@@ -177,17 +209,244 @@ class RunLog:
         return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in skip}
 
 
-class G1Loop:
-    """MuJoCo + Placo closed loop in ``stand`` or ``hop`` mode."""
+class Sensed(NamedTuple):
+    """What one tick senses: sole normal forces [N], the measured contact phase and the
+    CoM position [m] in the world (the CoM velocity is :attr:`G1Loop.com_velocity`)."""
 
-    def __init__(self, config: HumanoidConfig, mode: str = "stand") -> None:
+    forces: dict[str, float]
+    phase: Phase
+    com: np.ndarray
+
+
+class FallDetector:
+    """Whether the robot has fallen, by the thresholds of a :class:`FallSettings`:
+    pelvis below ``pelvis_height`` [m], pelvis tilt over ``tilt_deg`` (its z axis from
+    the vertical; a yaw does not count), or a body other than the feet reaching the
+    floor (only the foot spheres collide in the model, so this is checked on the geoms'
+    bounding spheres above the knees, and the knee origins below ``knee_height`` [m])."""
+
+    def __init__(self, settings: FallSettings, model: Any) -> None:
+        self.settings = settings
+        self._tilt = math.radians(settings.tilt_deg)
+        low_links = {model.body(f"{s}_{n}_link").id for s in g1.SIDES
+                     for n in ("knee", "ankle_pitch", "ankle_roll")}
+        self._geoms = np.array([i for i in range(model.ngeom)
+                                if int(model.geom_bodyid[i]) not in low_links | {0}], dtype=int)
+        self._radius = model.geom_rbound[self._geoms]
+        self._knees = np.array([model.body(f"{s}_knee_link").id for s in g1.SIDES])
+
+    def reason(self, data: Any) -> str | None:
+        """``fall_pelvis_height``, ``fall_trunk_tilt``, ``fall_body_contact`` or None."""
+        if data.qpos[2] < self.settings.pelvis_height:
+            return "fall_pelvis_height"
+        if g1.pelvis_tilt(data.qpos[3:7]) > self._tilt:
+            return "fall_trunk_tilt"
+        low = data.geom_xpos[self._geoms, 2] - self._radius
+        if np.any(low < 0.0) or np.any(data.xpos[self._knees, 2] < self.settings.knee_height):
+            return "fall_body_contact"
+        return None
+
+
+class Gait:
+    """A gait of the closed loop (the strategy of :class:`G1Loop`): it moves the robot
+    to its start state, turns events into task targets each tick (:meth:`plan`) and
+    keeps its own figures (:meth:`observe`).
+
+    Attributes: ``name``; ``joint_limit_fallback`` (a QP infeasible with the joint-limit
+    constraints is solved again without them, counted by the loop).
+    """
+
+    name = "gait"
+    joint_limit_fallback = False
+
+    def attach(self, loop: G1Loop) -> None:
+        """Called once when the loop is built (the robot stands, the WBC exists)."""
+
+    def plan(self, loop: G1Loop, sensed: Sensed) -> np.ndarray:
+        """Events and the WBC's task targets for this tick; returns the CoM reference
+        [m] (NaN where there is none) for the log."""
+        raise NotImplementedError
+
+    def in_flight(self) -> bool:
+        """Whether the controller is in its flight mode (logged)."""
+        return False
+
+    def observe(self, loop: G1Loop, sensed: Sensed, result: Any) -> None:
+        """After the tick's MuJoCo step (``loop.t`` already advanced)."""
+
+
+class StandGait(Gait):
+    """Standing on both soles: the CoM held over the support midpoint, soles held."""
+
+    name = "stand"
+
+    def plan(self, loop: G1Loop, sensed: Sensed) -> np.ndarray:
+        loop.wbc.set_com_target(loop.stand_target)
+        for side in g1.SIDES:
+            loop.wbc.set_foot_target(side, loop.sole_hold[side])
+        loop.wbc.set_trunk_target(np.eye(3))
+        return np.full(3, np.nan)
+
+
+class HopGait(Gait):
+    """Hopping on two legs as a SLIP over the soles' midpoint (the module docstring)."""
+
+    name = "hop"
+
+    def __init__(self, settings: HopSettings) -> None:
+        self.settings = settings
+        self.flight = True
+        self.stance: StanceReference | None = None
+        self._t_event = 0.0
+        self._swing: dict[str, SwingTrajectory] = {}
+        self._stance_xy: SwingTrajectory | None = None
+        self.touchdown_angle = settings.touchdown_angle
+        self.flight_expected = 0.0
+
+    def in_flight(self) -> bool:
+        return self.flight
+
+    def attach(self, loop: G1Loop) -> None:
+        loop.place_initial_state(self.settings.drop_height)
+        loop.phases.contact = {"left": False, "right": False}
+        self._start_flight(loop, initial=True)
+
+    def _start_flight(self, loop: G1Loop, initial: bool = False) -> None:
+        com = loop.robot.com_world()
+        params = loop.config.slip
+        hop = self.settings
+        v = loop.com_velocity
+        expected = time_to_height(float(com[2]), float(v[2]), params.rest_length,
+                                  params.gravity)
+        self.flight_expected = expected
+        l0 = params.rest_length
+        # Equation (3) with the configured touchdown angle (90 deg: under the CoM), plus
+        # a velocity feedback term k_r v for any horizontal drift left at lift-off.
+        offset = touchdown_offset(hop.touchdown_angle, l0)
+        d = np.array([offset[0], 0.0, 0.0]) + hop.raibert_gain * np.array([v[0], v[1], 0.0])
+        d_norm = float(np.linalg.norm(d))
+        if d_norm > 0.5 * l0:
+            d *= 0.5 * l0 / d_norm
+        self.touchdown_angle = math.atan2(math.sqrt(l0**2 - float(d @ d)), float(d[0]))
+        self._swing = {}
+        com_td = com + v * expected
+        vz_td = float(v[2]) - params.gravity * expected
+        for side in g1.SIDES:
+            start = loop.sole(side)
+            end = com_td + d + loop.lateral[side]
+            end[2] = 0.0
+            self._swing[side] = SwingTrajectory(
+                start=start, end=end, duration=max(expected, 0.03),
+                clearance=0.0 if initial else hop.clearance,
+                start_velocity=loop.sole_velocity(side),
+                end_velocity=np.array([0.0, 0.0, min(vz_td, 0.0)]),
+            )
+            loop.wbc.set_contact(side, False)
+        loop.wbc.set_com_active(False)
+        self.flight = True
+        self._t_event = loop.t
+
+    def _start_stance(self, loop: G1Loop) -> None:
+        params = loop.config.slip
+        soles = {s: loop.sole(s) for s in g1.SIDES}
+        mid = 0.5 * (soles["left"] + soles["right"])
+        mid[2] = 0.0
+        # Hopping in place: the template is the vertical SLIP over the support midpoint.
+        # The horizontal CoM error and velocity at touchdown are brought to zero by the
+        # lift-off along a quintic (same curve as the swing feet, no clearance), so the
+        # next flight starts without horizontal drift.
+        com = loop.robot.com_world()
+        v = loop.com_velocity
+        self.stance = StanceReference.from_touchdown(
+            mid, np.array([mid[0], mid[1], com[2]]),
+            np.array([0.0, 0.0, min(float(v[2]), -1e-3)]),
+            params, regulation=self.settings.energy_regulation,
+        )
+        flat = np.array([1.0, 1.0, 0.0])
+        self._stance_xy = SwingTrajectory(
+            start=com * flat, end=mid * flat, duration=self.stance.duration, clearance=0.0,
+            start_velocity=v * flat,
+        )
+        loop.log.stance_refs.append((loop.t, self.stance))
+        for side in g1.SIDES:
+            hold = soles[side].copy()
+            hold[2] = 0.0
+            loop.sole_hold[side] = hold
+            loop.wbc.set_contact(side, True)
+        loop.wbc.set_com_active(True)
+        self.flight = False
+        self._t_event = loop.t
+
+    def _lifting_off(self, loop: G1Loop, com: np.ndarray, since: float) -> bool:
+        """Lift-off of the robot's virtual leg: it has reached ``l0`` and extends, once
+        the template has passed its bottom; or 50 ms after the template's lift-off."""
+        stance = self.stance
+        r = com - stance.foot
+        extending = float(r @ loop.com_velocity) > 0.0
+        reached = float(np.linalg.norm(r)) >= loop.config.slip.rest_length
+        if since >= 0.5 * stance.duration and reached and extending:
+            return True
+        return since >= stance.duration + 0.05
+
+    def plan(self, loop: G1Loop, sensed: Sensed) -> np.ndarray:
+        wbc, com = loop.wbc, sensed.com
+        ref = np.full(3, np.nan)
+        since = loop.t - self._t_event
+        landing = sensed.phase is not Phase.FLIGHT and loop.com_velocity[2] < 0.0
+        if self.flight and landing and since >= self.settings.min_flight:
+            self._start_stance(loop)
+            since = 0.0
+        elif not self.flight and self._lifting_off(loop, com, since):
+            self._start_flight(loop)
+            since = 0.0
+        if self.flight:
+            for side in g1.SIDES:
+                wbc.set_foot_target(side, *self._swing[side].sample(since))
+            wbc.set_com_target(com)
+        else:
+            p_ref, v_ref, a_ref = self.stance.sample(since)
+            p_xy, v_xy, a_xy = self._stance_xy.sample(min(since, self.stance.duration))
+            if since >= self.stance.duration:
+                v_xy, a_xy = np.zeros(3), np.zeros(3)
+            p_ref = np.array([p_xy[0], p_xy[1], p_ref[2]])
+            v_ref = np.array([v_xy[0], v_xy[1], v_ref[2]])
+            a_ref = np.array([a_xy[0], a_xy[1], a_ref[2]])
+            ref = p_ref
+            wbc.set_com_target(p_ref, v_ref, a_ref)
+            for side in g1.SIDES:
+                wbc.set_foot_target(side, loop.sole_hold[side])
+        wbc.set_trunk_target(np.eye(3))
+        return ref
+
+
+class G1Loop:
+    """The MuJoCo + whole-body-QP closed loop of the G1, one gait as its strategy.
+
+    One tick (:meth:`step`): **sense** (MuJoCo's state into the Placo model, CoM
+    velocity, sole forces, contact phase), **plan** (the gait's events and task
+    targets), **solve** (the QP, with the gait's joint-limit fallback), **actuate**
+    (torques as MuJoCo motor controls, pushes at the pelvis, one MuJoCo step), then the
+    gait's own bookkeeping and the **log**. :meth:`run` stops at a fall
+    (:class:`FallDetector`, thresholds in the config's ``fall`` section).
+
+    Args:
+        config: robot, template, QP gains and gait settings.
+        gait: ``"stand"``, ``"hop"`` or a :class:`Gait` (running:
+            :class:`~slip_gym.controllers.running.RunGait`).
+    """
+
+    def __init__(self, config: HumanoidConfig, gait: str | Gait = "stand") -> None:
         import mujoco
 
-        if mode not in ("stand", "hop"):
-            raise ValueError(f"mode must be 'stand' or 'hop', got {mode!r}")
+        if isinstance(gait, str):
+            if gait not in ("stand", "hop"):
+                raise ValueError(f"gait must be 'stand', 'hop' or a Gait, got {gait!r}")
+            gait = StandGait() if gait == "stand" else HopGait(config.hop)
+        elif not isinstance(gait, Gait):
+            raise TypeError(f"gait must be 'stand', 'hop' or a Gait, got {gait!r:.80}")
         self.mujoco = mujoco
         self.config = config
-        self.mode = mode
+        self.gait = gait
         self.model = g1.make_mujoco_model()
         self.data = mujoco.MjData(self.model)
         self.robot = g1.make_placo_robot()
@@ -196,36 +455,42 @@ class G1Loop:
         self.posture = g1.bent_leg_posture(config.bend)
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
-        self._place_initial_state(config.hop.drop_height if mode == "hop" else 0.0)
+        self.place_initial_state(0.0)
         if config.momentum is not None:
             self.wbc = MomentumWbc(self.robot, config.momentum, self.posture)
         else:
             self.wbc = PlacoWbc(self.robot, config.gains, self.posture)
+        self.fall_detector = FallDetector(config.fall, self.model)
         self.phases = PhaseMachine()
-        self._com_vel = np.zeros(3)
+        self.com_velocity = np.zeros(3)
         self.t = 0.0
-        self.push = None  # (start, duration, force vector)
+        #: pushes at the pelvis: (start [s], stop [s], force [N], world frame)
+        self.push_windows: list[tuple[float, float, np.ndarray]] = []
         self.log = RunLog()
-        # stance targets: the soles where they are
-        self._sole_hold = {s: self._sole(s) for s in g1.SIDES}
-        sole_mid = 0.5 * (self._sole_hold["left"] + self._sole_hold["right"])
+        #: time [s] spent per part of the ticks so far (``time.perf_counter``: on a core
+        #: of its own, the CPU time): the whole tick, MuJoCo's step, building and
+        #: solving the QP (the rest is Python)
+        self.cpu_time = {"tick": 0.0, "mujoco_step": 0.0, "qp_build": 0.0, "qp_solve": 0.0}
+        #: stance targets: the soles where they are
+        self.sole_hold = {s: self.sole(s) for s in g1.SIDES}
+        sole_mid = 0.5 * (self.sole_hold["left"] + self.sole_hold["right"])
         com = self.robot.com_world()
         self.stand_target = np.array([sole_mid[0], sole_mid[1], com[2]])
-        self._lateral = {s: self._sole_hold[s] - sole_mid for s in g1.SIDES}
-        for s in self._lateral:
-            self._lateral[s][2] = 0.0
-        # hop state
-        self.in_flight = mode == "hop"
-        self._stance: StanceReference | None = None
-        self._t_event = 0.0
-        self._swing: dict[str, SwingTrajectory] = {}
-        if self.in_flight:
-            self.phases.contact = {"left": False, "right": False}
-            self._start_flight(initial=True)
+        #: each sole's offset from the soles' midpoint (z = 0)
+        self.lateral = {s: self.sole_hold[s] - sole_mid for s in g1.SIDES}
+        for s in self.lateral:
+            self.lateral[s][2] = 0.0
+        self.fallback_tick = False
+        gait.attach(self)
 
-    # -- setup -------------------------------------------------------------------------
+    @property
+    def mode(self) -> str:
+        """The gait's name: ``stand``, ``hop`` or ``run``."""
+        return self.gait.name
 
-    def _place_initial_state(self, sole_height: float) -> None:
+    # -- state ---------------------------------------------------------------------------
+
+    def place_initial_state(self, sole_height: float) -> None:
         """Bent-leg posture, pelvis upright, soles ``sole_height`` [m] above the floor."""
         robot = self.robot
         q = robot.state.q.copy()
@@ -246,180 +511,107 @@ class G1Loop:
         self.data.qvel[:] = qvel
         self.mujoco.mj_forward(self.model, self.data)
 
-    def _sole_velocity(self, side: str) -> np.ndarray:
+    def sole_velocity(self, side: str) -> np.ndarray:
+        """A sole's linear velocity [m/s], world frame."""
         jac = self.robot.frame_jacobian(g1.SOLE_FRAMES[side], "local_world_aligned")
         return np.asarray(jac @ self.robot.state.qd)[:3]
 
-    def _sole(self, side: str) -> np.ndarray:
+    def sole(self, side: str) -> np.ndarray:
+        """A sole's position [m], world frame."""
         return self.robot.get_T_world_frame(g1.SOLE_FRAMES[side])[:3, 3].copy()
 
-    # -- hop logic -----------------------------------------------------------------------
+    def angular_momentum(self) -> np.ndarray:
+        """Centroidal angular momentum [kg m^2/s] about the CoM, world axes, now."""
+        robot = self.robot
+        return (np.asarray(robot.centroidal_map()) @ np.asarray(robot.state.qd))[3:].copy()
 
-    def _start_flight(self, initial: bool = False) -> None:
-        com = self.robot.com_world()
-        params = self.config.slip
-        hop = self.config.hop
-        expected = time_to_height(
-            float(com[2]), float(self._com_velocity()[2]), params.rest_length, params.gravity
-        )
-        self._flight_expected = expected
-        v = self._com_velocity()
-        l0 = params.rest_length
-        # Equation (3) with the configured touchdown angle (90 deg: under the CoM), plus
-        # a velocity feedback term k_r v for any horizontal drift left at lift-off.
-        offset = touchdown_offset(hop.touchdown_angle, l0)
-        d = np.array([offset[0], 0.0, 0.0]) + hop.raibert_gain * np.array([v[0], v[1], 0.0])
-        d_norm = float(np.linalg.norm(d))
-        if d_norm > 0.5 * l0:
-            d *= 0.5 * l0 / d_norm
-        self.touchdown_angle = math.atan2(math.sqrt(l0**2 - float(d @ d)), float(d[0]))
-        self._swing = {}
-        com_td = com + v * expected
-        vz_td = float(v[2]) - params.gravity * expected
-        for side in g1.SIDES:
-            start = self._sole(side)
-            end = com_td + d + self._lateral[side]
-            end[2] = 0.0
-            self._swing[side] = SwingTrajectory(
-                start=start, end=end, duration=max(expected, 0.03),
-                clearance=0.0 if initial else hop.clearance,
-                start_velocity=self._sole_velocity(side),
-                end_velocity=np.array([0.0, 0.0, min(vz_td, 0.0)]),
-            )
-            self.wbc.set_contact(side, False)
-        self.wbc.set_com_active(False)
-        self.in_flight = True
-        self._t_event = self.t
+    def add_push(self, start: float, duration: float, force: np.ndarray) -> None:
+        """A constant force [N] (world frame) at the pelvis over ``[start, start +
+        duration)`` [s] of simulated time."""
+        self.push_windows.append((float(start), float(start) + float(duration),
+                                  np.asarray(force, float)))
 
-    def _start_stance(self) -> None:
-        params = self.config.slip
-        soles = {s: self._sole(s) for s in g1.SIDES}
-        mid = 0.5 * (soles["left"] + soles["right"])
-        mid[2] = 0.0
-        # Hopping in place: the template is the vertical SLIP over the support midpoint.
-        # The horizontal CoM error and velocity at touchdown are brought to zero by the
-        # lift-off along a quintic (same curve as the swing feet, no clearance), so the
-        # next flight starts without horizontal drift.
-        com = self.robot.com_world()
-        self._stance = StanceReference.from_touchdown(
-            mid, np.array([mid[0], mid[1], com[2]]),
-            np.array([0.0, 0.0, min(float(self._com_vel[2]), -1e-3)]),
-            params, regulation=self.config.hop.energy_regulation,
-        )
-        flat = np.array([1.0, 1.0, 0.0])
-        self._stance_xy = SwingTrajectory(
-            start=com * flat, end=mid * flat, duration=self._stance.duration, clearance=0.0,
-            start_velocity=self._com_vel * flat,
-        )
-        self.log.stance_refs.append((self.t, self._stance))
-        for side in g1.SIDES:
-            hold = soles[side].copy()
-            hold[2] = 0.0
-            self._sole_hold[side] = hold
-            self.wbc.set_contact(side, True)
-        self.wbc.set_com_active(True)
-        self.in_flight = False
-        self._t_event = self.t
+    def push_force(self) -> np.ndarray:
+        """The sum of the pushes acting now [N], world frame."""
+        force = np.zeros(3)
+        for start, stop, f in self.push_windows:
+            if start <= self.t < stop:
+                force += f
+        return force
 
-    def _lifting_off(self, com: np.ndarray, since: float) -> bool:
-        """Lift-off of the robot's virtual leg: it has reached ``l0`` and extends, once
-        the template has passed its bottom; or 50 ms after the template's lift-off."""
-        stance = self._stance
-        r = com - stance.foot
-        extending = float(r @ self._com_vel) > 0.0
-        reached = float(np.linalg.norm(r)) >= self.config.slip.rest_length
-        if since >= 0.5 * stance.duration and reached and extending:
-            return True
-        return since >= stance.duration + 0.05
+    @property
+    def joint_limit_fallbacks(self) -> int:
+        """Ticks solved only without the joint-limit constraints, since the start."""
+        return self.wbc.joint_limit_fallbacks
 
-    def _com_velocity(self) -> np.ndarray:
-        return self._com_vel
+    def fall_reason(self) -> str | None:
+        """Why the robot counts as fallen now (see :class:`FallDetector`), or None."""
+        return self.fall_detector.reason(self.data)
 
-    # -- one tick --------------------------------------------------------------------------
+    def fallen(self) -> bool:
+        return self.fall_reason() is not None
 
-    def _sense(self) -> tuple[np.ndarray, Any, np.ndarray]:
-        """MuJoCo state into Placo, CoM velocity, sole forces and the measured phase.
+    # -- one tick ------------------------------------------------------------------------
 
-        Returns (sole normal forces [N], phase, CoM position in the world [m]).
-        """
+    def sense(self) -> Sensed:
+        """MuJoCo's state into Placo, the CoM velocity, sole forces and the phase."""
         data = self.data
         q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
         self.wbc.set_state(q, qd)
-        self._com_vel = np.asarray(self.robot.com_jacobian() @ qd)
+        self.com_velocity = np.asarray(self.robot.com_jacobian() @ qd)
         forces = g1.foot_normal_forces(self.model, data)
-        return forces, self.phases.update(forces), self.robot.com_world()
+        return Sensed(forces, self.phases.update(forces), self.robot.com_world())
 
-    def step(self) -> None:
-        """One 1 ms control tick and one MuJoCo step."""
-        mj, model, data = self.mujoco, self.model, self.data
-        forces, phase, com = self._sense()
-        ref = np.full(3, np.nan)
-
-        if self.mode == "stand":
-            self.wbc.set_com_target(self.stand_target)
-            for side in g1.SIDES:
-                self.wbc.set_foot_target(side, self._sole_hold[side])
+    def solve(self) -> Any:
+        """The QP; with the gait's ``joint_limit_fallback``, a failed QP is solved again
+        without the joint-limit constraints (:attr:`fallback_tick` says so)."""
+        if self.gait.joint_limit_fallback:
+            result, self.fallback_tick = self.wbc.solve_with_fallback()
         else:
-            since = self.t - self._t_event
-            landing = phase is not Phase.FLIGHT and self._com_vel[2] < 0.0
-            if self.in_flight and landing and since >= self.config.hop.min_flight:
-                self._start_stance()
-                since = 0.0
-            elif not self.in_flight and self._lifting_off(com, since):
-                self._start_flight()
-                since = 0.0
-            if self.in_flight:
-                for side in g1.SIDES:
-                    self.wbc.set_foot_target(side, *self._swing[side].sample(since))
-                self.wbc.set_com_target(com)
-            else:
-                p_ref, v_ref, a_ref = self._stance.sample(since)
-                p_xy, v_xy, a_xy = self._stance_xy.sample(min(since, self._stance.duration))
-                if since >= self._stance.duration:
-                    v_xy, a_xy = np.zeros(3), np.zeros(3)
-                p_ref = np.array([p_xy[0], p_xy[1], p_ref[2]])
-                v_ref = np.array([v_xy[0], v_xy[1], v_ref[2]])
-                a_ref = np.array([a_xy[0], a_xy[1], a_ref[2]])
-                ref = p_ref
-                self.wbc.set_com_target(p_ref, v_ref, a_ref)
-                for side in g1.SIDES:
-                    self.wbc.set_foot_target(side, self._sole_hold[side])
-        self.wbc.set_trunk_target(np.eye(3))
+            result, self.fallback_tick = self.wbc.solve(), False
+        return result
 
-        result = self.wbc.solve()
+    def actuate(self, result: Any) -> None:
+        """Torques as motor controls, the pushes at the pelvis, one MuJoCo step."""
+        model, data = self.model, self.data
         data.ctrl[self.index.mj_ctrl] = result.tau
         data.xfrc_applied[self.pelvis_id, :] = 0.0
-        if self.push is not None:
-            start, duration, force = self.push
-            if start <= self.t < start + duration:
-                data.xfrc_applied[self.pelvis_id, :3] = force
-        mj.mj_step(model, data)
+        data.xfrc_applied[self.pelvis_id, :3] = self.push_force()
+        start = time.perf_counter()
+        self.mujoco.mj_step(model, data)
+        self.cpu_time["mujoco_step"] += time.perf_counter() - start
         self.t += model.opt.timestep
 
-        self._record(com, ref, phase, self.mode == "hop" and self.in_flight, forces, result)
+    def step(self) -> None:
+        """One 1 ms tick: sense, plan, solve, actuate, the gait's figures, log."""
+        tick_start = time.perf_counter()
+        sensed = self.sense()
+        ref = self.gait.plan(self, sensed)
+        result = self.solve()
+        self.actuate(result)
+        cpu = self.cpu_time
+        cpu["qp_build"] += getattr(result, "build_cpu_time", 0.0)  # Placo's: in the solve
+        cpu["qp_solve"] += result.solve_cpu_time
+        self.gait.observe(self, sensed, result)
+        self._record(sensed, ref, result)
+        cpu["tick"] += time.perf_counter() - tick_start
 
-    def _record(self, com: np.ndarray, ref: np.ndarray, phase: Any, flight: bool,
-                forces: dict[str, float], result: Any) -> None:
-        """Append one tick to :attr:`log` (``flight``: the controller's flight mode)."""
+    def _record(self, sensed: Sensed, ref: np.ndarray, result: Any) -> None:
+        """Append one tick to :attr:`log`."""
         log = self.log
         log.t.append(self.t)
-        log.com.append(com.copy())
-        log.com_vel.append(self._com_vel.copy())
+        log.com.append(sensed.com.copy())
+        log.com_vel.append(self.com_velocity.copy())
         log.com_ref.append(ref)
-        log.phase.append(_PHASE_CODE[phase])
-        log.mode.append(0 if flight else 1)
-        log.force.append((forces["left"], forces["right"]))
+        log.phase.append(_PHASE_CODE[sensed.phase])
+        log.mode.append(0 if self.gait.in_flight() else 1)
+        log.force.append((sensed.forces["left"], sensed.forces["right"]))
         log.tau.append(result.tau.copy())
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
-        log.sole_z.append((self._sole("left")[2], self._sole("right")[2]))
+        log.sole_z.append((self.sole("left")[2], self.sole("right")[2]))
         log.pelvis_z.append(float(self.data.qpos[2]))
-
-    def fallen(self) -> bool:
-        """The pelvis is below 0.4 m or tilted more than 45 degrees."""
-        tilt = g1.pelvis_tilt(self.data.qpos[3:7])
-        return bool(self.data.qpos[2] < 0.4 or tilt > math.radians(45.0))
 
     def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:
         """Run for ``seconds`` [s] (stops early on a fall); ``frame_callback(loop)`` is
@@ -505,12 +697,12 @@ def stand_metrics(loop: G1Loop, log: RunLog) -> dict[str, Any]:
     a = log.as_arrays()
     t = a["t"]
     err = np.linalg.norm(a["com"] - loop.stand_target, axis=1)
-    push_start = loop.push[0] if loop.push is not None else t[-1]
+    push_start = loop.push_windows[0][0] if loop.push_windows else t[-1]
     before = (t >= push_start - 2.0) & (t < push_start)
     last = t >= t[-1] - 2.0
     after = t >= push_start
     recovered = float("nan")
-    if loop.push is not None and np.any(after):
+    if loop.push_windows and np.any(after):
         outside = np.flatnonzero(after & (err > 0.01))
         recovered = float(t[outside[-1]] - push_start) if outside.size else 0.0
     return {

@@ -224,7 +224,7 @@ def test_config_is_strict(tmp_path, config):
 
 def test_standing_two_seconds_with_a_push(config):
     loop = G1Loop(config, "stand")
-    loop.push = (0.5, 0.1, np.array([40.0, 0.0, 0.0]))  # 40 N x 0.1 s at the pelvis
+    loop.add_push(0.5, 0.1, np.array([40.0, 0.0, 0.0]))  # 40 N x 0.1 s at the pelvis
     log = loop.run(2.0)
     assert not log.fell
     metrics = stand_metrics(loop, log)

@@ -170,7 +170,7 @@ def test_standing_on_the_momentum_qp_with_a_push():
     config = dataclasses.replace(load_humanoid_config(), momentum=MomentumGains())
     loop = G1Loop(config, "stand")
     assert isinstance(loop.wbc, MomentumWbc)
-    loop.push = (0.5, 0.1, np.array([40.0, 0.0, 0.0]))
+    loop.add_push(0.5, 0.1, np.array([40.0, 0.0, 0.0]))
     log = loop.run(2.0)
     assert not log.fell
     metrics = stand_metrics(loop, log)

@@ -66,3 +66,8 @@ stand:
   push_force: 40.0
   push_start: 3.0
   push_duration: 0.1
+
+fall:
+  pelvis_height: 0.4     # fall: pelvis below [m]
+  tilt_deg: 45.0         # fall: pelvis z axis this far from the vertical [deg]
+  knee_height: 0.03      # fall: a knee origin below [m]

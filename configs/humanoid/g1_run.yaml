@@ -88,3 +88,8 @@ run:
   # fall): shared 3+19+12, 0.3 -> 4+8+17, 0.1 -> 12+9+18, 0.03 -> 4+9+8, 0.01 -> 4+5+7;
   # with lift_time 0.15 and 0.1: 9+16+21.
   arm_weight: 0.1
+
+fall:
+  pelvis_height: 0.4     # fall: pelvis below [m]
+  tilt_deg: 45.0         # fall: pelvis z axis this far from the vertical [deg]
+  knee_height: 0.03      # fall: a knee origin below [m]

@@ -81,6 +81,8 @@ run:
   joint_limit_fallback: true    # counted per stride (see momentum_wbc.joint_limits)
   free_trunk_yaw: false
   arm_weight: 0.1               # arm posture weight (the waist keeps waist_weight)
-  fall_pelvis_height: 0.4       # fall: pelvis below [m]
-  fall_tilt_deg: 45.0           # fall: pelvis z axis this far from the vertical [deg]
-  fall_knee_height: 0.03        # fall: a knee origin below [m]
+
+fall:
+  pelvis_height: 0.4     # fall: pelvis below [m]
+  tilt_deg: 45.0         # fall: pelvis z axis this far from the vertical [deg]
+  knee_height: 0.03      # fall: a knee origin below [m]

@@ -132,9 +132,8 @@ def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
         error_mm = (a["com"] - loop.stand_target) * 1e3
         for i, axis in enumerate("xyz"):
             ax.plot(t, error_mm[:, i], label=f"CoM {axis} - target", lw=1.2)
-        if loop.push is not None:
-            start, duration, _ = loop.push
-            ax.axvspan(start, start + duration, color="C3", alpha=0.25, label="push")
+        for k, (start, stop, _) in enumerate(loop.push_windows):
+            ax.axvspan(start, stop, color="C3", alpha=0.25, label="push" if k == 0 else None)
         ax.set_ylabel("CoM error [mm]")
         ax.legend(loc="upper right", fontsize=8)
     else:
@@ -220,7 +219,7 @@ def _run_strides(args: argparse.Namespace) -> int:
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
 
     def caption(runner: Any) -> str:
-        return (f"CoM speed {runner._com_vel[0]:.2f} m/s   target {env._target:.2f} m/s   "
+        return (f"CoM speed {runner.com_velocity[0]:.2f} m/s   target {env._target:.2f} m/s   "
                 f"t = {runner.t:.2f} s")
 
     recorder = VideoRecorder(env.runner.model, caption=caption) if args.video else None
@@ -279,8 +278,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.mode == "stand":
         force = config.stand.push_force if args.push is None else args.push
         if force:
-            loop.push = (config.stand.push_start, config.stand.push_duration,
-                         np.array([force, 0.0, 0.0]))
+            loop.add_push(config.stand.push_start, config.stand.push_duration,
+                          np.array([force, 0.0, 0.0]))
     recorder = VideoRecorder(loop.model) if args.video else None
     log = loop.run(args.seconds, frame_callback=recorder)
     from slip_gym.controllers.g1_loop import hop_metrics, stand_metrics
