@@ -284,3 +284,61 @@ def test_hopping_twenty_hops_with_flight(config):
     assert metrics["consecutive_hops"] >= 20
     assert metrics["stance_com_z_error_max"] < 0.03
     assert metrics["peak_torque_ratio"] <= 1.0 + 1e-9
+
+
+# -- one loop, gaits as strategies ---------------------------------------------------------
+
+
+def test_the_loop_takes_a_gait_name_or_a_gait(config):
+    from slip_gym.controllers.g1_loop import Gait, StandGait
+
+    with pytest.raises(ValueError, match="'walk'"):
+        G1Loop(config, "walk")
+    with pytest.raises(TypeError, match="Gait"):
+        G1Loop(config, 3)
+
+    class Counting(StandGait):
+        name = "counting"
+
+        def __init__(self):
+            self.planned = self.observed = 0
+
+        def plan(self, loop, sensed):
+            self.planned += 1
+            return super().plan(loop, sensed)
+
+        def observe(self, loop, sensed, result):
+            self.observed += 1
+            assert loop.t == pytest.approx(self.observed * loop.model.opt.timestep)
+
+    gait = Counting()
+    assert isinstance(gait, Gait)
+    loop = G1Loop(config, gait)
+    loop.run(0.01)
+    assert loop.mode == "counting"
+    assert gait.planned == gait.observed == len(loop.log.t) == 10
+    assert set(loop.cpu_time) == {"tick", "mujoco_step", "qp_build", "qp_solve"}
+    assert loop.cpu_time["tick"] >= loop.cpu_time["mujoco_step"] > 0.0
+
+
+def test_fall_thresholds_come_from_the_config(tmp_path, config):
+    import dataclasses
+
+    from slip_gym.config import CONFIG_DIR
+    from slip_gym.controllers.g1_loop import FallSettings
+
+    # standing, the pelvis is about 0.7 m up: a threshold above it is a fall at once
+    loop = G1Loop(dataclasses.replace(config, fall=FallSettings(pelvis_height=0.9)), "stand")
+    log = loop.run(0.05)
+    assert log.fell and len(log.t) == 1
+    assert loop.fall_reason() == "fall_pelvis_height"
+    assert G1Loop(config, "stand").fall_reason() is None
+    text = (CONFIG_DIR / "humanoid" / "g1.yaml").read_text()
+    path = tmp_path / "g1.yaml"
+    path.write_text(text.replace("  tilt_deg: 45.0", "  tilt_deg: 5.0", 1))
+    assert load_humanoid_config(path).fall.tilt_deg == 5.0
+    path.write_text(text.replace("  tilt_deg: 45.0", "  tilt_dg: 5.0", 1))
+    with pytest.raises(ValueError, match="tilt_dg"):
+        load_humanoid_config(path)
+    with pytest.raises(ValueError, match="knee_height"):
+        FallSettings(knee_height=-1.0)
