@@ -52,6 +52,7 @@ from slip_gym.controllers.g1_loop import (
 )
 from slip_gym.controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.robots import g1
+from slip_gym.slip import SlipParams, return_map
 
 __all__ = [
     "PUSH_DURATION", "G1Runner", "RunConfig", "RunGait", "RunSettings", "Stride", "load_run_config",
@@ -93,6 +94,7 @@ class RunSettings:
     handoff_lead: float = 0.0
     handoff_speed_ratio: float = 1.0
     touchdown_angle_gain: float = 0.0
+    template_feedback_gain: float = 0.0
     touchdown_angle_bias_max_deg: float = 8.0
 
     def __post_init__(self) -> None:
@@ -111,6 +113,7 @@ class RunSettings:
                      "trailing_orientation_weight", "trailing_speed_ratio",
                      "min_flight", "liftoff_timeout", "liftoff_min_fraction",
                      "handoff_lead", "handoff_speed_ratio", "touchdown_angle_gain",
+                     "template_feedback_gain",
                      "touchdown_angle_bias_max_deg"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -446,6 +449,27 @@ class RunGait(Gait):
         """In flight with the CoM no longer rising, for the first time this flight."""
         return self.flight and not self.apex_seen and float(loop.com_velocity[2]) <= 0.0
 
+    def adapt(self, stride: Stride, params: SlipParams) -> None:
+        """Stride-to-stride feedback towards the template (``template_feedback_gain``
+        ``K``): with ``v' = f(v, a)`` the template's return map at the stride's apex speed
+        and commanded angle, and ``v'_robot`` the robot's next apex speed,
+
+            bias <- clip(bias + K (f(v, a) - v'_robot) / (df/da), +-bias_max),
+
+        ``df/da`` by a central difference of 0.5 deg; the next strides are placed for
+        ``a + bias``, so the robot's return map approaches the template's."""
+        gain = self.settings.template_feedback_gain
+        if gain <= 0.0 or not stride.complete:
+            return
+        v, a, d = stride.apex_speed, stride.touchdown_angle, math.radians(0.5)
+        pred, lo, hi = return_map(np.array([v, v, v]), np.array([a, a - d, a + d]), params)[0]
+        slope = (hi - lo) / (2.0 * d)
+        if not (math.isfinite(pred) and math.isfinite(slope) and slope > 1e-3):
+            return
+        limit = math.radians(self.settings.touchdown_angle_bias_max_deg)
+        step = gain * (pred - stride.next_apex_speed) / slope
+        self.angle_bias = min(max(self.angle_bias + step, -limit), limit)
+
 
 class G1Runner(G1Loop):
     """The closed loop with a :class:`RunGait`: :meth:`run_stride` takes a touchdown
@@ -533,6 +557,7 @@ class G1Runner(G1Loop):
                 stride.next_apex_speed, stride.next_apex_height = self.apex_state()
                 stride.complete = True
                 stride.status = "ok"
+                gait.adapt(stride, self.config.slip)
                 break
         else:
             stride.status = "timeout"
