@@ -140,7 +140,7 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
         params, bounds = slip.params, _bounds_of(slip)
     else:
         if params is None:
-            params = SlipParams.named("human")
+            params = load_slip_config("human").params
         if not isinstance(params, SlipParams):
             raise TypeError(f"{where}: params must be a SlipParams, got {type(params).__name__}")
         named = find_slip_config(params)

@@ -26,13 +26,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from slip_gym import agents
+from slip_gym.agents.builder import build_agent
 from slip_gym.agents.deadbeat import REACHED
 from slip_gym.agents.evaluation import (
     agent_stats,
     feasible_pairs,
     measure_latency,
 )
-from slip_gym.commands.train import build_agent
 from slip_gym.slip import return_map_codes
 
 

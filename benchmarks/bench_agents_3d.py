@@ -28,12 +28,12 @@ from typing import Any
 import numpy as np
 
 from slip_gym import agents, return_map_3d
+from slip_gym.agents.builder import build_agent
 from slip_gym.agents.evaluation_3d import (
     agent_steering_stats,
     measure_latency_3d,
     reachable_targets,
 )
-from slip_gym.commands.train import build_agent
 
 
 def _line(name: str, stats: dict[str, float], latency: float, stored: int) -> str:

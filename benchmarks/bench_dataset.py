@@ -9,8 +9,8 @@ import argparse
 import json
 import time
 
+from slip_gym.agents.builder import dataset_config
 from slip_gym.agents.dataset import generate_dataset
-from slip_gym.commands.generate_data import dataset_config_for
 from slip_gym.config import load_slip_config
 
 
@@ -18,9 +18,9 @@ def bench_dataset(n_valid: int = 1_000_000, workers: int = 2, params: str = "hum
                   progress: bool = True) -> dict:
     """Generate ``n_valid`` samples (warm kernels) and return the timing and counts."""
     p = load_slip_config(params).params
-    generate_dataset(p, dataset_config_for(params, {"n_valid": 1000, "workers": 1}),
+    generate_dataset(p, dataset_config(params, {"n_valid": 1000, "workers": 1}),
                      progress=False)  # compile / load the kernels
-    config = dataset_config_for(params, {"n_valid": n_valid, "workers": workers})
+    config = dataset_config(params, {"n_valid": n_valid, "workers": workers})
     t0 = time.perf_counter()
     data = generate_dataset(p, config, progress=progress)
     seconds = time.perf_counter() - t0

@@ -23,13 +23,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from slip_gym.commands.run_humanoid import VideoRecorder, plot_run, summarise
 from slip_gym.controllers.g1_loop import (
     G1Loop,
     hop_metrics,
     load_humanoid_config,
     stand_metrics,
 )
+from slip_gym.humanoid_media import VideoRecorder, plot_run, summarise
 from slip_gym.robots import g1
 
 

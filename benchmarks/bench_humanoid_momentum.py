@@ -33,7 +33,7 @@ def measure(env_id: str, speed: float, strides: int, impact_ms: float) -> list[d
     import gymnasium as gym
 
     import slip_gym  # noqa: F401
-    from slip_gym.commands.train import build_agent
+    from slip_gym.agents.builder import build_agent
     from slip_gym.config import CONFIG_DIR
     from slip_gym.robots import g1
 

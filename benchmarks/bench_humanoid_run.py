@@ -62,7 +62,7 @@ def trained_on(agent) -> str:
 
 def get_agent(name: str, agents_dir: Path | None):
     from slip_gym import agents
-    from slip_gym.commands.train import build_agent
+    from slip_gym.agents.builder import build_agent
 
     if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
         return agents.load(agents_dir / name)

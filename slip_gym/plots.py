@@ -9,8 +9,10 @@ import numpy as np
 
 from slip_gym.io import atomic_path
 from slip_gym.slip.analysis import fixed_points, max_touchdown_speed
+from slip_gym.slip.analysis_3d import heading_multiplier, reachable_set_3d, steering_gain
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map_codes
+from slip_gym.slip.return_map_3d import return_map_3d_codes
 from slip_gym.slip.status import STATUS_NAMES
 
 __all__ = [
@@ -112,9 +114,6 @@ def plot_steering(
     with the steering gain ``G = d dtheta / d psi`` at ``psi = 0`` as a dashed tangent."""
     import matplotlib.pyplot as plt
 
-    from slip_gym.slip.analysis_3d import steering_gain
-    from slip_gym.slip.return_map_3d import return_map_3d_codes
-
     a = math.radians(angle_deg)
     psi = np.radians(np.linspace(-azimuth_max_deg, azimuth_max_deg, samples))
     fig, ax = plt.subplots(figsize=(6.4, 5.0), dpi=120)
@@ -149,8 +148,6 @@ def plot_reachable_set_3d(
     """The next apex ``(v', dtheta)`` reachable from one apex over the action box: the
     image of the grid lines of constant angle and of constant azimuth."""
     import matplotlib.pyplot as plt
-
-    from slip_gym.slip.analysis_3d import reachable_set_3d
 
     rs = reachable_set_3d(speed, params, math.radians(angle_range_deg[0]),
                           math.radians(angle_range_deg[1]), math.radians(azimuth_max_deg),
@@ -188,8 +185,6 @@ def plot_heading_multiplier(
     the azimuth measured from the velocity, ``1 - G`` with a world-fixed azimuth (both
     simulated; the line is ``1 - G`` from the steering gain)."""
     import matplotlib.pyplot as plt
-
-    from slip_gym.slip.analysis_3d import heading_multiplier, steering_gain
 
     a = math.radians(angle_deg)
     v = np.linspace(*speed_range, samples)

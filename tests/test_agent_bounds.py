@@ -12,14 +12,13 @@ import slip_gym  # noqa: F401  (registers the envs)
 from slip_gym import agents
 from slip_gym.cli import main
 from slip_gym.config import load_slip_config
-from slip_gym.slip.params import SlipParams
 
 G1 = load_slip_config("g1")
 
 
 @pytest.mark.parametrize("name", ["deadbeat", "lookup_table", "raibert"])
 def test_named_params_bring_their_bounds(name):
-    agent = agents.make(name, params=SlipParams.named("g1"), **(
+    agent = agents.make(name, params=load_slip_config("g1").params, **(
         {"n_speed": 6, "n_target": 6} if name == "lookup_table" else {}))
     assert agent.config.angle_min_deg == pytest.approx(math.degrees(G1.angle_min))
     assert agent.config.angle_max_deg == pytest.approx(math.degrees(G1.angle_max))
@@ -30,7 +29,7 @@ def test_named_params_bring_their_bounds(name):
 
 
 def test_g1_deadbeat_answers_a_g1_angle():
-    agent = agents.make("deadbeat", params=SlipParams.named("g1"))
+    agent = agents.make("deadbeat", params=load_slip_config("g1").params)
     assert math.degrees(agent.touchdown_angle(1.0, 1.0)) > 78.0
 
 
@@ -47,7 +46,7 @@ def test_env_and_slip_forms():
 
 
 def test_params_of_no_named_set_need_bounds():
-    odd = SlipParams.named("human").replace(mass=75.0)
+    odd = load_slip_config("human").params.replace(mass=75.0)
     with pytest.raises(ValueError, match="angle_min_deg"):
         agents.make("deadbeat", params=odd)
     agent = agents.make("deadbeat", params=odd, angle_min_deg=62.0, angle_max_deg=74.0,

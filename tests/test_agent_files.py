@@ -13,7 +13,7 @@ import pytest
 from slip_gym import agents
 from slip_gym.agents.base import METADATA_FILE
 from slip_gym.cli import main
-from slip_gym.slip.params import SlipParams
+from slip_gym.config import load_slip_config
 
 TINY_PPO = dict(total_timesteps=128, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,
                 eval_freq=10_000, checkpoint_freq=64, eval_pairs=20, eval_episodes=0,
@@ -62,10 +62,10 @@ def _copy(src, tmp_path):
 
 def test_edited_slip_params_are_refused(table_dir, tmp_path):
     d = _copy(table_dir, tmp_path)
-    g1 = SlipParams.named("g1").as_dict()
+    g1 = load_slip_config("g1").params.as_dict()
     _edit_meta(d, lambda m: m.update(slip_params=g1))
     with pytest.raises(AgentFileError, match="changed since"):
-        agents.load(d, params=SlipParams.named("g1"))
+        agents.load(d, params=load_slip_config("g1").params)
 
 
 def test_edited_payload_is_refused(table_dir, tmp_path):
@@ -182,7 +182,7 @@ def test_resume_latest_takes_this_configs_run(ppo_dir, tmp_path):
 
     out = tmp_path / "out"
     shutil.copytree(ppo_dir, out)
-    old_run = run_directory(out, SlipParams.named("human"), agents.load(ppo_dir).config)
+    old_run = run_directory(out, load_slip_config("human").params, agents.load(ppo_dir).config)
     before = sorted(p.name for p in old_run.iterdir())
     other = {**TINY_PPO, "n_epochs": 2, "total_timesteps": 128}
     agents.make("ppo", **other).train(out, progress=False)  # "interrupted" at 128 of 256

@@ -7,11 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from slip_gym import SlipParams, agents
+from slip_gym import agents
 from slip_gym.agents.base import METADATA_FILE, ParamsMismatchError
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
+from slip_gym.config import load_slip_config
 
-HUMAN = SlipParams.named("human")
+HUMAN = load_slip_config("human").params
 
 
 @pytest.fixture(scope="module")

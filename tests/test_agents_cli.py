@@ -7,10 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from slip_gym import SlipParams, agents
+from slip_gym import agents
 from slip_gym.agents.dataset import load_dataset
 from slip_gym.agents.scaling import ScalingConfig, run_scaling
 from slip_gym.cli import main
+from slip_gym.config import load_slip_config
 
 
 def test_generate_data(tmp_path, capsys):
@@ -40,7 +41,7 @@ def test_train_and_evaluate_lookup_table(tmp_path, capsys):
 
 
 def test_evaluate_refuses_other_params(tmp_path, capsys):
-    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0),
+    agents.make("raibert", params=load_slip_config("human").params.replace(mass=75.0),
                 angle_min_deg=62.0, angle_max_deg=74.0, speed_min=3.0, speed_max=5.2).save(
         tmp_path / "r")
     assert main(["evaluate", str(tmp_path / "r"), "--episodes", "0"]) == 2
@@ -66,7 +67,7 @@ def test_help(command, capsys):
 def test_scaling_writes_plot_and_table(tmp_path):
     c = ScalingConfig(widths=(3,), table_sizes_2d=(5,), table_sizes_3d=(3,), n_valid=2000,
                       train_seconds=2.0, max_epochs=2, n_pairs=100)
-    rows = run_scaling(SlipParams.named("human"), c, tmp_path, progress=False)
+    rows = run_scaling(load_slip_config("human").params, c, tmp_path, progress=False)
     assert len(rows) == 4
     assert {(r["model"], r["inputs"]) for r in rows} == {
         ("network", 2), ("network", 3), ("table", 2), ("table", 3)}

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from slip_gym import SlipParams
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset, load_dataset, save_dataset
+from slip_gym.config import load_slip_config
 from slip_gym.slip import return_map_codes
 
-HUMAN = SlipParams.named("human")
+HUMAN = load_slip_config("human").params
 
 
 @pytest.fixture(scope="module")

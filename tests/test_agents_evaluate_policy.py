@@ -8,11 +8,12 @@ import pytest
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import slip_gym  # noqa: F401
-from slip_gym import SlipParams, agents
+from slip_gym import agents
 from slip_gym.agents.base import ParamsMismatchError
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
+from slip_gym.config import load_slip_config
 
-HUMAN = SlipParams.named("human")
+HUMAN = load_slip_config("human").params
 
 
 def _agent(name, tmp_path):

@@ -11,8 +11,9 @@ from slip_gym import SlipParams, agents
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 from slip_gym.agents.inverse_net import mlp_forward
+from slip_gym.config import load_slip_config
 
-HUMAN = SlipParams.named("human")
+HUMAN = load_slip_config("human").params
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +86,7 @@ def test_dataset_for_other_params_is_refused():
 @pytest.mark.slow
 def test_default_config_reaches_the_issue_targets():
     """The shipped config: median <= 0.5 %, p95 <= 2 % (about 100 s on 2 cores)."""
-    from slip_gym.commands.train import build_agent
+    from slip_gym.agents.builder import build_agent
 
     agent = build_agent("inverse_net", None, "human")
     agent.train(progress=False)

@@ -66,8 +66,8 @@ def test_resume_continues_the_step_count(trained, tmp_path):
 @pytest.mark.slow
 def test_default_config_reaches_two_percent(tmp_path):
     """The shipped config (499 712 steps, about 3-4 minutes): median <= 2 %."""
+    from slip_gym.agents.builder import build_agent
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs
-    from slip_gym.commands.train import build_agent
 
     agent = build_agent("ppo", None, "human")
     agent.train(tmp_path, progress=False)

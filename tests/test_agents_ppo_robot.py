@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from slip_gym import agents
+from slip_gym.agents.builder import build_agent
 from slip_gym.agents.ppo import ROBOT_ENV, TEMPLATE_ENV, PPOConfig, run_directory
 from slip_gym.cli import main
-from slip_gym.commands.train import build_agent
 from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
 ROBOT_CONFIG = CONFIG_DIR / "agents" / "ppo_g1_robot.yaml"

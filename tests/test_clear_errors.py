@@ -199,6 +199,7 @@ def test_tiny_dt_is_refused_before_allocating():
 def test_dashboard_execs_tensorboard_in_place(tmp_path, monkeypatch):
     """No child process: TensorBoard replaces slip-gym, so kill -TERM reaches it."""
     import slip_gym.commands.dashboard as dashboard
+    from slip_gym.compare.tensorboard_log import tensorboard_command
 
     calls = []
 
@@ -211,5 +212,5 @@ def test_dashboard_execs_tensorboard_in_place(tmp_path, monkeypatch):
     with pytest.raises(SystemExit):
         main(["dashboard", str(tmp_path), "--port", "6123"])
     (path, argv), = calls
-    assert argv == dashboard.tensorboard_command(tmp_path, 6123, "127.0.0.1")
+    assert argv == tensorboard_command(tmp_path, 6123, "127.0.0.1")
     assert path == argv[0]

@@ -9,6 +9,7 @@ import pytest
 from slip_gym.compare import SUMMARY_COLUMNS, AgentSpec, CompareConfig, run_compare
 from slip_gym.compare.config import load_compare_config
 from slip_gym.compare.evaluate import episode_plan
+from slip_gym.config import load_slip_config
 
 
 def tiny_config(tmp_path, **changes):
@@ -200,7 +201,7 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
     """``directory``: the same agent saved beforehand gives the same row as the built
     one; a wrong kind, other params or a config beside it are refused, and nothing
     there is deleted."""
-    from slip_gym import SlipParams, agents
+    from slip_gym import agents
     from slip_gym.compare.runner import BuildJob, run_build_job
 
     saved = tmp_path / "saved_raibert"
@@ -219,7 +220,7 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
         run_build_job(BuildJob(AgentSpec("x", "deadbeat", directory=str(saved)), "human", {},
                                str(saved)))
     other = tmp_path / "other"
-    agents.make("raibert", params=SlipParams.named("human").replace(mass=75.0),
+    agents.make("raibert", params=load_slip_config("human").params.replace(mass=75.0),
                 angle_min_deg=62.0, angle_max_deg=74.0, speed_min=3.0, speed_max=5.2).save(other)
     with pytest.raises(agents.ParamsMismatchError):
         run_build_job(BuildJob(AgentSpec("y", "raibert", directory=str(other)), "human", {},

@@ -12,9 +12,9 @@ import urllib.request
 import numpy as np
 import pytest
 
-from slip_gym.commands.dashboard import tensorboard_command
 from slip_gym.compare import AgentSpec, CompareConfig, run_compare
 from slip_gym.compare.metrics import episode_scores
+from slip_gym.compare.tensorboard_log import tensorboard_command
 
 #: TensorBoard's frontend ticks every run of a folder with at most this many runs
 TENSORBOARD_DEFAULT_SELECTION = 40

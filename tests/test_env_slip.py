@@ -12,6 +12,7 @@ import pytest
 import slip_gym
 import slip_gym.config
 from slip_gym import SlipParams, return_map
+from slip_gym.config import load_slip_config
 
 ENV_ID = "slip_gym/SlipReturnMap-v0"
 
@@ -42,7 +43,7 @@ def test_gymnasium_and_sb3_check_env():
 def test_spaces_and_params():
     env = make()
     p = env.unwrapped.slip_params
-    assert isinstance(p, SlipParams) and p == SlipParams.named("human")
+    assert isinstance(p, SlipParams) and p == load_slip_config("human").params
     assert env.action_space.shape == (1,)
     assert env.action_space.low[0] == pytest.approx(math.radians(62), abs=1e-6)
     assert env.action_space.high[0] == pytest.approx(math.radians(74), abs=1e-6)

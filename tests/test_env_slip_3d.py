@@ -9,6 +9,7 @@ import pytest
 
 import slip_gym  # noqa: F401  (registers the environments)
 from slip_gym import SlipParams, return_map_3d, stride_trajectory_3d
+from slip_gym.config import load_slip_config
 from slip_gym.envs.slip_return_map_3d_v0 import velocity_error
 
 ENV_ID = "slip_gym/SlipReturnMap3D-v0"
@@ -30,7 +31,7 @@ def test_gymnasium_and_sb3_check_env():
 
 def test_spaces_and_bounds():
     env = make()
-    assert env.unwrapped.slip_params == SlipParams.named("human")
+    assert env.unwrapped.slip_params == load_slip_config("human").params
     assert env.spec.max_episode_steps == 200
     assert env.observation_space.shape == (3,) and env.observation_space.dtype == np.float32
     np.testing.assert_allclose(env.action_space.low, np.radians([62, -20]), atol=1e-6)

@@ -143,7 +143,7 @@ def test_check_env():
 def test_deadbeat_runs_thirty_strides_with_flight():
     """30 strides at 0.95 m/s placed by the deadbeat agent: no fall, flight in every
     stride, mean apex-speed error within 10 % after two settling strides (about 25 s)."""
-    from slip_gym.commands.train import build_agent
+    from slip_gym.agents.builder import build_agent
 
     agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
     env = gym.make("slip_gym/HumanoidRun-v0", max_episode_steps=30)
@@ -168,7 +168,7 @@ def test_record_video_plays_in_simulated_time(tmp_path):
     30 Hz of simulated time: a real-time video for save_video."""
     from gymnasium.wrappers import RecordVideo
 
-    from slip_gym.commands.train import build_agent
+    from slip_gym.agents.builder import build_agent
 
     agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
     strides = 12

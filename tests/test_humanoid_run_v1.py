@@ -121,10 +121,10 @@ def test_one_stride_reports_the_angular_momentum():
 
 
 def test_video_caption_is_drawn_in_the_corner():
-    from slip_gym.commands.run_humanoid import _draw_caption
+    from slip_gym.humanoid_media import draw_caption
 
     frame = np.full((240, 320, 3), 128, np.uint8)
-    out = _draw_caption(frame, "CoM speed 0.90 m/s   target 0.90 m/s")
+    out = draw_caption(frame, "CoM speed 0.90 m/s   target 0.90 m/s")
     assert out.shape == frame.shape and out.dtype == np.uint8
     assert np.any(out[:30, :200] != 128)  # the caption band
     np.testing.assert_array_equal(out[60:], frame[60:])  # the rest untouched

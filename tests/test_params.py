@@ -37,7 +37,6 @@ def test_replace_and_from_dict_are_strict():
 def test_named_human_set():
     cfg = load_slip_config("human")
     assert cfg.params == SlipParams(80.0, 20000.0, 1.0, 9.81, 1784.8)
-    assert SlipParams.named("human") == cfg.params
     assert math.degrees(cfg.angle_min) == pytest.approx(62.0)
     assert math.degrees(cfg.angle_max) == pytest.approx(74.0)
 

@@ -7,6 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from slip_gym import SlipParams, return_map, stride_trajectory
+from slip_gym.config import load_slip_config
 from slip_gym.slip import dynamics as dyn
 from slip_gym.slip import return_map_codes
 from slip_gym.slip.analysis import (
@@ -143,7 +144,7 @@ def test_fixed_points_human_68deg():
 
 
 def test_fixed_point_curve_holds_speeds_with_their_flight():
-    g1 = SlipParams.named("g1")
+    g1 = load_slip_config("g1").params
     angles = np.radians(np.arange(80.0, 88.1, 2.0))  # 78 deg: none
     curve = fixed_point_curve(g1, angles)
     assert len(curve) >= len(angles)

@@ -21,7 +21,7 @@ import time
 import urllib.request
 from pathlib import Path
 
-from slip_gym.commands.dashboard import logdir_of, tensorboard_command
+from slip_gym.compare.tensorboard_log import logdir_of, tensorboard_command
 
 
 def _free_port() -> int:

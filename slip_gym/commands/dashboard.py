@@ -24,22 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run)
 
 
-def logdir_of(results: Path) -> Path:
-    tb = results / "tensorboard"
-    logdir = tb if tb.is_dir() else results
-    if not logdir.is_dir():
-        raise FileNotFoundError(f"no results folder at {results}")
-    return logdir
-
-
-def tensorboard_command(results: Path, port: int, host: str) -> list[str]:
-    return [sys.executable, "-m", "tensorboard.main", "--logdir", str(logdir_of(results)),
-            "--port", str(port), "--host", host]
-
-
 def _run(args: argparse.Namespace) -> int:
     """Replace this process by TensorBoard (``exec``): a signal to ``slip-gym dashboard``
     (Ctrl-C, ``kill -TERM``) reaches TensorBoard itself, so no server outlives it."""
+    # imported here, not at the top: every command module is imported by `slip-gym --help`
+    from slip_gym.compare.tensorboard_log import tensorboard_command
+
     cmd = tensorboard_command(args.results, args.port, args.host)
     print(f"TensorBoard at http://{args.host}:{args.port}/ (Ctrl-C to stop)", flush=True)
     sys.stderr.flush()

@@ -4,28 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 from slip_gym.commands import non_negative_int, positive_int
 from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
-
-
-def dataset_config_for(params_name: str, overrides: dict[str, Any]) -> Any:
-    """A :class:`~agents.dataset.DatasetConfig` with the SLIP config's bounds as defaults."""
-    from slip_gym.agents.dataset import DatasetConfig
-
-    slip = load_slip_config(params_name)
-    base = {
-        "speed_min": slip.speed_min,
-        "speed_max": slip.speed_max,
-        "angle_min_deg": math.degrees(slip.angle_min),
-        "angle_max_deg": math.degrees(slip.angle_max),
-        "target_min": slip.speed_min - 0.1,
-        "target_max": slip.speed_max + 0.1,
-    }
-    return DatasetConfig.from_dict({**base, **overrides}, "dataset config")
 
 
 def _is_dataset(path: Path) -> bool:
@@ -40,6 +23,8 @@ def _is_dataset(path: Path) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    # imported here, not at the top: every command module is imported by `slip-gym --help`
+    from slip_gym.agents.builder import dataset_config
     from slip_gym.agents.dataset import generate_dataset, save_dataset
     from slip_gym.io import check_output_file
 
@@ -54,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
         overrides["n_valid"] = args.n_valid
     if args.seed is not None:
         overrides["seed"] = args.seed
-    config = dataset_config_for(args.params, overrides)
+    config = dataset_config(args.params, overrides)
     params = load_slip_config(args.params).params
     dataset = generate_dataset(params, config, progress=not args.quiet)
     out = save_dataset(dataset, args.out)

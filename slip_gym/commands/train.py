@@ -4,33 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 from pathlib import Path
 from typing import Any
 
 from slip_gym.commands import positive_int
-from slip_gym.config import load_slip_config
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
                "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d")
-
-
-def build_agent(kind: str, config: str | Path | None, params_name: str) -> Any:
-    """``agents.make`` with the SLIP config's bounds overridden by the agent YAML."""
-    from slip_gym import agents
-
-    slip = load_slip_config(params_name)
-    bounds = {
-        "angle_min_deg": math.degrees(slip.angle_min),
-        "angle_max_deg": math.degrees(slip.angle_max),
-        "speed_min": slip.speed_min,
-        "speed_max": slip.speed_max,
-    }
-    if kind in agents.STEERING_AGENTS:
-        bounds["azimuth_max_deg"] = math.degrees(slip.azimuth_max)
-    overrides = agents.load_agent_config(kind, config)
-    return agents.make(kind, params=slip.params, **{**bounds, **overrides})
 
 
 def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict[str, float]:
@@ -54,7 +35,9 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
 
 
 def run(args: argparse.Namespace) -> int:
+    # imported here, not at the top: every command module is imported by `slip-gym --help`
     from slip_gym.agents.base import METADATA_FILE, AgentBase
+    from slip_gym.agents.builder import build_agent
     from slip_gym.agents.evaluation import TrackingStats
     from slip_gym.agents.evaluation_3d import SteeringStats
     from slip_gym.io import check_output_dir

@@ -8,7 +8,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from slip_gym.config import check_field_types, check_keys, load_yaml, resolve_config_path
+import numpy as np
+
+from slip_gym.config import (
+    check_field_types,
+    check_keys,
+    load_slip_config,
+    load_yaml,
+    resolve_config_path,
+)
+from slip_gym.slip.dynamics import reachable_range
 
 __all__ = [
     "AgentSpec",
@@ -188,11 +197,6 @@ class CompareConfig:
         apex speed the SLIP set's template reaches, with an angle in its bounds, from
         the start speeds and the set's speed range (a generous superset of what an
         episode visits)."""
-        import numpy as np
-
-        from slip_gym.config import load_slip_config
-        from slip_gym.slip.dynamics import reachable_range
-
         slip = load_slip_config(self.params)
         p = slip.params
         lo = min(self.start_speed_range[0], slip.speed_min)

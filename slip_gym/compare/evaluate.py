@@ -13,9 +13,12 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+from slip_gym import agents
 from slip_gym.compare.config import CompareConfig, VariantSpec
+from slip_gym.config import load_slip_config
 
 __all__ = ["EvalJob", "episode_plan", "measure_latency", "run_eval_job"]
 
@@ -51,11 +54,6 @@ def episode_plan(config: CompareConfig, seed_index: int,
 
 
 def _make_env(config: CompareConfig, variant: VariantSpec):
-    import gymnasium as gym
-
-    import slip_gym  # noqa: F401  (registers the envs)
-    from slip_gym.config import load_slip_config
-
     kwargs = dict(config.env_kwargs)
     base = load_slip_config(config.params)
     env_params = variant.apply(base.params)
@@ -70,10 +68,8 @@ def _make_env(config: CompareConfig, variant: VariantSpec):
 
 def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
     """Run every episode of one (agent, variant, seed); per-stride records."""
-    from slip_gym import agents as agent_registry
-
     cfg = job.config
-    agent = agent_registry.load(job.agent_dir)
+    agent = agents.load(job.agent_dir)
     env = _make_env(cfg, job.variant)
     noise_rng = np.random.default_rng([cfg.seed_base + job.seed_index, 7919])
     steering = cfg.steering

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slip_gym.compare.stats import performance_profile, stratified_bootstrap_ci
 from slip_gym.plots import save_figure
 
 __all__ = ["plot_error_cdf", "plot_heading_tracking", "plot_latency", "plot_paths",
@@ -57,8 +58,6 @@ def plot_performance_profile(scores: dict[str, np.ndarray], path: Path,
     (mean over planned strides, failures counting 100 %) is at most tau, over tau, with a
     95 % stratified-bootstrap band (:mod:`slip_gym.compare.stats`)."""
     import matplotlib.pyplot as plt
-
-    from slip_gym.compare.stats import performance_profile, stratified_bootstrap_ci
 
     finite = np.concatenate([s.ravel() for s in scores.values()])
     finite = finite[np.isfinite(finite) & (finite > 0)]

@@ -30,12 +30,18 @@ import shutil
 import subprocess
 import time
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+from tqdm.auto import tqdm
 
+import slip_gym
+from slip_gym import agents
+from slip_gym.agents.builder import agent_config
+from slip_gym.compare import plots
 from slip_gym.compare.config import AgentSpec, CompareConfig
 from slip_gym.compare.evaluate import EvalJob, measure_latency, run_eval_job
 from slip_gym.compare.executor import make_executor
@@ -47,6 +53,8 @@ from slip_gym.compare.metrics import (
     steering_metrics,
 )
 from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, paired_statistics
+from slip_gym.compare.tensorboard_log import write_runs
+from slip_gym.config import load_slip_config
 from slip_gym.io import atomic_path, atomic_write_text, check_output_dir, staged_dir
 
 __all__ = ["PAIRED_COLUMNS", "RESULTS_MARKER", "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob",
@@ -81,33 +89,9 @@ class BuildJob:
     progress: bool = False
 
 
-def _resolved_agent_config(spec: AgentSpec, params_name: str) -> dict[str, Any]:
-    """The agent's config: the SLIP set's bounds, then its YAML, then inline overrides."""
-    from slip_gym.agents import STEERING_AGENTS, load_agent_config
-    from slip_gym.config import CONFIG_DIR, load_slip_config
-
-    slip = load_slip_config(params_name)
-    cfg: dict[str, Any] = {
-        "angle_min_deg": math.degrees(slip.angle_min),
-        "angle_max_deg": math.degrees(slip.angle_max),
-        "speed_min": slip.speed_min,
-        "speed_max": slip.speed_max,
-    }
-    if spec.kind in STEERING_AGENTS:
-        cfg["azimuth_max_deg"] = math.degrees(slip.azimuth_max)
-    if spec.config is not None:
-        cfg.update(load_agent_config(spec.kind, spec.config))
-    elif (CONFIG_DIR / "agents" / f"{spec.kind}.yaml").is_file():
-        cfg.update(load_agent_config(spec.kind))
-    cfg.update(spec.overrides)
-    return cfg
-
-
 def train_seed_count(spec: AgentSpec, config: CompareConfig) -> int:
     """``config.train_seeds`` for an agent whose training is random (its config has a
     ``seed`` field), else 1 (also for a saved ``directory`` agent)."""
-    from slip_gym import agents
-
     if spec.directory is not None:
         return 1
     fields = {f.name for f in dataclasses.fields(agents.agent_class(spec.kind).config_class)}
@@ -118,8 +102,6 @@ def _seeded_config(spec: AgentSpec, cfg: dict[str, Any], train_seed: int) -> dic
     """The agent's config for training seed ``train_seed`` (seed ``base + train_seed``)."""
     if train_seed == 0:
         return cfg
-    from slip_gym import agents
-
     base = cfg.get("seed")
     if base is None:
         cls = agents.agent_class(spec.kind).config_class
@@ -128,9 +110,6 @@ def _seeded_config(spec: AgentSpec, cfg: dict[str, Any], train_seed: int) -> dic
 
 
 def _artifact_dir(root: Path, spec: AgentSpec, params_name: str, cfg: dict[str, Any]) -> Path:
-    import slip_gym
-    from slip_gym.config import load_slip_config
-
     key = json.dumps({"kind": spec.kind, "params": load_slip_config(params_name).params.as_dict(),
                       "config": cfg, "version": slip_gym.__version__},
                      sort_keys=True, default=str)
@@ -140,9 +119,6 @@ def _artifact_dir(root: Path, spec: AgentSpec, params_name: str, cfg: dict[str, 
 
 def run_build_job(job: BuildJob) -> dict[str, Any]:
     """Load the cached agent in ``job.directory``, or build/train and save it there."""
-    from slip_gym import agents
-    from slip_gym.config import load_slip_config
-
     params = load_slip_config(job.params_name).params
     directory = Path(job.directory)
     if job.spec.directory is not None:
@@ -170,8 +146,6 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
 
 def _agent_facts(directory: Path) -> dict[str, Any]:
     """Stored numbers, training samples and time of a saved agent."""
-    from slip_gym import agents
-
     agent = agents.load(directory)
     return {"stored_numbers": agent.stored_numbers, **agent.training_facts()}
 
@@ -205,8 +179,6 @@ def _csv_text(rows: list[dict[str, Any]], columns: tuple[str, ...]) -> str:
 
 
 def _versions() -> dict[str, Any]:
-    from importlib import metadata
-
     pkgs = {}
     for name in ("slip-gym", "numpy", "scipy", "numba", "gymnasium", "stable-baselines3",
                  "torch", "mujoco", "placo", "tensorboard"):
@@ -381,11 +353,6 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
 
 
 def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareResult:
-    from tqdm.auto import tqdm
-
-    from slip_gym.compare import plots
-    from slip_gym.compare.tensorboard_log import write_runs
-
     artifacts = Path(config.artifacts)
     t_start = time.perf_counter()
 
@@ -397,7 +364,7 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
         if spec.directory is not None:
             builds.append(BuildJob(spec, config.params, {}, spec.directory))
             continue
-        cfg = _resolved_agent_config(spec, config.params)
+        cfg = agent_config(spec.kind, config.params, spec.config, spec.overrides)
         for t in range(seeds_of[spec.name]):
             seeded = _seeded_config(spec, cfg, t)
             builds.append(BuildJob(spec, config.params, seeded,
@@ -421,8 +388,6 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
         if job.train_seed == len(per_train):
             per_train.append([])
         per_train[job.train_seed].append(rec)
-
-    from slip_gym import agents
 
     summary, timing, metrics, scores = [], [], {}, {}
     latency: dict[str, np.ndarray] = {}

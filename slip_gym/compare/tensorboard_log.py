@@ -23,14 +23,15 @@ holds exactly those runs.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from slip_gym.compare.metrics import STEERING_METRICS, Records, episode_failures, episode_scores
 
-__all__ = ["EPISODE_TAGS", "HPARAM_METRICS", "STEERING_STRIDE_TAGS", "STRIDE_TAGS", "run_name",
-           "write_runs"]
+__all__ = ["EPISODE_TAGS", "HPARAM_METRICS", "STEERING_STRIDE_TAGS", "STRIDE_TAGS", "logdir_of",
+           "run_name", "tensorboard_command", "write_runs"]
 
 STRIDE_TAGS = ("eval/tracking_error", "eval/apex_speed", "eval/target_speed",
                "eval/touchdown_angle_deg")
@@ -146,3 +147,19 @@ def write_runs(
             first = False
         w.close()
     return names
+
+
+def logdir_of(results: Path) -> Path:
+    """The TensorBoard log folder of a results folder: ``results/tensorboard``, else
+    ``results`` itself (a folder of event files)."""
+    tb = results / "tensorboard"
+    logdir = tb if tb.is_dir() else results
+    if not logdir.is_dir():
+        raise FileNotFoundError(f"no results folder at {results}")
+    return logdir
+
+
+def tensorboard_command(results: Path, port: int, host: str) -> list[str]:
+    """The command line serving ``results``' runs with this Python's TensorBoard."""
+    return [sys.executable, "-m", "tensorboard.main", "--logdir", str(logdir_of(results)),
+            "--port", str(port), "--host", host]

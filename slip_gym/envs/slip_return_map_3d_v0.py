@@ -62,6 +62,7 @@ from slip_gym.envs.stride_task import (
     number_arg,
     task_config,
 )
+from slip_gym.render import render_stride_3d
 from slip_gym.slip import dynamics_3d as _dyn3
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
@@ -366,8 +367,6 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
             return None
-        from slip_gym.render import render_stride_3d
-
         if self._last_stride is None:
             return render_stride_3d(self.slip_params, self._apex_speed, None, None,
                                     heading=self._heading, start=tuple(self._position))

@@ -61,6 +61,7 @@ from slip_gym.envs.stride_task import (
     number_arg,
     task_config,
 )
+from slip_gym.render import render_stride
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
@@ -335,8 +336,6 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
             return None
-        from slip_gym.render import render_stride
-
         if self._last_stride is None:
             return render_stride(self.slip_params, self._apex_speed, None)
         return render_stride(self.slip_params, *self._last_stride)

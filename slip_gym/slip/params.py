@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 __all__ = ["SlipParams"]
@@ -103,10 +102,3 @@ class SlipParams:
         if missing:
             raise ValueError(f"missing SlipParams key(s): {sorted(missing)}")
         return cls(**data)
-
-    @classmethod
-    def named(cls, name: str | Path) -> SlipParams:
-        """Load a named parameter set from ``configs/slip/<name>.yaml`` (or a YAML path)."""
-        from slip_gym.config import load_slip_config
-
-        return load_slip_config(name).params
