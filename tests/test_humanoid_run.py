@@ -13,6 +13,7 @@ from slip_gym.config import CONFIG_DIR, load_slip_config
 from slip_gym.controllers.running import RunSettings, _lateral_reference, load_run_config
 from slip_gym.controllers.slip_embedding import StanceReference
 from slip_gym.slip import return_map
+from slip_gym.slip.analysis import stride_period
 
 INFO_KEYS = {
     "next_apex_speed", "target_speed", "apex_height", "flight_time", "stance_time",
@@ -89,13 +90,19 @@ def test_env_draws_starts_and_targets_in_the_slip_sets_target_band(tmp_path):
     (tmp_path / "g1_band.yaml").write_text(yaml.safe_dump(data))
     for params, band in (("g1", None), (str(tmp_path / "g1_band.yaml"), (0.8, 1.0))):
         slip = load_slip_config(params)
-        template = gym.make("slip_gym/HumanoidRun-v0", params=params).unwrapped._template
+        env = gym.make("slip_gym/HumanoidRun-v0", params=params).unwrapped
         expected = band or (slip.speed_min, slip.speed_max)
-        assert (template.config.speed_min, template.config.speed_max) == expected
-        assert template.target_band == expected
-        template.reset(seed=3)
-        starts = [template.reset()[1]["apex_speed"] for _ in range(20)]
+        assert (env.config.speed_min, env.config.speed_max) == expected
+        assert env.target_band == expected
+        # the task's start draw without building the robot (that takes seconds)
+        env.np_random = np.random.default_rng(3)
+        starts, targets = [], []
+        for _ in range(20):
+            starts.append(env._start_episode({}))
+            targets.append(env._target)
         assert expected[0] <= min(starts) and max(starts) <= expected[1]
+        assert expected[0] <= min(targets) and max(targets) <= expected[1]
+        assert len(set(starts)) == 20
 
 
 def test_compare_config_runs_every_agent_on_the_humanoid():
@@ -188,8 +195,9 @@ def test_record_video_plays_in_simulated_time(tmp_path):
     (clip,) = tmp_path.glob("*.mp4")
     frames = sum(1 for _ in iio.imiter(clip))
     assert frames == strides + 1  # the reset's apex and one per stride
-    template = env.unwrapped._template
-    assert fps == pytest.approx(template.metadata["render_fps"])
+    u = env.unwrapped
+    mid = 0.5 * (u.config.speed_min + u.config.speed_max)
+    assert fps == pytest.approx(1.0 / stride_period(u.slip_params, mid, u._angle_lo, u._angle_hi))
     assert abs(strides / fps - sim) <= 0.25 * sim, (strides / fps, sim)
 
     env = gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array_list")

@@ -66,25 +66,30 @@ import gymnasium as gym
 import numpy as np
 
 from slip_gym.config import load_slip_config
-from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
+from slip_gym.controllers.running import G1Runner, load_run_config
 from slip_gym.envs.stride_task import (
-    EpisodeHorizonMixin,
-    action_angle,
+    PlanarStrideTask,
     check_options,
     check_seed,
+    check_task_options,
     int_arg,
     number_arg,
     refuse_copy,
     speed_pair_arg,
+    stride_rate,
     stride_status,
+    task_config,
 )
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map
 
 __all__ = ["HumanoidRunEnv"]
 
+#: angles sampled to find the speeds the template reaches (as ``SlipReturnMap-v0``)
+_REACHABLE_SAMPLES = 9
 
-class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
+
+class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     """The G1 running stride by stride (see the module docstring).
 
     Args:
@@ -124,8 +129,6 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         height: int = 360,
         max_episode_steps: int | None = None,
     ) -> None:
-        from slip_gym.controllers.running import load_run_config
-
         self._init_episode_horizon(max_episode_steps)
 
         if render_mode is not None and not (isinstance(render_mode, str)
@@ -151,44 +154,32 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         if isinstance(params, SlipParams) and params != slip.params:
             raise ValueError(f"params {params} differ from the G1 template {slip.params}")
         if target_band is None and speed_range is not None:
-            # the template env's band defaults to its start range: say which argument
+            # the target band defaults to the start range: say which argument is bad
             speed_pair_arg("speed_range", speed_range, slip.params.max_apex_speed)
         if slip.params != self.run_config.humanoid.slip:
             raise ValueError(
                 f"the SLIP set {params!r} ({slip.params}) differs from the run config's "
                 f"template ({self.run_config.humanoid.slip})"
             )
-        # the template env draws the targets (reachable speeds of the template)
-        self._template = SlipReturnMapEnv(
-            slip.params, angle_min=slip.angle_min, angle_max=slip.angle_max,
-            speed_range=(slip.target_min, slip.target_max) if speed_range is None else speed_range,
-            target_band=target_band, target_hold_strides=target_hold_strides,
-            failure_penalty=failure_penalty,
-        )
-        self.slip_params = slip.params
-        self.config = self._template.config
+        # the targets are those the template reaches, within its bounds
+        cfg = task_config(slip.params, slip.angle_min, slip.angle_max,
+                          (slip.target_min, slip.target_max) if speed_range is None
+                          else speed_range)
+        band = check_task_options(cfg, None, [], target_hold_strides, failure_penalty,
+                                  _REACHABLE_SAMPLES, 2, target_band)
+        self._init_planar(cfg, band, target_hold_strides, failure_penalty, _REACHABLE_SAMPLES,
+                          0.0, render_mode)
         fps = self.frame_fps if render_mode == "rgb_array_list" else \
-            self._template.metadata["render_fps"]
+            stride_rate(self.slip_params, cfg, self._angle_lo, self._angle_hi) or 2
         self.metadata = {**self.metadata, "render_fps": fps}
-        self.target_hold_strides = target_hold_strides
-        self.failure_penalty = float(failure_penalty)
         self.max_stride_seconds = float(max_stride_seconds)
-        self.render_mode = render_mode
         self.width, self.height = int(width), int(height)
-        self.observation_space = self._template.observation_space
-        self.action_space = self._template.action_space
-        self._angle_lo = float(self.action_space.low[0])
-        self._angle_hi = float(self.action_space.high[0])
         self.runner = None
         #: called as ``frame_callback(runner)`` at 30 Hz of simulated time inside a step
         #: (video recording); None for none
         self.frame_callback = None
         self._renderer = None
         self._frames: list[np.ndarray] = []
-        self._apex_speed = math.nan
-        self._target = math.nan
-        self._strides = 0
-        self._schedule: list[float] | None = None
 
     # -- helpers ------------------------------------------------------------------------
 
@@ -197,37 +188,19 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         v = min(max(self._apex_speed, 0.0), high)
         return np.array([v, self._target], dtype=np.float32)
 
-    def _next_target(self, speed: float) -> float:
-        if self._schedule is not None:
-            return self._schedule[min(self._strides, len(self._schedule) - 1)]
-        if self._strides % self.target_hold_strides == 0:
-            speed = min(max(speed, 0.0), self.slip_params.max_apex_speed)
-            return self._template._draw_target(self._template._target_interval(speed))
-        return self._target
-
     # -- gymnasium API ------------------------------------------------------------------
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start the robot at a flight apex (see the module docstring for ``options``)."""
-        from slip_gym.controllers.running import G1Runner
-
         check_seed(seed)
         options = check_options(options, frozenset({"apex_speed", "target_schedule"}))
         super().reset(seed=seed)
-        # the template env shares the generator: drawn targets follow the seed
-        self._template.np_random = self.np_random
-        template_opts = {k: options[k] for k in ("apex_speed", "target_schedule")
-                         if k in options}
-        _, tinfo = self._template.reset(options=template_opts)
-        v0 = float(tinfo["apex_speed"])
-        self._schedule = self._template._schedule
-        self._target = float(tinfo["target_speed"])
+        v0 = self._start_episode(options)
         self.runner = G1Runner(self.run_config, initial_speed=v0)
         self._frames = []
         self._apex_speed, apex_height = self.runner.apex_state()
-        self._strides = 0
         info = {"apex_speed": self._apex_speed, "target_speed": self._target,
                 "apex_height": apex_height}
         return self._obs(), info
@@ -235,33 +208,25 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.runner is None:
             raise RuntimeError("call reset() before step()")
-        angle = action_angle(action)
-        clipped = angle < self._angle_lo or angle > self._angle_hi
-        angle = min(max(angle, self._angle_lo), self._angle_hi)
+        angle, clipped = self._clip_angle(action)
         v, target = self._apex_speed, self._target
         prediction = float(return_map(v, angle, self.slip_params)[0]) if v > 0 else math.nan
         stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
                                         frame_callback=self._stride_frame_callback(),
                                         fps=self.frame_fps)
         status = stride_status(stride.status, stride.next_apex_speed)
-        terminated = status != "ok"
-        if terminated:
-            tracking_error = math.nan
-            reward_tracking = 0.0
-            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
-        else:
+        ok = status == "ok"
+        if ok:
             self._apex_speed = stride.next_apex_speed
             tracking_error = abs(stride.next_apex_speed - target) / target
-            reward_tracking = -tracking_error
-            reward_failure = 0.0
-        self._strides += 1
-        if not terminated:
-            self._target = self._next_target(self._apex_speed)
+        else:
+            tracking_error = math.nan
+        reward_tracking, reward_failure = self._rewards(ok, tracking_error)
+        # a measured apex speed outside the template's range draws from its nearest end
+        self._end_stride(ok, tracking_error,
+                         min(max(self._apex_speed, 0.0), self.slip_params.max_apex_speed))
         info = {
-            "next_apex_speed": stride.next_apex_speed,
-            "target_speed": target,
-            "next_target_speed": self._target,
-            "touchdown_angle": angle,
+            **self._stride_info(stride.next_apex_speed, target, angle),
             "measured_touchdown_angle": stride.measured_touchdown_angle,
             "action_clipped": clipped,
             "apex_height": stride.next_apex_height,
@@ -279,7 +244,7 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
             "reward_failure": reward_failure,
             "sim_time": self.runner.t,
         }
-        return self._obs(), reward_tracking + reward_failure, terminated, False, info
+        return self._obs(), reward_tracking + reward_failure, not ok, False, info
 
     def _stride_frame_callback(self) -> Any:
         """What the runner calls at ``frame_fps`` inside a step: the user's

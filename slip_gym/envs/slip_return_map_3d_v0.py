@@ -55,16 +55,17 @@ import numpy as np
 from gymnasium import spaces
 
 from slip_gym.envs.stride_task import (
-    EpisodeHorizonMixin,
+    StrideTask,
+    apex_speed_arg,
     check_options,
     check_seed,
     check_task_options,
     number_arg,
+    stride_rate,
     task_config,
 )
 from slip_gym.render import render_stride_3d
 from slip_gym.slip import dynamics_3d as _dyn3
-from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import stride_3d, wrap_angle
 
@@ -84,7 +85,7 @@ def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
     return float(out) if np.ndim(out) == 0 else out
 
 
-class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
+class SlipReturnMap3DEnv(StrideTask, gym.Env):
     """Spatial SLIP return-map environment (see the module docstring).
 
     Args:
@@ -140,17 +141,9 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
                                   target_hold_strides, failure_penalty, reachable_samples,
                                   1, target_band, success_tolerance=success_tolerance)
 
-        self.config = cfg
-        self.slip_params: SlipParams = cfg.params
-        self.target_band = band
-        self.target_hold_strides = target_hold_strides
-        self.failure_penalty = float(failure_penalty)
-        self.reachable_samples = reachable_samples
-        self.success_tolerance = float(success_tolerance)
-        self.render_mode = render_mode
-
+        self._init_task(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
+                        success_tolerance, render_mode)
         p = self.slip_params
-        self._args = (p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
         v_high = np.nextafter(np.float32(p.max_apex_speed), np.float32(np.inf))
         pi32 = np.float32(math.pi)
         self.observation_space = spaces.Box(
@@ -164,19 +157,15 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         self._lo = self.action_space.low.astype(np.float64)
         self._hi = self.action_space.high.astype(np.float64)
         # with psi = 0 the spatial stride is the planar one
-        period = stride_period(p, 0.5 * (cfg.speed_min + cfg.speed_max), float(self._lo[0]),
-                               float(self._hi[0]))
-        if math.isfinite(period) and period > 0:
-            self.metadata = {**self.metadata, "render_fps": 1.0 / period}
+        rate = stride_rate(p, cfg, float(self._lo[0]), float(self._hi[0]))
+        if rate is not None:
+            self.metadata = {**self.metadata, "render_fps": rate}
 
         self._apex_speed = math.nan
         self._heading = 0.0
         self._position = np.zeros(2)
         self._target = (math.nan, math.nan)
-        self._strides = 0
-        self._schedule: list[tuple[float, float]] | None = None
         self._last_stride: tuple[float, float, float, float, np.ndarray] | None = None
-        self._all_within = True
 
     # -- schedule -----------------------------------------------------------------------
 
@@ -206,12 +195,8 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
             return float(v), float(d)
         return float(min(max(speed, band_lo), band_hi)), 0.0
 
-    def _next_target(self, speed: float) -> tuple[float, float]:
-        if self._schedule is not None:
-            return self._schedule[min(self._strides, len(self._schedule) - 1)]
-        if self._strides % self.target_hold_strides == 0:
-            return self._draw_target(speed)
-        return self._target
+    def _new_target(self, speed: float) -> tuple[float, float]:
+        return self._draw_target(speed)
 
     # -- gymnasium API ------------------------------------------------------------------
 
@@ -253,12 +238,8 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         check_seed(seed)
         options = check_options(options, _RESET_OPTIONS)
         super().reset(seed=seed)
-        v_max = self.slip_params.max_apex_speed
         if "apex_speed" in options:
-            v0 = number_arg("options['apex_speed']", options["apex_speed"])
-            if not 0.0 <= v0 <= v_max:
-                raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got "
-                                 f"{v0!r}")
+            v0 = apex_speed_arg(options["apex_speed"], self.slip_params.max_apex_speed)
         else:
             v0 = float(self.np_random.uniform(self.config.speed_min, self.config.speed_max))
         heading = number_arg("options['heading']", options.get("heading", 0.0))
@@ -319,8 +300,6 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
         if ok:
             v_next, turn = stride.next_apex_speed, stride.heading_change
             error = velocity_error(v_next, turn, target_speed, target_turn)
-            reward_tracking = -error / target_speed
-            reward_failure = 0.0
             speed_error = v_next - target_speed
             heading_error = float(wrap_angle(turn - target_turn))
             self._apex_speed = float(v_next)
@@ -329,13 +308,8 @@ class SlipReturnMap3DEnv(EpisodeHorizonMixin, gym.Env):
             apex_height = float(self.slip_params.apex_height(v_next))
         else:
             error = speed_error = heading_error = apex_height = math.nan
-            reward_tracking = 0.0
-            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
-        self._strides += 1
-        self._all_within = (self._all_within and ok
-                            and error / target_speed <= self.success_tolerance)
-        if ok:
-            self._target = self._next_target(self._apex_speed)
+        reward_tracking, reward_failure = self._rewards(ok, error / target_speed)
+        self._end_stride(ok, error / target_speed, self._apex_speed)
         info = {
             "apex_speed": v,
             "next_apex_speed": float(stride.next_apex_speed),

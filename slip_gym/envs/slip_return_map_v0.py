@@ -50,90 +50,34 @@ from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from slip_gym.envs.stride_task import (
-    EpisodeHorizonMixin,
-    action_angle,
+    PlanarStrideTask,
+    band_interval,
     check_options,
     check_seed,
     check_task_options,
-    number_arg,
+    draw_start,
+    draw_target,
+    stride_rate,
+    target_interval,
+    target_schedule_arg,
     task_config,
 )
 from slip_gym.render import render_stride
 from slip_gym.slip import dynamics as _dyn
-from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
+# band_interval, draw_start, draw_target, target_interval and target_schedule_arg are
+# the planar target schedule's pieces (slip_gym.envs.stride_task), kept importable here
 __all__ = ["SlipReturnMapEnv", "band_interval", "draw_start", "draw_target", "target_interval",
            "target_schedule_arg"]
 
 _RESET_OPTIONS = frozenset({"apex_speed", "target_schedule"})
 
 
-def target_interval(
-    speed: float, angle_lo: float, angle_hi: float, samples: int, args: tuple[float, ...],
-    band: tuple[float, float],
-) -> tuple[float, float, bool]:
-    """(low, high, overlaps): the speeds reachable from ``speed`` with ``samples`` angles
-    in ``[angle_lo, angle_hi]``, within ``band``; when they miss the band, the reachable
-    speed nearest to it (twice)."""
-    lo, hi = _dyn.reachable_range(speed, angle_lo, angle_hi, samples, *args)
-    return band_interval(speed, lo, hi, band)
-
-
-def band_interval(speed: float, lo: float, hi: float,
-                  band: tuple[float, float]) -> tuple[float, float, bool]:
-    """:func:`target_interval` from the reachable range ``(lo, hi)`` (NaN: none)."""
-    band_lo, band_hi = band
-    if math.isnan(lo):
-        nearest = min(max(speed, band_lo), band_hi)
-        return nearest, nearest, False
-    a, b = max(lo, band_lo), min(hi, band_hi)
-    if a > b:
-        nearest = hi if hi < band_lo else lo
-        return nearest, nearest, False
-    return a, b, True
-
-
-def draw_start(rng: np.random.Generator, speed_range: tuple[float, float],
-               interval_of: Any) -> tuple[float, tuple[float, float, bool]]:
-    """A start apex speed drawn uniformly in ``speed_range`` among those from which the
-    target band is reachable (at most 100 tries), and its target interval."""
-    for _ in range(100):
-        v0 = float(rng.uniform(*speed_range))
-        interval = interval_of(v0)
-        if interval[2]:
-            break
-    return v0, interval
-
-
-def draw_target(rng: np.random.Generator, interval: tuple[float, float, bool]) -> float:
-    """A target drawn uniformly in ``interval`` (no draw when it is one point)."""
-    a, b, _ = interval
-    return float(a) if a == b else float(rng.uniform(a, b))
-
-
-def target_schedule_arg(schedule: Any, v_max: float) -> list[float]:
-    """``options['target_schedule']``: a non-empty sequence of speeds in (0, v_max]."""
-    name = "options['target_schedule']"
-    if isinstance(schedule, str | bytes | dict):
-        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}")
-    try:
-        array = np.atleast_1d(np.asarray(schedule, dtype=np.float64))
-    except (TypeError, ValueError, OverflowError):
-        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}") from None
-    values = [float(t) for t in array.reshape(-1)]
-    if array.ndim != 1 or not values or not all(
-            math.isfinite(t) and 0.0 < t <= v_max for t in values):
-        raise ValueError(f"{name} must be non-empty speeds in (0, {v_max:.6g}], got "
-                         f"{schedule!r:.80}")
-    return values
-
-
-class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
+class SlipReturnMapEnv(PlanarStrideTask, gym.Env):
     """SLIP return-map environment (see the module docstring for reward and schedule).
 
     Args:
@@ -188,54 +132,12 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
                                   target_hold_strides, failure_penalty, reachable_samples,
                                   2, target_band, success_tolerance=success_tolerance)
 
-        self.config = cfg
-        self.slip_params: SlipParams = cfg.params
-        self.target_band = band
-        self.target_hold_strides = target_hold_strides
-        self.failure_penalty = float(failure_penalty)
-        self.reachable_samples = reachable_samples
-        self.success_tolerance = float(success_tolerance)
-        self.render_mode = render_mode
-
-        p = self.slip_params
-        self._args = (p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
-        v_high = np.nextafter(np.float32(p.max_apex_speed), np.float32(np.inf))
-        self.observation_space = spaces.Box(
-            low=np.zeros(2, np.float32), high=np.full(2, v_high, np.float32), dtype=np.float32
-        )
-        self.action_space = spaces.Box(
-            low=np.float32(cfg.angle_min), high=np.float32(cfg.angle_max), shape=(1,),
-            dtype=np.float32,
-        )
-        self._angle_lo = float(self.action_space.low[0])
-        self._angle_hi = float(self.action_space.high[0])
-        period = stride_period(p, 0.5 * (cfg.speed_min + cfg.speed_max), self._angle_lo,
-                               self._angle_hi)
-        if math.isfinite(period) and period > 0:
-            self.metadata = {**self.metadata, "render_fps": 1.0 / period}
-
-        self._apex_speed = math.nan
-        self._target = math.nan
-        self._strides = 0
-        self._schedule: list[float] | None = None
+        self._init_planar(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
+                          success_tolerance, render_mode)
+        rate = stride_rate(self.slip_params, cfg, self._angle_lo, self._angle_hi)
+        if rate is not None:
+            self.metadata = {**self.metadata, "render_fps": rate}
         self._last_stride: tuple[float, float] | None = None
-        self._all_within = True
-
-    # -- schedule -----------------------------------------------------------------------
-
-    def _target_interval(self, speed: float) -> tuple[float, float, bool]:
-        return target_interval(speed, self._angle_lo, self._angle_hi, self.reachable_samples,
-                               self._args, self.target_band)
-
-    def _draw_target(self, interval: tuple[float, float, bool]) -> float:
-        return draw_target(self.np_random, interval)
-
-    def _next_target(self, speed: float) -> float:
-        if self._schedule is not None:
-            return self._schedule[min(self._strides, len(self._schedule) - 1)]
-        if self._strides % self.target_hold_strides == 0:
-            return self._draw_target(self._target_interval(speed))
-        return self._target
 
     # -- gymnasium API ------------------------------------------------------------------
 
@@ -254,33 +156,8 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
         check_seed(seed)
         options = check_options(options, _RESET_OPTIONS)
         super().reset(seed=seed)
-        v_max = self.slip_params.max_apex_speed
-        interval = None
-        if "apex_speed" in options:
-            v0 = number_arg("options['apex_speed']", options["apex_speed"])
-            if not 0.0 <= v0 <= v_max:
-                raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got "
-                                 f"{v0!r}")
-        else:
-            v0, interval = draw_start(self.np_random,
-                                      (self.config.speed_min, self.config.speed_max),
-                                      self._target_interval)
-        schedule = options.get("target_schedule")
-        if schedule is not None:
-            values = target_schedule_arg(schedule, v_max)
-            self._schedule = values
-        else:
-            self._schedule = None
-        self._apex_speed = v0
-        self._strides = 0
-        if self._schedule is not None:
-            self._target = self._schedule[0]
-        else:
-            if interval is None:
-                interval = self._target_interval(v0)
-            self._target = self._draw_target(interval)
+        v0 = self._start_episode(options)
         self._last_stride = None
-        self._all_within = True
         info = {
             "apex_speed": v0,
             "target_speed": self._target,
@@ -291,46 +168,31 @@ class SlipReturnMapEnv(EpisodeHorizonMixin, gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
-        angle = action_angle(action)
-        clipped = angle < self._angle_lo or angle > self._angle_hi
-        angle = min(max(angle, self._angle_lo), self._angle_hi)
-
+        angle, clipped = self._clip_angle(action)
         v = self._apex_speed
         target = self._target
         v_next, code = _dyn.stride_scalar(v, angle, *self._args)[:2]
         self._last_stride = (v, angle)
-        status = STATUS_NAMES[code]
-        if code == _dyn.OK:
+        ok = code == _dyn.OK
+        if ok:
             tracking_error = abs(v_next - target) / target
-            reward_tracking = -tracking_error
-            reward_failure = 0.0
-            terminated = False
             self._apex_speed = float(v_next)
             apex_height = float(self.slip_params.apex_height(v_next))
         else:
-            tracking_error = math.nan
-            reward_tracking = 0.0
-            reward_failure = self.failure_reward(self.failure_penalty, self._strides)
-            terminated = True
-            apex_height = math.nan
-        self._strides += 1
-        self._all_within = self._all_within and tracking_error <= self.success_tolerance
-        if not terminated:
-            self._target = self._next_target(self._apex_speed)
+            tracking_error = apex_height = math.nan
+        reward_tracking, reward_failure = self._rewards(ok, tracking_error)
+        self._end_stride(ok, tracking_error, self._apex_speed)
         info = {
-            "next_apex_speed": float(v_next),
-            "target_speed": target,
-            "next_target_speed": self._target,
-            "touchdown_angle": angle,
+            **self._stride_info(float(v_next), target, angle),
             "apex_height": apex_height,
-            "status": status,
+            "status": STATUS_NAMES[code],
             "action_clipped": clipped,
             "tracking_error": tracking_error,
             "reward_tracking": reward_tracking,
             "reward_failure": reward_failure,
             "is_success": self._all_within,
         }
-        return self._obs(), reward_tracking + reward_failure, terminated, False, info
+        return self._obs(), reward_tracking + reward_failure, not ok, False, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

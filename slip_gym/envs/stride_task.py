@@ -30,26 +30,39 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 
 from slip_gym.config import SlipConfig, load_slip_config
+from slip_gym.slip import dynamics as _dyn
+from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import Status
 
 __all__ = [
     "EpisodeHorizon",
     "EpisodeHorizonMixin",
+    "PlanarStrideTask",
+    "StrideTask",
     "action_angle",
+    "apex_speed_arg",
+    "band_interval",
     "check_max_episode_steps",
     "check_options",
     "check_seed",
     "check_task_options",
+    "draw_start",
+    "draw_target",
     "forfeited_strides",
     "int_arg",
     "is_finite_number",
     "number_arg",
+    "planar_spaces",
     "refuse_copy",
     "speed_pair_arg",
+    "stride_rate",
     "stride_status",
+    "target_interval",
+    "target_schedule_arg",
     "task_config",
     "time_limit_of",
 ]
@@ -305,3 +318,217 @@ def check_task_options(
     if target_band is None:
         return float(cfg.speed_min), float(cfg.speed_max)
     return speed_pair_arg("target_band", target_band, cfg.params.max_apex_speed)
+
+
+def apex_speed_arg(value: Any, v_max: float) -> float:
+    """``options['apex_speed']``: a speed [m/s] in ``[0, v_max]``."""
+    v0 = number_arg("options['apex_speed']", value)
+    if not 0.0 <= v0 <= v_max:
+        raise ValueError(f"options['apex_speed'] must be in [0, {v_max:.6g}], got {v0!r}")
+    return v0
+
+
+def stride_rate(params: SlipParams, cfg: SlipConfig, angle_lo: float,
+                angle_hi: float) -> float | None:
+    """Strides per second ``1 / T`` of the template's stride that holds the middle of the
+    start speeds ``cfg.speed_min``-``cfg.speed_max``
+    (:func:`~slip_gym.slip.analysis.stride_period`); None where none holds it."""
+    period = stride_period(params, 0.5 * (cfg.speed_min + cfg.speed_max), angle_lo, angle_hi)
+    return 1.0 / period if math.isfinite(period) and period > 0 else None
+
+
+def planar_spaces(cfg: SlipConfig) -> tuple[spaces.Box, spaces.Box]:
+    """Observation ``Box([0, 0], [v_max, v_max])`` (apex speed, target speed [m/s],
+    ``v_max = max_apex_speed`` rounded up to float32) and action
+    ``Box(angle_min, angle_max, (1,))`` [rad], both float32."""
+    v_high = np.nextafter(np.float32(cfg.params.max_apex_speed), np.float32(np.inf))
+    observation = spaces.Box(low=np.zeros(2, np.float32), high=np.full(2, v_high, np.float32),
+                             dtype=np.float32)
+    action = spaces.Box(low=np.float32(cfg.angle_min), high=np.float32(cfg.angle_max),
+                        shape=(1,), dtype=np.float32)
+    return observation, action
+
+
+def target_interval(
+    speed: float, angle_lo: float, angle_hi: float, samples: int, args: tuple[float, ...],
+    band: tuple[float, float],
+) -> tuple[float, float, bool]:
+    """(low, high, overlaps): the speeds reachable from ``speed`` with ``samples`` angles
+    in ``[angle_lo, angle_hi]``, within ``band``; when they miss the band, the reachable
+    speed nearest to it (twice)."""
+    lo, hi = _dyn.reachable_range(speed, angle_lo, angle_hi, samples, *args)
+    return band_interval(speed, lo, hi, band)
+
+
+def band_interval(speed: float, lo: float, hi: float,
+                  band: tuple[float, float]) -> tuple[float, float, bool]:
+    """:func:`target_interval` from the reachable range ``(lo, hi)`` (NaN: none)."""
+    band_lo, band_hi = band
+    if math.isnan(lo):
+        nearest = min(max(speed, band_lo), band_hi)
+        return nearest, nearest, False
+    a, b = max(lo, band_lo), min(hi, band_hi)
+    if a > b:
+        nearest = hi if hi < band_lo else lo
+        return nearest, nearest, False
+    return a, b, True
+
+
+def draw_start(rng: np.random.Generator, speed_range: tuple[float, float],
+               interval_of: Any) -> tuple[float, tuple[float, float, bool]]:
+    """A start apex speed drawn uniformly in ``speed_range`` among those from which the
+    target band is reachable (at most 100 tries), and its target interval."""
+    for _ in range(100):
+        v0 = float(rng.uniform(*speed_range))
+        interval = interval_of(v0)
+        if interval[2]:
+            break
+    return v0, interval
+
+
+def draw_target(rng: np.random.Generator, interval: tuple[float, float, bool]) -> float:
+    """A target drawn uniformly in ``interval`` (no draw when it is one point)."""
+    a, b, _ = interval
+    return float(a) if a == b else float(rng.uniform(a, b))
+
+
+def target_schedule_arg(schedule: Any, v_max: float) -> list[float]:
+    """``options['target_schedule']``: a non-empty sequence of speeds in (0, v_max]."""
+    name = "options['target_schedule']"
+    if isinstance(schedule, str | bytes | dict):
+        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}")
+    try:
+        array = np.atleast_1d(np.asarray(schedule, dtype=np.float64))
+    except (TypeError, ValueError, OverflowError):
+        raise TypeError(f"{name} must be a sequence of speeds, got {schedule!r:.80}") from None
+    values = [float(t) for t in array.reshape(-1)]
+    if array.ndim != 1 or not values or not all(
+            math.isfinite(t) and 0.0 < t <= v_max for t in values):
+        raise ValueError(f"{name} must be non-empty speeds in (0, {v_max:.6g}], got "
+                         f"{schedule!r:.80}")
+    return values
+
+
+class StrideTask(EpisodeHorizonMixin):
+    """The task of a stride-level env, whatever world runs the stride: the target
+    schedule, the reward terms and the success flag. A subclass calls
+    :meth:`_init_task` in ``__init__`` and supplies ``_new_target(speed)``, the target
+    drawn after an apex of forward speed ``speed``.
+
+    Target schedule: ``options['target_schedule']`` gives one target per stride (the
+    last one held); without it a target is drawn at reset and every
+    ``target_hold_strides`` strides. Reward terms of a stride with relative tracking
+    error ``e``::
+
+        reward_tracking = -e                          (0 on a failed stride)
+        reward_failure  = -failure_penalty * n_left   (0 on a successful stride)
+
+    (``n_left``: :meth:`EpisodeHorizonMixin.failure_reward`). ``is_success``: every
+    stride so far succeeded with ``e <= success_tolerance``.
+    """
+
+    def _init_task(self, cfg: SlipConfig, band: tuple[float, float], target_hold_strides: int,
+                   failure_penalty: float, reachable_samples: int, success_tolerance: float,
+                   render_mode: str | None) -> None:
+        self.config = cfg
+        self.slip_params: SlipParams = cfg.params
+        self.target_band = band
+        self.target_hold_strides = target_hold_strides
+        self.failure_penalty = float(failure_penalty)
+        self.reachable_samples = reachable_samples
+        self.success_tolerance = float(success_tolerance)
+        self.render_mode = render_mode
+        p = cfg.params
+        self._args = (p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
+        self._strides = 0
+        self._schedule: list[Any] | None = None
+        self._all_within = True
+
+    def _new_target(self, speed: float) -> Any:
+        raise NotImplementedError
+
+    def _next_target(self, speed: float) -> Any:
+        """The target of the next stride, from an apex of forward speed ``speed``."""
+        if self._schedule is not None:
+            return self._schedule[min(self._strides, len(self._schedule) - 1)]
+        if self._strides % self.target_hold_strides == 0:
+            return self._new_target(speed)
+        return self._target
+
+    def _rewards(self, ok: bool, error: float) -> tuple[float, float]:
+        """``(reward_tracking, reward_failure)`` of a stride with relative error ``error``."""
+        if ok:
+            return -error, 0.0
+        return 0.0, self.failure_reward(self.failure_penalty, self._strides)
+
+    def _end_stride(self, ok: bool, error: float, speed: float) -> None:
+        """Count the stride, update ``is_success`` and, after a successful stride, draw
+        the next target from the apex speed ``speed``."""
+        self._strides += 1
+        self._all_within = self._all_within and ok and error <= self.success_tolerance
+        if ok:
+            self._target = self._next_target(speed)
+
+
+class PlanarStrideTask(StrideTask):
+    """:class:`StrideTask` with the planar observation and action (:func:`planar_spaces`)
+    and targets drawn uniformly from the speeds the template reaches from the apex speed
+    with an angle in the action bounds, within ``target_band`` (when the two do not
+    overlap, the reachable speed nearest the band): the task of ``SlipReturnMap-v0``
+    and ``HumanoidRun-v*``."""
+
+    def _init_planar(self, cfg: SlipConfig, band: tuple[float, float], target_hold_strides: int,
+                     failure_penalty: float, reachable_samples: int, success_tolerance: float,
+                     render_mode: str | None) -> None:
+        self._init_task(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
+                        success_tolerance, render_mode)
+        self.observation_space, self.action_space = planar_spaces(cfg)
+        self._angle_lo = float(self.action_space.low[0])
+        self._angle_hi = float(self.action_space.high[0])
+        self._apex_speed = math.nan
+        self._target = math.nan
+
+    def _target_interval(self, speed: float) -> tuple[float, float, bool]:
+        return target_interval(speed, self._angle_lo, self._angle_hi, self.reachable_samples,
+                               self._args, self.target_band)
+
+    def _new_target(self, speed: float) -> float:
+        return draw_target(self.np_random, self._target_interval(speed))
+
+    def _clip_angle(self, action: Any) -> tuple[float, bool]:
+        """The action's touchdown angle [rad] clipped to the action bounds, and whether it
+        was outside them."""
+        angle = action_angle(action)
+        clipped = angle < self._angle_lo or angle > self._angle_hi
+        return min(max(angle, self._angle_lo), self._angle_hi), clipped
+
+    def _start_episode(self, options: dict[str, Any]) -> float:
+        """Reset the task from checked reset ``options`` and return the start apex speed:
+        ``apex_speed`` or one drawn uniformly from the start speeds among those from
+        which the target band is reachable; the first target from
+        ``target_schedule`` or drawn."""
+        v_max = self.slip_params.max_apex_speed
+        interval = None
+        if "apex_speed" in options:
+            v0 = apex_speed_arg(options["apex_speed"], v_max)
+        else:
+            v0, interval = draw_start(self.np_random,
+                                      (self.config.speed_min, self.config.speed_max),
+                                      self._target_interval)
+        schedule = options.get("target_schedule")
+        self._schedule = None if schedule is None else target_schedule_arg(schedule, v_max)
+        self._apex_speed = v0
+        self._strides = 0
+        if self._schedule is not None:
+            self._target = self._schedule[0]
+        else:
+            self._target = draw_target(self.np_random, interval or self._target_interval(v0))
+        self._all_within = True
+        return v0
+
+    def _stride_info(self, next_apex_speed: float, target: float,
+                     angle: float) -> dict[str, Any]:
+        """The first ``info`` keys of a stride (the stride ended, its target already
+        advanced)."""
+        return {"next_apex_speed": next_apex_speed, "target_speed": target,
+                "next_target_speed": self._target, "touchdown_angle": angle}
