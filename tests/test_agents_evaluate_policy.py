@@ -34,12 +34,30 @@ def _agent(name, tmp_path):
 
 @pytest.mark.parametrize("name", sorted(agents.PLANAR_AGENTS))
 def test_evaluate_policy_runs(name, tmp_path):
+    """SB3's evaluate_policy scores the episodes the agent's own actions give: its
+    returns equal those of a rollout by hand on the same seeds."""
     agent = _agent(name, tmp_path)
     env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=20)
     agent.check_env(env)
     env.reset(seed=0)
-    mean, std = evaluate_policy(agent, env, n_eval_episodes=2, deterministic=True, warn=False)
-    assert np.isfinite(mean) and np.isfinite(std)
+    returns, lengths = evaluate_policy(agent, env, n_eval_episodes=2, deterministic=True,
+                                       warn=False, return_episode_rewards=True)
+    by_hand = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=20)
+    by_hand.reset(seed=0)
+    expected, strides = [], []
+    for _ in range(2):
+        obs, _ = by_hand.reset()
+        total, n, done = 0.0, 0, False
+        while not done:
+            obs, reward, terminated, truncated, info = by_hand.step(agent.predict(obs)[0])
+            assert reward == info["reward_tracking"] + info["reward_failure"]
+            total, n, done = total + reward, n + 1, terminated or truncated
+        expected.append(total)
+        strides.append(n)
+    assert lengths == strides
+    # evaluate_policy sums the vectorised env's float32 rewards
+    np.testing.assert_allclose(returns, expected, rtol=1e-6)
+    assert max(returns) <= 0.0  # no reward term is positive
 
 
 @pytest.mark.parametrize("name", ["deadbeat_3d", "lookup_table_3d", "raibert_3d"])

@@ -186,7 +186,12 @@ def test_variant_scales_environment_only():
     with pytest.raises(ValueError, match="stiffnes"):
         VariantSpec("bad", scale={"stiffnes": 1.1})
     assert math.isclose(VariantSpec("n", obs_noise_std=0.1).obs_noise_std, 0.1)
-    assert np.isfinite(p.energy)
+    # only the scaled fields change; the parameters given stay as they were
+    assert (heavy.stiffness, heavy.rest_length, heavy.gravity) == (
+        p.stiffness, p.rest_length, p.gravity)
+    assert p == SlipParams() and VariantSpec("n").apply(p) == p
+    stiff = VariantSpec("k", scale={"stiffness": 1.5}).apply(p)
+    assert stiff.stiffness == pytest.approx(30000.0) and stiff.energy == p.energy
 
 
 def test_scaling_preset_loads():

@@ -180,7 +180,12 @@ def test_render_rgb_array():
 
 def test_registered_on_import():
     assert ENV_ID in gym.registry
-    assert slip_gym.__version__
+
+
+def test_version_is_the_installed_distributions():
+    from importlib.metadata import version
+
+    assert slip_gym.__version__ == version("slip-gym")
 
 
 def test_default_band_is_holdable_deadbeat_never_falls():

@@ -20,6 +20,7 @@ from slip_gym.controllers.phases import Phase, PhaseMachine  # noqa: E402
 from slip_gym.controllers.slip_embedding import (  # noqa: E402
     StanceReference,
     SwingTrajectory,
+    flight_time,
     slip_com_acceleration,
     time_to_height,
     touchdown_offset,
@@ -186,6 +187,13 @@ def test_touchdown_offset_and_flight_time():
     assert math.isclose(np.linalg.norm(off), 1.0)
     assert off[0] > 0 and off[2] < 0  # ahead of and below the CoM
     assert math.isclose(time_to_height(0.7, 0.5, 0.7, 9.81), 2 * 0.5 / 9.81)
+    # a ballistic flight between equal heights: up and back down to the lift-off height
+    for vz, g in ((0.5, 9.81), (1.2, 9.81), (0.3, 1.62)):
+        assert flight_time(vz, g) == pytest.approx(2 * vz / g)
+        assert flight_time(vz, g) == pytest.approx(time_to_height(0.9, vz, 0.9, g))
+        t = flight_time(vz, g)
+        assert 0.9 + vz * t - 0.5 * g * t * t == pytest.approx(0.9, abs=1e-12)
+    assert flight_time(-0.2, 9.81) == 0.0  # moving down at lift-off: no flight
 
 
 # -- phase machine -------------------------------------------------------------------------
@@ -261,7 +269,12 @@ def test_qp_failure_is_counted_and_handled(config):
     result = loop.wbc.solve()
     assert not result.ok
     assert loop.wbc.failures == 1
-    np.testing.assert_allclose(result.tau, loop.wbc._last_tau)
+    assert np.any(last != 0.0)
+    np.testing.assert_array_equal(result.tau, last)  # the torques of the last valid solve
+    result.tau[:] = 0.0  # the caller's copy: changing it leaves the fallback torques alone
+    again = loop.wbc.solve()
+    assert not again.ok and loop.wbc.failures == 2
+    np.testing.assert_array_equal(again.tau, last)
 
     class Raising:
         def solve(self, integrate):
@@ -269,7 +282,7 @@ def test_qp_failure_is_counted_and_handled(config):
 
     loop.wbc.solver = Raising()
     loop.step()  # no exception ends the episode
-    assert loop.wbc.failures == 2
+    assert loop.wbc.failures == 3
     assert loop.log.qp_ok[-1] is False
     assert np.all(np.isfinite(loop.log.tau[-1]))
     assert last.shape == loop.log.tau[-1].shape

@@ -179,13 +179,23 @@ def test_feasible_interval_and_reachable():
     assert all(math.isnan(x) for x in reachable_speed_range(6.6, P, 1.0, 1.2))
 
 
-def test_deterministic():
+def test_each_stride_depends_on_its_own_inputs_only():
+    """Same input, same bits, whatever else is in the batch: a shuffled batch gives the
+    shuffled results, and every element equals the scalar kernel's stride."""
     rng = np.random.default_rng(5)
     v, a = rng.uniform(0, 7, 1000), rng.uniform(0, 1.7, 1000)
-    r1 = return_map(v, a, P)
-    r2 = return_map(v, a, P)
-    np.testing.assert_array_equal(r1[0], r2[0])
-    np.testing.assert_array_equal(r1[1], r2[1])
+    speed, status = return_map(v, a, P)
+    order = rng.permutation(v.size)
+    shuffled, shuffled_status = return_map(v[order], a[order], P)
+    np.testing.assert_array_equal(shuffled, speed[order])
+    np.testing.assert_array_equal(shuffled_status, status[order])
+    assert len(set(status.tolist())) > 1  # failures and successes are mixed in the batch
+    codes = return_map_codes(v, a, P)[1]
+    for i in range(0, v.size, 50):
+        out = dyn.stride_scalar(v[i], a[i], P.mass, P.stiffness, P.rest_length, P.gravity,
+                                P.energy)
+        assert out[1] == codes[i]
+        np.testing.assert_array_equal(out[0], speed[i])
 
 
 def test_unrolled_kernel_matches_its_generator():
