@@ -7,7 +7,9 @@ layer and the layers below, never one above. The two packages of one layer that 
 marked as siblings (agents and controllers) do not import each other. Only the
 command line (``slip_gym.cli``, ``slip_gym.commands``) imports the command line: no
 library module, benchmark or tool does. A new top-level module fails here until it is
-given a layer.
+given a layer. An import of a package module inside a function says why in a comment
+(on its line or above its block of imports): such imports hide the structure, so each
+must buy something, mostly start-up time.
 """
 
 from __future__ import annotations
@@ -45,6 +47,13 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 SIBLINGS = (("slip_gym.agents", "slip_gym.controllers"),)
 
 CLI = ("slip_gym.cli", "slip_gym.commands")
+
+#: Files whose imports inside functions are still to be explained (or moved to the
+#: top); remove a file from the list once it is.
+LAZY_IMPORTS_TO_EXPLAIN = frozenset({
+    "agents/_ppo_callbacks.py", "agents/base.py", "agents/evaluation.py", "agents/ppo.py",
+    "agents/ppo_3d.py", "agents/raibert.py", "slip_gym/slip/analysis.py",
+})
 
 
 def _module_files() -> dict[str, Path]:
@@ -111,6 +120,38 @@ def project_imports(path: Path, module: str) -> list[tuple[int, str]]:
             if name == "slip_gym" or name.startswith("slip_gym.")]
 
 
+def unexplained_function_imports(path: Path) -> list[int]:
+    """Lines of imports of ``slip_gym`` modules inside functions with no comment on
+    their line nor on the line above their block of imports."""
+    text = path.read_text(encoding="utf-8")
+    lines = text.split("\n")
+    tree = ast.parse(text, filename=str(path))
+    import_lines: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            import_lines.update(range(node.lineno, node.end_lineno + 1))
+    bad = []
+    for func in ast.walk(tree):
+        if not isinstance(func, ast.FunctionDef | ast.AsyncFunctionDef):
+            continue
+        for node in ast.walk(func):
+            if not isinstance(node, ast.Import | ast.ImportFrom):
+                continue
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""]
+            relative = isinstance(node, ast.ImportFrom) and node.level > 0
+            if not relative and not any(n.split(".")[0] == "slip_gym" for n in names):
+                continue
+            i = node.lineno  # walk up over the block: imports, blank lines, matplotlib.use
+            while i > 1 and ((i - 1) in import_lines or not lines[i - 2].strip()
+                             or lines[i - 2].strip().startswith("matplotlib.use")):
+                i -= 1
+            inline = any("#" in lines[k - 1] for k in range(node.lineno, node.end_lineno + 1))
+            if not inline and not (i > 1 and lines[i - 2].strip().startswith("#")):
+                bad.append(node.lineno)
+    return bad
+
+
 def _script_files() -> list[Path]:
     return sorted([*(ROOT / "benchmarks").glob("*.py"), *(ROOT / "tools").glob("*.py")])
 
@@ -150,6 +191,17 @@ def test_only_the_command_line_imports_the_command_line(path):
     assert not cli, f"{path.relative_to(ROOT)} imports the command line: {cli}"
 
 
+@pytest.mark.parametrize("path", sorted(MODULES.values()),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_imports_inside_functions_say_why(path):
+    rel = str(path.relative_to(ROOT))
+    if rel in LAZY_IMPORTS_TO_EXPLAIN:
+        pytest.skip("listed in LAZY_IMPORTS_TO_EXPLAIN")
+    bad = unexplained_function_imports(path)
+    assert not bad, (f"{rel}: imports inside functions without a comment saying why, "
+                     f"lines {bad}")
+
+
 def test_the_checker_sees_an_arrow_up_and_a_function_level_import(tmp_path):
     """The contract itself: an upward import inside a function is found."""
     bad = tmp_path / "mod.py"
@@ -163,3 +215,9 @@ def test_the_checker_sees_an_arrow_up_and_a_function_level_import(tmp_path):
     assert layer_of("slip_gym.envs.humanoid_run_v0") < layer_of("slip_gym.compare.runner")
     assert layer_of("slip_gym.compare.runner") < layer_of("slip_gym.commands.train")
     assert layer_of("slip_gym.newmodule") is None
+    assert unexplained_function_imports(bad) == [5, 6]
+    explained = tmp_path / "ok.py"
+    explained.write_text("def f():\n    # on use: keeps the import cheap\n"
+                         "    from slip_gym.compare import runner\n\n"
+                         "    from slip_gym import io\n    return runner, io\n")
+    assert unexplained_function_imports(explained) == []

@@ -52,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    # imported on use: `slip-gym --help` imports every command module
     import matplotlib
 
     matplotlib.use("Agg")
@@ -77,6 +78,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _run_scaling(preset, args: argparse.Namespace) -> int:
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym.agents.scaling import ScalingConfig, run_scaling_into
     from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 

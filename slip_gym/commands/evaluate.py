@@ -17,10 +17,10 @@ def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> d
     agent: ``SlipReturnMap3D-v0``), and the mean tracking error over its strides
     (stable-baselines3 ``evaluate_policy``; in 3D the velocity-vector error relative to
     the target speed)."""
+    # imported on use: `slip-gym --help` imports every command module
     import gymnasium as gym
     from stable_baselines3.common.evaluation import evaluate_policy
 
-    import slip_gym  # noqa: F401  (registers the environments)
     from slip_gym.agents import SteeringAgent
 
     slip = load_slip_config(params_name)
@@ -55,6 +55,7 @@ def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> d
 
 
 def run(args: argparse.Namespace) -> int:
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym import agents
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs, measure_latency
 
@@ -62,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
     agent = agents.load(args.agent_dir, params=params)
     c = agent.config
     if isinstance(agent, agents.SteeringAgent):
+        # imported on use: `slip-gym --help` imports every command module
         from slip_gym.agents.evaluation_3d import (
             agent_steering_stats,
             measure_latency_3d,

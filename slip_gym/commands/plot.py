@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from slip_gym.commands import positive_float
@@ -66,6 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _return_map(args: argparse.Namespace) -> int:
+    # imported on use: `slip-gym --help` imports every command module
     import matplotlib
 
     matplotlib.use("Agg")
@@ -88,8 +90,7 @@ def _return_map(args: argparse.Namespace) -> int:
 
 
 def _return_map_3d(args: argparse.Namespace) -> int:
-    import math
-
+    # imported on use: `slip-gym --help` imports every command module
     import matplotlib
 
     matplotlib.use("Agg")

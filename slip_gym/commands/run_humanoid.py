@@ -12,6 +12,7 @@ of CoM height, contact phases and the SLIP reference against the robot.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _make_agent(name: str, params: Any) -> Any:
     """A saved agent (refused unless built for ``params``, the robot's template) or one
     built on the spot for the G1."""
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym import agents
 
     path = Path(name)
@@ -73,6 +75,7 @@ def _make_agent(name: str, params: Any) -> Any:
         raise ValueError(f"--agent {name!r}: not a saved agent directory, and only deadbeat, "
                          "lookup_table and raibert are built on the spot (train the others "
                          "with `slip-gym train <agent> --params g1 --out DIR`)")
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym.agents.builder import build_agent
     from slip_gym.config import CONFIG_DIR
 
@@ -80,8 +83,7 @@ def _make_agent(name: str, params: Any) -> Any:
 
 
 def _run_strides(args: argparse.Namespace) -> int:
-    import math
-
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
 
     env = HumanoidRunV1Env(run_config=args.config)
@@ -118,6 +120,7 @@ def _run_strides(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym.controllers.g1_loop import G1Loop, load_humanoid_config
 
     if args.mode == "run" or args.agent is not None:
@@ -133,6 +136,7 @@ def _run(args: argparse.Namespace) -> int:
                           np.array([force, 0.0, 0.0]))
     recorder = VideoRecorder(loop.model) if args.video else None
     log = loop.run(args.seconds, frame_callback=recorder)
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym.controllers.g1_loop import hop_metrics, stand_metrics
 
     figures = summarise(loop, log)

@@ -18,11 +18,13 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
     """Tracking figures on ``n_pairs`` held-out feasible pairs (see agents.evaluation);
     for a steering agent, speed and heading errors on held-out reachable targets (see
     agents.evaluation_3d)."""
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym.agents import SteeringAgent
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 
     c = agent.config
     if isinstance(agent, SteeringAgent):
+        # imported on use: `slip-gym --help` imports every command module
         from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 
         targets = reachable_targets(agent.params, n_pairs, c.speed_min, c.speed_max,
@@ -51,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
     agent = build_agent(args.agent, args.config, args.params)
     t0 = time.perf_counter()
     if args.agent == "inverse_net":
+        # imported on use: `slip-gym --help` imports every command module
         from slip_gym.agents.dataset import load_dataset
 
         dataset = load_dataset(args.dataset) if args.dataset else None
