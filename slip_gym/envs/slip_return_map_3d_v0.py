@@ -337,10 +337,7 @@ class SlipReturnMap3DEnv(StrideTask, gym.Env):
         }
         return self._obs(), reward_tracking + reward_failure, not ok, False, info
 
-    def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
-            return None
+    def _render(self) -> np.ndarray:
         if self._last_stride is None:
             return render_stride_3d(self.slip_params, self._apex_speed, None, None,
                                     heading=self._heading, start=tuple(self._position))

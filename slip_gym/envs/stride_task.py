@@ -447,6 +447,17 @@ class StrideTask(EpisodeHorizonMixin):
     def _new_target(self, speed: float) -> Any:
         raise NotImplementedError
 
+    def render(self) -> Any:
+        """The frame of ``render_mode`` (the subclass's ``_render()``); without a render
+        mode, None and a warning."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
+            return None
+        return self._render()
+
+    def _render(self) -> Any:
+        raise NotImplementedError
+
     def _next_target(self, speed: float) -> Any:
         """The target of the next stride, from an apex of forward speed ``speed``."""
         if self._schedule is not None:
