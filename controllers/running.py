@@ -91,11 +91,8 @@ class RunSettings:
     liftoff_timeout: float = 0.05
     liftoff_min_fraction: float = 0.5
     first_side: str = "right"
-    handoff_lead: float = 0.0
-    handoff_speed_ratio: float = 1.0
-    touchdown_angle_gain: float = 0.0
     template_feedback_gain: float = 0.0
-    touchdown_angle_bias_max_deg: float = 8.0
+    template_feedback_max_deg: float = 8.0
 
     def __post_init__(self) -> None:
         if self.energy_regulation not in ("none", "touchdown", "bottom"):
@@ -112,9 +109,8 @@ class RunSettings:
                      "touchdown_velocity_ratio", "stance_foot_kp",
                      "trailing_orientation_weight", "trailing_speed_ratio",
                      "min_flight", "liftoff_timeout", "liftoff_min_fraction",
-                     "handoff_lead", "handoff_speed_ratio", "touchdown_angle_gain",
                      "template_feedback_gain",
-                     "touchdown_angle_bias_max_deg"):
+                     "template_feedback_max_deg"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RunSettings.{name} must be finite and >= 0, got {value!r}")
@@ -246,7 +242,7 @@ class RunGait(Gait):
     @property
     def planned_angle(self) -> float:
         """The angle [rad] the swing sole is placed for: the commanded one corrected by
-        :attr:`angle_bias` (see ``touchdown_angle_gain``)."""
+        :attr:`angle_bias` (see :meth:`adapt`)."""
         return min(max(self.angle + self.angle_bias, 0.1), math.pi / 2)
 
     def _flight_left(self, loop: G1Loop) -> float:
@@ -285,9 +281,8 @@ class RunGait(Gait):
         ``trailing_speed_ratio`` times the CoM's speed (then it moves on at that speed):
         in flight the trailing leg swings back relative to the hip while the touchdown
         leg swings forward, so their angular momenta about the CoM cancel. At touchdown:
-        a quintic to ``end_x`` (``handoff_lead`` ahead of the CoM at the template's
-        lift-off) in ``duration``, arriving at ``handoff_speed_ratio`` times the CoM's
-        speed."""
+        a quintic to ``end_x`` (under the CoM at the template's lift-off) in ``duration``,
+        arriving at the CoM's speed."""
         run = self.settings
         com, v = loop.robot.com_world(), loop.com_velocity
         speed = float(v[0])
@@ -295,9 +290,6 @@ class RunGait(Gait):
             duration = run.lift_time
             speed *= run.trailing_speed_ratio
             end_x = float(start[0]) + speed * duration
-        else:
-            speed *= run.handoff_speed_ratio
-            end_x += run.handoff_lead
         duration = max(float(duration), 0.03)
         end = np.array([end_x, com[1] + _SIGN[side] * run.lateral_offset, run.swing_height])
         self._swing[side] = SwingTrajectory(
@@ -356,12 +348,6 @@ class RunGait(Gait):
             stride.measured_touchdown_angle = math.atan2(float(com[2]),
                                                          float(sole[0] - com[0]))
             stride.angular_momentum_touchdown = loop.angular_momentum()
-            gain = run.touchdown_angle_gain
-            if gain > 0.0:
-                # integral feedback: the touchdown comes where it was commanded
-                limit = math.radians(run.touchdown_angle_bias_max_deg)
-                error = stride.measured_touchdown_angle - stride.touchdown_angle
-                self.angle_bias = min(max(self.angle_bias - gain * error, -limit), limit)
 
     def _lifting_off(self, loop: G1Loop, com: np.ndarray, since: float) -> bool:
         stance = self._stance
@@ -466,7 +452,7 @@ class RunGait(Gait):
         slope = (hi - lo) / (2.0 * d)
         if not (math.isfinite(pred) and math.isfinite(slope) and slope > 1e-3):
             return
-        limit = math.radians(self.settings.touchdown_angle_bias_max_deg)
+        limit = math.radians(self.settings.template_feedback_max_deg)
         step = gain * (pred - stride.next_apex_speed) / slope
         self.angle_bias = min(max(self.angle_bias + step, -limit), limit)
 

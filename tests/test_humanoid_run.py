@@ -43,6 +43,36 @@ def test_run_settings_validated(field, value):
         RunSettings(**{field: value})
 
 
+def test_template_feedback_moves_the_touchdown_towards_the_template():
+    from slip_gym.controllers.running import RunGait, Stride
+
+    params = load_slip_config("g1").params
+    v, a = 0.8, math.radians(85.0)
+    pred = float(return_map(v, a, params)[0])
+    lo, hi = return_map(np.array([v, v]), np.array([a - math.radians(0.5),
+                                                    a + math.radians(0.5)]), params)[0]
+    slope = (hi - lo) / math.radians(1.0)
+
+    def stride(next_speed, complete=True):
+        s = Stride(v, 0.7, a, "left", 0.0, next_apex_speed=next_speed)
+        s.complete = complete
+        return s
+
+    gait = RunGait(RunSettings(template_feedback_gain=0.5))
+    gait.adapt(stride(pred - 0.05), params)  # the robot is slower: land steeper
+    assert gait.angle_bias == pytest.approx(0.5 * 0.05 / slope, rel=1e-9)
+    assert gait.planned_angle == pytest.approx(gait.angle + gait.angle_bias)
+    bias = gait.angle_bias
+    gait.adapt(stride(math.nan, complete=False), params)  # a fall teaches nothing
+    assert gait.angle_bias == bias
+    for _ in range(50):  # clipped at template_feedback_max_deg
+        gait.adapt(stride(pred + 0.5), params)
+    assert gait.angle_bias == pytest.approx(-math.radians(8.0))
+    off = RunGait(RunSettings())
+    off.adapt(stride(pred - 0.05), params)
+    assert off.angle_bias == 0.0 and off.planned_angle == off.angle
+
+
 def test_lateral_reference_pushes_away_from_the_sole():
     params = load_slip_config("g1").params
     stance = StanceReference.from_touchdown(
