@@ -34,9 +34,6 @@ from gymnasium.vector.utils import batch_space
 
 from slip_gym.envs.slip_return_map_v0 import (
     SlipReturnMapEnv,
-    band_interval,
-    draw_start,
-    draw_target,
     target_schedule_arg,
 )
 from slip_gym.envs.stride_task import (
@@ -47,6 +44,7 @@ from slip_gym.envs.stride_task import (
     number_arg,
 )
 from slip_gym.slip import dynamics as _dyn
+from slip_gym.slip._dop853 import dop853_stance_step
 from slip_gym.slip.status import STATUS_NAMES
 
 __all__ = ["SlipReturnMapVectorEnv"]
@@ -59,34 +57,156 @@ _RESET_OPTIONS = frozenset({"apex_speed", "target_schedule", "reset_mask"})
 
 _STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
 
+#: strides integrated side by side (SIMD lanes of one core)
+_LANES = 8
+
+# The stance step of slip.dynamics, compiled to be inlined into a loop over lanes. With
+# numpy's error model a division has no zero check (a stance radius is never 0), so the
+# loop vectorises; every lane does the scalar step's IEEE operations in the same order,
+# so its result is the scalar step's to the bit (tests/test_env_vector.py checks it).
+_lane_step = nb.njit(error_model="numpy", inline="always", cache=True)(
+    dop853_stance_step.py_func)
+
+
+@nb.njit(error_model="numpy", cache=True)
+def _step_lanes(x, y, u, w, h, kc, l0, g, x1, y1, u1, w1):  # pragma: no cover - compiled
+    """One stance step of every lane (the same step as ``dop853_stance_step``)."""
+    for j in range(x.shape[0]):
+        x1[j], y1[j], u1[j], w1[j] = _lane_step(x[j], y[j], u[j], w[j], h[j], kc, l0, g)
+
+
 @nb.njit(cache=True)
-def _step_kernel(speed, target, strides, all_within, live, angle, penalty, tol, horizon,
-                 two, m, k, l0, g, E, out_v, out_code, out_ok, out_error, out_tracking,
-                 out_failure, out_height):
-    """One stride of every live sub-environment: the return map, the reward terms of
-    :class:`SlipReturnMapEnv.step` and the apex height; ``speed``, ``strides`` and
-    ``all_within`` are updated in place. A failure costs ``penalty * max(1, horizon -
-    strides)`` (:func:`~slip_gym.envs.stride_task.forfeited_strides`).
+def _strides(v, alpha, m, k, l0, g, E, out_v, out_code):  # pragma: no cover - compiled
+    """The return map of every ``(v[i], alpha[i])``, as ``dynamics.return_map_batch``
+    computes it (the same flight, stance steps, lift-off and status), with ``_LANES``
+    stances integrated side by side: each lane takes the next stride when its own ends."""
+    n = v.shape[0]
+    kc = k / m
+    t_max = _dyn.MAX_STANCE_HALF_PERIODS * math.pi / math.sqrt(kc)
+    l0sq = l0 * l0
+    w_ = _LANES
+    sx, sy = np.zeros(w_), np.full(w_, l0)  # an idle lane steps a harmless state
+    su, sv, st, sh = np.zeros(w_), np.zeros(w_), np.zeros(w_), np.zeros(w_)
+    x1, y1, u1, w1 = np.empty(w_), np.empty(w_), np.empty(w_), np.empty(w_)
+    job = np.full(w_, -1)
+    nxt = 0
+    busy = 0
+    while True:
+        for s in range(w_):
+            while job[s] < 0 and nxt < n:
+                i = nxt
+                nxt += 1
+                status, x, y, vx, vy, _ = _dyn._touchdown(v[i], alpha[i], m, k, l0, g, E)
+                if status != _dyn.OK:
+                    out_code[i] = status
+                    out_v[i] = math.nan
+                    continue
+                job[s] = i
+                sx[s], sy[s], su[s], sv[s], st[s] = x, y, vx, vy, 0.0
+                sh[s] = _dyn._stance_step_size(vx, vy, m, k, l0)
+                busy += 1
+        if busy == 0:
+            return
+        _step_lanes(sx, sy, su, sv, sh, kc, l0, g, x1, y1, u1, w1)
+        for s in range(w_):
+            i = job[s]
+            if i < 0:
+                continue
+            t, h = st[s], sh[s]
+            if not t < t_max:  # _stance's loop ran out: a fall
+                out_code[i], out_v[i], job[s] = _dyn.FALL, math.nan, -1
+                busy -= 1
+            elif not (y1[s] > 0.0 and math.isfinite(x1[s]) and math.isfinite(u1[s])):
+                out_code[i], out_v[i], job[s] = _dyn.FALL, math.nan, -1
+                busy -= 1
+            elif x1[s] * x1[s] + y1[s] * y1[s] >= l0sq:
+                _, _, vx, vy, _ = _dyn._locate_liftoff(sx[s], sy[s], su[s], sv[s], t, h, kc,
+                                                       l0, g, x1[s], y1[s], u1[s], w1[s])
+                status, vx = _dyn._liftoff_status(vx, vy)
+                out_code[i] = status
+                out_v[i] = vx if status == _dyn.OK else math.nan
+                job[s] = -1
+                busy -= 1
+            else:
+                sx[s], sy[s], su[s], sv[s], st[s] = x1[s], y1[s], u1[s], w1[s], t + h
+
+
+@nb.njit(cache=True)
+def _target_intervals(v, angle_lo, angle_hi, samples, m, k, l0, g, E, band_lo, band_hi,
+                      out_a, out_b, out_ok):  # pragma: no cover - compiled
+    """``band_interval(v, *reachable_range(v, ...), band)`` of every speed of ``v``: the
+    ``samples`` strides of each speed go through :func:`_strides` together, and the
+    min/max and the band are taken in the order of the scalar functions."""
+    n = v.shape[0]
+    vv = np.empty(n * samples)
+    aa = np.empty(n * samples)
+    for i in range(n):
+        for j in range(samples):
+            vv[i * samples + j] = v[i]
+            aa[i * samples + j] = angle_lo + (angle_hi - angle_lo) * j / (samples - 1)
+    ov = np.empty(n * samples)
+    oc = np.empty(n * samples, np.int64)
+    _strides(vv, aa, m, k, l0, g, E, ov, oc)
+    for i in range(n):
+        lo = math.inf
+        hi = -math.inf
+        for j in range(samples):
+            if oc[i * samples + j] == _dyn.OK:
+                lo = min(lo, ov[i * samples + j])
+                hi = max(hi, ov[i * samples + j])
+        speed = v[i]
+        if lo > hi:  # none succeeds (reachable_range's NaN)
+            nearest = min(max(speed, band_lo), band_hi)
+            out_a[i], out_b[i], out_ok[i] = nearest, nearest, False
+            continue
+        a, b = max(lo, band_lo), min(hi, band_hi)
+        if a > b:
+            nearest = hi if hi < band_lo else lo
+            out_a[i], out_b[i], out_ok[i] = nearest, nearest, False
+        else:
+            out_a[i], out_b[i], out_ok[i] = a, b, True
+
+
+@nb.njit(cache=True)
+def _step_kernel(speed, target, strides, all_within, live, angle, scheduled, schedule, hold,
+                 limit, penalty, tol, horizon, two, angle_lo, angle_hi, samples, band_lo,
+                 band_hi, m, k, l0, g, E, out_v, out_code, out_ok, out_error, out_tracking,
+                 out_failure, out_height, out_reward, out_terminated, out_truncated,
+                 out_due, out_a, out_b):  # pragma: no cover - compiled
+    """One step of every live sub-environment, as :meth:`SlipReturnMapEnv.step` does it:
+    the return map (:func:`_strides`), the reward terms, the apex height, termination
+    and truncation at ``limit`` strides (``limit`` 0: none), and the next target: from
+    the schedule, or ``out_due`` where one is drawn now, with its interval ``[out_a,
+    out_b]`` (:func:`_target_intervals`) left to the caller's generators. ``speed``,
+    ``target``, ``strides`` and ``all_within`` are updated in place. A failure costs
+    ``penalty * max(1, horizon - strides)``
+    (:func:`~slip_gym.envs.stride_task.forfeited_strides`).
 
     ``two`` is 2.0, passed at run time so that ``v ** two`` stays libm's ``pow``, which
     Python's float ``**`` in the single env calls (a constant 2 compiles to ``v * v``,
     which differs in the last bit for about 0.1 % of speeds)."""
     nan = math.nan
-    no_record = np.empty((0, 5))
+    idx = np.flatnonzero(live)
+    v_live = np.empty(idx.size)
+    code_live = np.empty(idx.size, np.int64)
+    _strides(speed[idx], angle[idx], m, k, l0, g, E, v_live, code_live)
     for i in range(speed.shape[0]):
         out_ok[i] = False
         out_height[i] = nan
-        if not live[i]:
-            out_v[i] = 0.0
-            out_code[i] = 0
-            out_error[i] = nan
-            out_tracking[i] = 0.0
-            out_failure[i] = 0.0
-            continue
-        status, x, y, vx, vy, _ = _dyn._touchdown(speed[i], angle[i], m, k, l0, g, E)
-        if status == _dyn.OK:
-            status, x, y, vx, vy, _, _ = _dyn._stance(x, y, vx, vy, m, k, l0, g, no_record,
-                                                      0.0)
+        out_v[i] = 0.0
+        out_code[i] = 0
+        out_error[i] = nan
+        out_tracking[i] = 0.0
+        out_failure[i] = 0.0
+        out_reward[i] = 0.0
+        out_terminated[i] = False
+        out_truncated[i] = False
+        out_due[i] = False
+    n_due = 0
+    for n in range(idx.size):
+        i = idx[n]
+        status = code_live[n]
+        vx = v_live[n]
         out_code[i] = status
         if status == _dyn.OK:
             out_v[i] = vx
@@ -94,16 +214,38 @@ def _step_kernel(speed, target, strides, all_within, live, angle, penalty, tol, 
             out_ok[i] = True
             out_error[i] = err
             out_tracking[i] = -err
-            out_failure[i] = 0.0
             speed[i] = vx
             out_height[i] = (E - 0.5 * m * vx**two) / (m * g)
         else:
             out_v[i] = nan
-            out_error[i] = nan
-            out_tracking[i] = 0.0
             out_failure[i] = -penalty * max(1, horizon - strides[i])
+            out_terminated[i] = True
+        out_reward[i] = out_tracking[i] + out_failure[i]
         strides[i] += 1
+        out_truncated[i] = limit > 0 and strides[i] >= limit
         all_within[i] = all_within[i] and out_error[i] <= tol
+        if status == _dyn.OK:
+            if scheduled[i]:
+                target[i] = schedule[min(strides[i], schedule.shape[0] - 1)]
+            elif strides[i] % hold == 0:
+                out_due[i] = True
+                n_due += 1
+    if n_due:
+        due = np.flatnonzero(out_due)
+        a, b, ok = np.empty(n_due), np.empty(n_due), np.empty(n_due, np.bool_)
+        _target_intervals(speed[due], angle_lo, angle_hi, samples, m, k, l0, g, E, band_lo,
+                          band_hi, a, b, ok)
+        out_a[due] = a
+        out_b[due] = b
+
+
+def _uniform(low: Any, high: Any, rngs: list[np.random.Generator | None]) -> np.ndarray:
+    """``rngs[i].uniform(low[i], high[i])`` for every generator (0 where it is None):
+    numpy's ``uniform`` is ``low + (high - low) * random()``, the same IEEE operations
+    as here, so each value and each generator's state are those of the scalar call, at
+    a third of its cost."""
+    d = np.array([0.0 if r is None else r.random() for r in rngs])
+    return low + (high - low) * d
 
 
 def _masked(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
@@ -202,26 +344,63 @@ class SlipReturnMapVectorEnv(VectorEnv):
 
     # -- resets ---------------------------------------------------------------------------
 
-    def _reset_one(self, i: int, seed: int | None, options: dict[str, Any]) -> None:
-        """Sub-environment ``i`` as :meth:`SlipReturnMapEnv.reset` does it."""
-        if seed is not None or self._rngs[i] is None:
-            self._rngs[i], _ = seeding.np_random(seed)
-        rng = self._rngs[i]
+    def _intervals(self, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The single env's ``_target_interval`` of every speed (low, high, overlaps)."""
         e = self._env
-        interval = None
+        n = speeds.size
+        a, b, ok = np.empty(n), np.empty(n), np.empty(n, bool)
+        _target_intervals(np.ascontiguousarray(speeds, np.float64), e._angle_lo, e._angle_hi,
+                          e.reachable_samples, *self._args, *e.target_band, a, b, ok)
+        return a, b, ok
+
+    def _draw_targets(self, rows: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``draw_target`` of the intervals ``[a, b]`` of the sub-environments ``rows``:
+        no draw where ``a == b``."""
+        draw = a != b
+        if not draw.any():
+            return a.copy()
+        rngs = self._rngs
+        return np.where(draw, _uniform(a, b, [rngs[i] if d else None for i, d in
+                                            zip(rows.tolist(), draw.tolist(), strict=True)]),
+                        a)
+
+    def _reset_many(self, idx: list[int], seeds: list[int | None] | None,
+                    options: dict[str, Any]) -> None:
+        """The sub-environments ``idx`` as :meth:`SlipReturnMapEnv.reset` resets each
+        (``seeds``: one per env, or None), their intervals computed together: each env
+        draws from its own generator in the single env's order (a start speed until the
+        band is reachable, at most 100 tries as ``draw_start``, then the target)."""
+        if not idx:
+            return
+        rngs = self._rngs
+        for i in idx:
+            if (seeds is not None and seeds[i] is not None) or rngs[i] is None:
+                rngs[i], _ = seeding.np_random(None if seeds is None else seeds[i])
+        n = len(idx)
+        scheduled = "target_schedule" in options
         if "apex_speed" in options:
-            v0 = float(options["apex_speed"])
+            v0 = np.full(n, float(options["apex_speed"]))
+            a, b, ok = self._intervals(v0) if not scheduled else (None, None, None)
         else:
-            v0, interval = draw_start(rng, (e.config.speed_min, e.config.speed_max),
-                                      e._target_interval)
-        self._speed[i] = v0
-        self._strides[i] = 0
-        self._all_within[i] = True
-        self._scheduled[i] = "target_schedule" in options
-        if self._scheduled[i]:
-            self._target[i] = self._schedule[0]
-        else:
-            self._target[i] = draw_target(rng, interval or e._target_interval(v0))
+            e = self._env
+            low, high = e.config.speed_min, e.config.speed_max
+            v0, a, b = np.empty(n), np.empty(n), np.empty(n)
+            pending = np.arange(n)
+            for _ in range(100):  # draw_start
+                v0[pending] = _uniform(low, high, [rngs[idx[j]] for j in pending.tolist()])
+                a[pending], b[pending], ok = self._intervals(v0[pending])
+                pending = pending[~ok]
+                if not pending.size:
+                    break
+        rows = np.asarray(idx)
+        self._speed[rows] = v0
+        self._strides[rows] = 0
+        self._all_within[rows] = True
+        self._scheduled[rows] = scheduled
+        if scheduled:
+            self._target[rows] = self._schedule[0]
+            return
+        self._target[rows] = self._draw_targets(rows, a, b)
 
     def _check_options(self, options: dict[str, Any]) -> dict[str, Any]:
         """The reset options as the single env checks them (``apex_speed`` as a float)."""
@@ -280,8 +459,7 @@ class SlipReturnMapVectorEnv(VectorEnv):
             for s in seeds:
                 check_seed(s)
         options = self._check_options(options)
-        for i in np.flatnonzero(mask):
-            self._reset_one(int(i), seeds[i], options)
+        self._reset_many(np.flatnonzero(mask).tolist(), seeds, options)
         self._autoreset[mask] = False
         return self._obs(), self._reset_info(mask)
 
@@ -306,59 +484,40 @@ class SlipReturnMapVectorEnv(VectorEnv):
         lo, hi = self._env._angle_lo, self._env._angle_hi
         return np.clip(a, lo, hi), (a < lo) | (a > hi)
 
-    def _new_targets(self, idx: np.ndarray) -> None:
-        """Targets after a successful stride of the sub-environments ``idx``."""
-        sched = idx[self._scheduled[idx]]
-        if sched.size:
-            pos = np.minimum(self._strides[sched], self._schedule.size - 1)
-            self._target[sched] = self._schedule[pos]
-        free = idx[~self._scheduled[idx]]
-        e = self._env
-        due = free[self._strides[free] % e.target_hold_strides == 0]
-        if not due.size:
-            return
-        speeds = self._speed[due]
-        lo, hi = np.empty(due.size), np.empty(due.size)
-        _dyn.reachable_range_batch(speeds, e._angle_lo, e._angle_hi, e.reachable_samples,
-                                   *self._args, lo, hi)
-        band = e.target_band
-        for i, v, a, b in zip(due.tolist(), speeds.tolist(), lo.tolist(), hi.tolist(),
-                              strict=True):
-            self._target[i] = draw_target(self._rngs[i], band_interval(v, a, b, band))
-
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:
         if self._rngs[0] is None:
             raise RuntimeError("call reset() before step()")
         angle, clipped = self._angles(actions)
         n = self.num_envs
-        resetting = self._autoreset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP \
-            else np.zeros(n, bool)
+        e = self._env
+        next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
+        resetting = self._autoreset if next_step else np.zeros(n, bool)
         live = ~resetting
         target = self._target.copy()
         v_next, codes, ok = np.empty(n), np.empty(n, np.int64), np.empty(n, bool)
-        error, reward_tracking, reward_failure, apex_height = (np.empty(n) for _ in range(4))
-        _step_kernel(self._speed, target, self._strides, self._all_within, live, angle,
-                     self._env.failure_penalty, self._env.success_tolerance,
-                     self._env.episode_horizon,
-                     2.0, *self._args, v_next, codes, ok, error, reward_tracking, reward_failure,
-                     apex_height)
-        self._new_targets(np.flatnonzero(ok))
-        terminated = live & ~ok
-        truncated = live & (self._strides >= self.max_episode_steps) \
-            if self.max_episode_steps is not None else np.zeros(n, bool)
-        rewards = reward_tracking + reward_failure
+        error, reward_tracking, reward_failure, apex_height, rewards, a, b = (
+            np.empty(n) for _ in range(7))
+        terminated, truncated, due = (np.empty(n, bool) for _ in range(3))
+        _step_kernel(self._speed, self._target, self._strides, self._all_within, live, angle,
+                     self._scheduled, self._schedule, e.target_hold_strides,
+                     self.max_episode_steps or 0, e.failure_penalty, e.success_tolerance,
+                     e.episode_horizon, 2.0, e._angle_lo, e._angle_hi, e.reachable_samples,
+                     *e.target_band, *self._args, v_next, codes, ok, error, reward_tracking,
+                     reward_failure, apex_height, rewards, terminated, truncated, due, a, b)
+        if due.any():
+            rows = np.flatnonzero(due)
+            self._target[rows] = self._draw_targets(rows, a[rows], b[rows])
 
-        step_values = {"next_apex_speed": v_next, "target_speed": target,
-                       "next_target_speed": self._target.copy(), "touchdown_angle": angle,
-                       "apex_height": apex_height, "tracking_error": error,
-                       "reward_tracking": reward_tracking, "reward_failure": reward_failure}
-        step_info: dict[str, Any] = {k: step_values[k] for k in _STEP_FLOAT_KEYS}
-        step_info["status"] = _STATUS_OBJECTS[codes]
-        step_info["action_clipped"] = clipped
-        step_info["is_success"] = self._all_within.copy()
+        step_info: dict[str, Any] = {
+            "next_apex_speed": v_next, "target_speed": target,
+            "next_target_speed": self._target.copy(), "touchdown_angle": angle,
+            "apex_height": apex_height, "tracking_error": error,
+            "reward_tracking": reward_tracking, "reward_failure": reward_failure,
+            "status": _STATUS_OBJECTS[codes], "action_clipped": clipped,
+            "is_success": self._all_within.copy()}
         done = terminated | truncated
-        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+        if next_step:
             info = _masked(step_info, live)
             ended = resetting
         else:
@@ -372,12 +531,10 @@ class SlipReturnMapVectorEnv(VectorEnv):
                 info["final_obs"], info["_final_obs"] = final_obs, done.copy()
                 info["final_info"], info["_final_info"] = _masked(step_info, done), done.copy()
         if ended.any():
-            for i in np.flatnonzero(ended).tolist():
-                self._reset_one(i, None, {})
+            self._reset_many(np.flatnonzero(ended).tolist(), None, {})
             info = _merge(info, self._reset_info(ended))
         obs = self._obs()
-        self._autoreset = done if self.autoreset_mode == AutoresetMode.NEXT_STEP \
-            else np.zeros(n, bool)
+        self._autoreset = done if next_step else np.zeros(n, bool)
         return obs, rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs: Any) -> None:
