@@ -51,7 +51,6 @@ __all__ = ["SlipReturnMapVectorEnv"]
 
 _STEP_FLOAT_KEYS = ("next_apex_speed", "target_speed", "next_target_speed", "touchdown_angle",
                     "apex_height", "tracking_error", "reward_tracking", "reward_failure")
-_RESET_KEYS = ("apex_speed", "target_speed", "apex_height")
 _RESET_OPTIONS = frozenset({"apex_speed", "target_schedule", "reset_mask"})
 
 
@@ -239,13 +238,31 @@ def _step_kernel(speed, target, strides, all_within, live, angle, scheduled, sch
         out_b[due] = b
 
 
-def _uniform(low: Any, high: Any, rngs: list[np.random.Generator | None]) -> np.ndarray:
-    """``rngs[i].uniform(low[i], high[i])`` for every generator (0 where it is None):
-    numpy's ``uniform`` is ``low + (high - low) * random()``, the same IEEE operations
-    as here, so each value and each generator's state are those of the scalar call, at
-    a third of its cost."""
-    d = np.array([0.0 if r is None else r.random() for r in rngs])
-    return low + (high - low) * d
+def _uniform(low: float, high: float, rngs: list[np.random.Generator]) -> np.ndarray:
+    """``rng.uniform(low, high)`` of every generator: numpy's ``uniform`` is ``low +
+    (high - low) * random()``, the same IEEE operations as here, so each value and each
+    generator's state are those of the scalar call, at a third of its cost."""
+    return low + (high - low) * np.array([r.random() for r in rngs])
+
+
+@nb.njit(cache=True)
+def _clip_angles(a, lo, hi, out, clipped):  # pragma: no cover - compiled
+    """``out = clip(a, lo, hi)`` and ``clipped = (a < lo) | (a > hi)``; the index of the
+    first angle that is not finite, or -1."""
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return i
+        clipped[i] = a[i] < lo or a[i] > hi
+        out[i] = min(max(a[i], lo), hi)
+    return -1
+
+
+@nb.njit(cache=True)
+def _apex_heights(v, mask, two, m, g, E, out):  # pragma: no cover - compiled
+    """``SlipParams.apex_height`` of the speeds in ``mask`` (0 elsewhere), with libm's
+    ``pow`` as Python's ``v ** 2`` (see :func:`_step_kernel`)."""
+    for i in range(v.shape[0]):
+        out[i] = (E - 0.5 * m * v[i]**two) / (m * g) if mask[i] else 0.0
 
 
 def _masked(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
@@ -258,7 +275,7 @@ def _masked(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
     every = bool(mask.all())
     for key, value in values.items():
         if every:
-            out[key] = value.copy()
+            out[key] = value  # a fresh array of this step
         else:
             out[key] = np.where(mask, value, None if value.dtype == object else 0).astype(
                 value.dtype)
@@ -354,15 +371,14 @@ class SlipReturnMapVectorEnv(VectorEnv):
         return a, b, ok
 
     def _draw_targets(self, rows: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """``draw_target`` of the intervals ``[a, b]`` of the sub-environments ``rows``:
-        no draw where ``a == b``."""
-        draw = a != b
-        if not draw.any():
-            return a.copy()
-        rngs = self._rngs
-        return np.where(draw, _uniform(a, b, [rngs[i] if d else None for i, d in
-                                            zip(rows.tolist(), draw.tolist(), strict=True)]),
-                        a)
+        """``draw_target`` of the intervals ``[a, b]`` of the sub-environments ``rows``
+        (finite speeds): no draw where ``a == b``, where ``a + (b - a) * 0`` is ``a``."""
+        d = np.zeros(a.size)
+        draw = np.flatnonzero(a != b)
+        if draw.size:
+            rngs = self._rngs
+            d[draw] = [rngs[i].random() for i in rows[draw].tolist()]
+        return a + (b - a) * d  # numpy's uniform(a, b) (see _uniform)
 
     def _reset_many(self, idx: list[int], seeds: list[int | None] | None,
                     options: dict[str, Any]) -> None:
@@ -415,22 +431,14 @@ class SlipReturnMapVectorEnv(VectorEnv):
             self._schedule = np.asarray(target_schedule_arg(options["target_schedule"], v_max))
         return options
 
-    def _apex_heights(self, speeds: np.ndarray) -> list[float]:
-        # per float, as the single env computes it: Python's v**2 (libm pow) differs from
-        # numpy's v*v in the last bit for about 0.1 % of speeds
-        height = self.slip_params.apex_height
-        return [height(v) for v in speeds.tolist()]
-
     def _reset_info(self, mask: np.ndarray) -> dict[str, Any]:
-        v = self._speed
-        info: dict[str, Any] = {}
-        heights = np.zeros(self.num_envs)
-        heights[mask] = self._apex_heights(v[mask])
-        values = {"apex_speed": v, "target_speed": self._target, "apex_height": heights}
-        for key in _RESET_KEYS:
-            info[key] = np.where(mask, values[key], 0.0)
-            info[f"_{key}"] = mask.copy()
-        return info
+        p = self.slip_params
+        heights = np.empty(self.num_envs)
+        _apex_heights(self._speed, mask, 2.0, p.mass, p.gravity, p.energy, heights)
+        return {"apex_speed": np.where(mask, self._speed, 0.0), "_apex_speed": mask.copy(),
+                "target_speed": np.where(mask, self._target, 0.0),
+                "_target_speed": mask.copy(), "apex_height": heights,
+                "_apex_height": mask.copy()}
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -477,12 +485,11 @@ class SlipReturnMapVectorEnv(VectorEnv):
         if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got {a.shape}")
         a = a.reshape(self.num_envs)
-        bad = ~np.isfinite(a)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
+        angle, clipped = np.empty(self.num_envs), np.empty(self.num_envs, bool)
+        i = _clip_angles(a, self._env._angle_lo, self._env._angle_hi, angle, clipped)
+        if i >= 0:
             raise ValueError(f"touchdown angle of env {i} must be finite, got {a[i]!r}")
-        lo, hi = self._env._angle_lo, self._env._angle_hi
-        return np.clip(a, lo, hi), (a < lo) | (a > hi)
+        return angle, clipped
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:
