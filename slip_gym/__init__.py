@@ -7,7 +7,9 @@ namespace::
     env = gym.make("slip_gym:slip_gym/SlipReturnMap-v0")
 """
 
-from gymnasium.envs.registration import WrapperSpec, register, registry
+import dataclasses
+
+from gymnasium.envs.registration import EnvSpec, WrapperSpec, register, registry
 
 from slip_gym.slip import (
     SlipParams,
@@ -39,6 +41,10 @@ __all__ = [
 EPISODE_HORIZON = WrapperSpec("EpisodeHorizon", "slip_gym.envs.stride_task:EpisodeHorizon", {})
 
 if "slip_gym/SlipReturnMap-v0" not in registry:
+    from slip_gym.envs.stride_task import HorizonSpec
+
+    # EpisodeHorizon for gym.make beside a vector_entry_point for gymnasium.make_vec,
+    # which refuses additional wrappers: a HorizonSpec leaves it out of make_vec's copy
     register(
         id="slip_gym/SlipReturnMap-v0",
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
@@ -46,11 +52,11 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
         max_episode_steps=200,
         # an episode return of -2: a mean tracking error of 1 % over 200 strides, no failure
         reward_threshold=-2.0,
-        # no EpisodeHorizon: gymnasium.make_vec refuses a vector_entry_point beside
-        # additional wrappers. The failure penalty counts against the registered 200 (the
-        # env's DEFAULT_HORIZON); the vector env counts against its own max_episode_steps;
-        # EpisodeHorizon(gym.make(..., max_episode_steps=k)) makes it k.
+        additional_wrappers=(EPISODE_HORIZON,),
     )
+    registry["slip_gym/SlipReturnMap-v0"] = HorizonSpec(**{
+        f.name: getattr(registry["slip_gym/SlipReturnMap-v0"], f.name)
+        for f in dataclasses.fields(EnvSpec) if f.init})
 if "slip_gym/SlipReturnMap3D-v0" not in registry:
     register(
         id="slip_gym/SlipReturnMap3D-v0",

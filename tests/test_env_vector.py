@@ -126,7 +126,7 @@ def test_failure_penalty_counts_against_the_vector_limit(limit):
     _, reward, terminated, _, info = env.step(np.array([[62 * deg], [74 * deg]], np.float32))
     assert info["status"][0] == "backward" and terminated[0] and not terminated[1]
     assert reward[0] == info["reward_failure"][0] == -(limit - 1)
-    single = EpisodeHorizon(gym.make(ENV, max_episode_steps=limit))
+    single = gym.make(ENV, max_episode_steps=limit)  # EpisodeHorizon from the registration
     single.reset(seed=0, options={"apex_speed": 3.0, "target_schedule": [3.0]})
     single.step(np.array([74 * deg], np.float32))
     assert single.step(np.array([62 * deg], np.float32))[1] == reward[0]

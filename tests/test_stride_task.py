@@ -29,15 +29,18 @@ def _fail_at_second_stride(env):
 
 @pytest.mark.parametrize("limit", [10, 1000])
 def test_failure_penalty_uses_the_limit_of_gym_make(limit):
-    """SlipReturnMap-v0 has a vector entry point, beside which gymnasium.make_vec refuses
-    additional wrappers: EpisodeHorizon is applied by hand around gym.make's TimeLimit."""
-    from slip_gym.envs.stride_task import EpisodeHorizon
-
-    env = EpisodeHorizon(gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=limit))
+    """gym.make(..., max_episode_steps=N): a failure at stride 2 forfeits N - 1 strides;
+    the same id still builds its batched vector env through make_vec."""
+    env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=limit)
+    assert env.unwrapped.episode_horizon == limit
     reward, info = _fail_at_second_stride(env)
     assert info["reward_failure"] == -(limit - 1)
     assert reward == info["reward_failure"]
-    assert not gym.spec("slip_gym/SlipReturnMap-v0").additional_wrappers
+    vec = gym.make_vec("slip_gym/SlipReturnMap-v0", num_envs=2,
+                       vectorization_mode="vector_entry_point", max_episode_steps=limit)
+    assert type(vec).__name__ == "SlipReturnMapVectorEnv"
+    assert vec.unwrapped._env.episode_horizon == limit
+    assert gym.make_vec("slip_gym/SlipReturnMap-v0", num_envs=2).max_episode_steps == 200
 
 
 def test_failure_penalty_of_the_registered_limit_and_of_the_constructor():
@@ -52,9 +55,7 @@ def test_failure_penalty_of_the_registered_limit_and_of_the_constructor():
 
 
 def test_the_limit_survives_a_remake_from_the_spec():
-    from slip_gym.envs.stride_task import EpisodeHorizon
-
-    env = EpisodeHorizon(gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=12))
+    env = gym.make("slip_gym/SlipReturnMap-v0", max_episode_steps=12)
     again = gym.make(env.spec)
     assert again.unwrapped.episode_horizon == 12
     env = gym.make("slip_gym/SlipReturnMap3D-v0", max_episode_steps=12)

@@ -15,11 +15,9 @@ where ``n_left`` is the number of strides the failure forfeits, this one include
 that :class:`~slip_gym.envs.stride_task.EpisodeHorizon` hands down, else the
 constructor's ``max_episode_steps``, else 200, the registered limit; see
 :mod:`slip_gym.envs.stride_task`), so that ending an episode early never pays: each
-forfeited stride costs ``failure_penalty`` (default 1.0, a 100 % tracking error). This
-id has a ``vector_entry_point``, next to which ``gymnasium.make_vec`` refuses additional
-wrappers, so ``gym.make`` does not apply ``EpisodeHorizon`` here: with another
-``max_episode_steps=H``, wrap the env: ``EpisodeHorizon(gym.make(...,
-max_episode_steps=H))``. The vector env counts against its own ``max_episode_steps``.
+forfeited stride costs ``failure_penalty`` (default 1.0, a 100 % tracking error), so
+``gym.make(..., max_episode_steps=H)`` counts against ``H``. The vector env counts
+against its own ``max_episode_steps``.
 A failed stride terminates the episode with ``info["status"]`` naming the failure.
 
 Target schedule: at reset and every ``target_hold_strides`` strides, the next target is

@@ -12,10 +12,11 @@ with ``H`` the episode limit *in force*: the ``TimeLimit`` that ``gym.make`` app
 :class:`EpisodeHorizon` (registered as an additional wrapper of the slip_gym envs)
 hands to the unwrapped env; without a ``TimeLimit`` (a directly constructed env), the
 env's ``max_episode_steps`` constructor argument, else its default. So ending an
-episode early never pays, whatever the limit. ``SlipReturnMap-v0`` is the exception:
-``gymnasium.make_vec`` refuses its ``vector_entry_point`` beside additional wrappers, so
-there ``EpisodeHorizon`` is applied by hand for a limit other than the registered 200
-(its vector env counts against its own ``max_episode_steps``).
+episode early never pays, whatever the limit. ``SlipReturnMap-v0`` also has a
+``vector_entry_point``, beside which ``gymnasium.make_vec`` refuses additional wrappers:
+its registration is a :class:`HorizonSpec`, which ``gym.make`` applies with
+``EpisodeHorizon`` and ``make_vec`` copies without it (its vector env counts against
+its own ``max_episode_steps``).
 
 A stride whose next apex has a negative forward speed went backward: it ends the
 episode with status ``backward`` (:func:`stride_status`), as on the SLIP template,
@@ -24,12 +25,15 @@ where such a stride has no next apex in the running direction.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import EnvSpec
 
 from slip_gym.config import SlipConfig, load_slip_config
 from slip_gym.slip.params import SlipParams
@@ -38,6 +42,7 @@ from slip_gym.slip.status import Status
 __all__ = [
     "EpisodeHorizon",
     "EpisodeHorizonMixin",
+    "HorizonSpec",
     "action_angle",
     "check_max_episode_steps",
     "check_options",
@@ -126,6 +131,25 @@ class EpisodeHorizon(gym.Wrapper, gym.utils.RecordConstructorArgs):
         setter = getattr(env.unwrapped, "set_time_limit", None)
         if setter is not None:
             setter(time_limit_of(env))
+
+
+@dataclasses.dataclass
+class HorizonSpec(EnvSpec):
+    """The registration of an env with both :class:`EpisodeHorizon` (an additional
+    wrapper, so that ``gym.make(id, max_episode_steps=H)`` counts the failure penalty
+    against ``H``) and a ``vector_entry_point``, beside which ``gymnasium.make_vec``
+    refuses additional wrappers. ``make_vec`` works on a deep copy of the spec, so a
+    deep copy leaves ``EpisodeHorizon`` out (a plain :class:`EnvSpec`): the vector env
+    counts against its own ``max_episode_steps``, and the sync and async envs of
+    ``make_vec`` against the registered limit unless ``wrappers=[EpisodeHorizon]`` is
+    given. ``gym.make`` takes the registered spec itself and applies it."""
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> EnvSpec:
+        fields = {f.name: copy.deepcopy(getattr(self, f.name), memo)
+                  for f in dataclasses.fields(EnvSpec) if f.init}
+        fields["additional_wrappers"] = tuple(
+            w for w in fields["additional_wrappers"] if w.name != "EpisodeHorizon")
+        return EnvSpec(**fields)
 
 
 def refuse_copy(env: Any) -> None:
