@@ -159,3 +159,39 @@ def test_bad_arguments_are_refused_by_name():
     env.reset(seed=0)
     with pytest.raises(TypeError, match="actions"):
         env.step([["a"], ["b"]])
+
+
+def test_lane_kernels_are_the_scalar_functions_to_the_bit():
+    """The strides integrated side by side in SIMD lanes (and their lift-offs located
+    in lanes) give the scalar return map's speeds and statuses bit for bit, over the
+    whole box of speeds and a wide band of angles (every status occurs); the batched
+    target intervals are the single env's; the batched uniform draws are numpy's."""
+    from slip_gym.envs.slip_return_map_v0 import target_interval
+    from slip_gym.envs.slip_return_map_v0_vector import _strides, _uniform
+    from slip_gym.slip import dynamics as _dyn
+
+    env = SlipReturnMapVectorEnv(2)
+    args = env._args
+    rng = np.random.default_rng(3)
+    n = 20_000
+    v = rng.uniform(0.0, env.slip_params.max_apex_speed, n)
+    alpha = rng.uniform(0.6, 1.55, n)
+    v_ref, code_ref = np.empty(n), np.empty(n, np.int64)
+    _dyn.return_map_batch(v, alpha, *args, v_ref, code_ref)
+    v_out, code_out = np.empty(n), np.empty(n, np.int64)
+    _strides(v, alpha, *args, v_out, code_out)
+    np.testing.assert_array_equal(code_out, code_ref)
+    np.testing.assert_array_equal(v_out.view(np.int64), v_ref.view(np.int64))
+    assert len(set(code_ref.tolist())) >= 4
+
+    e = env._env
+    speeds = rng.uniform(0.5, 6.0, 300)
+    a, b, ok = env._intervals(speeds)
+    for i, s in enumerate(speeds.tolist()):
+        ref = target_interval(s, e._angle_lo, e._angle_hi, e.reachable_samples, e._args,
+                              e.target_band)
+        assert (a[i], b[i], bool(ok[i])) == ref, (s, ref)
+
+    gens = [np.random.default_rng(i) for i in range(50)]
+    draws = _uniform(3.1, 5.1, gens)
+    assert draws.tolist() == [np.random.default_rng(i).uniform(3.1, 5.1) for i in range(50)]

@@ -44,7 +44,7 @@ from slip_gym.envs.stride_task import (
     number_arg,
 )
 from slip_gym.slip import dynamics as _dyn
-from slip_gym.slip._dop853 import dop853_stance_step
+from slip_gym.slip._dop853 import dop853_radial_step, dop853_stance_step
 from slip_gym.slip.status import STATUS_NAMES
 
 __all__ = ["SlipReturnMapVectorEnv"]
@@ -74,11 +74,77 @@ def _step_lanes(x, y, u, w, h, kc, l0, g, x1, y1, u1, w1):  # pragma: no cover -
         x1[j], y1[j], u1[j], w1[j] = _lane_step(x[j], y[j], u[j], w[j], h[j], kc, l0, g)
 
 
+_lane_radial_step = nb.njit(error_model="numpy", inline="always", cache=True)(
+    dop853_radial_step.py_func)
+
+
+@nb.njit(error_model="numpy", cache=True)
+def _radial_lanes(x, y, u, w, t, dr, kc, l0, g, x1, y1, u1, w1):  # pragma: no cover
+    """One radial (Henon) step of every lane (the same step as ``dop853_radial_step``)."""
+    for j in range(x.shape[0]):
+        x1[j], y1[j], u1[j], w1[j], _ = _lane_radial_step(x[j], y[j], u[j], w[j], t[j],
+                                                          dr[j], kc, l0, g)
+
+
+@nb.njit(cache=True)
+def _liftoffs(n, bx, by, bu, bv, bt, bh, bx1, by1, bu1, bv1, bjob, kc, l0, g, out_v,
+              out_code):  # pragma: no cover - compiled
+    """``dynamics._locate_liftoff`` and ``_liftoff_status`` of the first ``n`` buffered
+    crossings (the last state before it, its time and step, the state after it), side
+    by side: Henon's step and the Newton polish in lanes, each crossing with the scalar
+    function's tests, steps and step sizes; a crossing that needs the bracketed Newton
+    search takes the scalar function."""
+    w_ = bx.shape[0]
+    x2, y2, u2, v2 = np.empty(w_), np.empty(w_), np.empty(w_), np.empty(w_)
+    dr, dt = np.zeros(w_), np.zeros(w_)
+    xs, ys, us, vs = np.empty(w_), np.empty(w_), np.empty(w_), np.empty(w_)
+    active = np.zeros(w_, np.bool_)
+    for e in range(w_):
+        if e >= n:  # a harmless state for the idle lanes
+            bx[e], by[e], bu[e], bv[e], bt[e], dr[e] = 0.0, l0, 0.0, 1.0, 0.0, 0.0
+            continue
+        r0, rdot0 = _dyn._radial(bx[e], by[e], bu[e], bv[e])
+        _, rdot1 = _dyn._radial(bx1[e], by1[e], bu1[e], bv1[e])
+        active[e] = rdot0 > 0.0 and rdot0 > 0.7 * rdot1
+        dr[e] = l0 - r0
+    _radial_lanes(bx, by, bu, bv, bt, dr, kc, l0, g, x2, y2, u2, v2)
+    for e in range(n):
+        if not active[e]:
+            x2[e], y2[e], u2[e], v2[e], _ = _dyn._locate_liftoff(
+                bx[e], by[e], bu[e], bv[e], bt[e], bh[e], kc, l0, g, bx1[e], by1[e],
+                bu1[e], bv1[e])
+    for e in range(n, w_):
+        x2[e], y2[e], u2[e], v2[e] = 0.0, l0, 0.0, 1.0
+    for _ in range(4):
+        more = False
+        for e in range(n):
+            if not active[e]:
+                continue
+            r, rdot = _dyn._radial(x2[e], y2[e], u2[e], v2[e])
+            if abs(r - l0) <= _dyn._LIFTOFF_TOL * l0 or not abs(rdot) > 0.0:
+                active[e] = False
+            else:
+                dt[e] = (l0 - r) / rdot
+                more = True
+        if not more:
+            break
+        _step_lanes(x2, y2, u2, v2, dt, kc, l0, g, xs, ys, us, vs)
+        for e in range(n):
+            if active[e]:
+                x2[e], y2[e], u2[e], v2[e] = xs[e], ys[e], us[e], vs[e]
+    for e in range(n):
+        status, vx = _dyn._liftoff_status(u2[e], v2[e])
+        i = bjob[e]
+        out_code[i] = status
+        out_v[i] = vx if status == _dyn.OK else math.nan
+
+
 @nb.njit(cache=True)
 def _strides(v, alpha, m, k, l0, g, E, out_v, out_code):  # pragma: no cover - compiled
     """The return map of every ``(v[i], alpha[i])``, as ``dynamics.return_map_batch``
     computes it (the same flight, stance steps, lift-off and status), with ``_LANES``
-    stances integrated side by side: each lane takes the next stride when its own ends."""
+    stances integrated side by side: each lane takes the next stride when its own ends,
+    and the lift-offs are located ``_LANES`` at a time (:func:`_liftoffs`)."""
     n = v.shape[0]
     kc = k / m
     t_max = _dyn.MAX_STANCE_HALF_PERIODS * math.pi / math.sqrt(kc)
@@ -87,6 +153,11 @@ def _strides(v, alpha, m, k, l0, g, E, out_v, out_code):  # pragma: no cover - c
     sx, sy = np.zeros(w_), np.full(w_, l0)  # an idle lane steps a harmless state
     su, sv, st, sh = np.zeros(w_), np.zeros(w_), np.zeros(w_), np.zeros(w_)
     x1, y1, u1, w1 = np.empty(w_), np.empty(w_), np.empty(w_), np.empty(w_)
+    bx, by, bu, bv, bt, bh = (np.empty(w_), np.empty(w_), np.empty(w_), np.empty(w_),
+                              np.empty(w_), np.empty(w_))
+    bx1, by1, bu1, bv1 = np.empty(w_), np.empty(w_), np.empty(w_), np.empty(w_)
+    bjob = np.empty(w_, np.int64)
+    nbuf = 0
     job = np.full(w_, -1)
     nxt = 0
     busy = 0
@@ -105,6 +176,8 @@ def _strides(v, alpha, m, k, l0, g, E, out_v, out_code):  # pragma: no cover - c
                 sh[s] = _dyn._stance_step_size(vx, vy, m, k, l0)
                 busy += 1
         if busy == 0:
+            _liftoffs(nbuf, bx, by, bu, bv, bt, bh, bx1, by1, bu1, bv1, bjob, kc, l0, g,
+                      out_v, out_code)
             return
         _step_lanes(sx, sy, su, sv, sh, kc, l0, g, x1, y1, u1, w1)
         for s in range(w_):
@@ -119,11 +192,14 @@ def _strides(v, alpha, m, k, l0, g, E, out_v, out_code):  # pragma: no cover - c
                 out_code[i], out_v[i], job[s] = _dyn.FALL, math.nan, -1
                 busy -= 1
             elif x1[s] * x1[s] + y1[s] * y1[s] >= l0sq:
-                _, _, vx, vy, _ = _dyn._locate_liftoff(sx[s], sy[s], su[s], sv[s], t, h, kc,
-                                                       l0, g, x1[s], y1[s], u1[s], w1[s])
-                status, vx = _dyn._liftoff_status(vx, vy)
-                out_code[i] = status
-                out_v[i] = vx if status == _dyn.OK else math.nan
+                bx[nbuf], by[nbuf], bu[nbuf], bv[nbuf] = sx[s], sy[s], su[s], sv[s]
+                bt[nbuf], bh[nbuf], bjob[nbuf] = t, h, i
+                bx1[nbuf], by1[nbuf], bu1[nbuf], bv1[nbuf] = x1[s], y1[s], u1[s], w1[s]
+                nbuf += 1
+                if nbuf == w_:
+                    _liftoffs(nbuf, bx, by, bu, bv, bt, bh, bx1, by1, bu1, bv1, bjob, kc,
+                              l0, g, out_v, out_code)
+                    nbuf = 0
                 job[s] = -1
                 busy -= 1
             else:
