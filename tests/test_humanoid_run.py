@@ -159,21 +159,39 @@ def test_deadbeat_runs_thirty_strides_with_flight():
     assert all(i["peak_torque_ratio"] <= 1.0 + 1e-9 for i in infos)
 
 
+def test_render_fps_is_the_rate_frames_are_drawn_at():
+    """rgb_array: one frame per stride at the robot's stride rate; rgb_array_list: the
+    runner draws every round(1 / (30 dt)) = 33 ticks of 1 ms, so 30.3 frames per second
+    of simulated time, not 30 (a 1 % drift of the clip)."""
+    from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
+
+    for env_id in ("slip_gym/HumanoidRun-v0", "slip_gym/HumanoidRun-v1"):
+        env = gym.make(env_id, render_mode="rgb_array")
+        assert env.metadata["render_fps"] == pytest.approx(1.0 / HumanoidRunEnv.stride_seconds)
+        env = gym.make(env_id, render_mode="rgb_array_list")
+        assert env.metadata["render_fps"] == pytest.approx(1.0 / 0.033)
+    assert gym.make("slip_gym/HumanoidRun-v0").metadata["render_fps"] == pytest.approx(
+        gym.make("slip_gym/SlipReturnMap-v0", params="g1",
+                 speed_range=(0.55, 1.15)).metadata["render_fps"])
+
+
 @pytest.mark.slow
-def test_record_video_plays_in_simulated_time(tmp_path):
-    """RecordVideo on HumanoidRun: one frame per stride at the template's stride rate,
-    so the clip spans about the simulated time of its strides (measured 4.13 s of clip
-    for 3.48 s simulated at 0.95 m/s: the robot's strides are shorter than the
-    template's). In rgb_array_list mode render() returns every frame of the strides at
-    30 Hz of simulated time: a real-time video for save_video."""
+@pytest.mark.parametrize("env_id", ["slip_gym/HumanoidRun-v0", "slip_gym/HumanoidRun-v1"])
+def test_record_video_plays_in_simulated_time(tmp_path, env_id):
+    """RecordVideo on HumanoidRun: the written clip lasts the simulated time of its
+    strides to within 10 %, measured from the file (frames and frame rate as stored),
+    both as the clip's duration (frames / fps: the reset's apex and one frame per
+    stride) and as the time its last frame is shown at ((frames - 1) / fps). In
+    rgb_array_list mode render() returns every frame of the strides at 30.3 Hz of
+    simulated time: a real-time video for save_video."""
+    import imageio.v3 as iio
     from gymnasium.wrappers import RecordVideo
 
     from slip_gym.commands.train import build_agent
 
     agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
     strides = 12
-    env = RecordVideo(gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array",
-                               max_episode_steps=strides),
+    env = RecordVideo(gym.make(env_id, render_mode="rgb_array", max_episode_steps=strides),
                       str(tmp_path), episode_trigger=lambda e: True, disable_logger=True)
     obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
     t0 = env.unwrapped.runner.t
@@ -181,23 +199,20 @@ def test_record_video_plays_in_simulated_time(tmp_path):
         obs, _, terminated, _, info = env.step(agent.predict(obs)[0])
         assert not terminated, info["status"]
     sim = info["sim_time"] - t0
-    fps = env.metadata["render_fps"]
     env.close()
-    import imageio.v3 as iio
 
     (clip,) = tmp_path.glob("*.mp4")
     frames = sum(1 for _ in iio.imiter(clip))
+    fps = float(iio.immeta(clip)["fps"])
     assert frames == strides + 1  # the reset's apex and one per stride
-    template = env.unwrapped._template
-    assert fps == pytest.approx(template.metadata["render_fps"])
-    assert abs(strides / fps - sim) <= 0.25 * sim, (strides / fps, sim)
+    assert abs(frames / fps - sim) <= 0.10 * sim, (frames / fps, sim)
+    assert abs((frames - 1) / fps - sim) <= 0.10 * sim, ((frames - 1) / fps, sim)
 
-    env = gym.make("slip_gym/HumanoidRun-v0", render_mode="rgb_array_list")
-    assert env.metadata["render_fps"] == 30
+    env = gym.make(env_id, render_mode="rgb_array_list")
     obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
     t0 = env.unwrapped.runner.t
     total = 0
     for _ in range(3):
         obs, _, terminated, _, info = env.step(agent.predict(obs)[0])
         total += len(env.render())
-    assert abs(total - 30 * (info["sim_time"] - t0)) <= 3
+    assert abs(total / env.metadata["render_fps"] - (info["sim_time"] - t0)) <= 0.04

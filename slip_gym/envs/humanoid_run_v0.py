@@ -49,11 +49,15 @@ joint within 1 % of its limit), ``peak_torque_ratio``, ``status``, ``tracking_er
 
 ``render_mode="rgb_array"``: MuJoCo's offscreen renderer, a camera tracking the pelvis
 (set ``MUJOCO_GL=egl`` without a display), one frame per step (the apex a stride ends
-at); ``metadata["render_fps"]`` is the template's strides per second (as in
-``SlipReturnMap-v0``), so ``RecordVideo`` plays in simulated time. For every frame of
-a stride, ``render_mode="rgb_array_list"``: ``render()`` returns the frames drawn at
-``frame_fps`` (30) Hz of simulated time during the steps since the last call, for
-``gymnasium.utils.save_video.save_video(frames, fps=30)``.
+at); ``metadata["render_fps"]`` is the robot's strides per second (``1 /
+stride_seconds``, measured; not the template's, whose strides are 6-10 % longer), so
+``RecordVideo`` (which records one frame per step and one at reset) plays at about the
+simulated pace: 12 strides at 0.95 m/s make a 3.77 s clip for 3.48 s (v0) and 3.71 s
+(v1) simulated. For every frame of a stride, ``render_mode="rgb_array_list"``:
+``render()`` returns the frames drawn every 33 ms of simulated time (``frame_fps`` 30
+rounded to the 1 ms ticks; ``render_fps`` is 30.3) during the steps since the last
+call, for ``gymnasium.utils.save_video.save_video(frames, fps=env.metadata
+["render_fps"])``: a real-time video.
 """
 
 from __future__ import annotations
@@ -108,6 +112,11 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
                                           "render_fps": 30}
     #: frames per second of simulated time in ``rgb_array_list`` mode
     frame_fps = 30.0
+    #: the robot's apex-to-apex time [s] (``rgb_array`` draws one frame per stride at
+    #: ``render_fps = 1 / stride_seconds``). Measured with deadbeat: 0.27-0.29 s on v0
+    #: at 0.75-1.0 m/s, 0.30-0.34 s on v1 at 0.95-0.75 m/s; the template's strides are
+    #: 6-10 % longer (0.32 s at 0.95 m/s), as the robot's flights are shorter.
+    stride_seconds = 0.29
     DEFAULT_HORIZON = 60
 
     def __init__(
@@ -167,9 +176,6 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         )
         self.slip_params = slip.params
         self.config = self._template.config
-        fps = self.frame_fps if render_mode == "rgb_array_list" else \
-            self._template.metadata["render_fps"]
-        self.metadata = {**self.metadata, "render_fps": fps}
         self.target_hold_strides = target_hold_strides
         self.failure_penalty = float(failure_penalty)
         self.max_stride_seconds = float(max_stride_seconds)
@@ -179,6 +185,13 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         self.action_space = self._template.action_space
         self._angle_lo = float(self.action_space.low[0])
         self._angle_hi = float(self.action_space.high[0])
+        if render_mode == "rgb_array_list":
+            fps = self._frame_rate()
+        elif render_mode == "rgb_array":
+            fps = 1.0 / self.stride_seconds
+        else:
+            fps = self._template.metadata["render_fps"]
+        self.metadata = {**self.metadata, "render_fps": fps}
         self.runner = None
         #: called as ``frame_callback(runner)`` at 30 Hz of simulated time inside a step
         #: (video recording); None for none
@@ -191,6 +204,14 @@ class HumanoidRunEnv(EpisodeHorizonMixin, gym.Env):
         self._schedule: list[float] | None = None
 
     # -- helpers ------------------------------------------------------------------------
+
+    def _frame_rate(self) -> float:
+        """Frames per second of ``rgb_array_list``: the runner draws every ``round(1 /
+        (frame_fps dt))`` ticks of ``dt``, so 1 / (that many ticks) [Hz] (30.3 at 1 kHz)."""
+        from slip_gym.robots.g1 import ContactSettings
+
+        dt = ContactSettings().timestep  # the model's (G1Loop builds it with these)
+        return 1.0 / (max(round(1.0 / (self.frame_fps * dt)), 1) * dt)
 
     def _obs(self) -> np.ndarray:
         high = float(self.observation_space.high[0])
