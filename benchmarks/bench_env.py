@@ -3,8 +3,9 @@ Gymnasium's ``SyncVectorEnv`` and in the batched ``vector_entry_point`` env (one
 the compiled return map per step), and PPO training wall time with SB3's
 ``DummyVecEnv`` against the batched env. With the default target schedule a new target
 is drawn every 5 strides from the speeds 9 sampled angles reach, so a step costs about
-1 + 9/5 strides of the return map in either vector env; a third case holds each target
-for the whole episode to show the stepping alone.
+1 + 9/5 strides of the return map in either vector env (the batched env integrates them
+side by side in SIMD lanes); a third case holds each target for the whole episode to
+show the stepping alone.
 
 Two policies: a fixed 68-degree angle (episodes run long, so steps dominate) and
 uniform random angles drawn in advance (episodes end after a few strides, so resets

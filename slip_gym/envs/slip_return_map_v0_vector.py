@@ -16,9 +16,13 @@ that sub-environment (reward 0, not terminated, not truncated, the reset's ``inf
 ``SAME_STEP`` resets at once and puts the last observation and info in
 ``info["final_obs"]`` and ``info["final_info"]``.
 
-Per step the successful strides, rewards and observations are numpy operations over
-all N; only target draws (every ``target_hold_strides`` strides, from each
-sub-environment's generator) and resets touch one sub-environment at a time.
+Per step one compiled kernel runs the strides of all N, their reward terms, ends and
+the target intervals of the sub-environments that draw a new target (the 9 sampled
+strides of each), with the strides integrated side by side in SIMD lanes
+(:func:`_strides`: the scalar stance step and lift-off location applied lane by lane,
+so every result equals the scalar return map's to the bit); resets of many
+sub-environments are computed together. Only the draws from each sub-environment's
+own generator (``random()``, as numpy's ``uniform`` uses it) are made one at a time.
 """
 
 from __future__ import annotations
