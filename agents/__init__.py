@@ -10,7 +10,6 @@ an agent from its name, the SLIP it serves with that set's bounds, and config ov
 from __future__ import annotations
 
 import importlib
-import math
 import pickle
 import zipfile
 from pathlib import Path
@@ -76,37 +75,33 @@ def agent_class(name: str) -> type[AgentBase]:
     return getattr(importlib.import_module(module), cls)
 
 
-_BOUND_KEYS = ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max")
+_BOUND_KEYS = ("angle_min", "angle_max", "speed_min", "speed_max")
 
 
 def _bounds_of(slip: SlipConfig) -> dict[str, float]:
-    return {"angle_min_deg": math.degrees(slip.angle_min),
-            "angle_max_deg": math.degrees(slip.angle_max),
-            "azimuth_max_deg": math.degrees(slip.azimuth_max),
+    return {"angle_min": slip.angle_min, "angle_max": slip.angle_max,
+            "azimuth_max": slip.azimuth_max,
             "speed_min": slip.speed_min, "speed_max": slip.speed_max}
 
 
 def _env_bounds(env: Any) -> tuple[SlipParams, dict[str, float]]:
     """The SLIP and bounds an environment (or its ``unwrapped``) runs with: its action
-    space for the angles, the named set's speed bounds (else the env's start speeds)."""
+    space for the angles (the named set's where they agree to float32 round-off), the
+    named set's speed bounds (else the env's start speeds)."""
     u = getattr(env, "unwrapped", env)
     params = getattr(u, "slip_params", None)
     if not isinstance(params, SlipParams):
         raise TypeError(f"env must be a slip_gym environment with slip_params, got "
                         f"{type(env).__name__}")
-    low, high = float(u.action_space.low[0]), float(u.action_space.high[0])
-    named = find_slip_config(params)
-    bounds = {"angle_min_deg": math.degrees(low), "angle_max_deg": math.degrees(high)}
+    bounds = {"angle_min": float(u.action_space.low[0]),
+              "angle_max": float(u.action_space.high[0])}
     if u.action_space.shape == (2,):  # the spatial SLIP: [angle, azimuth]
-        bounds["azimuth_max_deg"] = math.degrees(float(u.action_space.high[1]))
+        bounds["azimuth_max"] = float(u.action_space.high[1])
+    named = find_slip_config(params)
     if named is not None:
-        exact = _bounds_of(named)
-        if abs(math.radians(exact["angle_min_deg"]) - low) < 1e-6:
-            bounds["angle_min_deg"] = exact["angle_min_deg"]
-        if abs(math.radians(exact["angle_max_deg"]) - high) < 1e-6:
-            bounds["angle_max_deg"] = exact["angle_max_deg"]
-        if abs(exact["azimuth_max_deg"] - bounds.get("azimuth_max_deg", math.inf)) < 1e-4:
-            bounds["azimuth_max_deg"] = exact["azimuth_max_deg"]
+        for key, exact in _bounds_of(named).items():
+            if key in bounds and abs(exact - bounds[key]) < 1e-6:
+                bounds[key] = exact
         bounds.update(speed_min=named.speed_min, speed_max=named.speed_max)
     else:
         bounds.update(speed_min=u.config.speed_min, speed_max=u.config.speed_max)
@@ -117,14 +112,15 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
          slip: SlipConfig | str | None = None, **config: Any) -> AgentBase:
     """Build agent ``name`` for one SLIP and its operating region.
 
-    The SLIP and the default bounds (``angle_min_deg``, ``angle_max_deg``,
-    ``speed_min``, ``speed_max`` and, for a steering agent, ``azimuth_max_deg``) come
+    The SLIP and the default bounds (``angle_min``, ``angle_max`` [rad],
+    ``speed_min``, ``speed_max`` [m/s] and, for a steering agent, ``azimuth_max``) come
     from one of: ``env`` (a slip_gym environment:
     its ``slip_params``, its action bounds, its named set's speed bounds), ``slip`` (a
     :class:`~slip_gym.config.SlipConfig` or the name of a set in ``configs/slip/``),
     ``params`` (the named set they belong to; parameters of no named set need the four
     bounds in ``config``), or nothing (the ``human`` set). ``config`` overrides the
-    fields of the agent's config dataclass (strict: an unknown key is an error).
+    fields of the agent's config dataclass (strict: an unknown key is an error; an
+    angle may be given in degrees as ``<name>_deg``, e.g. ``angle_max_deg=74``).
     Deadbeat, lookup table and Raibert (planar and ``_3d``) are ready to use;
     ``inverse_net``, ``ppo`` and their ``_3d`` forms need ``train()``.
     """
@@ -147,7 +143,7 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
         if named is not None:
             bounds = _bounds_of(named)
         else:
-            missing = [k for k in _BOUND_KEYS if k not in config]
+            missing = [k for k in _BOUND_KEYS if k not in config and f"{k}_deg" not in config]
             if missing:
                 raise ValueError(
                     f"{where}: the SLIP parameters ({params}) belong to no named set in "
@@ -156,7 +152,8 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
                 )
             bounds = {}
     fields = cls.config_class.field_names()
-    bounds = {k: v for k, v in bounds.items() if k in fields}
+    given = {k.removesuffix("_deg") for k in config}
+    bounds = {k: v for k, v in bounds.items() if k in fields and k not in given}
     cfg = cls.config_class.from_dict({**bounds, **config}, where)
     return cls(params, cfg)
 

@@ -4,7 +4,7 @@
 autoreset mode steps all sub-environments in one call of the compiled return map; this
 adapter gives it SB3's interface (``terminal_observation`` and
 ``TimeLimit.truncated`` in each info, Monitor's ``episode`` record at an episode's end)
-and the ``ppo`` agent's fixed affine scaling of :class:`~slip_gym.agents.ppo.ScaledEnv`.
+and the ``ppo`` agent's fixed affine scaling of :class:`~slip_gym.agents.ppo.PolicyScaling`.
 Sub-environment ``i`` is seeded ``seed + i``, as ``make_vec_env`` seeds a
 ``DummyVecEnv``, so both give the same transitions.
 """

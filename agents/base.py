@@ -30,19 +30,27 @@ the old agent or the new one, never half of one.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
 import os
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 
-from slip_gym.config import CONFIG_DIR, check_field_types, check_keys, load_yaml
+from slip_gym.config import (
+    CONFIG_DIR,
+    SlipConfig,
+    check_field_types,
+    check_keys,
+    load_slip_config,
+    load_yaml,
+)
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
 
@@ -56,10 +64,13 @@ __all__ = [
     "SteeringAgent",
     "SteeringConfig",
     "as_scalar",
+    "human_bounds",
+    "human_default",
     "load_agent_config",
     "nan_action_where_not_finite",
     "nan_where_not_finite",
     "payload_digest",
+    "radians_from_deg_keys",
     "read_metadata",
     "steering_scalars",
     "verify_saved_agent",
@@ -82,19 +93,54 @@ class AgentFileError(ValueError):
     saved, or of an unknown format. The message names the directory or file."""
 
 
+def radians_from_deg_keys(data: dict[str, Any], names: tuple[str, ...],
+                          where: str) -> dict[str, float]:
+    """``{name: radians}`` for each ``<name>_deg`` key of ``data`` (degrees) whose name is
+    in ``names``; a ``ValueError`` naming ``where`` when both forms are given or the value
+    is not a number."""
+    out = {}
+    for name in names:
+        key = f"{name}_deg"
+        if key not in data:
+            continue
+        if name in data:
+            raise ValueError(f"{where}: give {name} [rad] or {key} [deg], not both")
+        value = data[key]
+        if isinstance(value, bool) or not isinstance(value, float | int):
+            raise ValueError(f"{where}: {key} must be a number, got {value!r}")
+        out[name] = math.radians(value)
+    return out
+
+
+@functools.cache
+def human_bounds() -> SlipConfig:
+    """The ``human`` set of ``configs/slip/`` whose bounds are the configs' defaults."""
+    return load_slip_config("human")
+
+
+def human_default(name: str) -> Any:
+    """A dataclass field defaulting to bound ``name`` of the ``human`` set."""
+    return field(default_factory=lambda: getattr(human_bounds(), name))
+
+
 @dataclass(frozen=True)
 class AgentConfig:
     """Options every agent shares: the operating region it serves.
 
-    ``angle_min_deg``/``angle_max_deg`` bound the touchdown angle [deg];
-    ``speed_min``/``speed_max`` bound the apex and target speeds [m/s] the agent is
-    built or trained for. Defaults: the bounds of ``configs/slip/human.yaml``.
+    ``angle_min``/``angle_max`` bound the touchdown angle [rad]; ``speed_min``/
+    ``speed_max`` bound the apex and target speeds [m/s] the agent is built or trained
+    for. Defaults: the bounds of ``configs/slip/human.yaml``. A mapping given to
+    :meth:`from_dict` (a YAML file, ``agents.make`` keywords, a saved ``agent.json``) may
+    give an angle in degrees under its name with ``_deg`` appended (``angle_min_deg``).
     """
 
-    angle_min_deg: float = 62.0
-    angle_max_deg: float = 74.0
-    speed_min: float = 3.0
-    speed_max: float = 5.2
+    angle_min: float = human_default("angle_min")
+    angle_max: float = human_default("angle_max")
+    speed_min: float = human_default("speed_min")
+    speed_max: float = human_default("speed_max")
+
+    #: The fields that hold angles [rad] (``<name>_deg`` in a mapping gives degrees).
+    angle_fields: ClassVar[tuple[str, ...]] = ("angle_min", "angle_max")
 
     def __post_init__(self) -> None:
         check_field_types(self)
@@ -105,25 +151,15 @@ class AgentConfig:
                     raise ValueError(
                         f"{type(self).__name__}.{f.name} must be finite, got {value!r}"
                     )
-        if not 0.0 < self.angle_min_deg < self.angle_max_deg <= 90.0:
+        if not 0.0 < self.angle_min < self.angle_max <= 0.5 * math.pi:
             raise ValueError(
-                f"need 0 < angle_min_deg < angle_max_deg <= 90, got {self.angle_min_deg!r}, "
-                f"{self.angle_max_deg!r}"
+                f"need 0 < angle_min < angle_max <= pi/2 rad, got {self.angle_min!r}, "
+                f"{self.angle_max!r}"
             )
         if not 0.0 <= self.speed_min < self.speed_max:
             raise ValueError(
                 f"need 0 <= speed_min < speed_max, got {self.speed_min!r}, {self.speed_max!r}"
             )
-
-    @property
-    def angle_min(self) -> float:
-        """Lower touchdown-angle bound [rad]."""
-        return math.radians(self.angle_min_deg)
-
-    @property
-    def angle_max(self) -> float:
-        """Upper touchdown-angle bound [rad]."""
-        return math.radians(self.angle_max_deg)
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -133,50 +169,50 @@ class AgentConfig:
         return frozenset(f.name for f in dataclasses.fields(cls))
 
     @classmethod
+    def accepted_keys(cls) -> frozenset[str]:
+        """The field names and, for the angle fields, their ``_deg`` forms."""
+        return cls.field_names() | {f"{name}_deg" for name in cls.angle_fields}
+
+    @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "config") -> AgentConfig:
-        """Build strictly: an unknown key is a ``ValueError`` naming it and ``where``."""
-        check_keys(data, cls.field_names(), where)
+        """Build strictly: an unknown key is a ``ValueError`` naming it and ``where``;
+        ``<angle>_deg`` keys are converted to radians."""
+        check_keys(data, cls.accepted_keys(), where)
         converted = {}
         for f in dataclasses.fields(cls):
             if f.name in data:
                 value = data[f.name]
                 converted[f.name] = tuple(value) if isinstance(value, list) else value
+        converted.update(radians_from_deg_keys(data, cls.angle_fields, where))
         return cls(**converted)
 
 
 @dataclass(frozen=True)
 class SteeringConfig(AgentConfig):
     """The operating region of a steering agent: :class:`AgentConfig`'s plus
-    ``azimuth_max_deg`` (``|psi| <= azimuth_max``, degrees; the human set's 20) and
-    ``heading_max_deg``: the largest target heading change per stride [deg] the agent is
+    ``azimuth_max`` (``|psi| <= azimuth_max`` [rad]; the human set's 20 degrees) and
+    ``heading_max``: the largest target heading change per stride [rad] the agent is
     built for: the range a table or a network covers (beyond it they extrapolate or
     clamp) and the held-out targets it is evaluated on span."""
 
-    azimuth_max_deg: float = 20.0
-    heading_max_deg: float = 30.0
+    azimuth_max: float = human_default("azimuth_max")
+    heading_max: float = math.radians(30.0)
+
+    angle_fields: ClassVar[tuple[str, ...]] = ("angle_min", "angle_max", "azimuth_max",
+                                               "heading_max")
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not 0.0 < self.azimuth_max_deg < 90.0:
+        if not 0.0 < self.azimuth_max < 0.5 * math.pi:
             raise ValueError(
-                f"{type(self).__name__}.azimuth_max_deg must be in (0, 90), got "
-                f"{self.azimuth_max_deg!r}"
+                f"{type(self).__name__}.azimuth_max must be in (0, pi/2) rad, got "
+                f"{self.azimuth_max!r}"
             )
-        if not 0.0 < self.heading_max_deg <= 90.0:
+        if not 0.0 < self.heading_max <= 0.5 * math.pi:
             raise ValueError(
-                f"{type(self).__name__}.heading_max_deg must be in (0, 90], got "
-                f"{self.heading_max_deg!r}"
+                f"{type(self).__name__}.heading_max must be in (0, pi/2] rad, got "
+                f"{self.heading_max!r}"
             )
-
-    @property
-    def azimuth_max(self) -> float:
-        """Azimuth bound [rad]."""
-        return math.radians(self.azimuth_max_deg)
-
-    @property
-    def heading_max(self) -> float:
-        """Largest target heading change served [rad]."""
-        return math.radians(self.heading_max_deg)
 
 
 def load_agent_config(kind: str, path: str | Path | None = None) -> dict[str, Any]:
@@ -420,11 +456,16 @@ class AgentBase(ABC):
         return target
 
     @classmethod
+    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
+        """Constructor keywords read from a saved agent's payload, for agents whose
+        ``__init__`` would otherwise compute what was saved (default: none)."""
+        return {}
+
+    @classmethod
     def _restore(cls, directory: Path, metadata: dict[str, Any]) -> AgentBase:
         params = SlipParams.from_dict(metadata["slip_params"])
         config = cls.config_class.from_dict(metadata["config"], f"{directory}/{METADATA_FILE}")
-        agent = cls.__new__(cls)
-        AgentBase.__init__(agent, params, config)
+        agent = cls(params, config, **cls._saved_arguments(directory, config))
         agent.dataset_hash = metadata.get("dataset_hash")
         agent.info = dict(metadata.get("info") or {})
         agent._load_payload(directory)
@@ -435,19 +476,49 @@ class AgentBase(ABC):
 
 
 class FootPlacementAgent(AgentBase):
-    """Base class of the planar foot-placement agents: implement :meth:`touchdown_angle`."""
+    """Base class of the planar foot-placement agents: implement :meth:`_angles` (the
+    batch case) and, where a single query has a faster path, :meth:`_angle`."""
 
     # -- policy -------------------------------------------------------------------------
 
-    @abstractmethod
     def touchdown_angle(
         self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
     ) -> np.ndarray | float:
         """Touchdown angle [rad] that should take ``apex_speed`` to ``target_speed``.
 
-        Broadcasts like numpy; two scalars (see :func:`as_scalar`) give a float,
-        otherwise a float64 array; NaN where a speed is NaN or infinite.
+        Broadcasts like numpy; two scalars (see :func:`as_scalar`) give a float through
+        :meth:`_angle`, otherwise a float64 array through :meth:`_angles`; NaN where a
+        speed is NaN or infinite (those entries are not passed on).
         """
+        v, t = as_scalar(apex_speed), as_scalar(target_speed)
+        if v is not None and t is not None:
+            if not (math.isfinite(v) and math.isfinite(t)):
+                return math.nan
+            return self._angle(v, t)
+        va, ta = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                     np.asarray(target_speed, np.float64))
+        vf, tf = np.ascontiguousarray(va).ravel(), np.ascontiguousarray(ta).ravel()
+        ok = np.isfinite(vf) & np.isfinite(tf)
+        if ok.all():
+            angle = np.asarray(self._angles(vf, tf), np.float64)
+        else:
+            angle = np.full(vf.shape[0], np.nan)
+            angle[ok] = self._angles(vf[ok], tf[ok])
+        return angle.reshape(va.shape)
+
+    @abstractmethod
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        """Touchdown angles [rad] for two flat float64 arrays of finite speeds."""
+
+    def _angle(self, apex_speed: float, target_speed: float) -> float:
+        """The touchdown angle for one pair of finite Python floats (default: a batch of
+        one)."""
+        return float(self._angles(np.array([apex_speed]), np.array([target_speed]))[0])
+
+    def _act(self, apex_speed: Any, target_speed: Any, deterministic: bool) -> Any:
+        """The action of :meth:`predict`: the touchdown angle (agents with a stochastic
+        policy sample when not ``deterministic``)."""
+        return self.touchdown_angle(apex_speed, target_speed)
 
     def predict(
         self,
@@ -463,27 +534,22 @@ class FootPlacementAgent(AgentBase):
         (agents are memoryless); ``deterministic`` is ignored except by ``ppo``.
         """
         obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape == (2,):
-            angle = self.touchdown_angle(float(obs[0]), float(obs[1]))
+        if obs.shape[-1:] != (2,) or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape (2,) or (n, 2), got {obs.shape}")
+        if obs.ndim == 1:
+            angle = self._act(float(obs[0]), float(obs[1]), deterministic)
             return np.array([angle], dtype=np.float32), state
-        if obs.shape[-1] != 2 or obs.ndim not in (1, 2):
-            raise ValueError(
-                f"observation must have shape (2,) or (n, 2), got {obs.shape}"
-            )
-        flat = obs.reshape(-1, 2)
-        angle = np.asarray(self.touchdown_angle(flat[:, 0], flat[:, 1]), dtype=np.float32)
-        action = angle.reshape(-1, 1)
-        return (action[0] if obs.ndim == 1 else action), state
+        angle = np.asarray(self._act(obs[:, 0], obs[:, 1], deterministic), dtype=np.float32)
+        return angle.reshape(-1, 1), state
 
 
 class SteeringAgent(AgentBase):
-    """Base class of the steering agents of the spatial SLIP: implement
-    :meth:`touchdown_action`."""
+    """Base class of the steering agents of the spatial SLIP: implement :meth:`_actions`
+    (the batch case) and, where a single query has a faster path, :meth:`_action`."""
 
     config_class: ClassVar[type[AgentConfig]] = SteeringConfig
     config: SteeringConfig
 
-    @abstractmethod
     def touchdown_action(
         self,
         apex_speed: np.ndarray | float,
@@ -494,9 +560,44 @@ class SteeringAgent(AgentBase):
         ``apex_speed`` to ``target_speed`` with the heading turned by
         ``target_heading_change``.
 
-        Broadcasts like numpy; three scalars (see :func:`as_scalar`) give two floats,
-        otherwise float64 arrays; NaN where an input is NaN or infinite.
+        Broadcasts like numpy; three scalars (see :func:`as_scalar`) give two floats
+        through :meth:`_action`, otherwise float64 arrays through :meth:`_actions`; NaN
+        where an input is NaN or infinite (those entries are not passed on).
         """
+        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
+        if scalars is not None:
+            if not all(map(math.isfinite, scalars)):
+                return math.nan, math.nan
+            return self._action(*scalars)
+        arrays = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                     np.asarray(target_speed, np.float64),
+                                     np.asarray(target_heading_change, np.float64))
+        flat = [np.ascontiguousarray(x).ravel() for x in arrays]
+        ok = np.logical_and.reduce([np.isfinite(x) for x in flat])
+        if ok.all():
+            angle, azimuth = (np.asarray(x, np.float64) for x in self._actions(*flat))
+        else:
+            angle, azimuth = np.full(ok.shape[0], np.nan), np.full(ok.shape[0], np.nan)
+            angle[ok], azimuth[ok] = self._actions(*(x[ok] for x in flat))
+        return angle.reshape(arrays[0].shape), azimuth.reshape(arrays[0].shape)
+
+    @abstractmethod
+    def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                 target_heading_change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(angle, azimuth)`` [rad] for three flat float64 arrays of finite inputs."""
+
+    def _action(self, apex_speed: float, target_speed: float,
+                target_heading_change: float) -> tuple[float, float]:
+        """The action for one query of finite Python floats (default: a batch of one)."""
+        angle, azimuth = self._actions(np.array([apex_speed]), np.array([target_speed]),
+                                       np.array([target_heading_change]))
+        return float(angle[0]), float(azimuth[0])
+
+    def _act(self, apex_speed: Any, target_speed: Any, target_heading_change: Any,
+             deterministic: bool) -> tuple[Any, Any]:
+        """The action of :meth:`predict`: :meth:`touchdown_action` (agents with a
+        stochastic policy sample when not ``deterministic``)."""
+        return self.touchdown_action(apex_speed, target_speed, target_heading_change)
 
     def predict(
         self,
@@ -513,15 +614,14 @@ class SteeringAgent(AgentBase):
         ``deterministic`` is ignored except by ``ppo_3d``.
         """
         obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape == (3,):
-            angle, azimuth = self.touchdown_action(float(obs[0]), float(obs[1]), float(obs[2]))
-            return np.array([angle, azimuth], dtype=np.float32), state
-        if obs.shape[-1] != 3 or obs.ndim not in (1, 2):
+        if obs.shape[-1:] != (3,) or obs.ndim not in (1, 2):
             raise ValueError(f"observation must have shape (3,) or (n, 3), got {obs.shape}")
-        flat = obs.reshape(-1, 3)
-        angle, azimuth = self.touchdown_action(flat[:, 0], flat[:, 1], flat[:, 2])
-        action = np.column_stack([np.asarray(angle), np.asarray(azimuth)]).astype(np.float32)
-        return action, state
+        if obs.ndim == 1:
+            angle, azimuth = self._act(float(obs[0]), float(obs[1]), float(obs[2]),
+                                       deterministic)
+            return np.array([angle, azimuth], dtype=np.float32), state
+        angle, azimuth = self._act(obs[:, 0], obs[:, 1], obs[:, 2], deterministic)
+        return np.column_stack([angle, azimuth]).astype(np.float32), state
 
 
 def _json_default(value: Any) -> Any:

@@ -38,6 +38,7 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
+from slip_gym.agents.base import human_default, radians_from_deg_keys
 from slip_gym.config import check_field_types, check_keys
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -55,7 +56,9 @@ __all__ = [
 
 @dataclass(frozen=True)
 class DatasetConfig:
-    """What to sample. Speeds in m/s, angles in degrees.
+    """What to sample. Speeds in m/s, angles in radians (``angle_min_deg`` and
+    ``angle_max_deg`` in degrees in a mapping given to :meth:`from_dict`); the
+    defaults are the bounds of ``configs/slip/human.yaml``.
 
     ``n_valid``: samples to keep (after filtering); ``chunk``: strides simulated per
     chunk; ``workers``: threads; ``energies``: if given, a family of SLIPs at these
@@ -64,10 +67,10 @@ class DatasetConfig:
     """
 
     n_valid: int = 400_000
-    speed_min: float = 3.0
-    speed_max: float = 5.2
-    angle_min_deg: float = 62.0
-    angle_max_deg: float = 74.0
+    speed_min: float = human_default("speed_min")
+    speed_max: float = human_default("speed_max")
+    angle_min: float = human_default("angle_min")
+    angle_max: float = human_default("angle_max")
     target_min: float = 2.9
     target_max: float = 5.3
     branch_step: float = 1e-5
@@ -83,8 +86,9 @@ class DatasetConfig:
             raise ValueError(f"DatasetConfig.n_valid must be an int >= 1, got {self.n_valid!r}")
         if not 0.0 <= self.speed_min < self.speed_max:
             raise ValueError("DatasetConfig: need 0 <= speed_min < speed_max")
-        if not 0.0 < self.angle_min_deg < self.angle_max_deg <= 90.0:
-            raise ValueError("DatasetConfig: need 0 < angle_min_deg < angle_max_deg <= 90")
+        if not 0.0 < self.angle_min < self.angle_max <= 0.5 * math.pi:
+            raise ValueError(f"DatasetConfig: need 0 < angle_min < angle_max <= pi/2 rad, got "
+                             f"{self.angle_min!r}, {self.angle_max!r}")
         if not self.target_min < self.target_max:
             raise ValueError("DatasetConfig: need target_min < target_max")
         if not self.branch_step > 0.0:
@@ -98,8 +102,12 @@ class DatasetConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "dataset config") -> DatasetConfig:
-        check_keys(data, set(cls.__dataclass_fields__), where)
-        return cls(**data)
+        """Build strictly (an unknown key is an error); ``angle_min_deg`` and
+        ``angle_max_deg`` give the angles in degrees."""
+        names = ("angle_min", "angle_max")
+        check_keys(data, set(cls.__dataclass_fields__) | {f"{n}_deg" for n in names}, where)
+        fields = {k: v for k, v in data.items() if k in cls.__dataclass_fields__}
+        return cls(**fields, **radians_from_deg_keys(data, names, where))
 
 
 @dataclass
@@ -149,7 +157,7 @@ def generate_dataset(
     """Sample until ``config.n_valid`` samples pass the filters (see module docstring)."""
     c = config
     rng = np.random.default_rng(c.seed)
-    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    amin, amax = c.angle_min, c.angle_max
     family = c.energy_min is not None
     counts = {name: 0 for name in STATUS_NAMES}
     counts.update(decreasing_branch=0, branch_edge=0, outside_target_range=0)

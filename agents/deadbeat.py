@@ -36,8 +36,6 @@ import numpy as np
 from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
-    as_scalar,
-    nan_where_not_finite,
 )
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -313,23 +311,17 @@ class DeadbeatAgent(FootPlacementAgent):
         return solve_batch(apex_speed, target_speed, self.params, c.angle_min, c.angle_max,
                            c.n_scan, c.speed_tol, c.angle_tol)
 
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
+    def _angle(self, apex_speed: float, target_speed: float) -> float:
         c = self.config
         p = self.params
-        v, t = as_scalar(apex_speed), as_scalar(target_speed)
-        if v is not None and t is not None:
-            if not (math.isfinite(v) and math.isfinite(t)):
-                return math.nan
-            a, _, code = _solve_one(v, t, c.angle_min, c.angle_max, c.n_scan, c.speed_tol,
-                                    c.angle_tol, p.mass, p.stiffness, p.rest_length,
-                                    p.gravity, p.energy)
-            return a if code != NO_VALID_ANGLE else 0.5 * (c.angle_min + c.angle_max)
-        va, ta = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                     np.asarray(target_speed, np.float64))
-        res = self.solve(va, ta)
+        a, _, code = _solve_one(apex_speed, target_speed, c.angle_min, c.angle_max, c.n_scan,
+                                c.speed_tol, c.angle_tol, p.mass, p.stiffness, p.rest_length,
+                                p.gravity, p.energy)
+        return a if code != NO_VALID_ANGLE else 0.5 * (c.angle_min + c.angle_max)
+
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        c = self.config
+        res = self.solve(apex_speed, target_speed)
         # With no valid angle at all any angle fails; answer the middle of the bounds.
-        angle = np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
-                         res.angle)
-        return nan_where_not_finite(va, ta, angle)
+        return np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
+                        res.angle)

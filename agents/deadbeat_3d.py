@@ -38,8 +38,6 @@ from slip_gym.agents.base import (
     AgentConfig,
     SteeringAgent,
     SteeringConfig,
-    nan_action_where_not_finite,
-    steering_scalars,
 )
 from slip_gym.agents.deadbeat import NO_VALID_ANGLE, REACHED, _solve_one
 from slip_gym.slip.dynamics_3d import stride_scalar_3d
@@ -264,25 +262,17 @@ class Deadbeat3DAgent(SteeringAgent):
                               c.angle_min, c.angle_max, c.azimuth_max, c.n_scan, c.tol,
                               c.max_newton)
 
-    def touchdown_action(
-        self,
-        apex_speed: np.ndarray | float,
-        target_speed: np.ndarray | float,
-        target_heading_change: np.ndarray | float,
-    ) -> tuple[np.ndarray | float, np.ndarray | float]:
+    def _action(self, apex_speed: float, target_speed: float,
+                target_heading_change: float) -> tuple[float, float]:
         c = self.config
         p = self.params
-        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
-        if scalars is not None:
-            if not all(map(math.isfinite, scalars)):
-                return math.nan, math.nan
-            v, t, d = scalars
-            a, psi, _rv, _rd, _c = _solve_one_3d(
-                v, t, d, c.angle_min, c.angle_max, c.azimuth_max, c.n_scan, c.tol,
-                c.max_newton, p.mass, p.stiffness, p.rest_length, p.gravity, p.energy)
-            return a, psi
+        a, psi, _rv, _rd, _c = _solve_one_3d(
+            apex_speed, target_speed, target_heading_change, c.angle_min, c.angle_max,
+            c.azimuth_max, c.n_scan, c.tol, c.max_newton, p.mass, p.stiffness,
+            p.rest_length, p.gravity, p.energy)
+        return a, psi
+
+    def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                 target_heading_change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         res = self.solve(apex_speed, target_speed, target_heading_change)
-        inputs = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                     np.asarray(target_speed, np.float64),
-                                     np.asarray(target_heading_change, np.float64))
-        return nan_action_where_not_finite(tuple(inputs), res.angle, res.azimuth)
+        return res.angle, res.azimuth

@@ -18,9 +18,9 @@ the speed range, ``|dtheta| <= heading_max`` + 2 degrees, ``|psi|`` is at least 
 (so ``psi / dtheta`` is well conditioned) and the angle is on the increasing branch of
 ``v'`` (``v'(alpha + 1e-5) > v'(alpha)``, as the planar dataset). The network
 (3-20-50-20-2 by default: 2 192 numbers) is fitted by
-:func:`slip_gym.agents.inverse_net.train_mlp` (MSE on the standardised outputs, Adam,
-early stopping) and evaluated in float64 by a compiled loop; answers are clipped to the
-action bounds.
+:func:`slip_gym.agents.mlp.train_mlp` (MSE on the standardised outputs, Adam, early
+stopping) and answered in float64 by the compiled pass of :mod:`slip_gym.agents.mlp`;
+answers are clipped to the action bounds.
 """
 
 from __future__ import annotations
@@ -32,17 +32,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
-import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import (
-    AgentConfig,
-    SteeringAgent,
-    SteeringConfig,
-    nan_action_where_not_finite,
-    steering_scalars,
-)
-from slip_gym.agents.inverse_net import MlpWeights, _layers, train_mlp
+from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.mlp import CompiledMlp, MlpTraining, MlpWeights, train_mlp
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import return_map_3d_codes
 
@@ -50,39 +43,24 @@ __all__ = ["InverseNet3DAgent", "InverseNet3DConfig", "generate_dataset_3d"]
 
 
 @dataclass(frozen=True)
-class InverseNet3DConfig(SteeringConfig):
-    """Network, training and dataset options (the training ones as ``inverse_net``'s);
-    ``n_samples``: training samples kept; ``chunk``: samples simulated per batch."""
+class InverseNet3DConfig(SteeringConfig, MlpTraining):
+    """The operating region (:class:`~slip_gym.agents.base.SteeringConfig`), how the
+    network is trained (:class:`~slip_gym.agents.mlp.MlpTraining`, 80 epochs and a
+    600 s cap by default) and the dataset: ``n_samples`` training samples kept,
+    ``chunk`` samples simulated per batch."""
 
-    hidden: tuple[int, ...] = (20, 50, 20)
-    learning_rate: float = 3e-3
-    batch_size: int = 1024
     max_epochs: int = 80
-    patience: int = 20
-    lr_patience: int = 4
-    lr_factor: float = 0.5
-    min_lr: float = 1e-5
-    val_fraction: float = 0.1
     max_train_seconds: float = 600.0
-    torch_threads: int = 1
-    seed: int = 0
     n_samples: int = 300_000
     chunk: int = 65_536
 
     def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        if not self.hidden or min(self.hidden) < 1 or max(self.hidden) > 64:
-            raise ValueError(
-                f"InverseNet3DConfig.hidden must be widths in [1, 64], got {self.hidden!r}")
-        if not 0.0 < self.val_fraction < 1.0:
-            raise ValueError("InverseNet3DConfig.val_fraction must be in (0, 1)")
-        for name in ("batch_size", "max_epochs", "n_samples", "chunk", "torch_threads"):
+        SteeringConfig.__post_init__(self)
+        MlpTraining.__post_init__(self)
+        for name in ("n_samples", "chunk"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"InverseNet3DConfig.{name} must be an int >= 1, got {value!r}")
-        if not self.learning_rate > 0.0:
-            raise ValueError("InverseNet3DConfig.learning_rate must be positive")
 
 
 def generate_dataset_3d(params: SlipParams, config: InverseNet3DConfig,
@@ -123,40 +101,6 @@ def generate_dataset_3d(params: SlipParams, config: InverseNet3DConfig,
     return x, y, facts
 
 
-@nb.njit(cache=True)
-def _forward_one(v, t, d, x_mean, x_std, theta, sizes, y_mean, y_std, a_lo, a_hi, p_max,
-                 a, b):
-    """(alpha, psi) for one query through the exported network."""
-    a[0] = (v - x_mean[0]) / x_std[0]
-    a[1] = (t - x_mean[1]) / x_std[1]
-    a[2] = (abs(d) - x_mean[2]) / x_std[2]
-    out = _layers(a, b, theta, sizes)
-    angle = out[0] * y_std[0] + y_mean[0]
-    azimuth = d * (out[1] * y_std[1] + y_mean[1])
-    return min(max(angle, a_lo), a_hi), min(max(azimuth, -p_max), p_max)
-
-
-@nb.njit(cache=True, nogil=True)
-def _forward_many(v, t, d, x_mean, x_std, theta, sizes, y_mean, y_std, a_lo, a_hi, p_max,
-                  out_a, out_p):
-    width = 0
-    for s in sizes:
-        width = max(width, s)
-    a = np.empty(width)
-    b = np.empty(width)
-    for i in range(v.shape[0]):
-        out_a[i], out_p[i] = _forward_one(v[i], t[i], d[i], x_mean, x_std, theta, sizes,
-                                          y_mean, y_std, a_lo, a_hi, p_max, a, b)
-
-
-@nb.njit(cache=True)
-def _forward_scalar(v, t, d, x_mean, x_std, theta, sizes, y_mean, y_std, a_lo, a_hi, p_max):
-    a = np.empty(64)
-    b = np.empty(64)
-    return _forward_one(v, t, d, x_mean, x_std, theta, sizes, y_mean, y_std, a_lo, a_hi,
-                        p_max, a, b)
-
-
 class InverseNet3DAgent(SteeringAgent):
     """The mirror-symmetric inverse network of the spatial map (module docstring)."""
 
@@ -166,15 +110,26 @@ class InverseNet3DAgent(SteeringAgent):
 
     def __init__(self, params: SlipParams, config: InverseNet3DConfig) -> None:
         super().__init__(params, config)
-        self.weights: MlpWeights | None = None
+        self._net: CompiledMlp | None = None
+        self._weights: MlpWeights | None = None
 
-    def _args(self) -> tuple[Any, ...]:
-        w = self.weights
-        if w is None:
-            raise RuntimeError("inverse_net_3d is not trained: call train() or agents.load()")
+    @property
+    def weights(self) -> MlpWeights | None:
+        """The exported network (None until trained or loaded)."""
+        return self._weights
+
+    @weights.setter
+    def weights(self, value: MlpWeights | None) -> None:
         c = self.config
-        return (w.x_mean, w.x_std, w.theta, w.sizes, np.asarray(w.y_mean, np.float64),
-                np.asarray(w.y_std, np.float64), c.angle_min, c.angle_max, c.azimuth_max)
+        self._weights = value
+        # the angle output is clipped to its bounds; psi = dtheta* N_2 is clipped after
+        self._net = None if value is None else CompiledMlp(
+            value, [c.angle_min, -math.inf], [c.angle_max, math.inf])
+
+    def _compiled(self) -> CompiledMlp:
+        if self._net is None:
+            raise RuntimeError("inverse_net_3d is not trained: call train() or agents.load()")
+        return self._net
 
     @property
     def stored_numbers(self) -> int:
@@ -190,45 +145,31 @@ class InverseNet3DAgent(SteeringAgent):
         """Generate the dataset and fit the network; returns the training summary."""
         c = self.config
         x, y, facts = generate_dataset_3d(self.params, c, progress=progress)
-        weights, summary, _model = train_mlp(
-            x, y, hidden=c.hidden, dropout=0.0, learning_rate=c.learning_rate,
-            batch_size=c.batch_size, max_epochs=c.max_epochs, patience=c.patience,
-            lr_patience=c.lr_patience, lr_factor=c.lr_factor, min_lr=c.min_lr,
-            val_fraction=c.val_fraction, max_train_seconds=c.max_train_seconds, seed=c.seed,
-            torch_threads=c.torch_threads, log_dir=log_dir, progress=progress,
-        )
+        weights, summary, _model = train_mlp(x, y, c.training(), log_dir=log_dir,
+                                             progress=progress, desc=self.kind)
         self.weights = weights
         self.dataset_hash = facts["sha256"]
         self.info = {"training": summary, "dataset": facts}
         return summary
 
-    def touchdown_action(
-        self,
-        apex_speed: np.ndarray | float,
-        target_speed: np.ndarray | float,
-        target_heading_change: np.ndarray | float,
-    ) -> tuple[np.ndarray | float, np.ndarray | float]:
-        args = self._args()
-        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
-        if scalars is not None:
-            if not all(map(math.isfinite, scalars)):
-                return math.nan, math.nan
-            v, t, d = scalars
-            return _forward_scalar(v, t, d, *args)
-        v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                      np.asarray(target_speed, np.float64),
-                                      np.asarray(target_heading_change, np.float64))
-        flat = [np.ascontiguousarray(q).ravel() for q in (v, t, d)]
-        out_a = np.empty(flat[0].shape[0])
-        out_p = np.empty(flat[0].shape[0])
-        _forward_many(*flat, *args, out_a, out_p)
-        out_a, out_p = nan_action_where_not_finite(tuple(flat), out_a, out_p)
-        return out_a.reshape(v.shape), out_p.reshape(v.shape)
+    def _action(self, apex_speed: float, target_speed: float,
+                target_heading_change: float) -> tuple[float, float]:
+        angle, per_turn = self._compiled().one(apex_speed, target_speed,
+                                               abs(target_heading_change))
+        p_max = self.config.azimuth_max
+        return angle, min(max(target_heading_change * per_turn, -p_max), p_max)
+
+    def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                 target_heading_change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = self._compiled().many(
+            np.column_stack([apex_speed, target_speed, np.abs(target_heading_change)]))
+        p_max = self.config.azimuth_max
+        return out[:, 0], np.clip(target_heading_change * out[:, 1], -p_max, p_max)
 
     def _save_payload(self, directory: Path) -> None:
-        if self.weights is None:
+        if self._weights is None:
             raise RuntimeError("inverse_net_3d is not trained: nothing to save")
-        np.savez(directory / "weights.npz", **self.weights.as_arrays())
+        np.savez(directory / "weights.npz", **self._weights.as_arrays())
 
     def _load_payload(self, directory: Path) -> None:
         with np.load(directory / "weights.npz", allow_pickle=False) as data:

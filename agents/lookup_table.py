@@ -15,7 +15,6 @@ integer cell ``(i, j)`` and fractions ``(fu, fw)``::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -23,7 +22,7 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent, as_scalar
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.slip.params import SlipParams
 
@@ -100,19 +99,21 @@ class LookupTableAgent(FootPlacementAgent):
     config_class: ClassVar[type[AgentConfig]] = LookupTableConfig
     config: LookupTableConfig
 
-    def __init__(self, params: SlipParams, config: LookupTableConfig) -> None:
+    def __init__(self, params: SlipParams, config: LookupTableConfig,
+                 table: np.ndarray | None = None) -> None:
+        """Tabulate the deadbeat angles, or take ``table`` (a saved one)."""
         super().__init__(params, config)
         c = config
-        speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
-        targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
-        vv, tt = np.meshgrid(speeds, targets, indexing="ij")
-        res = solve_batch(vv, tt, params, c.angle_min, c.angle_max)
-        mid = 0.5 * (c.angle_min + c.angle_max)
-        self.table = np.where(np.isnan(res.angle), mid, res.angle)
-        self.info = {
-            "stored_numbers": self.stored_numbers,
-            "reachable_nodes": int(res.reachable.sum()),
-        }
+        if table is None:
+            speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
+            targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
+            vv, tt = np.meshgrid(speeds, targets, indexing="ij")
+            res = solve_batch(vv, tt, params, c.angle_min, c.angle_max)
+            mid = 0.5 * (c.angle_min + c.angle_max)
+            table = np.where(np.isnan(res.angle), mid, res.angle)
+            self.info = {"stored_numbers": self.stored_numbers,
+                         "reachable_nodes": int(res.reachable.sum())}
+        self.table = table
         self._setup()
 
     def _setup(self) -> None:
@@ -129,41 +130,28 @@ class LookupTableAgent(FootPlacementAgent):
         """Table entries (the grid limits are configuration, not counted)."""
         return int(self.config.n_speed * self.config.n_target)
 
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
-        v, t = as_scalar(apex_speed), as_scalar(target_speed)
-        if v is not None and t is not None:
-            if not (math.isfinite(v) and math.isfinite(t)):
-                return math.nan
-            return _lookup(v, t, *self._args)
-        vb, tb = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                     np.asarray(target_speed, np.float64))
-        vf = np.ascontiguousarray(vb).ravel()
-        tf = np.ascontiguousarray(tb).ravel()
-        ok = np.isfinite(vf) & np.isfinite(tf)
-        out = np.full(vf.shape[0], np.nan)
-        if ok.all():
-            _lookup_many(vf, tf, *self._args, out)
-        else:
-            part = np.empty(int(ok.sum()))
-            _lookup_many(vf[ok], tf[ok], *self._args, part)
-            out[ok] = part
-        return out.reshape(vb.shape)
+    def _angle(self, apex_speed: float, target_speed: float) -> float:
+        return _lookup(apex_speed, target_speed, *self._args)
+
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        out = np.empty(apex_speed.shape[0])
+        _lookup_many(apex_speed, target_speed, *self._args, out)
+        return out
 
     def _save_payload(self, directory: Path) -> None:
         np.save(directory / "table.npy", self.table)
 
-    def _load_payload(self, directory: Path) -> None:
+    @classmethod
+    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
         table = np.load(directory / "table.npy", allow_pickle=False)
-        c = self.config
+        c = config
+        assert isinstance(c, LookupTableConfig)
         if table.shape != (c.n_speed, c.n_target):
             raise ValueError(
                 f"{directory}: table shape {table.shape} does not match the config "
                 f"({c.n_speed}, {c.n_target})"
             )
-        self.table = table
-        self._setup()
+        return {"table": table}
 
     def metadata(self) -> dict[str, Any]:
         meta = super().metadata()

@@ -18,7 +18,6 @@ would take 2 x 46^3 = 194 672.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -31,8 +30,6 @@ from slip_gym.agents.base import (
     AgentConfig,
     SteeringAgent,
     SteeringConfig,
-    nan_action_where_not_finite,
-    steering_scalars,
 )
 from slip_gym.agents.deadbeat_3d import solve_batch_3d
 from slip_gym.slip.params import SlipParams
@@ -110,9 +107,17 @@ class LookupTable3DAgent(SteeringAgent):
     config_class: ClassVar[type[AgentConfig]] = LookupTable3DConfig
     config: LookupTable3DConfig
 
-    def __init__(self, params: SlipParams, config: LookupTable3DConfig) -> None:
+    def __init__(self, params: SlipParams, config: LookupTable3DConfig,
+                 table: np.ndarray | None = None) -> None:
+        """Tabulate the deadbeat actions, or take ``table`` (a saved one)."""
         super().__init__(params, config)
-        c = config
+        if table is None:
+            table = self._tabulate()
+        self.table = table
+        self._setup()
+
+    def _tabulate(self) -> np.ndarray:
+        c, params = self.config, self.params
         speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
         targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
         headings = np.linspace(0.0, c.heading_max, c.n_heading)
@@ -134,9 +139,9 @@ class LookupTable3DAgent(SteeringAgent):
         mid = 0.5 * (c.angle_min + c.angle_max)
         angle = np.where(np.isfinite(angle), angle, mid).reshape(vv.shape)
         azimuth = np.where(np.isfinite(azimuth), azimuth, 0.0).reshape(vv.shape)
-        self.table = np.stack([angle, azimuth], axis=-1)
+        table = np.stack([angle, azimuth], axis=-1)
         self.info = {"stored_numbers": self.stored_numbers, "reachable_nodes": reached}
-        self._setup()
+        return table
 
     def _setup(self) -> None:
         c = self.config
@@ -152,34 +157,26 @@ class LookupTable3DAgent(SteeringAgent):
         c = self.config
         return int(2 * c.n_speed * c.n_target * c.n_heading)
 
-    def touchdown_action(
-        self,
-        apex_speed: np.ndarray | float,
-        target_speed: np.ndarray | float,
-        target_heading_change: np.ndarray | float,
-    ) -> tuple[np.ndarray | float, np.ndarray | float]:
-        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
-        if scalars is not None:
-            if not all(map(math.isfinite, scalars)):
-                return math.nan, math.nan
-            v, t, d = scalars
-            return _lookup3(v, t, d, *self._args)
-        v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                      np.asarray(target_speed, np.float64),
-                                      np.asarray(target_heading_change, np.float64))
-        flat = [np.ascontiguousarray(x).ravel() for x in (v, t, d)]
-        out_a = np.empty(flat[0].shape[0])
-        out_p = np.empty(flat[0].shape[0])
-        _lookup3_many(*flat, *self._args, out_a, out_p)
-        out_a, out_p = nan_action_where_not_finite(tuple(flat), out_a, out_p)
-        return out_a.reshape(v.shape), out_p.reshape(v.shape)
+    def _action(self, apex_speed: float, target_speed: float,
+                target_heading_change: float) -> tuple[float, float]:
+        return _lookup3(apex_speed, target_speed, target_heading_change, *self._args)
+
+    def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                 target_heading_change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out_a = np.empty(apex_speed.shape[0])
+        out_p = np.empty(apex_speed.shape[0])
+        _lookup3_many(apex_speed, target_speed, target_heading_change, *self._args, out_a,
+                      out_p)
+        return out_a, out_p
 
     def _save_payload(self, directory: Path) -> None:
         np.save(directory / "table.npy", self.table)
 
-    def _load_payload(self, directory: Path) -> None:
+    @classmethod
+    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
         table = np.load(directory / "table.npy", allow_pickle=False)
-        c = self.config
+        c = config
+        assert isinstance(c, LookupTable3DConfig)
         expect = (c.n_speed, c.n_target, c.n_heading, 2)
         if table.shape != expect:
             raise ValueError(
@@ -187,8 +184,7 @@ class LookupTable3DAgent(SteeringAgent):
             )
         if not np.all(np.isfinite(table)):
             raise ValueError(f"{directory}: table holds non-finite values")
-        self.table = table
-        self._setup()
+        return {"table": table}
 
     def metadata(self) -> dict[str, Any]:
         meta = super().metadata()

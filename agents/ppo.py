@@ -49,12 +49,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.agents.base import (
-    AgentConfig,
-    FootPlacementAgent,
-    as_scalar,
-    nan_where_not_finite,
-)
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent, nan_where_not_finite
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -62,7 +57,7 @@ __all__ = [
     "PPOAgent",
     "PPOConfig",
     "PPOTraining",
-    "ScaledEnv",
+    "PolicyScaling",
     "checkpoint_problem",
     "latest_checkpoint",
     "load_ppo_weights",
@@ -70,6 +65,7 @@ __all__ = [
     "policy_spaces",
     "run_directory",
     "run_record",
+    "scaled_env",
 ]
 
 MODEL_FILE = "model.zip"
@@ -285,34 +281,40 @@ class _SpacesEnv(gym.Env):
         raise RuntimeError("a loaded ppo agent is not trained further through this env")
 
 
-class ScaledEnv(gym.Wrapper):
-    """Observation scaled to about [-1, 1], action in [-1, 1] (see the module docstring)."""
+class PolicyScaling:
+    """The fixed affine maps between the env and the policy (see the module
+    docstring): :meth:`observation` (env -> policy, float32) and :meth:`action`
+    (policy -> env angle, clipped to [-1, 1] first). The training env's wrappers and
+    the agent's answers use the same two functions."""
 
-    def __init__(self, env: gym.Env, config: PPOConfig) -> None:
-        super().__init__(env)
-        self._obs_mid = 0.5 * (config.speed_min + config.speed_max)
-        self._obs_half = 0.5 * (config.speed_max - config.speed_min)
-        self._a_lo = config.angle_min
-        self._a_span = config.angle_max - config.angle_min
-        self.observation_space, self.action_space = policy_spaces(
-            env.unwrapped.slip_params, config)
+    def __init__(self, config: PPOConfig) -> None:
+        self.obs_mid = 0.5 * (config.speed_min + config.speed_max)
+        self.obs_half = 0.5 * (config.speed_max - config.speed_min)
+        self.angle_lo = config.angle_min
+        self.angle_span = config.angle_max - config.angle_min
 
-    def _obs(self, obs: np.ndarray) -> np.ndarray:
-        return ((obs - self._obs_mid) / self._obs_half).astype(np.float32)
+    def observation(self, obs: np.ndarray) -> np.ndarray:
+        """In the precision of ``obs`` (the env's float32, the agent's float64 queries)."""
+        return ((np.asarray(obs) - self.obs_mid) / self.obs_half).astype(np.float32)
 
-    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        return self._obs(obs), info
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = float(np.clip(np.asarray(action, np.float64).reshape(-1)[0], -1.0, 1.0))
-        angle = self._a_lo + 0.5 * (a + 1.0) * self._a_span
-        obs, reward, terminated, truncated, info = self.env.step(np.array([angle]))
-        return self._obs(obs), reward, terminated, truncated, info
+    def action(self, action: np.ndarray) -> np.ndarray:
+        a = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        return self.angle_lo + 0.5 * (a + 1.0) * self.angle_span
 
 
-def make_training_env(params: SlipParams, config: PPOConfig) -> ScaledEnv:
-    """``config.env_id`` for these params and bounds, wrapped in :class:`ScaledEnv`.
+def scaled_env(env: gym.Env, observation: Any, action: Any, spaces_: tuple[spaces.Box,
+               spaces.Box]) -> gym.Env:
+    """``env`` seen through the policy's maps: Gymnasium's ``TransformObservation`` and
+    ``TransformAction`` with the policy's ``(observation_space, action_space)``."""
+    from gymnasium.wrappers import TransformAction, TransformObservation
+
+    obs_space, act_space = spaces_
+    return TransformAction(TransformObservation(env, observation, obs_space), action, act_space)
+
+
+def make_training_env(params: SlipParams, config: PPOConfig) -> gym.Env:
+    """``config.env_id`` for these params and bounds, seen through
+    :class:`PolicyScaling` (:func:`scaled_env`).
 
     On the template the resets start from the agent's speed bounds. On the robot the
     environment's own defaults apply: starts and targets from the SLIP set's target
@@ -337,7 +339,8 @@ def make_training_env(params: SlipParams, config: PPOConfig) -> ScaledEnv:
             angle_max=config.angle_max, speed_range=(config.speed_min, config.speed_max),
             **dict(config.env_kwargs),
         )
-    return ScaledEnv(env, config)
+    scaling = PolicyScaling(config)
+    return scaled_env(env, scaling.observation, scaling.action, policy_spaces(params, config))
 
 
 def run_config_record(config: PPOConfig) -> dict[str, Any]:
@@ -420,7 +423,7 @@ class PPOTraining:
             raise ValueError(f"--init {directory}: a {init.kind} agent, not a {self.kind} one")
         self.check_params(init.params, f"the agent to fine-tune from {directory}")
         mine, theirs = self.config, init.config
-        for name in ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max", "net_arch"):
+        for name in ("angle_min", "angle_max", "speed_min", "speed_max", "net_arch"):
             if getattr(mine, name) != getattr(theirs, name):
                 raise ValueError(
                     f"--init {directory}: {name} is {getattr(theirs, name)!r} there but "
@@ -641,9 +644,9 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
         from slip_gym.agents._batched_vec_env import BatchedVecEnv
 
         c = self.config
+        m = PolicyScaling(c)
         env = BatchedVecEnv(
-            TEMPLATE_ENV, n_envs, 0.5 * (c.speed_min + c.speed_max),
-            0.5 * (c.speed_max - c.speed_min), c.angle_min, c.angle_max - c.angle_min,
+            TEMPLATE_ENV, n_envs, m.obs_mid, m.obs_half, m.angle_lo, m.angle_span,
             params=self.params, angle_min=c.angle_min, angle_max=c.angle_max,
             speed_range=(c.speed_min, c.speed_max), **dict(c.env_kwargs))
         env.seed(seed)
@@ -662,51 +665,27 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
 
     # -- policy -------------------------------------------------------------------------
 
-    def _scaled_obs(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
-        c = self.config
-        mid = 0.5 * (c.speed_min + c.speed_max)
-        half = 0.5 * (c.speed_max - c.speed_min)
-        return np.column_stack([(v - mid) / half, (t - mid) / half]).astype(np.float32)
+    def _act(self, apex_speed: Any, target_speed: Any, deterministic: bool) -> Any:
+        if deterministic:
+            return self.touchdown_angle(apex_speed, target_speed)
+        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                   np.asarray(target_speed, np.float64))
+        angle = self._policy_angles(v.ravel(), t.ravel(), deterministic=False)
+        angle = nan_where_not_finite(v.ravel(), t.ravel(), angle).reshape(v.shape)
+        return float(angle) if angle.ndim == 0 else angle
 
-    def _angle(self, action: np.ndarray) -> np.ndarray:
-        c = self.config
-        a = np.clip(np.asarray(action, np.float64).reshape(-1), -1.0, 1.0)
-        return c.angle_min + 0.5 * (a + 1.0) * (c.angle_max - c.angle_min)
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        return self._policy_angles(apex_speed, target_speed, deterministic=True)
 
-    def _act(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
+    def _policy_angles(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
         ok = np.isfinite(v) & np.isfinite(t)
         if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
             v = np.where(ok, v, self.config.speed_min)
             t = np.where(ok, t, self.config.speed_min)
-        action, _ = self._model().predict(self._scaled_obs(v, t), deterministic=deterministic)
-        return self._angle(action)
-
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
-        scalar = as_scalar(apex_speed) is not None and as_scalar(target_speed) is not None
-        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                   np.asarray(target_speed, np.float64))
-        out = self._act(v.ravel(), t.ravel(), deterministic=True)
-        out = nan_where_not_finite(v.ravel(), t.ravel(), out)
-        return float(out[0]) if scalar else out.reshape(v.shape)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """As :meth:`FootPlacementAgent.predict`; ``deterministic=False`` samples."""
-        obs = np.asarray(observation, np.float64)
-        if obs.shape[-1:] != (2,) or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape (2,) or (n, 2), got {obs.shape}")
-        flat = obs.reshape(-1, 2)
-        angle = self._act(flat[:, 0], flat[:, 1], deterministic)
-        angle = nan_where_not_finite(flat[:, 0], flat[:, 1], angle).astype(np.float32)
-        action = angle.reshape(-1, 1)
-        return (action[0] if obs.ndim == 1 else action), state
+        scaling = PolicyScaling(self.config)
+        obs = scaling.observation(np.column_stack([v, t]))
+        action, _ = self._model().predict(obs, deterministic=deterministic)
+        return scaling.action(action).reshape(-1)
 
 
 def load_ppo_weights(model: Any, path: str | Path) -> dict[str, int]:

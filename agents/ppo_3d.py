@@ -24,11 +24,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig, as_scalar
-from slip_gym.agents.ppo import STEERING_ENV, PPOConfig, PPOTraining
+from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.ppo import STEERING_ENV, PPOConfig, PPOTraining, scaled_env
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["PPO3DAgent", "PPO3DConfig", "ScaledSteeringEnv", "make_steering_env",
+__all__ = ["PPO3DAgent", "PPO3DConfig", "SteeringScaling", "make_steering_env",
            "steering_policy_spaces"]
 
 
@@ -54,21 +54,20 @@ def steering_policy_spaces(params: SlipParams,
             spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32))
 
 
-class ScaledSteeringEnv(gym.Wrapper):
-    """Observation scaled to about [-1, 1], action in [-1, 1]^2 (module docstring)."""
+class SteeringScaling:
+    """The fixed affine maps between the steering env and the policy (see the module
+    docstring): :meth:`observation` (env -> policy, float32) and :meth:`action`
+    (policy rows (n, 2) -> env actions (n, 2), clipped to [-1, 1] first)."""
 
-    def __init__(self, env: gym.Env, config: PPO3DConfig) -> None:
-        super().__init__(env)
+    def __init__(self, config: PPO3DConfig) -> None:
         self._mid = 0.5 * (config.speed_min + config.speed_max)
         self._half = 0.5 * (config.speed_max - config.speed_min)
         self._heading = config.heading_max
         self._a_lo = config.angle_min
         self._a_span = config.angle_max - config.angle_min
         self._psi = config.azimuth_max
-        self.observation_space, self.action_space = steering_policy_spaces(
-            env.unwrapped.slip_params, config)
 
-    def scale_obs(self, obs: np.ndarray) -> np.ndarray:
+    def observation(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, np.float64)
         out = np.empty_like(obs)
         out[..., 0:2] = (obs[..., 0:2] - self._mid) / self._half
@@ -80,24 +79,23 @@ class ScaledSteeringEnv(gym.Wrapper):
         angle = self._a_lo + 0.5 * (a[:, 0] + 1.0) * self._a_span
         return np.column_stack([angle, a[:, 1] * self._psi])
 
-    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        return self.scale_obs(obs), info
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self.env.step(self.action(action)[0])
-        return self.scale_obs(obs), reward, terminated, truncated, info
+    def env_action(self, action: Any) -> np.ndarray:
+        """:meth:`action` for one env step: (2,)."""
+        return self.action(action)[0]
 
 
-def make_steering_env(params: SlipParams, config: PPO3DConfig) -> ScaledSteeringEnv:
-    """``SlipReturnMap3D-v0`` for these params and bounds, wrapped for the policy."""
+def make_steering_env(params: SlipParams, config: PPO3DConfig) -> gym.Env:
+    """``SlipReturnMap3D-v0`` for these params and bounds, seen through
+    :class:`SteeringScaling` (:func:`~slip_gym.agents.ppo.scaled_env`)."""
     import slip_gym  # noqa: F401  (registers the environments)
 
     env = gym.make(STEERING_ENV, params=params, angle_min=config.angle_min,
                    angle_max=config.angle_max, azimuth_max=config.azimuth_max,
                    speed_range=(config.speed_min, config.speed_max),
                    **dict(config.env_kwargs))
-    return ScaledSteeringEnv(env, config)
+    scaling = SteeringScaling(config)
+    return scaled_env(env, scaling.observation, scaling.env_action,
+                      steering_policy_spaces(params, config))
 
 
 class PPO3DAgent(PPOTraining, SteeringAgent):
@@ -110,7 +108,6 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
     def __init__(self, params: SlipParams, config: PPO3DConfig) -> None:
         super().__init__(params, config)
         self.model: Any = None
-        self._scaler: ScaledSteeringEnv | None = None
 
     def _env_factory(self) -> Any:
         return partial(make_steering_env, self.params, self.config)
@@ -125,50 +122,32 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
     def _policy_spaces(self) -> tuple[spaces.Box, spaces.Box]:
         return steering_policy_spaces(self.params, self.config)
 
-    def _scaling(self) -> ScaledSteeringEnv:
-        """The observation/action map (an env built once; a restored agent has none yet)."""
-        if getattr(self, "_scaler", None) is None:
-            self._scaler = make_steering_env(self.params, self.config)
-        return self._scaler
+    def _act(self, apex_speed: Any, target_speed: Any, target_heading_change: Any,
+             deterministic: bool) -> tuple[Any, Any]:
+        if deterministic:
+            return self.touchdown_action(apex_speed, target_speed, target_heading_change)
+        arrays = np.broadcast_arrays(*(np.asarray(x, np.float64) for x in
+                                       (apex_speed, target_speed, target_heading_change)))
+        out = self._policy_actions(np.column_stack([x.ravel() for x in arrays]), False)
+        angle, azimuth = (out[:, i].reshape(arrays[0].shape) for i in (0, 1))
+        if angle.ndim == 0:
+            return float(angle), float(azimuth)
+        return angle, azimuth
 
-    def _act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+    def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                 target_heading_change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = self._policy_actions(
+            np.column_stack([apex_speed, target_speed, target_heading_change]), True)
+        return out[:, 0], out[:, 1]
+
+    def _policy_actions(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
         """Actions for the rows of ``obs``; NaN rows where an input is NaN or infinite."""
-        scaler = self._scaling()
+        scaling = SteeringScaling(self.config)
         ok = np.all(np.isfinite(obs), axis=1)
         if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
             obs = np.where(ok[:, None], obs, [self.config.speed_min, self.config.speed_min, 0.0])
-        action, _ = self._model().predict(scaler.scale_obs(obs), deterministic=deterministic)
-        out = scaler.action(action)
+        action, _ = self._model().predict(scaling.observation(obs), deterministic=deterministic)
+        out = scaling.action(action)
         if not ok.all():
             out[~ok] = np.nan
         return out
-
-    def touchdown_action(
-        self,
-        apex_speed: np.ndarray | float,
-        target_speed: np.ndarray | float,
-        target_heading_change: np.ndarray | float,
-    ) -> tuple[np.ndarray | float, np.ndarray | float]:
-        scalar = all(as_scalar(x) is not None
-                     for x in (apex_speed, target_speed, target_heading_change))
-        v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                      np.asarray(target_speed, np.float64),
-                                      np.asarray(target_heading_change, np.float64))
-        out = self._act(np.column_stack([v.ravel(), t.ravel(), d.ravel()]), True)
-        if scalar:
-            return float(out[0, 0]), float(out[0, 1])
-        return out[:, 0].reshape(v.shape), out[:, 1].reshape(v.shape)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """As :meth:`SteeringAgent.predict`; ``deterministic=False`` samples."""
-        obs = np.asarray(observation, np.float64)
-        if obs.shape[-1:] != (3,) or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape (3,) or (n, 3), got {obs.shape}")
-        action = self._act(obs.reshape(-1, 3), deterministic).astype(np.float32)
-        return (action[0] if obs.ndim == 1 else action), state

@@ -25,8 +25,6 @@ import numpy as np
 from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
-    as_scalar,
-    nan_where_not_finite,
 )
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -89,26 +87,14 @@ class RaibertAgent(FootPlacementAgent):
     def _load_payload(self, directory: object) -> None:
         self._setup()
 
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
-        v, t = as_scalar(apex_speed), as_scalar(target_speed)
-        if v is not None and t is not None:
-            return self._scalar_angle(v, t)
-        return self._batch_angle(np.asarray(apex_speed, np.float64),
-                                 np.asarray(target_speed, np.float64))
-
-    def _scalar_angle(self, v: float, t: float) -> float:
-        if not (math.isfinite(v) and math.isfinite(t)):
-            return math.nan
+    def _angle(self, apex_speed: float, target_speed: float) -> float:
         c = self.config
-        x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
+        x_f = apex_speed * self.stance_time / 2.0 + c.gain * (apex_speed - target_speed)
         ratio = min(max(x_f / self.params.rest_length, -1.0), 1.0)
         return min(max(math.acos(ratio), c.angle_min), c.angle_max)
 
-    def _batch_angle(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
         c = self.config
-        x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
-        angle = np.clip(np.arccos(np.clip(x_f / self.params.rest_length, -1.0, 1.0)),
-                        c.angle_min, c.angle_max)
-        return nan_where_not_finite(v, t, angle)
+        x_f = apex_speed * self.stance_time / 2.0 + c.gain * (apex_speed - target_speed)
+        return np.clip(np.arccos(np.clip(x_f / self.params.rest_length, -1.0, 1.0)),
+                       c.angle_min, c.angle_max)

@@ -30,8 +30,6 @@ from slip_gym.agents.base import (
     AgentConfig,
     SteeringAgent,
     SteeringConfig,
-    nan_action_where_not_finite,
-    steering_scalars,
 )
 from slip_gym.agents.raibert import steady_stance_time
 from slip_gym.slip.analysis_3d import steering_gain
@@ -88,30 +86,22 @@ class Raibert3DAgent(SteeringAgent):
     def _load_payload(self, directory: object) -> None:
         self._setup()
 
-    def touchdown_action(
-        self,
-        apex_speed: np.ndarray | float,
-        target_speed: np.ndarray | float,
-        target_heading_change: np.ndarray | float,
-    ) -> tuple[np.ndarray | float, np.ndarray | float]:
+    def _action(self, apex_speed: float, target_speed: float,
+                target_heading_change: float) -> tuple[float, float]:
         c = self.config
-        l0 = self.params.rest_length
-        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
-        if scalars is not None:
-            if not all(map(math.isfinite, scalars)):
-                return math.nan, math.nan
-            v, t, d = scalars
-            x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
-            y_f = -self.lateral_gain * t * math.sin(d)
-            ratio = min(math.hypot(x_f, y_f) / l0, 1.0)
-            angle = min(max(math.acos(ratio), c.angle_min), c.angle_max)
-            return angle, min(max(math.atan2(y_f, x_f), -c.azimuth_max), c.azimuth_max)
-        v, t, d = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                      np.asarray(target_speed, np.float64),
-                                      np.asarray(target_heading_change, np.float64))
+        v, t, d = apex_speed, target_speed, target_heading_change
+        x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
+        y_f = -self.lateral_gain * t * math.sin(d)
+        ratio = min(math.hypot(x_f, y_f) / self.params.rest_length, 1.0)
+        angle = min(max(math.acos(ratio), c.angle_min), c.angle_max)
+        return angle, min(max(math.atan2(y_f, x_f), -c.azimuth_max), c.azimuth_max)
+
+    def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                 target_heading_change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        c = self.config
+        v, t, d = apex_speed, target_speed, target_heading_change
         x_f = v * self.stance_time / 2.0 + c.gain * (v - t)
         y_f = -self.lateral_gain * t * np.sin(d)
-        ratio = np.clip(np.hypot(x_f, y_f) / l0, -1.0, 1.0)
+        ratio = np.clip(np.hypot(x_f, y_f) / self.params.rest_length, -1.0, 1.0)
         angle = np.clip(np.arccos(ratio), c.angle_min, c.angle_max)
-        azimuth = np.clip(np.arctan2(y_f, x_f), -c.azimuth_max, c.azimuth_max)
-        return nan_action_where_not_finite((v, t, d), angle, azimuth)
+        return angle, np.clip(np.arctan2(y_f, x_f), -c.azimuth_max, c.azimuth_max)

@@ -33,11 +33,12 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
+from slip_gym.agents.base import human_default, radians_from_deg_keys
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 from slip_gym.agents.deadbeat import REACHED, _solve_one, solve_batch
 from slip_gym.agents.evaluation import tracking_stats
-from slip_gym.agents.inverse_net import mlp_forward, train_mlp
 from slip_gym.agents.lookup_table import table_lookup
+from slip_gym.agents.mlp import MlpTraining, mlp_forward, train_mlp
 from slip_gym.config import atomic_write_text, check_field_types, check_keys
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.dynamics import stride_scalar
@@ -51,12 +52,14 @@ SCALING_MARKER = "scaling.json"
 
 @dataclass(frozen=True)
 class ScalingConfig:
-    """What to measure. Speeds [m/s], angles [deg], energies [J], times [s]."""
+    """What to measure. Speeds [m/s], angles [rad] (``angle_min_deg``/``angle_max_deg``
+    in degrees in a mapping given to :meth:`from_dict`), energies [J], times [s];
+    the speed and angle defaults are the bounds of ``configs/slip/human.yaml``."""
 
-    speed_min: float = 3.0
-    speed_max: float = 5.2
-    angle_min_deg: float = 62.0
-    angle_max_deg: float = 74.0
+    speed_min: float = human_default("speed_min")
+    speed_max: float = human_default("speed_max")
+    angle_min: float = human_default("angle_min")
+    angle_max: float = human_default("angle_max")
     energy_min: float = 1700.0
     energy_max: float = 1870.0
     widths: tuple[int, ...] = (4, 8, 12, 20, 32)
@@ -74,9 +77,11 @@ class ScalingConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "scaling config") -> ScalingConfig:
-        check_keys(data, set(cls.__dataclass_fields__), where)
-        fixed = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
-        return cls(**fixed)
+        names = ("angle_min", "angle_max")
+        check_keys(data, set(cls.__dataclass_fields__) | {f"{n}_deg" for n in names}, where)
+        fixed = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()
+                 if k in cls.__dataclass_fields__}
+        return cls(**fixed, **radians_from_deg_keys(data, names, where))
 
 
 @nb.njit(cache=True)
@@ -109,7 +114,7 @@ def _errors(params: SlipParams, v: np.ndarray, t: np.ndarray, e: np.ndarray,
 def _feasible(params: SlipParams, c: ScalingConfig, n: int, family: bool,
               seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
-    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    amin, amax = c.angle_min, c.angle_max
     out: list[tuple[np.ndarray, ...]] = []
     have = 0
     p = params
@@ -154,7 +159,7 @@ def _multilinear(table: np.ndarray, axes: list[np.ndarray], points: np.ndarray) 
 
 
 def _table_3d(params: SlipParams, c: ScalingConfig, n: int) -> tuple[np.ndarray, list]:
-    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    amin, amax = c.angle_min, c.angle_max
     speeds = np.linspace(c.speed_min, c.speed_max, n)
     energies = np.linspace(c.energy_min, c.energy_max, n)
     vv, tt = np.meshgrid(speeds, speeds, indexing="ij")
@@ -166,7 +171,7 @@ def _table_3d(params: SlipParams, c: ScalingConfig, n: int) -> tuple[np.ndarray,
 
 
 def _table_2d(params: SlipParams, c: ScalingConfig, n: int) -> np.ndarray:
-    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    amin, amax = c.angle_min, c.angle_max
     speeds = np.linspace(c.speed_min, c.speed_max, n)
     vv, tt = np.meshgrid(speeds, speeds, indexing="ij")
     res = solve_batch(vv, tt, params, amin, amax)
@@ -192,7 +197,7 @@ def run_scaling(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
     c = config
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    amin, amax = math.radians(c.angle_min_deg), math.radians(c.angle_max_deg)
+    amin, amax = c.angle_min, c.angle_max
     rows: list[dict[str, Any]] = []
     n_jobs = 2 * len(c.widths) + len(c.table_sizes_2d) + len(c.table_sizes_3d)
     bar = tqdm(total=n_jobs, desc="scaling", unit="model", disable=not progress)
@@ -200,7 +205,7 @@ def run_scaling(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
         inputs = 3 if family else 2
         v, t, e = _feasible(params, c, c.n_pairs, family, seed=c.seed + 999)
         base = {"speed_min": c.speed_min, "speed_max": c.speed_max,
-                "angle_min_deg": c.angle_min_deg, "angle_max_deg": c.angle_max_deg,
+                "angle_min": c.angle_min, "angle_max": c.angle_max,
                 "target_min": c.speed_min - 0.1, "target_max": c.speed_max + 0.1,
                 "n_valid": c.n_valid, "seed": c.seed}
         if family:
@@ -210,10 +215,10 @@ def run_scaling(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
         for w in c.widths:
             hidden = (w, max(1, round(2.5 * w)), w)
             t0 = time.perf_counter()
-            weights, summary, _ = train_mlp(
-                data.x, data.y, hidden=hidden, max_epochs=c.max_epochs,
-                max_train_seconds=c.train_seconds, seed=c.seed,
-                torch_threads=c.torch_threads, progress=False)
+            training = MlpTraining(hidden=hidden, max_epochs=c.max_epochs,
+                                   max_train_seconds=c.train_seconds, seed=c.seed,
+                                   torch_threads=c.torch_threads)
+            weights, summary, _ = train_mlp(data.x, data.y, training, progress=False)
             angle = mlp_forward(weights, points, amin, amax)
             stats = tracking_stats(_errors(params, v, t, e, angle))
             rows.append({"model": "network", "inputs": inputs,
@@ -252,7 +257,8 @@ def _write(rows: list[dict[str, Any]], c: ScalingConfig, params: SlipParams, out
     md = ["# Scaling: tracking error vs stored numbers", "",
           f"2 inputs: human SLIP (E = {params.energy} J); 3 inputs: energies "
           f"{c.energy_min}-{c.energy_max} J. Speeds {c.speed_min}-{c.speed_max} m/s, angles "
-          f"{c.angle_min_deg}-{c.angle_max_deg} deg; {c.n_pairs} held-out feasible samples "
+          f"{math.degrees(c.angle_min):g}-{math.degrees(c.angle_max):g} deg; "
+          f"{c.n_pairs} held-out feasible samples "
           f"each; networks trained {c.max_epochs} epochs (at most {c.train_seconds:.0f} s) "
           f"on {c.n_valid} samples.", "",
           "| model | inputs | size | stored numbers | median % | p95 % | failures % |",

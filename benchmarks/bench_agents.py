@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     v0, target, _ = feasible_pairs(deadbeat.params, args.pairs, c.speed_min, c.speed_max,
                                    c.angle_min, c.angle_max, seed=args.seed)
     print(f"held-out: {args.pairs} feasible pairs of human over [{c.speed_min}, "
-          f"{c.speed_max}]^2 m/s, angles [{c.angle_min_deg}, {c.angle_max_deg}] deg "
+          f"{c.speed_max}]^2 m/s, angles [{math.degrees(c.angle_min):g}, "
+          f"{math.degrees(c.angle_max):g}] deg "
           f"(seed {args.seed}, {time.perf_counter() - t0:.1f} s)")
     lat_v, lat_t = v0[: args.latency_queries], target[: args.latency_queries]
 

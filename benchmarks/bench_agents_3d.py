@@ -54,8 +54,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                                 seed=args.seed)
     v, t, d = targets
     print(f"{len(v)} held-out reachable targets: v0 in [{c.speed_min}, {c.speed_max}] m/s, "
-          f"|dtheta*| <= {c.heading_max_deg:g} deg, actions in {c.angle_min_deg:g}-"
-          f"{c.angle_max_deg:g} deg x +-{c.azimuth_max_deg:g} deg")
+          f"|dtheta*| <= {math.degrees(c.heading_max):g} deg, actions in "
+          f"{math.degrees(c.angle_min):g}-{math.degrees(c.angle_max):g} deg x "
+          f"+-{math.degrees(c.azimuth_max):g} deg")
 
     t0 = time.perf_counter()
     res = deadbeat.solve(v, t, d)
@@ -108,8 +109,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     if args.full_table:
         t0 = time.perf_counter()
         full = agents.make("lookup_table_3d", deadbeat.params, **{
-            **{k: getattr(c, k) for k in ("angle_min_deg", "angle_max_deg", "speed_min",
-                                          "speed_max", "azimuth_max_deg", "heading_max_deg")},
+            **{k: getattr(c, k) for k in ("angle_min", "angle_max", "speed_min",
+                                          "speed_max", "azimuth_max", "heading_max")},
             "n_speed": 46, "n_target": 46, "n_heading": 46})
         seconds = time.perf_counter() - t0
         stats = agent_steering_stats(full, v, t, d).as_dict()

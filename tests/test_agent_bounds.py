@@ -21,8 +21,7 @@ G1 = load_slip_config("g1")
 def test_named_params_bring_their_bounds(name):
     agent = agents.make(name, params=SlipParams.named("g1"), **(
         {"n_speed": 6, "n_target": 6} if name == "lookup_table" else {}))
-    assert agent.config.angle_min_deg == pytest.approx(math.degrees(G1.angle_min))
-    assert agent.config.angle_max_deg == pytest.approx(math.degrees(G1.angle_max))
+    assert (agent.config.angle_min, agent.config.angle_max) == (G1.angle_min, G1.angle_max)
     assert (agent.config.speed_min, agent.config.speed_max) == (G1.speed_min, G1.speed_max)
     v = np.linspace(G1.speed_min, G1.speed_max, 7)
     angles = agent.touchdown_angle(v, v[::-1].copy())
@@ -41,18 +40,26 @@ def test_env_and_slip_forms():
     assert by_env.params == by_slip.params == G1.params
     assert by_env.config == by_slip.config
     custom = gym.make("slip_gym/SlipReturnMap-v0", params="g1", angle_max=math.radians(84.0))
-    assert agents.make("deadbeat", env=custom).config.angle_max_deg == pytest.approx(84.0, 1e-5)
+    assert agents.make("deadbeat", env=custom).config.angle_max == pytest.approx(
+        math.radians(84.0), abs=1e-7)
     with pytest.raises(ValueError, match="one of"):
         agents.make("deadbeat", params=G1.params, env=env)
 
 
 def test_params_of_no_named_set_need_bounds():
     odd = SlipParams.named("human").replace(mass=75.0)
-    with pytest.raises(ValueError, match="angle_min_deg"):
+    with pytest.raises(ValueError, match="angle_min"):
         agents.make("deadbeat", params=odd)
     agent = agents.make("deadbeat", params=odd, angle_min_deg=62.0, angle_max_deg=74.0,
                         speed_min=3.0, speed_max=5.2)
     assert agent.params == odd
+    assert agent.config.angle_min == math.radians(62.0)  # degrees only where a key says _deg
+    in_radians = agents.make("deadbeat", params=odd, angle_min=math.radians(62.0),
+                             angle_max=math.radians(74.0), speed_min=3.0, speed_max=5.2)
+    assert in_radians.config == agent.config
+    with pytest.raises(ValueError, match="not both"):
+        agents.make("deadbeat", params=odd, angle_min=1.1, angle_min_deg=62.0,
+                    angle_max_deg=74.0, speed_min=3.0, speed_max=5.2)
 
 
 def test_run_humanoid_refuses_an_agent_for_other_params(tmp_path, capsys):

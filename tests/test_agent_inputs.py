@@ -40,14 +40,7 @@ def _block_batch_path(monkeypatch, name, agent):
     def refuse(*args, **kwargs):
         raise AssertionError("the array path was taken for a scalar")
 
-    if name == "deadbeat":
-        monkeypatch.setattr(agent, "solve", refuse)
-    elif name == "lookup_table":
-        monkeypatch.setattr("slip_gym.agents.lookup_table._lookup_many", refuse)
-    elif name == "raibert":
-        monkeypatch.setattr(agent, "_batch_angle", refuse)
-    elif name == "inverse_net":
-        monkeypatch.setattr("slip_gym.agents.inverse_net._forward", refuse)
+    monkeypatch.setattr(agent, "_angles", refuse)
 
 
 @pytest.mark.parametrize("name", ["deadbeat", "lookup_table", "raibert", "inverse_net"])

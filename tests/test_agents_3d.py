@@ -171,7 +171,7 @@ def test_evaluation_counts_failures(targets):
     class Bad(agents.SteeringAgent):
         kind = "bad"
 
-        def touchdown_action(self, v, t, d):
+        def _actions(self, v, t, d):
             return np.full(np.shape(v), 1.5), np.zeros(np.shape(v))
 
     stats = agent_steering_stats(Bad(HUMAN, agents.SteeringConfig()), *targets)
@@ -179,7 +179,7 @@ def test_evaluation_counts_failures(targets):
 
 
 def test_config_errors_are_named():
-    with pytest.raises(ValueError, match="azimuth_max_deg"):
+    with pytest.raises(ValueError, match="azimuth_max"):
         agents.make("deadbeat_3d", azimuth_max_deg=95.0)
     with pytest.raises(ValueError, match="unknown key"):
         agents.make("raibert_3d", wobble=1)
@@ -198,7 +198,7 @@ def test_train_command_builds_steering_agents(tmp_path, capsys):
     assert "heading median" in out
     loaded = agents.load(tmp_path / "r")
     assert loaded.kind == "raibert_3d"
-    assert loaded.config.azimuth_max_deg == pytest.approx(20.0)
+    assert loaded.config.azimuth_max == pytest.approx(math.radians(20.0))
     assert loaded.info["evaluation"]["n_pairs"] == 200
 
 
@@ -302,8 +302,9 @@ def test_ppo_3d_load_unpickles_nothing(tiny_ppo, tmp_path, tamper_ppo_zip):
 def test_steering_agents_take_the_bounds_of_the_env():
     env = gym.make("slip_gym/SlipReturnMap3D-v0", azimuth_max=math.radians(12.0))
     agent = agents.make("deadbeat_3d", env=env)
-    assert agent.config.azimuth_max_deg == pytest.approx(12.0, abs=1e-4)
+    assert agent.config.azimuth_max == pytest.approx(math.radians(12.0), abs=1e-6)
     assert agent.params == env.unwrapped.slip_params
-    assert agents.make("raibert_3d", slip="human").config.azimuth_max_deg == pytest.approx(20.0)
+    assert agents.make("raibert_3d", slip="human").config.azimuth_max == pytest.approx(
+        math.radians(20.0))
     # a planar agent built from the same env ignores the azimuth bound
     assert agents.make("deadbeat", env=gym.make("slip_gym/SlipReturnMap-v0")).config

@@ -10,7 +10,7 @@ import pytest
 from slip_gym import SlipParams, agents
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
-from slip_gym.agents.inverse_net import mlp_forward
+from slip_gym.agents.mlp import CompiledMlp, MlpWeights, mlp_forward
 
 HUMAN = SlipParams.named("human")
 
@@ -96,32 +96,68 @@ def test_default_config_reaches_the_issue_targets():
     assert stats.median <= 0.005 and stats.p95 <= 0.02
 
 
-def test_single_query_paths_equal_the_batch_pass(monkeypatch):
-    """Two floats take the C pass (or numba's where it is not built): same numbers as the
-    batch pass, to the last bit."""
-    import numpy as np
-
-    import slip_gym.agents.inverse_net as inv
-    from slip_gym.agents.inverse_net import MlpWeights
-
-    rng = np.random.default_rng(4)
-    sizes = np.array(inv.PAPER_SIZES)
+def _random_weights(sizes, seed):
+    rng = np.random.default_rng(seed)
     n = int(sum(a * b + b for a, b in itertools.pairwise(sizes)))
-    weights = MlpWeights(sizes=sizes, theta=rng.normal(0, 0.3, n), x_mean=np.array([4.0, 4.1]),
-                         x_std=np.array([0.6, 0.6]), y_mean=1.19, y_std=0.05)
-    agent = inv.InverseNetAgent.__new__(inv.InverseNetAgent)
-    inv.FootPlacementAgent.__init__(agent, SlipParams(), inv.InverseNetConfig())
+    k = sizes[-1]
+    return MlpWeights(sizes=np.array(sizes, np.int64), theta=rng.normal(0, 0.3, n),
+                      x_mean=rng.uniform(3.0, 5.0, sizes[0]), x_std=rng.uniform(0.5, 1.0, sizes[0]),
+                      y_mean=1.19 if k == 1 else rng.uniform(0.5, 1.5, k),
+                      y_std=0.05 if k == 1 else rng.uniform(0.01, 0.1, k))
+
+
+def _numpy_forward(w, x):
+    """The network written out in numpy (the reference for the compiled pass)."""
+    a = (x - w.x_mean) / w.x_std
+    off = 0
+    sizes = [int(s) for s in w.sizes]
+    for i, (n_in, n_out) in enumerate(itertools.pairwise(sizes)):
+        weight = w.theta[off:off + n_in * n_out].reshape(n_in, n_out)
+        bias = w.theta[off + n_in * n_out:off + n_in * n_out + n_out]
+        off += n_in * n_out + n_out
+        a = a @ weight + bias
+        if i < len(sizes) - 2:
+            a = np.maximum(a, 0.0)
+    return a * w.y_std + w.y_mean
+
+
+@pytest.mark.parametrize("sizes", [(2, 20, 50, 20, 1), (2, 7, 1), (3, 20, 50, 20, 2),
+                                   (3, 130, 2)])
+def test_compiled_pass_equals_the_equations(sizes):
+    """One query and a batch give the same numbers to the last bit, equal to the layer
+    equations written in numpy to round-off, clipped per output."""
+    w = _random_weights(sizes, seed=sum(sizes))
+    x = np.random.default_rng(1).uniform(3.0, 5.2, (300, sizes[0]))
+    reference = _numpy_forward(w, x)
+    lo, hi = np.quantile(reference, 0.2, axis=0), np.quantile(reference, 0.8, axis=0)
+    net = CompiledMlp(w, lo, hi)
+    batch = net.many(x)
+    np.testing.assert_allclose(batch, np.clip(reference, lo, hi).reshape(batch.shape),
+                               rtol=0, atol=1e-12)
+    single = np.array([net.one(*row) for row in x.tolist()])
+    np.testing.assert_array_equal(single.reshape(batch.shape), batch)
+    assert isinstance(net.one(*x[0].tolist()), float if sizes[-1] == 1 else tuple)
+
+
+def test_compiled_pass_refuses_a_wrong_layout():
+    w = _random_weights((2, 5, 1), seed=0)
+    with pytest.raises(ValueError, match="packed must hold"):
+        CompiledMlp(MlpWeights(w.sizes, w.theta[:-1], w.x_mean, w.x_std, w.y_mean, w.y_std))
+    with pytest.raises(TypeError, match="takes 2 floats"):
+        CompiledMlp(w).one(1.0)
+
+
+def test_single_queries_equal_the_batch_pass():
+    """Two floats take the single-query path: the same numbers as an array, to the last
+    bit; the weights setter builds the compiled network, not a closure."""
+    agent = agents.make("inverse_net")
+    agent.weights = _random_weights((2, 20, 50, 20, 1), seed=4)
+    assert isinstance(agent._net, CompiledMlp)
+    rng = np.random.default_rng(4)
     v, t = rng.uniform(3.1, 5.1, 300), rng.uniform(3.1, 5.1, 300)
-    for pass_c in (True, False):
-        if not pass_c:
-            monkeypatch.setattr(inv, "_PaperNet", None)
-        agent.weights = weights
-        if pass_c and inv._PaperNet is not None:
-            assert type(agent._single).__name__ == "builtin_function_or_method"
-        pairs = zip(v.tolist(), t.tolist(), strict=True)
-        single = np.array([agent.touchdown_angle(a, b) for a, b in pairs])
-        np.testing.assert_array_equal(single, agent.touchdown_angle(v, t))
-    assert inv._PaperNet is None or callable(agent._single)
+    single = np.array([agent.touchdown_angle(a, b) for a, b in zip(v.tolist(), t.tolist(),
+                                                                    strict=True)])
+    np.testing.assert_array_equal(single, agent.touchdown_angle(v, t))
 
 
 @pytest.mark.parametrize("name", ["inverse_net", "inverse_net_g1"])
