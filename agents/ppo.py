@@ -508,28 +508,12 @@ class PPOTraining:
         import time
 
         import torch
-        from stable_baselines3.common.callbacks import (
-            CallbackList,
-            CheckpointCallback,
-            EvalCallback,
-        )
-
-        from slip_gym import agents
-        from slip_gym.agents._ppo_callbacks import ProgressCallback
 
         c = self.config
         torch.set_num_threads(max(1, c.torch_threads))
         out = Path(out_dir)
         total = int(total_timesteps or c.total_timesteps)
-        init_record: dict[str, Any] | None = None
-        init_agent: Any = None
-        if init is not None:
-            init_agent = self._check_init(agents.load(init), Path(init))
-            training = init_agent.info.get("training", {})
-            init_record = {"directory": str(Path(init).resolve()),
-                           "env_id": init_agent.config.env_id,
-                           "timesteps": training.get("timesteps"),
-                           "saved_at": agents.read_metadata(init).get("saved_at")}
+        init_agent, init_record = self._init_source(init)
         record = run_record(self.params, c)
         run_dir = run_directory(out, self.params, c)
         path = None if resume is None else self._resume_path(resume, out, run_dir, record)
@@ -537,36 +521,100 @@ class PPOTraining:
         eval_env = self._vec_env(1, c.seed + 10_000) if c.eval_episodes > 0 else None
         model = self._new_model(env, seed=c.seed, tensorboard_log=str(out / "tensorboard"))
         if path is not None:
-            facts = load_ppo_weights(model, path)
-            model.num_timesteps = facts["num_timesteps"]
-            model._n_updates = facts["n_updates"]
-            resumed_from = str(path)
             run_dir = path.parent
-            record_file = run_dir / INIT_RECORD
-            saved = json.loads(record_file.read_text()) if record_file.is_file() else None
-            if init_record is not None and (saved or {}).get("directory") != \
-                    init_record["directory"]:
-                raise ValueError(f"--init {init} does not match the run being resumed "
-                                 f"(its init: {saved})")
-            init_record = saved
+            init_record = self._resume_weights(model, path, init, init_record)
         else:
-            resumed_from = None
-            run_dir.mkdir(parents=True, exist_ok=True)
-            # an earlier run of this very config in OUT: its checkpoints give way
-            for old in [*run_dir.glob("ppo_*_steps.zip"), run_dir / "best_model.zip",
-                        run_dir / "evaluations.npz", run_dir / INIT_RECORD]:
-                old.unlink(missing_ok=True)
-            (run_dir / RUN_FILE).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
-            if init_agent is not None:
-                model.policy.load_state_dict(init_agent._model().policy.state_dict())
-                if c.init_log_std is not None:
-                    with torch.no_grad():
-                        model.policy.log_std.fill_(float(c.init_log_std))
-                (run_dir / INIT_RECORD).write_text(json.dumps(init_record, indent=1) + "\n")
+            self._start_run(model, run_dir, record, init_agent, init_record)
         self.model = model
         remaining = max(0, total - int(model.num_timesteps))
+        tracking = self._tracking_callback(max(1, c.eval_freq // c.n_envs))
+        callbacks = self._callbacks(tracking, run_dir, eval_env, remaining, progress)
+        t0 = time.perf_counter()
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=callbacks, tb_log_name="ppo",
+                        reset_num_timesteps=resume is None)
+        seconds = time.perf_counter() - t0
+        final = tracking.evaluate_now()
+        model.save(run_dir / f"ppo_{int(model.num_timesteps)}_steps.zip")
+        env.close()
+        if eval_env is not None:
+            eval_env.close()
+        summary = {
+            "env_id": c.env_id,
+            "timesteps": int(model.num_timesteps),
+            "seconds_this_run": seconds,
+            "resumed_from": None if path is None else str(path),
+            "init": init_record,
+            "final_tracking": final,
+            "evaluations": tracking.history,
+        }
+        if c.on_robot:
+            summary["run_config"] = run_config_record(c)
+            summary["robot_strides"] = tracking.robot_totals()
+        self.info = {"training": summary}
+        return summary
+
+    def _init_source(self, init: str | Path | None) -> tuple[Any, dict[str, Any] | None]:
+        """The saved agent to fine-tune from (checked against this config) and its record
+        (directory, env, steps, save time); ``(None, None)`` without one."""
+        from slip_gym import agents
+
+        if init is None:
+            return None, None
+        init_agent = self._check_init(agents.load(init), Path(init))
+        training = init_agent.info.get("training", {})
+        return init_agent, {"directory": str(Path(init).resolve()),
+                            "env_id": init_agent.config.env_id,
+                            "timesteps": training.get("timesteps"),
+                            "saved_at": agents.read_metadata(init).get("saved_at")}
+
+    def _resume_weights(self, model: Any, path: Path, init: str | Path | None,
+                        init_record: dict[str, Any] | None) -> dict[str, Any] | None:
+        """Load the checkpoint ``path`` into ``model`` (weights and step counts); returns
+        the init record kept beside it, refused when ``init`` names another agent."""
+        facts = load_ppo_weights(model, path)
+        model.num_timesteps = facts["num_timesteps"]
+        model._n_updates = facts["n_updates"]
+        record_file = path.parent / INIT_RECORD
+        saved = json.loads(record_file.read_text()) if record_file.is_file() else None
+        if init_record is not None and (saved or {}).get("directory") != \
+                init_record["directory"]:
+            raise ValueError(f"--init {init} does not match the run being resumed "
+                             f"(its init: {saved})")
+        return saved
+
+    def _start_run(self, model: Any, run_dir: Path, record: dict[str, Any], init_agent: Any,
+                   init_record: dict[str, Any] | None) -> None:
+        """A fresh run folder (an earlier run of this very config gives way) with its
+        record; the weights of ``init_agent`` copied into ``model`` when fine-tuning."""
+        import torch
+
+        run_dir.mkdir(parents=True, exist_ok=True)
+        for old in [*run_dir.glob("ppo_*_steps.zip"), run_dir / "best_model.zip",
+                    run_dir / "evaluations.npz", run_dir / INIT_RECORD]:
+            old.unlink(missing_ok=True)
+        (run_dir / RUN_FILE).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+        if init_agent is not None:
+            model.policy.load_state_dict(init_agent._model().policy.state_dict())
+            if self.config.init_log_std is not None:
+                with torch.no_grad():
+                    model.policy.log_std.fill_(float(self.config.init_log_std))
+            (run_dir / INIT_RECORD).write_text(json.dumps(init_record, indent=1) + "\n")
+
+    def _callbacks(self, tracking: Any, run_dir: Path, eval_env: Any, remaining: int,
+                   progress: bool) -> Any:
+        """Tracking, checkpoints, the progress bar and (with ``eval_env``) SB3's
+        ``EvalCallback``; frequencies in environment steps, counted per vector step."""
+        from stable_baselines3.common.callbacks import (
+            CallbackList,
+            CheckpointCallback,
+            EvalCallback,
+        )
+
+        from slip_gym.agents._ppo_callbacks import ProgressCallback
+
+        c = self.config
         per_call = c.n_envs
-        tracking = self._tracking_callback(max(1, c.eval_freq // per_call))
         callbacks = [
             tracking,
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
@@ -580,30 +628,7 @@ class PPOTraining:
                 eval_env, n_eval_episodes=c.eval_episodes,
                 eval_freq=max(1, c.eval_freq // per_call), best_model_save_path=str(run_dir),
                 log_path=str(run_dir), deterministic=True, verbose=0))
-        t0 = time.perf_counter()
-        if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
-                        tb_log_name="ppo", reset_num_timesteps=resume is None)
-        seconds = time.perf_counter() - t0
-        final = tracking.evaluate_now()
-        model.save(run_dir / f"ppo_{int(model.num_timesteps)}_steps.zip")
-        env.close()
-        if eval_env is not None:
-            eval_env.close()
-        summary = {
-            "env_id": c.env_id,
-            "timesteps": int(model.num_timesteps),
-            "seconds_this_run": seconds,
-            "resumed_from": resumed_from,
-            "init": init_record,
-            "final_tracking": final,
-            "evaluations": tracking.history,
-        }
-        if c.on_robot:
-            summary["run_config"] = run_config_record(c)
-            summary["robot_strides"] = tracking.robot_totals()
-        self.info = {"training": summary}
-        return summary
+        return CallbackList(callbacks)
 
     # -- persistence --------------------------------------------------------------------
 
