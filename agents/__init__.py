@@ -30,7 +30,7 @@ from slip_gym.agents.base import (
 from slip_gym.config import SlipConfig, find_slip_config, load_slip_config
 from slip_gym.slip.params import SlipParams
 
-__all__ = [
+__all__ = [  # the registry and the interface re-exported from slip_gym.agents.base
     "AGENTS",
     "PLANAR_AGENTS",
     "STEERING_AGENTS",

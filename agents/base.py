@@ -16,7 +16,19 @@ left) for the spatial SLIP. Every agent offers
 - ``predict(observation, state=None, episode_start=None, deterministic=True)``: the
   stable-baselines3 signature, so ``evaluate_policy`` drives any agent.
 
-Both share :class:`AgentBase`: parameters, the params check and persistence.
+Both share :class:`AgentBase`: parameters, the params check, ``predict`` and
+persistence.
+
+The skeleton of an agent module (the shape every one repeats on purpose): a frozen
+config dataclass deriving from :class:`AgentConfig` or :class:`SteeringConfig` (fields
+with defaults, checked in ``__post_init__``); an agent class with ``kind``,
+``config_class``, ``config`` and ``__init__(params, config)``; the batch answer
+(``_angles`` or ``_actions``) and, where one query has a faster path, ``_angle`` or
+``_action`` (:func:`scalar_or_array` dispatches between them); and, for agents that
+hold data, ``_save_payload``/``_load_payload`` or ``_saved_arguments``. The planar and
+the steering form of an agent (``name`` and ``name_3d``) share that skeleton; the logic
+they share lives in one place (:mod:`slip_gym.agents.mlp` for the networks,
+:func:`slip_gym.agents.lookup_table.read_table`, :class:`slip_gym.agents.ppo.PPOTraining`).
 
 A saved agent is a directory::
 
@@ -72,6 +84,7 @@ __all__ = [
     "payload_digest",
     "radians_from_deg_keys",
     "read_metadata",
+    "scalar_or_array",
     "steering_scalars",
     "verify_saved_agent",
 ]
@@ -345,6 +358,33 @@ def nan_action_where_not_finite(
     return angle, azimuth
 
 
+def scalar_or_array(inputs: tuple[Any, ...], single: Any, batch: Any, n_out: int) -> Any:
+    """The agents' dispatch: when every input is a single number (:func:`as_scalar`),
+    ``single(*floats)`` (NaN for a NaN or infinite input); otherwise the inputs are
+    broadcast, flattened and ``batch(*arrays)`` answers the finite entries, NaN the
+    others, each output reshaped to the broadcast shape. ``n_out`` outputs: one array,
+    or a tuple of them."""
+    values = [as_scalar(x) for x in inputs]
+    if all(v is not None for v in values):
+        if not all(math.isfinite(v) for v in values):
+            return math.nan if n_out == 1 else (math.nan,) * n_out
+        return single(*values)
+    arrays = np.broadcast_arrays(*(np.asarray(x, np.float64) for x in inputs))
+    flat = [np.ascontiguousarray(x).ravel() for x in arrays]
+    ok = np.logical_and.reduce([np.isfinite(x) for x in flat])
+    every = bool(ok.all())
+    answers = batch(*flat) if every else batch(*(x[ok] for x in flat))
+    outs = []
+    for answer in ((answers,) if n_out == 1 else answers):
+        if every:
+            full = np.asarray(answer, np.float64)
+        else:
+            full = np.full(ok.shape[0], np.nan)
+            full[ok] = answer
+        outs.append(full.reshape(arrays[0].shape))
+    return outs[0] if n_out == 1 else tuple(outs)
+
+
 def _params_text(params: SlipParams) -> str:
     return ", ".join(f"{k}={v:.10g}" for k, v in params.as_dict().items())
 
@@ -402,6 +442,41 @@ class AgentBase(ABC):
                 self.check_params(p, "the vectorised environment")
             return
         self.check_params(env.unwrapped.slip_params)
+
+    # -- policy -------------------------------------------------------------------------
+
+    #: Observation width: 2 (planar: ``[apex_speed, target_speed]``) or 3 (steering: and
+    #: ``target_heading_change``).
+    n_inputs: ClassVar[int]
+
+    def _act(self, *inputs_and_deterministic: Any) -> Any:
+        """The action of :meth:`predict` for the observation's columns (floats or arrays)
+        and ``deterministic``: the agent's touchdown action (a float or an array for a
+        planar agent, a pair for a steering one)."""
+        raise NotImplementedError
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """stable-baselines3 interface: an observation of shape (d,) or (n, d) (``d``
+        = :attr:`n_inputs`) -> an action of shape (k,) or (n, k), float32 like the
+        environment's action space (``[angle]``, or ``[angle, azimuth]`` when steering).
+        ``state`` is returned unchanged (agents are memoryless); ``deterministic`` is
+        ignored except by the PPO agents.
+        """
+        d = self.n_inputs
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape[-1:] != (d,) or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape ({d},) or (n, {d}), got {obs.shape}")
+        if obs.ndim == 1:
+            out = self._act(*(float(x) for x in obs), deterministic)
+            return np.array(out if isinstance(out, tuple) else (out,), np.float32), state
+        out = self._act(*obs.T, deterministic)
+        return np.column_stack(out if isinstance(out, tuple) else (out,)).astype(np.float32), state
 
     # -- persistence --------------------------------------------------------------------
 
@@ -479,6 +554,8 @@ class FootPlacementAgent(AgentBase):
     """Base class of the planar foot-placement agents: implement :meth:`_angles` (the
     batch case) and, where a single query has a faster path, :meth:`_angle`."""
 
+    n_inputs: ClassVar[int] = 2
+
     # -- policy -------------------------------------------------------------------------
 
     def touchdown_angle(
@@ -490,21 +567,7 @@ class FootPlacementAgent(AgentBase):
         :meth:`_angle`, otherwise a float64 array through :meth:`_angles`; NaN where a
         speed is NaN or infinite (those entries are not passed on).
         """
-        v, t = as_scalar(apex_speed), as_scalar(target_speed)
-        if v is not None and t is not None:
-            if not (math.isfinite(v) and math.isfinite(t)):
-                return math.nan
-            return self._angle(v, t)
-        va, ta = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                     np.asarray(target_speed, np.float64))
-        vf, tf = np.ascontiguousarray(va).ravel(), np.ascontiguousarray(ta).ravel()
-        ok = np.isfinite(vf) & np.isfinite(tf)
-        if ok.all():
-            angle = np.asarray(self._angles(vf, tf), np.float64)
-        else:
-            angle = np.full(vf.shape[0], np.nan)
-            angle[ok] = self._angles(vf[ok], tf[ok])
-        return angle.reshape(va.shape)
+        return scalar_or_array((apex_speed, target_speed), self._angle, self._angles, 1)
 
     @abstractmethod
     def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
@@ -520,35 +583,13 @@ class FootPlacementAgent(AgentBase):
         policy sample when not ``deterministic``)."""
         return self.touchdown_angle(apex_speed, target_speed)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """stable-baselines3 interface: ``[apex_speed, target_speed]`` -> ``[angle]``.
-
-        ``observation`` has shape (2,) or (n, 2); the action has shape (1,) or (n, 1),
-        float32 like the environment's action space. ``state`` is returned unchanged
-        (agents are memoryless); ``deterministic`` is ignored except by ``ppo``.
-        """
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1:] != (2,) or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape (2,) or (n, 2), got {obs.shape}")
-        if obs.ndim == 1:
-            angle = self._act(float(obs[0]), float(obs[1]), deterministic)
-            return np.array([angle], dtype=np.float32), state
-        angle = np.asarray(self._act(obs[:, 0], obs[:, 1], deterministic), dtype=np.float32)
-        return angle.reshape(-1, 1), state
-
-
 class SteeringAgent(AgentBase):
     """Base class of the steering agents of the spatial SLIP: implement :meth:`_actions`
     (the batch case) and, where a single query has a faster path, :meth:`_action`."""
 
     config_class: ClassVar[type[AgentConfig]] = SteeringConfig
     config: SteeringConfig
+    n_inputs: ClassVar[int] = 3
 
     def touchdown_action(
         self,
@@ -564,22 +605,8 @@ class SteeringAgent(AgentBase):
         through :meth:`_action`, otherwise float64 arrays through :meth:`_actions`; NaN
         where an input is NaN or infinite (those entries are not passed on).
         """
-        scalars = steering_scalars(apex_speed, target_speed, target_heading_change)
-        if scalars is not None:
-            if not all(map(math.isfinite, scalars)):
-                return math.nan, math.nan
-            return self._action(*scalars)
-        arrays = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                     np.asarray(target_speed, np.float64),
-                                     np.asarray(target_heading_change, np.float64))
-        flat = [np.ascontiguousarray(x).ravel() for x in arrays]
-        ok = np.logical_and.reduce([np.isfinite(x) for x in flat])
-        if ok.all():
-            angle, azimuth = (np.asarray(x, np.float64) for x in self._actions(*flat))
-        else:
-            angle, azimuth = np.full(ok.shape[0], np.nan), np.full(ok.shape[0], np.nan)
-            angle[ok], azimuth[ok] = self._actions(*(x[ok] for x in flat))
-        return angle.reshape(arrays[0].shape), azimuth.reshape(arrays[0].shape)
+        return scalar_or_array((apex_speed, target_speed, target_heading_change), self._action,
+                               self._actions, 2)
 
     @abstractmethod
     def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
@@ -598,30 +625,6 @@ class SteeringAgent(AgentBase):
         """The action of :meth:`predict`: :meth:`touchdown_action` (agents with a
         stochastic policy sample when not ``deterministic``)."""
         return self.touchdown_action(apex_speed, target_speed, target_heading_change)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """stable-baselines3 interface: ``[apex_speed, target_speed,
-        target_heading_change]`` -> ``[touchdown_angle, azimuth]``.
-
-        ``observation`` has shape (3,) or (n, 3); the action has shape (2,) or (n, 2),
-        float32 like the environment's action space. ``state`` is returned unchanged;
-        ``deterministic`` is ignored except by ``ppo_3d``.
-        """
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1:] != (3,) or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape (3,) or (n, 3), got {obs.shape}")
-        if obs.ndim == 1:
-            angle, azimuth = self._act(float(obs[0]), float(obs[1]), float(obs[2]),
-                                       deterministic)
-            return np.array([angle, azimuth], dtype=np.float32), state
-        angle, azimuth = self._act(obs[:, 0], obs[:, 1], obs[:, 2], deterministic)
-        return np.column_stack([angle, azimuth]).astype(np.float32), state
 
 
 def _json_default(value: Any) -> Any:

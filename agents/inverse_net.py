@@ -27,9 +27,8 @@ import numpy as np
 from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.agents.dataset import Dataset, DatasetConfig, generate_dataset
 from slip_gym.agents.mlp import (
-    CompiledMlp,
     MlpTraining,
-    MlpWeights,
+    NetworkAgent,
     build_torch,
     load_into_torch,
     train_mlp,
@@ -68,7 +67,7 @@ class InverseNetConfig(AgentConfig, MlpTraining):
         return DatasetConfig.from_dict({**base, **dict(self.dataset)})
 
 
-class InverseNetAgent(FootPlacementAgent):
+class InverseNetAgent(NetworkAgent, FootPlacementAgent):
     """The supervised inverse-map network (see the module docstring)."""
 
     kind: ClassVar[str] = "inverse_net"
@@ -78,43 +77,14 @@ class InverseNetAgent(FootPlacementAgent):
     def __init__(self, params: SlipParams, config: InverseNetConfig) -> None:
         super().__init__(params, config)
         self._torch_state: dict[str, Any] | None = None
-        self._net: CompiledMlp | None = None
-        self._weights: MlpWeights | None = None
 
-    @property
-    def weights(self) -> MlpWeights | None:
-        """The exported network (None until trained or loaded)."""
-        return self._weights
-
-    @weights.setter
-    def weights(self, value: MlpWeights | None) -> None:
-        c = self.config
-        self._weights = value
-        self._net = None if value is None else CompiledMlp(value, c.angle_min, c.angle_max)
+    def _output_bounds(self) -> tuple[Any, Any]:
+        return self.config.angle_min, self.config.angle_max
 
     @property
     def n_parameters(self) -> int:
         """Stored numbers of the network (weights and biases)."""
         return self._trained_weights().n_parameters
-
-    @property
-    def stored_numbers(self) -> int:
-        return self.n_parameters
-
-    def training_facts(self) -> dict[str, float | None]:
-        training = self.info.get("training", {})
-        return {"train_samples": training.get("n_train"),
-                "train_seconds": training.get("seconds")}
-
-    def _trained_weights(self) -> MlpWeights:
-        if self._weights is None:
-            raise RuntimeError("inverse_net is not trained: call train() or agents.load()")
-        return self._weights
-
-    def _compiled(self) -> CompiledMlp:
-        self._trained_weights()
-        assert self._net is not None
-        return self._net
 
     def train(
         self,
@@ -174,15 +144,14 @@ class InverseNetAgent(FootPlacementAgent):
         return z.numpy()[:, 0].astype(np.float64) * w.y_std + w.y_mean
 
     def _save_payload(self, directory: Path) -> None:
-        np.savez(directory / "weights.npz", **self._trained_weights().as_arrays())
+        self._save_weights(directory)
         if self._torch_state is not None:
             import torch
 
             torch.save(self._torch_state, directory / "model.pt")
 
     def _load_payload(self, directory: Path) -> None:
-        with np.load(directory / "weights.npz", allow_pickle=False) as data:
-            self.weights = MlpWeights.from_arrays(data)
+        self.weights = self._read_weights(directory)
         self._torch_state = None
         if (directory / "model.pt").is_file():
             import torch

@@ -35,7 +35,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
-from slip_gym.agents.mlp import CompiledMlp, MlpTraining, MlpWeights, train_mlp
+from slip_gym.agents.mlp import MlpTraining, NetworkAgent, train_mlp
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import return_map_3d_codes
 
@@ -101,45 +101,17 @@ def generate_dataset_3d(params: SlipParams, config: InverseNet3DConfig,
     return x, y, facts
 
 
-class InverseNet3DAgent(SteeringAgent):
+class InverseNet3DAgent(NetworkAgent, SteeringAgent):
     """The mirror-symmetric inverse network of the spatial map (module docstring)."""
 
     kind: ClassVar[str] = "inverse_net_3d"
     config_class: ClassVar[type[AgentConfig]] = InverseNet3DConfig
     config: InverseNet3DConfig
 
-    def __init__(self, params: SlipParams, config: InverseNet3DConfig) -> None:
-        super().__init__(params, config)
-        self._net: CompiledMlp | None = None
-        self._weights: MlpWeights | None = None
-
-    @property
-    def weights(self) -> MlpWeights | None:
-        """The exported network (None until trained or loaded)."""
-        return self._weights
-
-    @weights.setter
-    def weights(self, value: MlpWeights | None) -> None:
-        c = self.config
-        self._weights = value
+    def _output_bounds(self) -> tuple[Any, Any]:
         # the angle output is clipped to its bounds; psi = dtheta* N_2 is clipped after
-        self._net = None if value is None else CompiledMlp(
-            value, [c.angle_min, -math.inf], [c.angle_max, math.inf])
-
-    def _compiled(self) -> CompiledMlp:
-        if self._net is None:
-            raise RuntimeError("inverse_net_3d is not trained: call train() or agents.load()")
-        return self._net
-
-    @property
-    def stored_numbers(self) -> int:
-        """Weights and biases of the network."""
-        return 0 if self.weights is None else self.weights.n_parameters
-
-    def training_facts(self) -> dict[str, float | None]:
-        training = self.info.get("training", {})
-        return {"train_samples": training.get("n_train"),
-                "train_seconds": training.get("seconds")}
+        c = self.config
+        return [c.angle_min, -math.inf], [c.angle_max, math.inf]
 
     def train(self, log_dir: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
         """Generate the dataset and fit the network; returns the training summary."""
@@ -167,13 +139,10 @@ class InverseNet3DAgent(SteeringAgent):
         return out[:, 0], np.clip(target_heading_change * out[:, 1], -p_max, p_max)
 
     def _save_payload(self, directory: Path) -> None:
-        if self._weights is None:
-            raise RuntimeError("inverse_net_3d is not trained: nothing to save")
-        np.savez(directory / "weights.npz", **self._weights.as_arrays())
+        self._save_weights(directory)
 
     def _load_payload(self, directory: Path) -> None:
-        with np.load(directory / "weights.npz", allow_pickle=False) as data:
-            weights = MlpWeights.from_arrays(data)
+        weights = self._read_weights(directory)
         sizes = tuple(int(s) for s in weights.sizes)
         expect = (3, *self.config.hidden, 2)
         if sizes != expect or weights.theta.shape[0] != sum(

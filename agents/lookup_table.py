@@ -26,7 +26,7 @@ from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["LookupTableAgent", "LookupTableConfig", "table_lookup"]
+__all__ = ["LookupTableAgent", "LookupTableConfig", "read_table", "table_lookup"]
 
 _INTERPOLATIONS = ("bilinear", "nearest")
 
@@ -92,6 +92,18 @@ def table_lookup(table: np.ndarray, v_range: tuple[float, float], t_range: tuple
     return out.reshape(vb.shape)
 
 
+def read_table(directory: Path, shape: tuple[int, ...]) -> np.ndarray:
+    """The ``table.npy`` of a saved table agent; ``ValueError`` naming ``directory``
+    when its shape is not the config's ``shape`` or it holds non-finite values."""
+    table = np.load(directory / "table.npy", allow_pickle=False)
+    if table.shape != shape:
+        raise ValueError(f"{directory}: table shape {table.shape} does not match the config "
+                         f"{shape}")
+    if not np.all(np.isfinite(table)):
+        raise ValueError(f"{directory}: table holds non-finite values")
+    return table
+
+
 class LookupTableAgent(FootPlacementAgent):
     """Deadbeat angles tabulated on a grid (see the module docstring)."""
 
@@ -143,15 +155,8 @@ class LookupTableAgent(FootPlacementAgent):
 
     @classmethod
     def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
-        table = np.load(directory / "table.npy", allow_pickle=False)
-        c = config
-        assert isinstance(c, LookupTableConfig)
-        if table.shape != (c.n_speed, c.n_target):
-            raise ValueError(
-                f"{directory}: table shape {table.shape} does not match the config "
-                f"({c.n_speed}, {c.n_target})"
-            )
-        return {"table": table}
+        assert isinstance(config, LookupTableConfig)
+        return {"table": read_table(directory, (config.n_speed, config.n_target))}
 
     def metadata(self) -> dict[str, Any]:
         meta = super().metadata()

@@ -32,6 +32,7 @@ from slip_gym.agents.base import (
     SteeringConfig,
 )
 from slip_gym.agents.deadbeat_3d import solve_batch_3d
+from slip_gym.agents.lookup_table import read_table
 from slip_gym.slip.params import SlipParams
 
 __all__ = ["LookupTable3DAgent", "LookupTable3DConfig"]
@@ -174,17 +175,9 @@ class LookupTable3DAgent(SteeringAgent):
 
     @classmethod
     def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
-        table = np.load(directory / "table.npy", allow_pickle=False)
+        assert isinstance(config, LookupTable3DConfig)
         c = config
-        assert isinstance(c, LookupTable3DConfig)
-        expect = (c.n_speed, c.n_target, c.n_heading, 2)
-        if table.shape != expect:
-            raise ValueError(
-                f"{directory}: table shape {table.shape} does not match the config {expect}"
-            )
-        if not np.all(np.isfinite(table)):
-            raise ValueError(f"{directory}: table holds non-finite values")
-        return {"table": table}
+        return {"table": read_table(directory, (c.n_speed, c.n_target, c.n_heading, 2))}
 
     def metadata(self) -> dict[str, Any]:
         meta = super().metadata()

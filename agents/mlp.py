@@ -31,6 +31,7 @@ __all__ = [
     "CompiledMlp",
     "MlpTraining",
     "MlpWeights",
+    "NetworkAgent",
     "build_torch",
     "load_into_torch",
     "mlp_forward",
@@ -156,6 +157,60 @@ class CompiledMlp:
         out = np.empty((x.shape[0], self.n_outputs))
         self._net.many(x, out)
         return out[:, 0] if self.n_outputs == 1 else out
+
+
+class NetworkAgent:
+    """What the network agents (``inverse_net``, ``inverse_net_3d``) share, beside
+    :class:`~slip_gym.agents.base.AgentBase`: the exported weights, their compiled
+    pass (rebuilt when the weights are set), the numbers stored and the training
+    facts. A subclass gives its outputs' clip bounds (:meth:`_output_bounds`)."""
+
+    kind: str
+    info: dict[str, Any]
+    _weights: MlpWeights | None = None
+    _net: CompiledMlp | None = None
+
+    def _output_bounds(self) -> tuple[Any, Any]:
+        """``(lo, hi)`` of the compiled pass's outputs (scalars or one per output)."""
+        raise NotImplementedError
+
+    @property
+    def weights(self) -> MlpWeights | None:
+        """The exported network (None until trained or loaded)."""
+        return self._weights
+
+    @weights.setter
+    def weights(self, value: MlpWeights | None) -> None:
+        self._weights = value
+        self._net = None if value is None else CompiledMlp(value, *self._output_bounds())
+
+    def _trained_weights(self) -> MlpWeights:
+        if self._weights is None:
+            raise RuntimeError(f"{self.kind} is not trained: call train() or agents.load()")
+        return self._weights
+
+    def _compiled(self) -> CompiledMlp:
+        self._trained_weights()
+        assert self._net is not None
+        return self._net
+
+    @property
+    def stored_numbers(self) -> int:
+        """Weights and biases of the network (0 before training)."""
+        return 0 if self._weights is None else self._weights.n_parameters
+
+    def training_facts(self) -> dict[str, float | None]:
+        training = self.info.get("training", {})
+        return {"train_samples": training.get("n_train"),
+                "train_seconds": training.get("seconds")}
+
+    def _save_weights(self, directory: Path) -> None:
+        np.savez(directory / "weights.npz", **self._trained_weights().as_arrays())
+
+    @staticmethod
+    def _read_weights(directory: Path) -> MlpWeights:
+        with np.load(directory / "weights.npz", allow_pickle=False) as data:
+            return MlpWeights.from_arrays(data)
 
 
 def mlp_forward(weights: MlpWeights, x: np.ndarray, lo: float = -np.inf,
