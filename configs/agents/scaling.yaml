@@ -1,9 +1,6 @@
 # Scaling experiment (agents/scaling.py, `slip-gym scaling`): tracking error vs stored
 # numbers for networks and tables with 2 inputs (v, v*) and 3 inputs (v, v*, energy).
-speed_min: 3.0       # m/s, both speed axes
-speed_max: 5.2
-angle_min_deg: 62.0
-angle_max_deg: 74.0
+# Speed (both axes) and angle ranges: the human set's bounds (configs/slip/human.yaml).
 energy_min: 1700.0   # J, the 3-input family (human: 1784.8 J)
 energy_max: 1870.0
 widths: [4, 8, 12, 20, 32]          # hidden widths (w, 5w/2, w); 20 is the paper's 20-50-20
