@@ -7,7 +7,7 @@ touch down or the runner does not leave the ground) and increases with the angle
 a peak; near the top speed it then decreases, so two angles can reach one target. We
 stay on the increasing branch ``[alpha_lo, alpha_peak]``.
 
-Algorithm (compiled, one query ~0.2 ms):
+Algorithm (compiled; one query 82-130 us in ``benchmarks/bench_agents.py``, docs/results.md):
 
 1. scan ``n_scan`` angles evenly over the bounds; the largest valid ``f`` gives the
    peak's neighbourhood, and walking left while ``f`` decreases gives the branch;

@@ -26,7 +26,7 @@ __all__ = [
     "TrackingStats",
     "agent_stats",
     "feasible_pairs",
-    "measure_latency",
+    "mean_query_seconds",
     "tracking_errors",
     "tracking_stats",
 ]
@@ -111,20 +111,23 @@ def agent_stats(agent: Any, v0: np.ndarray, target: np.ndarray) -> TrackingStats
     return tracking_stats(tracking_errors(agent.params, v0, target, angle))
 
 
-def measure_latency(
-    fn: Callable[[float, float], Any], v0: np.ndarray, target: np.ndarray,
-    repeats: int = 5, max_queries: int = 2000,
-) -> float:
-    """Median over ``repeats`` of the mean time [s] of one scalar call ``fn(v, t)``."""
-    pairs = [(float(a), float(b)) for a, b in zip(v0[:max_queries], target[:max_queries],
-                                                   strict=True)]
-    fn(*pairs[0])  # compile / warm up
+def mean_query_seconds(fn: Callable[..., Any], *inputs: np.ndarray, repeats: int = 5,
+                       max_queries: int = 2000) -> float:
+    """Median over ``repeats`` of the mean time [s] of one scalar call ``fn(*query)``,
+    the queries being the rows of the ``inputs`` columns (at most ``max_queries``):
+    ``(v0, target)`` for a planar agent's ``touchdown_angle``, ``(v0, target,
+    heading_change)`` for a steering agent's ``touchdown_action``. (The comparison
+    suite's latency, :func:`slip_gym.compare.evaluate.measure_latency`, keeps every
+    query's own time instead.)"""
+    queries = [tuple(map(float, row)) for row in
+               zip(*(np.asarray(x)[:max_queries] for x in inputs), strict=True)]
+    fn(*queries[0])  # compile / warm up
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        for a, b in pairs:
-            fn(a, b)
-        times.append((time.perf_counter() - t0) / len(pairs))
+        for q in queries:
+            fn(*q)
+        times.append((time.perf_counter() - t0) / len(queries))
     return float(np.median(times))
 
 

@@ -12,8 +12,6 @@ counts as an infinite error (in the percentiles and in ``failure_rate``).
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,7 +24,6 @@ from slip_gym.slip.return_map_3d import wrap_angle
 __all__ = [
     "SteeringStats",
     "agent_steering_stats",
-    "measure_latency_3d",
     "reachable_targets",
     "steering_errors",
     "steering_stats",
@@ -120,20 +117,3 @@ def agent_steering_stats(agent: Any, apex_speed: np.ndarray, target_speed: np.nd
     return steering_stats(*steering_errors(agent.params, apex_speed, target_speed,
                                            target_heading_change, np.asarray(angle),
                                            np.asarray(azimuth)))
-
-
-def measure_latency_3d(fn: Callable[[float, float, float], Any], apex_speed: np.ndarray,
-                       target_speed: np.ndarray, target_heading_change: np.ndarray,
-                       repeats: int = 5, max_queries: int = 2000) -> float:
-    """Median over ``repeats`` of the mean time [s] of one scalar call ``fn(v, v*, d*)``."""
-    queries = [(float(a), float(b), float(c)) for a, b, c in zip(
-        apex_speed[:max_queries], target_speed[:max_queries],
-        target_heading_change[:max_queries], strict=True)]
-    fn(*queries[0])
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for q in queries:
-            fn(*q)
-        times.append((time.perf_counter() - t0) / len(queries))
-    return float(np.median(times))

@@ -30,7 +30,7 @@ from slip_gym.agents.deadbeat import REACHED
 from slip_gym.agents.evaluation import (
     agent_stats,
     feasible_pairs,
-    measure_latency,
+    mean_query_seconds,
 )
 from slip_gym.commands.train import build_agent
 from slip_gym.slip import return_map_codes
@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     v1, _ = return_map_codes(v0, res.angle, deadbeat.params)
     reached = res.outcome == REACHED
     resid = np.abs(v1 - target)
-    lat_db = measure_latency(deadbeat.touchdown_angle, lat_v, lat_t, repeats=3)
+    lat_db = mean_query_seconds(deadbeat.touchdown_angle, lat_v, lat_t, repeats=3)
     results["deadbeat"] = {
         "max_residual_m_s": float(resid[reached].max()),
         "reached_fraction": float(reached.mean()),
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         data_s = net.info["dataset"]["seconds"]
         where = f"trained here: dataset {data_s:.1f} s + training {train_s:.1f} s = {total:.1f} s"
     net_stats = agent_stats(net, v0, target).as_dict()
-    lat_net = measure_latency(net.touchdown_angle, lat_v, lat_t)
+    lat_net = mean_query_seconds(net.touchdown_angle, lat_v, lat_t)
     results["inverse_net"] = {
         **net_stats, "latency_us": 1e6 * lat_net, "speedup_vs_deadbeat": lat_db / lat_net,
         "stored_numbers": net.n_parameters, "train_seconds": train_s,
@@ -102,7 +102,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             table = agents.make("lookup_table", params=table.params,
                                 **{**table.config.as_dict(), "interpolation": interp})
         st = agent_stats(table, v0, target).as_dict()
-        lat = measure_latency(table.touchdown_angle, lat_v, lat_t)
+        lat = mean_query_seconds(table.touchdown_angle, lat_v, lat_t)
         results[f"lookup_table_{interp}"] = {**st, "latency_us": 1e6 * lat,
                                              "stored_numbers": table.stored_numbers}
         print(f"lookup_table ({interp}, {table.config.n_speed}x{table.config.n_target} = "
@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     # raibert
     raibert = build_agent("raibert", None, "human")
     st = agent_stats(raibert, v0, target).as_dict()
-    lat = measure_latency(raibert.touchdown_angle, lat_v, lat_t)
+    lat = mean_query_seconds(raibert.touchdown_angle, lat_v, lat_t)
     results["raibert"] = {**st, "latency_us": 1e6 * lat, "gain_s": raibert.config.gain,
                           "stance_time_s": raibert.stance_time}
     print(f"raibert (gain {raibert.config.gain} s, T_s {raibert.stance_time:.4f} s): "
@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     if args.ppo:
         ppo = agents.load(args.ppo, params=deadbeat.params)
         st = agent_stats(ppo, v0, target).as_dict()
-        lat = measure_latency(ppo.touchdown_angle, lat_v[:200], lat_t[:200])
+        lat = mean_query_seconds(ppo.touchdown_angle, lat_v[:200], lat_t[:200])
         steps = ppo.info.get("training", {}).get("timesteps")
         results["ppo"] = {**st, "latency_us": 1e6 * lat, "timesteps": steps}
         print(f"ppo ({steps} env steps): {_fmt(st)} (target median <= 2 %); "

@@ -28,11 +28,8 @@ from typing import Any
 import numpy as np
 
 from slip_gym import agents, return_map_3d
-from slip_gym.agents.evaluation_3d import (
-    agent_steering_stats,
-    measure_latency_3d,
-    reachable_targets,
-)
+from slip_gym.agents.evaluation import mean_query_seconds
+from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 from slip_gym.commands.train import build_agent
 
 
@@ -92,7 +89,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     for name, agent in built.items():
         stats = agent_steering_stats(agent, v, t, d).as_dict()
         n_lat = 300 if name == "deadbeat_3d" else 2000
-        latency = measure_latency_3d(agent.touchdown_action, v, t, d, max_queries=n_lat)
+        latency = mean_query_seconds(agent.touchdown_action, v, t, d, max_queries=n_lat)
         stored = agent.stored_numbers
         print(_line(name, stats, latency, stored))
         results[name] = {**stats, "latency_s": latency, "stored_numbers": stored}

@@ -83,7 +83,7 @@ def test_dataset_for_other_params_is_refused():
 
 
 @pytest.mark.slow
-def test_default_config_reaches_the_issue_targets():
+def test_default_config_reaches_its_tracking_targets():
     """The shipped config: median <= 0.5 %, p95 <= 2 % (about 100 s on 2 cores)."""
     from slip_gym.commands.train import build_agent
 

@@ -9,7 +9,7 @@ lr_patience: 4         # ReduceLROnPlateau
 lr_factor: 0.5
 min_lr: 1.0e-5
 val_fraction: 0.1
-max_train_seconds: 600.0 # safety cap only; a wall-clock budget would make the weights depend on the machine's load
+max_train_seconds: 600.0  # safety cap only: the budget is max_epochs
 torch_threads: 1          # measured: one thread trains this small net 2.7x faster than two
 seed: 0
 dataset:                 # agents/dataset.py DatasetConfig overrides

@@ -20,8 +20,7 @@ ent_coef: 0.0
 vf_coef: 0.5
 max_grad_norm: 0.5
 log_std_init: -2.0     # from scratch: std 0.14 in [-1, 1] action units
-init_log_std: -2.0     # fine-tuning: the template policy ends near -4.2 (std 0.015, 0.06 deg);
-                       # restart the exploration at 0.14 units (0.5 deg for 78-86 deg bounds)
+init_log_std: -2.0     # fine-tuning restarts the exploration at std 0.14 units (0.5 deg)
 net_arch: [64, 64]     # must equal the --init agent's
 eval_freq: 1024        # strides between evaluations (template pairs + EvalCallback on the robot)
 eval_episodes: 1       # one robot episode, deterministic (at most 60 strides, about 30 s)

@@ -56,28 +56,24 @@ def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> d
 
 def run(args: argparse.Namespace) -> int:
     from slip_gym import agents
-    from slip_gym.agents.evaluation import agent_stats, feasible_pairs, measure_latency
+    from slip_gym.agents.evaluation import agent_stats, feasible_pairs, mean_query_seconds
 
     params = load_slip_config(args.params).params
     agent = agents.load(args.agent_dir, params=params)
     c = agent.config
     if isinstance(agent, agents.SteeringAgent):
-        from slip_gym.agents.evaluation_3d import (
-            agent_steering_stats,
-            measure_latency_3d,
-            reachable_targets,
-        )
+        from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 
         targets = reachable_targets(agent.params, args.n_pairs, c.speed_min, c.speed_max,
                                     c.angle_min, c.angle_max, c.azimuth_max, c.heading_max,
                                     seed=args.seed)
         stats: Any = agent_steering_stats(agent, *targets)
-        latency = measure_latency_3d(agent.touchdown_action, *targets, max_queries=500)
+        latency = mean_query_seconds(agent.touchdown_action, *targets, max_queries=500)
     else:
         v0, target, _ = feasible_pairs(agent.params, args.n_pairs, c.speed_min, c.speed_max,
                                        c.angle_min, c.angle_max, seed=args.seed)
         stats = agent_stats(agent, v0, target)
-        latency = measure_latency(agent.touchdown_angle, v0, target, max_queries=500)
+        latency = mean_query_seconds(agent.touchdown_angle, v0, target, max_queries=500)
     result: dict[str, Any] = {
         "agent_dir": str(Path(args.agent_dir)),
         "kind": agent.kind,
