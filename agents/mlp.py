@@ -17,6 +17,7 @@ float32 round-off (tested).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ __all__ = [
     "build_torch",
     "load_into_torch",
     "mlp_forward",
+    "mlp_reference",
     "train_mlp",
 ]
 
@@ -217,6 +219,25 @@ def mlp_forward(weights: MlpWeights, x: np.ndarray, lo: float = -np.inf,
                 hi: float = np.inf) -> np.ndarray:
     """Evaluate the exported network on ``x`` (n, d): (n,) float64 for one output."""
     return CompiledMlp(weights, lo, hi).many(x)
+
+
+def mlp_reference(weights: MlpWeights, x: np.ndarray) -> np.ndarray:
+    """The network's equations (module docstring) as numpy matrix products, unclipped:
+    the reference the compiled pass is tested and timed against. (n,) for one output,
+    (n, k) for several."""
+    w = weights
+    a = (np.asarray(x, np.float64) - w.x_mean) / w.x_std
+    sizes = [int(s) for s in w.sizes]
+    off = 0
+    for i, (n_in, n_out) in enumerate(itertools.pairwise(sizes)):
+        weight = w.theta[off:off + n_in * n_out].reshape(n_in, n_out)
+        bias = w.theta[off + n_in * n_out:off + n_in * n_out + n_out]
+        off += n_in * n_out + n_out
+        a = a @ weight + bias
+        if i < len(sizes) - 2:
+            a = np.maximum(a, 0.0)
+    y = a * w.y_std + w.y_mean
+    return y[:, 0] if sizes[-1] == 1 else y
 
 
 def build_torch(sizes: tuple[int, ...], dropout: float) -> Any:

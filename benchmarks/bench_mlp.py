@@ -26,7 +26,13 @@ import numba as nb
 import numpy as np
 
 from slip_gym import agents
-from slip_gym.agents.mlp import CompiledMlp, MlpWeights, build_torch, load_into_torch
+from slip_gym.agents.mlp import (
+    CompiledMlp,
+    MlpWeights,
+    build_torch,
+    load_into_torch,
+    mlp_reference,
+)
 
 SIZES = (2, 20, 50, 20, 1)
 
@@ -82,19 +88,6 @@ def _weights(seed: int = 0) -> MlpWeights:
                       y_mean=1.19, y_std=0.05)
 
 
-def _numpy_many(w: MlpWeights, x: np.ndarray) -> np.ndarray:
-    a = (x - w.x_mean) / w.x_std
-    off = 0
-    for i, (n_in, n_out) in enumerate(itertools.pairwise(SIZES)):
-        weight = w.theta[off:off + n_in * n_out].reshape(n_in, n_out)
-        bias = w.theta[off + n_in * n_out:off + n_in * n_out + n_out]
-        off += n_in * n_out + n_out
-        a = a @ weight + bias
-        if i < len(SIZES) - 2:
-            a = np.maximum(a, 0.0)
-    return a[:, 0] * w.y_std + w.y_mean
-
-
 def _best(fn: Callable[[], Any], repeats: int) -> float:
     """The fastest of ``repeats`` runs [s]."""
     fn()
@@ -133,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     nb_args = (w.x_mean, w.x_std, w.theta, w.sizes, float(w.y_mean), float(w.y_std))
 
     # the passes agree before they are timed
-    ref = _numpy_many(w, x[:1000])
+    ref = mlp_reference(w, x[:1000])
     np.testing.assert_allclose(net.many(x[:1000]), ref, rtol=0, atol=1e-12)
     out = np.empty(1000)
     _numba_many(x[:1000], *nb_args, out)
@@ -156,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         "agent touchdown_angle (C)": _best(singles(agent.touchdown_angle), args.repeats) / n,
         "numba single-query": _best(singles(lambda v, t: _numba_one(v, t, *nb_args)),
                                     args.repeats) / n,
-        "numpy (1-row batch)": _best(singles(lambda v, t: _numpy_many(w, np.array([[v, t]]))),
+        "numpy (1-row batch)": _best(singles(lambda v, t: mlp_reference(w, np.array([[v, t]]))),
                                      args.repeats) / n,
         "torch float32": _best(singles(torch_one), max(1, args.repeats // 2)) / n,
     }
@@ -175,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     many = {
         "C many()": _best(lambda: net.many(x), args.repeats) / args.batch,
         "numba batch": _best(lambda: _numba_many(x, *nb_args, out), args.repeats) / args.batch,
-        "numpy matmul": _best(lambda: _numpy_many(w, x), args.repeats) / args.batch,
+        "numpy matmul": _best(lambda: mlp_reference(w, x), args.repeats) / args.batch,
         "torch float32": _best(torch_many, args.repeats) / args.batch,
     }
     base = many["C many()"]

@@ -10,7 +10,7 @@ import pytest
 from slip_gym import SlipParams, agents
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
-from slip_gym.agents.mlp import CompiledMlp, MlpWeights, mlp_forward
+from slip_gym.agents.mlp import CompiledMlp, MlpWeights, mlp_forward, mlp_reference
 
 HUMAN = SlipParams.named("human")
 
@@ -106,21 +106,6 @@ def _random_weights(sizes, seed):
                       y_std=0.05 if k == 1 else rng.uniform(0.01, 0.1, k))
 
 
-def _numpy_forward(w, x):
-    """The network written out in numpy (the reference for the compiled pass)."""
-    a = (x - w.x_mean) / w.x_std
-    off = 0
-    sizes = [int(s) for s in w.sizes]
-    for i, (n_in, n_out) in enumerate(itertools.pairwise(sizes)):
-        weight = w.theta[off:off + n_in * n_out].reshape(n_in, n_out)
-        bias = w.theta[off + n_in * n_out:off + n_in * n_out + n_out]
-        off += n_in * n_out + n_out
-        a = a @ weight + bias
-        if i < len(sizes) - 2:
-            a = np.maximum(a, 0.0)
-    return a * w.y_std + w.y_mean
-
-
 @pytest.mark.parametrize("sizes", [(2, 20, 50, 20, 1), (2, 7, 1), (3, 20, 50, 20, 2),
                                    (3, 130, 2)])
 def test_compiled_pass_equals_the_equations(sizes):
@@ -128,7 +113,7 @@ def test_compiled_pass_equals_the_equations(sizes):
     equations written in numpy to round-off, clipped per output."""
     w = _random_weights(sizes, seed=sum(sizes))
     x = np.random.default_rng(1).uniform(3.0, 5.2, (300, sizes[0]))
-    reference = _numpy_forward(w, x)
+    reference = mlp_reference(w, x)
     lo, hi = np.quantile(reference, 0.2, axis=0), np.quantile(reference, 0.8, axis=0)
     net = CompiledMlp(w, lo, hi)
     batch = net.many(x)
