@@ -285,7 +285,9 @@ class PolicyScaling:
     """The fixed affine maps between the env and the policy (see the module
     docstring): :meth:`observation` (env -> policy, float32) and :meth:`action`
     (policy -> env angle, clipped to [-1, 1] first). The training env's wrappers and
-    the agent's answers use the same two functions."""
+    the agent's answers use the same two functions. Gymnasium's ``RescaleAction`` is
+    not used: it computes the map in the action space's float32 (measured: up to
+    1.2e-7 rad from the float64 map), which would change every trained policy."""
 
     def __init__(self, config: PPOConfig) -> None:
         self.obs_mid = 0.5 * (config.speed_min + config.speed_max)

@@ -219,3 +219,30 @@ def test_truncated_checkpoint_is_skipped_with_a_message(ppo_dir, tmp_path):
     bad.write_bytes(good.read_bytes()[:100])
     with pytest.warns(UserWarning, match=r"ppo_999_steps\.zip"):
         assert latest_checkpoint(run_dir) == good
+
+
+def test_an_agent_saved_with_angles_in_degrees_loads_with_the_same_radians(tmp_path):
+    """Agents saved before the configs took radians hold ``angle_min_deg`` (and, steering,
+    ``azimuth_max_deg``/``heading_max_deg``) in ``agent.json``: they load, verified by
+    their digest, with the angles those degrees give."""
+    import math
+
+    from slip_gym.agents.base import DIGEST_KEY, payload_digest
+
+    for name in ("raibert", "raibert_3d"):
+        path = agents.make(name).save(tmp_path / name)
+        meta = json.loads((path / METADATA_FILE).read_text())
+        config = meta["config"]
+        for key in ("angle_min", "angle_max", "azimuth_max", "heading_max"):
+            if key in config:
+                config[f"{key}_deg"] = math.degrees(config.pop(key))
+        meta[DIGEST_KEY] = payload_digest(path, meta)
+        (path / METADATA_FILE).write_text(json.dumps(meta))
+        loaded = agents.load(path)
+        fresh = agents.make(name)
+        assert loaded.config == fresh.config
+        if name == "raibert":
+            assert loaded.touchdown_angle(4.0, 4.5) == fresh.touchdown_angle(4.0, 4.5)
+        else:
+            assert loaded.touchdown_action(4.0, 4.5, 0.05) == fresh.touchdown_action(4.0, 4.5,
+                                                                                     0.05)
