@@ -49,7 +49,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent, nan_where_not_finite
+from slip_gym.agents.base import (
+    AgentConfig,
+    FootPlacementAgent,
+    nan_where_not_finite,
+    radians_from_deg_keys,
+)
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -248,9 +253,16 @@ def run_directory(out_dir: str | Path, params: SlipParams, config: PPOConfig) ->
 
 
 def _record_differences(saved: dict[str, Any], mine: dict[str, Any]) -> list[str]:
+    """What differs between a run record read from disk and ours; a record of a run
+    started when the configs held degrees (``angle_min_deg``) compares in radians."""
     out = []
     for section in ("slip_params", "config"):
         a, b = saved.get(section) or {}, mine[section]
+        if section == "config":
+            names = ("angle_min", "angle_max", "azimuth_max", "heading_max")
+            a = {**{k: v for k, v in a.items() if k.removesuffix("_deg") not in names},
+                 **radians_from_deg_keys(a, names, RUN_FILE),
+                 **{k: v for k, v in a.items() if k in names}}
         for key in sorted(set(a) | set(b)):
             if a.get(key) != b.get(key):
                 out.append(f"{key}: {a.get(key, '(absent)')!r} there, {b.get(key, '(absent)')!r} "
@@ -465,6 +477,11 @@ class PPOTraining:
             message = f"no checkpoint of this config to resume from in {run_dir}"
             others = sorted(d for d in (out / "checkpoints").glob("run-*")
                             if (d / RUN_FILE).is_file() and d != run_dir)
+            for other in others:  # a run of this config whose record held degrees
+                same = not _record_differences(json.loads((other / RUN_FILE).read_text()),
+                                               record)
+                if same and (path := latest_checkpoint(other)) is not None:
+                    return path
             if others:
                 diffs = _record_differences(json.loads((others[-1] / RUN_FILE).read_text()),
                                             record)

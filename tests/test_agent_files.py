@@ -246,3 +246,26 @@ def test_an_agent_saved_with_angles_in_degrees_loads_with_the_same_radians(tmp_p
         else:
             assert loaded.touchdown_action(4.0, 4.5, 0.05) == fresh.touchdown_action(4.0, 4.5,
                                                                                      0.05)
+
+
+def test_a_run_recorded_in_degrees_resumes(tmp_path):
+    """A run started when the configs held degrees keeps ``angle_min_deg`` in its
+    ``run.json`` (and its folder's hash): ``resume="latest"`` still finds it, and an
+    explicit checkpoint of it is accepted."""
+    import math
+
+    from slip_gym.agents.ppo import RUN_FILE, run_directory
+
+    out = tmp_path / "out"
+    agents.make("ppo", **TINY_PPO).train(out, progress=False)
+    run_dir = run_directory(out, SlipParams.named("human"), agents.make("ppo", **TINY_PPO).config)
+    record = json.loads((run_dir / RUN_FILE).read_text())
+    for key in ("angle_min", "angle_max"):
+        record["config"][f"{key}_deg"] = math.degrees(record["config"].pop(key))
+    old = run_dir.with_name("run-000000000000")
+    run_dir.rename(old)
+    (old / RUN_FILE).write_text(json.dumps(record))
+    summary = agents.make("ppo", **{**TINY_PPO, "total_timesteps": 256}).train(
+        out, resume="latest", progress=False)
+    assert summary["resumed_from"] == str(old / "ppo_128_steps.zip")
+    assert summary["timesteps"] == 256
