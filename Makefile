@@ -50,6 +50,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_return_map_3d.py
 	$(BIN)/python benchmarks/bench_env.py
 	$(BIN)/python benchmarks/bench_dataset.py
+	$(BIN)/python benchmarks/bench_mlp.py
 	$(BIN)/slip-gym train ppo --out artifacts/bench-ppo --quiet
 	$(BIN)/python benchmarks/bench_agents.py --ppo artifacts/bench-ppo
 	$(BIN)/slip-gym train ppo_3d --out artifacts/bench-ppo3d --quiet
