@@ -76,6 +76,7 @@ __all__ = [
     "SteeringAgent",
     "SteeringConfig",
     "as_scalar",
+    "check_counts",
     "human_bounds",
     "human_default",
     "load_agent_config",
@@ -123,6 +124,16 @@ def radians_from_deg_keys(data: dict[str, Any], names: tuple[str, ...],
             raise ValueError(f"{where}: {key} must be a number, got {value!r}")
         out[name] = math.radians(value)
     return out
+
+
+def check_counts(config: Any, minimum: int, *names: str) -> None:
+    """Refuse (``ValueError`` naming the field and value) a field of ``config`` in
+    ``names`` that is not an int of at least ``minimum`` (bools are not counts)."""
+    for name in names:
+        value = getattr(config, name)
+        if isinstance(value, bool) or not (isinstance(value, int) and value >= minimum):
+            raise ValueError(f"{type(config).__name__}.{name} must be an int >= {minimum}, "
+                             f"got {value!r}")
 
 
 @functools.cache

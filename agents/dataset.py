@@ -38,7 +38,7 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
-from slip_gym.agents.base import human_default, radians_from_deg_keys
+from slip_gym.agents.base import check_counts, human_default, radians_from_deg_keys
 from slip_gym.config import check_field_types, check_keys
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -82,8 +82,7 @@ class DatasetConfig:
 
     def __post_init__(self) -> None:
         check_field_types(self)
-        if not (isinstance(self.n_valid, int) and self.n_valid >= 1):
-            raise ValueError(f"DatasetConfig.n_valid must be an int >= 1, got {self.n_valid!r}")
+        check_counts(self, 1, "n_valid")
         if not 0.0 <= self.speed_min < self.speed_max:
             raise ValueError("DatasetConfig: need 0 <= speed_min < speed_max")
         if not 0.0 < self.angle_min < self.angle_max <= 0.5 * math.pi:

@@ -36,6 +36,7 @@ import numpy as np
 from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
+    check_counts,
 )
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -75,8 +76,7 @@ class DeadbeatConfig(AgentConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not (isinstance(self.n_scan, int) and self.n_scan >= 3):
-            raise ValueError(f"DeadbeatConfig.n_scan must be an int >= 3, got {self.n_scan!r}")
+        check_counts(self, 3, "n_scan")
         if not (self.speed_tol > 0.0 and self.angle_tol > 0.0):
             raise ValueError("DeadbeatConfig.speed_tol and angle_tol must be positive")
 

@@ -38,6 +38,7 @@ from slip_gym.agents.base import (
     AgentConfig,
     SteeringAgent,
     SteeringConfig,
+    check_counts,
 )
 from slip_gym.agents.deadbeat import NO_VALID_ANGLE, REACHED, _solve_one
 from slip_gym.slip.dynamics_3d import stride_scalar_3d
@@ -70,11 +71,8 @@ class Deadbeat3DConfig(SteeringConfig):
         super().__post_init__()
         if not self.tol > 0.0:
             raise ValueError(f"Deadbeat3DConfig.tol must be positive, got {self.tol!r}")
-        if not (isinstance(self.max_newton, int) and self.max_newton >= 1):
-            raise ValueError(
-                f"Deadbeat3DConfig.max_newton must be an int >= 1, got {self.max_newton!r}")
-        if not (isinstance(self.n_scan, int) and self.n_scan >= 3):
-            raise ValueError(f"Deadbeat3DConfig.n_scan must be an int >= 3, got {self.n_scan!r}")
+        check_counts(self, 1, "max_newton")
+        check_counts(self, 3, "n_scan")
 
 
 @nb.njit(cache=True)

@@ -34,7 +34,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig, check_counts
 from slip_gym.agents.mlp import MlpTraining, NetworkAgent, train_mlp
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import return_map_3d_codes
@@ -57,10 +57,7 @@ class InverseNet3DConfig(SteeringConfig, MlpTraining):
     def __post_init__(self) -> None:
         SteeringConfig.__post_init__(self)
         MlpTraining.__post_init__(self)
-        for name in ("n_samples", "chunk"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"InverseNet3DConfig.{name} must be an int >= 1, got {value!r}")
+        check_counts(self, 1, "n_samples", "chunk")
 
 
 def generate_dataset_3d(params: SlipParams, config: InverseNet3DConfig,

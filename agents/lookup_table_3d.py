@@ -30,6 +30,7 @@ from slip_gym.agents.base import (
     AgentConfig,
     SteeringAgent,
     SteeringConfig,
+    check_counts,
 )
 from slip_gym.agents.deadbeat_3d import solve_batch_3d
 from slip_gym.agents.lookup_table import read_table
@@ -52,10 +53,7 @@ class LookupTable3DConfig(SteeringConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        for name in ("n_speed", "n_target", "n_heading"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 2):
-                raise ValueError(f"LookupTable3DConfig.{name} must be an int >= 2, got {value!r}")
+        check_counts(self, 2, "n_speed", "n_target", "n_heading")
         if self.interpolation not in _INTERPOLATIONS:
             raise ValueError(
                 f"LookupTable3DConfig.interpolation must be one of {_INTERPOLATIONS}, "

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from slip_gym.agents._mlp import Mlp as _Mlp
+from slip_gym.agents.base import check_counts
 
 __all__ = [
     "CompiledMlp",
@@ -79,10 +80,7 @@ class MlpTraining:
                              f"{self.val_fraction!r}")
         if not self.learning_rate > 0.0:
             raise ValueError(f"{name}.learning_rate must be > 0, got {self.learning_rate!r}")
-        for key in ("batch_size", "max_epochs", "torch_threads"):
-            value = getattr(self, key)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"{name}.{key} must be an int >= 1, got {value!r}")
+        check_counts(self, 1, "batch_size", "max_epochs", "torch_threads")
 
     def training(self) -> MlpTraining:
         """The :class:`MlpTraining` fields of this config (of a subclass too)."""

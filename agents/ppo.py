@@ -52,6 +52,7 @@ from gymnasium import spaces
 from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
+    check_counts,
     nan_where_not_finite,
     radians_from_deg_keys,
 )
@@ -140,15 +141,9 @@ class PPOConfig(AgentConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "net_arch", tuple(int(h) for h in self.net_arch))
-        for name in ("total_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs",
-                     "eval_freq", "checkpoint_freq", "eval_pairs", "torch_threads"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"PPOConfig.{name} must be an int >= 1, got {value!r}")
-        if not (isinstance(self.eval_episodes, int) and self.eval_episodes >= 0):
-            raise ValueError(
-                f"PPOConfig.eval_episodes must be an int >= 0, got {self.eval_episodes!r}"
-            )
+        check_counts(self, 1, "total_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs",
+                     "eval_freq", "checkpoint_freq", "eval_pairs", "torch_threads")
+        check_counts(self, 0, "eval_episodes")
         if not self.net_arch or min(self.net_arch) < 1:
             raise ValueError(f"PPOConfig.net_arch must be one or more widths >= 1, got "
                              f"{self.net_arch!r}")
