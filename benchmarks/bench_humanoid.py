@@ -23,13 +23,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from slip_gym.commands.run_humanoid import VideoRecorder, plot_run, summarise
 from slip_gym.controllers.g1_loop import (
     G1Loop,
     hop_metrics,
     load_humanoid_config,
     stand_metrics,
 )
+from slip_gym.humanoid_media import VideoRecorder, plot_run, summarise
 from slip_gym.robots import g1
 
 
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
 
     loop = G1Loop(config, "stand")
     s = config.stand
-    loop.push = (s.push_start, s.push_duration, np.array([s.push_force, 0.0, 0.0]))
+    loop.add_push(s.push_start, s.push_duration, np.array([s.push_force, 0.0, 0.0]))
     recorder = VideoRecorder(loop.model) if args.stand_video else None
     log = loop.run(args.stand_seconds, frame_callback=recorder)
     stand = {**summarise(loop, log), **stand_metrics(loop, log)}

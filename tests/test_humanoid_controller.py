@@ -20,6 +20,7 @@ from slip_gym.controllers.phases import Phase, PhaseMachine  # noqa: E402
 from slip_gym.controllers.slip_embedding import (  # noqa: E402
     StanceReference,
     SwingTrajectory,
+    flight_time,
     slip_com_acceleration,
     time_to_height,
     touchdown_offset,
@@ -186,6 +187,13 @@ def test_touchdown_offset_and_flight_time():
     assert math.isclose(np.linalg.norm(off), 1.0)
     assert off[0] > 0 and off[2] < 0  # ahead of and below the CoM
     assert math.isclose(time_to_height(0.7, 0.5, 0.7, 9.81), 2 * 0.5 / 9.81)
+    # a ballistic flight between equal heights: up and back down to the lift-off height
+    for vz, g in ((0.5, 9.81), (1.2, 9.81), (0.3, 1.62)):
+        assert flight_time(vz, g) == pytest.approx(2 * vz / g)
+        assert flight_time(vz, g) == pytest.approx(time_to_height(0.9, vz, 0.9, g))
+        t = flight_time(vz, g)
+        assert 0.9 + vz * t - 0.5 * g * t * t == pytest.approx(0.9, abs=1e-12)
+    assert flight_time(-0.2, 9.81) == 0.0  # moving down at lift-off: no flight
 
 
 # -- phase machine -------------------------------------------------------------------------
@@ -224,7 +232,7 @@ def test_config_is_strict(tmp_path, config):
 
 def test_standing_two_seconds_with_a_push(config):
     loop = G1Loop(config, "stand")
-    loop.push = (0.5, 0.1, np.array([40.0, 0.0, 0.0]))  # 40 N x 0.1 s at the pelvis
+    loop.add_push(0.5, 0.1, np.array([40.0, 0.0, 0.0]))  # 40 N x 0.1 s at the pelvis
     log = loop.run(2.0)
     assert not log.fell
     metrics = stand_metrics(loop, log)
@@ -261,7 +269,12 @@ def test_qp_failure_is_counted_and_handled(config):
     result = loop.wbc.solve()
     assert not result.ok
     assert loop.wbc.failures == 1
-    np.testing.assert_allclose(result.tau, loop.wbc._last_tau)
+    assert np.any(last != 0.0)
+    np.testing.assert_array_equal(result.tau, last)  # the torques of the last valid solve
+    result.tau[:] = 0.0  # the caller's copy: changing it leaves the fallback torques alone
+    again = loop.wbc.solve()
+    assert not again.ok and loop.wbc.failures == 2
+    np.testing.assert_array_equal(again.tau, last)
 
     class Raising:
         def solve(self, integrate):
@@ -269,7 +282,7 @@ def test_qp_failure_is_counted_and_handled(config):
 
     loop.wbc.solver = Raising()
     loop.step()  # no exception ends the episode
-    assert loop.wbc.failures == 2
+    assert loop.wbc.failures == 3
     assert loop.log.qp_ok[-1] is False
     assert np.all(np.isfinite(loop.log.tau[-1]))
     assert last.shape == loop.log.tau[-1].shape
@@ -284,3 +297,61 @@ def test_hopping_twenty_hops_with_flight(config):
     assert metrics["consecutive_hops"] >= 20
     assert metrics["stance_com_z_error_max"] < 0.03
     assert metrics["peak_torque_ratio"] <= 1.0 + 1e-9
+
+
+# -- one loop, gaits as strategies ---------------------------------------------------------
+
+
+def test_the_loop_takes_a_gait_name_or_a_gait(config):
+    from slip_gym.controllers.g1_loop import Gait, StandGait
+
+    with pytest.raises(ValueError, match="'walk'"):
+        G1Loop(config, "walk")
+    with pytest.raises(TypeError, match="Gait"):
+        G1Loop(config, 3)
+
+    class Counting(StandGait):
+        name = "counting"
+
+        def __init__(self):
+            self.planned = self.observed = 0
+
+        def plan(self, loop, sensed):
+            self.planned += 1
+            return super().plan(loop, sensed)
+
+        def observe(self, loop, sensed, result):
+            self.observed += 1
+            assert loop.t == pytest.approx(self.observed * loop.model.opt.timestep)
+
+    gait = Counting()
+    assert isinstance(gait, Gait)
+    loop = G1Loop(config, gait)
+    loop.run(0.01)
+    assert loop.mode == "counting"
+    assert gait.planned == gait.observed == len(loop.log.t) == 10
+    assert set(loop.cpu_time) == {"tick", "mujoco_step", "qp_build", "qp_solve"}
+    assert loop.cpu_time["tick"] >= loop.cpu_time["mujoco_step"] > 0.0
+
+
+def test_fall_thresholds_come_from_the_config(tmp_path, config):
+    import dataclasses
+
+    from slip_gym.config import CONFIG_DIR
+    from slip_gym.controllers.g1_loop import FallSettings
+
+    # standing, the pelvis is about 0.7 m up: a threshold above it is a fall at once
+    loop = G1Loop(dataclasses.replace(config, fall=FallSettings(pelvis_height=0.9)), "stand")
+    log = loop.run(0.05)
+    assert log.fell and len(log.t) == 1
+    assert loop.fall_reason() == "fall_pelvis_height"
+    assert G1Loop(config, "stand").fall_reason() is None
+    text = (CONFIG_DIR / "humanoid" / "g1.yaml").read_text()
+    path = tmp_path / "g1.yaml"
+    path.write_text(text.replace("  tilt_deg: 45.0", "  tilt_deg: 5.0", 1))
+    assert load_humanoid_config(path).fall.tilt_deg == 5.0
+    path.write_text(text.replace("  tilt_deg: 45.0", "  tilt_dg: 5.0", 1))
+    with pytest.raises(ValueError, match="tilt_dg"):
+        load_humanoid_config(path)
+    with pytest.raises(ValueError, match="knee_height"):
+        FallSettings(knee_height=-1.0)
