@@ -16,7 +16,19 @@ left) for the spatial SLIP. Every agent offers
 - ``predict(observation, state=None, episode_start=None, deterministic=True)``: the
   stable-baselines3 signature, so ``evaluate_policy`` drives any agent.
 
-Both share :class:`AgentBase`: parameters, the params check and persistence.
+Both share :class:`AgentBase`: parameters, the params check, ``predict`` and
+persistence.
+
+The skeleton of an agent module (the shape every one repeats on purpose): a frozen
+config dataclass deriving from :class:`AgentConfig` or :class:`SteeringConfig` (fields
+with defaults, checked in ``__post_init__``); an agent class with ``kind``,
+``config_class``, ``config`` and ``__init__(params, config)``; the batch answer
+(``_angles`` or ``_actions``) and, where one query has a faster path, ``_angle`` or
+``_action`` (:func:`scalar_or_array` dispatches between them); and, for agents that
+hold data, ``_save_payload``/``_load_payload`` or ``_saved_arguments``. The planar and
+the steering form of an agent (``name`` and ``name_3d``) share that skeleton; the logic
+they share lives in one place (:mod:`slip_gym.agents.mlp` for the networks,
+:func:`slip_gym.agents.lookup_table.read_table`, :class:`slip_gym.agents.ppo.PPOTraining`).
 
 A saved agent is a directory::
 
@@ -30,19 +42,27 @@ the old agent or the new one, never half of one.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
 import os
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 
-from slip_gym.config import CONFIG_DIR, check_field_types, check_keys, load_yaml
+from slip_gym.config import (
+    CONFIG_DIR,
+    SlipConfig,
+    check_field_types,
+    check_keys,
+    load_slip_config,
+    load_yaml,
+)
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
 
@@ -56,11 +76,16 @@ __all__ = [
     "SteeringAgent",
     "SteeringConfig",
     "as_scalar",
+    "check_counts",
+    "human_bounds",
+    "human_default",
     "load_agent_config",
     "nan_action_where_not_finite",
     "nan_where_not_finite",
     "payload_digest",
+    "radians_from_deg_keys",
     "read_metadata",
+    "scalar_or_array",
     "steering_scalars",
     "verify_saved_agent",
 ]
@@ -82,19 +107,64 @@ class AgentFileError(ValueError):
     saved, or of an unknown format. The message names the directory or file."""
 
 
+def radians_from_deg_keys(data: dict[str, Any], names: tuple[str, ...],
+                          where: str) -> dict[str, float]:
+    """``{name: radians}`` for each ``<name>_deg`` key of ``data`` (degrees) whose name is
+    in ``names``; a ``ValueError`` naming ``where`` when both forms are given or the value
+    is not a number."""
+    out = {}
+    for name in names:
+        key = f"{name}_deg"
+        if key not in data:
+            continue
+        if name in data:
+            raise ValueError(f"{where}: give {name} [rad] or {key} [deg], not both")
+        value = data[key]
+        if isinstance(value, bool) or not isinstance(value, float | int):
+            raise ValueError(f"{where}: {key} must be a number, got {value!r}")
+        out[name] = math.radians(value)
+    return out
+
+
+def check_counts(config: Any, minimum: int, *names: str) -> None:
+    """Refuse (``ValueError`` naming the field and value) a field of ``config`` in
+    ``names`` that is not an int of at least ``minimum`` (bools are not counts)."""
+    for name in names:
+        value = getattr(config, name)
+        if isinstance(value, bool) or not (isinstance(value, int) and value >= minimum):
+            raise ValueError(f"{type(config).__name__}.{name} must be an int >= {minimum}, "
+                             f"got {value!r}")
+
+
+@functools.cache
+def human_bounds() -> SlipConfig:
+    """The ``human`` set of ``configs/slip/`` whose bounds are the configs' defaults."""
+    return load_slip_config("human")
+
+
+def human_default(name: str) -> Any:
+    """A dataclass field defaulting to bound ``name`` of the ``human`` set."""
+    return field(default_factory=lambda: getattr(human_bounds(), name))
+
+
 @dataclass(frozen=True)
 class AgentConfig:
     """Options every agent shares: the operating region it serves.
 
-    ``angle_min_deg``/``angle_max_deg`` bound the touchdown angle [deg];
-    ``speed_min``/``speed_max`` bound the apex and target speeds [m/s] the agent is
-    built or trained for. Defaults: the bounds of ``configs/slip/human.yaml``.
+    ``angle_min``/``angle_max`` bound the touchdown angle [rad]; ``speed_min``/
+    ``speed_max`` bound the apex and target speeds [m/s] the agent is built or trained
+    for. Defaults: the bounds of ``configs/slip/human.yaml``. A mapping given to
+    :meth:`from_dict` (a YAML file, ``agents.make`` keywords, a saved ``agent.json``) may
+    give an angle in degrees under its name with ``_deg`` appended (``angle_min_deg``).
     """
 
-    angle_min_deg: float = 62.0
-    angle_max_deg: float = 74.0
-    speed_min: float = 3.0
-    speed_max: float = 5.2
+    angle_min: float = human_default("angle_min")
+    angle_max: float = human_default("angle_max")
+    speed_min: float = human_default("speed_min")
+    speed_max: float = human_default("speed_max")
+
+    #: The fields that hold angles [rad] (``<name>_deg`` in a mapping gives degrees).
+    angle_fields: ClassVar[tuple[str, ...]] = ("angle_min", "angle_max")
 
     def __post_init__(self) -> None:
         check_field_types(self)
@@ -105,25 +175,15 @@ class AgentConfig:
                     raise ValueError(
                         f"{type(self).__name__}.{f.name} must be finite, got {value!r}"
                     )
-        if not 0.0 < self.angle_min_deg < self.angle_max_deg <= 90.0:
+        if not 0.0 < self.angle_min < self.angle_max <= 0.5 * math.pi:
             raise ValueError(
-                f"need 0 < angle_min_deg < angle_max_deg <= 90, got {self.angle_min_deg!r}, "
-                f"{self.angle_max_deg!r}"
+                f"need 0 < angle_min < angle_max <= pi/2 rad, got {self.angle_min!r}, "
+                f"{self.angle_max!r}"
             )
         if not 0.0 <= self.speed_min < self.speed_max:
             raise ValueError(
                 f"need 0 <= speed_min < speed_max, got {self.speed_min!r}, {self.speed_max!r}"
             )
-
-    @property
-    def angle_min(self) -> float:
-        """Lower touchdown-angle bound [rad]."""
-        return math.radians(self.angle_min_deg)
-
-    @property
-    def angle_max(self) -> float:
-        """Upper touchdown-angle bound [rad]."""
-        return math.radians(self.angle_max_deg)
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -133,50 +193,50 @@ class AgentConfig:
         return frozenset(f.name for f in dataclasses.fields(cls))
 
     @classmethod
+    def accepted_keys(cls) -> frozenset[str]:
+        """The field names and, for the angle fields, their ``_deg`` forms."""
+        return cls.field_names() | {f"{name}_deg" for name in cls.angle_fields}
+
+    @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "config") -> AgentConfig:
-        """Build strictly: an unknown key is a ``ValueError`` naming it and ``where``."""
-        check_keys(data, cls.field_names(), where)
+        """Build strictly: an unknown key is a ``ValueError`` naming it and ``where``;
+        ``<angle>_deg`` keys are converted to radians."""
+        check_keys(data, cls.accepted_keys(), where)
         converted = {}
         for f in dataclasses.fields(cls):
             if f.name in data:
                 value = data[f.name]
                 converted[f.name] = tuple(value) if isinstance(value, list) else value
+        converted.update(radians_from_deg_keys(data, cls.angle_fields, where))
         return cls(**converted)
 
 
 @dataclass(frozen=True)
 class SteeringConfig(AgentConfig):
     """The operating region of a steering agent: :class:`AgentConfig`'s plus
-    ``azimuth_max_deg`` (``|psi| <= azimuth_max``, degrees; the human set's 20) and
-    ``heading_max_deg``: the largest target heading change per stride [deg] the agent is
+    ``azimuth_max`` (``|psi| <= azimuth_max`` [rad]; the human set's 20 degrees) and
+    ``heading_max``: the largest target heading change per stride [rad] the agent is
     built for: the range a table or a network covers (beyond it they extrapolate or
     clamp) and the held-out targets it is evaluated on span."""
 
-    azimuth_max_deg: float = 20.0
-    heading_max_deg: float = 30.0
+    azimuth_max: float = human_default("azimuth_max")
+    heading_max: float = math.radians(30.0)
+
+    angle_fields: ClassVar[tuple[str, ...]] = ("angle_min", "angle_max", "azimuth_max",
+                                               "heading_max")
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not 0.0 < self.azimuth_max_deg < 90.0:
+        if not 0.0 < self.azimuth_max < 0.5 * math.pi:
             raise ValueError(
-                f"{type(self).__name__}.azimuth_max_deg must be in (0, 90), got "
-                f"{self.azimuth_max_deg!r}"
+                f"{type(self).__name__}.azimuth_max must be in (0, pi/2) rad, got "
+                f"{self.azimuth_max!r}"
             )
-        if not 0.0 < self.heading_max_deg <= 90.0:
+        if not 0.0 < self.heading_max <= 0.5 * math.pi:
             raise ValueError(
-                f"{type(self).__name__}.heading_max_deg must be in (0, 90], got "
-                f"{self.heading_max_deg!r}"
+                f"{type(self).__name__}.heading_max must be in (0, pi/2] rad, got "
+                f"{self.heading_max!r}"
             )
-
-    @property
-    def azimuth_max(self) -> float:
-        """Azimuth bound [rad]."""
-        return math.radians(self.azimuth_max_deg)
-
-    @property
-    def heading_max(self) -> float:
-        """Largest target heading change served [rad]."""
-        return math.radians(self.heading_max_deg)
 
 
 def load_agent_config(kind: str, path: str | Path | None = None) -> dict[str, Any]:
@@ -309,6 +369,33 @@ def nan_action_where_not_finite(
     return angle, azimuth
 
 
+def scalar_or_array(inputs: tuple[Any, ...], single: Any, batch: Any, n_out: int) -> Any:
+    """The agents' dispatch: when every input is a single number (:func:`as_scalar`),
+    ``single(*floats)`` (NaN for a NaN or infinite input); otherwise the inputs are
+    broadcast, flattened and ``batch(*arrays)`` answers the finite entries, NaN the
+    others, each output reshaped to the broadcast shape. ``n_out`` outputs: one array,
+    or a tuple of them."""
+    values = [as_scalar(x) for x in inputs]
+    if all(v is not None for v in values):
+        if not all(math.isfinite(v) for v in values):
+            return math.nan if n_out == 1 else (math.nan,) * n_out
+        return single(*values)
+    arrays = np.broadcast_arrays(*(np.asarray(x, np.float64) for x in inputs))
+    flat = [np.ascontiguousarray(x).ravel() for x in arrays]
+    ok = np.logical_and.reduce([np.isfinite(x) for x in flat])
+    every = bool(ok.all())
+    answers = batch(*flat) if every else batch(*(x[ok] for x in flat))
+    outs = []
+    for answer in ((answers,) if n_out == 1 else answers):
+        if every:
+            full = np.asarray(answer, np.float64)
+        else:
+            full = np.full(ok.shape[0], np.nan)
+            full[ok] = answer
+        outs.append(full.reshape(arrays[0].shape))
+    return outs[0] if n_out == 1 else tuple(outs)
+
+
 def _params_text(params: SlipParams) -> str:
     return ", ".join(f"{k}={v:.10g}" for k, v in params.as_dict().items())
 
@@ -367,6 +454,41 @@ class AgentBase(ABC):
             return
         self.check_params(env.unwrapped.slip_params)
 
+    # -- policy -------------------------------------------------------------------------
+
+    #: Observation width: 2 (planar: ``[apex_speed, target_speed]``) or 3 (steering: and
+    #: ``target_heading_change``).
+    n_inputs: ClassVar[int]
+
+    def _act(self, *inputs_and_deterministic: Any) -> Any:
+        """The action of :meth:`predict` for the observation's columns (floats or arrays)
+        and ``deterministic``: the agent's touchdown action (a float or an array for a
+        planar agent, a pair for a steering one)."""
+        raise NotImplementedError
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """stable-baselines3 interface: an observation of shape (d,) or (n, d) (``d``
+        = :attr:`n_inputs`) -> an action of shape (k,) or (n, k), float32 like the
+        environment's action space (``[angle]``, or ``[angle, azimuth]`` when steering).
+        ``state`` is returned unchanged (agents are memoryless); ``deterministic`` is
+        ignored except by the PPO agents.
+        """
+        d = self.n_inputs
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape[-1:] != (d,) or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape ({d},) or (n, {d}), got {obs.shape}")
+        if obs.ndim == 1:
+            out = self._act(*(float(x) for x in obs), deterministic)
+            return np.array(out if isinstance(out, tuple) else (out,), np.float32), state
+        out = self._act(*obs.T, deterministic)
+        return np.column_stack(out if isinstance(out, tuple) else (out,)).astype(np.float32), state
+
     # -- persistence --------------------------------------------------------------------
 
     def metadata(self) -> dict[str, Any]:
@@ -420,11 +542,16 @@ class AgentBase(ABC):
         return target
 
     @classmethod
+    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
+        """Constructor keywords read from a saved agent's payload, for agents whose
+        ``__init__`` would otherwise compute what was saved (default: none)."""
+        return {}
+
+    @classmethod
     def _restore(cls, directory: Path, metadata: dict[str, Any]) -> AgentBase:
         params = SlipParams.from_dict(metadata["slip_params"])
         config = cls.config_class.from_dict(metadata["config"], f"{directory}/{METADATA_FILE}")
-        agent = cls.__new__(cls)
-        AgentBase.__init__(agent, params, config)
+        agent = cls(params, config, **cls._saved_arguments(directory, config))
         agent.dataset_hash = metadata.get("dataset_hash")
         agent.info = dict(metadata.get("info") or {})
         agent._load_payload(directory)
@@ -435,55 +562,46 @@ class AgentBase(ABC):
 
 
 class FootPlacementAgent(AgentBase):
-    """Base class of the planar foot-placement agents: implement :meth:`touchdown_angle`."""
+    """Base class of the planar foot-placement agents: implement :meth:`_angles` (the
+    batch case) and, where a single query has a faster path, :meth:`_angle`."""
+
+    n_inputs: ClassVar[int] = 2
 
     # -- policy -------------------------------------------------------------------------
 
-    @abstractmethod
     def touchdown_angle(
         self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
     ) -> np.ndarray | float:
         """Touchdown angle [rad] that should take ``apex_speed`` to ``target_speed``.
 
-        Broadcasts like numpy; two scalars (see :func:`as_scalar`) give a float,
-        otherwise a float64 array; NaN where a speed is NaN or infinite.
+        Broadcasts like numpy; two scalars (see :func:`as_scalar`) give a float through
+        :meth:`_angle`, otherwise a float64 array through :meth:`_angles`; NaN where a
+        speed is NaN or infinite (those entries are not passed on).
         """
+        return scalar_or_array((apex_speed, target_speed), self._angle, self._angles, 1)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """stable-baselines3 interface: ``[apex_speed, target_speed]`` -> ``[angle]``.
+    @abstractmethod
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        """Touchdown angles [rad] for two flat float64 arrays of finite speeds."""
 
-        ``observation`` has shape (2,) or (n, 2); the action has shape (1,) or (n, 1),
-        float32 like the environment's action space. ``state`` is returned unchanged
-        (agents are memoryless); ``deterministic`` is ignored except by ``ppo``.
-        """
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape == (2,):
-            angle = self.touchdown_angle(float(obs[0]), float(obs[1]))
-            return np.array([angle], dtype=np.float32), state
-        if obs.shape[-1] != 2 or obs.ndim not in (1, 2):
-            raise ValueError(
-                f"observation must have shape (2,) or (n, 2), got {obs.shape}"
-            )
-        flat = obs.reshape(-1, 2)
-        angle = np.asarray(self.touchdown_angle(flat[:, 0], flat[:, 1]), dtype=np.float32)
-        action = angle.reshape(-1, 1)
-        return (action[0] if obs.ndim == 1 else action), state
+    def _angle(self, apex_speed: float, target_speed: float) -> float:
+        """The touchdown angle for one pair of finite Python floats (default: a batch of
+        one)."""
+        return float(self._angles(np.array([apex_speed]), np.array([target_speed]))[0])
 
+    def _act(self, apex_speed: Any, target_speed: Any, deterministic: bool) -> Any:
+        """The action of :meth:`predict`: the touchdown angle (agents with a stochastic
+        policy sample when not ``deterministic``)."""
+        return self.touchdown_angle(apex_speed, target_speed)
 
 class SteeringAgent(AgentBase):
-    """Base class of the steering agents of the spatial SLIP: implement
-    :meth:`touchdown_action`."""
+    """Base class of the steering agents of the spatial SLIP: implement :meth:`_actions`
+    (the batch case) and, where a single query has a faster path, :meth:`_action`."""
 
     config_class: ClassVar[type[AgentConfig]] = SteeringConfig
     config: SteeringConfig
+    n_inputs: ClassVar[int] = 3
 
-    @abstractmethod
     def touchdown_action(
         self,
         apex_speed: np.ndarray | float,
@@ -494,34 +612,30 @@ class SteeringAgent(AgentBase):
         ``apex_speed`` to ``target_speed`` with the heading turned by
         ``target_heading_change``.
 
-        Broadcasts like numpy; three scalars (see :func:`as_scalar`) give two floats,
-        otherwise float64 arrays; NaN where an input is NaN or infinite.
+        Broadcasts like numpy; three scalars (see :func:`as_scalar`) give two floats
+        through :meth:`_action`, otherwise float64 arrays through :meth:`_actions`; NaN
+        where an input is NaN or infinite (those entries are not passed on).
         """
+        return scalar_or_array((apex_speed, target_speed, target_heading_change), self._action,
+                               self._actions, 2)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """stable-baselines3 interface: ``[apex_speed, target_speed,
-        target_heading_change]`` -> ``[touchdown_angle, azimuth]``.
+    @abstractmethod
+    def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                 target_heading_change: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(angle, azimuth)`` [rad] for three flat float64 arrays of finite inputs."""
 
-        ``observation`` has shape (3,) or (n, 3); the action has shape (2,) or (n, 2),
-        float32 like the environment's action space. ``state`` is returned unchanged;
-        ``deterministic`` is ignored except by ``ppo_3d``.
-        """
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape == (3,):
-            angle, azimuth = self.touchdown_action(float(obs[0]), float(obs[1]), float(obs[2]))
-            return np.array([angle, azimuth], dtype=np.float32), state
-        if obs.shape[-1] != 3 or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape (3,) or (n, 3), got {obs.shape}")
-        flat = obs.reshape(-1, 3)
-        angle, azimuth = self.touchdown_action(flat[:, 0], flat[:, 1], flat[:, 2])
-        action = np.column_stack([np.asarray(angle), np.asarray(azimuth)]).astype(np.float32)
-        return action, state
+    def _action(self, apex_speed: float, target_speed: float,
+                target_heading_change: float) -> tuple[float, float]:
+        """The action for one query of finite Python floats (default: a batch of one)."""
+        angle, azimuth = self._actions(np.array([apex_speed]), np.array([target_speed]),
+                                       np.array([target_heading_change]))
+        return float(angle[0]), float(azimuth[0])
+
+    def _act(self, apex_speed: Any, target_speed: Any, target_heading_change: Any,
+             deterministic: bool) -> tuple[Any, Any]:
+        """The action of :meth:`predict`: :meth:`touchdown_action` (agents with a
+        stochastic policy sample when not ``deterministic``)."""
+        return self.touchdown_action(apex_speed, target_speed, target_heading_change)
 
 
 def _json_default(value: Any) -> Any:

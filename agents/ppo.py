@@ -52,8 +52,9 @@ from gymnasium import spaces
 from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
-    as_scalar,
+    check_counts,
     nan_where_not_finite,
+    radians_from_deg_keys,
 )
 from slip_gym.slip.params import SlipParams
 
@@ -62,7 +63,7 @@ __all__ = [
     "PPOAgent",
     "PPOConfig",
     "PPOTraining",
-    "ScaledEnv",
+    "PolicyScaling",
     "checkpoint_problem",
     "latest_checkpoint",
     "load_ppo_weights",
@@ -70,6 +71,7 @@ __all__ = [
     "policy_spaces",
     "run_directory",
     "run_record",
+    "scaled_env",
 ]
 
 MODEL_FILE = "model.zip"
@@ -139,15 +141,9 @@ class PPOConfig(AgentConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "net_arch", tuple(int(h) for h in self.net_arch))
-        for name in ("total_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs",
-                     "eval_freq", "checkpoint_freq", "eval_pairs", "torch_threads"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"PPOConfig.{name} must be an int >= 1, got {value!r}")
-        if not (isinstance(self.eval_episodes, int) and self.eval_episodes >= 0):
-            raise ValueError(
-                f"PPOConfig.eval_episodes must be an int >= 0, got {self.eval_episodes!r}"
-            )
+        check_counts(self, 1, "total_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs",
+                     "eval_freq", "checkpoint_freq", "eval_pairs", "torch_threads")
+        check_counts(self, 0, "eval_episodes")
         if not self.net_arch or min(self.net_arch) < 1:
             raise ValueError(f"PPOConfig.net_arch must be one or more widths >= 1, got "
                              f"{self.net_arch!r}")
@@ -252,9 +248,16 @@ def run_directory(out_dir: str | Path, params: SlipParams, config: PPOConfig) ->
 
 
 def _record_differences(saved: dict[str, Any], mine: dict[str, Any]) -> list[str]:
+    """What differs between a run record read from disk and ours; a record of a run
+    started when the configs held degrees (``angle_min_deg``) compares in radians."""
     out = []
     for section in ("slip_params", "config"):
         a, b = saved.get(section) or {}, mine[section]
+        if section == "config":
+            names = ("angle_min", "angle_max", "azimuth_max", "heading_max")
+            a = {**{k: v for k, v in a.items() if k.removesuffix("_deg") not in names},
+                 **radians_from_deg_keys(a, names, RUN_FILE),
+                 **{k: v for k, v in a.items() if k in names}}
         for key in sorted(set(a) | set(b)):
             if a.get(key) != b.get(key):
                 out.append(f"{key}: {a.get(key, '(absent)')!r} there, {b.get(key, '(absent)')!r} "
@@ -285,34 +288,42 @@ class _SpacesEnv(gym.Env):
         raise RuntimeError("a loaded ppo agent is not trained further through this env")
 
 
-class ScaledEnv(gym.Wrapper):
-    """Observation scaled to about [-1, 1], action in [-1, 1] (see the module docstring)."""
+class PolicyScaling:
+    """The fixed affine maps between the env and the policy (see the module
+    docstring): :meth:`observation` (env -> policy, float32) and :meth:`action`
+    (policy -> env angle, clipped to [-1, 1] first). The training env's wrappers and
+    the agent's answers use the same two functions. Gymnasium's ``RescaleAction`` is
+    not used: it computes the map in the action space's float32 (measured: up to
+    1.2e-7 rad from the float64 map), which would change every trained policy."""
 
-    def __init__(self, env: gym.Env, config: PPOConfig) -> None:
-        super().__init__(env)
-        self._obs_mid = 0.5 * (config.speed_min + config.speed_max)
-        self._obs_half = 0.5 * (config.speed_max - config.speed_min)
-        self._a_lo = config.angle_min
-        self._a_span = config.angle_max - config.angle_min
-        self.observation_space, self.action_space = policy_spaces(
-            env.unwrapped.slip_params, config)
+    def __init__(self, config: PPOConfig) -> None:
+        self.obs_mid = 0.5 * (config.speed_min + config.speed_max)
+        self.obs_half = 0.5 * (config.speed_max - config.speed_min)
+        self.angle_lo = config.angle_min
+        self.angle_span = config.angle_max - config.angle_min
 
-    def _obs(self, obs: np.ndarray) -> np.ndarray:
-        return ((obs - self._obs_mid) / self._obs_half).astype(np.float32)
+    def observation(self, obs: np.ndarray) -> np.ndarray:
+        """In the precision of ``obs`` (the env's float32, the agent's float64 queries)."""
+        return ((np.asarray(obs) - self.obs_mid) / self.obs_half).astype(np.float32)
 
-    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        return self._obs(obs), info
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = float(np.clip(np.asarray(action, np.float64).reshape(-1)[0], -1.0, 1.0))
-        angle = self._a_lo + 0.5 * (a + 1.0) * self._a_span
-        obs, reward, terminated, truncated, info = self.env.step(np.array([angle]))
-        return self._obs(obs), reward, terminated, truncated, info
+    def action(self, action: np.ndarray) -> np.ndarray:
+        a = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        return self.angle_lo + 0.5 * (a + 1.0) * self.angle_span
 
 
-def make_training_env(params: SlipParams, config: PPOConfig) -> ScaledEnv:
-    """``config.env_id`` for these params and bounds, wrapped in :class:`ScaledEnv`.
+def scaled_env(env: gym.Env, observation: Any, action: Any, spaces_: tuple[spaces.Box,
+               spaces.Box]) -> gym.Env:
+    """``env`` seen through the policy's maps: Gymnasium's ``TransformObservation`` and
+    ``TransformAction`` with the policy's ``(observation_space, action_space)``."""
+    from gymnasium.wrappers import TransformAction, TransformObservation
+
+    obs_space, act_space = spaces_
+    return TransformAction(TransformObservation(env, observation, obs_space), action, act_space)
+
+
+def make_training_env(params: SlipParams, config: PPOConfig) -> gym.Env:
+    """``config.env_id`` for these params and bounds, seen through
+    :class:`PolicyScaling` (:func:`scaled_env`).
 
     On the template the resets start from the agent's speed bounds. On the robot the
     environment's own defaults apply: starts and targets from the SLIP set's target
@@ -337,7 +348,8 @@ def make_training_env(params: SlipParams, config: PPOConfig) -> ScaledEnv:
             angle_max=config.angle_max, speed_range=(config.speed_min, config.speed_max),
             **dict(config.env_kwargs),
         )
-    return ScaledEnv(env, config)
+    scaling = PolicyScaling(config)
+    return scaled_env(env, scaling.observation, scaling.action, policy_spaces(params, config))
 
 
 def run_config_record(config: PPOConfig) -> dict[str, Any]:
@@ -420,7 +432,7 @@ class PPOTraining:
             raise ValueError(f"--init {directory}: a {init.kind} agent, not a {self.kind} one")
         self.check_params(init.params, f"the agent to fine-tune from {directory}")
         mine, theirs = self.config, init.config
-        for name in ("angle_min_deg", "angle_max_deg", "speed_min", "speed_max", "net_arch"):
+        for name in ("angle_min", "angle_max", "speed_min", "speed_max", "net_arch"):
             if getattr(mine, name) != getattr(theirs, name):
                 raise ValueError(
                     f"--init {directory}: {name} is {getattr(theirs, name)!r} there but "
@@ -460,6 +472,11 @@ class PPOTraining:
             message = f"no checkpoint of this config to resume from in {run_dir}"
             others = sorted(d for d in (out / "checkpoints").glob("run-*")
                             if (d / RUN_FILE).is_file() and d != run_dir)
+            for other in others:  # a run of this config whose record held degrees
+                same = not _record_differences(json.loads((other / RUN_FILE).read_text()),
+                                               record)
+                if same and (path := latest_checkpoint(other)) is not None:
+                    return path
             if others:
                 diffs = _record_differences(json.loads((others[-1] / RUN_FILE).read_text()),
                                             record)
@@ -505,28 +522,12 @@ class PPOTraining:
         import time
 
         import torch
-        from stable_baselines3.common.callbacks import (
-            CallbackList,
-            CheckpointCallback,
-            EvalCallback,
-        )
-
-        from slip_gym import agents
-        from slip_gym.agents._ppo_callbacks import ProgressCallback
 
         c = self.config
         torch.set_num_threads(max(1, c.torch_threads))
         out = Path(out_dir)
         total = int(total_timesteps or c.total_timesteps)
-        init_record: dict[str, Any] | None = None
-        init_agent: Any = None
-        if init is not None:
-            init_agent = self._check_init(agents.load(init), Path(init))
-            training = init_agent.info.get("training", {})
-            init_record = {"directory": str(Path(init).resolve()),
-                           "env_id": init_agent.config.env_id,
-                           "timesteps": training.get("timesteps"),
-                           "saved_at": agents.read_metadata(init).get("saved_at")}
+        init_agent, init_record = self._init_source(init)
         record = run_record(self.params, c)
         run_dir = run_directory(out, self.params, c)
         path = None if resume is None else self._resume_path(resume, out, run_dir, record)
@@ -534,36 +535,100 @@ class PPOTraining:
         eval_env = self._vec_env(1, c.seed + 10_000) if c.eval_episodes > 0 else None
         model = self._new_model(env, seed=c.seed, tensorboard_log=str(out / "tensorboard"))
         if path is not None:
-            facts = load_ppo_weights(model, path)
-            model.num_timesteps = facts["num_timesteps"]
-            model._n_updates = facts["n_updates"]
-            resumed_from = str(path)
             run_dir = path.parent
-            record_file = run_dir / INIT_RECORD
-            saved = json.loads(record_file.read_text()) if record_file.is_file() else None
-            if init_record is not None and (saved or {}).get("directory") != \
-                    init_record["directory"]:
-                raise ValueError(f"--init {init} does not match the run being resumed "
-                                 f"(its init: {saved})")
-            init_record = saved
+            init_record = self._resume_weights(model, path, init, init_record)
         else:
-            resumed_from = None
-            run_dir.mkdir(parents=True, exist_ok=True)
-            # an earlier run of this very config in OUT: its checkpoints give way
-            for old in [*run_dir.glob("ppo_*_steps.zip"), run_dir / "best_model.zip",
-                        run_dir / "evaluations.npz", run_dir / INIT_RECORD]:
-                old.unlink(missing_ok=True)
-            (run_dir / RUN_FILE).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
-            if init_agent is not None:
-                model.policy.load_state_dict(init_agent._model().policy.state_dict())
-                if c.init_log_std is not None:
-                    with torch.no_grad():
-                        model.policy.log_std.fill_(float(c.init_log_std))
-                (run_dir / INIT_RECORD).write_text(json.dumps(init_record, indent=1) + "\n")
+            self._start_run(model, run_dir, record, init_agent, init_record)
         self.model = model
         remaining = max(0, total - int(model.num_timesteps))
+        tracking = self._tracking_callback(max(1, c.eval_freq // c.n_envs))
+        callbacks = self._callbacks(tracking, run_dir, eval_env, remaining, progress)
+        t0 = time.perf_counter()
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=callbacks, tb_log_name="ppo",
+                        reset_num_timesteps=resume is None)
+        seconds = time.perf_counter() - t0
+        final = tracking.evaluate_now()
+        model.save(run_dir / f"ppo_{int(model.num_timesteps)}_steps.zip")
+        env.close()
+        if eval_env is not None:
+            eval_env.close()
+        summary = {
+            "env_id": c.env_id,
+            "timesteps": int(model.num_timesteps),
+            "seconds_this_run": seconds,
+            "resumed_from": None if path is None else str(path),
+            "init": init_record,
+            "final_tracking": final,
+            "evaluations": tracking.history,
+        }
+        if c.on_robot:
+            summary["run_config"] = run_config_record(c)
+            summary["robot_strides"] = tracking.robot_totals()
+        self.info = {"training": summary}
+        return summary
+
+    def _init_source(self, init: str | Path | None) -> tuple[Any, dict[str, Any] | None]:
+        """The saved agent to fine-tune from (checked against this config) and its record
+        (directory, env, steps, save time); ``(None, None)`` without one."""
+        from slip_gym import agents
+
+        if init is None:
+            return None, None
+        init_agent = self._check_init(agents.load(init), Path(init))
+        training = init_agent.info.get("training", {})
+        return init_agent, {"directory": str(Path(init).resolve()),
+                            "env_id": init_agent.config.env_id,
+                            "timesteps": training.get("timesteps"),
+                            "saved_at": agents.read_metadata(init).get("saved_at")}
+
+    def _resume_weights(self, model: Any, path: Path, init: str | Path | None,
+                        init_record: dict[str, Any] | None) -> dict[str, Any] | None:
+        """Load the checkpoint ``path`` into ``model`` (weights and step counts); returns
+        the init record kept beside it, refused when ``init`` names another agent."""
+        facts = load_ppo_weights(model, path)
+        model.num_timesteps = facts["num_timesteps"]
+        model._n_updates = facts["n_updates"]
+        record_file = path.parent / INIT_RECORD
+        saved = json.loads(record_file.read_text()) if record_file.is_file() else None
+        if init_record is not None and (saved or {}).get("directory") != \
+                init_record["directory"]:
+            raise ValueError(f"--init {init} does not match the run being resumed "
+                             f"(its init: {saved})")
+        return saved
+
+    def _start_run(self, model: Any, run_dir: Path, record: dict[str, Any], init_agent: Any,
+                   init_record: dict[str, Any] | None) -> None:
+        """A fresh run folder (an earlier run of this very config gives way) with its
+        record; the weights of ``init_agent`` copied into ``model`` when fine-tuning."""
+        import torch
+
+        run_dir.mkdir(parents=True, exist_ok=True)
+        for old in [*run_dir.glob("ppo_*_steps.zip"), run_dir / "best_model.zip",
+                    run_dir / "evaluations.npz", run_dir / INIT_RECORD]:
+            old.unlink(missing_ok=True)
+        (run_dir / RUN_FILE).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+        if init_agent is not None:
+            model.policy.load_state_dict(init_agent._model().policy.state_dict())
+            if self.config.init_log_std is not None:
+                with torch.no_grad():
+                    model.policy.log_std.fill_(float(self.config.init_log_std))
+            (run_dir / INIT_RECORD).write_text(json.dumps(init_record, indent=1) + "\n")
+
+    def _callbacks(self, tracking: Any, run_dir: Path, eval_env: Any, remaining: int,
+                   progress: bool) -> Any:
+        """Tracking, checkpoints, the progress bar and (with ``eval_env``) SB3's
+        ``EvalCallback``; frequencies in environment steps, counted per vector step."""
+        from stable_baselines3.common.callbacks import (
+            CallbackList,
+            CheckpointCallback,
+            EvalCallback,
+        )
+
+        from slip_gym.agents._ppo_callbacks import ProgressCallback
+
+        c = self.config
         per_call = c.n_envs
-        tracking = self._tracking_callback(max(1, c.eval_freq // per_call))
         callbacks = [
             tracking,
             CheckpointCallback(save_freq=max(1, c.checkpoint_freq // per_call),
@@ -577,30 +642,7 @@ class PPOTraining:
                 eval_env, n_eval_episodes=c.eval_episodes,
                 eval_freq=max(1, c.eval_freq // per_call), best_model_save_path=str(run_dir),
                 log_path=str(run_dir), deterministic=True, verbose=0))
-        t0 = time.perf_counter()
-        if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
-                        tb_log_name="ppo", reset_num_timesteps=resume is None)
-        seconds = time.perf_counter() - t0
-        final = tracking.evaluate_now()
-        model.save(run_dir / f"ppo_{int(model.num_timesteps)}_steps.zip")
-        env.close()
-        if eval_env is not None:
-            eval_env.close()
-        summary = {
-            "env_id": c.env_id,
-            "timesteps": int(model.num_timesteps),
-            "seconds_this_run": seconds,
-            "resumed_from": resumed_from,
-            "init": init_record,
-            "final_tracking": final,
-            "evaluations": tracking.history,
-        }
-        if c.on_robot:
-            summary["run_config"] = run_config_record(c)
-            summary["robot_strides"] = tracking.robot_totals()
-        self.info = {"training": summary}
-        return summary
+        return CallbackList(callbacks)
 
     # -- persistence --------------------------------------------------------------------
 
@@ -641,9 +683,9 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
         from slip_gym.agents._batched_vec_env import BatchedVecEnv
 
         c = self.config
+        m = PolicyScaling(c)
         env = BatchedVecEnv(
-            TEMPLATE_ENV, n_envs, 0.5 * (c.speed_min + c.speed_max),
-            0.5 * (c.speed_max - c.speed_min), c.angle_min, c.angle_max - c.angle_min,
+            TEMPLATE_ENV, n_envs, m.obs_mid, m.obs_half, m.angle_lo, m.angle_span,
             params=self.params, angle_min=c.angle_min, angle_max=c.angle_max,
             speed_range=(c.speed_min, c.speed_max), **dict(c.env_kwargs))
         env.seed(seed)
@@ -662,51 +704,27 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
 
     # -- policy -------------------------------------------------------------------------
 
-    def _scaled_obs(self, v: np.ndarray, t: np.ndarray) -> np.ndarray:
-        c = self.config
-        mid = 0.5 * (c.speed_min + c.speed_max)
-        half = 0.5 * (c.speed_max - c.speed_min)
-        return np.column_stack([(v - mid) / half, (t - mid) / half]).astype(np.float32)
+    def _act(self, apex_speed: Any, target_speed: Any, deterministic: bool) -> Any:
+        if deterministic:
+            return self.touchdown_angle(apex_speed, target_speed)
+        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
+                                   np.asarray(target_speed, np.float64))
+        angle = self._policy_angles(v.ravel(), t.ravel(), deterministic=False)
+        angle = nan_where_not_finite(v.ravel(), t.ravel(), angle).reshape(v.shape)
+        return float(angle) if angle.ndim == 0 else angle
 
-    def _angle(self, action: np.ndarray) -> np.ndarray:
-        c = self.config
-        a = np.clip(np.asarray(action, np.float64).reshape(-1), -1.0, 1.0)
-        return c.angle_min + 0.5 * (a + 1.0) * (c.angle_max - c.angle_min)
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        return self._policy_angles(apex_speed, target_speed, deterministic=True)
 
-    def _act(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
+    def _policy_angles(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
         ok = np.isfinite(v) & np.isfinite(t)
         if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
             v = np.where(ok, v, self.config.speed_min)
             t = np.where(ok, t, self.config.speed_min)
-        action, _ = self._model().predict(self._scaled_obs(v, t), deterministic=deterministic)
-        return self._angle(action)
-
-    def touchdown_angle(
-        self, apex_speed: np.ndarray | float, target_speed: np.ndarray | float
-    ) -> np.ndarray | float:
-        scalar = as_scalar(apex_speed) is not None and as_scalar(target_speed) is not None
-        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                   np.asarray(target_speed, np.float64))
-        out = self._act(v.ravel(), t.ravel(), deterministic=True)
-        out = nan_where_not_finite(v.ravel(), t.ravel(), out)
-        return float(out[0]) if scalar else out.reshape(v.shape)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """As :meth:`FootPlacementAgent.predict`; ``deterministic=False`` samples."""
-        obs = np.asarray(observation, np.float64)
-        if obs.shape[-1:] != (2,) or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape (2,) or (n, 2), got {obs.shape}")
-        flat = obs.reshape(-1, 2)
-        angle = self._act(flat[:, 0], flat[:, 1], deterministic)
-        angle = nan_where_not_finite(flat[:, 0], flat[:, 1], angle).astype(np.float32)
-        action = angle.reshape(-1, 1)
-        return (action[0] if obs.ndim == 1 else action), state
+        scaling = PolicyScaling(self.config)
+        obs = scaling.observation(np.column_stack([v, t]))
+        action, _ = self._model().predict(obs, deterministic=deterministic)
+        return scaling.action(action).reshape(-1)
 
 
 def load_ppo_weights(model: Any, path: str | Path) -> dict[str, int]:
