@@ -34,10 +34,8 @@ wbc:
   posture_weight: 0.001
   torque_cost: 0.0001
   mu: 0.8
-  # Contact moments cost much more than for hopping (0.1): on one 5 cm wide sole a CoP
-  # near the edge tips the foot (the ankle roll then flaps at 10-20 rad/s and the sole
-  # spins about its normal). Measured with deadbeat at 0.9 m/s: 0.1 -> falls in stride 2,
-  # 10 -> 4 strides, 100 -> 10, 300 -> 17.
+  # Contact moments cost much more than for hopping: a CoP near the edge of the 5 cm sole
+  # tips the foot (measured in docs/humanoid_tuning.md).
   moment_weight: 300.0
   qdd_safe: 100.0
   dt: 0.001
@@ -50,14 +48,10 @@ run:
   # Lateral distance of the touchdown sole from the CoM [m] and lateral velocity gain [s].
   lateral_offset: 0.02
   lateral_gain: 0.32
-  # Height of the swing sole when it passes under the hip [m] (0.06: the trailing sole
-  # grazes the floor more often; 0.12 no better) and the clearance bump [m].
+  # Height of the swing sole when it passes under the hip [m] and the clearance bump [m].
   swing_height: 0.1
   clearance: 0.0
-  # The trailing sole rises to swing_height within this time [s]. Measured (deadbeat,
-  # one episode of 30 strides from each of 0.8/0.85/0.9/0.95/1.0 m/s, strides before a
-  # fall, swing_height 0.1): 0.18 -> 19+7+17+30+30, 0.22 -> 12+11+30+30+30,
-  # 0.26 -> 18+30+30+30+30, 0.3 -> 18+14+30+20+17, 0.35 -> 8+12+10+30+12.
+  # The trailing sole rises to swing_height within this time [s] (docs/humanoid_tuning.md).
   lift_time: 0.26
   # Lateral CoM speed at the start, towards the first stance sole [m/s].
   initial_lateral_speed: 0.1
@@ -84,9 +78,7 @@ run:
   # Leave the pelvis yaw to the hips (the stance sole then needs no yaw moment).
   free_trunk_yaw: false
   # Weight of the arm posture [-] (negative: the arms share the upper-body weight with
-  # the waist). Measured (deadbeat, 30 strides from 0.8/0.9/1.0 m/s, strides before a
-  # fall): shared 3+19+12, 0.3 -> 4+8+17, 0.1 -> 12+9+18, 0.03 -> 4+9+8, 0.01 -> 4+5+7;
-  # with lift_time 0.15 and 0.1: 9+16+21.
+  # the waist; measured in docs/humanoid_tuning.md).
   arm_weight: 0.1
 
 fall:
