@@ -7,7 +7,9 @@ namespace::
     env = gym.make("slip_gym:slip_gym/SlipReturnMap-v0")
 """
 
+import copy
 import dataclasses
+from typing import Any
 
 from gymnasium.envs.registration import EnvSpec, WrapperSpec, register, registry
 
@@ -25,6 +27,7 @@ from slip_gym.slip import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "HorizonSpec",
     "SlipParams",
     "Status",
     "StrideTrajectory",
@@ -36,13 +39,30 @@ __all__ = [
     "stride_trajectory_3d",
 ]
 
+@dataclasses.dataclass
+class HorizonSpec(EnvSpec):
+    """The registration of an env with both :class:`EpisodeHorizon` (an additional
+    wrapper, so that ``gym.make(id, max_episode_steps=H)`` counts the failure penalty
+    against ``H``) and a ``vector_entry_point``, beside which ``gymnasium.make_vec``
+    refuses additional wrappers. ``make_vec`` works on a deep copy of the spec, so a
+    deep copy leaves ``EpisodeHorizon`` out (a plain :class:`EnvSpec`): the vector env
+    counts against its own ``max_episode_steps``, and the sync and async envs of
+    ``make_vec`` against the registered limit unless ``wrappers=[EpisodeHorizon]`` is
+    given. ``gym.make`` takes the registered spec itself and applies it."""
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> EnvSpec:
+        fields = {f.name: copy.deepcopy(getattr(self, f.name), memo)
+                  for f in dataclasses.fields(EnvSpec) if f.init}
+        fields["additional_wrappers"] = tuple(
+            w for w in fields["additional_wrappers"] if w.name != "EpisodeHorizon")
+        return EnvSpec(**fields)
+
+
 #: Applied by gym.make after its TimeLimit: tells the env the episode limit in force,
 #: which its failure penalty counts against (slip_gym.envs.stride_task).
 EPISODE_HORIZON = WrapperSpec("EpisodeHorizon", "slip_gym.envs.stride_task:EpisodeHorizon", {})
 
 if "slip_gym/SlipReturnMap-v0" not in registry:
-    from slip_gym.envs.stride_task import HorizonSpec
-
     # EpisodeHorizon for gym.make beside a vector_entry_point for gymnasium.make_vec,
     # which refuses additional wrappers: a HorizonSpec leaves it out of make_vec's copy
     register(

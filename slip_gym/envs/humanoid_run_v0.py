@@ -200,14 +200,6 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     def _frame_rate(self) -> float:
         """Frames per second of ``rgb_array_list``: the runner draws every ``round(1 /
         (frame_fps dt))`` ticks of ``dt``, so 1 / (that many ticks) [Hz] (30.3 at 1 kHz)."""
-        from slip_gym.robots.g1 import ContactSettings
-
-        dt = ContactSettings().timestep  # the model's (G1Loop builds it with these)
-        return 1.0 / (max(round(1.0 / (self.frame_fps * dt)), 1) * dt)
-
-    def _frame_rate(self) -> float:
-        """Frames per second of ``rgb_array_list``: the runner draws every ``round(1 /
-        (frame_fps dt))`` ticks of ``dt``, so 1 / (that many ticks) [Hz] (30.3 at 1 kHz)."""
         # the model's timestep (G1Loop builds the model with these contact settings)
         dt = ContactSettings().timestep
         return 1.0 / (max(round(1.0 / (self.frame_fps * dt)), 1) * dt)

@@ -18,7 +18,7 @@ hands to the unwrapped env; without a ``TimeLimit`` (a directly constructed env)
 env's ``max_episode_steps`` constructor argument, else its default. So ending an
 episode early never pays, whatever the limit. ``SlipReturnMap-v0`` also has a
 ``vector_entry_point``, beside which ``gymnasium.make_vec`` refuses additional wrappers:
-its registration is a :class:`HorizonSpec`, which ``gym.make`` applies with
+its registration is a :class:`slip_gym.HorizonSpec`, which ``gym.make`` applies with
 ``EpisodeHorizon`` and ``make_vec`` copies without it (its vector env counts against
 its own ``max_episode_steps``).
 
@@ -29,8 +29,6 @@ where such a stride has no next apex in the running direction.
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -38,7 +36,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.envs.registration import EnvSpec
 
 from slip_gym.config import SlipConfig, load_slip_config
 from slip_gym.slip import dynamics as _dyn
@@ -49,7 +46,6 @@ from slip_gym.slip.status import Status
 __all__ = [
     "EpisodeHorizon",
     "EpisodeHorizonMixin",
-    "HorizonSpec",
     "PlanarStrideTask",
     "StrideTask",
     "action_angle",
@@ -148,25 +144,6 @@ class EpisodeHorizon(gym.Wrapper, gym.utils.RecordConstructorArgs):
         setter = getattr(env.unwrapped, "set_time_limit", None)
         if setter is not None:
             setter(time_limit_of(env))
-
-
-@dataclasses.dataclass
-class HorizonSpec(EnvSpec):
-    """The registration of an env with both :class:`EpisodeHorizon` (an additional
-    wrapper, so that ``gym.make(id, max_episode_steps=H)`` counts the failure penalty
-    against ``H``) and a ``vector_entry_point``, beside which ``gymnasium.make_vec``
-    refuses additional wrappers. ``make_vec`` works on a deep copy of the spec, so a
-    deep copy leaves ``EpisodeHorizon`` out (a plain :class:`EnvSpec`): the vector env
-    counts against its own ``max_episode_steps``, and the sync and async envs of
-    ``make_vec`` against the registered limit unless ``wrappers=[EpisodeHorizon]`` is
-    given. ``gym.make`` takes the registered spec itself and applies it."""
-
-    def __deepcopy__(self, memo: dict[int, Any]) -> EnvSpec:
-        fields = {f.name: copy.deepcopy(getattr(self, f.name), memo)
-                  for f in dataclasses.fields(EnvSpec) if f.init}
-        fields["additional_wrappers"] = tuple(
-            w for w in fields["additional_wrappers"] if w.name != "EpisodeHorizon")
-        return EnvSpec(**fields)
 
 
 def refuse_copy(env: Any) -> None:
