@@ -10,6 +10,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
+from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 
 __all__ = ["ProgressCallback", "SteeringTrackingCallback", "TrackingCallback"]
 
@@ -147,7 +148,6 @@ class SteeringTrackingCallback(BaseCallback):
     """
 
     def __init__(self, agent: Any, eval_freq: int, n_targets: int, seed: int) -> None:
-        from slip_gym.agents.evaluation_3d import reachable_targets
 
         super().__init__(verbose=0)
         self.agent = agent
@@ -162,7 +162,6 @@ class SteeringTrackingCallback(BaseCallback):
         self._strides = 0
 
     def evaluate_now(self) -> dict[str, float]:
-        from slip_gym.agents.evaluation_3d import agent_steering_stats
 
         stats = agent_steering_stats(self.agent, *self.targets)
         record = {"timesteps": int(self.agent.model.num_timesteps), **stats.as_dict()}

@@ -55,6 +55,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from slip_gym import __version__
 from slip_gym.config import (
     CONFIG_DIR,
     SlipConfig,
@@ -492,7 +493,6 @@ class AgentBase(ABC):
     # -- persistence --------------------------------------------------------------------
 
     def metadata(self) -> dict[str, Any]:
-        from slip_gym import __version__
 
         return {
             "format_version": FORMAT_VERSION,

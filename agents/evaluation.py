@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.slip import return_map_codes
 from slip_gym.slip.params import SlipParams
 
@@ -62,7 +63,6 @@ def feasible_pairs(
     seed: int = 12345,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``n`` feasible held-out pairs: (v0, v*, deadbeat angle) [m/s, m/s, rad]."""
-    from slip_gym.agents.deadbeat import solve_batch
 
     rng = np.random.default_rng(seed)
     vs: list[np.ndarray] = []

@@ -49,6 +49,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from slip_gym import agents
+from slip_gym.agents._batched_vec_env import BatchedVecEnv
+from slip_gym.agents._ppo_callbacks import ProgressCallback, TrackingCallback
 from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
@@ -56,6 +59,7 @@ from slip_gym.agents.base import (
     nan_where_not_finite,
     radians_from_deg_keys,
 )
+from slip_gym.config import CONFIG_DIR, load_yaml
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -354,7 +358,6 @@ def make_training_env(params: SlipParams, config: PPOConfig) -> gym.Env:
 
 def run_config_record(config: PPOConfig) -> dict[str, Any]:
     """Path, sha256 and content of the running config a robot-trained agent used."""
-    from slip_gym.config import CONFIG_DIR, load_yaml
 
     run_config = config.env_kwargs.get("run_config")
     path = Path(run_config) if run_config else CONFIG_DIR / "humanoid" / "g1_run.yaml"
@@ -571,7 +574,6 @@ class PPOTraining:
     def _init_source(self, init: str | Path | None) -> tuple[Any, dict[str, Any] | None]:
         """The saved agent to fine-tune from (checked against this config) and its record
         (directory, env, steps, save time); ``(None, None)`` without one."""
-        from slip_gym import agents
 
         if init is None:
             return None, None
@@ -625,7 +627,6 @@ class PPOTraining:
             EvalCallback,
         )
 
-        from slip_gym.agents._ppo_callbacks import ProgressCallback
 
         c = self.config
         per_call = c.n_envs
@@ -680,7 +681,6 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
         return partial(make_training_env, self.params, self.config)
 
     def _batched_vec_env(self, n_envs: int, seed: int) -> Any:
-        from slip_gym.agents._batched_vec_env import BatchedVecEnv
 
         c = self.config
         m = PolicyScaling(c)
@@ -692,7 +692,6 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
         return env
 
     def _tracking_callback(self, eval_freq: int) -> Any:
-        from slip_gym.agents._ppo_callbacks import TrackingCallback
 
         c = self.config
         return TrackingCallback(self, eval_freq=eval_freq, n_pairs=c.eval_pairs, seed=c.seed,

@@ -24,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from slip_gym.agents._ppo_callbacks import SteeringTrackingCallback
 from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
 from slip_gym.agents.ppo import STEERING_ENV, PPOConfig, PPOTraining, scaled_env
 from slip_gym.slip.params import SlipParams
@@ -113,7 +114,6 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
         return partial(make_steering_env, self.params, self.config)
 
     def _tracking_callback(self, eval_freq: int) -> Any:
-        from slip_gym.agents._ppo_callbacks import SteeringTrackingCallback
 
         c = self.config
         return SteeringTrackingCallback(self, eval_freq=eval_freq, n_targets=c.eval_pairs,

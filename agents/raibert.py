@@ -26,6 +26,7 @@ from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
 )
+from slip_gym.agents.deadbeat import REACHED, solve_batch
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 
@@ -52,7 +53,6 @@ class RaibertConfig(AgentConfig):
 def steady_stance_time(params: SlipParams, speed: float, angle_min: float,
                        angle_max: float) -> float:
     """Stance duration [s] of the stride that keeps ``speed`` [m/s] (deadbeat angle)."""
-    from slip_gym.agents.deadbeat import REACHED, solve_batch
 
     res = solve_batch(np.array([speed]), np.array([speed]), params, angle_min, angle_max)
     angle = float(res.angle[0])

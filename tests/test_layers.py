@@ -50,10 +50,6 @@ CLI = ("slip_gym.cli", "slip_gym.commands")
 
 #: Files whose imports inside functions are still to be explained (or moved to the
 #: top); remove a file from the list once it is.
-LAZY_IMPORTS_TO_EXPLAIN = frozenset({
-    "agents/_ppo_callbacks.py", "agents/base.py", "agents/evaluation.py", "agents/ppo.py",
-    "agents/ppo_3d.py", "agents/raibert.py", "slip_gym/slip/analysis.py",
-})
 
 
 def _module_files() -> dict[str, Path]:
@@ -195,8 +191,6 @@ def test_only_the_command_line_imports_the_command_line(path):
                          ids=lambda p: str(p.relative_to(ROOT)))
 def test_imports_inside_functions_say_why(path):
     rel = str(path.relative_to(ROOT))
-    if rel in LAZY_IMPORTS_TO_EXPLAIN:
-        pytest.skip("listed in LAZY_IMPORTS_TO_EXPLAIN")
     bad = unexplained_function_imports(path)
     assert not bad, (f"{rel}: imports inside functions without a comment saying why, "
                      f"lines {bad}")

@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
-from slip_gym.slip.return_map import return_map_codes
+from slip_gym.slip.return_map import return_map_codes, stride_trajectory
 
 __all__ = [
     "FixedPoint",
@@ -182,7 +182,6 @@ def stride_period(params: SlipParams, speed: float, angle_lo: float, angle_hi: f
     """Apex-to-apex time [s] of the stride at ``speed`` [m/s] whose angle in ``[angle_lo,
     angle_hi]`` (``samples`` of them) comes closest to holding the speed, ``v_next =
     v``: the gait's stride period near that speed. NaN if no sampled stride succeeds."""
-    from slip_gym.slip.return_map import stride_trajectory
 
     angles = np.linspace(angle_lo, angle_hi, samples)
     v_next, codes = return_map_codes(np.full(samples, float(speed)), angles, params)
