@@ -27,7 +27,7 @@ momentum_wbc:
   com_weight: 1000.0
   # CAM regulation dk/dt = -cam_gain (k - k_ref) [1/s], weights per world axis
   # (x roll, y pitch, z yaw); k_ref turns the pelvis upright at cam_orientation_gain [1/s].
-  cam_gain: 10.0
+  cam_gain: 20.0
   cam_orientation_gain: 5.0
   cam_weight_x: 10.0
   cam_weight_y: 100.0
@@ -40,7 +40,7 @@ momentum_wbc:
   flight_trunk_weight: 1.0
   waist_weight: 1.0
   arm_weight: 0.1
-  foot_kp: 1000.0
+  foot_kp: 2000.0               # swing soles [1/s^2]: the touchdown sole keeps up in the last ms
   swing_weight: 100.0
   swing_orientation_weight: 100.0
   posture_kp: 400.0
