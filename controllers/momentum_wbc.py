@@ -69,7 +69,6 @@ if TYPE_CHECKING:
 
 __all__ = ["MomentumGains", "MomentumWbc", "MomentumWbcResult"]
 
-_AXES = ("x", "y", "z")
 _EYE3 = np.eye(3)
 
 
@@ -559,14 +558,3 @@ class MomentumWbc:
         tau = tau_A @ sol + tau_b
         self._last_tau = tau.copy()
         return MomentumWbcResult(tau, True, qdd, wrench, build_time, solve_time, fallback)
-
-    def torques(self, qdd: np.ndarray, wrench: dict[str, np.ndarray]) -> np.ndarray:
-        """``tau = (M qdd + h - sum J_c^T w)`` on the actuated joints [N m]."""
-        robot = self.robot
-        rhs = np.asarray(robot.mass_matrix()) @ qdd + np.asarray(robot.non_linear_effects())
-        for side in g1.SIDES:
-            J = np.asarray(robot.frame_jacobian(g1.SOLE_FRAMES[side], "local_world_aligned"))
-            rhs = rhs - J.T @ wrench[side]
-        return rhs[self._v_index]
-
-

@@ -467,7 +467,6 @@ class G1Runner(G1Loop):
     """
 
     def __init__(self, config: RunConfig, initial_speed: float | None = None) -> None:
-        self.run_cfg = config.run
         super().__init__(config.humanoid, RunGait(config.run, initial_speed))
 
     @property
