@@ -48,20 +48,18 @@ plays in simulated time.
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from slip_gym.config import SlipConfig
 from slip_gym.envs.stride_task import (
-    StrideTask,
+    TemplateStrideEnv,
     apex_speed_arg,
     check_options,
     check_seed,
-    check_task_options,
     number_arg,
-    stride_rate,
     task_config,
 )
 from slip_gym.render import render_stride_3d
@@ -85,40 +83,26 @@ def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
     return float(out) if np.ndim(out) == 0 else out
 
 
-class SlipReturnMap3DEnv(StrideTask, gym.Env):
+class SlipReturnMap3DEnv(TemplateStrideEnv):
     """Spatial SLIP return-map environment (see the module docstring).
 
     Args:
-        params: a :class:`SlipParams`, or the name (or YAML path) of a set in
-            ``configs/slip/`` whose bounds then give the defaults below.
-        angle_min, angle_max: touchdown-angle bounds [rad]. Default: the named config's,
-            or 62 and 74 degrees for a bare ``SlipParams``.
         azimuth_max: azimuth bound [rad], ``|psi| <= azimuth_max``. Default: the config's
             (20 degrees for ``human``).
-        speed_range: (low, high) apex speeds [m/s] a reset starts from. Default: the
-            config's ``target_min``/``target_max``, or 0.45 and 0.78 of
-            ``params.max_apex_speed`` for a bare ``SlipParams``.
-        target_band: (low, high) [m/s] the drawn target speeds must lie in; default
-            ``speed_range``.
-        target_hold_strides: K, strides each drawn target is held for.
-        failure_penalty: cost of each stride forfeited by a failure.
-        reachable_samples: actions drawn from the action box to find a reachable target.
-        success_tolerance: the relative velocity error every stride of a successful
-            episode stays within (``info["is_success"]``).
-        render_mode: ``None`` or ``"rgb_array"`` (the last stride from above and from the
-            side).
-        max_episode_steps: the episode horizon of the failure penalty when no
-            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
-
-    Bad arguments raise a ``TypeError`` or ``ValueError`` naming them.
+        params, angle_min, angle_max, speed_range, and as keywords ``target_band``,
+            ``target_hold_strides``, ``failure_penalty``, ``reachable_samples`` (actions
+            drawn from the action box to find a reachable target, default 32),
+            ``success_tolerance`` (of the relative velocity error), ``render_mode`` (the
+            last stride from above and from the side), ``max_episode_steps``: those of
+            :class:`~slip_gym.envs.stride_task.TemplateStrideEnv`.
 
     Observation ``Box([0, 0, -pi], [v_max, v_max, pi])`` float32, ``v_max =
     params.max_apex_speed``. After a failed stride the observation repeats the last apex
     speed.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
-    DEFAULT_HORIZON = 200
+    REACHABLE_SAMPLES = 32
+    MIN_REACHABLE_SAMPLES = 1
 
     def __init__(
         self,
@@ -127,24 +111,17 @@ class SlipReturnMap3DEnv(StrideTask, gym.Env):
         angle_max: float | None = None,
         azimuth_max: float | None = None,
         speed_range: tuple[float, float] | None = None,
-        target_band: tuple[float, float] | None = None,
-        target_hold_strides: int = 5,
-        failure_penalty: float = 1.0,
-        reachable_samples: int = 32,
-        success_tolerance: float = 0.02,
-        render_mode: str | None = None,
-        max_episode_steps: int | None = None,
+        **options: Any,
     ) -> None:
-        self._init_episode_horizon(max_episode_steps)
-        cfg = task_config(params, angle_min, angle_max, speed_range, azimuth_max)
-        band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
-                                  target_hold_strides, failure_penalty, reachable_samples,
-                                  1, target_band, success_tolerance=success_tolerance)
+        self._azimuth_max = azimuth_max
+        super().__init__(params, angle_min, angle_max, speed_range, **options)
 
-        self._init_task(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
-                        success_tolerance, render_mode)
-        p = self.slip_params
-        v_high = np.nextafter(np.float32(p.max_apex_speed), np.float32(np.inf))
+    def _task_config(self, params: SlipParams | str, angle_min: Any, angle_max: Any,
+                     speed_range: Any) -> SlipConfig:
+        return task_config(params, angle_min, angle_max, speed_range, self._azimuth_max)
+
+    def _init_spaces(self, cfg: SlipConfig) -> tuple[float, float]:
+        v_high = np.nextafter(np.float32(cfg.params.max_apex_speed), np.float32(np.inf))
         pi32 = np.float32(math.pi)
         self.observation_space = spaces.Box(
             low=np.array([0.0, 0.0, -pi32], np.float32),
@@ -156,16 +133,12 @@ class SlipReturnMap3DEnv(StrideTask, gym.Env):
         )
         self._lo = self.action_space.low.astype(np.float64)
         self._hi = self.action_space.high.astype(np.float64)
-        # with psi = 0 the spatial stride is the planar one
-        rate = stride_rate(p, cfg, float(self._lo[0]), float(self._hi[0]))
-        if rate is not None:
-            self.metadata = {**self.metadata, "render_fps": rate}
-
         self._apex_speed = math.nan
         self._heading = 0.0
         self._position = np.zeros(2)
         self._target = (math.nan, math.nan)
-        self._last_stride: tuple[float, float, float, float, np.ndarray] | None = None
+        # with psi = 0 the spatial stride is the planar one
+        return float(self._lo[0]), float(self._hi[0])
 
     # -- schedule -----------------------------------------------------------------------
 
@@ -308,8 +281,7 @@ class SlipReturnMap3DEnv(StrideTask, gym.Env):
             apex_height = float(self.slip_params.apex_height(v_next))
         else:
             error = speed_error = heading_error = apex_height = math.nan
-        reward_tracking, reward_failure = self._rewards(ok, error / target_speed)
-        self._end_stride(ok, error / target_speed, self._apex_speed)
+        rewards = self._score_stride(ok, error / target_speed, self._apex_speed)
         info = {
             "apex_speed": v,
             "next_apex_speed": float(stride.next_apex_speed),
@@ -331,11 +303,8 @@ class SlipReturnMap3DEnv(StrideTask, gym.Env):
             "velocity_error": error,
             "speed_error": speed_error,
             "heading_error": heading_error,
-            "reward_tracking": reward_tracking,
-            "reward_failure": reward_failure,
-            "is_success": self._all_within,
         }
-        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+        return self._step_result(ok, info, *rewards)
 
     def _render(self) -> np.ndarray:
         if self._last_stride is None:

@@ -44,27 +44,23 @@ all N strides in one call of the batched return map.
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from slip_gym.envs.stride_task import (
     PlanarStrideTask,
+    TemplateStrideEnv,
     band_interval,
     check_options,
     check_seed,
-    check_task_options,
     draw_start,
     draw_target,
-    stride_rate,
     target_interval,
     target_schedule_arg,
-    task_config,
 )
 from slip_gym.render import render_stride
 from slip_gym.slip import dynamics as _dyn
-from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
 
 # band_interval, draw_start, draw_target, target_interval and target_schedule_arg are
@@ -75,67 +71,19 @@ __all__ = ["SlipReturnMapEnv", "band_interval", "draw_start", "draw_target", "ta
 _RESET_OPTIONS = frozenset({"apex_speed", "target_schedule"})
 
 
-class SlipReturnMapEnv(PlanarStrideTask, gym.Env):
+class SlipReturnMapEnv(PlanarStrideTask, TemplateStrideEnv):
     """SLIP return-map environment (see the module docstring for reward and schedule).
 
-    Args:
-        params: a :class:`SlipParams`, or the name (or YAML path) of a set in
-            ``configs/slip/`` whose bounds then give the defaults below.
-        angle_min, angle_max: action bounds [rad]. Default: the named config's, or
-            62 and 74 degrees for a bare ``SlipParams``.
-        speed_range: (low, high) apex speeds [m/s] a reset starts from. Default: the
-            config's ``target_min``/``target_max`` (3.1 and 5.1 m/s for ``human``: the
-            speeds some angle can hold), or 0.45 and 0.78 of ``params.max_apex_speed``
-            for a bare ``SlipParams``.
-        target_band: (low, high) [m/s] the drawn targets must lie in; default
-            ``speed_range``.
-        target_hold_strides: K, strides each drawn target is held for.
-        failure_penalty: cost of each stride forfeited by a failure.
-        reachable_samples: angles sampled to find the reachable speeds.
-        success_tolerance: the relative tracking error every stride of a successful
-            episode stays within (``info["is_success"]``).
-        render_mode: ``None`` or ``"rgb_array"`` (draws the last stride). One frame per
-            stride, so ``metadata["render_fps"]`` is this instance's strides per second:
-            ``1 / T`` with ``T`` the apex-to-apex time of the stride that holds the
-            middle of ``speed_range`` (:func:`~slip_gym.slip.analysis.stride_period`),
-            and ``RecordVideo`` plays in simulated time.
-        max_episode_steps: the episode horizon of the failure penalty when no
-            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
+    Args: those of :class:`~slip_gym.envs.stride_task.TemplateStrideEnv`:
+    ``params``, ``angle_min``, ``angle_max``, ``speed_range``, ``target_band``,
+    ``target_hold_strides``, ``failure_penalty``, ``reachable_samples`` (angles sampled
+    in the bounds to find the reachable speeds, default 9), ``success_tolerance``,
+    ``render_mode``, ``max_episode_steps``.
 
     Observation ``Box([0, 0], [v_max, v_max])`` float32 with ``v_max =
     params.max_apex_speed`` (the apex on the ground). After a failed stride the
     observation repeats the last apex speed (the next one does not exist).
     """
-
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
-    DEFAULT_HORIZON = 200
-
-    def __init__(
-        self,
-        params: SlipParams | str = "human",
-        angle_min: float | None = None,
-        angle_max: float | None = None,
-        speed_range: tuple[float, float] | None = None,
-        target_band: tuple[float, float] | None = None,
-        target_hold_strides: int = 5,
-        failure_penalty: float = 1.0,
-        reachable_samples: int = 9,
-        success_tolerance: float = 0.02,
-        render_mode: str | None = None,
-        max_episode_steps: int | None = None,
-    ) -> None:
-        self._init_episode_horizon(max_episode_steps)
-        cfg = task_config(params, angle_min, angle_max, speed_range)
-        band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
-                                  target_hold_strides, failure_penalty, reachable_samples,
-                                  2, target_band, success_tolerance=success_tolerance)
-
-        self._init_planar(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
-                          success_tolerance, render_mode)
-        rate = stride_rate(self.slip_params, cfg, self._angle_lo, self._angle_hi)
-        if rate is not None:
-            self.metadata = {**self.metadata, "render_fps": rate}
-        self._last_stride: tuple[float, float] | None = None
 
     # -- gymnasium API ------------------------------------------------------------------
 
@@ -178,19 +126,15 @@ class SlipReturnMapEnv(PlanarStrideTask, gym.Env):
             apex_height = float(self.slip_params.apex_height(v_next))
         else:
             tracking_error = apex_height = math.nan
-        reward_tracking, reward_failure = self._rewards(ok, tracking_error)
-        self._end_stride(ok, tracking_error, self._apex_speed)
+        rewards = self._score_stride(ok, tracking_error, self._apex_speed)
         info = {
             **self._stride_info(float(v_next), target, angle),
             "apex_height": apex_height,
             "status": STATUS_NAMES[code],
             "action_clipped": clipped,
             "tracking_error": tracking_error,
-            "reward_tracking": reward_tracking,
-            "reward_failure": reward_failure,
-            "is_success": self._all_within,
         }
-        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+        return self._step_result(ok, info, *rewards)
 
     def _render(self) -> np.ndarray:
         if self._last_stride is None:

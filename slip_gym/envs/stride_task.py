@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -48,6 +48,7 @@ __all__ = [
     "EpisodeHorizonMixin",
     "PlanarStrideTask",
     "StrideTask",
+    "TemplateStrideEnv",
     "action_angle",
     "apex_speed_arg",
     "band_interval",
@@ -485,6 +486,24 @@ class StrideTask(EpisodeHorizonMixin):
         if ok:
             self._target = self._next_target(speed)
 
+    def _score_stride(self, ok: bool, error: float, speed: float) -> tuple[float, float]:
+        """:meth:`_rewards` of the stride, then :meth:`_end_stride`: the reward terms
+        ``(reward_tracking, reward_failure)``, the stride counted, the target advanced."""
+        rewards = self._rewards(ok, error)
+        self._end_stride(ok, error, speed)
+        return rewards
+
+    def _step_result(self, ok: bool, info: dict[str, Any], reward_tracking: float,
+                     reward_failure: float) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """``step``'s answer: ``info`` ends with the reward terms and ``is_success``;
+        ``reward = reward_tracking + reward_failure``; a failed stride terminates."""
+        info.update(reward_tracking=reward_tracking, reward_failure=reward_failure,
+                    is_success=self._all_within)
+        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+
+    def _obs(self) -> Any:
+        raise NotImplementedError
+
 
 class PlanarStrideTask(StrideTask):
     """:class:`StrideTask` with the planar observation and action (:func:`planar_spaces`)
@@ -498,11 +517,17 @@ class PlanarStrideTask(StrideTask):
                      render_mode: str | None) -> None:
         self._init_task(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
                         success_tolerance, render_mode)
+        self._init_spaces(cfg)
+
+    def _init_spaces(self, cfg: SlipConfig) -> tuple[float, float]:
+        """The planar spaces, the action bounds and the state before a reset; returns the
+        touchdown-angle bounds [rad] as the action space holds them."""
         self.observation_space, self.action_space = planar_spaces(cfg)
         self._angle_lo = float(self.action_space.low[0])
         self._angle_hi = float(self.action_space.high[0])
         self._apex_speed = math.nan
         self._target = math.nan
+        return self._angle_lo, self._angle_hi
 
     def _target_interval(self, speed: float) -> tuple[float, float, bool]:
         return target_interval(speed, self._angle_lo, self._angle_hi, self.reachable_samples,
@@ -548,3 +573,83 @@ class PlanarStrideTask(StrideTask):
         advanced)."""
         return {"next_apex_speed": next_apex_speed, "target_speed": target,
                 "next_target_speed": self._target, "touchdown_angle": angle}
+
+
+class TemplateStrideEnv(StrideTask, gym.Env):
+    """A stride-level env whose strides the SLIP template runs (``SlipReturnMap-v0`` and
+    ``SlipReturnMap3D-v0``): its constructor, the checks of its arguments and its
+    ``render_fps``. A subclass supplies ``_init_spaces(cfg)`` (its spaces and the state
+    before a reset; returns the touchdown-angle bounds) and, where its operating region
+    has more bounds than the touchdown angle's, ``_task_config``.
+
+    Args:
+        params: a :class:`SlipParams`, or the name (or YAML path) of a set in
+            ``configs/slip/`` whose bounds then give the defaults below.
+        angle_min, angle_max: touchdown-angle bounds [rad]. Default: the named config's,
+            or 62 and 74 degrees for a bare ``SlipParams``.
+        speed_range: (low, high) apex speeds [m/s] a reset starts from. Default: the
+            config's ``target_min``/``target_max`` (3.1 and 5.1 m/s for ``human``: the
+            speeds some angle can hold), or 0.45 and 0.78 of ``params.max_apex_speed``
+            for a bare ``SlipParams``.
+        target_band: (low, high) [m/s] the drawn target speeds must lie in; default
+            ``speed_range``.
+        target_hold_strides: K, strides each drawn target is held for.
+        failure_penalty: cost of each stride forfeited by a failure.
+        reachable_samples: samples of the action bounds that find the reachable targets
+            (at least ``MIN_REACHABLE_SAMPLES``); None: ``REACHABLE_SAMPLES``.
+        success_tolerance: the relative tracking error every stride of a successful
+            episode stays within (``info["is_success"]``).
+        render_mode: ``None`` or ``"rgb_array"`` (draws the last stride). One frame per
+            stride, so ``metadata["render_fps"]`` is this instance's strides per second:
+            ``1 / T`` with ``T`` the apex-to-apex time of the straight stride that holds
+            the middle of ``speed_range`` (:func:`~slip_gym.slip.analysis.stride_period`),
+            and ``RecordVideo`` plays in simulated time.
+        max_episode_steps: the episode horizon of the failure penalty when no
+            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
+
+    Bad arguments raise a ``TypeError`` or ``ValueError`` naming them.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
+    DEFAULT_HORIZON = 200
+    #: ``reachable_samples`` by default, and the fewest accepted
+    REACHABLE_SAMPLES: ClassVar[int] = 9
+    MIN_REACHABLE_SAMPLES: ClassVar[int] = 2
+
+    def __init__(
+        self,
+        params: SlipParams | str = "human",
+        angle_min: float | None = None,
+        angle_max: float | None = None,
+        speed_range: tuple[float, float] | None = None,
+        target_band: tuple[float, float] | None = None,
+        target_hold_strides: int = 5,
+        failure_penalty: float = 1.0,
+        reachable_samples: int | None = None,
+        success_tolerance: float = 0.02,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+    ) -> None:
+        self._init_episode_horizon(max_episode_steps)
+        cfg = self._task_config(params, angle_min, angle_max, speed_range)
+        if reachable_samples is None:
+            reachable_samples = self.REACHABLE_SAMPLES
+        band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
+                                  target_hold_strides, failure_penalty, reachable_samples,
+                                  self.MIN_REACHABLE_SAMPLES, target_band,
+                                  success_tolerance=success_tolerance)
+        self._init_task(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
+                        success_tolerance, render_mode)
+        angle_lo, angle_hi = self._init_spaces(cfg)
+        rate = stride_rate(self.slip_params, cfg, angle_lo, angle_hi)
+        if rate is not None:
+            self.metadata = {**self.metadata, "render_fps": rate}
+        self._last_stride: tuple[Any, ...] | None = None
+
+    def _task_config(self, params: SlipParams | str, angle_min: Any, angle_max: Any,
+                     speed_range: Any) -> SlipConfig:
+        """The operating region (:func:`task_config`)."""
+        return task_config(params, angle_min, angle_max, speed_range)
+
+    def _init_spaces(self, cfg: SlipConfig) -> tuple[float, float]:
+        raise NotImplementedError
