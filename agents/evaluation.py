@@ -24,8 +24,10 @@ from slip_gym.slip import return_map_codes
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
+    "ErrorFigures",
     "TrackingStats",
     "agent_stats",
+    "draw_kept",
     "feasible_pairs",
     "mean_query_seconds",
     "tracking_errors",
@@ -33,8 +35,15 @@ __all__ = [
 ]
 
 
+class ErrorFigures:
+    """What the error-figure dataclasses share: their fields as a dict of floats."""
+
+    def as_dict(self) -> dict[str, float]:
+        return {k: float(v) for k, v in self.__dict__.items()}
+
+
 @dataclass(frozen=True)
-class TrackingStats:
+class TrackingStats(ErrorFigures):
     """Relative tracking-error figures (fractions, not percent)."""
 
     n: int
@@ -44,42 +53,41 @@ class TrackingStats:
     max: float
     failure_rate: float
 
-    def as_dict(self) -> dict[str, float]:
-        return {k: float(v) for k, v in self.__dict__.items()}
-
     def line(self) -> str:
         return (f"median {100 * self.median:.3f} %  p95 {100 * self.p95:.3f} %  "
                 f"mean {100 * self.mean:.3f} %  max {100 * self.max:.3g} %  "
                 f"failures {100 * self.failure_rate:.2f} %  (n={self.n})")
 
 
-def feasible_pairs(
-    params: SlipParams,
-    n: int,
-    speed_min: float,
-    speed_max: float,
-    angle_min: float,
-    angle_max: float,
-    seed: int = 12345,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``n`` feasible held-out pairs: (v0, v*, deadbeat angle) [m/s, m/s, rad]."""
-
+def draw_kept(n: int, seed: int, min_batch: int,
+              draw: Callable[[np.random.Generator, int], np.ndarray]) -> np.ndarray:
+    """The first ``n`` rows that ``draw(rng, m)`` keeps of batches of ``m`` draws, ``m =
+    max(min_batch, int(1.6 * (n - kept so far)))``, from ``np.random.default_rng(seed)``
+    (``draw`` returns the kept rows, shape ``(k, columns)``)."""
     rng = np.random.default_rng(seed)
-    vs: list[np.ndarray] = []
-    ts: list[np.ndarray] = []
-    angles: list[np.ndarray] = []
+    parts: list[np.ndarray] = []
     have = 0
     while have < n:
-        m = max(64, int(1.6 * (n - have)))
+        rows = draw(rng, max(min_batch, int(1.6 * (n - have))))
+        parts.append(rows)
+        have += len(rows)
+    return np.concatenate(parts)[:n]
+
+
+def feasible_pairs(params: SlipParams, n: int, speed_min: float, speed_max: float,
+                   angle_min: float, angle_max: float,
+                   seed: int = 12345) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` feasible held-out pairs: (v0, v*, deadbeat angle) [m/s, m/s, rad]."""
+
+    def draw(rng: np.random.Generator, m: int) -> np.ndarray:
         v = rng.uniform(speed_min, speed_max, m)
         t = rng.uniform(speed_min, speed_max, m)
         res = solve_batch(v, t, params, angle_min, angle_max)
         ok = res.reachable & (np.abs(res.residual) <= 1e-9)
-        vs.append(v[ok])
-        ts.append(t[ok])
-        angles.append(res.angle[ok])
-        have += int(ok.sum())
-    return (np.concatenate(vs)[:n], np.concatenate(ts)[:n], np.concatenate(angles)[:n])
+        return np.column_stack([v[ok], t[ok], res.angle[ok]])
+
+    out = draw_kept(n, seed, 64, draw)
+    return out[:, 0].copy(), out[:, 1].copy(), out[:, 2].copy()
 
 
 def tracking_errors(

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from slip_gym.agents.evaluation import ErrorFigures, draw_kept
 from slip_gym.slip import return_map_3d_codes
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import wrap_angle
@@ -31,7 +32,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class SteeringStats:
+class SteeringStats(ErrorFigures):
     """Error figures: speed errors relative (fractions), heading errors in rad."""
 
     n: int
@@ -43,9 +44,6 @@ class SteeringStats:
     heading_max: float
     failure_rate: float
 
-    def as_dict(self) -> dict[str, float]:
-        return {k: float(v) for k, v in self.__dict__.items()}
-
     def line(self) -> str:
         deg = math.degrees
         return (f"speed median {100 * self.speed_median:.4f} %  p95 {100 * self.speed_p95:.4f} %"
@@ -55,31 +53,21 @@ class SteeringStats:
                 f"  (n={self.n})")
 
 
-def reachable_targets(
-    params: SlipParams,
-    n: int,
-    speed_min: float,
-    speed_max: float,
-    angle_min: float,
-    angle_max: float,
-    azimuth_max: float,
-    heading_max: float,
-    seed: int = 12345,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def reachable_targets(params: SlipParams, n: int, speed_min: float, speed_max: float,
+                      angle_min: float, angle_max: float, azimuth_max: float,
+                      heading_max: float,
+                      seed: int = 12345) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``n`` held-out reachable targets ``(v0, v*, dtheta*)`` [m/s, m/s, rad]."""
-    rng = np.random.default_rng(seed)
-    parts: list[np.ndarray] = []
-    have = 0
-    while have < n:
-        m = max(256, int(1.6 * (n - have)))
+
+    def draw(rng: np.random.Generator, m: int) -> np.ndarray:
         v = rng.uniform(speed_min, speed_max, m)
         a = rng.uniform(angle_min, angle_max, m)
         psi = rng.uniform(-azimuth_max, azimuth_max, m)
         v1, d1, code = return_map_3d_codes(v, a, psi, params)
         ok = (code == 0) & (v1 >= speed_min) & (v1 <= speed_max) & (np.abs(d1) <= heading_max)
-        parts.append(np.column_stack([v[ok], v1[ok], d1[ok]]))
-        have += int(ok.sum())
-    out = np.concatenate(parts)[:n]
+        return np.column_stack([v[ok], v1[ok], d1[ok]])
+
+    out = draw_kept(n, seed, 256, draw)
     return out[:, 0].copy(), out[:, 1].copy(), out[:, 2].copy()
 
 
