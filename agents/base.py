@@ -19,16 +19,31 @@ left) for the spatial SLIP. Every agent offers
 Both share :class:`AgentBase`: parameters, the params check, ``predict`` and
 persistence.
 
-The skeleton of an agent module (the shape every one repeats on purpose): a frozen
-config dataclass deriving from :class:`AgentConfig` or :class:`SteeringConfig` (fields
-with defaults, checked in ``__post_init__``); an agent class with ``kind``,
-``config_class``, ``config`` and ``__init__(params, config)``; the batch answer
-(``_angles`` or ``_actions``) and, where one query has a faster path, ``_angle`` or
-``_action`` (:func:`scalar_or_array` dispatches between them); and, for agents that
-hold data, ``_save_payload``/``_load_payload`` or ``_saved_arguments``. The planar and
-the steering form of an agent (``name`` and ``name_3d``) share that skeleton; the logic
-they share lives in one place (:mod:`slip_gym.agents.mlp` for the networks,
-:func:`slip_gym.agents.lookup_table.read_table`, :class:`slip_gym.agents.ppo.PPOTraining`).
+The skeleton of an agent module, the shape every one repeats on purpose and all that
+two agent modules share as text:
+
+- a frozen config dataclass deriving from :class:`AgentConfig` or
+  :class:`SteeringConfig` (or, for what an agent builds from, a config of its own such
+  as :class:`~slip_gym.agents.dataset.DatasetConfig`): one field a line with its type
+  and default, checked in ``__post_init__``;
+- an agent class with a one-line docstring, ``kind``, ``config_class``, the ``config``
+  annotation and, where the family base of the agent asks for them, its hooks as class
+  attributes (:class:`~slip_gym.agents.ppo.PPOTraining`: ``make_env``,
+  ``make_policy_spaces``);
+- where the agent holds more than its config, ``__init__(params, config)`` (plus the
+  saved data it may be given) calling ``super().__init__(params, config)`` and then
+  ``_setup()``, which derives that state from the parameters and the config (and,
+  where it also writes ``info``, runs again in ``_load_payload`` after a load);
+- the batch answer (``_angles`` or ``_actions``) and, where one query has a faster
+  path, ``_angle`` or ``_action`` (:func:`scalar_or_array` dispatches between them);
+- for agents that hold data, ``_save_payload``/``_load_payload`` or
+  ``_saved_arguments``.
+
+The planar and the steering form of an agent (``name`` and ``name_3d``) share that
+skeleton; the logic they share lives in one place (:mod:`slip_gym.agents.mlp` for the
+networks, :func:`slip_gym.agents.lookup_table.read_table`,
+:class:`slip_gym.agents.ppo.PPOTraining`, :class:`slip_gym.agents.deadbeat.Solutions`,
+the held-out sets of :mod:`slip_gym.agents.evaluation`).
 
 A saved agent is a directory::
 

@@ -49,6 +49,7 @@ __all__ = [
     "DeadbeatAgent",
     "DeadbeatConfig",
     "DeadbeatResult",
+    "Solutions",
     "solve_batch",
 ]
 
@@ -252,8 +253,19 @@ def _solve_many(v, target, amin, amax, n_scan, speed_tol, angle_tol, m, k, l0, g
         out_c[i] = c
 
 
+class Solutions:
+    """What the deadbeat solutions of a batch share: ``outcome`` per query, and
+    :attr:`reachable` where it is :data:`REACHED`."""
+
+    outcome: np.ndarray
+
+    @property
+    def reachable(self) -> np.ndarray:
+        return self.outcome == REACHED
+
+
 @dataclass(frozen=True)
-class DeadbeatResult:
+class DeadbeatResult(Solutions):
     """Solutions of a batch of queries (arrays of the broadcast shape).
 
     ``angle`` [rad]; ``residual`` = f(v, angle) - target [m/s]; ``outcome``:
@@ -263,10 +275,6 @@ class DeadbeatResult:
     angle: np.ndarray
     residual: np.ndarray
     outcome: np.ndarray
-
-    @property
-    def reachable(self) -> np.ndarray:
-        return self.outcome == REACHED
 
 
 def solve_batch(

@@ -40,7 +40,7 @@ from slip_gym.agents.base import (
     SteeringConfig,
     check_counts,
 )
-from slip_gym.agents.deadbeat import NO_VALID_ANGLE, REACHED, _solve_one
+from slip_gym.agents.deadbeat import NO_VALID_ANGLE, REACHED, Solutions, _solve_one
 from slip_gym.slip.dynamics_3d import stride_scalar_3d
 from slip_gym.slip.params import SlipParams
 
@@ -201,7 +201,7 @@ def _solve_many_3d(v, vt, dt, lo_a, hi_a, pmax, n_scan, tol, max_iter, m, k, l0,
 
 
 @dataclass(frozen=True)
-class Deadbeat3DResult:
+class Deadbeat3DResult(Solutions):
     """Solutions of a batch of queries (arrays of the broadcast shape): ``angle`` and
     ``azimuth`` [rad], ``speed_residual`` ``v' - v*`` [m/s], ``heading_residual``
     ``dtheta - dtheta*`` [rad] (NaN where the best action still fails), ``outcome``
@@ -212,10 +212,6 @@ class Deadbeat3DResult:
     speed_residual: np.ndarray
     heading_residual: np.ndarray
     outcome: np.ndarray
-
-    @property
-    def reachable(self) -> np.ndarray:
-        return self.outcome == REACHED
 
 
 def solve_batch_3d(

@@ -41,7 +41,9 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -366,16 +368,24 @@ def run_config_record(config: PPOConfig) -> dict[str, Any]:
 
 
 class PPOTraining:
-    """PPO training and persistence shared by ``ppo`` and ``ppo_3d``: a subclass supplies
-    the environment factory (:meth:`_env_factory`), the tracking callback
-    (:meth:`_tracking_callback`) and the policy's spaces (:meth:`_policy_spaces`);
-    ``self.model`` is the SB3 ``PPO``."""
+    """PPO training and persistence shared by ``ppo`` and ``ppo_3d``: a subclass (before
+    the agent interface in its bases) supplies ``make_env`` and ``make_policy_spaces``
+    (functions of the SLIP parameters and the config) and the tracking callback
+    (:meth:`_tracking_callback`); ``self.model`` is the SB3 ``PPO`` (None until trained
+    or loaded)."""
 
-    model: Any
+    #: ``(params, config) -> gym.Env``: one training environment
+    make_env: ClassVar[Callable[[SlipParams, Any], gym.Env]]
+    #: ``(params, config) -> (observation space, action space)`` of the (scaled) policy
+    make_policy_spaces: ClassVar[Callable[[SlipParams, Any], tuple[spaces.Box, spaces.Box]]]
     params: SlipParams
     config: Any
     info: dict[str, Any]
     kind: ClassVar[str]
+
+    def __init__(self, params: SlipParams, config: Any) -> None:
+        super().__init__(params, config)  # the agent interface, next in the MRO
+        self.model: Any = None
 
     def _model(self) -> Any:
         if self.model is None:
@@ -384,7 +394,7 @@ class PPOTraining:
 
     def _env_factory(self) -> Any:
         """A picklable zero-argument callable building one training environment."""
-        raise NotImplementedError
+        return partial(type(self).make_env, self.params, self.config)
 
     def _tracking_callback(self, eval_freq: int) -> Any:
         """The callback that logs and evaluates tracking during training."""
@@ -392,7 +402,7 @@ class PPOTraining:
 
     def _policy_spaces(self) -> tuple[spaces.Box, spaces.Box]:
         """The policy's (scaled) observation and action spaces, from the config alone."""
-        raise NotImplementedError
+        return type(self).make_policy_spaces(self.params, self.config)
 
     @property
     def stored_numbers(self) -> int:
@@ -670,15 +680,8 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
     kind: ClassVar[str] = "ppo"
     config_class: ClassVar[type[AgentConfig]] = PPOConfig
     config: PPOConfig
-
-    def __init__(self, params: SlipParams, config: PPOConfig) -> None:
-        super().__init__(params, config)
-        self.model: Any = None
-
-    def _env_factory(self) -> Any:
-        from functools import partial
-
-        return partial(make_training_env, self.params, self.config)
+    make_env = staticmethod(make_training_env)
+    make_policy_spaces = staticmethod(policy_spaces)
 
     def _batched_vec_env(self, n_envs: int, seed: int) -> Any:
 
@@ -697,9 +700,6 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
         return TrackingCallback(self, eval_freq=eval_freq, n_pairs=c.eval_pairs, seed=c.seed,
                                 prefix="robot" if c.on_robot else "slip",
                                 per_stride=c.on_robot)
-
-    def _policy_spaces(self) -> tuple[spaces.Box, spaces.Box]:
-        return policy_spaces(self.params, self.config)
 
     # -- policy -------------------------------------------------------------------------
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import partial
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -105,22 +104,14 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
     kind: ClassVar[str] = "ppo_3d"
     config_class: ClassVar[type[AgentConfig]] = PPO3DConfig
     config: PPO3DConfig
-
-    def __init__(self, params: SlipParams, config: PPO3DConfig) -> None:
-        super().__init__(params, config)
-        self.model: Any = None
-
-    def _env_factory(self) -> Any:
-        return partial(make_steering_env, self.params, self.config)
+    make_env = staticmethod(make_steering_env)
+    make_policy_spaces = staticmethod(steering_policy_spaces)
 
     def _tracking_callback(self, eval_freq: int) -> Any:
 
         c = self.config
         return SteeringTrackingCallback(self, eval_freq=eval_freq, n_targets=c.eval_pairs,
                                         seed=c.seed)
-
-    def _policy_spaces(self) -> tuple[spaces.Box, spaces.Box]:
-        return steering_policy_spaces(self.params, self.config)
 
     def _act(self, apex_speed: Any, target_speed: Any, target_heading_change: Any,
              deterministic: bool) -> tuple[Any, Any]:
