@@ -12,10 +12,54 @@ from tqdm import tqdm
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 
-__all__ = ["ProgressCallback", "SteeringTrackingCallback", "TrackingCallback"]
+__all__ = ["HeldOutCallback", "ProgressCallback", "SteeringTrackingCallback", "TrackingCallback"]
 
 
-class TrackingCallback(BaseCallback):
+class HeldOutCallback(BaseCallback):
+    """What the tracking callbacks share: every call, the infos of the strides that
+    ended (those holding ``stride_key``) are counted and handed to
+    :meth:`_count_stride`; every ``eval_freq`` calls the deterministic policy is
+    evaluated on the held-out set (:meth:`evaluate_now`, kept in ``history``) and the
+    figures are handed to :meth:`_log_eval`."""
+
+    #: the ``info`` key of a finished stride
+    stride_key: str
+
+    def __init__(self, agent: Any, eval_freq: int) -> None:
+        super().__init__(verbose=0)
+        self.agent = agent
+        self.eval_freq = eval_freq
+        self.history: list[dict[str, float]] = []
+        self._failures = 0
+        self._strides = 0
+
+    def _held_out_stats(self) -> Any:
+        """The agent's error figures on the held-out set (an ``as_dict()`` dataclass)."""
+        raise NotImplementedError
+
+    def _count_stride(self, info: dict[str, Any]) -> None:
+        raise NotImplementedError
+
+    def _log_eval(self, record: dict[str, float]) -> None:
+        raise NotImplementedError
+
+    def evaluate_now(self) -> dict[str, float]:
+        stats = self._held_out_stats()
+        record = {"timesteps": int(self.agent.model.num_timesteps), **stats.as_dict()}
+        self.history.append(record)
+        return record
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", []):
+            if self.stride_key in info:
+                self._strides += 1
+                self._count_stride(info)
+        if self.n_calls % self.eval_freq == 0:
+            self._log_eval(self.evaluate_now())
+        return True
+
+
+class TrackingCallback(HeldOutCallback):
     """Logs our tracking-error metric to TensorBoard.
 
     ``<prefix>/tracking_error``: mean relative tracking error of the training strides of
@@ -28,11 +72,11 @@ class TrackingCallback(BaseCallback):
     left out) and ``robot/stride_fall`` (1 at a fall), at the step count.
     """
 
+    stride_key = "tracking_error"
+
     def __init__(self, agent: Any, eval_freq: int, n_pairs: int, seed: int,
                  prefix: str = "slip", per_stride: bool = False) -> None:
-        super().__init__(verbose=0)
-        self.agent = agent
-        self.eval_freq = eval_freq
+        super().__init__(agent, eval_freq)
         self.prefix = prefix
         self.per_stride = per_stride
         self._writer: Any = None
@@ -41,11 +85,8 @@ class TrackingCallback(BaseCallback):
         self.v0, self.target, _ = feasible_pairs(agent.params, n_pairs, c.speed_min,
                                                  c.speed_max, c.angle_min, c.angle_max,
                                                  seed=54321 + seed)
-        self.history: list[dict[str, float]] = []
         self._errors: list[float] = []
-        self._failures = 0
         self._falls = 0
-        self._strides = 0
 
     def robot_totals(self) -> dict[str, float]:
         """Strides, failures, falls and the mean tracking error of the successful
@@ -62,40 +103,32 @@ class TrackingCallback(BaseCallback):
             self._writer = next((f.writer for f in self.logger.output_formats
                                  if isinstance(f, TensorBoardOutputFormat)), None)
 
-    def evaluate_now(self) -> dict[str, float]:
-        stats = agent_stats(self.agent, self.v0, self.target)
-        record = {"timesteps": int(self.agent.model.num_timesteps), **stats.as_dict()}
-        self.history.append(record)
-        return record
+    def _held_out_stats(self) -> Any:
+        return agent_stats(self.agent, self.v0, self.target)
 
-    def _on_step(self) -> bool:
-        for info in self.locals.get("infos", []):
-            if "tracking_error" not in info:
-                continue
-            self._strides += 1
-            self.totals["strides"] += 1
-            err = info["tracking_error"]
-            fall = str(info.get("status", "")).startswith("fall")
+    def _count_stride(self, info: dict[str, Any]) -> None:
+        self.totals["strides"] += 1
+        err = info["tracking_error"]
+        fall = str(info.get("status", "")).startswith("fall")
+        if math.isfinite(err):
+            self._errors.append(float(err))
+            self.totals["error_sum"] += float(err)
+        else:
+            self._failures += 1
+            self.totals["failures"] += 1
+        if fall:
+            self._falls += 1
+            self.totals["falls"] += 1
+        if self._writer is not None:
+            step = self.num_timesteps
             if math.isfinite(err):
-                self._errors.append(float(err))
-                self.totals["error_sum"] += float(err)
-            else:
-                self._failures += 1
-                self.totals["failures"] += 1
-            if fall:
-                self._falls += 1
-                self.totals["falls"] += 1
-            if self._writer is not None:
-                step = self.num_timesteps
-                if math.isfinite(err):
-                    self._writer.add_scalar(f"{self.prefix}/stride_tracking_error", err, step)
-                self._writer.add_scalar(f"{self.prefix}/stride_fall", float(fall), step)
-        if self.n_calls % self.eval_freq == 0:
-            record = self.evaluate_now()
-            self.logger.record("eval/tracking_median", record["median"])
-            self.logger.record("eval/tracking_p95", record["p95"])
-            self.logger.record("eval/tracking_failure_rate", record["failure_rate"])
-        return True
+                self._writer.add_scalar(f"{self.prefix}/stride_tracking_error", err, step)
+            self._writer.add_scalar(f"{self.prefix}/stride_fall", float(fall), step)
+
+    def _log_eval(self, record: dict[str, float]) -> None:
+        self.logger.record("eval/tracking_median", record["median"])
+        self.logger.record("eval/tracking_p95", record["p95"])
+        self.logger.record("eval/tracking_failure_rate", record["failure_rate"])
 
     def _on_rollout_end(self) -> None:
         p = self.prefix
@@ -136,7 +169,7 @@ class ProgressCallback(BaseCallback):
             self.bar.close()
 
 
-class SteeringTrackingCallback(BaseCallback):
+class SteeringTrackingCallback(HeldOutCallback):
     """The steering form of :class:`TrackingCallback` for ``ppo_3d``.
 
     ``slip3d/velocity_error``, ``slip3d/speed_error``, ``slip3d/heading_error_deg``
@@ -147,47 +180,34 @@ class SteeringTrackingCallback(BaseCallback):
     ``eval_freq`` calls.
     """
 
-    def __init__(self, agent: Any, eval_freq: int, n_targets: int, seed: int) -> None:
+    stride_key = "velocity_error"
 
-        super().__init__(verbose=0)
-        self.agent = agent
-        self.eval_freq = eval_freq
+    def __init__(self, agent: Any, eval_freq: int, n_targets: int, seed: int) -> None:
+        super().__init__(agent, eval_freq)
         c = agent.config
         self.targets = reachable_targets(agent.params, n_targets, c.speed_min, c.speed_max,
                                          c.angle_min, c.angle_max, c.azimuth_max,
                                          c.heading_max, seed=54321 + seed)
-        self.history: list[dict[str, float]] = []
         self._rows: list[tuple[float, float, float]] = []
-        self._failures = 0
-        self._strides = 0
 
-    def evaluate_now(self) -> dict[str, float]:
+    def _held_out_stats(self) -> Any:
+        return agent_steering_stats(self.agent, *self.targets)
 
-        stats = agent_steering_stats(self.agent, *self.targets)
-        record = {"timesteps": int(self.agent.model.num_timesteps), **stats.as_dict()}
-        self.history.append(record)
-        return record
+    def _count_stride(self, info: dict[str, Any]) -> None:
+        if info["status"] == "ok":
+            target = info["target_speed"]
+            self._rows.append((info["velocity_error"] / target,
+                               abs(info["speed_error"]) / target,
+                               abs(info["heading_error"])))
+        else:
+            self._failures += 1
 
-    def _on_step(self) -> bool:
-        for info in self.locals.get("infos", []):
-            if "velocity_error" not in info:
-                continue
-            self._strides += 1
-            if info["status"] == "ok":
-                target = info["target_speed"]
-                self._rows.append((info["velocity_error"] / target,
-                                   abs(info["speed_error"]) / target,
-                                   abs(info["heading_error"])))
-            else:
-                self._failures += 1
-        if self.n_calls % self.eval_freq == 0:
-            record = self.evaluate_now()
-            self.logger.record("eval/speed_median", record["speed_median"])
-            self.logger.record("eval/speed_p95", record["speed_p95"])
-            self.logger.record("eval/heading_median_deg", math.degrees(record["heading_median"]))
-            self.logger.record("eval/heading_p95_deg", math.degrees(record["heading_p95"]))
-            self.logger.record("eval/failure_rate", record["failure_rate"])
-        return True
+    def _log_eval(self, record: dict[str, float]) -> None:
+        self.logger.record("eval/speed_median", record["speed_median"])
+        self.logger.record("eval/speed_p95", record["speed_p95"])
+        self.logger.record("eval/heading_median_deg", math.degrees(record["heading_median"]))
+        self.logger.record("eval/heading_p95_deg", math.degrees(record["heading_p95"]))
+        self.logger.record("eval/failure_rate", record["failure_rate"])
 
     def _on_rollout_end(self) -> None:
         if self._rows:
