@@ -57,3 +57,23 @@ def test_no_valid_angle():
     assert res.outcome[0] == NO_VALID_ANGLE
     assert math.isnan(res.residual[0])
     assert AMIN < agent.touchdown_angle(5.0, 5.0) < math.radians(90.0)
+
+
+def test_draw_kept_keeps_the_first_rows_of_its_batches():
+    """The held-out sets' rejection sampler: the first ``n`` kept rows, batches of at
+    least ``min_batch`` draws, the same rows for the same seed."""
+    from slip_gym.agents.evaluation import draw_kept
+
+    sizes = []
+
+    def draw(rng, m):
+        sizes.append(m)
+        x = rng.uniform(0.0, 1.0, m)
+        return x[x < 0.25][:, None]
+
+    rows = draw_kept(100, 7, 64, draw)
+    assert rows.shape == (100, 1) and np.all(rows < 0.25)
+    assert sizes[0] == 160 and min(sizes) >= 64
+    again = draw_kept(100, 7, 64, lambda rng, m: rng.uniform(0.0, 1.0, m)[:, None])
+    expected = np.random.default_rng(7).uniform(0.0, 1.0, 160)[:100, None]
+    assert np.array_equal(again, expected)

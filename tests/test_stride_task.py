@@ -138,3 +138,42 @@ def test_humanoid_v1_takes_the_limit_and_refuses_pickle():
         env.reset(seed=0, options={"other": 1})
     with pytest.raises(ValueError, match="pushes"):
         env.reset(seed=0, options={"pushes": "strong"})
+
+
+def test_template_envs_share_one_constructor():
+    """Both SLIP template envs take the task options through one constructor: the same
+    names and defaults, each its own ``reachable_samples`` default and minimum, its
+    ``render_fps`` the stride rate, the 3D env's azimuth bound before ``speed_range``."""
+    from slip_gym.envs.slip_return_map_3d_v0 import SlipReturnMap3DEnv
+    from slip_gym.envs.stride_task import TemplateStrideEnv, stride_rate
+
+    planar, spatial = SlipReturnMapEnv(), SlipReturnMap3DEnv("human", None, None, 0.2)
+    assert isinstance(planar, TemplateStrideEnv) and isinstance(spatial, TemplateStrideEnv)
+    assert (planar.reachable_samples, spatial.reachable_samples) == (9, 32)
+    assert spatial.config.azimuth_max == 0.2 and spatial.action_space.high[1] == np.float32(0.2)
+    for env in (planar, spatial):
+        assert env.target_hold_strides == 5 and env.failure_penalty == 1.0
+        assert env.success_tolerance == 0.02 and env.episode_horizon == 200
+        lo, hi = float(env.action_space.low[0]), float(env.action_space.high[0])
+        assert env.metadata["render_fps"] == stride_rate(env.slip_params, env.config, lo, hi)
+    assert SlipReturnMapEnv(reachable_samples=None).reachable_samples == 9
+    with pytest.raises(ValueError, match="reachable_samples must be an int >= 2"):
+        SlipReturnMapEnv(reachable_samples=1)
+    assert SlipReturnMap3DEnv(reachable_samples=1).reachable_samples == 1
+    with pytest.raises(TypeError, match="target_hold"):
+        SlipReturnMap3DEnv(target_hold=3)
+
+
+def test_step_reward_is_the_sum_of_its_terms_listed_last():
+    from slip_gym.envs.slip_return_map_3d_v0 import SlipReturnMap3DEnv
+
+    for env in (SlipReturnMapEnv(), SlipReturnMap3DEnv()):
+        env.reset(seed=3)
+        env.action_space.seed(3)
+        for _ in range(5):
+            _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            assert list(info)[-3:] == ["reward_tracking", "reward_failure", "is_success"]
+            assert reward == info["reward_tracking"] + info["reward_failure"]
+            assert terminated == (info["status"] != "ok") and not truncated
+            if terminated:
+                break

@@ -2,10 +2,11 @@
 template in 2D or 3D, the humanoid): its operating region (:func:`task_config`), the
 task itself (:class:`StrideTask`: target schedule, reward terms, success flag;
 :class:`PlanarStrideTask` adds the planar spaces, the action clip, the targets the
-template reaches and the first ``info`` keys), the episode horizon behind the failure
-penalty, the stride outcomes that end an episode, and the checks of constructor
-arguments, task options, reset options and actions (every bad value a ``TypeError`` or
-``ValueError`` naming the argument).
+template reaches and the first ``info`` keys; :class:`TemplateStrideEnv` is the
+constructor of the envs whose strides the SLIP template runs), the episode horizon
+behind the failure penalty, the stride outcomes that end an episode, and the checks of
+constructor arguments, task options, reset options and actions (every bad value a
+``TypeError`` or ``ValueError`` naming the argument).
 
 A failed stride forfeits the rest of the episode, so it costs::
 
