@@ -137,7 +137,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         self._heading = 0.0
         self._position = np.zeros(2)
         self._target = (math.nan, math.nan)
-        # with psi = 0 the spatial stride is the planar one
+        # the stride rate is that of psi = 0, where the spatial stride is the planar one
         return float(self._lo[0]), float(self._hi[0])
 
     # -- schedule -----------------------------------------------------------------------
