@@ -1,4 +1,5 @@
-"""The SLIP template: parameters, compiled stride dynamics, return map and analysis."""
+"""The SLIP template: parameters, compiled stride dynamics, return maps (2D, 3D and
+energy-regulating) and analysis."""
 
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import (
@@ -13,14 +14,24 @@ from slip_gym.slip.return_map_3d import (
     return_map_3d_codes,
     stride_trajectory_3d,
 )
+from slip_gym.slip.return_map_energy import (
+    EnergyStride,
+    energy_return_map,
+    energy_return_map_codes,
+    energy_stride,
+)
 from slip_gym.slip.status import STATUS_NAMES, Status
 
 __all__ = [
     "STATUS_NAMES",
+    "EnergyStride",
     "SlipParams",
     "Status",
     "StrideTrajectory",
     "StrideTrajectory3D",
+    "energy_return_map",
+    "energy_return_map_codes",
+    "energy_stride",
     "return_map",
     "return_map_3d",
     "return_map_3d_codes",

@@ -106,32 +106,49 @@ def _locate_liftoff(x, y, vx, vy, t, h, kc, l0, g, x1, y1, vx1, vy1):
 
     Henon's trick (one step with r as the independent variable) when r' stays clearly
     positive across the step, so that dz/dr = (dz/dt) / r' is smooth; otherwise (a
-    grazing crossing, or the dip through r < l0 right after touchdown) safeguarded
-    Newton iteration in time, each iterate a fresh step from the last state, bracketed
-    in (0, h]. Newton steps in time then polish |r - l0| to round-off.
+    grazing crossing, or the dip through r < l0 right after touchdown)
+    :func:`_liftoff_in_time`. Newton steps in time then polish |r - l0| to round-off.
     """
     r0, rdot0 = _radial(x, y, vx, vy)
-    r1, rdot1 = _radial(x1, y1, vx1, vy1)
+    _, rdot1 = _radial(x1, y1, vx1, vy1)
     if rdot0 > 0.0 and rdot0 > 0.7 * rdot1:
         x2, y2, vx2, vy2, t2 = dop853_radial_step(x, y, vx, vy, t, l0 - r0, kc, l0, g)
     else:
-        lo = 0.0
-        hi = h
-        tau = h * (l0 - r0) / (r1 - r0) if r1 > r0 and l0 > r0 else 0.5 * h
-        x2, y2, vx2, vy2, t2 = x1, y1, vx1, vy1, t + h
-        for _ in range(100):
-            if not (lo < tau < hi):
-                tau = 0.5 * (lo + hi)
-            x2, y2, vx2, vy2 = dop853_stance_step(x, y, vx, vy, tau, kc, l0, g)
-            t2 = t + tau
-            r, rdot = _radial(x2, y2, vx2, vy2)
-            if r >= l0:
-                hi = tau
-            else:
-                lo = tau
-            if abs(r - l0) <= _LIFTOFF_TOL * l0 or hi - lo <= 1e-15 * h:
-                break
-            tau = tau + (l0 - r) / rdot if rdot > 0.0 else 0.5 * (lo + hi)
+        x2, y2, vx2, vy2, t2 = _liftoff_in_time(x, y, vx, vy, t, h, kc, l0, g,
+                                                x1, y1, vx1, vy1)
+    return _polish_liftoff(x2, y2, vx2, vy2, t2, kc, l0, g)
+
+
+@nb.njit(cache=True)
+def _liftoff_in_time(x, y, vx, vy, t, h, kc, l0, g, x1, y1, vx1, vy1):
+    """The crossing of r = l0 inside the step h from (x, y, vx, vy, t) to
+    (x1, y1, vx1, vy1): safeguarded Newton iteration in time, each iterate a fresh step
+    from the last state, bracketed in (0, h]."""
+    r0 = math.sqrt(x * x + y * y)
+    r1 = math.sqrt(x1 * x1 + y1 * y1)
+    lo = 0.0
+    hi = h
+    tau = h * (l0 - r0) / (r1 - r0) if r1 > r0 and l0 > r0 else 0.5 * h
+    x2, y2, vx2, vy2, t2 = x1, y1, vx1, vy1, t + h
+    for _ in range(100):
+        if not (lo < tau < hi):
+            tau = 0.5 * (lo + hi)
+        x2, y2, vx2, vy2 = dop853_stance_step(x, y, vx, vy, tau, kc, l0, g)
+        t2 = t + tau
+        r, rdot = _radial(x2, y2, vx2, vy2)
+        if r >= l0:
+            hi = tau
+        else:
+            lo = tau
+        if abs(r - l0) <= _LIFTOFF_TOL * l0 or hi - lo <= 1e-15 * h:
+            break
+        tau = tau + (l0 - r) / rdot if rdot > 0.0 else 0.5 * (lo + hi)
+    return x2, y2, vx2, vy2, t2
+
+
+@nb.njit(cache=True)
+def _polish_liftoff(x2, y2, vx2, vy2, t2, kc, l0, g):
+    """Newton steps in time from a state near r = l0 onto it, to round-off."""
     for _ in range(4):
         r, rdot = _radial(x2, y2, vx2, vy2)
         if abs(r - l0) <= _LIFTOFF_TOL * l0 or not abs(rdot) > 0.0:

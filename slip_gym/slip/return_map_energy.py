@@ -1,0 +1,176 @@
+"""The energy-regulating SLIP return map ``v' = f(v, angle, E')`` at the current energy E.
+
+The template is the conservative SLIP of :mod:`slip_gym.slip.return_map` whose leg
+changes its rest length at maximum compression (the leg velocity ``r'`` is zero there)
+so that the stride ends with the chosen mechanical energy ``E'``:
+
+    l0 + d = r_b + sqrt(2 (E' - T_b - V_b) / k),
+
+``r_b`` the leg length, ``T_b`` and ``V_b`` the mass's kinetic and potential energy at
+the bottom (equations and the proof that the lift-off energy is ``E'`` in
+:mod:`slip_gym.slip.dynamics_energy`). The apex state is ``(v, E)``: the apex height
+``y_a = (E - m v^2/2) / (m g)`` follows from both; after the stride the apex is
+``(v', E')`` with ``y_a' = (E' - m v'^2/2) / (m g)``. A conservative SLIP can change its
+apex speed only by trading apex height, ``(v_hi^2 - v_lo^2) / (2 g)``; this one holds
+the apex height with ``E' = m g h* + m v'^2 / 2``, or sets any other energy.
+
+Conventions as in :func:`~slip_gym.slip.return_map.return_map`: speeds in m/s, angles in
+radians from the horizontal ground, energies in J. ``E' = E`` gives exactly (bit for
+bit) the conservative map.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from slip_gym.slip import dynamics as _dyn
+from slip_gym.slip import dynamics_energy as _dyne
+from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import _as_float_array, _check_params
+from slip_gym.slip.status import STATUS_NAMES, status_names
+
+__all__ = [
+    "EnergyStride",
+    "energy_return_map",
+    "energy_return_map_codes",
+    "energy_stride",
+]
+
+
+def _energy_array(energy: object, params: SlipParams) -> np.ndarray:
+    return _as_float_array(params.energy if energy is None else energy, "energy")
+
+
+def energy_return_map_codes(
+    apex_speed: np.ndarray | float,
+    touchdown_angle: np.ndarray | float,
+    next_energy: np.ndarray | float,
+    params: SlipParams,
+    energy: np.ndarray | float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Like :func:`energy_return_map` but with integer status codes (``int8``, indices
+    into :data:`~slip_gym.slip.status.STATUS_NAMES`), always arrays, and the rest-length
+    change ``d`` [m] at the bottom as a third output (NaN where the stride never reached
+    the bottom or the leg could not give ``E'``); the fast path for batch users."""
+    m, k, l0, g, _ = _check_params(params)
+    v = _as_float_array(apex_speed, "apex_speed")
+    a = _as_float_array(touchdown_angle, "touchdown_angle")
+    e_next = _as_float_array(next_energy, "next_energy")
+    e = _energy_array(energy, params)
+    v, a, e_next, e = np.broadcast_arrays(v, a, e_next, e)
+    shape = v.shape
+    flat = [np.ascontiguousarray(x).ravel() for x in (v, a, e_next, e)]
+    n = flat[0].shape[0]
+    out_v = np.empty(n, dtype=np.float64)
+    out_d = np.empty(n, dtype=np.float64)
+    out_s = np.empty(n, dtype=np.int8)
+    _dyne.energy_return_map_batch(*flat, m, k, l0, g, out_v, out_d, out_s)
+    return out_v.reshape(shape), out_s.reshape(shape), out_d.reshape(shape)
+
+
+def energy_return_map(
+    apex_speed: np.ndarray | float,
+    touchdown_angle: np.ndarray | float,
+    next_energy: np.ndarray | float,
+    params: SlipParams,
+    energy: np.ndarray | float | None = None,
+) -> tuple[np.ndarray | float, np.ndarray | str]:
+    """Next apex forward speed after one stride that ends with energy ``next_energy``.
+
+    Args:
+        apex_speed: forward speed at the current flight apex [m/s].
+        touchdown_angle: leg angle at touchdown [rad] from the horizontal ground, in the
+            running direction; valid in (0, pi/2].
+        next_energy: mechanical energy ``E'`` [J] the stride ends with (the leg's rest
+            length changes at maximum compression to give it).
+        params: the SLIP (mass, stiffness, rest length, gravity; its ``energy`` is the
+            default current energy).
+        energy: the current energy ``E`` [J] (with ``apex_speed`` it fixes the apex
+            height); ``params.energy`` when omitted.
+
+    Returns:
+        ``(next_apex_speed, status)``, broadcast over the inputs, as in
+        :func:`~slip_gym.slip.return_map.return_map`: a ``float`` and a ``str`` for
+        scalars, else a float64 array (NaN where the stride failed) and an array of
+        status strings. Never raises for numeric input: NaN, inf, negative or
+        too-fast speeds, out-of-range angles and non-positive energies give
+        ``invalid_state``; an ``E'`` the leg cannot give (at most the mass's energy at
+        maximum compression) gives ``fall``.
+    """
+    scalars = (apex_speed, touchdown_angle, next_energy)
+    if all(np.isscalar(s) for s in scalars) and (energy is None or np.isscalar(energy)):
+        m, k, l0, g, e_params = _check_params(params)
+        try:
+            v, a, e_next = (float(s) for s in scalars)  # type: ignore[arg-type]
+            e = e_params if energy is None else float(energy)  # type: ignore[arg-type]
+        except (TypeError, ValueError) as err:
+            raise TypeError(
+                f"apex_speed, touchdown_angle, next_energy and energy must be numeric, got "
+                f"{apex_speed!r}, {touchdown_angle!r}, {next_energy!r}, {energy!r}"
+            ) from err
+        out = _dyne.energy_stride_scalar(v, a, e_next, m, k, l0, g, e)
+        return out[0], STATUS_NAMES[out[1]]
+    v_next, codes, _ = energy_return_map_codes(apex_speed, touchdown_angle, next_energy,
+                                               params, energy)
+    return v_next, status_names(codes)
+
+
+@dataclass(frozen=True)
+class EnergyStride:
+    """The facts of one stride of the energy-regulating SLIP.
+
+    Times [s] from the apex (``touchdown_time``, ``bottom_time``, ``liftoff_time``,
+    ``apex_time``); ``rest_length_change`` ``d`` [m] (0 when ``E' = E``);
+    ``bottom_leg_length`` ``r_b`` [m] and ``peak_force`` ``k (l0 + d - r_b)`` [N] just
+    after the change (NaN when ``E' = E``, where the bottom is not located);
+    ``liftoff_energy`` ``m g y_lo + m |v_lo|^2 / 2`` [J] from the integrated lift-off
+    state; ``next_apex_height`` [m] from ``E'`` and the next speed. NaN where a quantity
+    does not exist (the stride failed before it).
+    """
+
+    next_apex_speed: float
+    status: str
+    energy: float
+    next_energy: float
+    next_apex_height: float
+    rest_length_change: float
+    bottom_leg_length: float
+    peak_force: float
+    touchdown_time: float
+    bottom_time: float
+    liftoff_time: float
+    apex_time: float
+    liftoff_energy: float
+
+
+def energy_stride(
+    apex_speed: float,
+    touchdown_angle: float,
+    next_energy: float,
+    params: SlipParams,
+    energy: float | None = None,
+) -> EnergyStride:
+    """One stride with its events and energies (see :class:`EnergyStride`); the same
+    kernel and numbers as :func:`energy_return_map`."""
+    m, k, l0, g, e_params = _check_params(params)
+    e = e_params if energy is None else float(energy)
+    v, a, e_next = float(apex_speed), float(touchdown_angle), float(next_energy)
+    out = _dyne.energy_stride_scalar(v, a, e_next, m, k, l0, g, e)
+    v_next, code, t_fall, t_bottom, t_stance, _x, y_lo, vx_lo, vy_lo, d, r_b = out
+    nan = math.nan
+    lift_t = t_fall + t_stance
+    lift_e = m * g * y_lo + 0.5 * m * (vx_lo * vx_lo + vy_lo * vy_lo)
+    apex_t = next_h = nan
+    if code == _dyn.OK:
+        apex_t = lift_t + vy_lo / g
+        next_h = (e_next - 0.5 * m * v_next * v_next) / (m * g)
+    return EnergyStride(
+        next_apex_speed=v_next, status=STATUS_NAMES[code], energy=e, next_energy=e_next,
+        next_apex_height=next_h, rest_length_change=d, bottom_leg_length=r_b,
+        peak_force=k * (l0 + d - r_b), touchdown_time=t_fall,
+        bottom_time=t_fall + t_bottom, liftoff_time=lift_t, apex_time=apex_t,
+        liftoff_energy=lift_e,
+    )
