@@ -77,6 +77,13 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
     registry["slip_gym/SlipReturnMap-v0"] = HorizonSpec(**{
         f.name: getattr(registry["slip_gym/SlipReturnMap-v0"], f.name)
         for f in dataclasses.fields(EnvSpec) if f.init})
+if "slip_gym/SlipReturnMapEnergy-v0" not in registry:
+    register(
+        id="slip_gym/SlipReturnMapEnergy-v0",
+        entry_point="slip_gym.envs.slip_return_map_energy_v0:SlipReturnMapEnergyEnv",
+        max_episode_steps=200,
+        additional_wrappers=(EPISODE_HORIZON,),
+    )
 if "slip_gym/SlipReturnMap3D-v0" not in registry:
     register(
         id="slip_gym/SlipReturnMap3D-v0",

@@ -20,6 +20,7 @@ import yaml
 
 from slip_gym import configs as _configs_package
 from slip_gym.io import atomic_write_text
+from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -32,6 +33,7 @@ __all__ = [
     "check_keys",
     "coerce_value",
     "find_slip_config",
+    "load_energy_policy",
     "load_slip_config",
     "load_yaml",
     "parse_yaml",
@@ -257,7 +259,8 @@ def check_field_types(obj: Any, where: str | None = None) -> None:
             object.__setattr__(obj, f.name, checked)
 
 
-_SLIP_KEYS = frozenset({"params", "bounds", "description"})
+_SLIP_KEYS = frozenset({"params", "bounds", "description", "energy_policy"})
+_ENERGY_POLICY_KEYS = frozenset({"apex_height", "speed_step"})
 _BOUND_KEYS = frozenset({"angle_min_deg", "angle_max_deg", "speed_min", "speed_max"})
 _OPTIONAL_BOUND_KEYS = frozenset({"target_min", "target_max", "azimuth_max_deg"})
 
@@ -289,6 +292,26 @@ def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
         target_max=float(bounds["target_max"]) if "target_max" in bounds else None,
         azimuth_max=math.radians(float(bounds.get("azimuth_max_deg", 20.0))),
     )
+
+
+def load_energy_policy(name_or_path: str | Path) -> ApexHeightPolicy | None:
+    """The ``energy_policy`` section (``apex_height`` [m], optional ``speed_step``
+    [m/s]) of ``configs/slip/<name>.yaml`` (or a YAML path) as an
+    :class:`~slip_gym.slip.energy_policy.ApexHeightPolicy`; None when the set has none.
+    Unknown keys and bad values raise ``ValueError`` naming the file."""
+    path = resolve_config_path(name_or_path, "slip")
+    section = load_yaml(path).get("energy_policy")
+    if section is None:
+        return None
+    if not isinstance(section, dict):
+        raise ValueError(f"{path}: energy_policy must be a mapping, got {section!r:.80}")
+    check_keys(section, _ENERGY_POLICY_KEYS, f"{path}: energy_policy")
+    if "apex_height" not in section:
+        raise ValueError(f"{path}: energy_policy is missing ['apex_height']")
+    try:
+        return ApexHeightPolicy(**section)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
 
 
 def find_slip_config(params: SlipParams) -> SlipConfig | None:
