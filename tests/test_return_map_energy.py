@@ -67,8 +67,12 @@ def test_next_apex_height_from_the_next_energy():
     assert s.next_apex_height == apex
     assert s.liftoff_energy == pytest.approx(s.next_energy, rel=1e-9)
     assert s.touchdown_time < s.bottom_time < s.liftoff_time < s.apex_time
-    # the leg force just after the push-off, k (l0 + d - r_b), exceeds the one before
-    assert s.peak_force > G1.stiffness * (G1.rest_length - s.bottom_leg_length)
+    # a push-off raises the leg force at the bottom by sqrt(S' / S_b)
+    assert s.force_before_change == G1.stiffness * (G1.rest_length - s.bottom_leg_length)
+    assert s.force_after_change > s.force_before_change
+    assert s.force_after_change == pytest.approx(s.force_before_change * math.sqrt(
+        (s.next_energy - s.energy) / (0.5 * s.force_before_change**2 / G1.stiffness) + 1.0),
+        rel=1e-8)
 
 
 def test_bottom_is_maximum_compression():

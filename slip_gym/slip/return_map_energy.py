@@ -124,8 +124,10 @@ class EnergyStride:
 
     Times [s] from the apex (``touchdown_time``, ``bottom_time``, ``liftoff_time``,
     ``apex_time``); ``rest_length_change`` ``d`` [m] (0 when ``E' = E``);
-    ``bottom_leg_length`` ``r_b`` [m] and ``peak_force`` ``k (l0 + d - r_b)`` [N] just
-    after the change (NaN when ``E' = E``, where the bottom is not located);
+    ``bottom_leg_length`` ``r_b`` [m] and the leg force [N] at the bottom before the
+    change, ``force_before_change = k (l0 - r_b)``, and after it,
+    ``force_after_change = k (l0 + d - r_b) = sqrt(2 k (E' - T_b - V_b))`` (NaN when
+    ``E' = E``, where the bottom is not located);
     ``liftoff_energy`` ``m g y_lo + m |v_lo|^2 / 2`` [J] from the integrated lift-off
     state; ``next_apex_height`` [m] from ``E'`` and the next speed. NaN where a quantity
     does not exist (the stride failed before it).
@@ -138,7 +140,8 @@ class EnergyStride:
     next_apex_height: float
     rest_length_change: float
     bottom_leg_length: float
-    peak_force: float
+    force_before_change: float
+    force_after_change: float
     touchdown_time: float
     bottom_time: float
     liftoff_time: float
@@ -170,7 +173,8 @@ def energy_stride(
     return EnergyStride(
         next_apex_speed=v_next, status=STATUS_NAMES[code], energy=e, next_energy=e_next,
         next_apex_height=next_h, rest_length_change=d, bottom_leg_length=r_b,
-        peak_force=k * (l0 + d - r_b), touchdown_time=t_fall,
+        force_before_change=k * (l0 - r_b), force_after_change=k * (l0 + d - r_b),
+        touchdown_time=t_fall,
         bottom_time=t_fall + t_bottom, liftoff_time=lift_t, apex_time=apex_t,
         liftoff_energy=lift_e,
     )
