@@ -2,6 +2,7 @@
 the energy map's, constant apex height, reproducibility, bad options."""
 
 import math
+import pickle
 import warnings
 
 import gymnasium as gym
@@ -58,16 +59,19 @@ def test_policy_bad_values_name_the_field(field, bad):
         ApexHeightPolicy(**kwargs)
 
 
-def test_policy_section_checked(tmp_path):
+@pytest.mark.parametrize(("old", "new", "match"), [
+    ("speed_step: 0.1", "speed_stpe: 0.1", "speed_stpe"),
+    ("apex_height: 0.681", "apex_height: -0.681", "apex_height"),
+    ("  apex_height: 0.681  # m\n", "", "missing"),
+])
+def test_policy_section_checked(tmp_path, old, new, match):
     text = (CONFIG_DIR / "slip" / "g1_energy.yaml").read_text()
-    bad = tmp_path / "bad.yaml"
-    bad.write_text(text.replace("speed_step: 0.1", "speed_stpe: 0.1"))
-    with pytest.raises(ValueError, match="speed_stpe"):
-        load_energy_policy(bad)
-    bad.write_text(text.replace("apex_height: 0.681", "apex_height: -0.681"))
-    with pytest.raises(ValueError, match="apex_height"):
-        load_energy_policy(bad)
-    assert load_slip_config(bad).params == P  # the section does not change the set
+    assert old in text
+    edited = tmp_path / "edited.yaml"
+    edited.write_text(text.replace(old, new))
+    with pytest.raises(ValueError, match=match):
+        load_energy_policy(edited)
+    assert load_slip_config(edited).params == P  # the section does not change the set
 
 
 def test_gymnasium_and_sb3_check_env():
@@ -143,23 +147,22 @@ def test_failure_terminates_with_status_and_penalty():
     assert math.isnan(info["apex_height"]) and info["energy"] == env.unwrapped.energy
 
 
-def _rollout(env, seed, n=40):
-    obs, _ = env.reset(seed=seed)
+def _episodes(seed, n=40):
+    """Every reset and step result of ``n`` random strides (resetting after a failure),
+    pickled: equal bytes mean equal observations, rewards and infos."""
+    env = make()
     env.action_space.seed(seed)
-    trace = [obs]
+    results = [env.reset(seed=seed)]
     for _ in range(n):
-        obs, reward, term, trunc, info = env.step(env.action_space.sample())
-        trace.append(np.append(obs, [reward, info["energy"]]))
-        if term or trunc:
-            obs, _ = env.reset()
-            trace.append(obs)
-    return np.concatenate(trace)
+        results.append(env.step(env.action_space.sample()))
+        if results[-1][2] or results[-1][3]:
+            results.append(env.reset())
+    return pickle.dumps(results)
 
 
 def test_seeded_rollouts_reproducible():
-    a, b, c = _rollout(make(), 7), _rollout(make(), 7), _rollout(make(), 8)
-    np.testing.assert_array_equal(a, b)
-    assert a.shape != c.shape or not np.array_equal(a, c)
+    assert _episodes(7) == _episodes(7)
+    assert _episodes(7) != _episodes(8)
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [

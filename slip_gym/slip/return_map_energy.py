@@ -40,10 +40,6 @@ __all__ = [
 ]
 
 
-def _energy_array(energy: object, params: SlipParams) -> np.ndarray:
-    return _as_float_array(params.energy if energy is None else energy, "energy")
-
-
 def energy_return_map_codes(
     apex_speed: np.ndarray | float,
     touchdown_angle: np.ndarray | float,
@@ -56,18 +52,15 @@ def energy_return_map_codes(
     change ``d`` [m] at the bottom as a third output (NaN where the stride never reached
     the bottom or the leg could not give ``E'``); the fast path for batch users."""
     m, k, l0, g, _ = _check_params(params)
-    v = _as_float_array(apex_speed, "apex_speed")
-    a = _as_float_array(touchdown_angle, "touchdown_angle")
-    e_next = _as_float_array(next_energy, "next_energy")
-    e = _energy_array(energy, params)
-    v, a, e_next, e = np.broadcast_arrays(v, a, e_next, e)
-    shape = v.shape
-    flat = [np.ascontiguousarray(x).ravel() for x in (v, a, e_next, e)]
-    n = flat[0].shape[0]
-    out_v = np.empty(n, dtype=np.float64)
-    out_d = np.empty(n, dtype=np.float64)
-    out_s = np.empty(n, dtype=np.int8)
+    current = params.energy if energy is None else energy
+    arrays = np.broadcast_arrays(*(_as_float_array(x, name) for x, name in (
+        (apex_speed, "apex_speed"), (touchdown_angle, "touchdown_angle"),
+        (next_energy, "next_energy"), (current, "energy"))))
+    flat = [np.ascontiguousarray(x).ravel() for x in arrays]
+    out_v, out_d = np.empty((2, flat[0].shape[0]))
+    out_s = np.empty(flat[0].shape[0], dtype=np.int8)
     _dyne.energy_return_map_batch(*flat, m, k, l0, g, out_v, out_d, out_s)
+    shape = arrays[0].shape
     return out_v.reshape(shape), out_s.reshape(shape), out_d.reshape(shape)
 
 
