@@ -32,6 +32,7 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [  # the registry and the interface re-exported from slip_gym.agents.base
     "AGENTS",
+    "ENERGY_AGENTS",
     "PLANAR_AGENTS",
     "STEERING_AGENTS",
     "AgentBase",
@@ -60,11 +61,15 @@ AGENTS: dict[str, str] = {
     "inverse_net_3d": "slip_gym.agents.inverse_net_3d:InverseNet3DAgent",
     "ppo_3d": "slip_gym.agents.ppo_3d:PPO3DAgent",
     "raibert_3d": "slip_gym.agents.raibert_3d:Raibert3DAgent",
+    "deadbeat_energy": "slip_gym.agents.deadbeat_energy:DeadbeatEnergyAgent",
 }
 #: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
 STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))
+#: The agents of the energy-regulating SLIP (``SlipReturnMapEnergy-v0``), a subset of AGENTS.
+ENERGY_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_energy"))
 #: The planar agents (``SlipReturnMap-v0``, ``HumanoidRun-v*``).
-PLANAR_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name not in STEERING_AGENTS)
+PLANAR_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS
+                                       if name not in STEERING_AGENTS + ENERGY_AGENTS)
 
 
 def agent_class(name: str) -> type[AgentBase]:

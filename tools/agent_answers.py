@@ -1,7 +1,7 @@
 """Record what every agent type answers, to check that a change of the code leaves the
 agents' numbers as they were.
 
-``record OUT.npz``: builds every agent of ``slip_gym.agents.AGENTS`` from its default
+``record OUT.npz``: builds every planar and steering agent of ``slip_gym.agents`` from its default
 config (``configs/agents/<name>.yaml``) for the human runner, the trained ones with
 their config's seed and a short budget (:data:`SHORT`: the same code paths, seconds
 instead of minutes), saves and reloads each, and stores its answers on 1 000 fixed
@@ -63,7 +63,8 @@ def record(out: Path, artifacts: Path | None) -> int:
     v, t = rng.uniform(3.0, 5.2, 1000), rng.uniform(3.0, 5.2, 1000)
     d = rng.uniform(-0.5, 0.5, 1000)
     arrays: dict[str, np.ndarray] = {}
-    for name in tqdm(list(agents.AGENTS), desc="agents", unit="agent"):
+    names = agents.PLANAR_AGENTS + agents.STEERING_AGENTS  # on the human set's speeds
+    for name in tqdm(names, desc="agents", unit="agent"):
         t0 = time.perf_counter()
         agent = agents.make(name, **{**agents.load_agent_config(name), **SHORT.get(name, {})})
         with tempfile.TemporaryDirectory() as tmp:
