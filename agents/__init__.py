@@ -62,6 +62,7 @@ AGENTS: dict[str, str] = {
     "ppo_3d": "slip_gym.agents.ppo_3d:PPO3DAgent",
     "raibert_3d": "slip_gym.agents.raibert_3d:Raibert3DAgent",
     "deadbeat_energy": "slip_gym.agents.deadbeat_energy:DeadbeatEnergyAgent",
+    "lookup_table_energy": "slip_gym.agents.lookup_table_energy:LookupTableEnergyAgent",
 }
 #: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
 STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))

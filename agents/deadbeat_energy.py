@@ -48,6 +48,7 @@ __all__ = [
     "DeadbeatEnergyAgent",
     "DeadbeatEnergyConfig",
     "DeadbeatEnergyResult",
+    "EnergyAgent",
     "solve_energy_batch",
 ]
 
@@ -220,12 +221,13 @@ def _resolve_policy(params: SlipParams, config: DeadbeatEnergyConfig) -> ApexHei
     return ApexHeightPolicy(apex_height=height, speed_step=step)
 
 
-class DeadbeatEnergyAgent(FootPlacementAgent):
-    """Solves ``f(v, alpha, E'; E) = v_cmd`` online for every query (see the module
-    docstring). The policy is resolved at construction (the config then holds its
-    ``apex_height`` and ``speed_step``, so a saved agent keeps them)."""
+class EnergyAgent(FootPlacementAgent):
+    """Base of the agents of the energy-regulating SLIP: the policy, resolved at
+    construction from the config or the SLIP set (the config then holds its
+    ``apex_height`` and ``speed_step``, so a saved agent keeps them), the third input
+    ``energy`` (:meth:`touchdown_angle_at_energy`) and, from ``[v, v*]`` alone, the
+    energy of an apex at ``h*``. Subclasses implement :meth:`_angles_at_energy`."""
 
-    kind: ClassVar[str] = "deadbeat_energy"
     config_class: ClassVar[type[AgentConfig]] = DeadbeatEnergyConfig
     config: DeadbeatEnergyConfig
 
@@ -235,6 +237,38 @@ class DeadbeatEnergyAgent(FootPlacementAgent):
         self.policy.check_template(params, self.config.angle_min)
         self.config = dataclasses.replace(self.config, apex_height=self.policy.apex_height,
                                           speed_step=self.policy.speed_step)
+
+    def touchdown_angle_at_energy(
+        self,
+        apex_speed: np.ndarray | float,
+        target_speed: np.ndarray | float,
+        energy: np.ndarray | float,
+    ) -> np.ndarray | float:
+        """The touchdown angle [rad] from the apex ``(apex_speed, energy)`` [m/s, J]
+        toward ``target_speed`` [m/s], broadcast; NaN where an input is NaN or
+        infinite."""
+        v, t, e = np.broadcast_arrays(*(np.asarray(x, np.float64)
+                                        for x in (apex_speed, target_speed, energy)))
+        finite = np.isfinite(v) & np.isfinite(t) & np.isfinite(e)
+        out = np.full(v.shape, np.nan)
+        out[finite] = self._angles_at_energy(v[finite], t[finite], e[finite])
+        return float(out) if out.ndim == 0 else out
+
+    def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                          energy: np.ndarray) -> np.ndarray:
+        """Touchdown angles [rad] for flat float64 arrays of finite inputs."""
+        raise NotImplementedError
+
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        return self._angles_at_energy(apex_speed, target_speed,
+                                      np.asarray(self.policy.energy_at(apex_speed, self.params)))
+
+
+class DeadbeatEnergyAgent(EnergyAgent):
+    """Solves ``f(v, alpha, E'; E) = v_cmd`` online for every query (see the module
+    docstring)."""
+
+    kind: ClassVar[str] = "deadbeat_energy"
 
     def solve(
         self,
@@ -251,27 +285,12 @@ class DeadbeatEnergyAgent(FootPlacementAgent):
                                   c.angle_min, c.angle_max, c.n_scan, c.speed_tol,
                                   c.angle_tol)
 
-    def touchdown_angle_at_energy(
-        self,
-        apex_speed: np.ndarray | float,
-        target_speed: np.ndarray | float,
-        energy: np.ndarray | float,
-    ) -> np.ndarray | float:
-        """The touchdown angle [rad] from the apex ``(apex_speed, energy)`` toward
-        ``target_speed``: the deadbeat angle, the middle of the bounds where no angle
-        gives a successful stride, NaN where an input is NaN or infinite."""
+    def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                          energy: np.ndarray) -> np.ndarray:
         res = self.solve(apex_speed, target_speed, energy)
         c = self.config
-        finite = np.isfinite(np.asarray(apex_speed, np.float64)) & np.isfinite(
-            np.asarray(target_speed, np.float64)) & np.isfinite(np.asarray(energy, np.float64))
-        angle = np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
-                         res.angle)
-        angle = np.where(finite, angle, np.nan)
-        return float(angle) if angle.ndim == 0 else angle
-
-    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
-        return np.asarray(self.touchdown_angle_at_energy(
-            apex_speed, target_speed, self.policy.energy_at(apex_speed, self.params)))
+        return np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
+                        res.angle)
 
     def _angle(self, apex_speed: float, target_speed: float) -> float:
         c, p, pol = self.config, self.params, self.policy

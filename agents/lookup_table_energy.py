@@ -1,0 +1,175 @@
+"""``lookup_table_energy``: deadbeat angles of the energy-regulating SLIP tabulated over
+``(v, v*, E)``.
+
+The third input, the current energy ``E`` [J], enters as the apex height it gives,
+``y = (E - m v^2/2) / (m g)``, so that the grid is a box: the apex speed and the target
+speed span ``[speed_min, speed_max]``, the height ``[h* - height_span, h* + height_span]``
+around the policy's ``h*``. Every node holds the
+:mod:`deadbeat_energy <slip_gym.agents.deadbeat_energy>` angle for its apex
+``(v, E(v, y))`` and target (an unreachable node holds the angle that came closest, a
+node with no valid angle the middle of the bounds). Queries are answered by trilinear
+interpolation (or the nearest node), clamped to the grid; from ``[v, v*]`` alone the
+apex is taken at ``h*``. With ``u, w, z`` the fractional grid coordinates of
+``(v, v*, y)`` split into a cell ``(i, j, q)`` and fractions ``(fu, fw, fz)``::
+
+    alpha = sum over the cell's 8 corners of
+            (fu or 1-fu) (fw or 1-fw) (fz or 1-fz) T[i + di, j + dj, q + dq].
+
+The table stores ``n_speed n_target n_height`` numbers (default 24 x 24 x 5 = 2 880).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numba as nb
+import numpy as np
+
+from slip_gym.agents.base import AgentConfig, check_counts
+from slip_gym.agents.deadbeat_energy import (
+    NO_VALID_ANGLE,
+    REACHED,
+    DeadbeatEnergyConfig,
+    EnergyAgent,
+    solve_energy_batch,
+)
+from slip_gym.agents.lookup_table import read_table
+from slip_gym.agents.lookup_table_3d import _coord
+from slip_gym.slip.params import SlipParams
+
+__all__ = ["LookupTableEnergyAgent", "LookupTableEnergyConfig"]
+
+_INTERPOLATIONS = ("trilinear", "nearest")
+
+
+@dataclass(frozen=True)
+class LookupTableEnergyConfig(DeadbeatEnergyConfig):
+    """``n_speed`` x ``n_target`` x ``n_height`` nodes; ``height_span`` [m]: the grid's
+    apex heights run ``h* +- height_span``; ``interpolation``: ``trilinear`` or
+    ``nearest``; the deadbeat options (``n_scan``, ``speed_tol``, ``angle_tol``) and the
+    policy (``apex_height``, ``speed_step``) as :class:`DeadbeatEnergyConfig`."""
+
+    n_speed: int = 24
+    n_target: int = 24
+    n_height: int = 5
+    height_span: float = 0.02
+    interpolation: str = "trilinear"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_counts(self, 2, "n_speed", "n_target", "n_height")
+        if not self.height_span > 0.0:
+            raise ValueError(f"LookupTableEnergyConfig.height_span must be positive, got "
+                             f"{self.height_span!r}")
+        if self.interpolation not in _INTERPOLATIONS:
+            raise ValueError(
+                f"LookupTableEnergyConfig.interpolation must be one of {_INTERPOLATIONS}, "
+                f"got {self.interpolation!r}")
+
+
+@nb.njit(cache=True)
+def _lookup_energy(v, t, y, table, v_min, dv, t_min, dt, y_min, dy, nearest):
+    """The angle at (v, t, y) from ``table`` (n_v, n_t, n_y), clamped to the grid."""
+    i, fu, u = _coord(v, v_min, dv, table.shape[0])
+    j, fw, w = _coord(t, t_min, dt, table.shape[1])
+    q, fz, z = _coord(y, y_min, dy, table.shape[2])
+    if nearest:
+        return table[int(u + 0.5), int(w + 0.5), int(z + 0.5)]
+    out = 0.0
+    for di in range(2):
+        cu = fu if di else 1.0 - fu
+        for dj in range(2):
+            cuw = cu * (fw if dj else 1.0 - fw)
+            out += cuw * ((1.0 - fz) * table[i + di, j + dj, q]
+                          + fz * table[i + di, j + dj, q + 1])
+    return out
+
+
+@nb.njit(cache=True)
+def _lookup_energy_many(v, t, y, table, v_min, dv, t_min, dt, y_min, dy, nearest, out):
+    for n in range(v.shape[0]):
+        out[n] = _lookup_energy(v[n], t[n], y[n], table, v_min, dv, t_min, dt, y_min, dy,
+                                nearest)
+
+
+class LookupTableEnergyAgent(EnergyAgent):
+    """Deadbeat angles of the energy-regulating SLIP on a grid (see the module
+    docstring)."""
+
+    kind: ClassVar[str] = "lookup_table_energy"
+    config_class: ClassVar[type[AgentConfig]] = LookupTableEnergyConfig
+    config: LookupTableEnergyConfig
+
+    def __init__(self, params: SlipParams, config: LookupTableEnergyConfig,
+                 table: np.ndarray | None = None) -> None:
+        """Tabulate the deadbeat angles, or take ``table`` (a saved one)."""
+        super().__init__(params, config)
+        c = self.config
+        self._speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
+        self._heights = np.linspace(c.apex_height - c.height_span,
+                                    c.apex_height + c.height_span, c.n_height)
+        if table is None:
+            table = self._tabulate()
+        self.table = np.ascontiguousarray(table, np.float64)
+        n = (c.n_speed, c.n_target, c.n_height)
+        self._args = (
+            self.table, float(c.speed_min), (c.speed_max - c.speed_min) / (n[0] - 1),
+            float(c.speed_min), (c.speed_max - c.speed_min) / (n[1] - 1),
+            float(self._heights[0]), 2.0 * c.height_span / (n[2] - 1),
+            c.interpolation == "nearest",
+        )
+
+    def _tabulate(self) -> np.ndarray:
+        c, p = self.config, self.params
+        targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
+        vv, tt, yy = np.meshgrid(self._speeds, targets, self._heights, indexing="ij")
+        energy = p.mass * p.gravity * yy + 0.5 * p.mass * vv**2
+        res = solve_energy_batch(vv, tt, energy, p, self.policy, c.angle_min, c.angle_max,
+                                 c.n_scan, c.speed_tol, c.angle_tol)
+        self.info = {"stored_numbers": self.stored_numbers,
+                     "reachable_nodes": int((res.outcome == REACHED).sum())}
+        return np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
+                        res.angle)
+
+    @property
+    def stored_numbers(self) -> int:
+        """Table entries (the grid limits are configuration, not counted)."""
+        c = self.config
+        return int(c.n_speed * c.n_target * c.n_height)
+
+    def _height(self, apex_speed: Any, energy: Any) -> Any:
+        p = self.params
+        return (energy - 0.5 * p.mass * apex_speed * apex_speed) / (p.mass * p.gravity)
+
+    def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,
+                          energy: np.ndarray) -> np.ndarray:
+        out = np.empty(apex_speed.shape[0])
+        y = np.ascontiguousarray(self._height(apex_speed, energy), np.float64)
+        _lookup_energy_many(np.ascontiguousarray(apex_speed), np.ascontiguousarray(target_speed),
+                            y, *self._args, out)
+        return out
+
+    def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
+        out = np.empty(apex_speed.shape[0])
+        y = np.full(apex_speed.shape[0], self.config.apex_height)
+        _lookup_energy_many(apex_speed, target_speed, y, *self._args, out)
+        return out
+
+    def _angle(self, apex_speed: float, target_speed: float) -> float:
+        return _lookup_energy(apex_speed, target_speed, self.config.apex_height, *self._args)
+
+    def _save_payload(self, directory: Path) -> None:
+        np.save(directory / "table.npy", self.table)
+
+    @classmethod
+    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
+        assert isinstance(config, LookupTableEnergyConfig)
+        return {"table": read_table(directory, (config.n_speed, config.n_target,
+                                                config.n_height))}
+
+    def metadata(self) -> dict[str, Any]:
+        meta = super().metadata()
+        meta["info"]["stored_numbers"] = self.stored_numbers
+        return meta
