@@ -63,6 +63,7 @@ AGENTS: dict[str, str] = {
     "raibert_3d": "slip_gym.agents.raibert_3d:Raibert3DAgent",
     "deadbeat_energy": "slip_gym.agents.deadbeat_energy:DeadbeatEnergyAgent",
     "lookup_table_energy": "slip_gym.agents.lookup_table_energy:LookupTableEnergyAgent",
+    "inverse_net_energy": "slip_gym.agents.inverse_net_energy:InverseNetEnergyAgent",
 }
 #: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
 STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))
