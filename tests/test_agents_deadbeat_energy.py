@@ -156,3 +156,21 @@ def test_saved_and_loaded(agent, tmp_path):
                                   agent.touchdown_angle(v, v[::-1]))
     with pytest.raises(agents.ParamsMismatchError):
         agents.load(tmp_path / "db", params=load_slip_config("g1").params)
+
+
+def test_train_and_evaluate_commands(tmp_path, capsys):
+    from slip_gym.cli import main
+
+    out = tmp_path / "db"
+    assert main(["train", "deadbeat_energy", "--params", "g1_energy", "--out", str(out),
+                 "--eval-pairs", "200", "--quiet"]) == 0
+    agent = agents.load(out, params=P)
+    evaluation = agent.info["evaluation"]
+    assert evaluation["n_pairs"] == 200 and evaluation["max"] < 1e-8
+    assert evaluation["failure_rate"] == 0.0
+    assert main(["evaluate", str(out), "--params", "g1_energy", "--n-pairs", "200",
+                 "--episodes", "1"]) == 0
+    assert "evaluate_policy (1 episodes)" in capsys.readouterr().out
+    assert main(["train", "deadbeat_energy", "--params", "human", "--out",
+                 str(tmp_path / "h")]) == 2
+    assert "apex_height" in capsys.readouterr().err

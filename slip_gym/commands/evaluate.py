@@ -14,7 +14,8 @@ from slip_gym.config import atomic_write_text, load_slip_config
 
 def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> dict[str, float]:
     """Mean and std of the episode return of ``agent`` in ``SlipReturnMap-v0`` (a steering
-    agent: ``SlipReturnMap3D-v0``), and the mean tracking error over its strides
+    agent: ``SlipReturnMap3D-v0``; an energy agent: ``SlipReturnMapEnergy-v0`` with its
+    policy), and the mean tracking error over its strides
     (stable-baselines3 ``evaluate_policy``; in 3D the velocity-vector error relative to
     the target speed)."""
     # imported on use: `slip-gym --help` imports every command module
@@ -22,10 +23,16 @@ def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> d
     from stable_baselines3.common.evaluation import evaluate_policy
 
     from slip_gym.agents import SteeringAgent
+    from slip_gym.agents.deadbeat_energy import EnergyAgent
 
     slip = load_slip_config(params_name)
     steering = isinstance(agent, SteeringAgent)
-    if steering:
+    if isinstance(agent, EnergyAgent):
+        env = gym.make("slip_gym/SlipReturnMapEnergy-v0", params=params_name,
+                       angle_min=slip.angle_min, angle_max=slip.angle_max,
+                       apex_height=agent.policy.apex_height,
+                       speed_step=agent.policy.speed_step)
+    elif steering:
         env = gym.make("slip_gym/SlipReturnMap3D-v0", params=params_name,
                        angle_min=slip.angle_min, angle_max=slip.angle_max,
                        azimuth_max=slip.azimuth_max)
@@ -57,12 +64,21 @@ def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> d
 def run(args: argparse.Namespace) -> int:
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym import agents
+    from slip_gym.agents.deadbeat_energy import EnergyAgent
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs, mean_query_seconds
 
     params = load_slip_config(args.params).params
     agent = agents.load(args.agent_dir, params=params)
     c = agent.config
-    if isinstance(agent, agents.SteeringAgent):
+    if isinstance(agent, EnergyAgent):
+        # imported on use: `slip-gym --help` imports every command module
+        from slip_gym.agents.evaluation_energy import energy_agent_stats, feasible_energy_queries
+
+        queries = feasible_energy_queries(agent, args.n_pairs, seed=args.seed)
+        stats = energy_agent_stats(agent, queries)
+        latency = mean_query_seconds(agent.touchdown_angle, queries.v, queries.target,
+                                     max_queries=500)
+    elif isinstance(agent, agents.SteeringAgent):
         # imported on use: `slip-gym --help` imports every command module
         from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 
@@ -105,7 +121,9 @@ def register(subparsers: Any) -> None:
         "the exact return map, time single queries and run stable-baselines3 "
         "evaluate_policy on SlipReturnMap-v0. A steering (_3d) agent is judged on held-out "
         "reachable (speed, heading change) targets of the spatial map and in "
-        "SlipReturnMap3D-v0.",
+        "SlipReturnMap3D-v0; an _energy agent on held-out feasible (speed, target, energy) "
+        "queries of the energy-regulating map, by its error from the commanded speed, and "
+        "in SlipReturnMapEnergy-v0.",
     )
     p.add_argument("agent_dir", help="directory of a saved agent (with agent.json)")
     p.add_argument("--params", default="human",

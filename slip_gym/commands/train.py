@@ -11,17 +11,25 @@ from typing import Any
 from slip_gym.commands import positive_int
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
-               "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d")
+               "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d",
+               "deadbeat_energy", "lookup_table_energy", "inverse_net_energy")
 
 
 def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict[str, float]:
     """Tracking figures on ``n_pairs`` held-out feasible pairs (see agents.evaluation);
     for a steering agent, speed and heading errors on held-out reachable targets (see
-    agents.evaluation_3d)."""
+    agents.evaluation_3d); for an agent of the energy-regulating SLIP, errors from the
+    commanded speed on held-out feasible queries (see agents.evaluation_energy)."""
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym.agents import SteeringAgent
+    from slip_gym.agents.deadbeat_energy import EnergyAgent
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 
+    if isinstance(agent, EnergyAgent):
+        from slip_gym.agents.evaluation_energy import energy_agent_stats, feasible_energy_queries
+
+        return energy_agent_stats(agent, feasible_energy_queries(agent, n_pairs,
+                                                                 seed=seed)).as_dict()
     c = agent.config
     if isinstance(agent, SteeringAgent):
         # imported on use: `slip-gym --help` imports every command module
@@ -59,9 +67,9 @@ def run(args: argparse.Namespace) -> int:
         dataset = load_dataset(args.dataset) if args.dataset else None
         out.mkdir(parents=True, exist_ok=True)
         agent.train(dataset=dataset, log_dir=out / "tensorboard", progress=not args.quiet)
-    elif args.agent == "inverse_net_3d":
+    elif args.agent in ("inverse_net_3d", "inverse_net_energy"):
         if args.dataset or args.resume or args.total_steps or args.init:
-            raise ValueError("inverse_net_3d takes no --dataset/--resume/--total-steps/--init")
+            raise ValueError(f"{args.agent} takes no --dataset/--resume/--total-steps/--init")
         out.mkdir(parents=True, exist_ok=True)
         agent.train(log_dir=out / "tensorboard", progress=not args.quiet)
     elif args.agent in ("ppo", "ppo_3d"):
@@ -78,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
     line = stats_class(**{**stats, "n": int(stats["n"])}).line()
     print(f"{args.agent}: built/trained in {seconds:.1f} s, saved to {path}")
     print(f"held-out tracking error on the template: {line}")
-    if args.agent in ("inverse_net", "inverse_net_3d"):
+    if args.agent in ("inverse_net", "inverse_net_3d", "inverse_net_energy"):
         print("training: " + json.dumps(agent.info.get("training", {})))
     robot = agent.info.get("training", {}).get("robot_strides")
     if robot is not None:
@@ -97,7 +105,10 @@ def register(subparsers: Any) -> None:
         "on held-out feasible pairs of the template and save it atomically to --out. The "
         "_3d agents steer the spatial SLIP (slip_gym/SlipReturnMap3D-v0): they are "
         "evaluated on held-out reachable (speed, heading change) targets by their speed and "
-        "heading errors. TensorBoard logs go to OUT/tensorboard, PPO checkpoints to "
+        "heading errors. The _energy agents serve the energy-regulating SLIP "
+        "(slip_gym/SlipReturnMapEnergy-v0, --params g1_energy): they are evaluated on "
+        "held-out feasible (speed, target, energy) queries by their error from the "
+        "commanded speed. TensorBoard logs go to OUT/tensorboard, PPO checkpoints to "
         "OUT/checkpoints. PPO "
         "trains on the env its config's env_id names: slip_gym/SlipReturnMap-v0 (the "
         "template) or slip_gym/HumanoidRun-v0 (the G1, one step per stride, e.g. "
@@ -115,7 +126,7 @@ def register(subparsers: Any) -> None:
                    help="SLIP parameter set in configs/slip/ or a YAML path (default: human)")
     p.add_argument("--dataset", default=None,
                    help="inverse_net: train on this .npz (default: generate one per config; "
-                   "inverse_net_3d always generates its own)")
+                   "inverse_net_3d and inverse_net_energy always generate their own)")
     p.add_argument("--resume", default=None,
                    help="ppo, ppo_3d: resume from this checkpoint .zip (or 'latest' in "
                    "OUT/checkpoints)")
