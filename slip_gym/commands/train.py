@@ -26,6 +26,7 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 
     if isinstance(agent, EnergyAgent):
+        # imported on use: `slip-gym --help` imports every command module
         from slip_gym.agents.evaluation_energy import energy_agent_stats, feasible_energy_queries
 
         return energy_agent_stats(agent, feasible_energy_queries(agent, n_pairs,

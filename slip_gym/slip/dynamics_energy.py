@@ -27,9 +27,8 @@ ends with a chosen mechanical energy ``E'`` (``next_energy``):
    ``d > 0`` (a push-off) adds energy, ``d < 0`` removes it. Taking ``T_b`` and ``V_b``
    from the integrated state (not ``E`` minus the model's spring energy) cancels the
    compression phase's integration error, so the lift-off energy is ``E'`` to the
-   decompression's integration error alone. ``E' <= T_b + V_b`` asks the leg to give
-   back less than nothing: the leg cannot push the mass off the ground, status
-   ``fall`` (the mass never lifts off).
+   decompression's integration error alone. ``E' <= T_b + V_b`` would leave the spring
+   no energy to push with: the mass never lifts off, status ``fall``.
 4. Decompression with rest length ``l0 + d`` from the bottom, the same step, to
    lift-off at ``r = l0 + d`` (``r' > 0``), located by Newton's method in time on
    ``r - (l0 + d)`` (each iterate a fresh DOP853 step from the last state before the
