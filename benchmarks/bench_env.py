@@ -4,8 +4,8 @@ the compiled return map per step), and PPO training wall time with SB3's
 ``DummyVecEnv`` against the batched env. With the default target schedule a new target
 is drawn every 5 strides from the speeds 9 sampled angles reach, so a step costs about
 1 + 9/5 strides of the return map in either vector env (the batched env integrates them
-side by side in SIMD lanes); a third case holds each target for the whole episode to
-show the stepping alone.
+side by side in SIMD lanes, and makes the resets' draws in the same compiled call); a
+third case holds each target for the whole episode to show the stepping alone.
 
 Two policies: a fixed 68-degree angle (episodes run long, so steps dominate) and
 uniform random angles drawn in advance (episodes end after a few strides, so resets
@@ -104,7 +104,8 @@ def bench_ppo(steps: int) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=50_000,
                         help="env steps per run (default 50000)")
     parser.add_argument("--repeats", type=int, default=3, help="runs per policy (default 3)")

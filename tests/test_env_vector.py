@@ -1,6 +1,8 @@
 """The batched vector env (``vector_entry_point``) against N sync envs: the same
 observations, rewards, terminations, truncations and infos for the same seeds."""
 
+import copy
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -89,6 +91,26 @@ def test_same_trajectories_with_truncation_kwargs_and_options():
     _same_info(i1, i2, "masked reset")
 
 
+def test_same_trajectories_when_a_truncation_falls_on_a_due_target():
+    """SAME_STEP with truncation at 6 strides and targets held 3: the last stride of an
+    episode draws its due target and then the reset draws its start, from the same
+    generator, in that order."""
+    vec, sync = _pair(5, autoreset_mode=AutoresetMode.SAME_STEP, max_episode_steps=6,
+                      target_hold_strides=3)
+    ends = _run_both(vec, sync, 40, seed=3, low=1.17, high=1.21)
+    assert ends >= 5 * (40 // 6)
+
+
+def test_step_needs_every_sub_environment_reset():
+    env = SlipReturnMapVectorEnv(3)
+    env.reset(seed=0, options={"reset_mask": np.array([True, False, True])})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.full((3, 1), 1.2))
+    env.reset(options={"reset_mask": np.array([False, True, False])})
+    env.step(np.full((3, 1), 1.2))
+    assert all(isinstance(g, np.random.Generator) for g in env.np_random_generators)
+
+
 def test_seeding_reproduces_and_differs():
     a = gym.make_vec(ENV, num_envs=3, vectorization_mode="vector_entry_point")
     b = gym.make_vec(ENV, num_envs=3, vectorization_mode="vector_entry_point")
@@ -165,9 +187,15 @@ def test_lane_kernels_are_the_scalar_functions_to_the_bit():
     """The strides integrated side by side in SIMD lanes (and their lift-offs located
     in lanes) give the scalar return map's speeds and statuses bit for bit, over the
     whole box of speeds and a wide band of angles (every status occurs); the batched
-    target intervals are the single env's; the batched uniform draws are numpy's."""
-    from slip_gym.envs.slip_return_map_v0 import target_interval
-    from slip_gym.envs.slip_return_map_v0_vector import _strides, _uniform
+    target intervals are the single env's; the compiled draws from the sub-environments'
+    generators are numpy's ``uniform`` (``draw_start``, ``draw_target``) and leave each
+    generator in the state numpy's would."""
+    from slip_gym.envs.slip_return_map_v0 import draw_start, draw_target, target_interval
+    from slip_gym.envs.slip_return_map_v0_vector import (
+        _draw_starts,
+        _draw_targets,
+        _strides,
+    )
     from slip_gym.slip import dynamics as _dyn
 
     env = SlipReturnMapVectorEnv(2)
@@ -192,6 +220,27 @@ def test_lane_kernels_are_the_scalar_functions_to_the_bit():
                               e.target_band)
         assert (a[i], b[i], bool(ok[i])) == ref, (s, ref)
 
-    gens = [np.random.default_rng(i) for i in range(50)]
-    draws = _uniform(3.1, 5.1, gens)
-    assert draws.tolist() == [np.random.default_rng(i).uniform(3.1, 5.1) for i in range(50)]
+    # band (4.9, 5.1): many start speeds cannot reach it, so draw_start retries
+    n = 50
+    env = SlipReturnMapVectorEnv(n, target_band=(4.9, 5.1))
+    env.reset(seed=100)
+    e = env._env
+    ref = copy.deepcopy(env.np_random_generators)
+    rows = np.arange(n)
+    v0, a, b = np.empty(n), np.empty(n), np.empty(n)
+    _draw_starts(rows, np.empty(0), env._next_double, env._states, e.config.speed_min,
+                 e.config.speed_max, e._angle_lo, e._angle_hi, e.reachable_samples, *e._args,
+                 *e.target_band, v0, a, b, np.empty(0), np.empty(0))
+    speed_range = (e.config.speed_min, e.config.speed_max)
+    retried = 0
+    for i, rng in enumerate(ref):
+        first = copy.deepcopy(rng).uniform(*speed_range)
+        start, interval = draw_start(rng, speed_range, e._target_interval)
+        assert (v0[i], a[i], b[i]) == (start, *interval[:2]), i
+        retried += start != first
+    assert retried >= 10
+    a[::7] = b[::7]  # one-point intervals: no draw
+    drawn = np.empty(n)
+    _draw_targets(rows, a, b, env._next_double, env._states, drawn)
+    assert drawn.tolist() == [draw_target(rng, (a[i], b[i], True)) for i, rng in enumerate(ref)]
+    assert [g.random() for g in env.np_random_generators] == [g.random() for g in ref]

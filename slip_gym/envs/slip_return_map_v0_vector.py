@@ -16,17 +16,21 @@ that sub-environment (reward 0, not terminated, not truncated, the reset's ``inf
 ``SAME_STEP`` resets at once and puts the last observation and info in
 ``info["final_obs"]`` and ``info["final_info"]``.
 
-Per step one compiled kernel runs the strides of all N, their reward terms, ends and
-the target intervals of the sub-environments that draw a new target (the 9 sampled
-strides of each), with the strides integrated side by side in SIMD lanes
-(:func:`_strides`: the scalar stance step and lift-off location applied lane by lane,
-so every result equals the scalar return map's to the bit); resets of many
-sub-environments are computed together. Only the draws from each sub-environment's
-own generator (``random()``, as numpy's ``uniform`` uses it) are made one at a time.
+Per step one compiled kernel (:func:`_step_kernel`) runs the strides of all N, their
+reward terms and ends, the autoresets and the ``info`` arrays, with the strides
+integrated side by side in SIMD lanes (:func:`_strides`: the scalar stance step and
+lift-off location applied lane by lane, so every result equals the scalar return map's
+to the bit). The target intervals of the sub-environments that draw a new target and
+of those that reset (the 9 sampled strides of each) go through the lanes together, and
+the draws are made inside the kernel from each sub-environment's own generator: the
+C function ``Generator.random()`` calls (numpy's ``BitGenerator.ctypes`` interface) on
+that generator's state, so each value and each generator's state are those of the
+single env's ``uniform`` calls.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 from typing import Any, ClassVar
 
@@ -58,7 +62,9 @@ _STEP_FLOAT_KEYS = ("next_apex_speed", "target_speed", "next_target_speed", "tou
 _RESET_OPTIONS = frozenset({"apex_speed", "target_schedule", "reset_mask"})
 
 
-_STATUS_OBJECTS = np.array(STATUS_NAMES, dtype=object)
+#: status names by code, and None (the masked entries of a vector info) at the end
+_STATUS_OBJECTS = np.array([*STATUS_NAMES, None], dtype=object)
+_NO_STATUS = len(STATUS_NAMES)
 
 #: strides integrated side by side (SIMD lanes of one core)
 _LANES = 8
@@ -247,82 +253,216 @@ def _target_intervals(v, angle_lo, angle_hi, samples, m, k, l0, g, E, band_lo, b
 
 
 @nb.njit(cache=True)
-def _step_kernel(speed, target, strides, all_within, live, angle, scheduled, schedule, hold,
-                 limit, penalty, tol, horizon, two, angle_lo, angle_hi, samples, band_lo,
-                 band_hi, m, k, l0, g, E, out_v, out_code, out_ok, out_error, out_tracking,
-                 out_failure, out_height, out_reward, out_terminated, out_truncated,
-                 out_due, out_a, out_b):  # pragma: no cover - compiled
-    """One step of every live sub-environment, as :meth:`SlipReturnMapEnv.step` does it:
-    the return map (:func:`_strides`), the reward terms, the apex height, termination
-    and truncation at ``limit`` strides (``limit`` 0: none), and the next target: from
-    the schedule, or ``out_due`` where one is drawn now, with its interval ``[out_a,
-    out_b]`` (:func:`_target_intervals`) left to the caller's generators. ``speed``,
-    ``target``, ``strides`` and ``all_within`` are updated in place. A failure costs
-    ``penalty * max(1, horizon - strides)``
+def _draw_starts(rows, pre_speed, next_double, states, low, high, angle_lo, angle_hi,
+                 samples, m, k, l0, g, E, band_lo, band_hi, v0, a, b, pre_a,
+                 pre_b):  # pragma: no cover - compiled
+    """``draw_start`` of the sub-environments ``rows``: from each one's own generator a
+    start speed ``low + (high - low) * random()`` (numpy's ``uniform``) until the target
+    band is reachable from it, at most 100 tries, and its target interval ``[a, b]``.
+    The intervals of ``pre_speed`` (targets due in the same step) are computed in the
+    first batch too (``pre_a``, ``pre_b``), so that one call of :func:`_strides` fills
+    the lanes with the strides of both. ``next_double`` is the generators' C function
+    (``BitGenerator.ctypes.next_double``, which ``Generator.random()`` calls) and
+    ``states[i]`` the state address of sub-environment ``i``'s generator: every draw is
+    the one ``random()`` would make and advances the same state."""
+    p = pre_speed.shape[0]
+    n = rows.shape[0]
+    speeds = np.empty(p + n)
+    speeds[:p] = pre_speed
+    for j in range(n):
+        v0[j] = low + (high - low) * next_double(states[rows[j]])
+        speeds[p + j] = v0[j]
+    aa, bb, ok = np.empty(p + n), np.empty(p + n), np.empty(p + n, np.bool_)
+    _target_intervals(speeds, angle_lo, angle_hi, samples, m, k, l0, g, E, band_lo, band_hi,
+                      aa, bb, ok)
+    pre_a[:] = aa[:p]
+    pre_b[:] = bb[:p]
+    pending = np.empty(n, np.int64)
+    n_pending = 0
+    for j in range(n):
+        a[j], b[j] = aa[p + j], bb[p + j]
+        if not ok[p + j]:
+            pending[n_pending] = j
+            n_pending += 1
+    tries = 1
+    while n_pending and tries < 100:
+        tries += 1
+        vv = np.empty(n_pending)
+        for q in range(n_pending):
+            j = pending[q]
+            v0[j] = low + (high - low) * next_double(states[rows[j]])
+            vv[q] = v0[j]
+        aa, bb, ok = np.empty(n_pending), np.empty(n_pending), np.empty(n_pending, np.bool_)
+        _target_intervals(vv, angle_lo, angle_hi, samples, m, k, l0, g, E, band_lo, band_hi,
+                          aa, bb, ok)
+        left = 0
+        for q in range(n_pending):
+            j = pending[q]
+            a[j], b[j] = aa[q], bb[q]
+            if not ok[q]:
+                pending[left] = j
+                left += 1
+        n_pending = left
+
+
+@nb.njit(cache=True)
+def _draw_targets(rows, a, b, next_double, states, out):  # pragma: no cover - compiled
+    """``draw_target`` of the intervals ``[a[j], b[j]]`` from the generators of ``rows``
+    (see :func:`_draw_starts`): numpy's ``uniform(a, b)``, no draw where ``a == b``."""
+    for j in range(rows.shape[0]):
+        d = next_double(states[rows[j]]) if a[j] != b[j] else 0.0
+        out[j] = a[j] + (b[j] - a[j]) * d
+
+
+@nb.njit(cache=True)
+def _step_kernel(speed, target, strides, all_within, live, same_step, angle, clipped,
+                 scheduled, schedule, hold, limit, penalty, tol, horizon, two, angle_lo,
+                 angle_hi, samples, band_lo, band_hi, start_lo, start_hi, none_code,
+                 next_double, states, m, k, l0, g, E, out_obs, out_last_obs, out_v,
+                 out_code, out_target, out_next_target, out_angle, out_clipped, out_error,
+                 out_tracking, out_failure, out_height, out_success, out_reward,
+                 out_terminated, out_truncated, out_ended, out_start,
+                 out_start_height):  # pragma: no cover - compiled
+    """One step of every sub-environment, as :meth:`SlipReturnMapEnv.step` and the
+    autoreset do it, the ``info`` arrays included.
+
+    The sub-environments in ``live`` take a stride (:func:`_strides`): reward terms, the
+    apex height, termination, truncation at ``limit`` strides (``limit`` 0: none) and the
+    next target, from the schedule or drawn every ``hold`` strides from the interval
+    of the new speed. Those that end reset: with ``same_step`` the ones done now, else
+    the ones not in ``live`` (done at the last step), each drawing its start speed and
+    target (:func:`_draw_starts`, :func:`_draw_targets`) after any target due in this
+    step; the intervals of the due targets and of the starts are computed together.
+    ``speed``, ``target``, ``strides`` and ``all_within`` are updated in place. A
+    failure costs ``penalty * max(1, horizon - strides)``
     (:func:`~slip_gym.envs.stride_task.forfeited_strides`).
+
+    The step's ``info`` arrays hold 0 (status code ``none_code``) outside ``live``, as
+    Gymnasium's masked vector infos; without ``same_step`` the starts' ``target_speed``
+    and ``apex_height`` are written into them (a resetting sub-environment takes no
+    stride), so they are the whole step's info. ``out_last_obs`` is each observation
+    before any reset (``final_obs``), ``out_obs`` after.
 
     ``two`` is 2.0, passed at run time so that ``v ** two`` stays libm's ``pow``, which
     Python's float ``**`` in the single env calls (a constant 2 compiles to ``v * v``,
     which differs in the last bit for about 0.1 % of speeds)."""
     nan = math.nan
+    n_env = speed.shape[0]
     idx = np.flatnonzero(live)
     v_live = np.empty(idx.size)
     code_live = np.empty(idx.size, np.int64)
     _strides(speed[idx], angle[idx], m, k, l0, g, E, v_live, code_live)
-    for i in range(speed.shape[0]):
-        out_ok[i] = False
-        out_height[i] = nan
+    for i in range(n_env):
         out_v[i] = 0.0
-        out_code[i] = 0
-        out_error[i] = nan
+        out_code[i] = none_code
+        out_target[i] = 0.0
+        out_next_target[i] = 0.0
+        out_angle[i] = 0.0
+        out_clipped[i] = False
+        out_error[i] = 0.0
         out_tracking[i] = 0.0
         out_failure[i] = 0.0
+        out_height[i] = 0.0
+        out_success[i] = False
         out_reward[i] = 0.0
         out_terminated[i] = False
         out_truncated[i] = False
-        out_due[i] = False
+        out_ended[i] = not same_step and not live[i]
+        out_start[i] = 0.0
+        out_start_height[i] = 0.0
+    due = np.empty(idx.size, np.int64)
     n_due = 0
     for n in range(idx.size):
         i = idx[n]
         status = code_live[n]
         vx = v_live[n]
         out_code[i] = status
+        out_target[i] = target[i]
+        out_angle[i] = angle[i]
+        out_clipped[i] = clipped[i]
         if status == _dyn.OK:
             out_v[i] = vx
             err = abs(vx - target[i]) / target[i]
-            out_ok[i] = True
             out_error[i] = err
             out_tracking[i] = -err
             speed[i] = vx
             out_height[i] = (E - 0.5 * m * vx**two) / (m * g)
         else:
             out_v[i] = nan
+            out_error[i] = nan
+            out_height[i] = nan
             out_failure[i] = -penalty * max(1, horizon - strides[i])
             out_terminated[i] = True
         out_reward[i] = out_tracking[i] + out_failure[i]
         strides[i] += 1
         out_truncated[i] = limit > 0 and strides[i] >= limit
         all_within[i] = all_within[i] and out_error[i] <= tol
+        out_success[i] = all_within[i]
+        if same_step:
+            out_ended[i] = out_terminated[i] or out_truncated[i]
         if status == _dyn.OK:
             if scheduled[i]:
                 target[i] = schedule[min(strides[i], schedule.shape[0] - 1)]
             elif strides[i] % hold == 0:
-                out_due[i] = True
+                due[n_due] = i
                 n_due += 1
+    due = due[:n_due]
+    # a sub-environment both due and ending (truncated on a due stride) draws its due
+    # target before its start speed, so its start goes in a second batch
+    n_first = 0
+    n_second = 0
+    first = np.empty(n_env, np.int64)
+    second = np.empty(n_env, np.int64)
+    is_due = np.zeros(n_env, np.bool_)
+    is_due[due] = True
+    for i in range(n_env):
+        if out_ended[i]:
+            if is_due[i]:
+                second[n_second] = i
+                n_second += 1
+            else:
+                first[n_first] = i
+                n_first += 1
+    first = first[:n_first]
+    second = second[:n_second]
+    v0, a, b = np.empty(n_first), np.empty(n_first), np.empty(n_first)
+    due_a, due_b = np.empty(n_due), np.empty(n_due)
+    if n_due or n_first:
+        _draw_starts(first, speed[due], next_double, states, start_lo, start_hi, angle_lo,
+                     angle_hi, samples, m, k, l0, g, E, band_lo, band_hi, v0, a, b, due_a,
+                     due_b)
     if n_due:
-        due = np.flatnonzero(out_due)
-        a, b, ok = np.empty(n_due), np.empty(n_due), np.empty(n_due, np.bool_)
-        _target_intervals(speed[due], angle_lo, angle_hi, samples, m, k, l0, g, E, band_lo,
-                          band_hi, a, b, ok)
-        out_a[due] = a
-        out_b[due] = b
-
-
-def _uniform(low: float, high: float, rngs: list[np.random.Generator]) -> np.ndarray:
-    """``rng.uniform(low, high)`` of every generator: numpy's ``uniform`` is ``low +
-    (high - low) * random()``, the same IEEE operations as here, so each value and each
-    generator's state are those of the scalar call, at a third of its cost."""
-    return low + (high - low) * np.array([r.random() for r in rngs])
+        drawn = np.empty(n_due)
+        _draw_targets(due, due_a, due_b, next_double, states, drawn)
+        target[due] = drawn
+    for i in idx:
+        out_next_target[i] = target[i]
+    for i in range(n_env):
+        out_last_obs[i, 0] = speed[i]
+        out_last_obs[i, 1] = target[i]
+    v0_2, a_2, b_2 = np.empty(n_second), np.empty(n_second), np.empty(n_second)
+    if n_second:
+        _draw_starts(second, np.empty(0), next_double, states, start_lo, start_hi, angle_lo,
+                     angle_hi, samples, m, k, l0, g, E, band_lo, band_hi, v0_2, a_2, b_2,
+                     np.empty(0), np.empty(0))
+    for rows, starts, lo, hi in ((first, v0, a, b), (second, v0_2, a_2, b_2)):
+        drawn = np.empty(rows.size)
+        _draw_targets(rows, lo, hi, next_double, states, drawn)
+        for j in range(rows.size):
+            i = rows[j]
+            speed[i] = starts[j]
+            target[i] = drawn[j]
+            strides[i] = 0
+            all_within[i] = True
+            scheduled[i] = False
+            out_start[i] = starts[j]
+            out_start_height[i] = (E - 0.5 * m * starts[j]**two) / (m * g)
+            if not same_step:
+                out_target[i] = target[i]
+                out_height[i] = out_start_height[i]
+    for i in range(n_env):
+        out_obs[i, 0] = speed[i]
+        out_obs[i, 1] = target[i]
 
 
 @nb.njit(cache=True)
@@ -424,6 +564,10 @@ class SlipReturnMapVectorEnv(VectorEnv):
         self.render_mode = None
         self._args = e._args
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
+        # the state address of each generator and their C draw (see _draw_starts)
+        self._states = np.zeros(num_envs, np.uintp)
+        self._next_double: Any = None
+        self._seeded = np.zeros(num_envs, bool)
         self._speed = np.full(num_envs, np.nan)
         self._target = np.full(num_envs, np.nan)
         self._strides = np.zeros(num_envs, np.int64)
@@ -435,9 +579,25 @@ class SlipReturnMapVectorEnv(VectorEnv):
         self._out_status = np.empty(num_envs, np.int64)
 
     @property
-    def np_random_generators(self) -> list[np.random.Generator | None]:
-        """Each sub-environment's generator (what ``env.np_random`` is in a single env)."""
-        return self._rngs
+    def np_random_generators(self) -> tuple[np.random.Generator | None, ...]:
+        """Each sub-environment's generator (what ``env.np_random`` is in a single env);
+        ``reset(seed=...)`` replaces them."""
+        return tuple(self._rngs)
+
+    def _seed(self, i: int, seed: int | None) -> None:
+        """A new generator for sub-environment ``i`` (``seeding.np_random``'s PCG64), and
+        its state address for the compiled draws."""
+        rng, _ = seeding.np_random(seed)
+        bits = rng.bit_generator.ctypes
+        if self._next_double is None:
+            self._next_double = bits.next_double
+        elif ctypes.cast(bits.next_double, ctypes.c_void_p).value != ctypes.cast(
+                self._next_double, ctypes.c_void_p).value:  # pragma: no cover - numpy
+            raise RuntimeError("the sub-environments' generators draw with different "
+                               "functions")
+        self._rngs[i] = rng  # holds the state the address points to
+        self._states[i] = bits.state_address
+        self._seeded[i] = True
 
     # -- resets ---------------------------------------------------------------------------
 
@@ -450,16 +610,6 @@ class SlipReturnMapVectorEnv(VectorEnv):
                           e.reachable_samples, *self._args, *e.target_band, a, b, ok)
         return a, b, ok
 
-    def _draw_targets(self, rows: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """``draw_target`` of the intervals ``[a, b]`` of the sub-environments ``rows``
-        (finite speeds): no draw where ``a == b``, where ``a + (b - a) * 0`` is ``a``."""
-        d = np.zeros(a.size)
-        draw = np.flatnonzero(a != b)
-        if draw.size:
-            rngs = self._rngs
-            d[draw] = [rngs[i].random() for i in rows[draw].tolist()]
-        return a + (b - a) * d  # numpy's uniform(a, b) (see _uniform)
-
     def _reset_many(self, idx: list[int], seeds: list[int | None] | None,
                     options: dict[str, Any]) -> None:
         """The sub-environments ``idx`` as :meth:`SlipReturnMapEnv.reset` resets each
@@ -471,24 +621,20 @@ class SlipReturnMapVectorEnv(VectorEnv):
         rngs = self._rngs
         for i in idx:
             if (seeds is not None and seeds[i] is not None) or rngs[i] is None:
-                rngs[i], _ = seeding.np_random(None if seeds is None else seeds[i])
-        n = len(idx)
+                self._seed(i, None if seeds is None else seeds[i])
+        rows = np.asarray(idx, np.int64)
+        n = rows.size
+        e = self._env
         scheduled = "target_schedule" in options
         if "apex_speed" in options:
             v0 = np.full(n, float(options["apex_speed"]))
-            a, b, ok = self._intervals(v0) if not scheduled else (None, None, None)
+            a, b, _ = self._intervals(v0) if not scheduled else (None, None, None)
         else:
-            e = self._env
-            low, high = e.config.speed_min, e.config.speed_max
             v0, a, b = np.empty(n), np.empty(n), np.empty(n)
-            pending = np.arange(n)
-            for _ in range(100):  # draw_start
-                v0[pending] = _uniform(low, high, [rngs[idx[j]] for j in pending.tolist()])
-                a[pending], b[pending], ok = self._intervals(v0[pending])
-                pending = pending[~ok]
-                if not pending.size:
-                    break
-        rows = np.asarray(idx)
+            _draw_starts(rows, np.empty(0), self._next_double, self._states,
+                         e.config.speed_min, e.config.speed_max, e._angle_lo, e._angle_hi,
+                         e.reachable_samples, *self._args, *e.target_band, v0, a, b,
+                         np.empty(0), np.empty(0))
         self._speed[rows] = v0
         self._strides[rows] = 0
         self._all_within[rows] = True
@@ -496,7 +642,9 @@ class SlipReturnMapVectorEnv(VectorEnv):
         if scheduled:
             self._target[rows] = self._schedule[0]
             return
-        self._target[rows] = self._draw_targets(rows, a, b)
+        target = np.empty(n)
+        _draw_targets(rows, a, b, self._next_double, self._states, target)
+        self._target[rows] = target
 
     def _check_options(self, options: dict[str, Any]) -> dict[str, Any]:
         """The reset options as the single env checks them (``apex_speed`` as a float)."""
@@ -573,55 +721,59 @@ class SlipReturnMapVectorEnv(VectorEnv):
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:
-        if self._rngs[0] is None:
-            raise RuntimeError("call reset() before step()")
+        if not self._seeded.all():
+            raise RuntimeError("call reset() before step(): a reset of every sub-environment")
         angle, clipped = self._angles(actions)
         n = self.num_envs
         e = self._env
-        next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
-        resetting = self._autoreset if next_step else np.zeros(n, bool)
-        live = ~resetting
-        target = self._target.copy()
-        v_next, codes, ok = np.empty(n), np.empty(n, np.int64), np.empty(n, bool)
-        error, reward_tracking, reward_failure, apex_height, rewards, a, b = (
-            np.empty(n) for _ in range(7))
-        terminated, truncated, due = (np.empty(n, bool) for _ in range(3))
-        _step_kernel(self._speed, self._target, self._strides, self._all_within, live, angle,
-                     self._scheduled, self._schedule, e.target_hold_strides,
-                     self.max_episode_steps or 0, e.failure_penalty, e.success_tolerance,
-                     e.episode_horizon, 2.0, e._angle_lo, e._angle_hi, e.reachable_samples,
-                     *e.target_band, *self._args, v_next, codes, ok, error, reward_tracking,
-                     reward_failure, apex_height, rewards, terminated, truncated, due, a, b)
-        if due.any():
-            rows = np.flatnonzero(due)
-            self._target[rows] = self._draw_targets(rows, a[rows], b[rows])
-
+        same_step = self.autoreset_mode == AutoresetMode.SAME_STEP
+        live = ~self._autoreset
+        obs, last_obs = np.empty((n, 2), np.float32), np.empty((n, 2), np.float32)
+        (v_next, target, next_target, angles, error, reward_tracking, reward_failure,
+         apex_height, rewards, start, start_height) = (np.empty(n) for _ in range(11))
+        codes = np.empty(n, np.int64)
+        clipped_out, success, terminated, truncated, ended = (np.empty(n, bool)
+                                                              for _ in range(5))
+        _step_kernel(self._speed, self._target, self._strides, self._all_within, live,
+                     same_step, angle, clipped, self._scheduled, self._schedule,
+                     e.target_hold_strides, self.max_episode_steps or 0, e.failure_penalty,
+                     e.success_tolerance, e.episode_horizon, 2.0, e._angle_lo, e._angle_hi,
+                     e.reachable_samples, *e.target_band, e.config.speed_min,
+                     e.config.speed_max, _NO_STATUS, self._next_double, self._states,
+                     *self._args, obs, last_obs, v_next, codes, target, next_target, angles,
+                     clipped_out, error, reward_tracking, reward_failure, apex_height,
+                     success, rewards, terminated, truncated, ended, start, start_height)
         step_info: dict[str, Any] = {
             "next_apex_speed": v_next, "target_speed": target,
-            "next_target_speed": self._target.copy(), "touchdown_angle": angle,
+            "next_target_speed": next_target, "touchdown_angle": angles,
             "apex_height": apex_height, "tracking_error": error,
             "reward_tracking": reward_tracking, "reward_failure": reward_failure,
-            "status": _STATUS_OBJECTS[codes], "action_clipped": clipped,
-            "is_success": self._all_within.copy()}
-        done = terminated | truncated
-        if next_step:
-            info = _masked(step_info, live)
-            ended = resetting
-        else:
-            info = _masked(step_info, live & ~done)
-            ended = done
-            if done.any():
-                last = self._obs()
-                final_obs = np.full(n, None, dtype=object)
-                for i in np.flatnonzero(done).tolist():
-                    final_obs[i] = last[i]
-                info["final_obs"], info["_final_obs"] = final_obs, done.copy()
-                info["final_info"], info["_final_info"] = _masked(step_info, done), done.copy()
-        if ended.any():
-            self._reset_many(np.flatnonzero(ended).tolist(), None, {})
-            info = _merge(info, self._reset_info(ended))
-        obs = self._obs()
-        self._autoreset = done if next_step else np.zeros(n, bool)
+            "status": _STATUS_OBJECTS[codes], "action_clipped": clipped_out,
+            "is_success": success}
+        any_ended = bool(ended.any())
+        if not same_step:
+            # the kernel wrote the starts' target_speed and apex_height into the step's
+            info: dict[str, Any] = {}
+            if live.any():
+                for key, value in step_info.items():
+                    info[key], info[f"_{key}"] = value, live.copy()
+            if any_ended:
+                info["apex_speed"], info["_apex_speed"] = start, ended.copy()
+                for key in ("target_speed", "apex_height"):
+                    info[key], info[f"_{key}"] = step_info[key], live | ended
+            self._autoreset = terminated | truncated
+            return obs, rewards, terminated, truncated, info
+        info = _masked(step_info, ~ended)
+        if any_ended:
+            final_obs = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(ended).tolist():
+                final_obs[i] = last_obs[i]
+            info["final_obs"], info["_final_obs"] = final_obs, ended.copy()
+            info["final_info"], info["_final_info"] = _masked(step_info, ended), ended.copy()
+            info = _merge(info, {"apex_speed": start, "_apex_speed": ended,
+                                 "target_speed": np.where(ended, self._target, 0.0),
+                                 "_target_speed": ended, "apex_height": start_height,
+                                 "_apex_height": ended})
         return obs, rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs: Any) -> None:
