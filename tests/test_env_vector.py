@@ -111,6 +111,27 @@ def test_step_needs_every_sub_environment_reset():
     assert all(isinstance(g, np.random.Generator) for g in env.np_random_generators)
 
 
+def test_a_copy_draws_from_its_own_generators():
+    """deepcopy and pickle: the copy goes on as the original would, and leaves the
+    original's generators alone."""
+    import pickle
+
+    env = SlipReturnMapVectorEnv(4)
+    env.reset(seed=1)
+    space = env.single_action_space
+    actions = np.random.default_rng(0).uniform(space.low, space.high, (30, 4, 1))
+    for copy_of in (copy.deepcopy, lambda e: pickle.loads(pickle.dumps(e))):
+        twin = copy_of(env)
+        states = [g.bit_generator.state for g in env.np_random_generators]
+        outs = [twin.step(a) for a in actions]
+        assert [g.bit_generator.state for g in env.np_random_generators] == states
+        for a, out in zip(actions, outs, strict=True):
+            mine = env.step(a)
+            for x, y in zip(mine[:4], out[:4], strict=True):
+                np.testing.assert_array_equal(x, y)
+        env.reset(seed=1)
+
+
 def test_seeding_reproduces_and_differs():
     a = gym.make_vec(ENV, num_envs=3, vectorization_mode="vector_entry_point")
     b = gym.make_vec(ENV, num_envs=3, vectorization_mode="vector_entry_point")

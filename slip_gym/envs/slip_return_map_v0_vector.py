@@ -599,6 +599,21 @@ class SlipReturnMapVectorEnv(VectorEnv):
         self._states[i] = bits.state_address
         self._seeded[i] = True
 
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_next_double"] = None  # a C function pointer, found again from the copies
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """A copy (``copy.deepcopy``, pickle) draws from its own copies of the
+        generators: their state addresses, not the original's."""
+        self.__dict__.update(state)
+        self._states = np.zeros(self.num_envs, np.uintp)
+        for i, rng in enumerate(self._rngs):
+            if rng is not None:
+                self._states[i] = rng.bit_generator.ctypes.state_address
+                self._next_double = rng.bit_generator.ctypes.next_double
+
     # -- resets ---------------------------------------------------------------------------
 
     def _intervals(self, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
