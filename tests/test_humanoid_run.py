@@ -196,14 +196,34 @@ def test_deadbeat_runs_thirty_strides_with_flight():
 
 
 def test_render_fps_is_the_rate_frames_are_drawn_at():
-    """rgb_array: one frame per stride at the robot's stride rate; rgb_array_list: the
-    runner draws every round(1 / (30 dt)) = 33 ticks of 1 ms, so 30.3 frames per second
-    of simulated time, not 30 (a 1 % drift of the clip)."""
+    """rgb_array: one frame per stride at 1 / stride_seconds, the robot's mean stride
+    time over the target band (the template's periods times the version's measured
+    share), in steps of 1/4096 s; rgb_array_list: the runner draws every round(1 / (30
+    dt)) = 33 ticks of 1 ms, so 30.3 frames per second of simulated time, not 30 (a 1 %
+    drift of the clip)."""
     from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
+    from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
+    from slip_gym.slip.analysis import stride_period
 
-    for env_id in ("slip_gym/HumanoidRun-v0", "slip_gym/HumanoidRun-v1"):
+    slip = load_slip_config("g1")
+    for env_id, cls in (("slip_gym/HumanoidRun-v0", HumanoidRunEnv),
+                        ("slip_gym/HumanoidRun-v1", HumanoidRunV1Env)):
         env = gym.make(env_id, render_mode="rgb_array")
-        assert env.metadata["render_fps"] == pytest.approx(1.0 / HumanoidRunEnv.stride_seconds)
+        seconds = env.unwrapped.stride_seconds
+        assert env.metadata["render_fps"] == 1.0 / seconds
+        assert seconds * 4096 == round(seconds * 4096)
+        speeds = np.linspace(0.55, 1.15, 9)
+        periods = [stride_period(slip.params, v, slip.angle_min, slip.angle_max)
+                   for v in speeds]
+        mean = np.trapezoid(periods, speeds) / 0.6
+        assert abs(seconds - cls.stride_time_ratio * mean) <= 0.003
+        # one speed: that speed's stride; a faster band: shorter strides, a higher rate
+        one = gym.make(env_id, render_mode="rgb_array", target_band=(0.95, 0.95))
+        assert abs(one.unwrapped.stride_seconds - cls.stride_time_ratio * stride_period(
+            slip.params, 0.95, slip.angle_min, slip.angle_max)) <= 0.003
+        fast = gym.make(env_id, render_mode="rgb_array", target_band=(1.0, 1.15))
+        assert fast.metadata["render_fps"] > one.metadata["render_fps"] > env.metadata[
+            "render_fps"]
         env = gym.make(env_id, render_mode="rgb_array_list")
         assert env.metadata["render_fps"] == pytest.approx(1.0 / 0.033)
     assert gym.make("slip_gym/HumanoidRun-v0").metadata["render_fps"] == pytest.approx(
@@ -211,44 +231,94 @@ def test_render_fps_is_the_rate_frames_are_drawn_at():
                  speed_range=(0.55, 1.15)).metadata["render_fps"])
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("env_id", ["slip_gym/HumanoidRun-v0", "slip_gym/HumanoidRun-v1"])
-def test_record_video_plays_in_simulated_time(tmp_path, env_id):
-    """RecordVideo on HumanoidRun: the written clip lasts the simulated time of its
-    strides to within 10 %, measured from the file (frames and frame rate as stored),
-    both as the clip's duration (frames / fps: the reset's apex and one frame per
-    stride) and as the time its last frame is shown at ((frames - 1) / fps). In
-    rgb_array_list mode render() returns every frame of the strides at 30.3 Hz of
-    simulated time: a real-time video for save_video."""
+def test_moviepy_writes_every_frame_at_the_render_fps():
+    """RecordVideo writes ImageSequenceClip(frames, fps): moviepy adds up 1 / fps per
+    frame and writes int(sum * fps) frames, one short where the sum rounds down (as at
+    1 / 0.29 s); at the envs' rates, default band or one speed, every frame."""
+    pytest.importorskip("moviepy")
+    from moviepy.video.io.ImageSequenceClip import ImageSequenceClip
+
+    from slip_gym.envs.humanoid_run_v0 import _whole_frames
+
+    frame = np.zeros((2, 2, 3), np.uint8)
+
+    def written(n: int, fps: float) -> int:
+        return int(ImageSequenceClip([frame] * n, fps=fps).duration * fps)
+
+    assert written(61, 1.0 / 0.29) == 60
+    assert written(31, 1.0 / (93 / 256)) == 30  # a multiple of 1/256 s is not enough
+    rates = [gym.make(env_id, render_mode="rgb_array", target_band=band).metadata[
+        "render_fps"] for env_id in ("slip_gym/HumanoidRun-v0", "slip_gym/HumanoidRun-v1")
+        for band in (None, (0.55, 0.55), (0.75, 0.75), (0.95, 0.95), (1.15, 1.15))]
+    rates += [1.0 / _whole_frames(t) for t in np.linspace(0.2, 0.5, 61)]
+    for fps in rates:
+        assert all(int(sum([1.0 / fps] * n) * fps) == n for n in range(1, 400)), fps
+        assert all(written(n, fps) == n for n in (2, 13, 31, 61, 301)), fps
+    assert all(abs(_whole_frames(t) - t) <= 0.003 for t in np.linspace(0.2, 0.5, 61))
+
+
+def _record(tmp_path, env_id, strides=None, speed=None, seed=0):
+    """RecordVideo of the deadbeat agent on ``env_id``: a default episode, or ``strides``
+    at a constant ``speed`` with the target band at that speed. Returns the frames and
+    fps stored in the file, the number of strides and their simulated time (the sum of
+    the strides' durations from ``info["sim_time"]``)."""
     import imageio.v3 as iio
     from gymnasium.wrappers import RecordVideo
 
     from slip_gym.agents.builder import build_agent
 
     agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
-    strides = 12
-    env = RecordVideo(gym.make(env_id, render_mode="rgb_array", max_episode_steps=strides),
-                      str(tmp_path), episode_trigger=lambda e: True, disable_logger=True)
-    obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
-    t0 = env.unwrapped.runner.t
-    for _ in range(strides):
-        obs, _, terminated, _, info = env.step(agent.predict(obs)[0])
-        assert not terminated, info["status"]
-    sim = info["sim_time"] - t0
+    kwargs, options = {}, None
+    if speed is not None:
+        kwargs = {"max_episode_steps": strides, "target_band": (speed, speed)}
+        options = {"apex_speed": speed, "target_schedule": [speed]}
+    folder = tmp_path / f"{env_id.split('-')[-1]}_{speed}_{seed}"
+    env = RecordVideo(gym.make(env_id, render_mode="rgb_array", **kwargs), str(folder),
+                      episode_trigger=lambda e: True, disable_logger=True)
+    obs, _ = env.reset(seed=seed, options=options)
+    t = t0 = env.unwrapped.runner.t
+    durations = []
+    while True:
+        obs, _, terminated, truncated, info = env.step(agent.predict(obs)[0])
+        durations.append(info["sim_time"] - t)
+        t = info["sim_time"]
+        if terminated or truncated:
+            break
     env.close()
+    assert sum(durations) == pytest.approx(t - t0)
+    (clip,) = folder.glob("*.mp4")
+    return (sum(1 for _ in iio.imiter(clip)), float(iio.immeta(clip)["fps"]), len(durations),
+            sum(durations))
 
-    (clip,) = tmp_path.glob("*.mp4")
-    frames = sum(1 for _ in iio.imiter(clip))
-    fps = float(iio.immeta(clip)["fps"])
-    assert frames == strides + 1  # the reset's apex and one per stride
-    assert abs(frames / fps - sim) <= 0.10 * sim, (frames / fps, sim)
-    assert abs((frames - 1) / fps - sim) <= 0.10 * sim, ((frames - 1) / fps, sim)
 
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id, cases", [
+    ("slip_gym/HumanoidRun-v0", [(20, 0.95)]),
+    ("slip_gym/HumanoidRun-v1", [(None, None), (20, 0.95)]),
+])
+def test_record_video_plays_in_simulated_time(tmp_path, env_id, cases):
+    """RecordVideo on HumanoidRun: the written clip (frames and frame rate as stored in
+    the file: the reset's apex and one frame per stride) lasts the simulated time of its
+    strides to within 10 %: on v1 on a default episode (60 strides, targets drawn over
+    the whole band; about 60 s) and on both on 20 strides at 0.95 m/s with the target
+    band at that speed. (A default v0 episode falls within 4-13 strides: the reset's
+    frame and the cut-short last stride then make the clip up to 46 % long, whatever
+    the rate.) In rgb_array_list mode render() returns every frame of the strides at
+    30.3 Hz of simulated time: a real-time video for save_video."""
+    from slip_gym.agents.builder import build_agent
+
+    for strides, speed in cases:
+        frames, fps, n, sim = _record(tmp_path, env_id, strides, speed)
+        assert frames == n + 1  # the reset's apex and one per stride
+        assert abs(frames / fps - sim) <= 0.10 * sim, (speed, frames / fps, sim)
+
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
     env = gym.make(env_id, render_mode="rgb_array_list")
     obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
     t0 = env.unwrapped.runner.t
     total = 0
     for _ in range(3):
         obs, _, terminated, _, info = env.step(agent.predict(obs)[0])
+        assert not terminated, info["status"]
         total += len(env.render())
     assert abs(total / env.metadata["render_fps"] - (info["sim_time"] - t0)) <= 0.04

@@ -49,11 +49,15 @@ joint within 1 % of its limit), ``peak_torque_ratio``, ``status``, ``tracking_er
 
 ``render_mode="rgb_array"``: MuJoCo's offscreen renderer, a camera tracking the pelvis
 (set ``MUJOCO_GL=egl`` without a display), one frame per step (the apex a stride ends
-at); ``metadata["render_fps"]`` is the robot's strides per second (``1 /
-stride_seconds``, measured; not the template's, whose strides are 6-10 % longer), so
-``RecordVideo`` (which records one frame per step and one at reset) plays at about the
-simulated pace: 12 strides at 0.95 m/s make a 3.77 s clip for 3.48 s (v0) and 3.71 s
-(v1) simulated. For every frame of a stride, ``render_mode="rgb_array_list"``:
+at); ``metadata["render_fps"]`` is ``1 / stride_seconds``, the robot's mean stride time
+over the env's ``target_band`` (the template's stride periods over the band times the
+share the robot measured, ``stride_time_ratio``; 0.32 s on v1, 0.30 s on v0 for the
+default band), so ``RecordVideo`` (one frame per step and one at reset, written at
+the ``render_fps`` it reads when it wraps the env) plays a default episode at about
+the simulated pace: within 8 % on v1 over six seeds. One rate holds for the whole
+env: a v1 stride lasts 0.36 s at 0.55 m/s and 0.26 s at 1.15 m/s, so for a clip at
+one speed make the env with ``target_band=(v, v)`` (and reset with that speed's
+``target_schedule``). For every frame of a stride, ``render_mode="rgb_array_list"``:
 ``render()`` returns the frames drawn every 33 ms of simulated time (``frame_fps`` 30
 rounded to the 1 ms ticks; ``render_fps`` is 30.3) during the steps since the last
 call, for ``gymnasium.utils.save_video.save_video(frames, fps=env.metadata
@@ -63,6 +67,7 @@ call, for ``gymnasium.utils.save_video.save_video(frames, fps=env.metadata
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -85,6 +90,7 @@ from slip_gym.envs.stride_task import (
     task_config,
 )
 from slip_gym.robots.g1 import ContactSettings
+from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map
 
@@ -92,6 +98,22 @@ __all__ = ["HumanoidRunEnv"]
 
 #: angles sampled to find the speeds the template reaches (as ``SlipReturnMap-v0``)
 _REACHABLE_SAMPLES = 9
+
+
+def _whole_frames(seconds: float) -> float:
+    """The frame time nearest to ``seconds`` [s] in steps of 1/4096 s, ``T``, at which
+    moviepy writes every frame: ``RecordVideo`` writes ``ImageSequenceClip(frames,
+    fps=1 / T)``, which lasts the sum of ``1 / fps`` over its frames and writes
+    ``int(duration * fps)`` of them. That is every frame where ``1 / fps`` is ``T`` again
+    (a multiple of 1/4096, so the sum is exact) and the float ``fps`` is not below the
+    exact ``1 / T``; at other rates the sum can round down and the last frame is dropped
+    (1/0.29 s writes 61 frames as 60)."""
+    k0 = max(round(seconds * 4096), 1)
+    for k in sorted(range(max(k0 - 64, 1), k0 + 65), key=lambda k: abs(k / 4096 - seconds)):
+        t = k / 4096
+        if 1.0 / (1.0 / t) == t and Fraction(1.0 / t) * Fraction(t) >= 1:
+            return t
+    return k0 / 4096  # pragma: no cover - every 64 steps hold some
 
 
 class HumanoidRunEnv(PlanarStrideTask, gym.Env):
@@ -106,7 +128,8 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
             ``SlipReturnMap-v0``.
         max_stride_seconds: simulated time [s] after which a stride without apex fails.
         render_mode: ``None``, ``"rgb_array"`` or ``"rgb_array_list"``; ``width``/``height``
-            of the frames.
+            of the frames. ``target_band`` also sets the ``rgb_array`` frame rate (module
+            docstring).
         max_episode_steps: the episode horizon of the failure penalty when no
             ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
 
@@ -118,11 +141,10 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
                                           "render_fps": 30}
     #: frames per second of simulated time in ``rgb_array_list`` mode
     frame_fps = 30.0
-    #: the robot's apex-to-apex time [s] (``rgb_array`` draws one frame per stride at
-    #: ``render_fps = 1 / stride_seconds``). Measured with deadbeat: 0.27-0.29 s on v0
-    #: at 0.75-1.0 m/s, 0.30-0.34 s on v1 at 0.95-0.75 m/s; the template's strides are
-    #: 6-10 % longer (0.32 s at 0.95 m/s), as the robot's flights are shorter.
-    stride_seconds = 0.29
+    #: the robot's apex-to-apex time over the template's stride period at the same apex
+    #: speed, measured with deadbeat over default episodes (seeds 0-2: 26 strides before
+    #: the falls, sum of the robot's times over the sum of the template's); v1: 0.944
+    stride_time_ratio = 0.89
     DEFAULT_HORIZON = 60
 
     def __init__(
@@ -179,6 +201,9 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
                                   _REACHABLE_SAMPLES, 2, target_band)
         self._init_planar(cfg, band, target_hold_strides, failure_penalty, _REACHABLE_SAMPLES,
                           0.0, render_mode)
+        #: the robot's mean stride time [s] over the target band (``rgb_array`` draws one
+        #: frame per stride at ``render_fps = 1 / stride_seconds``)
+        self.stride_seconds = self._stride_seconds()
         if render_mode == "rgb_array_list":
             fps = self._frame_rate()
         elif render_mode == "rgb_array":
@@ -196,6 +221,29 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         self._frames: list[np.ndarray] = []
 
     # -- helpers ------------------------------------------------------------------------
+
+    def _stride_seconds(self) -> float:
+        """The robot's mean apex-to-apex time [s] over the target band ``[v_lo, v_hi]``,
+        where the drawn targets lie::
+
+            T = c / (v_hi - v_lo) * integral of T_slip(v) dv over [v_lo, v_hi]
+
+        with ``T_slip`` the template's stride period at apex speed ``v``
+        (:func:`~slip_gym.slip.analysis.stride_period`, trapezoids on 9 speeds; ``v_lo``
+        alone for a one-speed band) and ``c = stride_time_ratio`` the robot's measured
+        share of it, as a rate moviepy writes every frame at (:func:`_whole_frames`)."""
+        lo, hi = self.target_band
+        speeds = np.linspace(lo, hi, 9) if hi > lo else np.array([lo])
+        periods = np.array([stride_period(self.slip_params, float(v), self._angle_lo,
+                                          self._angle_hi) for v in speeds])
+        ok = np.isfinite(periods) & (periods > 0.0)
+        if not ok.any():  # no template stride holds these speeds: 2 fps, as without render
+            return 0.5
+        if ok.all() and speeds.size > 1:
+            mean = float(np.trapezoid(periods, speeds)) / (hi - lo)
+        else:
+            mean = float(periods[ok].mean())
+        return _whole_frames(self.stride_time_ratio * mean)
 
     def _frame_rate(self) -> float:
         """Frames per second of ``rgb_array_list``: the runner draws every ``round(1 /

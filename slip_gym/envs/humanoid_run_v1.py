@@ -88,6 +88,10 @@ class HumanoidRunV1Env(HumanoidRunEnv):
     it cannot be pickled or deep-copied (a ``TypeError`` says why).
     """
 
+    #: see :attr:`HumanoidRunEnv.stride_time_ratio`: measured with deadbeat over default
+    #: episodes (seeds 0-3, 240 strides)
+    stride_time_ratio = 0.944
+
     def __init__(
         self,
         run_config: str | Path | None = None,
