@@ -12,7 +12,7 @@ uniform random angles drawn in advance (episodes end after a few strides, so res
 count too). Everything runs on one core (the process is pinned to its first allowed
 CPU), the ratios are against the sync vector env measured in the same run.
 
-    python benchmarks/bench_env.py [--steps N] [--num-envs 64] [--ppo-steps N]
+    python benchmarks/bench_env.py [--steps N] [--num-envs 64] [--ppo-steps N] [--clock cpu]
 """
 
 from __future__ import annotations
@@ -31,27 +31,32 @@ import slip_gym  # noqa: F401  (registers the env)
 ENV = "slip_gym/SlipReturnMap-v0"
 
 
+#: the clock the rates are measured with (``--clock``)
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+clock = time.perf_counter
+
+
 def run(env: gym.Env, actions: np.ndarray) -> tuple[float, int]:
     env.reset(seed=0)
     resets = 0
-    t0 = time.perf_counter()
+    t0 = clock()
     for action in actions:
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
             resets += 1
-    return len(actions) / (time.perf_counter() - t0), resets
+    return len(actions) / (clock() - t0), resets
 
 
 def run_vector(env, actions: np.ndarray) -> tuple[float, int]:
     """Env steps per second of a vector env (autoreset inside); ``actions`` (T, N, 1)."""
     env.reset(seed=0)
     ends = 0
-    t0 = time.perf_counter()
+    t0 = clock()
     for a in actions:
         _, _, terminated, truncated, _ = env.step(a)
         ends += int(np.count_nonzero(terminated | truncated))
-    return actions.shape[0] * actions.shape[1] / (time.perf_counter() - t0), ends
+    return actions.shape[0] * actions.shape[1] / (clock() - t0), ends
 
 
 def bench_vector(num_envs: int, steps: int, repeats: int) -> None:
@@ -67,11 +72,17 @@ def bench_vector(num_envs: int, steps: int, repeats: int) -> None:
         "fixed 68 deg, targets held all episode": (fixed, {"target_hold_strides": 200}),
     }
     for name, (actions, kwargs) in cases.items():
-        rates = {}
-        for mode in ("sync", "vector_entry_point"):
-            env = gym.make_vec(ENV, num_envs=num_envs, vectorization_mode=mode, **kwargs)
+        envs = {mode: gym.make_vec(ENV, num_envs=num_envs, vectorization_mode=mode, **kwargs)
+                for mode in ("sync", "vector_entry_point")}
+        for env in envs.values():
             run_vector(env, actions[: max(1, t // 10)])  # warm up (JIT, caches)
-            rates[mode] = statistics.median(run_vector(env, actions)[0] for _ in range(repeats))
+        # the two alternate, so that a change in the machine's load hits both alike
+        runs = {mode: [] for mode in envs}
+        for _ in range(repeats):
+            for mode, env in envs.items():
+                runs[mode].append(run_vector(env, actions)[0])
+        rates = {mode: statistics.median(r) for mode, r in runs.items()}
+        for env in envs.values():
             env.close()
         print(f"{name}, {num_envs} envs: SyncVectorEnv {rates['sync']:,.0f} steps/s, "
               f"vector_entry_point {rates['vector_entry_point']:,.0f} steps/s "
@@ -113,7 +124,14 @@ def main() -> None:
                         help="sub-environments of the vector envs (default 64)")
     parser.add_argument("--ppo-steps", type=int, default=51_200,
                         help="PPO training steps per vec env kind (default 51200; 0: skip)")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                        help="wall: elapsed time (default); cpu: this process's CPU time, "
+                             "the time the core ran it, for a machine others share (the "
+                             "env steps only; PPO times are wall-clock)")
     args = parser.parse_args()
+    global clock
+    clock = CLOCKS[args.clock]
+    print(f"rates per second of {args.clock} time")
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
         os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -127,10 +145,10 @@ def main() -> None:
         rates, resets = zip(*(run(env, actions) for _ in range(args.repeats)), strict=True)
         print(f"{name}: {statistics.median(rates):,.0f} steps/s through gymnasium.make "
               f"({resets[0]} resets in {args.steps} steps)")
-    t0 = time.perf_counter()
+    t0 = clock()
     for i in range(2000):
         env.reset(seed=i)
-    print(f"reset: {(time.perf_counter() - t0) / 2000 * 1e6:.0f} us per call")
+    print(f"reset: {(clock() - t0) / 2000 * 1e6:.0f} us per call")
     bench_vector(args.num_envs, 4 * args.steps, args.repeats)
     if args.ppo_steps > 0:
         bench_ppo(args.ppo_steps)
