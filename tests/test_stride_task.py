@@ -141,19 +141,27 @@ def test_humanoid_v1_takes_the_limit_and_refuses_pickle():
 
 
 def test_template_envs_share_one_constructor():
-    """Both SLIP template envs take the task options through one constructor: the same
+    """The SLIP template envs take the task options through one constructor: the same
     names and defaults, each its own ``reachable_samples`` default and minimum, its
-    ``render_fps`` the stride rate, the 3D env's azimuth bound before ``speed_range``."""
+    ``render_fps`` the stride rate (none for the energy env, which draws nothing), the 3D
+    env's azimuth bound and the energy env's policy before the bounds."""
     from slip_gym.envs.slip_return_map_3d_v0 import SlipReturnMap3DEnv
+    from slip_gym.envs.slip_return_map_energy_v0 import SlipReturnMapEnergyEnv
     from slip_gym.envs.stride_task import TemplateStrideEnv, stride_rate
 
     planar, spatial = SlipReturnMapEnv(), SlipReturnMap3DEnv("human", None, None, 0.2)
-    assert isinstance(planar, TemplateStrideEnv) and isinstance(spatial, TemplateStrideEnv)
+    energy = SlipReturnMapEnergyEnv("g1_energy", 0.68, 0.05, 1.35)
+    for env in (planar, spatial, energy):
+        assert isinstance(env, TemplateStrideEnv)
+        assert env.target_hold_strides == 5 and env.failure_penalty == 1.0
+        assert env.success_tolerance == 0.02 and env.episode_horizon == 200
+    assert (energy.policy.apex_height, energy.policy.speed_step) == (0.68, 0.05)
+    assert energy.config.angle_min == 1.35 and "render_fps" not in energy.metadata
+    with pytest.raises(TypeError, match="reachable_samples"):
+        SlipReturnMapEnergyEnv(reachable_samples=9)
     assert (planar.reachable_samples, spatial.reachable_samples) == (9, 32)
     assert spatial.config.azimuth_max == 0.2 and spatial.action_space.high[1] == np.float32(0.2)
     for env in (planar, spatial):
-        assert env.target_hold_strides == 5 and env.failure_penalty == 1.0
-        assert env.success_tolerance == 0.02 and env.episode_horizon == 200
         lo, hi = float(env.action_space.low[0]), float(env.action_space.high[0])
         assert env.metadata["render_fps"] == stride_rate(env.slip_params, env.config, lo, hi)
     assert SlipReturnMapEnv(reachable_samples=None).reachable_samples == 9
@@ -166,8 +174,9 @@ def test_template_envs_share_one_constructor():
 
 def test_step_reward_is_the_sum_of_its_terms_listed_last():
     from slip_gym.envs.slip_return_map_3d_v0 import SlipReturnMap3DEnv
+    from slip_gym.envs.slip_return_map_energy_v0 import SlipReturnMapEnergyEnv
 
-    for env in (SlipReturnMapEnv(), SlipReturnMap3DEnv()):
+    for env in (SlipReturnMapEnv(), SlipReturnMap3DEnv(), SlipReturnMapEnergyEnv()):
         env.reset(seed=3)
         env.action_space.seed(3)
         for _ in range(5):

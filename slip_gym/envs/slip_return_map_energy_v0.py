@@ -37,17 +37,15 @@ from __future__ import annotations
 import math
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 
 from slip_gym.config import load_energy_policy
 from slip_gym.envs.stride_task import (
     PlanarStrideTask,
+    TemplateStrideEnv,
     check_options,
     check_seed,
-    check_task_options,
     number_arg,
-    task_config,
 )
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip import dynamics_energy as _dyne
@@ -60,7 +58,7 @@ __all__ = ["SlipReturnMapEnergyEnv"]
 _RESET_OPTIONS = frozenset({"apex_speed", "apex_height", "target_schedule"})
 
 
-class SlipReturnMapEnergyEnv(PlanarStrideTask, gym.Env):
+class SlipReturnMapEnergyEnv(PlanarStrideTask, TemplateStrideEnv):
     """Energy-regulating SLIP return-map environment (see the module docstring).
 
     Args:
@@ -73,9 +71,11 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, gym.Env):
             lowest touchdown height ``l0 sin(angle_min)`` and ``E_max / (m g)``.
         speed_step: the largest speed change [m/s] a stride is asked for (default: the
             set's, else 0.1).
-        angle_min, angle_max, speed_range, target_band, target_hold_strides,
-        failure_penalty, success_tolerance, max_episode_steps: as for
-            ``SlipReturnMap-v0`` (:class:`~slip_gym.envs.slip_return_map_v0.SlipReturnMapEnv`).
+        angle_min, angle_max, speed_range, and as keywords ``target_band``,
+            ``target_hold_strides``, ``failure_penalty``, ``success_tolerance``,
+            ``render_mode`` (only None: nothing is drawn), ``max_episode_steps``: those
+            of :class:`~slip_gym.envs.stride_task.TemplateStrideEnv`. There is no
+            ``reachable_samples``: every speed of the band is a target.
 
     Every bad value raises ``TypeError``/``ValueError`` naming it. Observation
     ``Box([0, 0], [v_max, v_max])`` float32 with ``v_max = params.max_apex_speed``, the
@@ -84,33 +84,20 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, gym.Env):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
-    DEFAULT_HORIZON = 200
+    # no speed is sampled for the targets: the fewest the shared checks accept
+    REACHABLE_SAMPLES = 2
 
-    def __init__(
-        self,
-        params: SlipParams | str = "g1_energy",
-        apex_height: float | None = None,
-        speed_step: float | None = None,
-        angle_min: float | None = None,
-        angle_max: float | None = None,
-        speed_range: tuple[float, float] | None = None,
-        target_band: tuple[float, float] | None = None,
-        target_hold_strides: int = 5,
-        failure_penalty: float = 1.0,
-        success_tolerance: float = 0.02,
-        render_mode: str | None = None,
-        max_episode_steps: int | None = None,
-    ) -> None:
-        self._init_episode_horizon(max_episode_steps)
-        cfg = task_config(params, angle_min, angle_max, speed_range)
-        band = check_task_options(cfg, render_mode, self.metadata["render_modes"],
-                                  target_hold_strides, failure_penalty, 2, 2, target_band,
-                                  success_tolerance=success_tolerance)
+    def __init__(self, params: SlipParams | str = "g1_energy", apex_height: float | None = None,
+                 speed_step: float | None = None, angle_min: float | None = None,
+                 angle_max: float | None = None, speed_range: tuple[float, float] | None = None,
+                 **options: Any) -> None:
+        if "reachable_samples" in options:
+            raise TypeError("SlipReturnMapEnergyEnv got an unexpected keyword argument "
+                            "'reachable_samples' (every speed of target_band is a target)")
+        super().__init__(params, angle_min, angle_max, speed_range, **options)
         self.policy = _policy(params, apex_height, speed_step)
-        self.policy.check_template(cfg.params, cfg.angle_min)
-        self._init_planar(cfg, band, target_hold_strides, failure_penalty, 2,
-                          success_tolerance, render_mode)
-        p = cfg.params
+        self.policy.check_template(self.slip_params, self.config.angle_min)
+        p = self.slip_params
         self._template = (p.mass, p.stiffness, p.rest_length, p.gravity)
         self.energy = math.nan
 
@@ -175,8 +162,7 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, gym.Env):
             apex_height = self._apex_height(v_next, e_next)
         else:
             tracking_error = apex_height = math.nan
-        reward_tracking, reward_failure = self._rewards(ok, tracking_error)
-        self._end_stride(ok, tracking_error, self._apex_speed)
+        rewards = self._score_stride(ok, tracking_error, self._apex_speed)
         info = {
             **self._stride_info(float(v_next), target, angle),
             "apex_height": apex_height,
@@ -187,11 +173,8 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, gym.Env):
             "status": STATUS_NAMES[code],
             "action_clipped": clipped,
             "tracking_error": tracking_error,
-            "reward_tracking": reward_tracking,
-            "reward_failure": reward_failure,
-            "is_success": self._all_within,
         }
-        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+        return self._step_result(ok, info, *rewards)
 
 
 def _policy(params: SlipParams | str, apex_height: Any, speed_step: Any) -> ApexHeightPolicy:

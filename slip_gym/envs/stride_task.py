@@ -577,11 +577,12 @@ class PlanarStrideTask(StrideTask):
 
 
 class TemplateStrideEnv(StrideTask, gym.Env):
-    """A stride-level env whose strides the SLIP template runs (``SlipReturnMap-v0`` and
-    ``SlipReturnMap3D-v0``): its constructor, the checks of its arguments and its
-    ``render_fps``. A subclass supplies ``_init_spaces(cfg)`` (its spaces and the state
-    before a reset; returns the touchdown-angle bounds) and, where its operating region
-    has more bounds than the touchdown angle's, ``_task_config``.
+    """A stride-level env whose strides the SLIP template runs (``SlipReturnMap-v0``,
+    ``SlipReturnMap3D-v0``, ``SlipReturnMapEnergy-v0``): its constructor, the checks of
+    its arguments and its ``render_fps`` (none for an env without render modes). A
+    subclass supplies ``_init_spaces(cfg)`` (its spaces and the state before a reset;
+    returns the touchdown-angle bounds) and, where its operating region has more bounds
+    than the touchdown angle's, ``_task_config``.
 
     Args:
         params: a :class:`SlipParams`, or the name (or YAML path) of a set in
@@ -642,7 +643,9 @@ class TemplateStrideEnv(StrideTask, gym.Env):
         self._init_task(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
                         success_tolerance, render_mode)
         angle_lo, angle_hi = self._init_spaces(cfg)
-        rate = stride_rate(self.slip_params, cfg, angle_lo, angle_hi)
+        # an env that draws nothing has no frame rate
+        rate = (stride_rate(self.slip_params, cfg, angle_lo, angle_hi)
+                if self.metadata["render_modes"] else None)
         if rate is not None:
             self.metadata = {**self.metadata, "render_fps": rate}
         self._last_stride: tuple[Any, ...] | None = None
