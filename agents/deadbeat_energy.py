@@ -30,12 +30,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
 
 from slip_gym.agents.base import AgentConfig, FootPlacementAgent, check_counts
+from slip_gym.agents.deadbeat import Solutions
 from slip_gym.config import find_slip_config, load_energy_policy
 from slip_gym.slip.dynamics_energy import energy_stride_scalar
 from slip_gym.slip.energy_policy import ApexHeightPolicy
@@ -157,7 +158,7 @@ def _solve_energy_many(v, target, e_next, e, amin, amax, n_scan, speed_tol, angl
 
 
 @dataclass(frozen=True)
-class DeadbeatEnergyResult:
+class DeadbeatEnergyResult(Solutions):
     """Solutions of a batch of queries (arrays of the broadcast shape): ``angle`` [rad],
     ``commanded_speed`` ``v_cmd`` [m/s], ``next_energy`` ``E'`` [J], ``residual``
     ``f(v, angle, E'; E) - v_cmd`` [m/s] and ``outcome`` (:data:`REACHED`,
@@ -169,23 +170,12 @@ class DeadbeatEnergyResult:
     residual: np.ndarray
     outcome: np.ndarray
 
-    @property
-    def reachable(self) -> np.ndarray:
-        return self.outcome == REACHED
 
-
-def solve_energy_batch(
-    apex_speed: np.ndarray | float,
-    target_speed: np.ndarray | float,
-    energy: np.ndarray | float,
-    params: SlipParams,
-    policy: ApexHeightPolicy,
-    angle_min: float,
-    angle_max: float,
-    n_scan: int = 48,
-    speed_tol: float = 1e-10,
-    angle_tol: float = 1e-13,
-) -> DeadbeatEnergyResult:
+def solve_energy_batch(apex_speed: np.ndarray | float, target_speed: np.ndarray | float,
+                       energy: np.ndarray | float, params: SlipParams, policy: ApexHeightPolicy,
+                       angle_min: float, angle_max: float, n_scan: int = 48,
+                       speed_tol: float = 1e-10, angle_tol: float = 1e-13,
+                       ) -> DeadbeatEnergyResult:
     """Deadbeat angles [rad] for every (apex speed [m/s], target [m/s], current energy
     [J]) triple (broadcast), for the stride ``policy`` asks of ``params``."""
     v, t, e = np.broadcast_arrays(*(np.asarray(x, np.float64)
@@ -238,6 +228,33 @@ class EnergyAgent(FootPlacementAgent):
         self.config = dataclasses.replace(self.config, apex_height=self.policy.apex_height,
                                           speed_step=self.policy.speed_step)
 
+    def solve(
+        self,
+        apex_speed: np.ndarray | float,
+        target_speed: np.ndarray | float,
+        energy: np.ndarray | float | None = None,
+    ) -> DeadbeatEnergyResult:
+        """Deadbeat angles with their commands, energies, residuals and outcomes;
+        ``energy`` [J] the current one (default: that of an apex at ``h*``)."""
+        c = self.config
+        if energy is None:
+            energy = self.policy.energy_at(apex_speed, self.params)
+        return solve_energy_batch(apex_speed, target_speed, energy, self.params, self.policy,
+                                  c.angle_min, c.angle_max, c.n_scan, c.speed_tol,
+                                  c.angle_tol)
+
+    def apex_height_of(self, apex_speed: Any, energy: Any) -> Any:
+        """The apex height [m] of an apex at ``apex_speed`` [m/s] holding ``energy`` [J]:
+        ``y = (E - m v^2/2) / (m g)`` (numpy-friendly)."""
+        p = self.params
+        return (energy - 0.5 * p.mass * apex_speed * apex_speed) / (p.mass * p.gravity)
+
+    def energy_of(self, apex_speed: Any, apex_height: Any) -> Any:
+        """The energy [J] of an apex at ``apex_speed`` [m/s] and ``apex_height`` [m]:
+        ``E = m g y + m v^2/2`` (numpy-friendly)."""
+        p = self.params
+        return p.mass * p.gravity * apex_height + 0.5 * p.mass * apex_speed * apex_speed
+
     def touchdown_angle_at_energy(
         self,
         apex_speed: np.ndarray | float,
@@ -269,21 +286,6 @@ class DeadbeatEnergyAgent(EnergyAgent):
     docstring)."""
 
     kind: ClassVar[str] = "deadbeat_energy"
-
-    def solve(
-        self,
-        apex_speed: np.ndarray | float,
-        target_speed: np.ndarray | float,
-        energy: np.ndarray | float | None = None,
-    ) -> DeadbeatEnergyResult:
-        """Angles with their commands, energies, residuals and outcomes; ``energy`` [J]
-        the current one (default: that of an apex at ``h*``)."""
-        c = self.config
-        if energy is None:
-            energy = self.policy.energy_at(apex_speed, self.params)
-        return solve_energy_batch(apex_speed, target_speed, energy, self.params, self.policy,
-                                  c.angle_min, c.angle_max, c.n_scan, c.speed_tol,
-                                  c.angle_tol)
 
     def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,
                           energy: np.ndarray) -> np.ndarray:

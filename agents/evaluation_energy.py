@@ -52,7 +52,7 @@ def feasible_energy_queries(agent: EnergyAgent, n: int, height_span: float = 0.0
         t = rng.uniform(c.speed_min, c.speed_max, m)
         y = rng.uniform(agent.policy.apex_height - height_span,
                         agent.policy.apex_height + height_span, m)
-        e = p.mass * p.gravity * y + 0.5 * p.mass * v * v
+        e = agent.energy_of(v, y)
         res = solve_energy_batch(v, t, e, p, agent.policy, c.angle_min, c.angle_max)
         ok = res.reachable & (np.abs(res.residual) <= 1e-9)
         parts.append((v[ok], t[ok], e[ok], res.commanded_speed[ok], res.next_energy[ok],

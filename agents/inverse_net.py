@@ -78,9 +78,6 @@ class InverseNetAgent(NetworkAgent, FootPlacementAgent):
         super().__init__(params, config)
         self._torch_state: dict[str, Any] | None = None
 
-    def _output_bounds(self) -> tuple[Any, Any]:
-        return self.config.angle_min, self.config.angle_max
-
     @property
     def n_parameters(self) -> int:
         """Stored numbers of the network (weights and biases)."""
@@ -144,14 +141,14 @@ class InverseNetAgent(NetworkAgent, FootPlacementAgent):
         return z.numpy()[:, 0].astype(np.float64) * w.y_std + w.y_mean
 
     def _save_payload(self, directory: Path) -> None:
-        self._save_weights(directory)
+        super()._save_payload(directory)
         if self._torch_state is not None:
             import torch
 
             torch.save(self._torch_state, directory / "model.pt")
 
     def _load_payload(self, directory: Path) -> None:
-        self.weights = self._read_weights(directory)
+        super()._load_payload(directory)
         self._torch_state = None
         if (directory / "model.pt").is_file():
             import torch

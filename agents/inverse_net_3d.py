@@ -135,9 +135,6 @@ class InverseNet3DAgent(NetworkAgent, SteeringAgent):
         p_max = self.config.azimuth_max
         return out[:, 0], np.clip(target_heading_change * out[:, 1], -p_max, p_max)
 
-    def _save_payload(self, directory: Path) -> None:
-        self._save_weights(directory)
-
     def _load_payload(self, directory: Path) -> None:
         weights = self._read_weights(directory)
         sizes = tuple(int(s) for s in weights.sizes)

@@ -29,10 +29,8 @@ from slip_gym.agents.deadbeat_energy import (
     REACHED,
     DeadbeatEnergyConfig,
     EnergyAgent,
-    solve_energy_batch,
 )
 from slip_gym.agents.mlp import MlpTraining, NetworkAgent, train_mlp
-from slip_gym.slip.params import SlipParams
 
 __all__ = ["InverseNetEnergyAgent", "InverseNetEnergyConfig"]
 
@@ -62,24 +60,16 @@ class InverseNetEnergyAgent(NetworkAgent, EnergyAgent):
     config_class: ClassVar[type[AgentConfig]] = InverseNetEnergyConfig
     config: InverseNetEnergyConfig
 
-    def __init__(self, params: SlipParams, config: InverseNetEnergyConfig) -> None:
-        super().__init__(params, config)
-
-    def _output_bounds(self) -> tuple[Any, Any]:
-        return self.config.angle_min, self.config.angle_max
-
     def samples(self) -> tuple[np.ndarray, np.ndarray]:
         """The training inputs ``(n, 3)`` ``[v, v*, y]`` and deadbeat angles ``(n,)`` (the
         reached samples of ``n_samples`` seeded draws)."""
-        c, p = self.config, self.params
+        c = self.config
         rng = np.random.default_rng(c.seed)
         v = rng.uniform(c.speed_min, c.speed_max, c.n_samples)
         target = rng.uniform(c.speed_min, c.speed_max, c.n_samples)
         y = rng.uniform(c.apex_height - c.height_span, c.apex_height + c.height_span,
                         c.n_samples)
-        energy = p.mass * p.gravity * y + 0.5 * p.mass * v * v
-        res = solve_energy_batch(v, target, energy, p, self.policy, c.angle_min, c.angle_max,
-                                 c.n_scan, c.speed_tol, c.angle_tol)
+        res = self.solve(v, target, self.energy_of(v, y))
         keep = res.outcome == REACHED
         return np.column_stack([v, target, y])[keep], res.angle[keep]
 
@@ -97,14 +87,10 @@ class InverseNetEnergyAgent(NetworkAgent, EnergyAgent):
             "seconds": label_seconds}}
         return summary
 
-    def _height(self, apex_speed: np.ndarray, energy: np.ndarray) -> np.ndarray:
-        p = self.params
-        return (energy - 0.5 * p.mass * apex_speed * apex_speed) / (p.mass * p.gravity)
-
     def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,
                           energy: np.ndarray) -> np.ndarray:
-        x = np.column_stack([apex_speed, target_speed, self._height(apex_speed, energy)])
-        return self._compiled().many(x)
+        y = self.apex_height_of(apex_speed, energy)
+        return self._compiled().many(np.column_stack([apex_speed, target_speed, y]))
 
     def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
         y = np.full(apex_speed.shape[0], self.config.apex_height)
@@ -112,9 +98,3 @@ class InverseNetEnergyAgent(NetworkAgent, EnergyAgent):
 
     def _angle(self, apex_speed: float, target_speed: float) -> float:
         return self._compiled().one(apex_speed, target_speed, self.config.apex_height)
-
-    def _save_payload(self, directory: Path) -> None:
-        self._save_weights(directory)
-
-    def _load_payload(self, directory: Path) -> None:
-        self.weights = self._read_weights(directory)

@@ -33,7 +33,6 @@ from slip_gym.agents.deadbeat_energy import (
     REACHED,
     DeadbeatEnergyConfig,
     EnergyAgent,
-    solve_energy_batch,
 )
 from slip_gym.agents.lookup_table import read_table
 from slip_gym.agents.lookup_table_3d import _coord
@@ -122,12 +121,10 @@ class LookupTableEnergyAgent(EnergyAgent):
         )
 
     def _tabulate(self) -> np.ndarray:
-        c, p = self.config, self.params
+        c = self.config
         targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
         vv, tt, yy = np.meshgrid(self._speeds, targets, self._heights, indexing="ij")
-        energy = p.mass * p.gravity * yy + 0.5 * p.mass * vv**2
-        res = solve_energy_batch(vv, tt, energy, p, self.policy, c.angle_min, c.angle_max,
-                                 c.n_scan, c.speed_tol, c.angle_tol)
+        res = self.solve(vv, tt, self.energy_of(vv, yy))
         self.info = {"stored_numbers": self.stored_numbers,
                      "reachable_nodes": int((res.outcome == REACHED).sum())}
         return np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
@@ -139,14 +136,10 @@ class LookupTableEnergyAgent(EnergyAgent):
         c = self.config
         return int(c.n_speed * c.n_target * c.n_height)
 
-    def _height(self, apex_speed: Any, energy: Any) -> Any:
-        p = self.params
-        return (energy - 0.5 * p.mass * apex_speed * apex_speed) / (p.mass * p.gravity)
-
     def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,
                           energy: np.ndarray) -> np.ndarray:
         out = np.empty(apex_speed.shape[0])
-        y = np.ascontiguousarray(self._height(apex_speed, energy), np.float64)
+        y = np.ascontiguousarray(self.apex_height_of(apex_speed, energy), np.float64)
         _lookup_energy_many(np.ascontiguousarray(apex_speed), np.ascontiguousarray(target_speed),
                             y, *self._args, out)
         return out

@@ -163,16 +163,19 @@ class NetworkAgent:
     """What the network agents (``inverse_net``, ``inverse_net_3d``) share, beside
     :class:`~slip_gym.agents.base.AgentBase`: the exported weights, their compiled
     pass (rebuilt when the weights are set), the numbers stored and the training
-    facts. A subclass gives its outputs' clip bounds (:meth:`_output_bounds`)."""
+    facts, and the payload (``weights.npz``). The outputs are clipped to
+    :meth:`_output_bounds`, the touchdown-angle bounds unless a subclass says other."""
 
     kind: str
+    config: Any
     info: dict[str, Any]
     _weights: MlpWeights | None = None
     _net: CompiledMlp | None = None
 
     def _output_bounds(self) -> tuple[Any, Any]:
-        """``(lo, hi)`` of the compiled pass's outputs (scalars or one per output)."""
-        raise NotImplementedError
+        """``(lo, hi)`` of the compiled pass's outputs (scalars or one per output): the
+        config's touchdown-angle bounds [rad]."""
+        return self.config.angle_min, self.config.angle_max
 
     @property
     def weights(self) -> MlpWeights | None:
@@ -211,6 +214,12 @@ class NetworkAgent:
     def _read_weights(directory: Path) -> MlpWeights:
         with np.load(directory / "weights.npz", allow_pickle=False) as data:
             return MlpWeights.from_arrays(data)
+
+    def _save_payload(self, directory: Path) -> None:
+        self._save_weights(directory)
+
+    def _load_payload(self, directory: Path) -> None:
+        self.weights = self._read_weights(directory)
 
 
 def mlp_forward(weights: MlpWeights, x: np.ndarray, lo: float = -np.inf,
