@@ -22,6 +22,7 @@ persistence.
 The skeleton of an agent module, the shape every one repeats on purpose and all that
 two agent modules share as text:
 
+- the module head: its imports and ``__all__``;
 - a frozen config dataclass deriving from :class:`AgentConfig` or
   :class:`SteeringConfig` (or, for what an agent builds from, a config of its own such
   as :class:`~slip_gym.agents.dataset.DatasetConfig`): one field a line with its type
@@ -39,11 +40,13 @@ two agent modules share as text:
 - for agents that hold data, ``_save_payload``/``_load_payload`` or
   ``_saved_arguments``.
 
-The planar and the steering form of an agent (``name`` and ``name_3d``) share that
-skeleton; the logic they share lives in one place (:mod:`slip_gym.agents.mlp` for the
-networks, :func:`slip_gym.agents.lookup_table.read_table`,
+The planar, the steering and the energy form of an agent (``name``, ``name_3d`` and
+``name_energy``) share that skeleton; the logic they share lives in one place
+(:mod:`slip_gym.agents.mlp` and its :class:`~slip_gym.agents.mlp.NetworkAgent` for the
+networks, :class:`slip_gym.agents.lookup_table.TableAgent` for the tables,
 :class:`slip_gym.agents.ppo.PPOTraining`, :class:`slip_gym.agents.deadbeat.Solutions`,
-the held-out sets of :mod:`slip_gym.agents.evaluation`).
+:class:`slip_gym.agents.deadbeat_energy.EnergyAgent` for the energy input, the held-out
+sets of :mod:`slip_gym.agents.evaluation`).
 
 A saved agent is a directory::
 

@@ -25,11 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from slip_gym.agents.base import AgentConfig, check_counts
-from slip_gym.agents.deadbeat_energy import (
-    REACHED,
-    DeadbeatEnergyConfig,
-    EnergyAgent,
-)
+from slip_gym.agents.deadbeat_energy import REACHED, DeadbeatEnergyConfig, EnergyAgent
 from slip_gym.agents.mlp import MlpTraining, NetworkAgent, train_mlp
 
 __all__ = ["InverseNetEnergyAgent", "InverseNetEnergyConfig"]

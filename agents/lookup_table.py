@@ -15,6 +15,7 @@ integer cell ``(i, j)`` and fractions ``(fu, fw)``::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -26,7 +27,8 @@ from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["LookupTableAgent", "LookupTableConfig", "read_table", "table_lookup"]
+__all__ = ["LookupTableAgent", "LookupTableConfig", "TableAgent", "check_interpolation",
+           "read_table", "table_lookup"]
 
 _INTERPOLATIONS = ("bilinear", "nearest")
 
@@ -45,11 +47,15 @@ class LookupTableConfig(AgentConfig):
         if not (isinstance(self.n_speed, int) and isinstance(self.n_target, int)
                 and self.n_speed >= 2 and self.n_target >= 2):
             raise ValueError("LookupTableConfig: n_speed and n_target must be ints >= 2")
-        if self.interpolation not in _INTERPOLATIONS:
-            raise ValueError(
-                f"LookupTableConfig.interpolation must be one of {_INTERPOLATIONS}, "
-                f"got {self.interpolation!r}"
-            )
+        check_interpolation(self, _INTERPOLATIONS)
+
+
+def check_interpolation(config: Any, choices: tuple[str, ...]) -> None:
+    """A table config's ``interpolation``: one of ``choices`` (``ValueError`` naming the
+    config class and the value)."""
+    if config.interpolation not in choices:
+        raise ValueError(f"{type(config).__name__}.interpolation must be one of {choices}, "
+                         f"got {config.interpolation!r}")
 
 
 @nb.njit(cache=True)
@@ -104,29 +110,77 @@ def read_table(directory: Path, shape: tuple[int, ...]) -> np.ndarray:
     return table
 
 
-class LookupTableAgent(FootPlacementAgent):
+class TableAgent:
+    """What the table agents (``lookup_table``, ``_3d``, ``_energy``) share, beside
+    :class:`~slip_gym.agents.base.AgentBase`: the numbers stored (the entries of
+    :meth:`table_shape`, the grid limits being configuration) in the metadata, and the
+    payload ``table.npy``, read back checked against the config's shape. A subclass
+    gives :meth:`table_shape`, :meth:`_tabulate` and :meth:`_setup`."""
+
+    config: Any
+    table: np.ndarray
+
+    def __init__(self, params: SlipParams, config: AgentConfig,
+                 table: np.ndarray | None = None) -> None:
+        """Tabulate the deadbeat answers (:meth:`_tabulate`), or take ``table`` (a saved
+        one); then :meth:`_setup`."""
+        super().__init__(params, config)  # type: ignore[call-arg]
+        self.table = self._tabulate() if table is None else table
+        self._setup()
+
+    def _tabulate(self) -> np.ndarray:
+        """The table of the config's grid (and ``info``: its reachable nodes)."""
+        raise NotImplementedError
+
+    def _speed_axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """The grid's apex speeds and target speeds [m/s]: ``n_speed`` and ``n_target``
+        nodes spanning ``[speed_min, speed_max]``."""
+        c = self.config
+        return (np.linspace(c.speed_min, c.speed_max, c.n_speed),
+                np.linspace(c.speed_min, c.speed_max, c.n_target))
+
+    def _setup(self) -> None:
+        """The lookup's state from ``table`` and the config."""
+        raise NotImplementedError
+
+    @classmethod
+    def table_shape(cls, config: Any) -> tuple[int, ...]:
+        """The shape of the table ``config`` asks for."""
+        raise NotImplementedError
+
+    @property
+    def stored_numbers(self) -> int:
+        """Table entries (the grid limits are configuration, not counted)."""
+        return math.prod(self.table_shape(self.config))
+
+    def _save_payload(self, directory: Path) -> None:
+        np.save(directory / "table.npy", self.table)
+
+    @classmethod
+    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
+        return {"table": read_table(directory, cls.table_shape(config))}
+
+    def metadata(self) -> dict[str, Any]:
+        meta = super().metadata()  # type: ignore[misc]
+        meta["info"]["stored_numbers"] = self.stored_numbers
+        return meta
+
+
+class LookupTableAgent(TableAgent, FootPlacementAgent):
     """Deadbeat angles tabulated on a grid (see the module docstring)."""
 
     kind: ClassVar[str] = "lookup_table"
     config_class: ClassVar[type[AgentConfig]] = LookupTableConfig
     config: LookupTableConfig
 
-    def __init__(self, params: SlipParams, config: LookupTableConfig,
-                 table: np.ndarray | None = None) -> None:
-        """Tabulate the deadbeat angles, or take ``table`` (a saved one)."""
-        super().__init__(params, config)
-        c = config
-        if table is None:
-            speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
-            targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
-            vv, tt = np.meshgrid(speeds, targets, indexing="ij")
-            res = solve_batch(vv, tt, params, c.angle_min, c.angle_max)
-            mid = 0.5 * (c.angle_min + c.angle_max)
-            table = np.where(np.isnan(res.angle), mid, res.angle)
-            self.info = {"stored_numbers": self.stored_numbers,
-                         "reachable_nodes": int(res.reachable.sum())}
-        self.table = table
-        self._setup()
+    def _tabulate(self) -> np.ndarray:
+        c = self.config
+        vv, tt = np.meshgrid(*self._speed_axes(), indexing="ij")
+        res = solve_batch(vv, tt, self.params, c.angle_min, c.angle_max)
+        mid = 0.5 * (c.angle_min + c.angle_max)
+        self.info = {"stored_numbers": self.stored_numbers,
+                     "reachable_nodes": int(res.reachable.sum())}
+        return np.where(np.isnan(res.angle), mid, res.angle)
 
     def _setup(self) -> None:
         c = self.config
@@ -137,10 +191,9 @@ class LookupTableAgent(FootPlacementAgent):
             c.interpolation == "nearest",
         )
 
-    @property
-    def stored_numbers(self) -> int:
-        """Table entries (the grid limits are configuration, not counted)."""
-        return int(self.config.n_speed * self.config.n_target)
+    @classmethod
+    def table_shape(cls, config: LookupTableConfig) -> tuple[int, ...]:
+        return config.n_speed, config.n_target
 
     def _angle(self, apex_speed: float, target_speed: float) -> float:
         return _lookup(apex_speed, target_speed, *self._args)
@@ -149,16 +202,3 @@ class LookupTableAgent(FootPlacementAgent):
         out = np.empty(apex_speed.shape[0])
         _lookup_many(apex_speed, target_speed, *self._args, out)
         return out
-
-    def _save_payload(self, directory: Path) -> None:
-        np.save(directory / "table.npy", self.table)
-
-    @classmethod
-    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
-        assert isinstance(config, LookupTableConfig)
-        return {"table": read_table(directory, (config.n_speed, config.n_target))}
-
-    def metadata(self) -> dict[str, Any]:
-        meta = super().metadata()
-        meta["info"]["stored_numbers"] = self.stored_numbers
-        return meta

@@ -19,8 +19,7 @@ would take 2 x 46^3 = 194 672.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
@@ -33,8 +32,7 @@ from slip_gym.agents.base import (
     check_counts,
 )
 from slip_gym.agents.deadbeat_3d import solve_batch_3d
-from slip_gym.agents.lookup_table import read_table
-from slip_gym.slip.params import SlipParams
+from slip_gym.agents.lookup_table import TableAgent, check_interpolation
 
 __all__ = ["LookupTable3DAgent", "LookupTable3DConfig"]
 
@@ -54,11 +52,7 @@ class LookupTable3DConfig(SteeringConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_counts(self, 2, "n_speed", "n_target", "n_heading")
-        if self.interpolation not in _INTERPOLATIONS:
-            raise ValueError(
-                f"LookupTable3DConfig.interpolation must be one of {_INTERPOLATIONS}, "
-                f"got {self.interpolation!r}"
-            )
+        check_interpolation(self, _INTERPOLATIONS)
 
 
 @nb.njit(cache=True)
@@ -99,26 +93,16 @@ def _lookup3_many(v, t, d, table, v_min, dv, t_min, dt, dh, nearest, out_a, out_
                                       nearest)
 
 
-class LookupTable3DAgent(SteeringAgent):
+class LookupTable3DAgent(TableAgent, SteeringAgent):
     """Deadbeat actions tabulated on a grid (see the module docstring)."""
 
     kind: ClassVar[str] = "lookup_table_3d"
     config_class: ClassVar[type[AgentConfig]] = LookupTable3DConfig
     config: LookupTable3DConfig
 
-    def __init__(self, params: SlipParams, config: LookupTable3DConfig,
-                 table: np.ndarray | None = None) -> None:
-        """Tabulate the deadbeat actions, or take ``table`` (a saved one)."""
-        super().__init__(params, config)
-        if table is None:
-            table = self._tabulate()
-        self.table = table
-        self._setup()
-
     def _tabulate(self) -> np.ndarray:
         c, params = self.config, self.params
-        speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
-        targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
+        speeds, targets = self._speed_axes()
         headings = np.linspace(0.0, c.heading_max, c.n_heading)
         vv, tt, hh = np.meshgrid(speeds, targets, headings, indexing="ij")
         flat = [x.ravel() for x in (vv, tt, hh)]
@@ -150,11 +134,10 @@ class LookupTable3DAgent(SteeringAgent):
                       float(c.speed_min), span / (c.n_target - 1),
                       c.heading_max / (c.n_heading - 1), c.interpolation == "nearest")
 
-    @property
-    def stored_numbers(self) -> int:
-        """Table entries, two per node (the grid limits are configuration)."""
-        c = self.config
-        return int(2 * c.n_speed * c.n_target * c.n_heading)
+    @classmethod
+    def table_shape(cls, config: LookupTable3DConfig) -> tuple[int, ...]:
+        """Two entries a node: ``(alpha, psi)``."""
+        return config.n_speed, config.n_target, config.n_heading, 2
 
     def _action(self, apex_speed: float, target_speed: float,
                 target_heading_change: float) -> tuple[float, float]:
@@ -167,19 +150,5 @@ class LookupTable3DAgent(SteeringAgent):
         _lookup3_many(apex_speed, target_speed, target_heading_change, *self._args, out_a,
                       out_p)
         return out_a, out_p
-
-    def _save_payload(self, directory: Path) -> None:
-        np.save(directory / "table.npy", self.table)
-
-    @classmethod
-    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
-        assert isinstance(config, LookupTable3DConfig)
-        c = config
-        return {"table": read_table(directory, (c.n_speed, c.n_target, c.n_heading, 2))}
-
-    def metadata(self) -> dict[str, Any]:
-        meta = super().metadata()
-        meta["info"]["stored_numbers"] = self.stored_numbers
-        return meta
 
 

@@ -21,8 +21,7 @@ The table stores ``n_speed n_target n_height`` numbers (default 24 x 24 x 5 = 2 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
@@ -34,13 +33,10 @@ from slip_gym.agents.deadbeat_energy import (
     DeadbeatEnergyConfig,
     EnergyAgent,
 )
-from slip_gym.agents.lookup_table import read_table
-from slip_gym.agents.lookup_table_3d import _coord
-from slip_gym.slip.params import SlipParams
+from slip_gym.agents.lookup_table import TableAgent, check_interpolation
+from slip_gym.agents.lookup_table_3d import _INTERPOLATIONS, _coord
 
 __all__ = ["LookupTableEnergyAgent", "LookupTableEnergyConfig"]
-
-_INTERPOLATIONS = ("trilinear", "nearest")
 
 
 @dataclass(frozen=True)
@@ -62,10 +58,7 @@ class LookupTableEnergyConfig(DeadbeatEnergyConfig):
         if not self.height_span > 0.0:
             raise ValueError(f"LookupTableEnergyConfig.height_span must be positive, got "
                              f"{self.height_span!r}")
-        if self.interpolation not in _INTERPOLATIONS:
-            raise ValueError(
-                f"LookupTableEnergyConfig.interpolation must be one of {_INTERPOLATIONS}, "
-                f"got {self.interpolation!r}")
+        check_interpolation(self, _INTERPOLATIONS)
 
 
 @nb.njit(cache=True)
@@ -93,7 +86,7 @@ def _lookup_energy_many(v, t, y, table, v_min, dv, t_min, dt, y_min, dy, nearest
                                 nearest)
 
 
-class LookupTableEnergyAgent(EnergyAgent):
+class LookupTableEnergyAgent(TableAgent, EnergyAgent):
     """Deadbeat angles of the energy-regulating SLIP on a grid (see the module
     docstring)."""
 
@@ -101,40 +94,31 @@ class LookupTableEnergyAgent(EnergyAgent):
     config_class: ClassVar[type[AgentConfig]] = LookupTableEnergyConfig
     config: LookupTableEnergyConfig
 
-    def __init__(self, params: SlipParams, config: LookupTableEnergyConfig,
-                 table: np.ndarray | None = None) -> None:
-        """Tabulate the deadbeat angles, or take ``table`` (a saved one)."""
-        super().__init__(params, config)
-        c = self.config
-        self._speeds = np.linspace(c.speed_min, c.speed_max, c.n_speed)
-        self._heights = np.linspace(c.apex_height - c.height_span,
-                                    c.apex_height + c.height_span, c.n_height)
-        if table is None:
-            table = self._tabulate()
-        self.table = np.ascontiguousarray(table, np.float64)
-        n = (c.n_speed, c.n_target, c.n_height)
-        self._args = (
-            self.table, float(c.speed_min), (c.speed_max - c.speed_min) / (n[0] - 1),
-            float(c.speed_min), (c.speed_max - c.speed_min) / (n[1] - 1),
-            float(self._heights[0]), 2.0 * c.height_span / (n[2] - 1),
-            c.interpolation == "nearest",
-        )
-
     def _tabulate(self) -> np.ndarray:
         c = self.config
-        targets = np.linspace(c.speed_min, c.speed_max, c.n_target)
-        vv, tt, yy = np.meshgrid(self._speeds, targets, self._heights, indexing="ij")
+        heights = np.linspace(c.apex_height - c.height_span, c.apex_height + c.height_span,
+                              c.n_height)
+        vv, tt, yy = np.meshgrid(*self._speed_axes(), heights, indexing="ij")
         res = self.solve(vv, tt, self.energy_of(vv, yy))
         self.info = {"stored_numbers": self.stored_numbers,
                      "reachable_nodes": int((res.outcome == REACHED).sum())}
         return np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
                         res.angle)
 
-    @property
-    def stored_numbers(self) -> int:
-        """Table entries (the grid limits are configuration, not counted)."""
+    def _setup(self) -> None:
         c = self.config
-        return int(c.n_speed * c.n_target * c.n_height)
+        self.table = np.ascontiguousarray(self.table, np.float64)
+        span = c.speed_max - c.speed_min
+        self._args = (
+            self.table, float(c.speed_min), span / (c.n_speed - 1),
+            float(c.speed_min), span / (c.n_target - 1),
+            float(c.apex_height - c.height_span), 2.0 * c.height_span / (c.n_height - 1),
+            c.interpolation == "nearest",
+        )
+
+    @classmethod
+    def table_shape(cls, config: LookupTableEnergyConfig) -> tuple[int, ...]:
+        return config.n_speed, config.n_target, config.n_height
 
     def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,
                           energy: np.ndarray) -> np.ndarray:
@@ -152,17 +136,3 @@ class LookupTableEnergyAgent(EnergyAgent):
 
     def _angle(self, apex_speed: float, target_speed: float) -> float:
         return _lookup_energy(apex_speed, target_speed, self.config.apex_height, *self._args)
-
-    def _save_payload(self, directory: Path) -> None:
-        np.save(directory / "table.npy", self.table)
-
-    @classmethod
-    def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
-        assert isinstance(config, LookupTableEnergyConfig)
-        return {"table": read_table(directory, (config.n_speed, config.n_target,
-                                                config.n_height))}
-
-    def metadata(self) -> dict[str, Any]:
-        meta = super().metadata()
-        meta["info"]["stored_numbers"] = self.stored_numbers
-        return meta
