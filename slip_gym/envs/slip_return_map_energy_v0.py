@@ -108,9 +108,6 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, TemplateStrideEnv):
 
     # -- gymnasium API ------------------------------------------------------------------
 
-    def _obs(self) -> np.ndarray:
-        return np.array([self._apex_speed, self._target], dtype=np.float32)
-
     def _apex_height(self, speed: float, energy: float) -> float:
         m, _, _, g = self._template
         return (energy - 0.5 * m * speed * speed) / (m * g)

@@ -87,9 +87,6 @@ class SlipReturnMapEnv(PlanarStrideTask, TemplateStrideEnv):
 
     # -- gymnasium API ------------------------------------------------------------------
 
-    def _obs(self) -> np.ndarray:
-        return np.array([self._apex_speed, self._target], dtype=np.float32)
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:

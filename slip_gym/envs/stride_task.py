@@ -537,6 +537,10 @@ class PlanarStrideTask(StrideTask):
     def _new_target(self, speed: float) -> float:
         return draw_target(self.np_random, self._target_interval(speed))
 
+    def _obs(self) -> np.ndarray:
+        """``[apex_speed, target_speed]`` (float32)."""
+        return np.array([self._apex_speed, self._target], dtype=np.float32)
+
     def _clip_angle(self, action: Any) -> tuple[float, bool]:
         """The action's touchdown angle [rad] clipped to the action bounds, and whether it
         was outside them."""
