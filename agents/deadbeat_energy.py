@@ -174,8 +174,7 @@ class DeadbeatEnergyResult(Solutions):
 def solve_energy_batch(apex_speed: np.ndarray | float, target_speed: np.ndarray | float,
                        energy: np.ndarray | float, params: SlipParams, policy: ApexHeightPolicy,
                        angle_min: float, angle_max: float, n_scan: int = 48,
-                       speed_tol: float = 1e-10, angle_tol: float = 1e-13,
-                       ) -> DeadbeatEnergyResult:
+                       speed_tol: float = 1e-10, angle_tol: float = 1e-13) -> DeadbeatEnergyResult:
     """Deadbeat angles [rad] for every (apex speed [m/s], target [m/s], current energy
     [J]) triple (broadcast), for the stride ``policy`` asks of ``params``."""
     v, t, e = np.broadcast_arrays(*(np.asarray(x, np.float64)
