@@ -537,6 +537,10 @@ class PlanarStrideTask(StrideTask):
     def _new_target(self, speed: float) -> float:
         return draw_target(self.np_random, self._target_interval(speed))
 
+    def _obs(self) -> np.ndarray:
+        """``[apex_speed, target_speed]`` (float32)."""
+        return np.array([self._apex_speed, self._target], dtype=np.float32)
+
     def _clip_angle(self, action: Any) -> tuple[float, bool]:
         """The action's touchdown angle [rad] clipped to the action bounds, and whether it
         was outside them."""
@@ -577,11 +581,12 @@ class PlanarStrideTask(StrideTask):
 
 
 class TemplateStrideEnv(StrideTask, gym.Env):
-    """A stride-level env whose strides the SLIP template runs (``SlipReturnMap-v0`` and
-    ``SlipReturnMap3D-v0``): its constructor, the checks of its arguments and its
-    ``render_fps``. A subclass supplies ``_init_spaces(cfg)`` (its spaces and the state
-    before a reset; returns the touchdown-angle bounds) and, where its operating region
-    has more bounds than the touchdown angle's, ``_task_config``.
+    """A stride-level env whose strides the SLIP template runs (``SlipReturnMap-v0``,
+    ``SlipReturnMap3D-v0``, ``SlipReturnMapEnergy-v0``): its constructor, the checks of
+    its arguments and its ``render_fps`` (none for an env without render modes). A
+    subclass supplies ``_init_spaces(cfg)`` (its spaces and the state before a reset;
+    returns the touchdown-angle bounds) and, where its operating region has more bounds
+    than the touchdown angle's, ``_task_config``.
 
     Args:
         params: a :class:`SlipParams`, or the name (or YAML path) of a set in
@@ -642,7 +647,9 @@ class TemplateStrideEnv(StrideTask, gym.Env):
         self._init_task(cfg, band, target_hold_strides, failure_penalty, reachable_samples,
                         success_tolerance, render_mode)
         angle_lo, angle_hi = self._init_spaces(cfg)
-        rate = stride_rate(self.slip_params, cfg, angle_lo, angle_hi)
+        # an env that draws nothing has no frame rate
+        rate = (stride_rate(self.slip_params, cfg, angle_lo, angle_hi)
+                if self.metadata["render_modes"] else None)
         if rate is not None:
             self.metadata = {**self.metadata, "render_fps": rate}
         self._last_stride: tuple[Any, ...] | None = None
