@@ -21,7 +21,9 @@ import argparse
 import math
 import os
 import statistics
+import tempfile
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -99,10 +101,11 @@ def bench_ppo(steps: int) -> None:
     def train(vec: str, n: int, tag: str):
         agent = agents.make("ppo", total_timesteps=n, vec_env=vec, eval_freq=10**9,
                             checkpoint_freq=10**9, eval_episodes=0, eval_pairs=50)
-        t0 = time.perf_counter()
-        agent.train(out_dir=f"/tmp/bench_env_ppo_{os.getpid()}_{vec}_{tag}", progress=False)
-        return time.perf_counter() - t0, [p.detach().clone() for p in
-                                          agent.model.policy.parameters()]
+        with tempfile.TemporaryDirectory(prefix=f"bench_env_ppo_{vec}_{tag}_") as out:
+            t0 = time.perf_counter()
+            agent.train(out_dir=Path(out) / "ppo", progress=False)
+            seconds = time.perf_counter() - t0
+        return seconds, [p.detach().clone() for p in agent.model.policy.parameters()]
 
     for vec in ("dummy", "batched"):
         train(vec, 2048, "warmup")
