@@ -95,9 +95,9 @@ class RunSettings:
     template_feedback_max_deg: float = 8.0
 
     def __post_init__(self) -> None:
-        if self.energy_regulation not in ("none", "touchdown", "bottom"):
-            raise ValueError("RunSettings.energy_regulation must be none, touchdown or bottom, "
-                             f"got {self.energy_regulation!r}")
+        if self.energy_regulation not in ("none", "touchdown", "bottom", "push"):
+            raise ValueError("RunSettings.energy_regulation must be none, touchdown, bottom "
+                             f"or push, got {self.energy_regulation!r}")
         if self.first_side not in g1.SIDES:
             raise ValueError(f"RunSettings.first_side must be left or right, got "
                              f"{self.first_side!r}")
@@ -177,11 +177,16 @@ class RunGait(Gait):
 
     name = "run"
 
-    def __init__(self, settings: RunSettings, initial_speed: float | None = None) -> None:
+    def __init__(self, settings: RunSettings, initial_speed: float | None = None,
+                 initial_energy: float | None = None) -> None:
         self.settings = settings
         self.joint_limit_fallback = settings.joint_limit_fallback
         self.initial_speed = settings.initial_speed if initial_speed is None else float(
             initial_speed)
+        #: the template energy [J] of the first apex (None: the template's ``E``)
+        self.initial_energy = initial_energy
+        #: the energy [J] the coming stance regulates to (None: the template's ``E``)
+        self.energy_target: float | None = None
         self.angle = settings.touchdown_angle
         #: planned minus commanded touchdown angle [rad], learnt from the measured ones
         self.angle_bias = 0.0
@@ -208,7 +213,8 @@ class RunGait(Gait):
         run = self.settings
         p = loop.config.slip
         v0 = self.initial_speed
-        apex_z = float(p.apex_height(v0))
+        apex_z = float(p.apex_height(v0)) if self.initial_energy is None else (
+            self.initial_energy - 0.5 * p.mass * v0 * v0) / (p.mass * p.gravity)
         com_z = float(loop.robot.com_world()[2])  # CoM above the soles at the posture
         drop = max(apex_z - com_z, 0.0) + run.initial_drop
         loop.place_initial_state(drop)
@@ -327,7 +333,7 @@ class RunGait(Gait):
         foot = np.array([sole[0], com[1], 0.0])
         self._stance = StanceReference.from_touchdown(
             foot, com, np.array([v[0], 0.0, min(float(v[2]), -1e-3)]), p,
-            regulation=run.energy_regulation,
+            regulation=run.energy_regulation, energy=self.energy_target,
         )
         self._lateral_ref = _lateral_reference(self._stance, float(com[1]), float(v[1]),
                                                float(sole[1]), p.gravity)
@@ -354,7 +360,7 @@ class RunGait(Gait):
         r = com - stance.foot
         r[1] = 0.0
         extending = float(r @ loop.com_velocity) > 0.0
-        reached = float(np.linalg.norm(r)) >= loop.config.slip.rest_length
+        reached = float(np.linalg.norm(r)) >= stance.liftoff_length
         if since >= self.settings.liftoff_min_fraction * stance.duration and reached \
                 and extending:
             return True
@@ -466,8 +472,9 @@ class G1Runner(G1Loop):
         initial_speed: the first apex speed [m/s] (default ``run.initial_speed``).
     """
 
-    def __init__(self, config: RunConfig, initial_speed: float | None = None) -> None:
-        super().__init__(config.humanoid, RunGait(config.run, initial_speed))
+    def __init__(self, config: RunConfig, initial_speed: float | None = None,
+                 initial_energy: float | None = None) -> None:
+        super().__init__(config.humanoid, RunGait(config.run, initial_speed, initial_energy))
 
     @property
     def strides(self) -> list[Stride]:
@@ -511,10 +518,16 @@ class G1Runner(G1Loop):
         return float(self.com_velocity[0]), float(self.robot.com_world()[2])
 
     def run_stride(self, angle: float | None = None, max_seconds: float = 2.0,
-                   frame_callback: Any = None, fps: float = 30.0) -> Stride:
+                   frame_callback: Any = None, fps: float = 30.0,
+                   energy: float | None = None) -> Stride:
         """From an apex: set ``angle`` [rad] (else keep the current one), simulate to the
-        next apex (or a fall, or ``max_seconds``) and return the stride's figures."""
+        next apex (or a fall, or ``max_seconds``) and return the stride's figures.
+        ``energy`` [J]: what the stance regulates to (``regulation: push`` or ``bottom``;
+        None: the template's ``E``)."""
         gait = self.gait
+        if energy is not None and not (math.isfinite(energy) and energy > 0.0):
+            raise ValueError(f"energy must be finite and > 0 [J], got {energy!r}")
+        gait.energy_target = None if energy is None else float(energy)
         if angle is not None:
             self.set_touchdown_angle(angle)
         gait.apex_seen = True

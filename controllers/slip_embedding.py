@@ -77,38 +77,49 @@ def _derivative(state, foot, k, m, l0, g, out):
     out[3], out[4], out[5] = ax, ay, az
 
 
+#: ways :func:`_integrate_stance` regulates the energy at maximum compression
+_KEEP, _STIFFNESS, _REST_LENGTH = 0, 1, 2
+_REGULATIONS = {"none": _KEEP, "touchdown": _KEEP, "bottom": _STIFFNESS,
+                "push": _REST_LENGTH}
+
+
 @nb.njit(cache=True)
-def _integrate_stance(foot, p, v, m, k, l0, g, energy, bottom, dt, steps):
-    """RK4 of equation (1) from ``(p, v)`` until lift-off (``|r| = l0`` while extending,
-    interpolated within the last step) or ``steps`` steps; with ``bottom`` the stiffness
-    switches at maximum compression so that the decompression returns ``energy``.
-    Returns ``(t, state [n, 6], acceleration [n, 3], lifted_off)``."""
+def _integrate_stance(foot, p, v, m, k, l0, g, energy, mode, dt, steps):
+    """RK4 of equation (1) from ``(p, v)`` until lift-off (``|r|`` back at the rest length
+    while extending, interpolated within the last step) or ``steps`` steps. At maximum
+    compression (``r . v`` turning positive) ``mode`` :data:`_STIFFNESS` switches the
+    stiffness, :data:`_REST_LENGTH` the rest length, so that the decompression returns
+    ``energy``; :data:`_KEEP` changes nothing. Returns ``(t, state [n, 6],
+    acceleration [n, 3], lifted_off, rest length at lift-off)``."""
     states = np.empty((steps + 1, 6))
     stiffness = np.empty(steps + 1)
+    rest = np.empty(steps + 1)
     ts = np.empty(steps + 1)
     state = np.empty(6)
     state[:3] = p
     state[3:] = v
     states[0] = state
     stiffness[0] = k
+    rest[0] = l0
     ts[0] = 0.0
     k1, k2, k3, k4, tmp = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     active = k
+    length0 = l0
     lifted_off = False
     compressed = False
-    switched = not bottom
+    switched = mode == _KEEP
     n = 1
     for i in range(steps):
-        _derivative(state, foot, active, m, l0, g, k1)
+        _derivative(state, foot, active, m, length0, g, k1)
         for j in range(6):
             tmp[j] = state[j] + 0.5 * dt * k1[j]
-        _derivative(tmp, foot, active, m, l0, g, k2)
+        _derivative(tmp, foot, active, m, length0, g, k2)
         for j in range(6):
             tmp[j] = state[j] + 0.5 * dt * k2[j]
-        _derivative(tmp, foot, active, m, l0, g, k3)
+        _derivative(tmp, foot, active, m, length0, g, k3)
         for j in range(6):
             tmp[j] = state[j] + dt * k3[j]
-        _derivative(tmp, foot, active, m, l0, g, k4)
+        _derivative(tmp, foot, active, m, length0, g, k4)
         for j in range(6):
             state[j] = state[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         ts[n] = (i + 1) * dt
@@ -120,18 +131,24 @@ def _integrate_stance(foot, p, v, m, k, l0, g, energy, bottom, dt, steps):
         if not switched and compressed and extending >= 0.0:
             delta = l0 - length
             speed2 = state[3] * state[3] + state[4] * state[4] + state[5] * state[5]
-            e_now = m * g * r2 + 0.5 * m * speed2 + 0.5 * k * delta * delta
-            if delta > 1e-4:
-                active = max(k + 2.0 * (energy - e_now) / (delta * delta), 0.25 * k)
+            if mode == _STIFFNESS:
+                e_now = m * g * r2 + 0.5 * m * speed2 + 0.5 * k * delta * delta
+                if delta > 1e-4:
+                    active = max(k + 2.0 * (energy - e_now) / (delta * delta), 0.25 * k)
+            else:
+                # the spring holds what the mass lacks of `energy`; none left: no push
+                spring = energy - m * g * r2 - 0.5 * m * speed2
+                length0 = length + math.sqrt(2.0 * spring / k) if spring > 0.0 else length
             switched = True
         stiffness[n] = active
+        rest[n] = length0
         n += 1
-        if compressed and length >= l0 and extending > 0.0:
-            # end exactly at |r| = l0: interpolate within the last step
+        if compressed and length >= length0 and extending > 0.0:
+            # end exactly at |r| = rest length: interpolate within the last step
             prev = states[n - 2]
             b0, b1, b2 = prev[0] - foot[0], prev[1] - foot[1], prev[2] - foot[2]
             before = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
-            w = (l0 - before) / max(length - before, 1e-15)
+            w = (length0 - before) / max(length - before, 1e-15)
             w = min(max(w, 0.0), 1.0)
             for j in range(6):
                 states[n - 1, j] = prev[j] + w * (state[j] - prev[j])
@@ -142,8 +159,8 @@ def _integrate_stance(foot, p, v, m, k, l0, g, energy, bottom, dt, steps):
     for i in range(n):
         s_ = states[i]
         acc[i, 0], acc[i, 1], acc[i, 2] = _acceleration(
-            s_[0] - foot[0], s_[1] - foot[1], s_[2] - foot[2], stiffness[i], m, l0, g)
-    return ts[:n].copy(), states[:n].copy(), acc, lifted_off
+            s_[0] - foot[0], s_[1] - foot[1], s_[2] - foot[2], stiffness[i], m, rest[i], g)
+    return ts[:n].copy(), states[:n].copy(), acc, lifted_off, length0
 
 
 def touchdown_offset(
@@ -186,6 +203,8 @@ class StanceReference:
     foot: np.ndarray
     lifted_off: bool
     gravity: float
+    #: the leg length at lift-off [m]: ``l0``, or ``l0 + d`` after a push
+    liftoff_length: float = math.nan
 
     @classmethod
     def from_touchdown(
@@ -196,12 +215,14 @@ class StanceReference:
         params: SlipParams,
         *,
         regulation: str = "touchdown",
+        energy: float | None = None,
         dt: float = 5e-4,
         max_duration: float = 1.0,
     ) -> StanceReference:
         """Integrate equation (1) with RK4 at ``dt`` [s] from the touchdown state.
 
-        ``regulation`` brings the template to its energy ``E``:
+        ``regulation`` brings the template to the energy ``E`` (``energy`` [J], default
+        the template's ``params.energy``):
 
         - ``"none"``: the measured touchdown state as it is (conservative SLIP);
         - ``"touchdown"``: the initial speed from equation (2) (direction of
@@ -209,10 +230,21 @@ class StanceReference:
         - ``"bottom"``: the measured touchdown state, and at maximum compression
           ``delta_b`` (where ``r . v`` turns positive) the stiffness switches to
           ``k' = k + 2 (E - E_b) / delta_b^2`` (``E_b`` the energy there), so the
-          decompression returns ``E`` with position and velocity continuous.
+          decompression returns ``E`` with position and velocity continuous;
+        - ``"push"``: the measured touchdown state, and at maximum compression (leg
+          length ``r_b``, the mass's kinetic and potential energy ``T_b``, ``V_b``) the
+          rest length jumps to ``l0 + d = r_b + sqrt(2 (E - T_b - V_b) / k)`` (the
+          energy-regulating SLIP of :mod:`slip_gym.slip.dynamics_energy`): no work on
+          the mass, the spring then holds ``E - T_b - V_b``, and the stance lifts off at
+          ``|r| = l0 + d`` with energy ``E`` (with ``E <= T_b + V_b`` nothing is left
+          to push with: the leg stays at ``r_b``).
         """
-        if regulation not in ("none", "touchdown", "bottom"):
-            raise ValueError(f"regulation must be none/touchdown/bottom, got {regulation!r}")
+        if regulation not in _REGULATIONS:
+            raise ValueError(f"regulation must be none/touchdown/bottom/push, got "
+                             f"{regulation!r}")
+        target = params.energy if energy is None else float(energy)
+        if not (math.isfinite(target) and target > 0.0):
+            raise ValueError(f"energy must be finite and > 0 [J], got {energy!r}")
         foot = np.asarray(foot, dtype=float)
         p = np.asarray(com_position, dtype=float).copy()
         v = np.asarray(com_velocity, dtype=float).copy()
@@ -220,7 +252,7 @@ class StanceReference:
             r = p - foot
             compression = max(params.rest_length - float(np.linalg.norm(r)), 0.0)
             kinetic = (
-                params.energy - params.mass * params.gravity * r[2]
+                target - params.mass * params.gravity * r[2]
                 - 0.5 * params.stiffness * compression**2
             )
             speed = math.sqrt(max(2.0 * kinetic / params.mass, 0.0))
@@ -228,11 +260,12 @@ class StanceReference:
             direction = v / norm if norm > 1e-9 else -_EZ
             v = speed * direction
 
-        ts, states, acc, lifted_off = _integrate_stance(
+        ts, states, acc, lifted_off, length = _integrate_stance(
             foot, p, v, params.mass, params.stiffness, params.rest_length, params.gravity,
-            params.energy, regulation == "bottom", dt, math.ceil(max_duration / dt),
+            target, _REGULATIONS[regulation], dt, math.ceil(max_duration / dt),
         )
-        return cls(ts, states[:, :3], states[:, 3:], acc, foot, lifted_off, params.gravity)
+        return cls(ts, states[:, :3], states[:, 3:], acc, foot, lifted_off, params.gravity,
+                   float(length))
 
     @property
     def duration(self) -> float:

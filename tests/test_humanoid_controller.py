@@ -160,6 +160,45 @@ def test_stance_reference_matches_an_adaptive_integrator_in_3d():
     assert energy == pytest.approx(params.energy, rel=1e-4)  # regulated to E by lift-off
 
 
+
+@pytest.mark.parametrize("speed,angle_deg,next_speed", [
+    (0.8, 84.0, 1.0), (1.2, 80.0, 0.9), (1.0, 82.0, 1.1)])
+def test_push_regulation_is_the_energy_regulating_slip(speed, angle_deg, next_speed):
+    """From an apex at h* = 0.681 m: the flight to the touchdown at ``alpha``, the stance
+    with the rest-length push, lift-off at ``l0 + d`` with the energy asked for, and the
+    next apex speed of :func:`slip_gym.slip.energy_return_map` (RK4 at 0.5 ms against
+    the DOP853 kernel)."""
+    from slip_gym.slip import energy_return_map
+
+    params = SlipParams(mass=33.34, stiffness=15_000.0, rest_length=0.671, energy=289.4)
+    m, g, l0 = params.mass, params.gravity, params.rest_length
+    h, alpha = 0.681, math.radians(angle_deg)
+    energy = m * g * h + 0.5 * m * speed**2
+    target = m * g * h + 0.5 * m * next_speed**2
+    z_td = l0 * math.sin(alpha)
+    com = np.array([-l0 * math.cos(alpha), 0.0, z_td])
+    vel = np.array([speed, 0.0, -math.sqrt(2.0 * g * (h - z_td))])
+    ref = StanceReference.from_touchdown(np.zeros(3), com, vel, params, regulation="push",
+                                         energy=target)
+    assert ref.lifted_off
+    r, v = ref.position[-1], ref.velocity[-1]
+    assert np.linalg.norm(r) == pytest.approx(ref.liftoff_length, abs=1e-7)  # last step lerped
+    assert m * (g * r[2] + 0.5 * v @ v) == pytest.approx(target, rel=1e-5)  # RK4, 0.5 ms
+    if target != energy:  # a push lengthens the leg, braking shortens it
+        assert (ref.liftoff_length > l0) == (target > energy)
+    expected, status = energy_return_map(speed, alpha, target, params, energy=energy)
+    assert status == "ok"
+    assert v[0] == pytest.approx(expected, abs=2e-4)
+    # no push asked for: the conservative stance, lifting off at l0
+    same = StanceReference.from_touchdown(np.zeros(3), com, vel, params, regulation="push",
+                                          energy=energy)
+    assert same.liftoff_length == pytest.approx(l0, abs=1e-6)
+    with pytest.raises(ValueError, match="energy"):
+        StanceReference.from_touchdown(np.zeros(3), com, vel, params, regulation="push",
+                                       energy=-1.0)
+    with pytest.raises(ValueError, match="regulation"):
+        StanceReference.from_touchdown(np.zeros(3), com, vel, params, regulation="later")
+
 def test_swing_trajectory_boundary_conditions():
     p0, p1 = np.array([0.0, 0.1, 0.0]), np.array([0.05, 0.12, 0.0])
     v0, v1 = np.array([0.1, 0.0, 0.0]), np.array([0.0, 0.0, -0.5])
