@@ -107,3 +107,10 @@ if "slip_gym/HumanoidRun-v1" not in registry:
         max_episode_steps=60,
         additional_wrappers=(EPISODE_HORIZON,),
     )
+if "slip_gym/HumanoidRun-v2" not in registry:
+    register(
+        id="slip_gym/HumanoidRun-v2",
+        entry_point="slip_gym.envs.humanoid_run_v2:HumanoidRunV2Env",
+        max_episode_steps=60,
+        additional_wrappers=(EPISODE_HORIZON,),
+    )

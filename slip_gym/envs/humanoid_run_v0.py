@@ -267,7 +267,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         options = check_options(options, frozenset({"apex_speed", "target_schedule"}))
         super().reset(seed=seed)
         v0 = self._start_episode(options)
-        self.runner = G1Runner(self.run_config, initial_speed=v0)
+        self.runner = self._make_runner(v0)
         self._frames = []
         self._apex_speed, apex_height = self.runner.apex_state()
         info = {"apex_speed": self._apex_speed, "target_speed": self._target,
@@ -279,10 +279,11 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
             raise RuntimeError("call reset() before step()")
         angle, clipped = self._clip_angle(action)
         v, target = self._apex_speed, self._target
-        prediction = float(return_map(v, angle, self.slip_params)[0]) if v > 0 else math.nan
+        energy = self._stride_energy(v, target)
+        prediction = self._prediction(v, angle, energy) if v > 0 else math.nan
         stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
                                         frame_callback=self._stride_frame_callback(),
-                                        fps=self.frame_fps)
+                                        fps=self.frame_fps, energy=energy)
         status = stride_status(stride.status, stride.next_apex_speed)
         ok = status == "ok"
         if ok:
@@ -314,6 +315,18 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
             "sim_time": self.runner.t,
         }
         return self._obs(), reward_tracking + reward_failure, not ok, False, info
+
+    def _make_runner(self, apex_speed: float) -> G1Runner:
+        """The runner of an episode starting at an apex of ``apex_speed`` [m/s]."""
+        return G1Runner(self.run_config, initial_speed=apex_speed)
+
+    def _stride_energy(self, apex_speed: float, target: float) -> float | None:
+        """The energy [J] the coming stance regulates to (None: the template's ``E``)."""
+        return None
+
+    def _prediction(self, apex_speed: float, angle: float, energy: float | None) -> float:
+        """The template's next apex speed [m/s] for this stride (``slip_prediction``)."""
+        return float(return_map(apex_speed, angle, self.slip_params)[0])
 
     def _stride_frame_callback(self) -> Any:
         """What the runner calls at ``frame_fps`` inside a step: the user's

@@ -1,0 +1,85 @@
+# Running G1 with speed changes at constant apex height: HumanoidRun-v1's controller
+# (configs/humanoid/g1_run_v1.yaml, the same settings) following the energy-regulating
+# SLIP of configs/slip/g1_energy.yaml: at maximum compression the stance reference's rest
+# length changes so that the stride ends with the energy E' the env asks for.
+# Loaded strictly by controllers.running.load_run_config.
+description: >
+  One-legged SLIP running of the G1 on the momentum-aware QP, each stance regulated to
+  the energy of an apex at constant height moving at the commanded speed.
+
+slip:
+  # the template of configs/slip/g1_energy.yaml (its energy is the policy's ceiling)
+  mass: 33.34
+  rest_length: 0.671
+  stiffness: 15000.0
+  gravity: 9.81
+  energy: 289.4
+
+posture:
+  bend: 0.33
+
+momentum_wbc:
+  # Task gains [1/s^2] and weights [-]; the CoM (linear momentum) weighs most.
+  com_kp: 900.0
+  com_weight: 1000.0
+  # CAM regulation dk/dt = -cam_gain (k - k_ref) [1/s], weights per world axis
+  # (x roll, y pitch, z yaw); k_ref turns the pelvis upright at cam_orientation_gain [1/s].
+  cam_gain: 20.0
+  cam_orientation_gain: 5.0
+  cam_weight_x: 10.0
+  cam_weight_y: 100.0
+  cam_weight_z: 100.0
+  # Pelvis orientation, per world axis; in flight every axis has flight_trunk_weight.
+  trunk_kp: 400.0
+  trunk_weight_x: 300.0
+  trunk_weight_y: 300.0
+  trunk_weight_z: 300.0
+  flight_trunk_weight: 1.0
+  waist_weight: 1.0
+  arm_weight: 0.1
+  foot_kp: 2000.0               # swing soles [1/s^2]: the touchdown sole keeps up in the last ms
+  swing_weight: 100.0
+  swing_orientation_weight: 100.0
+  posture_kp: 400.0
+  posture_weight: 0.001
+  torque_cost: 0.0001
+  force_weight: 0.0
+  mu: 0.8
+  cop_fraction: 1.0
+  min_normal_force: 0.0
+  # Sole moments per sole axis: roll and yaw expensive, pitch nearly free (the centre
+  # of pressure moves along the sole to regulate the pitch momentum).
+  moment_weight_x: 300.0
+  moment_weight_y: 0.001
+  moment_weight_z: 300.0
+  qdd_safe: 100.0
+  # Joint-limit safety; a QP infeasible with it is solved again without (counted).
+  joint_limits: true
+  dt: 0.001
+
+run:
+  initial_speed: 1.0            # apex speed [m/s] when reset gives none
+  touchdown_angle_deg: 82.0     # touchdown angle before an agent gives one [deg]
+  lateral_offset: 0.02          # touchdown sole beside the CoM [m]
+  lateral_gain: 0.32            # lateral velocity gain of the touchdown point [s]
+  swing_height: 0.06            # trailing sole height when it passes under the hip [m]
+  clearance: 0.0                # clearance bump of the swing curve [m]
+  lift_time: 0.12               # the trailing sole rises to swing_height within [s]
+  initial_lateral_speed: 0.1    # lateral CoM speed at the start, towards the first sole [m/s]
+  initial_drop: 0.02            # first apex above the template's [m]
+  energy_regulation: push       # rest length changes at maximum compression to E'
+  trailing_speed_ratio: 0.0     # lifted trailing sole's forward speed / the CoM's
+  min_flight: 0.005             # shorter flights are contact chatter [s]
+  liftoff_timeout: 0.05         # lift-off at the latest this long after the template's [s]
+  first_side: right
+  touchdown_velocity_ratio: 1.0 # touchdown sole's vertical speed / the CoM's
+  stance_foot_kp: 1000.0        # stance sole pose gain [1/s^2]
+  trailing_orientation_weight: 1.0  # trailing sole orientation weight
+  joint_limit_fallback: true    # counted per stride (see momentum_wbc.joint_limits)
+  free_trunk_yaw: false
+  arm_weight: 0.1               # arm posture weight (the waist keeps waist_weight)
+
+fall:
+  pelvis_height: 0.4     # fall: pelvis below [m]
+  tilt_deg: 45.0         # fall: pelvis z axis this far from the vertical [deg]
+  knee_height: 0.03      # fall: a knee origin below [m]

@@ -1,0 +1,122 @@
+"""``slip_gym/HumanoidRun-v2``: the G1 changing speed at constant apex height.
+
+HumanoidRun-v1's robot and controller (:mod:`slip_gym.envs.humanoid_run_v1`: every
+``info`` key, the ``pushes`` option) following the energy-regulating SLIP of
+:mod:`slip_gym.slip.return_map_energy` instead of the conservative one: before each
+stride the env asks the stance for the energy of
+:class:`~slip_gym.slip.energy_policy.ApexHeightPolicy`,
+
+    v_cmd = v + clip(v_target - v, -speed_step, speed_step)
+    E'    = min(m g h* + m v_cmd^2 / 2, E_max),
+
+and the stance reference's rest length changes at maximum compression so that it ends
+with ``E'`` (``energy_regulation: push`` in ``configs/humanoid/g1_run_v2.yaml``, see
+:class:`~slip_gym.controllers.slip_embedding.StanceReference`). A speed change then
+costs no apex height, so the flights stay long over the whole band (0.5-1.5 m/s of
+``configs/slip/g1_energy.yaml``), where the conservative template's fastest apexes fly
+under 60 ms.
+
+The agent sees ``[apex_speed, target_speed]`` and answers ``[touchdown_angle]``, as on
+v0 and v1; the agents of the energy template (``deadbeat_energy``,
+``lookup_table_energy``, ``inverse_net_energy``) know ``E'`` from those two numbers.
+Targets are drawn uniformly from the band (every speed is a target at constant height).
+Added ``info`` keys: ``energy`` [J], the CoM's ``m g z + m v^2 / 2`` at the apex the
+observation shows (also in the reset's ``info``), and ``next_energy`` [J], the ``E'``
+the stride was asked for; ``slip_prediction`` is the energy-regulating template's next
+apex speed from the measured apex.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from slip_gym.config import CONFIG_DIR, load_energy_policy
+from slip_gym.controllers.running import G1Runner
+from slip_gym.envs.humanoid_run_v0 import _whole_frames
+from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
+from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map_energy import energy_return_map
+
+__all__ = ["HumanoidRunV2Env"]
+
+
+class HumanoidRunV2Env(HumanoidRunV1Env):
+    """The G1 on the energy-regulating template (module docstring).
+
+    Args: as :class:`~slip_gym.envs.humanoid_run_v1.HumanoidRunV1Env`; ``run_config``
+    defaults to ``configs/humanoid/g1_run_v2.yaml`` and ``params`` to ``g1_energy``, a
+    SLIP set (name or YAML path) with an ``energy_policy`` section.
+    """
+
+    #: the robot's mean apex-to-apex time [s] with deadbeat_energy (frames of
+    #: ``rgb_array`` at ``1 / stride_seconds``)
+    robot_stride_seconds = 0.31
+
+    def __init__(
+        self,
+        run_config: str | Path | None = None,
+        params: str | Path = "g1_energy",
+        **kwargs: Any,
+    ) -> None:
+        if isinstance(params, SlipParams) or not isinstance(params, str | Path):
+            raise TypeError(f"params must be the name or path of a SLIP set with an "
+                            f"energy_policy section, got {params!r:.80}")
+        try:
+            policy = load_energy_policy(params)
+        except (ValueError, FileNotFoundError) as err:
+            raise ValueError(f"params: {err}") from None
+        if policy is None:
+            raise ValueError(f"params: the SLIP set {params!r} has no energy_policy section")
+        path = CONFIG_DIR / "humanoid" / "g1_run_v2.yaml" if run_config is None else run_config
+        super().__init__(run_config=path, params=params, **kwargs)
+        if self.run_config.run.energy_regulation != "push":
+            raise ValueError(f"run config {path}: HumanoidRun-v2 needs energy_regulation: "
+                             f"push, got {self.run_config.run.energy_regulation!r}")
+        policy.check_template(self.slip_params, self._angle_lo)
+        self.policy = policy
+        #: the energy [J] of the apex the observation shows
+        self.energy = math.nan
+
+    def _target_interval(self, speed: float) -> tuple[float, float, bool]:
+        return self.target_band[0], self.target_band[1], True
+
+    def _stride_seconds(self) -> float:
+        return _whole_frames(self.robot_stride_seconds)
+
+    def _apex_energy(self) -> float:
+        p = self.slip_params
+        v, z = self.runner.apex_state()
+        return p.mass * p.gravity * z + 0.5 * p.mass * v * v
+
+    def _make_runner(self, apex_speed: float) -> G1Runner:
+        energy = float(self.policy.energy_at(apex_speed, self.slip_params))
+        return G1Runner(self.run_config, initial_speed=apex_speed, initial_energy=energy)
+
+    def _stride_energy(self, apex_speed: float, target: float) -> float:
+        return float(self.policy.next_energy(apex_speed, target, self.slip_params))
+
+    def _prediction(self, apex_speed: float, angle: float, energy: float | None) -> float:
+        return float(energy_return_map(apex_speed, angle, energy, self.slip_params,
+                                       energy=self.energy)[0])
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """As v1; ``info["energy"]`` is the start apex's energy [J]."""
+        obs, info = super().reset(seed=seed, options=options)
+        self.energy = self._apex_energy()
+        info["energy"] = self.energy
+        return obs, info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        asked = self._stride_energy(self._apex_speed, self._target) if self.runner else None
+        obs, reward, terminated, truncated, info = super().step(action)
+        if info["status"] == "ok":
+            self.energy = self._apex_energy()
+        info["energy"] = self.energy
+        info["next_energy"] = asked
+        return obs, reward, terminated, truncated, info

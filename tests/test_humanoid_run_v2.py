@@ -1,0 +1,91 @@
+"""HumanoidRun-v2: the G1 on the energy-regulating template (registration, the energy
+asked of each stance, constant apex height in closed loop, bad sets)."""
+
+from __future__ import annotations
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("placo")
+
+import slip_gym  # noqa: F401
+from slip_gym.agents.builder import build_agent
+from slip_gym.config import CONFIG_DIR, load_energy_policy, load_slip_config
+from slip_gym.envs.humanoid_run_v2 import HumanoidRunV2Env
+from slip_gym.slip import energy_return_map
+
+
+def _episode(seed: int, strides: int, options: dict | None = None) -> list[dict]:
+    agent = build_agent("deadbeat_energy", None, "g1_energy")
+    env = gym.make("slip_gym/HumanoidRun-v2", max_episode_steps=strides)
+    obs, info = env.reset(seed=seed, options=options)
+    rows = [info]
+    for _ in range(strides):
+        action, _ = agent.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        rows.append(info)
+        if terminated or truncated:
+            break
+    env.close()
+    return rows
+
+
+def test_registered_on_the_energy_set_with_the_v1_spaces_and_controller():
+    v2 = gym.make("slip_gym/HumanoidRun-v2")
+    assert v2.spec.max_episode_steps == 60
+    env = v2.unwrapped
+    slip = load_slip_config("g1_energy")
+    assert env.slip_params == slip.params
+    assert env.target_band == (slip.target_min, slip.target_max) == (0.5, 1.5)
+    assert env.run_config.run.energy_regulation == "push"
+    assert env.run_config.humanoid.momentum is not None
+    assert env.policy == load_energy_policy("g1_energy")
+    assert np.isclose(env.action_space.low[0], slip.angle_min)
+    v2.close()
+
+
+def test_each_stride_asks_the_policy_energy_and_keeps_the_apex_height():
+    """Three strides from 0.8 m/s toward 1.2 m/s: E' from the policy, the template's
+    prediction from the measured apex, the apex within 1 cm of h*, flights of 80 ms and
+    more (the conservative template's fast apexes fly under 60 ms)."""
+    rows = _episode(0, 3, {"apex_speed": 0.8, "target_schedule": [1.2, 1.2, 1.2]})
+    env_params = load_slip_config("g1_energy").params
+    policy = load_energy_policy("g1_energy")
+    apex, energy = rows[0]["apex_speed"], rows[0]["energy"]
+    for info in rows[1:]:
+        assert info["status"] == "ok"
+        asked = policy.next_energy(apex, 1.2, env_params)
+        assert info["next_energy"] == pytest.approx(asked, rel=1e-12)
+        pred = energy_return_map(apex, info["touchdown_angle"], asked, env_params,
+                                 energy=energy)[0]
+        assert info["slip_prediction"] == pytest.approx(pred, rel=1e-12)
+        assert abs(info["apex_height"] - policy.apex_height) < 0.01
+        assert info["flight_time"] >= 0.08
+        assert info["energy"] == pytest.approx(
+            env_params.mass * (env_params.gravity * info["apex_height"]
+                               + 0.5 * info["next_apex_speed"] ** 2), rel=1e-9)
+        apex, energy = info["next_apex_speed"], info["energy"]
+    assert rows[-1]["next_apex_speed"] > 1.0  # speeding up by about 0.07 m/s a stride
+    for key in ("angular_momentum_liftoff", "push_impulse", "measured_touchdown_angle"):
+        assert key in rows[-1]
+
+
+def test_same_seed_same_episode():
+    first, second = _episode(5, 2), _episode(5, 2)
+    assert pickle.dumps(first) == pickle.dumps(second)
+
+
+def test_a_set_without_an_energy_policy_or_a_conservative_stance_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="energy_policy"):
+        HumanoidRunV2Env(params="g1")
+    with pytest.raises(TypeError, match="params"):
+        HumanoidRunV2Env(params=load_slip_config("g1_energy").params)
+    text = (CONFIG_DIR / "humanoid" / "g1_run_v2.yaml").read_text()
+    bottom = tmp_path / "bottom.yaml"
+    bottom.write_text(text.replace("energy_regulation: push", "energy_regulation: bottom"))
+    with pytest.raises(ValueError, match="energy_regulation: push"):
+        HumanoidRunV2Env(run_config=bottom)
