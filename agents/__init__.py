@@ -64,6 +64,7 @@ AGENTS: dict[str, str] = {
     "deadbeat_energy": "slip_gym.agents.deadbeat_energy:DeadbeatEnergyAgent",
     "lookup_table_energy": "slip_gym.agents.lookup_table_energy:LookupTableEnergyAgent",
     "inverse_net_energy": "slip_gym.agents.inverse_net_energy:InverseNetEnergyAgent",
+    "raibert_energy": "slip_gym.agents.raibert_energy:RaibertEnergyAgent",
 }
 #: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
 STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))

@@ -30,7 +30,7 @@ from slip_gym.agents.deadbeat import REACHED, solve_batch
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["RaibertAgent", "RaibertConfig", "steady_stance_time"]
+__all__ = ["RaibertAgent", "RaibertConfig", "raibert_angles", "steady_stance_time"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,15 @@ class RaibertConfig(AgentConfig):
             raise ValueError(
                 f"RaibertConfig.stance_time must be positive, got {self.stance_time!r}"
             )
+
+
+def raibert_angles(apex_speed: np.ndarray, target_speed: np.ndarray, stance_time: float,
+                   gain: float, rest_length: float, angle_min: float,
+                   angle_max: float) -> np.ndarray:
+    """``clip(arccos(x_f / l0), angle_min, angle_max)`` [rad] with
+    ``x_f = v T_s / 2 + k_v (v - v*)`` (arrays of apex and target speeds [m/s])."""
+    x_f = apex_speed * stance_time / 2.0 + gain * (apex_speed - target_speed)
+    return np.clip(np.arccos(np.clip(x_f / rest_length, -1.0, 1.0)), angle_min, angle_max)
 
 
 def steady_stance_time(params: SlipParams, speed: float, angle_min: float,
@@ -95,6 +104,5 @@ class RaibertAgent(FootPlacementAgent):
 
     def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
         c = self.config
-        x_f = apex_speed * self.stance_time / 2.0 + c.gain * (apex_speed - target_speed)
-        return np.clip(np.arccos(np.clip(x_f / self.params.rest_length, -1.0, 1.0)),
-                       c.angle_min, c.angle_max)
+        return raibert_angles(apex_speed, target_speed, self.stance_time, c.gain,
+                              self.params.rest_length, c.angle_min, c.angle_max)

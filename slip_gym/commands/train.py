@@ -12,7 +12,7 @@ from slip_gym.commands import positive_int
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
                "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d",
-               "deadbeat_energy", "lookup_table_energy", "inverse_net_energy")
+               "deadbeat_energy", "lookup_table_energy", "inverse_net_energy", "raibert_energy")
 
 
 def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict[str, float]:
