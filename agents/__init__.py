@@ -65,6 +65,7 @@ AGENTS: dict[str, str] = {
     "lookup_table_energy": "slip_gym.agents.lookup_table_energy:LookupTableEnergyAgent",
     "inverse_net_energy": "slip_gym.agents.inverse_net_energy:InverseNetEnergyAgent",
     "raibert_energy": "slip_gym.agents.raibert_energy:RaibertEnergyAgent",
+    "ppo_energy": "slip_gym.agents.ppo_energy:PPOEnergyAgent",
 }
 #: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
 STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))

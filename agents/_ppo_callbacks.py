@@ -12,7 +12,8 @@ from tqdm import tqdm
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
 
-__all__ = ["HeldOutCallback", "ProgressCallback", "SteeringTrackingCallback", "TrackingCallback"]
+__all__ = ["EnergyTrackingCallback", "HeldOutCallback", "ProgressCallback",
+           "SteeringTrackingCallback", "TrackingCallback"]
 
 
 class HeldOutCallback(BaseCallback):
@@ -81,10 +82,7 @@ class TrackingCallback(HeldOutCallback):
         self.per_stride = per_stride
         self._writer: Any = None
         self.totals = {"strides": 0, "failures": 0, "falls": 0, "error_sum": 0.0}
-        c = agent.config
-        self.v0, self.target, _ = feasible_pairs(agent.params, n_pairs, c.speed_min,
-                                                 c.speed_max, c.angle_min, c.angle_max,
-                                                 seed=54321 + seed)
+        self._draw_held_out(n_pairs, 54321 + seed)
         self._errors: list[float] = []
         self._falls = 0
 
@@ -102,6 +100,13 @@ class TrackingCallback(HeldOutCallback):
 
             self._writer = next((f.writer for f in self.logger.output_formats
                                  if isinstance(f, TensorBoardOutputFormat)), None)
+
+    def _draw_held_out(self, n: int, seed: int) -> None:
+        """The held-out set: ``n`` feasible pairs of the template."""
+        c = self.agent.config
+        self.v0, self.target, _ = feasible_pairs(self.agent.params, n, c.speed_min,
+                                                 c.speed_max, c.angle_min, c.angle_max,
+                                                 seed=seed)
 
     def _held_out_stats(self) -> Any:
         return agent_stats(self.agent, self.v0, self.target)
@@ -142,6 +147,28 @@ class TrackingCallback(HeldOutCallback):
         self._failures = 0
         self._falls = 0
         self._strides = 0
+
+
+class EnergyTrackingCallback(TrackingCallback):
+    """:class:`TrackingCallback` for ``ppo_energy``: the held-out set is ``n`` feasible
+    queries of the energy-regulating SLIP and ``eval/`` holds the errors of the
+    simulated angles from the policy's commanded speed
+    (:mod:`slip_gym.agents.evaluation_energy`); the training strides are logged under
+    ``slip_energy/``; the set's size and seed from the agent's ``eval_pairs`` and ``seed``."""
+
+    def __init__(self, agent: Any, eval_freq: int) -> None:
+        super().__init__(agent, eval_freq, agent.config.eval_pairs, agent.config.seed,
+                         prefix="slip_energy")
+
+    def _draw_held_out(self, n: int, seed: int) -> None:
+        from slip_gym.agents.evaluation_energy import feasible_energy_queries
+
+        self.queries = feasible_energy_queries(self.agent, n, seed=seed)
+
+    def _held_out_stats(self) -> Any:
+        from slip_gym.agents.evaluation_energy import energy_agent_stats
+
+        return energy_agent_stats(self.agent, self.queries)
 
 
 class ProgressCallback(BaseCallback):

@@ -84,12 +84,14 @@ MODEL_FILE = "model.zip"
 TEMPLATE_ENV = "slip_gym/SlipReturnMap-v0"
 ROBOT_ENV = "slip_gym/HumanoidRun-v0"
 STEERING_ENV = "slip_gym/SlipReturnMap3D-v0"
+ENERGY_ENV = "slip_gym/SlipReturnMapEnergy-v0"
 #: Training environments -> the ``env_kwargs`` each accepts.
 ENV_IDS: dict[str, frozenset[str]] = {
     TEMPLATE_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
                              "target_band"}),
     STEERING_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
                              "target_band"}),
+    ENERGY_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band"}),
     ROBOT_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band",
                           "max_stride_seconds", "run_config"}),
 }

@@ -12,7 +12,8 @@ from slip_gym.commands import positive_int
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
                "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d",
-               "deadbeat_energy", "lookup_table_energy", "inverse_net_energy", "raibert_energy")
+               "deadbeat_energy", "lookup_table_energy", "inverse_net_energy", "raibert_energy",
+               "ppo_energy")
 
 
 def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict[str, float]:
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"{args.agent} takes no --dataset/--resume/--total-steps/--init")
         out.mkdir(parents=True, exist_ok=True)
         agent.train(log_dir=out / "tensorboard", progress=not args.quiet)
-    elif args.agent in ("ppo", "ppo_3d"):
+    elif args.agent in ("ppo", "ppo_3d", "ppo_energy"):
         agent.train(out_dir=out, resume=args.resume, total_timesteps=args.total_steps,
                     progress=not args.quiet, init=args.init)
     elif args.dataset or args.resume or args.total_steps or args.init:
@@ -129,11 +130,11 @@ def register(subparsers: Any) -> None:
                    help="inverse_net: train on this .npz (default: generate one per config; "
                    "inverse_net_3d and inverse_net_energy always generate their own)")
     p.add_argument("--resume", default=None,
-                   help="ppo, ppo_3d: resume from this checkpoint .zip (or 'latest' in "
+                   help="ppo, ppo_3d, ppo_energy: resume from this checkpoint .zip (or 'latest' in "
                    "OUT/checkpoints)")
     p.add_argument("--total-steps", type=positive_int, default=None,
-                   help="ppo, ppo_3d: environment steps, strides on the robot (overrides config "
-                   "total_timesteps)")
+                   help="ppo, ppo_3d, ppo_energy: environment steps, strides on the robot "
+                   "(overrides config total_timesteps)")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "
