@@ -11,6 +11,7 @@ from tqdm import tqdm
 
 from slip_gym.agents.evaluation import agent_stats, feasible_pairs
 from slip_gym.agents.evaluation_3d import agent_steering_stats, reachable_targets
+from slip_gym.agents.evaluation_energy import energy_agent_stats, feasible_energy_queries
 
 __all__ = ["EnergyTrackingCallback", "HeldOutCallback", "ProgressCallback",
            "SteeringTrackingCallback", "TrackingCallback"]
@@ -161,13 +162,9 @@ class EnergyTrackingCallback(TrackingCallback):
                          prefix="slip_energy")
 
     def _draw_held_out(self, n: int, seed: int) -> None:
-        from slip_gym.agents.evaluation_energy import feasible_energy_queries
-
         self.queries = feasible_energy_queries(self.agent, n, seed=seed)
 
     def _held_out_stats(self) -> Any:
-        from slip_gym.agents.evaluation_energy import energy_agent_stats
-
         return energy_agent_stats(self.agent, self.queries)
 
 

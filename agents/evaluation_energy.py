@@ -21,8 +21,9 @@ import numpy as np
 from slip_gym.agents.deadbeat_energy import EnergyAgent, solve_energy_batch
 from slip_gym.agents.evaluation import TrackingStats, tracking_stats
 from slip_gym.slip import energy_return_map_codes
+from slip_gym.slip.params import SlipParams
 
-__all__ = ["EnergyQueries", "energy_agent_stats", "feasible_energy_queries"]
+__all__ = ["EnergyQueries", "energy_agent_stats", "energy_errors", "feasible_energy_queries"]
 
 
 @dataclass(frozen=True)
@@ -62,12 +63,19 @@ def feasible_energy_queries(agent: EnergyAgent, n: int, height_span: float = 0.0
     return EnergyQueries(*columns)
 
 
+def energy_errors(params: SlipParams, queries: EnergyQueries, angle: np.ndarray) -> np.ndarray:
+    """``|f(v, angle, E'; E) - v_cmd| / v_cmd`` of each query's stride at ``angle`` [rad]
+    on the energy map of ``params``; infinite where the stride fails."""
+    q = queries
+    v_next, codes, _ = energy_return_map_codes(q.v, np.asarray(angle, np.float64),
+                                               q.next_energy, params, energy=q.energy)
+    err = np.abs(v_next - q.commanded_speed) / q.commanded_speed
+    return np.where(codes == 0, err, np.inf)
+
+
 def energy_agent_stats(agent: EnergyAgent, queries: EnergyQueries) -> TrackingStats:
     """Tracking figures of ``agent`` on ``queries`` (its vectorised
     ``touchdown_angle_at_energy``, simulated)."""
     q = queries
-    angle = np.asarray(agent.touchdown_angle_at_energy(q.v, q.target, q.energy), np.float64)
-    v_next, codes, _ = energy_return_map_codes(q.v, angle, q.next_energy, agent.params,
-                                               energy=q.energy)
-    err = np.abs(v_next - q.commanded_speed) / q.commanded_speed
-    return tracking_stats(np.where(codes == 0, err, np.inf))
+    angle = agent.touchdown_angle_at_energy(q.v, q.target, q.energy)
+    return tracking_stats(energy_errors(agent.params, q, angle))

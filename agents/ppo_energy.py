@@ -104,6 +104,7 @@ class PPOEnergyAgent(PPOAgent, EnergyAgent):
     make_policy_spaces = staticmethod(policy_spaces)
 
     def _tracking_callback(self, eval_freq: int) -> Any:
+        # imported on use: the callbacks import stable-baselines3, needed only to train
         from slip_gym.agents._ppo_callbacks import EnergyTrackingCallback
 
         return EnergyTrackingCallback(self, eval_freq)

@@ -31,6 +31,7 @@ import numpy as np
 
 from slip_gym.agents.base import AgentConfig
 from slip_gym.agents.deadbeat_energy import REACHED, DeadbeatEnergyConfig, EnergyAgent
+from slip_gym.agents.evaluation_energy import energy_agent_stats, feasible_energy_queries
 from slip_gym.agents.raibert import raibert_angles
 from slip_gym.slip.dynamics_energy import energy_stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -111,8 +112,6 @@ def fit_gain(agent: RaibertEnergyAgent, gains: Sequence[float], n: int = 5000,
     """The gain of ``gains`` [s] with the smallest 95th-percentile error from ``v_cmd``
     on ``n`` feasible queries drawn with ``seed`` (as the evaluation's, but another
     draw), and the p95 of each: ``(best, {gain: p95})``."""
-    from slip_gym.agents.evaluation_energy import energy_agent_stats, feasible_energy_queries
-
     queries = feasible_energy_queries(agent, n, seed=seed)
     p95 = {}
     for gain in gains:

@@ -16,6 +16,17 @@ multilinear interpolation, clamped; stored numbers = entries.
 Errors are measured on held-out feasible samples (``n_pairs`` of each kind): the
 agent's angle simulated with the exact return map at the sample's energy, relative
 error ``|f - v*| / v*``.
+
+``template: energy`` runs the same comparison on the energy-regulating SLIP of the given
+parameters (``g1_energy``) under its set's energy policy: **2 inputs** ``(v, v*)`` with
+the apex at ``h*``; **3 inputs** ``(v, v*, E)`` with the energy entering as the apex
+height ``y = (E - m v^2/2) / (m g)`` it gives, uniform over ``h* +- height_span``
+(``energy_min``/``energy_max`` are then unused). Training angles and table nodes come
+from the energy deadbeat (:mod:`slip_gym.agents.deadbeat_energy`; the networks' samples
+the deadbeat does not reach are left out, as :mod:`~slip_gym.agents.inverse_net_energy`
+does), tables are ``n^d`` over speeds x speeds (x heights), and the error is the
+simulated stride's from the policy's commanded speed on the energy map
+(:func:`slip_gym.agents.evaluation_energy.energy_errors`).
 """
 
 from __future__ import annotations
@@ -25,6 +36,7 @@ import io
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -36,7 +48,13 @@ from tqdm import tqdm
 from slip_gym.agents.base import human_default, radians_from_deg_keys
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 from slip_gym.agents.deadbeat import REACHED, _solve_one, solve_batch
+from slip_gym.agents.deadbeat_energy import (
+    NO_VALID_ANGLE,
+    DeadbeatEnergyAgent,
+    DeadbeatEnergyConfig,
+)
 from slip_gym.agents.evaluation import tracking_stats
+from slip_gym.agents.evaluation_energy import energy_errors, feasible_energy_queries
 from slip_gym.agents.lookup_table import table_lookup
 from slip_gym.agents.mlp import MlpTraining, mlp_forward, train_mlp
 from slip_gym.config import atomic_write_text, check_field_types, check_keys
@@ -48,6 +66,8 @@ __all__ = ["SCALING_MARKER", "ScalingConfig", "run_scaling", "run_scaling_into"]
 
 #: A file every scaling output holds: a folder with it is an earlier output.
 SCALING_MARKER = "scaling.json"
+#: The templates the experiment runs on (``ScalingConfig.template``).
+TEMPLATES = ("conservative", "energy")
 
 
 @dataclass(frozen=True)
@@ -71,9 +91,17 @@ class ScalingConfig:
     n_pairs: int = 5000
     seed: int = 0
     torch_threads: int = 1
+    template: str = "conservative"
+    height_span: float = 0.02
 
     def __post_init__(self) -> None:
         check_field_types(self, "ScalingConfig")
+        if self.template not in TEMPLATES:
+            raise ValueError(f"ScalingConfig.template must be one of {list(TEMPLATES)}, got "
+                             f"{self.template!r}")
+        if not self.height_span > 0.0:
+            raise ValueError(f"ScalingConfig.height_span must be positive, got "
+                             f"{self.height_span!r}")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "scaling config") -> ScalingConfig:
@@ -178,6 +206,100 @@ def _table_2d(params: SlipParams, c: ScalingConfig, n: int) -> np.ndarray:
     return np.where(np.isnan(res.angle), 0.5 * (amin + amax), res.angle)
 
 
+class _ConservativeCase:
+    """The conservative SLIP: 2 inputs at ``params.energy``, 3 inputs over the family of
+    energies ``[energy_min, energy_max]``; targets are met in one stride."""
+
+    def __init__(self, params: SlipParams, config: ScalingConfig) -> None:
+        self.params, self.config = params, config
+
+    def held_out(self, family: bool) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        """The held-out inputs ``(n, d)`` and the relative errors of angles for them."""
+        v, t, e = _feasible(self.params, self.config, self.config.n_pairs, family,
+                            seed=self.config.seed + 999)
+        points = np.column_stack([v, t, e] if family else [v, t])
+        return points, lambda angle: _errors(self.params, v, t, e, angle)
+
+    def samples(self, family: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The networks' training inputs and angles (:mod:`slip_gym.agents.dataset`)."""
+        c = self.config
+        base = {"speed_min": c.speed_min, "speed_max": c.speed_max,
+                "angle_min": c.angle_min, "angle_max": c.angle_max,
+                "target_min": c.speed_min - 0.1, "target_max": c.speed_max + 0.1,
+                "n_valid": c.n_valid, "seed": c.seed}
+        if family:
+            base.update(energy_min=c.energy_min, energy_max=c.energy_max)
+        data = generate_dataset(self.params, DatasetConfig.from_dict(base), progress=False)
+        return data.x, data.y
+
+    def table(self, n: int, family: bool) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The ``n^d`` deadbeat table and its axes."""
+        if family:
+            return _table_3d(self.params, self.config, n)
+        return _table_2d(self.params, self.config, n), []
+
+    def description(self) -> str:
+        c = self.config
+        return (f"2 inputs: human SLIP (E = {self.params.energy} J); 3 inputs: "
+                f"energies {c.energy_min}-{c.energy_max} J.")
+
+
+class _EnergyCase:
+    """The energy-regulating SLIP under its set's :class:`ApexHeightPolicy`: 2 inputs
+    ``(v, v*)`` with the apex at ``h*``; 3 inputs ``(v, v*, y)``, the energy entering as
+    the apex height ``y`` it gives, over ``h* +- height_span``. Angles are judged on the
+    energy map against the commanded speed (:mod:`slip_gym.agents.evaluation_energy`);
+    tables and training angles come from the energy deadbeat."""
+
+    def __init__(self, params: SlipParams, config: ScalingConfig) -> None:
+        c = config
+        self.config = config
+        self.agent = DeadbeatEnergyAgent(params, DeadbeatEnergyConfig(
+            angle_min=c.angle_min, angle_max=c.angle_max, speed_min=c.speed_min,
+            speed_max=c.speed_max))
+        self.span = c.height_span
+
+    def _heights(self, family: bool, rng: np.random.Generator, m: int) -> np.ndarray:
+        h = self.agent.policy.apex_height
+        return rng.uniform(h - self.span, h + self.span, m) if family else np.full(m, h)
+
+    def held_out(self, family: bool) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        q = feasible_energy_queries(self.agent, self.config.n_pairs,
+                                    height_span=self.span if family else 0.0,
+                                    seed=self.config.seed + 999)
+        y = self.agent.apex_height_of(q.v, q.energy)
+        points = np.column_stack([q.v, q.target, y] if family else [q.v, q.target])
+        return points, lambda angle: energy_errors(self.agent.params, q, angle)
+
+    def samples(self, family: bool) -> tuple[np.ndarray, np.ndarray]:
+        c = self.config
+        rng = np.random.default_rng(c.seed)
+        v, t = (rng.uniform(c.speed_min, c.speed_max, c.n_valid) for _ in range(2))
+        y = self._heights(family, rng, c.n_valid)
+        res = self.agent.solve(v, t, self.agent.energy_of(v, y))
+        keep = res.outcome == REACHED
+        x = np.column_stack([v, t, y] if family else [v, t])
+        return x[keep], res.angle[keep]
+
+    def table(self, n: int, family: bool) -> tuple[np.ndarray, list[np.ndarray]]:
+        c = self.config
+        speeds = np.linspace(c.speed_min, c.speed_max, n)
+        h = self.agent.policy.apex_height
+        heights = np.linspace(h - self.span, h + self.span, n) if family else np.array([h])
+        vv, tt, yy = np.meshgrid(speeds, speeds, heights, indexing="ij")
+        res = self.agent.solve(vv, tt, self.agent.energy_of(vv, yy))
+        table = np.where(res.outcome == NO_VALID_ANGLE, 0.5 * (c.angle_min + c.angle_max),
+                         res.angle)
+        return (table, [speeds, speeds, heights]) if family else (table[:, :, 0], [])
+
+    def description(self) -> str:
+        pol = self.agent.policy
+        return (f"The energy-regulating SLIP, energy policy h* = {pol.apex_height} m, "
+                f"speed step {pol.speed_step} m/s; 2 inputs (v, v*) with the apex at h*; "
+                f"3 inputs (v, v*, E) over apex heights h* +- {self.span} m; errors from "
+                f"the commanded speed on the energy map.")
+
+
 def run_scaling_into(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
                      progress: bool = True, force: bool = False) -> list[dict[str, Any]]:
     """:func:`run_scaling` into a temporary sibling of ``out_dir``, moved onto it at the
@@ -201,26 +323,20 @@ def run_scaling(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
     rows: list[dict[str, Any]] = []
     n_jobs = 2 * len(c.widths) + len(c.table_sizes_2d) + len(c.table_sizes_3d)
     bar = tqdm(total=n_jobs, desc="scaling", unit="model", disable=not progress)
+    case: _ConservativeCase | _EnergyCase = (
+        _EnergyCase(params, c) if c.template == "energy" else _ConservativeCase(params, c))
     for family in (False, True):
         inputs = 3 if family else 2
-        v, t, e = _feasible(params, c, c.n_pairs, family, seed=c.seed + 999)
-        base = {"speed_min": c.speed_min, "speed_max": c.speed_max,
-                "angle_min": c.angle_min, "angle_max": c.angle_max,
-                "target_min": c.speed_min - 0.1, "target_max": c.speed_max + 0.1,
-                "n_valid": c.n_valid, "seed": c.seed}
-        if family:
-            base.update(energy_min=c.energy_min, energy_max=c.energy_max)
-        data = generate_dataset(params, DatasetConfig.from_dict(base), progress=False)
-        points = np.column_stack([v, t, e] if family else [v, t])
+        points, errors = case.held_out(family)
+        x_train, y_train = case.samples(family)
         for w in c.widths:
             hidden = (w, max(1, round(2.5 * w)), w)
             t0 = time.perf_counter()
             training = MlpTraining(hidden=hidden, max_epochs=c.max_epochs,
                                    max_train_seconds=c.train_seconds, seed=c.seed,
                                    torch_threads=c.torch_threads)
-            weights, summary, _ = train_mlp(data.x, data.y, training, progress=False)
-            angle = mlp_forward(weights, points, amin, amax)
-            stats = tracking_stats(_errors(params, v, t, e, angle))
+            weights, summary, _ = train_mlp(x_train, y_train, training, progress=False)
+            stats = tracking_stats(errors(mlp_forward(weights, points, amin, amax)))
             rows.append({"model": "network", "inputs": inputs,
                          "size": "-".join(str(s) for s in weights.sizes),
                          "stored_numbers": weights.n_parameters, **stats.as_dict(),
@@ -228,25 +344,23 @@ def run_scaling(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
             bar.update()
         for n in (c.table_sizes_3d if family else c.table_sizes_2d):
             t0 = time.perf_counter()
-            if family:
-                table, axes = _table_3d(params, c, n)
-                angle = _multilinear(table, axes, points)
-            else:
-                table = _table_2d(params, c, n)
-                angle = table_lookup(table, (c.speed_min, c.speed_max),
-                                     (c.speed_min, c.speed_max), v, t)
-            stats = tracking_stats(_errors(params, v, t, e, angle))
+            table, axes = case.table(n, family)
+            angle = (_multilinear(table, axes, points) if family else
+                     table_lookup(table, (c.speed_min, c.speed_max), (c.speed_min, c.speed_max),
+                                  points[:, 0], points[:, 1]))
+            stats = tracking_stats(errors(angle))
             rows.append({"model": "table", "inputs": inputs,
                          "size": "x".join([str(n)] * inputs),
                          "stored_numbers": int(table.size), **stats.as_dict(),
                          "seconds": time.perf_counter() - t0, "epochs": 0})
             bar.update()
     bar.close()
-    _write(rows, c, params, out)
+    _write(rows, c, params, out, case.description())
     return rows
 
 
-def _write(rows: list[dict[str, Any]], c: ScalingConfig, params: SlipParams, out: Path) -> None:
+def _write(rows: list[dict[str, Any]], c: ScalingConfig, params: SlipParams, out: Path,
+           description: str) -> None:
     fields = ["model", "inputs", "size", "stored_numbers", "median", "p95", "mean", "max",
               "failure_rate", "n", "seconds", "epochs"]
     buf = io.StringIO()
@@ -255,8 +369,7 @@ def _write(rows: list[dict[str, Any]], c: ScalingConfig, params: SlipParams, out
     writer.writerows(rows)
     atomic_write_text(out / "scaling.csv", buf.getvalue())
     md = ["# Scaling: tracking error vs stored numbers", "",
-          f"2 inputs: human SLIP (E = {params.energy} J); 3 inputs: energies "
-          f"{c.energy_min}-{c.energy_max} J. Speeds {c.speed_min}-{c.speed_max} m/s, angles "
+          f"{description} Speeds {c.speed_min}-{c.speed_max} m/s, angles "
           f"{math.degrees(c.angle_min):g}-{math.degrees(c.angle_max):g} deg; "
           f"{c.n_pairs} held-out feasible samples "
           f"each; networks trained {c.max_epochs} epochs (at most {c.train_seconds:.0f} s) "

@@ -36,7 +36,10 @@ def register(subparsers: Any) -> None:
         description="Train networks of several widths and fill tables of several "
         "resolutions for 2 inputs (v, v*) and 3 inputs (v, v*, energy), measure their "
         "tracking error on held-out feasible samples with the exact return map, and write "
-        "scaling.png, scaling.csv, scaling.md and scaling.json to --out.",
+        "scaling.png, scaling.csv, scaling.md and scaling.json to --out. A config with "
+        "template: energy (configs/agents/scaling_energy.yaml, --params g1_energy) runs it on "
+        "the energy-regulating SLIP: 2 inputs (v, v*) at the policy's apex height against 3 "
+        "inputs (v, v*, E) over a band of heights, errors from the commanded speed.",
     )
     p.add_argument("--out", required=True,
                    help="output folder: new, empty or an earlier scaling output (replaced "
@@ -46,7 +49,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--config", default=None,
                    help="scaling YAML (default: configs/agents/scaling.yaml)")
     p.add_argument("--params", default="human",
-                   help="SLIP parameter set (its energy is the 2-input case; default: human)")
+                   help="SLIP parameter set (its energy is the 2-input case; default: human; "
+                   "g1_energy with configs/agents/scaling_energy.yaml, whose template: energy "
+                   "runs the energy-regulating SLIP)")
     p.add_argument("--quick", action="store_true",
                    help="a small, fast version (two sizes each, short training)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
