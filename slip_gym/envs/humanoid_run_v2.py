@@ -52,9 +52,10 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
     SLIP set (name or YAML path) with an ``energy_policy`` section.
     """
 
-    #: the robot's mean apex-to-apex time [s] with deadbeat_energy (frames of
-    #: ``rgb_array`` at ``1 / stride_seconds``)
-    robot_stride_seconds = 0.31
+    #: the robot's mean apex-to-apex time [s] with deadbeat_energy, seeds 0-19 x 60
+    #: strides (0.297 s up to 1.2 m/s, 0.291 s on the default band until the falls);
+    #: ``rgb_array`` draws one frame per stride at ``1 / stride_seconds``
+    robot_stride_seconds = 0.30
 
     def __init__(
         self,
