@@ -80,10 +80,13 @@ def test_same_seed_same_episode():
 
 
 def test_a_set_without_an_energy_policy_or_a_conservative_stance_is_refused(tmp_path):
+    no_policy = tmp_path / "no_policy.yaml"
+    text = (CONFIG_DIR / "slip" / "g1_energy.yaml").read_text()
+    no_policy.write_text(text[:text.index("energy_policy:")])
     with pytest.raises(ValueError, match="energy_policy"):
+        HumanoidRunV2Env(params=str(no_policy))
+    with pytest.raises(ValueError, match="run config's template"):
         HumanoidRunV2Env(params="g1")
-    with pytest.raises(TypeError, match="params"):
-        HumanoidRunV2Env(params=load_slip_config("g1_energy").params)
     text = (CONFIG_DIR / "humanoid" / "g1_run_v2.yaml").read_text()
     bottom = tmp_path / "bottom.yaml"
     bottom.write_text(text.replace("energy_regulation: push", "energy_regulation: bottom"))

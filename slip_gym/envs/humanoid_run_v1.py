@@ -84,7 +84,8 @@ class HumanoidRunV1Env(HumanoidRunEnv):
 
     Args: as :class:`~slip_gym.envs.humanoid_run_v0.HumanoidRunEnv` (every keyword,
     ``max_episode_steps`` included, is passed on); ``run_config`` defaults to
-    ``configs/humanoid/g1_run_v1.yaml`` and must configure a ``momentum_wbc``. Like v0
+    ``configs/humanoid/`` :attr:`RUN_CONFIG` and must configure a ``momentum_wbc``,
+    ``params`` to :attr:`PARAMS`. Like v0
     it cannot be pickled or deep-copied (a ``TypeError`` says why).
     """
 
@@ -92,18 +93,28 @@ class HumanoidRunV1Env(HumanoidRunEnv):
     #: episodes (seeds 0-3, 240 strides)
     stride_time_ratio = 0.944
 
+    #: the run config (in ``configs/humanoid/``) and the SLIP set when none is given
+    RUN_CONFIG = "g1_run_v1.yaml"
+    PARAMS = "g1"
+
     def __init__(
         self,
         run_config: str | Path | None = None,
-        params: str | SlipParams = "g1",
+        params: str | Path | SlipParams | None = None,
         **kwargs: Any,
     ) -> None:
-        path = CONFIG_DIR / "humanoid" / "g1_run_v1.yaml" if run_config is None else run_config
+        path = CONFIG_DIR / "humanoid" / self.RUN_CONFIG if run_config is None else run_config
+        params = self.PARAMS if params is None else params
         super().__init__(run_config=path, params=params, **kwargs)
         if self.run_config.humanoid.momentum is None:
             raise ValueError(f"run config {path} has no momentum_wbc section: "
                              "HumanoidRun-v1 runs on the momentum-aware QP")
         self._pushes: list[tuple[int, float, np.ndarray]] = []
+        self._setup(path, params)
+
+    def _setup(self, run_config: str | Path, params: str | Path | SlipParams) -> None:
+        """What a later version checks and builds on the env once it is built, from the
+        ``run_config`` path and the ``params`` it was given (nothing for v1)."""
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

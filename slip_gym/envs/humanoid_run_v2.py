@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from slip_gym.config import CONFIG_DIR, load_energy_policy
+from slip_gym.config import load_energy_policy
 from slip_gym.controllers.running import G1Runner
 from slip_gym.envs.humanoid_run_v0 import _whole_frames
 from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
@@ -49,7 +49,8 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
 
     Args: as :class:`~slip_gym.envs.humanoid_run_v1.HumanoidRunV1Env`; ``run_config``
     defaults to ``configs/humanoid/g1_run_v2.yaml`` and ``params`` to ``g1_energy``, a
-    SLIP set (name or YAML path) with an ``energy_policy`` section.
+    SLIP set (name or YAML path) with an ``energy_policy`` section and the run config's
+    template.
     """
 
     #: the robot's mean apex-to-apex time [s] with deadbeat_energy, seeds 0-19 x 60
@@ -57,26 +58,22 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
     #: ``rgb_array`` draws one frame per stride at ``1 / stride_seconds``
     robot_stride_seconds = 0.30
 
-    def __init__(
-        self,
-        run_config: str | Path | None = None,
-        params: str | Path = "g1_energy",
-        **kwargs: Any,
-    ) -> None:
-        if isinstance(params, SlipParams) or not isinstance(params, str | Path):
+    RUN_CONFIG = "g1_run_v2.yaml"
+    PARAMS = "g1_energy"
+
+    def _setup(self, run_config: str | Path, params: str | Path | SlipParams) -> None:
+        """The energy policy of the SLIP set ``params`` (its ``energy_policy`` section)
+        and a stance that regulates to it (``energy_regulation: push``)."""
+        if not isinstance(params, str | Path):
             raise TypeError(f"params must be the name or path of a SLIP set with an "
                             f"energy_policy section, got {params!r:.80}")
-        try:
-            policy = load_energy_policy(params)
-        except (ValueError, FileNotFoundError) as err:
-            raise ValueError(f"params: {err}") from None
+        policy = load_energy_policy(params)
         if policy is None:
             raise ValueError(f"params: the SLIP set {params!r} has no energy_policy section")
-        path = CONFIG_DIR / "humanoid" / "g1_run_v2.yaml" if run_config is None else run_config
-        super().__init__(run_config=path, params=params, **kwargs)
         if self.run_config.run.energy_regulation != "push":
-            raise ValueError(f"run config {path}: HumanoidRun-v2 needs energy_regulation: "
-                             f"push, got {self.run_config.run.energy_regulation!r}")
+            raise ValueError(f"run config {run_config}: HumanoidRun-v2 needs "
+                             f"energy_regulation: push, got "
+                             f"{self.run_config.run.energy_regulation!r}")
         policy.check_template(self.slip_params, self._angle_lo)
         self.policy = policy
         #: the energy [J] of the apex the observation shows
