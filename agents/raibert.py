@@ -42,12 +42,11 @@ class RaibertConfig(AgentConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        name = type(self).__name__
         if not math.isfinite(self.gain):
-            raise ValueError(f"RaibertConfig.gain must be finite, got {self.gain!r}")
+            raise ValueError(f"{name}.gain must be finite, got {self.gain!r}")
         if self.stance_time is not None and not self.stance_time > 0.0:
-            raise ValueError(
-                f"RaibertConfig.stance_time must be positive, got {self.stance_time!r}"
-            )
+            raise ValueError(f"{name}.stance_time must be positive, got {self.stance_time!r}")
 
 
 def raibert_angles(apex_speed: np.ndarray, target_speed: np.ndarray, stance_time: float,

@@ -32,7 +32,7 @@ import numpy as np
 from slip_gym.agents.base import AgentConfig
 from slip_gym.agents.deadbeat_energy import REACHED, DeadbeatEnergyConfig, EnergyAgent
 from slip_gym.agents.evaluation_energy import energy_agent_stats, feasible_energy_queries
-from slip_gym.agents.raibert import raibert_angles
+from slip_gym.agents.raibert import RaibertConfig, raibert_angles
 from slip_gym.slip.dynamics_energy import energy_stride_scalar
 from slip_gym.slip.params import SlipParams
 
@@ -40,21 +40,13 @@ __all__ = ["RaibertEnergyAgent", "RaibertEnergyConfig", "fit_gain"]
 
 
 @dataclass(frozen=True)
-class RaibertEnergyConfig(DeadbeatEnergyConfig):
-    """``gain`` k_v [s]; ``stance_time`` T_s [s], or None to measure it from the
-    template; the policy (``apex_height``, ``speed_step``) and the deadbeat options that
-    find the steady stride as :class:`DeadbeatEnergyConfig`."""
+class RaibertEnergyConfig(DeadbeatEnergyConfig, RaibertConfig):
+    """``gain`` k_v [s] and ``stance_time`` T_s [s] (None: measured from the template),
+    checked as :class:`~slip_gym.agents.raibert.RaibertConfig`; the policy
+    (``apex_height``, ``speed_step``) and the deadbeat options that find the steady
+    stride as :class:`DeadbeatEnergyConfig`."""
 
     gain: float = 0.1
-    stance_time: float | None = None
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not math.isfinite(self.gain):
-            raise ValueError(f"RaibertEnergyConfig.gain must be finite, got {self.gain!r}")
-        if self.stance_time is not None and not self.stance_time > 0.0:
-            raise ValueError(
-                f"RaibertEnergyConfig.stance_time must be positive, got {self.stance_time!r}")
 
 
 class RaibertEnergyAgent(EnergyAgent):
