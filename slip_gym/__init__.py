@@ -77,40 +77,18 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
     registry["slip_gym/SlipReturnMap-v0"] = HorizonSpec(**{
         f.name: getattr(registry["slip_gym/SlipReturnMap-v0"], f.name)
         for f in dataclasses.fields(EnvSpec) if f.init})
-if "slip_gym/SlipReturnMapEnergy-v0" not in registry:
-    register(
-        id="slip_gym/SlipReturnMapEnergy-v0",
-        entry_point="slip_gym.envs.slip_return_map_energy_v0:SlipReturnMapEnergyEnv",
-        max_episode_steps=200,
-        additional_wrappers=(EPISODE_HORIZON,),
-    )
-if "slip_gym/SlipReturnMap3D-v0" not in registry:
-    register(
-        id="slip_gym/SlipReturnMap3D-v0",
-        entry_point="slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv",
-        max_episode_steps=200,
-        # as the planar env: a mean velocity error of 1 % over 200 strides, no failure
-        reward_threshold=-2.0,
-        additional_wrappers=(EPISODE_HORIZON,),
-    )
-if "slip_gym/HumanoidRun-v0" not in registry:
-    register(
-        id="slip_gym/HumanoidRun-v0",
-        entry_point="slip_gym.envs.humanoid_run_v0:HumanoidRunEnv",
-        max_episode_steps=60,
-        additional_wrappers=(EPISODE_HORIZON,),
-    )
-if "slip_gym/HumanoidRun-v1" not in registry:
-    register(
-        id="slip_gym/HumanoidRun-v1",
-        entry_point="slip_gym.envs.humanoid_run_v1:HumanoidRunV1Env",
-        max_episode_steps=60,
-        additional_wrappers=(EPISODE_HORIZON,),
-    )
-if "slip_gym/HumanoidRun-v2" not in registry:
-    register(
-        id="slip_gym/HumanoidRun-v2",
-        entry_point="slip_gym.envs.humanoid_run_v2:HumanoidRunV2Env",
-        max_episode_steps=60,
-        additional_wrappers=(EPISODE_HORIZON,),
-    )
+#: the other envs: id -> (entry point, max_episode_steps, reward_threshold)
+_ENVS = {
+    "slip_gym/SlipReturnMapEnergy-v0": (
+        "slip_gym.envs.slip_return_map_energy_v0:SlipReturnMapEnergyEnv", 200, None),
+    # as the planar env: a mean velocity error of 1 % over 200 strides, no failure
+    "slip_gym/SlipReturnMap3D-v0": (
+        "slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv", 200, -2.0),
+    "slip_gym/HumanoidRun-v0": ("slip_gym.envs.humanoid_run_v0:HumanoidRunEnv", 60, None),
+    "slip_gym/HumanoidRun-v1": ("slip_gym.envs.humanoid_run_v1:HumanoidRunV1Env", 60, None),
+    "slip_gym/HumanoidRun-v2": ("slip_gym.envs.humanoid_run_v2:HumanoidRunV2Env", 60, None),
+}
+for _id, (_entry, _steps, _threshold) in _ENVS.items():
+    if _id not in registry:
+        register(id=_id, entry_point=_entry, max_episode_steps=_steps,
+                 reward_threshold=_threshold, additional_wrappers=(EPISODE_HORIZON,))

@@ -78,6 +78,7 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
         self.policy = policy
         #: the energy [J] of the apex the observation shows
         self.energy = math.nan
+        self._asked = math.nan
 
     def _target_interval(self, speed: float) -> tuple[float, float, bool]:
         return self.target_band[0], self.target_band[1], True
@@ -95,7 +96,8 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
         return G1Runner(self.run_config, initial_speed=apex_speed, initial_energy=energy)
 
     def _stride_energy(self, apex_speed: float, target: float) -> float:
-        return float(self.policy.next_energy(apex_speed, target, self.slip_params))
+        self._asked = float(self.policy.next_energy(apex_speed, target, self.slip_params))
+        return self._asked
 
     def _prediction(self, apex_speed: float, angle: float, energy: float | None) -> float:
         return float(energy_return_map(apex_speed, angle, energy, self.slip_params,
@@ -111,10 +113,9 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        asked = self._stride_energy(self._apex_speed, self._target) if self.runner else None
         obs, reward, terminated, truncated, info = super().step(action)
         if info["status"] == "ok":
             self.energy = self._apex_energy()
         info["energy"] = self.energy
-        info["next_energy"] = asked
+        info["next_energy"] = self._asked  # what this stride asked for (_stride_energy)
         return obs, reward, terminated, truncated, info
