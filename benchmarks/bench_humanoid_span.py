@@ -1,9 +1,58 @@
-"""The 1 m/s speed span, measured: which SLIP templates of the G1 have one,
-and how the G1 runs them.
+"""The speed span of the G1, measured: HumanoidRun-v2 (the energy-regulating template,
+constant apex height) from 0.5 to 1.5 m/s, and why the conservative template has none.
 
-A SLIP template conserves its energy ``E``, so a slower apex is a higher one: holding
-apex speeds ``v_lo`` and ``v_hi`` needs apex heights ``(v_hi^2 - v_lo^2) / (2 g)`` apart,
-and the slow end pays for it with a long flight and a hard landing.
+Default: ``slip_gym/HumanoidRun-v2`` as a user gets it (``gymnasium.make``, reset options,
+``info``; SLIP set ``g1_energy``, target band 0.5-1.5 m/s, apex height ``h*`` of its
+``energy_policy``). Every stride's figures come from ``info``; the real-time factor (RTF)
+of an episode is its simulated time ``env.unwrapped.runner.t`` over the CPU time its own
+process spent stepping it.
+
+1. **Schedule** ``--schedule`` (0.5 -> 1.5 -> 0.8 -> 1.2 m/s), ``--hold`` strides each,
+   ``reset(seed=0, options={"apex_speed": 0.5, "target_schedule": [...]})``, for each of
+   ``--schedule-agents``: falls, the shortest flight of a completed stride, for each
+   target the strides until the next apex speed is within 5 % of it and stays there for
+   the rest of the hold (``n`` strides: from the ``n``-th stride of the hold on; "not
+   settled" otherwise), the mean relative error over those settled strides, the apex
+   height range against ``h*``, the template-to-robot gap ``next_apex_speed -
+   slip_prediction`` (median of its absolute value), the peak torque ratio, QP failures,
+   joint-limit fallbacks and the RTF.
+2. **Steady running**: ``--steady-strides`` strides at each of ``--steady-speeds`` (start
+   at ``v``, target ``v``) with deadbeat_energy: strides before a fall, the mean error
+   after two settling strides, the apex height range and its largest deviation from
+   ``h*``.
+3. **Default episodes**: ``reset(seed=s)`` without options, ``--seeds`` x ``--strides``,
+   for each of ``--agents``: falls, strides run, the mean error over strides at least two
+   strides after a target change, the shortest flight, strides with under 40 ms of
+   flight, the median |pitch CAM| at lift-off, the median |gap|, the peak torque ratio,
+   QP failures, fallbacks and the RTF.
+4. **Plot** (``--plot PATH.png``): over the schedule, per stride, the robot's next apex
+   speed, the template's prediction and the target (top) and the gap (bottom), one line
+   per agent.
+5. **Peak torques** per joint group (knee, hip pitch, ankle pitch, waist pitch; both
+   sides together) from the runner's per-tick log: ``max |tau| / limit`` over all ticks,
+   and the share of stance ticks with a joint of the group at >= 99 % of its limit; per
+   part and agent and over all episodes, with the joint of the largest ratio overall.
+6. **Stretch** (``--stretch V``): from an apex at 1.0 m/s toward the target ``V``, which
+   the energy policy approaches by its speed step a stride, then ``--hold`` strides more
+   (env ``target_band=(0.5, V)``, ``speed_range=(0.4, V + 0.1)``, deadbeat_energy): the
+   top apex speed before a fall or the end, and part 5's torque ratios of that episode.
+
+    MUJOCO_GL=egl nice -n 5 python benchmarks/bench_humanoid_span.py \\
+        --agents-dir artifacts/g1_energy --workers 2 --stretch 2.0 \\
+        --plot docs/img/humanoid_span_v2.png --json results/humanoid_span_v2.json
+
+Agents: deadbeat_energy, lookup_table_energy and raibert_energy are built on the spot
+(``configs/agents/<name>.yaml``, SLIP set g1_energy) when ``--agents-dir`` lacks them;
+inverse_net_energy and ppo_energy are loaded from ``--agents-dir/<name>`` (refused if
+made for other parameters) and skipped, with the line to train them, when missing:
+``slip-gym train inverse_net_energy --params g1_energy --config
+configs/agents/inverse_net_energy.yaml --out DIR/inverse_net_energy`` (the same for
+ppo_energy). ``--workers N`` runs the episodes in N spawned processes.
+
+``--conservative`` measures instead why the energy template is needed. The
+conservative SLIP template conserves its energy ``E``, so a slower apex is a higher one:
+holding apex speeds ``v_lo`` and ``v_hi`` needs apex heights ``(v_hi^2 - v_lo^2) / (2 g)``
+apart, and the slow end pays for it with a long flight and a hard landing.
 
 Part 1, the template (seconds). For each stiffness ``k`` and energy ``E`` on a grid
 (``E = m g (l0 + h) + m (1 m/s)^2 / 2``, ``h`` the apex height above ``l0`` at 1 m/s), the
@@ -22,7 +71,7 @@ error after two settling strides, how far the CoM stays above the template's sta
 (mean over strides of the largest ``z - z_ref`` in stance) and the fraction of stance
 ticks with the waist pitch (35 N m) at its torque limit.
 
-    MUJOCO_GL=egl taskset -c 0 python benchmarks/bench_humanoid_span.py \\
+    MUJOCO_GL=egl taskset -c 0 python benchmarks/bench_humanoid_span.py --conservative \\
         --json results/humanoid_span.json
 
 (about 4 min on one core.)
@@ -33,12 +82,507 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
+import os
 import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from bench_humanoid_robust import summarise  # falls, errors, flights, CAM, torques, RTF
 
 ROOT = Path(__file__).resolve().parent.parent
+ENV_ID = "slip_gym/HumanoidRun-v2"
+SLIP_SET = "g1_energy"
+#: built from configs/agents/<name>.yaml when --agents-dir lacks them; the rest are trained
+BUILT = ("deadbeat_energy", "lookup_table_energy", "raibert_energy")
+TRAINED = ("inverse_net_energy", "ppo_energy")
+#: a hold is settled from the stride on whose next apex speeds all stay within this
+SETTLE_TOL = 0.05
+#: the joint groups of part 5: every joint of g1.JOINT_NAMES ending in "<group>_joint"
+JOINT_GROUPS = ("knee", "hip_pitch", "ankle_pitch", "waist_pitch")
+#: a tick "at the limit": |tau| at least this share of the joint's limit
+AT_LIMIT = 0.99
+#: per-stride info keys kept (JSON, tables, plot)
+STRIDE_KEYS = ("target_speed", "next_apex_speed", "slip_prediction", "tracking_error",
+               "touchdown_angle", "apex_height", "flight_time", "stance_time",
+               "peak_torque_ratio", "qp_failures", "joint_limit_fallbacks", "energy",
+               "next_energy")
+
+
+def energy_agent(name: str, agents_dir: Path | None):
+    """Agent ``name`` for HumanoidRun-v2: ``agents_dir/name`` if saved there (refused if
+    made for other parameters than g1_energy's), else built if it is one of
+    :data:`BUILT`, else None."""
+    from slip_gym import agents
+    from slip_gym.agents.builder import build_agent
+    from slip_gym.config import load_slip_config
+
+    if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
+        return agents.load(agents_dir / name, params=load_slip_config(SLIP_SET).params)
+    if name in BUILT:
+        return build_agent(name, None, SLIP_SET)
+    return None
+
+
+def missing_agent_line(name: str, agents_dir: Path | None) -> str | None:
+    """Why ``name`` cannot run (and how to train it), None when it can."""
+    if name in BUILT or (agents_dir is not None and (agents_dir / name / "agent.json").is_file()):
+        return None
+    where = f"{agents_dir}/{name}" if agents_dir is not None else "--agents-dir (not given)"
+    line = f"{name}: no agent.json in {where}, skipped"
+    if name in TRAINED:
+        out = agents_dir / name if agents_dir is not None else f"DIR/{name}"
+        line += (f"; train it with: slip-gym train {name} --params {SLIP_SET} --config "
+                 f"configs/agents/{name}.yaml --out {out}")
+    return line
+
+
+def joint_groups() -> dict[str, list[int]]:
+    """Indices into the runner's torque vector (``g1.JOINT_NAMES`` order) per group."""
+    from slip_gym.robots import g1
+
+    return {grp: [i for i, n in enumerate(g1.JOINT_NAMES) if n.endswith(f"{grp}_joint")]
+            for grp in JOINT_GROUPS}
+
+
+def torque_use(tau: np.ndarray, stance: np.ndarray, limits: np.ndarray) -> dict:
+    """Part 5 for one episode from the per-tick torques ``tau`` (ticks, joints) [N m],
+    the stance flags ``stance`` (ticks,) and the limits (joints,) [N m], with
+    ``ratio = |tau| / limit``: ``stance_ticks``; per joint (``g1.JOINT_NAMES``) the peak
+    ratio over all ticks and the stance ticks at >= :data:`AT_LIMIT`; per group of
+    :data:`JOINT_GROUPS` the peak ratio of its joints and the stance ticks with any of
+    them at >= :data:`AT_LIMIT`."""
+    from slip_gym.robots import g1
+
+    ratio = np.abs(np.asarray(tau, dtype=float).reshape(-1, len(limits))) / limits
+    stance = np.asarray(stance, dtype=bool)
+    at_limit = ratio[stance] >= AT_LIMIT
+    peak = ratio.max(axis=0) if len(ratio) else np.zeros(len(limits))
+    return {
+        "stance_ticks": int(stance.sum()),
+        "joints": {n: {"peak_ratio": float(peak[j]), "at_limit_ticks": int(at_limit[:, j].sum())}
+                   for j, n in enumerate(g1.JOINT_NAMES)},
+        "groups": {grp: {"peak_ratio": float(peak[idx].max()),
+                         "at_limit_ticks": int(at_limit[:, idx].any(axis=1).sum())}
+                   for grp, idx in joint_groups().items()},
+    }
+
+
+def merge_torque_use(uses: list[dict]) -> dict:
+    """:func:`torque_use` over several episodes: peaks the largest, ticks summed."""
+    def merged(key: str) -> dict:
+        names = uses[0][key] if uses else {}
+        return {n: {"peak_ratio": max(u[key][n]["peak_ratio"] for u in uses),
+                    "at_limit_ticks": sum(u[key][n]["at_limit_ticks"] for u in uses)}
+                for n in names}
+
+    return {"stance_ticks": sum(u["stance_ticks"] for u in uses),
+            "joints": merged("joints"), "groups": merged("groups")}
+
+
+def settled_after_change(targets: list[float], ok: list[bool], after: int = 2) -> list[bool]:
+    """Per stride: completed and at least ``after`` strides after the last target change
+    (the start counts as one)."""
+    since, out = 0, []
+    for i, target in enumerate(targets):
+        since = 0 if i > 0 and target != targets[i - 1] else since + (i > 0)
+        out.append(ok[i] and since >= after)
+    return out
+
+
+def settling(errors: list[float], hold: int, tol: float = SETTLE_TOL) -> tuple[int | None,
+                                                                                 list[float]]:
+    """One hold's relative errors (NaN for a failed stride; fewer than ``hold`` when the
+    episode ended): ``(n, settled)``, the hold is within ``tol`` from its ``n``-th stride
+    (1-based) to its end, and those errors; ``(None, [])`` when it does not end so."""
+    if len(errors) < hold or not all(math.isfinite(e) for e in errors):
+        return None, []
+    k = len(errors)
+    while k > 0 and errors[k - 1] <= tol:
+        k -= 1
+    return (k + 1, errors[k:]) if k < len(errors) else (None, [])
+
+
+#: the agents that ran a stride in this process (see :func:`episode`)
+_WARM: set[str] = set()
+
+
+def episode(job: dict) -> dict:
+    """One episode of ``job`` (agent, seed, strides, reset options, env keywords): its
+    per-stride info (:data:`STRIDE_KEYS`), the fields :func:`summarise` reads and its
+    torque use (:func:`torque_use`)."""
+    # in the worker process: gymnasium and the registration of the slip_gym envs
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401
+
+    agent = energy_agent(job["agent"], job["agents_dir"])
+    env = gym.make(ENV_ID, max_episode_steps=job["strides"], **job.get("env_kwargs", {}))
+    if job["agent"] not in _WARM:
+        # one untimed stride first: compiling the agent's and the env's kernels in this
+        # process would otherwise count as stepping time of its first episode
+        obs, _ = env.reset(seed=0, options={"apex_speed": 1.0, "target_schedule": [1.0]})
+        env.step(agent.predict(obs, deterministic=True)[0])
+        _WARM.add(job["agent"])
+    obs, _ = env.reset(seed=job["seed"], options=job.get("options"))
+    infos, done = [], False
+    cpu0 = time.process_time()
+    while not done:  # until a failed stride or gym.make's TimeLimit at job["strides"]
+        obs, _, terminated, truncated, info = env.step(agent.predict(obs,
+                                                                     deterministic=True)[0])
+        infos.append(info)
+        done = terminated or truncated
+    cpu = time.process_time() - cpu0
+    runner = env.unwrapped.runner
+    torques = torque_use(np.asarray(runner.log.tau), np.asarray(runner.log.mode) == 1,
+                         np.asarray(runner.limits))
+    sim = float(runner.t)
+    env.close()
+    ok = [i["status"] == "ok" for i in infos]
+    settled = settled_after_change([i["target_speed"] for i in infos], ok)
+    rows = [{**{k: float(i[k]) for k in STRIDE_KEYS}, "status": i["status"]} for i in infos]
+    return {
+        "part": job["part"], "agent": job["agent"], "seed": job["seed"],
+        "options": job.get("options"), "env_kwargs": job.get("env_kwargs", {}),
+        "rows": rows, "strides": sum(ok), "strides_planned": job["strides"],
+        "status": infos[-1]["status"] if infos else "none", "fell": not all(ok),
+        "settled_errors": [i["tracking_error"] for i, s in zip(infos, settled, strict=True)
+                           if s],
+        "flights": [i["flight_time"] for i, k in zip(infos, ok, strict=True) if k],
+        "cam_liftoff": [list(map(float, i["angular_momentum_liftoff"]))
+                        for i, k in zip(infos, ok, strict=True) if k],
+        "qp_failures": int(sum(i["qp_failures"] for i in infos)),
+        "joint_limit_fallbacks": int(sum(i["joint_limit_fallbacks"] for i in infos)),
+        "peak_torque_ratio": float(max((i["peak_torque_ratio"] for i in infos), default=0)),
+        "sim_time": sim, "cpu_time": cpu, "rtf_cpu": sim / cpu if cpu > 0 else math.nan,
+        "torques": torques,
+    }
+
+
+def run_episodes(jobs: list[dict], workers: int) -> list[dict]:
+    """:func:`episode` for each job, in order, with a progress bar; ``workers > 1``:
+    in that many spawned processes (a fork after torch started its threads can hang)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(jobs), desc="episodes", unit="ep")
+    if workers <= 1:
+        results = []
+        for job in jobs:
+            results.append(episode(job))
+            bar.update()
+    else:
+        with ProcessPoolExecutor(min(workers, len(jobs)),
+                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(episode, job) for job in jobs]
+            for _ in as_completed(futures):
+                bar.update()
+        results = [f.result() for f in futures]
+    bar.close()
+    return results
+
+
+def gaps(rows: list[dict]) -> list[float]:
+    """``next_apex_speed - slip_prediction`` [m/s] of the completed strides the template
+    predicts."""
+    return [r["next_apex_speed"] - r["slip_prediction"] for r in rows
+            if r["status"] == "ok" and math.isfinite(r["slip_prediction"])]
+
+
+def apex_heights(results: list[dict], h_star: float) -> dict[str, float]:
+    """Apex height range [m] of the completed strides and its largest deviation from
+    ``h_star``."""
+    z = [r["apex_height"] for res in results for r in res["rows"] if r["status"] == "ok"]
+    if not z:
+        return {"apex_height_min": math.nan, "apex_height_max": math.nan,
+                "apex_height_dev_max": math.nan}
+    return {"apex_height_min": min(z), "apex_height_max": max(z),
+            "apex_height_dev_max": max(abs(v - h_star) for v in z)}
+
+
+def median_abs(values: list[float]) -> float:
+    return float(np.median(np.abs(values))) if values else math.nan
+
+
+def schedule_summary(res: dict, schedule: list[float], hold: int, h_star: float) -> dict:
+    """Part 1 for one agent's schedule episode."""
+    rows = res["rows"]
+    holds, settled = [], []
+    for b, target in enumerate(schedule):
+        block = rows[b * hold:(b + 1) * hold]
+        errors = [r["tracking_error"] if r["status"] == "ok" else math.nan for r in block]
+        n, errs = settling(errors, hold)
+        holds.append({"from": schedule[b - 1] if b else None, "to": target,
+                      "strides_to_settle": n,
+                      "settled_error_mean_pct": 100 * float(np.mean(errs)) if errs
+                      else math.nan})
+        settled += errs
+    base = summarise([res])
+    return {
+        "falls": base["falls"], "strides": res["strides"], "status": res["status"],
+        "flight_min_s": base["flight_min_s"], "holds": holds,
+        "settled_error_mean_pct": 100 * float(np.mean(settled)) if settled else math.nan,
+        **apex_heights([res], h_star), "gap_median": median_abs(gaps(rows)),
+        "peak_torque_ratio": base["peak_torque_ratio"], "qp_failures": base["qp_failures"],
+        "joint_limit_fallbacks": base["joint_limit_fallbacks"], "rtf_cpu": base["rtf_cpu"],
+    }
+
+
+def default_summary(results: list[dict], h_star: float) -> dict:
+    """Part 3 for one agent's default episodes: :func:`summarise` plus short flights,
+    the gap and the apex heights."""
+    flights = [f for r in results for f in r["flights"]]
+    return {**summarise(results),
+            "flights_under_40ms": sum(f < 0.04 for f in flights),
+            "gap_median": median_abs([g for r in results for g in gaps(r["rows"])]),
+            **apex_heights(results, h_star)}
+
+
+def ramp_strides(v0: float, v_top: float, step: float, hold: int) -> int:
+    """Strides of the stretch: the policy's ramp from ``v0`` to ``v_top`` by ``step`` a
+    stride, then ``hold`` more."""
+    return math.ceil((v_top - v0) / step - 1e-9) + hold
+
+
+def write_atomically(path: Path, write) -> None:
+    """``write(tmp)`` into a temporary file beside ``path``, then replace ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def plain(value):
+    """``value`` as strict JSON: numpy to Python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [plain(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def plot_schedule(results: dict[str, dict], out: Path) -> None:
+    """Part 4: next apex speed, template prediction and target per stride (top), the
+    gap per stride (bottom), one colour per agent."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True,
+                                      height_ratios=(2, 1))
+    longest = max(results.values(), key=lambda res: len(res["rows"]))
+    strides = np.arange(1, len(longest["rows"]) + 1)
+    top.step(strides, [r["target_speed"] for r in longest["rows"]], "k--", where="mid",
+             lw=1, label="target")
+    for (name, res), colour in zip(results.items(), plt.rcParams["axes.prop_cycle"],
+                                   strict=False):
+        c = colour["color"]
+        n = np.arange(1, len(res["rows"]) + 1)
+        ok = np.array([r["status"] == "ok" for r in res["rows"]])
+        robot = np.where(ok, [r["next_apex_speed"] for r in res["rows"]], np.nan)
+        pred = np.array([r["slip_prediction"] for r in res["rows"]])
+        top.plot(n, robot, "o-", ms=3, color=c, label=f"{name}: robot")
+        top.plot(n, pred, ":", color=c, label=f"{name}: template")
+        bottom.plot(n, robot - pred, "o-", ms=3, color=c, label=name)
+    top.set_ylabel("next apex speed [m/s]")
+    top.set_title(f"{ENV_ID}: speed schedule")
+    top.legend(fontsize=7, ncol=2)
+    bottom.axhline(0.0, color="k", lw=0.8)
+    bottom.set_xlabel("stride")
+    bottom.set_ylabel("robot - template [m/s]")
+    bottom.legend(fontsize=7)
+    fig.tight_layout()
+    write_atomically(out, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+    plt.close(fig)
+
+
+def fmt_range(lo: float, hi: float) -> str:
+    return f"{lo:.3f}-{hi:.3f}" if math.isfinite(lo) else "-"
+
+
+def print_schedule(table: dict[str, dict], schedule: list[float], hold: int,
+                   h_star: float) -> None:
+    path = " -> ".join(f"{v:.2f}" for v in schedule)
+    print(f"\n1. {ENV_ID}, schedule {path} m/s, {hold} strides each, reset(seed=0, "
+          f"apex_speed {schedule[0]:.2f}); apex height h* = {h_star:.3f} m")
+    print(f"{'agent':<21}{'falls':>6}{'strides':>8}{'fl min':>8}{'err %':>7}"
+          f"{'apex z [m]':>13}{'|gap|':>7}{'tau/lim':>8}{'QPfail':>7}{'JLfb':>6}{'RTF':>6}"
+          "  end")
+    for a, s in table.items():
+        print(f"{a:<21}{s['falls']:>6}{s['strides']:>8}{s['flight_min_s'] * 1e3:>6.0f}ms"
+              f"{s['settled_error_mean_pct']:>7.1f}"
+              f"{fmt_range(s['apex_height_min'], s['apex_height_max']):>13}"
+              f"{s['gap_median']:>7.3f}{s['peak_torque_ratio']:>8.2f}{s['qp_failures']:>7}"
+              f"{s['joint_limit_fallbacks']:>6}{s['rtf_cpu']:>6.2f}  {s['status']}")
+    print(f"strides until within {100 * SETTLE_TOL:.0f} % for the rest of the hold "
+          "(mean error over those strides):")
+    for a, s in table.items():
+        parts = []
+        for h in s["holds"]:
+            move = f"{h['from']:.2f}->{h['to']:.2f}" if h["from"] is not None \
+                else f"start {h['to']:.2f}"
+            n = h["strides_to_settle"]
+            parts.append(f"{move}: " + ("not settled" if n is None else
+                                        f"{n} ({h['settled_error_mean_pct']:.1f} %)"))
+        print(f"  {a:<21}" + ", ".join(parts))
+
+
+def print_steady(rows: list[dict], strides: int) -> None:
+    print(f"\n2. steady running, deadbeat_energy, {strides} strides from an apex at v "
+          "toward the target v")
+    print(f"{'v m/s':>6}{'strides':>8}{'err %':>7}{'apex z [m]':>13}{'|z-h*|':>8}  end")
+    for r in rows:
+        print(f"{r['speed']:>6.2f}{r['strides']:>8}{r['error_mean_pct']:>7.1f}"
+              f"{fmt_range(r['apex_height_min'], r['apex_height_max']):>13}"
+              f"{r['apex_height_dev_max']:>8.3f}  {r['status']}")
+
+
+def print_default(table: dict[str, dict], seeds: range, strides: int) -> None:
+    print(f"\n3. {ENV_ID}, default reset(seed=s), seeds {seeds.start}-{seeds.stop - 1}, "
+          f"{strides} strides")
+    print(f"{'agent':<21}{'falls':>7}{'strides':>8}{'err %':>7}{'fl min':>8}{'<40ms':>6}"
+          f"{'|Ly| lo':>8}{'|gap|':>7}{'tau/lim':>8}{'QPfail':>7}{'JLfb':>6}{'RTF':>6}"
+          "  fall statuses")
+    for a, s in table.items():
+        print(f"{a:<21}{s['falls']:>4}/{s['episodes']:<3}{s['strides']:>7}"
+              f"{s['error_mean_pct']:>7.1f}{s['flight_min_s'] * 1e3:>6.0f}ms"
+              f"{s['flights_under_40ms']:>6}{s['cam_pitch_liftoff_median']:>8.2f}"
+              f"{s['gap_median']:>7.3f}{s['peak_torque_ratio']:>8.2f}{s['qp_failures']:>7}"
+              f"{s['joint_limit_fallbacks']:>6}{s['rtf_cpu']:>6.2f}  "
+              f"{', '.join(s['end_statuses'])}")
+
+
+def print_torques(table: dict[str, dict]) -> None:
+    print(f"\n5. peak |tau| / limit per joint group (share of stance ticks with a joint of "
+          f"the group at >= {100 * AT_LIMIT:.0f} % of its limit), and the joint most often "
+          "at its limit")
+    print(f"{'episodes':<32}" + "".join(f"{g:>16}" for g in JOINT_GROUPS)
+          + "  most at its limit")
+    for label, use in table.items():
+        ticks = max(use["stance_ticks"], 1)
+        cells = [f"{u['peak_ratio']:>8.2f} ({100 * u['at_limit_ticks'] / ticks:3.0f}%)"
+                 for u in (use["groups"][g] for g in JOINT_GROUPS)]
+        name, most = max(use["joints"].items(),
+                         key=lambda item: (item[1]["at_limit_ticks"], item[1]["peak_ratio"]))
+        print(f"{label:<32}" + "".join(f"{c:>16}" for c in cells)
+              + f"  {name} {100 * most['at_limit_ticks'] / ticks:.0f} %")
+
+
+def v2_jobs(args: argparse.Namespace, available: list[str]) -> list[dict]:
+    """Every episode of parts 1-3 and 6, in one list (one progress bar, one pool)."""
+    from slip_gym.config import load_energy_policy
+
+    common = {"agents_dir": args.agents_dir}
+    targets = [v for v in args.schedule for _ in range(args.hold)]
+    jobs = [{"part": "schedule", "agent": a, "seed": 0, "strides": len(targets),
+             "options": {"apex_speed": args.schedule[0], "target_schedule": targets}, **common}
+            for a in args.schedule_agents if a in available]
+    jobs += [{"part": "steady", "agent": "deadbeat_energy", "seed": 0,
+              "strides": args.steady_strides,
+              "options": {"apex_speed": v, "target_schedule": [v]}, **common}
+             for v in args.steady_speeds]
+    jobs += [{"part": "default", "agent": a, "seed": s, "strides": args.strides, **common}
+             for a in args.agents if a in available
+             for s in range(args.seed0, args.seed0 + args.seeds)]
+    if args.stretch is not None:
+        step = load_energy_policy(SLIP_SET).speed_step
+        v = args.stretch
+        jobs.append({"part": "stretch", "agent": "deadbeat_energy", "seed": 0,
+                     "strides": ramp_strides(1.0, v, step, args.hold),
+                     "options": {"apex_speed": 1.0, "target_schedule": [v]},
+                     "env_kwargs": {"target_band": (0.5, v), "speed_range": (0.4, v + 0.1)},
+                     **common})
+    return jobs
+
+
+def measure_v2(args: argparse.Namespace) -> dict:
+    """Parts 1-6: run the episodes, print the tables, return every figure."""
+    from slip_gym.config import load_energy_policy
+
+    h_star = load_energy_policy(SLIP_SET).apex_height
+    names = dict.fromkeys([*args.schedule_agents, *args.agents]
+                          + (["deadbeat_energy"] if args.steady_speeds or args.stretch else []))
+    available = []
+    for name in names:
+        line = missing_agent_line(name, args.agents_dir)
+        if line:
+            print(line)
+        else:
+            available.append(name)
+    jobs = v2_jobs(args, available)
+    results = run_episodes(jobs, args.workers)
+    by_part = {p: [r for r in results if r["part"] == p]
+               for p in ("schedule", "steady", "default", "stretch")}
+    out: dict = {"env": ENV_ID, "slip_set": SLIP_SET, "apex_height_target": h_star}
+
+    schedule = {r["agent"]: r for r in by_part["schedule"]}
+    out["schedule"] = {a: schedule_summary(r, args.schedule, args.hold, h_star)
+                       for a, r in schedule.items()}
+    if schedule:
+        print_schedule(out["schedule"], args.schedule, args.hold, h_star)
+
+    out["steady"] = []
+    for v, res in zip(args.steady_speeds, by_part["steady"], strict=True):
+        errs = res["settled_errors"]
+        out["steady"].append({
+            "speed": v, "strides": res["strides"], "of": args.steady_strides,
+            "status": res["status"],
+            "error_mean_pct": 100 * float(np.mean(errs)) if errs else math.nan,
+            **apex_heights([res], h_star)})
+    if out["steady"]:
+        print_steady(out["steady"], args.steady_strides)
+
+    agents_run = list(dict.fromkeys(r["agent"] for r in by_part["default"]))
+    out["default"] = {a: default_summary([r for r in by_part["default"] if r["agent"] == a],
+                                         h_star) for a in agents_run}
+    if out["default"]:
+        print_default(out["default"], range(args.seed0, args.seed0 + args.seeds),
+                      args.strides)
+
+    if args.plot is not None and schedule:
+        plot_schedule(schedule, args.plot)
+        print(f"\n4. wrote {args.plot}")
+
+    torques = {f"schedule {a}": r["torques"] for a, r in schedule.items()}
+    torques |= {f"steady {r['options']['apex_speed']:.2f} m/s": r["torques"]
+                for r in by_part["steady"]}
+    torques |= {f"default {a}": merge_torque_use([r["torques"] for r in by_part["default"]
+                                                  if r["agent"] == a]) for a in agents_run}
+    torques |= {f"stretch to {args.stretch:.2f} m/s": r["torques"]
+                for r in by_part["stretch"]}
+    if torques:
+        torques["all episodes"] = merge_torque_use([r["torques"] for r in results])
+        print_torques(torques)
+    out["torques"] = torques
+
+    out["stretch"] = None
+    for res in by_part["stretch"]:
+        speeds = [r["next_apex_speed"] for r in res["rows"] if r["status"] == "ok"]
+        top = max(speeds, default=math.nan)
+        out["stretch"] = {"target": args.stretch, "strides": res["strides"],
+                          "of": res["strides_planned"], "status": res["status"],
+                          "top_apex_speed": top,
+                          "top_at_stride": speeds.index(top) + 1 if speeds else None,
+                          "torques": res["torques"]}
+        s = out["stretch"]
+        print(f"\n6. stretch 1.00 -> {args.stretch:.2f} m/s (deadbeat_energy): top apex "
+              f"speed {top:.3f} m/s at stride {s['top_at_stride']}, {s['strides']} strides "
+              f"of {s['of']} run, {s['status']}; peak torque ratios " + ", ".join(
+                  f"{g} {res['torques']['groups'][g]['peak_ratio']:.2f}" for g in JOINT_GROUPS))
+    out["episodes"] = results
+    return out
 
 
 def slow_end_gait(params, speed: float, angle: float) -> dict[str, float]:
@@ -177,20 +721,9 @@ def robot_table(pairs: list[tuple[float, float]], min_flight: float, hold: int) 
     return rows
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--min-flight", type=float, default=0.045,
-                        help="flight [s] the fast end of a window must keep (default 0.045: "
-                             "30 ms on the robot with a margin)")
-    parser.add_argument("--robot", nargs="*", default=["15000:239.4", "10000:236.1",
-                                                       "6000:232.9", "4000:229.6"],
-                        help="templates K:E [N/m:J] the G1 runs with deadbeat (default: "
-                             "the shipped template and three softer ones; none: skip)")
-    parser.add_argument("--hold", type=int, default=10, help="strides per target")
-    parser.add_argument("--top", type=int, default=12, help="template windows to print")
-    parser.add_argument("--json", type=Path, default=None, help="write all figures here")
-    args = parser.parse_args()
-
+def conservative(args: argparse.Namespace) -> dict:
+    """The conservative templates' 1 m/s windows and the G1 on them (module
+    docstring, ``--conservative``): prints the tables, returns the figures."""
     from slip_gym.controllers.running import load_run_config
 
     shipped = load_run_config().humanoid.slip
@@ -224,11 +757,81 @@ def main() -> None:
                   f" err {ep['error_mean_pct']:5.1f} %"
                   f"  CoM above {100 * ep['com_above_template_m']:4.1f} cm"
                   f"  waist sat {100 * ep['waist_pitch_saturated']:3.0f} %  {ep['end']}")
+    return {"templates": table, "robot": robot}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    counts = []  # options that must be >= 1
+
+    def count(flag: str, default: int, text: str) -> None:
+        parser.add_argument(flag, type=int, default=default, help=f"{text} (default {default})")
+        counts.append(flag)
+
+    parser.add_argument("--agents", nargs="*", default=sorted([*BUILT, *TRAINED]),
+                        help="agents of the default episodes, part 3 (default all five; "
+                        "none: skip the part); a name is a folder of --agents-dir, "
+                        f"{', '.join(BUILT)} are built when it is missing")
+    parser.add_argument("--agents-dir", type=Path, default=None,
+                        help="folder of saved g1_energy agents, one sub-folder (agent.json) "
+                        "each; inverse_net_energy and ppo_energy are skipped without it")
+    parser.add_argument("--schedule-agents", nargs="*",
+                        default=["inverse_net_energy", "deadbeat_energy"],
+                        help="agents of the schedule episode, part 1 (default "
+                        "inverse_net_energy deadbeat_energy; none: skip the part)")
+    parser.add_argument("--schedule", type=float, nargs="+", default=[0.5, 1.5, 0.8, 1.2],
+                        help="target speeds of part 1 [m/s], each held --hold strides; the "
+                        "episode starts at an apex at the first (default 0.5 1.5 0.8 1.2)")
+    count("--hold", 10, "strides per target of the schedule, of the stretch's top speed, "
+          "and (with --conservative) of each robot episode's targets")
+    parser.add_argument("--steady-speeds", type=float, nargs="*", default=[0.5, 1.0, 1.5],
+                        help="speeds of the steady episodes, part 2 [m/s] (default 0.5 1.0 "
+                        "1.5; none: skip the part)")
+    count("--steady-strides", 30, "strides per steady episode")
+    count("--seeds", 20, "default episodes per agent, part 3")
+    parser.add_argument("--seed0", type=int, default=0, help="first seed of part 3")
+    count("--strides", 60, "strides per default episode")
+    parser.add_argument("--stretch", type=float, default=None, metavar="V",
+                        help="part 6: ramp from 1.0 m/s to V [m/s] (> 1) at the policy's "
+                        "speed step, then --hold strides at V (default: off)")
+    count("--workers", 1, "parallel episode processes (spawned); each episode's RTF is "
+          "its own process's CPU time")
+    parser.add_argument("--plot", type=Path, default=None, metavar="PATH.png",
+                        help="part 4: write the schedule plot here (PNG)")
+    parser.add_argument("--json", type=Path, default=None,
+                        help="write every figure (and every stride's info) here, atomically")
+    parser.add_argument("--conservative", action="store_true",
+                        help="measure the conservative templates' 1 m/s windows and the G1 "
+                        "on them instead (the options below)")
+    parser.add_argument("--min-flight", type=float, default=0.045,
+                        help="--conservative: flight [s] the fast end of a window must keep "
+                        "(default 0.045: 30 ms on the robot with a margin)")
+    parser.add_argument("--robot", nargs="*", default=["15000:239.4", "10000:236.1",
+                                                       "6000:232.9", "4000:229.6"],
+                        help="--conservative: templates K:E [N/m:J] the G1 runs with "
+                        "deadbeat (default: the shipped template and three softer ones; "
+                        "none: skip)")
+    count("--top", 12, "--conservative: template windows to print")
+    args = parser.parse_args()
+    for flag in counts:
+        value = getattr(args, flag[2:].replace("-", "_"))
+        if value < 1:
+            parser.error(f"{flag} must be >= 1, got {value}")
+    for v in [*args.schedule, *args.steady_speeds]:
+        if not (math.isfinite(v) and v > 0):
+            parser.error(f"speeds must be finite and > 0 m/s, got {v}")
+    if args.stretch is not None and not (math.isfinite(args.stretch) and args.stretch > 1.0):
+        parser.error(f"--stretch must be a speed above the start's 1.0 m/s, got {args.stretch}")
+    if args.plot is not None and args.plot.suffix.lower() != ".png":
+        parser.error(f"--plot must name a .png file, got {args.plot}")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+    figures = conservative(args) if args.conservative else measure_v2(args)
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"templates": table, "robot": robot}, indent=1, default=float))
-        tmp.replace(args.json)
+        write_atomically(args.json, lambda tmp: tmp.write_text(
+            json.dumps(plain(figures), indent=1, default=float)))
         print(f"wrote {args.json}")
 
 

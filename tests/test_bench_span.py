@@ -1,0 +1,111 @@
+"""The helpers of benchmarks/bench_humanoid_span.py: settling of a hold, the strides
+after a target change, torque use per joint group, atomic outputs, the agent lines and
+one stride of an episode job (the info keys it reads)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+
+
+@pytest.fixture(scope="module")
+def span():
+    sys.path.insert(0, str(BENCHMARKS))  # benchmarks import each other by module name
+    try:
+        yield importlib.import_module("bench_humanoid_span")
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+
+
+def test_a_hold_settles_from_the_first_stride_that_stays_within_the_tolerance(span):
+    assert span.settling([0.3, 0.04, 0.08, 0.03, 0.01], 5) == (4, [0.03, 0.01])
+    assert span.settling([0.01, 0.02], 2) == (1, [0.01, 0.02])
+    # leaving the band at the end, a failed stride or a hold cut short: not settled
+    assert span.settling([0.01, 0.2], 2) == (None, [])
+    assert span.settling([0.01, math.nan], 2) == (None, [])
+    assert span.settling([0.01, 0.01], 3) == (None, [])
+    # the tolerance is inclusive
+    assert span.settling([0.05], 1, tol=0.05) == (1, [0.05])
+
+
+def test_strides_count_after_the_last_target_change(span):
+    targets = [1.0, 1.0, 1.0, 1.2, 1.2, 1.2, 1.2]
+    ok = [True] * 6 + [False]
+    assert span.settled_after_change(targets, ok) == [False, False, True, False, False,
+                                                      True, False]
+    assert span.settled_after_change([0.5] * 4, [True] * 4, after=0) == [True] * 4
+
+
+def test_torque_use_per_joint_group(span):
+    from slip_gym.robots import g1
+
+    names = list(g1.JOINT_NAMES)
+    limits = np.full(len(names), 10.0)
+    tau = np.zeros((4, len(names)))
+    knee_l, knee_r = names.index("left_knee_joint"), names.index("right_knee_joint")
+    waist = names.index("waist_pitch_joint")
+    tau[0, knee_l] = -10.0  # at the limit, in stance
+    tau[1, knee_r] = 9.95  # at >= 99 %, in stance
+    tau[2, waist] = 10.0  # at the limit, in flight: counts for the peak only
+    tau[3, knee_l] = 5.0
+    stance = np.array([True, True, False, True])
+    use = span.torque_use(tau, stance, limits)
+    assert use["stance_ticks"] == 3
+    assert use["groups"]["knee"] == {"peak_ratio": 1.0, "at_limit_ticks": 2}
+    assert use["groups"]["waist_pitch"] == {"peak_ratio": 1.0, "at_limit_ticks": 0}
+    assert use["groups"]["hip_pitch"] == {"peak_ratio": 0.0, "at_limit_ticks": 0}
+    assert use["joints"]["left_knee_joint"] == {"peak_ratio": 1.0, "at_limit_ticks": 1}
+    assert sum(len(ix) for ix in span.joint_groups().values()) == 7  # 3 pairs + waist
+    both = span.merge_torque_use([use, span.torque_use(tau[:1] * 0.5, stance[:1], limits)])
+    assert both["stance_ticks"] == 4
+    assert both["groups"]["knee"] == {"peak_ratio": 1.0, "at_limit_ticks": 2}
+
+
+def test_outputs_are_strict_json_and_replace_the_file_whole(span, tmp_path):
+    out = tmp_path / "sub" / "figures.json"
+    data = {"a": np.float64(math.nan), "b": [np.int64(3), (1.5, math.inf)], "c": out}
+    span.write_atomically(out, lambda tmp: tmp.write_text(json.dumps(span.plain(data))))
+    assert json.loads(out.read_text()) == {"a": None, "b": [3, [1.5, None]], "c": str(out)}
+
+    def broken(tmp: Path) -> None:
+        tmp.write_text("half")
+        raise RuntimeError("interrupted")
+
+    with pytest.raises(RuntimeError):
+        span.write_atomically(out, broken)
+    assert json.loads(out.read_text())["b"] == [3, [1.5, None]]
+    assert sorted(p.name for p in out.parent.iterdir()) == ["figures.json"]
+
+
+def test_a_missing_agent_says_how_to_train_it(span, tmp_path):
+    assert span.missing_agent_line("deadbeat_energy", None) is None
+    line = span.missing_agent_line("inverse_net_energy", tmp_path)
+    assert "skipped" in line and (f"slip-gym train inverse_net_energy --params g1_energy "
+                                  f"--config configs/agents/inverse_net_energy.yaml --out "
+                                  f"{tmp_path / 'inverse_net_energy'}") in line
+    assert "slip-gym train" not in span.missing_agent_line("my_agent", tmp_path)
+    assert span.ramp_strides(1.0, 2.0, 0.1, 10) == 20
+    assert span.ramp_strides(1.0, 1.25, 0.1, 3) == 6
+
+
+def test_one_stride_of_an_episode_job(span):
+    pytest.importorskip("mujoco")
+    pytest.importorskip("placo")
+    job = {"part": "steady", "agent": "deadbeat_energy", "seed": 0, "strides": 1,
+           "agents_dir": None, "options": {"apex_speed": 1.0, "target_schedule": [1.0]}}
+    res = span.episode(job)
+    assert [r["status"] for r in res["rows"]] == ["ok"] and res["strides"] == 1
+    assert res["rows"][0]["target_speed"] == 1.0
+    assert res["sim_time"] > 0.1 and res["cpu_time"] > 0
+    assert res["torques"]["stance_ticks"] > 0
+    assert len(res["cam_liftoff"]) == 1 and len(res["flights"]) == 1
+    summary = span.default_summary([res], 0.681)
+    assert summary["falls"] == 0 and summary["strides"] == 1
