@@ -267,7 +267,7 @@ def run_episodes(jobs: list[dict], workers: int) -> list[dict]:
     from tqdm import tqdm
 
     bar = tqdm(total=len(jobs), desc="episodes", unit="ep")
-    if workers <= 1:
+    if workers <= 1 or len(jobs) <= 1:
         results = []
         for job in jobs:
             results.append(episode(job))
