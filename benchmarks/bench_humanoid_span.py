@@ -86,11 +86,16 @@ import multiprocessing
 import os
 import tempfile
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from bench_humanoid_robust import summarise  # falls, errors, flights, CAM, torques, RTF
+
+if TYPE_CHECKING:
+    from slip_gym.agents import AgentBase
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV_ID = "slip_gym/HumanoidRun-v2"
@@ -111,7 +116,7 @@ STRIDE_KEYS = ("target_speed", "next_apex_speed", "slip_prediction", "tracking_e
                "next_energy")
 
 
-def energy_agent(name: str, agents_dir: Path | None):
+def energy_agent(name: str, agents_dir: Path | None) -> AgentBase | None:
     """Agent ``name`` for HumanoidRun-v2: ``agents_dir/name`` if saved there (refused if
     made for other parameters than g1_energy's), else built if it is one of
     :data:`BUILT`, else None."""
@@ -302,6 +307,7 @@ def apex_heights(results: list[dict], h_star: float) -> dict[str, float]:
 
 
 def median_abs(values: list[float]) -> float:
+    """The median of ``|values|`` (NaN for none)."""
     return float(np.median(np.abs(values))) if values else math.nan
 
 
@@ -345,7 +351,7 @@ def ramp_strides(v0: float, v_top: float, step: float, hold: int) -> int:
     return math.ceil((v_top - v0) / step - 1e-9) + hold
 
 
-def write_atomically(path: Path, write) -> None:
+def write_atomically(path: Path, write: Callable[[Path], Any]) -> None:
     """``write(tmp)`` into a temporary file beside ``path``, then replace ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -357,7 +363,7 @@ def write_atomically(path: Path, write) -> None:
         raise
 
 
-def plain(value):
+def plain(value: Any) -> Any:
     """``value`` as strict JSON: numpy to Python, non-finite floats to None."""
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
