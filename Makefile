@@ -63,7 +63,7 @@ bench: $(STAMP)
 	taskset -c 0 $(BIN)/slip-gym train ppo --params g1 --config configs/agents/ppo_g1_robot.yaml \
 	  --init artifacts/g1/ppo --out artifacts/g1/ppo_robot --quiet
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_run.py --agents-dir artifacts/g1
-	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_span.py
+	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_span.py --conservative
 
 plots: $(STAMP)
 	$(BIN)/slip-gym plot return-map --out docs/img
