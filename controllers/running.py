@@ -53,6 +53,7 @@ from slip_gym.controllers.g1_loop import (
 from slip_gym.controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.robots import g1
 from slip_gym.slip import SlipParams, return_map
+from slip_gym.slip.return_map_energy import energy_return_map
 
 __all__ = [
     "PUSH_DURATION", "G1Runner", "RunConfig", "RunGait", "RunSettings", "Stride", "load_run_config",
@@ -93,6 +94,10 @@ class RunSettings:
     first_side: str = "right"
     template_feedback_gain: float = 0.0
     template_feedback_max_deg: float = 8.0
+    touchdown_angle_gain: float = 0.0
+    pivot_offset: float = 0.0
+    energy_feedback_gain: float = 0.0
+    energy_feedback_max: float = 10.0
 
     def __post_init__(self) -> None:
         if self.energy_regulation not in ("none", "touchdown", "bottom", "push"):
@@ -101,6 +106,8 @@ class RunSettings:
         if self.first_side not in g1.SIDES:
             raise ValueError(f"RunSettings.first_side must be left or right, got "
                              f"{self.first_side!r}")
+        if not math.isfinite(self.pivot_offset):
+            raise ValueError(f"RunSettings.pivot_offset must be finite, got {self.pivot_offset!r}")
         if not 0.0 < self.touchdown_angle <= math.pi / 2:
             raise ValueError(f"RunSettings.touchdown_angle must be in (0, pi/2], got "
                              f"{self.touchdown_angle!r}")
@@ -110,7 +117,8 @@ class RunSettings:
                      "trailing_orientation_weight", "trailing_speed_ratio",
                      "min_flight", "liftoff_timeout", "liftoff_min_fraction",
                      "template_feedback_gain",
-                     "template_feedback_max_deg"):
+                     "template_feedback_max_deg", "touchdown_angle_gain", "energy_feedback_gain",
+                     "energy_feedback_max"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RunSettings.{name} must be finite and >= 0, got {value!r}")
@@ -188,8 +196,14 @@ class RunGait(Gait):
         #: the energy [J] the coming stance regulates to (None: the template's ``E``)
         self.energy_target: float | None = None
         self.angle = settings.touchdown_angle
-        #: planned minus commanded touchdown angle [rad], learnt from the measured ones
+        #: touchdown angle [rad] added to the commanded one so that the robot's next apex
+        #: speed follows the template's (``template_feedback_gain``, :meth:`adapt`)
         self.angle_bias = 0.0
+        #: touchdown angle [rad] added so that the measured touchdown angle is the
+        #: intended one (``touchdown_angle_gain``, :meth:`learn_touchdown`)
+        self.touchdown_bias = 0.0
+        #: stance energy minus the asked one [J], learnt from the measured apexes
+        self.energy_bias = 0.0
         self.td_side = settings.first_side
         self.stance_side: str | None = None
         self.flight = True
@@ -247,9 +261,9 @@ class RunGait(Gait):
 
     @property
     def planned_angle(self) -> float:
-        """The angle [rad] the swing sole is placed for: the commanded one corrected by
-        :attr:`angle_bias` (see :meth:`adapt`)."""
-        return min(max(self.angle + self.angle_bias, 0.1), math.pi / 2)
+        """The angle [rad] the swing sole is placed for: the commanded one plus
+        :attr:`angle_bias` and :attr:`touchdown_bias`."""
+        return min(max(self.angle + self.angle_bias + self.touchdown_bias, 0.1), math.pi / 2)
 
     def _flight_left(self, loop: G1Loop) -> float:
         """Predicted time [s] until the CoM comes down to the touchdown height."""
@@ -265,7 +279,7 @@ class RunGait(Gait):
         com, v = loop.robot.com_world(), loop.com_velocity
         T = self._flight_left(loop)
         end = np.array([
-            com[0] + v[0] * T + p.rest_length * math.cos(self.planned_angle),
+            com[0] + v[0] * T + p.rest_length * math.cos(self.planned_angle) - run.pivot_offset,
             com[1] + v[1] * T + _SIGN[side] * run.lateral_offset + run.lateral_gain * v[1],
             0.0,
         ])
@@ -330,10 +344,10 @@ class RunGait(Gait):
         sole = loop.sole(side)
         sole[2] = 0.0
         com, v = loop.robot.com_world(), loop.com_velocity.copy()
-        foot = np.array([sole[0], com[1], 0.0])
+        foot = np.array([sole[0] + run.pivot_offset, com[1], 0.0])
         self._stance = StanceReference.from_touchdown(
             foot, com, np.array([v[0], 0.0, min(float(v[2]), -1e-3)]), p,
-            regulation=run.energy_regulation, energy=self.energy_target,
+            regulation=run.energy_regulation, energy=self.stance_energy(p),
         )
         self._lateral_ref = _lateral_reference(self._stance, float(com[1]), float(v[1]),
                                                float(sole[1]), p.gravity)
@@ -352,8 +366,9 @@ class RunGait(Gait):
         if stride is not None:
             stride.t_touchdown = loop.t
             stride.measured_touchdown_angle = math.atan2(float(com[2]),
-                                                         float(sole[0] - com[0]))
+                                                         float(foot[0] - com[0]))
             stride.angular_momentum_touchdown = loop.angular_momentum()
+            self.learn_touchdown(stride)
 
     def _lifting_off(self, loop: G1Loop, com: np.ndarray, since: float) -> bool:
         stance = self._stance
@@ -441,20 +456,70 @@ class RunGait(Gait):
         """In flight with the CoM no longer rising, for the first time this flight."""
         return self.flight and not self.apex_seen and float(loop.com_velocity[2]) <= 0.0
 
+    def learn_touchdown(self, stride: Stride) -> None:
+        """Touchdown-angle feedback (``touchdown_angle_gain`` ``K``): with ``a`` the
+        intended angle (the commanded one plus :attr:`angle_bias`) and ``a_m`` the
+        measured one (CoM to the template's foot at touchdown),
+
+            touchdown_bias <- clip(touchdown_bias - K (a_m - a), +-template_feedback_max_deg),
+
+        so a touchdown that comes late and steep (the swing sole lagging its target at
+        speed) places the next soles further ahead."""
+        gain = self.settings.touchdown_angle_gain
+        error = stride.measured_touchdown_angle - (stride.touchdown_angle + self.angle_bias)
+        if gain <= 0.0 or not math.isfinite(error):
+            return
+        limit = math.radians(self.settings.template_feedback_max_deg)
+        self.touchdown_bias = min(max(self.touchdown_bias - gain * error, -limit), limit)
+
+    def stance_energy(self, params: SlipParams) -> float:
+        """The energy [J] the stance reference regulates to: the asked one
+        (:attr:`energy_target`, else the template's ``E``) plus :attr:`energy_bias`."""
+        asked = params.energy if self.energy_target is None else self.energy_target
+        return asked + self.energy_bias
+
     def adapt(self, stride: Stride, params: SlipParams) -> None:
-        """Stride-to-stride feedback towards the template (``template_feedback_gain``
-        ``K``): with ``v' = f(v, a)`` the template's return map at the stride's apex speed
-        and commanded angle, and ``v'_robot`` the robot's next apex speed,
+        """Stride-to-stride feedback towards the template after a completed stride.
+
+        Energy (``energy_feedback_gain`` ``K_E``): with ``E_a`` the energy the stride was
+        asked for (:attr:`energy_target`, else the template's ``E``) and
+        ``E_r = m g z' + m v'^2 / 2`` the one its next apex reached,
+
+            energy_bias <- clip(energy_bias + K_E (E_a - E_r), +-energy_feedback_max),
+
+        so the stance makes up what the robot loses (:meth:`stance_energy`).
+
+        Speed (``template_feedback_gain`` ``K``): with ``v' = f(v, a)`` the template's
+        return map at the stride's apex speed and commanded angle (the energy-regulating
+        map from the apex's energy to ``E_a`` when an energy was asked for), and
+        ``v'_robot`` the robot's next apex speed,
 
             bias <- clip(bias + K (f(v, a) - v'_robot) / (df/da), +-bias_max),
 
         ``df/da`` by a central difference of 0.5 deg; the next strides are placed for
         ``a + bias``, so the robot's return map approaches the template's."""
+        if not stride.complete:
+            return
+        gain = self.settings.energy_feedback_gain
+        if gain > 0.0:
+            reached = params.mass * (params.gravity * stride.next_apex_height
+                                     + 0.5 * stride.next_apex_speed ** 2)
+            asked = params.energy if self.energy_target is None else self.energy_target
+            limit = self.settings.energy_feedback_max
+            self.energy_bias = min(max(self.energy_bias + gain * (asked - reached), -limit),
+                                   limit)
         gain = self.settings.template_feedback_gain
-        if gain <= 0.0 or not stride.complete:
+        if gain <= 0.0:
             return
         v, a, d = stride.apex_speed, stride.touchdown_angle, math.radians(0.5)
-        pred, lo, hi = return_map(np.array([v, v, v]), np.array([a, a - d, a + d]), params)[0]
+        speeds, angles = np.array([v, v, v]), np.array([a, a - d, a + d])
+        if self.energy_target is None:
+            pred, lo, hi = return_map(speeds, angles, params)[0]
+        else:
+            # the energy-regulating template from the stride's apex energy to its E'
+            energy = params.mass * (params.gravity * stride.apex_height + 0.5 * v * v)
+            pred, lo, hi = energy_return_map(speeds, angles, self.energy_target, params,
+                                             energy=energy)[0]
         slope = (hi - lo) / (2.0 * d)
         if not (math.isfinite(pred) and math.isfinite(slope) and slope > 1e-3):
             return

@@ -35,7 +35,8 @@ def test_run_config_is_strict(tmp_path):
 
 @pytest.mark.parametrize("field,value", [
     ("energy_regulation", "sometimes"), ("first_side", "middle"),
-    ("touchdown_angle", 2.0), ("swing_height", -0.1),
+    ("touchdown_angle", 2.0), ("swing_height", -0.1), ("pivot_offset", math.nan),
+    ("touchdown_angle_gain", -0.5), ("energy_feedback_gain", math.inf),
 ])
 def test_run_settings_validated(field, value):
     with pytest.raises(ValueError, match=field):
@@ -70,6 +71,82 @@ def test_template_feedback_moves_the_touchdown_towards_the_template():
     off = RunGait(RunSettings())
     off.adapt(stride(pred - 0.05), params)
     assert off.angle_bias == 0.0 and off.planned_angle == off.angle
+
+
+def test_template_feedback_uses_the_energy_map_when_an_energy_is_asked():
+    from slip_gym.controllers.running import RunGait, Stride
+    from slip_gym.slip.return_map_energy import energy_return_map
+
+    params = load_slip_config("g1_energy").params
+    v, z, a, asked = 1.0, 0.68, math.radians(82.0), 245.0
+    energy = params.mass * (params.gravity * z + 0.5 * v * v)
+    d = math.radians(0.5)
+    pred, lo, hi = energy_return_map(np.full(3, v), np.array([a, a - d, a + d]), asked,
+                                     params, energy=energy)[0]
+    gait = RunGait(RunSettings(template_feedback_gain=0.5))
+    gait.energy_target = asked
+    s = Stride(v, z, a, "left", 0.0, next_apex_speed=pred - 0.05, next_apex_height=z)
+    s.complete = True
+    gait.adapt(s, params)
+    assert gait.angle_bias == pytest.approx(0.5 * 0.05 * 2.0 * d / (hi - lo), rel=1e-9)
+
+
+def test_energy_feedback_makes_up_the_robots_loss():
+    from slip_gym.controllers.running import RunGait, Stride
+
+    params = load_slip_config("g1_energy").params
+    m, g = params.mass, params.gravity
+
+    def stride(reached, complete=True):
+        z = 0.68
+        v = math.sqrt(2.0 * (reached / m - g * z))
+        s = Stride(1.0, z, math.radians(82.0), "left", 0.0, next_apex_speed=v,
+                   next_apex_height=z)
+        s.complete = complete
+        return s
+
+    gait = RunGait(RunSettings(energy_feedback_gain=0.5, energy_feedback_max=6.0))
+    gait.energy_target = 240.0
+    assert gait.stance_energy(params) == 240.0
+    gait.adapt(stride(236.0), params)  # 4 J short: the next stance asks 2 J more
+    assert gait.energy_bias == pytest.approx(2.0, rel=1e-9)
+    assert gait.stance_energy(params) == pytest.approx(242.0, rel=1e-12)
+    gait.adapt(stride(math.nan, complete=False), params)  # a fall teaches nothing
+    assert gait.energy_bias == pytest.approx(2.0, rel=1e-9)
+    for _ in range(20):  # clipped at energy_feedback_max
+        gait.adapt(stride(226.0), params)
+    assert gait.energy_bias == pytest.approx(6.0)
+    gait.energy_target = None  # no energy asked: the template's own E is the aim
+    assert gait.stance_energy(params) == pytest.approx(params.energy + 6.0)
+    off = RunGait(RunSettings())
+    off.energy_target = 240.0
+    off.adapt(stride(236.0), params)
+    assert off.energy_bias == 0.0 and off.stance_energy(params) == 240.0
+
+
+def test_touchdown_angle_feedback_holds_the_commanded_angle():
+    from slip_gym.controllers.running import RunGait, Stride
+
+    gait = RunGait(RunSettings(touchdown_angle_gain=0.5))
+    a = math.radians(80.0)
+    s = Stride(1.2, 0.68, a, "left", 0.0, measured_touchdown_angle=a + math.radians(2.0))
+    gait.learn_touchdown(s)  # landed 2 deg steep: the next sole goes 1 deg further ahead
+    assert gait.touchdown_bias == pytest.approx(-math.radians(1.0), rel=1e-9)
+    assert gait.planned_angle == pytest.approx(gait.angle - math.radians(1.0))
+    gait.learn_touchdown(Stride(1.2, 0.68, a, "left", 0.0))  # no measurement: no change
+    assert gait.touchdown_bias == pytest.approx(-math.radians(1.0), rel=1e-9)
+    for _ in range(50):
+        gait.learn_touchdown(s)
+    assert gait.touchdown_bias == pytest.approx(-math.radians(8.0))
+    # the intended angle includes the template feedback's correction
+    both = RunGait(RunSettings(touchdown_angle_gain=1.0))
+    both.angle_bias = math.radians(2.0)
+    both.learn_touchdown(s)  # landed where the template feedback meant it to
+    assert both.touchdown_bias == pytest.approx(0.0, abs=1e-15)
+    assert both.planned_angle == pytest.approx(a + math.radians(2.0))
+    off = RunGait(RunSettings())
+    off.learn_touchdown(s)
+    assert off.touchdown_bias == 0.0
 
 
 def test_lateral_reference_pushes_away_from_the_sole():

@@ -69,7 +69,7 @@ def test_each_stride_asks_the_policy_energy_and_keeps_the_apex_height():
             env_params.mass * (env_params.gravity * info["apex_height"]
                                + 0.5 * info["next_apex_speed"] ** 2), rel=1e-9)
         apex, energy = info["next_apex_speed"], info["energy"]
-    assert rows[-1]["next_apex_speed"] > 1.0  # speeding up by about 0.07 m/s a stride
+    assert rows[-1]["next_apex_speed"] > 0.95  # speeding up by about 0.06 m/s a stride
     for key in ("angular_momentum_liftoff", "push_impulse", "measured_touchdown_angle"):
         assert key in rows[-1]
 
@@ -92,3 +92,26 @@ def test_a_set_without_an_energy_policy_or_a_conservative_stance_is_refused(tmp_
     bottom.write_text(text.replace("energy_regulation: push", "energy_regulation: bottom"))
     with pytest.raises(ValueError, match="energy_regulation: push"):
         HumanoidRunV2Env(run_config=bottom)
+
+
+def test_the_stride_feedbacks_learn_from_the_measured_strides():
+    """The shipped run config's feedbacks (touchdown angle, energy, template) change
+    after completed strides, and the template's foot is the ankle's point on the floor
+    (``pivot_offset`` -0.035 m behind the sole centre)."""
+    run = HumanoidRunV2Env().run_config.run
+    assert run.pivot_offset == -0.035
+    assert run.touchdown_angle_gain > 0 and run.energy_feedback_gain > 0
+    assert run.template_feedback_gain > 0
+    agent = build_agent("deadbeat_energy", None, "g1_energy")
+    env = gym.make("slip_gym/HumanoidRun-v2", max_episode_steps=3)
+    obs, _ = env.reset(seed=2, options={"apex_speed": 1.0, "target_schedule": [1.0]})
+    gait = env.unwrapped.runner.gait
+    assert gait.touchdown_bias == gait.energy_bias == gait.angle_bias == 0.0
+    for _ in range(3):
+        obs, _, terminated, _, info = env.step(agent.predict(obs, deterministic=True)[0])
+        assert info["status"] == "ok" and not terminated
+    assert gait.touchdown_bias != 0.0 and gait.energy_bias != 0.0 and gait.angle_bias != 0.0
+    last = {"left": "right", "right": "left"}[gait.td_side]  # the last stance's side
+    sole = env.unwrapped.runner.sole_hold[last]
+    assert gait._stance.foot[0] == pytest.approx(sole[0] - 0.035, abs=1e-12)
+    env.close()

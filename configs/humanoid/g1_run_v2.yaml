@@ -1,5 +1,5 @@
 # Running G1 with speed changes at constant apex height: HumanoidRun-v1's controller
-# (configs/humanoid/g1_run_v1.yaml, the same settings) following the energy-regulating
+# (configs/humanoid/g1_run_v1.yaml, the same QP settings) following the energy-regulating
 # SLIP of configs/slip/g1_energy.yaml: at maximum compression the stance reference's rest
 # length changes so that the stride ends with the energy E' the env asks for.
 # Loaded strictly by controllers.running.load_run_config.
@@ -62,12 +62,24 @@ run:
   touchdown_angle_deg: 82.0     # touchdown angle before an agent gives one [deg]
   lateral_offset: 0.02          # touchdown sole beside the CoM [m]
   lateral_gain: 0.32            # lateral velocity gain of the touchdown point [s]
-  swing_height: 0.06            # trailing sole height when it passes under the hip [m]
+  swing_height: 0.09            # trailing sole height when it passes under the hip [m]
+  #                               (the folded swing leg swings forward faster at speed)
   clearance: 0.0                # clearance bump of the swing curve [m]
   lift_time: 0.12               # the trailing sole rises to swing_height within [s]
   initial_lateral_speed: 0.1    # lateral CoM speed at the start, towards the first sole [m/s]
   initial_drop: 0.02            # first apex above the template's [m]
   energy_regulation: push       # rest length changes at maximum compression to E'
+  # The template's foot is the ankle's point on the floor, 3.5 cm behind the sole centre
+  # (the ankle pitch, 35 N m, cannot hold a pivot at the sole centre at peak force) [m].
+  pivot_offset: -0.035
+  # Stride-to-stride feedback [-]: the swing sole is placed ahead by half the measured
+  # touchdown angle error (the sole lags its target at speed); the stance asks half the
+  # energy the last apex missed on top of E' (at most energy_feedback_max J); the angle
+  # moves by a quarter of the next apex speed's miss against the energy template's.
+  touchdown_angle_gain: 0.5
+  energy_feedback_gain: 0.5
+  energy_feedback_max: 10.0
+  template_feedback_gain: 0.25
   trailing_speed_ratio: 0.0     # lifted trailing sole's forward speed / the CoM's
   min_flight: 0.005             # shorter flights are contact chatter [s]
   liftoff_timeout: 0.05         # lift-off at the latest this long after the template's [s]
