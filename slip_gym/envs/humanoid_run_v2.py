@@ -11,7 +11,11 @@ stride the env asks the stance for the energy of
 
 and the stance reference's rest length changes at maximum compression so that it ends
 with ``E'`` (``energy_regulation: push`` in ``configs/humanoid/g1_run_v2.yaml``, see
-:class:`~slip_gym.controllers.slip_embedding.StanceReference`). A speed change then
+:class:`~slip_gym.controllers.slip_embedding.StanceReference`). That run config also
+puts the template's foot at the ankle and turns on the gait's stride-to-stride
+feedbacks on the touchdown angle, the stance energy and the next apex speed
+(:meth:`~slip_gym.controllers.running.RunGait.learn_touchdown`,
+:meth:`~slip_gym.controllers.running.RunGait.adapt`). A speed change then
 costs no apex height, so the flights stay long over the whole band (0.5-1.5 m/s of
 ``configs/slip/g1_energy.yaml``), where the conservative template's fastest apexes fly
 under 60 ms.
@@ -53,10 +57,10 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
     template.
     """
 
-    #: the robot's mean apex-to-apex time [s] with deadbeat_energy, seeds 0-19 x 60
-    #: strides (0.297 s up to 1.2 m/s, 0.291 s on the default band until the falls);
-    #: ``rgb_array`` draws one frame per stride at ``1 / stride_seconds``
-    robot_stride_seconds = 0.30
+    #: the robot's mean apex-to-apex time [s] with deadbeat_energy on default episodes,
+    #: seeds 100-119 x 60 strides (0.313 s; 0.312 s on the 0.5 -> 1.5 -> 0.8 -> 1.2 m/s
+    #: schedule); ``rgb_array`` draws one frame per stride at ``1 / stride_seconds``
+    robot_stride_seconds = 0.31
 
     RUN_CONFIG = "g1_run_v2.yaml"
     PARAMS = "g1_energy"
