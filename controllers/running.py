@@ -472,11 +472,15 @@ class RunGait(Gait):
         limit = math.radians(self.settings.template_feedback_max_deg)
         self.touchdown_bias = min(max(self.touchdown_bias - gain * error, -limit), limit)
 
+    def asked_energy(self, params: SlipParams) -> float:
+        """The energy [J] the coming stride was asked for: :attr:`energy_target`, else
+        the template's ``E``."""
+        return params.energy if self.energy_target is None else self.energy_target
+
     def stance_energy(self, params: SlipParams) -> float:
-        """The energy [J] the stance reference regulates to: the asked one
-        (:attr:`energy_target`, else the template's ``E``) plus :attr:`energy_bias`."""
-        asked = params.energy if self.energy_target is None else self.energy_target
-        return asked + self.energy_bias
+        """The energy [J] the stance reference regulates to: :meth:`asked_energy` plus
+        :attr:`energy_bias`."""
+        return self.asked_energy(params) + self.energy_bias
 
     def adapt(self, stride: Stride, params: SlipParams) -> None:
         """Stride-to-stride feedback towards the template after a completed stride.
@@ -502,12 +506,10 @@ class RunGait(Gait):
             return
         gain = self.settings.energy_feedback_gain
         if gain > 0.0:
-            reached = params.mass * (params.gravity * stride.next_apex_height
-                                     + 0.5 * stride.next_apex_speed ** 2)
-            asked = params.energy if self.energy_target is None else self.energy_target
+            reached = _apex_energy(params, stride.next_apex_speed, stride.next_apex_height)
             limit = self.settings.energy_feedback_max
-            self.energy_bias = min(max(self.energy_bias + gain * (asked - reached), -limit),
-                                   limit)
+            step = gain * (self.asked_energy(params) - reached)
+            self.energy_bias = min(max(self.energy_bias + step, -limit), limit)
         gain = self.settings.template_feedback_gain
         if gain <= 0.0:
             return
@@ -517,9 +519,9 @@ class RunGait(Gait):
             pred, lo, hi = return_map(speeds, angles, params)[0]
         else:
             # the energy-regulating template from the stride's apex energy to its E'
-            energy = params.mass * (params.gravity * stride.apex_height + 0.5 * v * v)
-            pred, lo, hi = energy_return_map(speeds, angles, self.energy_target, params,
-                                             energy=energy)[0]
+            pred, lo, hi = energy_return_map(
+                speeds, angles, self.energy_target, params,
+                energy=_apex_energy(params, v, stride.apex_height))[0]
         slope = (hi - lo) / (2.0 * d)
         if not (math.isfinite(pred) and math.isfinite(slope) and slope > 1e-3):
             return
@@ -628,6 +630,11 @@ class G1Runner(G1Loop):
         gait.strides.append(stride)
         gait.stride = None
         return stride
+
+
+def _apex_energy(params: SlipParams, speed: float, height: float) -> float:
+    """``m g z + m v^2 / 2`` [J] of an apex at forward ``speed`` and CoM ``height``."""
+    return params.mass * (params.gravity * height + 0.5 * speed * speed)
 
 
 def _lateral_reference(stance: StanceReference, y0: float, vy0: float, y_sole: float,
