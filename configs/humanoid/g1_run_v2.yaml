@@ -89,7 +89,8 @@ run:
   trailing_orientation_weight: 1.0  # trailing sole orientation weight
   joint_limit_fallback: true    # counted per stride (see momentum_wbc.joint_limits)
   free_trunk_yaw: false
-  arm_weight: 0.1               # arm posture weight (the waist keeps waist_weight)
+  arm_weight: 1.0               # arm posture weight (the waist keeps waist_weight): arms
+  #                               held firmer than v1's 0.1 (fewer trunk-tilt falls at speed)
 
 fall:
   pelvis_height: 0.4     # fall: pelvis below [m]

@@ -58,8 +58,8 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
     """
 
     #: the robot's mean apex-to-apex time [s] with deadbeat_energy on default episodes,
-    #: seeds 100-119 x 60 strides (0.313 s; 0.312 s on the 0.5 -> 1.5 -> 0.8 -> 1.2 m/s
-    #: schedule); ``rgb_array`` draws one frame per stride at ``1 / stride_seconds``
+    #: seeds 100-119 x 60 strides (0.311 s); ``rgb_array`` draws one frame per stride at
+    #: ``1 / stride_seconds``
     robot_stride_seconds = 0.31
 
     RUN_CONFIG = "g1_run_v2.yaml"
