@@ -34,7 +34,8 @@ import math
 import multiprocessing
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -108,15 +109,29 @@ def summarise(results: list[dict]) -> dict:
     }
 
 
-def run_jobs(jobs: list[dict], workers: int) -> list[dict]:
+def run_jobs(jobs: list[dict], workers: int,
+             run: Callable[[dict], dict] | None = None) -> list[dict]:
+    """``run`` (default :func:`episode`) for each job, results in the jobs' order, with a
+    progress bar; ``workers > 1``: in that many spawned processes (a process that forks
+    after torch started its threads can hang)."""
     from tqdm import tqdm
 
-    if workers <= 1:
-        return [episode(j) for j in tqdm(jobs, desc="episodes", unit="ep")]
-    # spawned, not forked: a process that forks after torch started its threads hangs
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return list(tqdm(pool.map(episode, jobs), total=len(jobs), desc="episodes",
-                         unit="ep"))
+    run = episode if run is None else run
+    bar = tqdm(total=len(jobs), desc="episodes", unit="ep")
+    if workers <= 1 or len(jobs) <= 1:
+        results = []
+        for job in jobs:
+            results.append(run(job))
+            bar.update()
+    else:
+        with ProcessPoolExecutor(min(workers, len(jobs)),
+                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(run, job) for job in jobs]
+            for _ in as_completed(futures):
+                bar.update()
+        results = [f.result() for f in futures]
+    bar.close()
+    return results
 
 
 def main() -> None:

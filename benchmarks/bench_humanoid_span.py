@@ -82,17 +82,18 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import multiprocessing
 import os
 import tempfile
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from bench_humanoid_robust import summarise  # falls, errors, flights, CAM, torques, RTF
+from bench_humanoid_robust import (  # the episode pool; falls, errors, flights, CAM, RTF
+    run_jobs,
+    summarise,
+)
 
 if TYPE_CHECKING:
     from slip_gym.agents import AgentBase
@@ -264,28 +265,6 @@ def episode(job: dict) -> dict:
         "sim_time": sim, "cpu_time": cpu, "rtf_cpu": sim / cpu if cpu > 0 else math.nan,
         "torques": torques,
     }
-
-
-def run_episodes(jobs: list[dict], workers: int) -> list[dict]:
-    """:func:`episode` for each job, in order, with a progress bar; ``workers > 1``:
-    in that many spawned processes (a fork after torch started its threads can hang)."""
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(jobs), desc="episodes", unit="ep")
-    if workers <= 1 or len(jobs) <= 1:
-        results = []
-        for job in jobs:
-            results.append(episode(job))
-            bar.update()
-    else:
-        with ProcessPoolExecutor(min(workers, len(jobs)),
-                                 mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(episode, job) for job in jobs]
-            for _ in as_completed(futures):
-                bar.update()
-        results = [f.result() for f in futures]
-    bar.close()
-    return results
 
 
 def gaps(rows: list[dict]) -> list[float]:
@@ -528,7 +507,7 @@ def measure_v2(args: argparse.Namespace) -> dict:
         else:
             available.append(name)
     jobs = v2_jobs(args, available)
-    results = run_episodes(jobs, args.workers)
+    results = run_jobs(jobs, args.workers, episode)
     by_part = {p: [r for r in results if r["part"] == p]
                for p in ("schedule", "steady", "default", "stretch")}
     out: dict = {"env": ENV_ID, "slip_set": SLIP_SET, "apex_height_target": h_star}
