@@ -27,7 +27,8 @@ from slip_gym.agents.base import (
     read_metadata,
     verify_saved_agent,
 )
-from slip_gym.config import SlipConfig, find_slip_config, load_slip_config
+from slip_gym.config import SlipConfig, find_slip_config, load_energy_policy, load_slip_config
+from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
 
 __all__ = [  # the registry and the interface re-exported from slip_gym.agents.base
@@ -127,7 +128,10 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
     its ``slip_params``, its action bounds, its named set's speed bounds), ``slip`` (a
     :class:`~slip_gym.config.SlipConfig` or the name of a set in ``configs/slip/``),
     ``params`` (the named set they belong to; parameters of no named set need the four
-    bounds in ``config``), or nothing (the ``human`` set). ``config`` overrides the
+    bounds in ``config``), or nothing (the ``human`` set). An agent of the
+    energy-regulating template takes the energy policy (``apex_height``, ``speed_step``)
+    of ``env`` or of ``slip`` given by name or path where they have one, else of the
+    named set of its parameters. ``config`` overrides the
     fields of the agent's config dataclass (strict: an unknown key is an error; an
     angle may be given in degrees as ``<name>_deg``, e.g. ``angle_max_deg=74``).
     Deadbeat, lookup table and Raibert (planar and ``_3d``) are ready to use;
@@ -137,10 +141,13 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
     where = f"agents.make({name!r})"
     if sum(x is not None for x in (params, env, slip)) > 1:
         raise ValueError(f"{where}: give one of params, slip and env")
+    policy = None  # the energy policy, where env or slip (by name or path) has one
     if env is not None:
         params, bounds = _env_bounds(env)
+        policy = getattr(getattr(env, "unwrapped", env), "policy", None)
     elif slip is not None:
         if not isinstance(slip, SlipConfig):
+            policy = load_energy_policy(slip)
             slip = load_slip_config(slip)
         params, bounds = slip.params, _bounds_of(slip)
     else:
@@ -160,6 +167,8 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
                     f"slip=SlipConfig(...) or env=..."
                 )
             bounds = {}
+    if isinstance(policy, ApexHeightPolicy):
+        bounds |= {"apex_height": policy.apex_height, "speed_step": policy.speed_step}
     fields = cls.config_class.field_names()
     given = {k.removesuffix("_deg") for k in config}
     bounds = {k: v for k, v in bounds.items() if k in fields and k not in given}

@@ -2,7 +2,8 @@
 
 The one place where a config for an agent is put together, in this order (later wins):
 the SLIP set's bounds (``configs/slip/<set>.yaml``: angles, speeds and, for a steering
-agent, the azimuth), the agent's YAML (``configs/agents/<kind>.yaml`` unless another
+agent, the azimuth; for an agent of the energy-regulating template, the set's
+``energy_policy``), the agent's YAML (``configs/agents/<kind>.yaml`` unless another
 file is given), then inline overrides. ``slip-gym train``, the comparison runner, the
 humanoid command and the benchmarks all build their agents here.
 """
@@ -13,9 +14,15 @@ import math
 from pathlib import Path
 from typing import Any
 
-from slip_gym.agents import STEERING_AGENTS, AgentBase, load_agent_config, make
+from slip_gym.agents import (
+    ENERGY_AGENTS,
+    STEERING_AGENTS,
+    AgentBase,
+    load_agent_config,
+    make,
+)
 from slip_gym.agents.dataset import DatasetConfig
-from slip_gym.config import CONFIG_DIR, load_slip_config
+from slip_gym.config import CONFIG_DIR, load_energy_policy, load_slip_config
 
 __all__ = ["agent_config", "build_agent", "dataset_config"]
 
@@ -23,8 +30,9 @@ __all__ = ["agent_config", "build_agent", "dataset_config"]
 def agent_config(kind: str, params_name: str | Path, config: str | Path | None = None,
                  overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """The config of agent ``kind`` on SLIP set ``params_name`` (a name in
-    ``configs/slip/`` or a YAML path): the set's bounds, then ``config`` (a YAML path;
-    default ``configs/agents/<kind>.yaml`` where it exists), then ``overrides``."""
+    ``configs/slip/`` or a YAML path): the set's bounds (and energy policy), then
+    ``config`` (a YAML path; default ``configs/agents/<kind>.yaml`` where it exists), then
+    ``overrides``."""
     slip = load_slip_config(params_name)
     cfg: dict[str, Any] = {
         "angle_min_deg": math.degrees(slip.angle_min),
@@ -34,6 +42,11 @@ def agent_config(kind: str, params_name: str | Path, config: str | Path | None =
     }
     if kind in STEERING_AGENTS:
         cfg["azimuth_max_deg"] = math.degrees(slip.azimuth_max)
+    if kind in ENERGY_AGENTS:
+        # the policy of this set, not of another set with the same SLIP parameters
+        policy = load_energy_policy(params_name)
+        if policy is not None:
+            cfg |= {"apex_height": policy.apex_height, "speed_step": policy.speed_step}
     if config is not None:
         cfg.update(load_agent_config(kind, config))
     elif (CONFIG_DIR / "agents" / f"{kind}.yaml").is_file():

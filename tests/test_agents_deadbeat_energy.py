@@ -6,9 +6,11 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
 
 import slip_gym  # noqa: F401  (registers the envs)
 from slip_gym import agents
+from slip_gym.agents.builder import build_agent
 from slip_gym.agents.deadbeat_energy import (
     NO_VALID_ANGLE,
     REACHED,
@@ -16,7 +18,7 @@ from slip_gym.agents.deadbeat_energy import (
     DeadbeatEnergyAgent,
     DeadbeatEnergyConfig,
 )
-from slip_gym.config import load_slip_config
+from slip_gym.config import CONFIG_DIR, load_slip_config
 from slip_gym.slip import SlipParams, energy_return_map
 
 CFG = load_slip_config("g1_energy")
@@ -42,6 +44,24 @@ def test_built_from_the_set_with_its_policy(agent):
     assert from_env.policy == agent.policy
     assert "deadbeat_energy" in agents.ENERGY_AGENTS
     assert "deadbeat_energy" not in agents.PLANAR_AGENTS + agents.STEERING_AGENTS
+
+
+def test_the_policy_of_the_set_it_is_built_for(tmp_path):
+    """A set (or env) with the SLIP parameters of g1_energy and another policy: the agent
+    answers for that policy, not for g1_energy's; its own config still wins."""
+    text = yaml.safe_load((CONFIG_DIR / "slip" / "g1_energy.yaml").read_text())
+    text["energy_policy"] = {"apex_height": 0.69, "speed_step": 0.25}
+    path = tmp_path / "g1_energy_fast.yaml"
+    path.write_text(yaml.safe_dump(text))
+    env = gym.make("slip_gym/SlipReturnMapEnergy-v0", apex_height=0.69, speed_step=0.25)
+    for built in (build_agent("deadbeat_energy", None, path),
+                  agents.make("deadbeat_energy", slip=str(path)),
+                  agents.make("deadbeat_energy", env=env)):
+        assert (built.policy.apex_height, built.policy.speed_step) == (0.69, 0.25)
+        assert built.config.speed_step == 0.25
+        assert math.isclose(built.policy.commanded_speed(0.6, 1.5), 0.85)
+    assert agents.make("deadbeat_energy", slip=str(path), speed_step=0.1).policy \
+        .speed_step == 0.1
 
 
 def test_simulated_angles_land_on_the_command_at_the_set_height(agent):
