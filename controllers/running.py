@@ -64,6 +64,8 @@ PUSH_DURATION = 0.1
 
 _SIGN = {"left": 1.0, "right": -1.0}
 _OTHER = {"left": "right", "right": "left"}
+#: a commanded angle this close [rad] to one of RunGait.angle_bounds is at it
+_BOUND_TOL = 1e-6  # float32 action bounds round by up to 6e-8 rad
 
 
 @dataclass(frozen=True)
@@ -199,6 +201,9 @@ class RunGait(Gait):
         #: touchdown angle [rad] added to the commanded one so that the robot's next apex
         #: speed follows the template's (``template_feedback_gain``, :meth:`adapt`)
         self.angle_bias = 0.0
+        #: the agent's angle bounds [rad] (set by the env): a commanded angle at a bound
+        #: neither takes the :attr:`angle_bias` that works against it nor teaches it
+        self.angle_bounds: tuple[float, float] | None = None
         #: touchdown angle [rad] added so that the measured touchdown angle is the
         #: intended one (``touchdown_angle_gain``, :meth:`learn_touchdown`)
         self.touchdown_bias = 0.0
@@ -259,11 +264,24 @@ class RunGait(Gait):
 
     # -- planning ------------------------------------------------------------------------
 
+    def _at_bound(self, angle: float) -> int:
+        """+1 (-1) when ``angle`` is at the upper (lower) of :attr:`angle_bounds`, else 0."""
+        if self.angle_bounds is None:
+            return 0
+        lo, hi = self.angle_bounds
+        return 1 if angle >= hi - _BOUND_TOL else -1 if angle <= lo + _BOUND_TOL else 0
+
     @property
     def planned_angle(self) -> float:
         """The angle [rad] the swing sole is placed for: the commanded one plus
-        :attr:`angle_bias` and :attr:`touchdown_bias`."""
-        return min(max(self.angle + self.angle_bias + self.touchdown_bias, 0.1), math.pi / 2)
+        :attr:`angle_bias` and :attr:`touchdown_bias`. A commanded angle at its upper
+        bound (the most speed the agent may ask for) keeps only a positive
+        :attr:`angle_bias`, one at its lower bound only a negative one: the template
+        feedback never takes back what a saturated agent asks for."""
+        bias, side = self.angle_bias, self._at_bound(self.angle)
+        if side:
+            bias = max(bias, 0.0) if side > 0 else min(bias, 0.0)
+        return min(max(self.angle + bias + self.touchdown_bias, 0.1), math.pi / 2)
 
     def _flight_left(self, loop: G1Loop) -> float:
         """Predicted time [s] until the CoM comes down to the touchdown height."""
@@ -501,7 +519,8 @@ class RunGait(Gait):
             bias <- clip(bias + K (f(v, a) - v'_robot) / (df/da), +-bias_max),
 
         ``df/da`` by a central difference of 0.5 deg; the next strides are placed for
-        ``a + bias``, so the robot's return map approaches the template's."""
+        ``a + bias``, so the robot's return map approaches the template's. A stride
+        commanded at one of :attr:`angle_bounds` leaves the bias as it is."""
         if not stride.complete:
             return
         gain = self.settings.energy_feedback_gain
@@ -511,8 +530,8 @@ class RunGait(Gait):
             step = gain * (self.asked_energy(params) - reached)
             self.energy_bias = min(max(self.energy_bias + step, -limit), limit)
         gain = self.settings.template_feedback_gain
-        if gain <= 0.0:
-            return
+        if gain <= 0.0 or self._at_bound(stride.touchdown_angle):
+            return  # at a bound the agent cannot follow: the bias would only wind up
         v, a, d = stride.apex_speed, stride.touchdown_angle, math.radians(0.5)
         speeds, angles = np.array([v, v, v]), np.array([a, a - d, a + d])
         if self.energy_target is None:

@@ -73,6 +73,34 @@ def test_template_feedback_moves_the_touchdown_towards_the_template():
     assert off.angle_bias == 0.0 and off.planned_angle == off.angle
 
 
+def test_template_feedback_never_works_against_an_agent_at_its_bound():
+    """At the upper bound (the most speed the agent may ask for) a negative bias is not
+    applied, at the lower bound a positive one; a stride at a bound teaches nothing."""
+    from slip_gym.controllers.running import RunGait, Stride
+
+    params = load_slip_config("g1").params
+    lo, hi = math.radians(78.0), math.radians(86.0)
+    gait = RunGait(RunSettings(template_feedback_gain=0.5))
+    gait.angle_bounds = (lo, hi)
+    for bias in (-0.02, 0.02):
+        gait.angle_bias = bias
+        gait.angle = math.radians(82.0)  # inside: the whole bias
+        assert gait.planned_angle == pytest.approx(gait.angle + bias)
+        gait.angle = float(np.float32(hi))  # the env's float32 bound
+        assert gait.planned_angle == pytest.approx(gait.angle + max(bias, 0.0))
+        gait.angle = lo
+        assert gait.planned_angle == pytest.approx(lo + min(bias, 0.0))
+    gait.angle_bias = -0.02
+    at_hi = Stride(0.5, 0.7, hi, "left", 0.0, next_apex_speed=0.9)
+    at_hi.complete = True
+    gait.adapt(at_hi, params)
+    assert gait.angle_bias == -0.02
+    inside = Stride(0.5, 0.7, math.radians(85.0), "left", 0.0, next_apex_speed=0.9)
+    inside.complete = True
+    gait.adapt(inside, params)
+    assert gait.angle_bias < -0.02
+
+
 def test_template_feedback_uses_the_energy_map_when_an_energy_is_asked():
     from slip_gym.controllers.running import RunGait, Stride
     from slip_gym.slip.return_map_energy import energy_return_map

@@ -109,6 +109,9 @@ def test_one_stride_reports_the_angular_momentum():
         assert key in info
     assert reward == pytest.approx(info["reward_tracking"] + info["reward_failure"])
     stride = env.unwrapped.runner.strides[-1]
+    space = env.action_space  # the gait knows the agent's bounds (template feedback)
+    assert env.unwrapped.runner.gait.angle_bounds == (float(space.low[0]),
+                                                      float(space.high[0]))
     for key in ("angular_momentum_touchdown", "angular_momentum_liftoff"):
         assert info[key].shape == (3,) and np.all(np.isfinite(info[key]))
     np.testing.assert_array_equal(info["angular_momentum_liftoff"],

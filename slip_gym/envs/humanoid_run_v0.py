@@ -268,6 +268,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         super().reset(seed=seed)
         v0 = self._start_episode(options)
         self.runner = self._make_runner(v0)
+        self.runner.gait.angle_bounds = (self._angle_lo, self._angle_hi)
         self._frames = []
         self._apex_speed, apex_height = self.runner.apex_state()
         info = {"apex_speed": self._apex_speed, "target_speed": self._target,
