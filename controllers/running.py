@@ -271,17 +271,24 @@ class RunGait(Gait):
         lo, hi = self.angle_bounds
         return 1 if angle >= hi - _BOUND_TOL else -1 if angle <= lo + _BOUND_TOL else 0
 
+    def template_bias(self, angle: float) -> float:
+        """The :attr:`angle_bias` applied to the commanded ``angle`` [rad]: all of it,
+        except at the upper bound (the most speed the agent may ask for) only a positive
+        one and at the lower bound only a negative one, so the template feedback never
+        takes back what a saturated agent asks for."""
+        side = self._at_bound(angle)
+        if side > 0:
+            return max(self.angle_bias, 0.0)
+        if side < 0:
+            return min(self.angle_bias, 0.0)
+        return self.angle_bias
+
     @property
     def planned_angle(self) -> float:
         """The angle [rad] the swing sole is placed for: the commanded one plus
-        :attr:`angle_bias` and :attr:`touchdown_bias`. A commanded angle at its upper
-        bound (the most speed the agent may ask for) keeps only a positive
-        :attr:`angle_bias`, one at its lower bound only a negative one: the template
-        feedback never takes back what a saturated agent asks for."""
-        bias, side = self.angle_bias, self._at_bound(self.angle)
-        if side:
-            bias = max(bias, 0.0) if side > 0 else min(bias, 0.0)
-        return min(max(self.angle + bias + self.touchdown_bias, 0.1), math.pi / 2)
+        :meth:`template_bias` and :attr:`touchdown_bias`."""
+        return min(max(self.angle + self.template_bias(self.angle) + self.touchdown_bias,
+                       0.1), math.pi / 2)
 
     def _flight_left(self, loop: G1Loop) -> float:
         """Predicted time [s] until the CoM comes down to the touchdown height."""
@@ -476,7 +483,7 @@ class RunGait(Gait):
 
     def learn_touchdown(self, stride: Stride) -> None:
         """Touchdown-angle feedback (``touchdown_angle_gain`` ``K``): with ``a`` the
-        intended angle (the commanded one plus :attr:`angle_bias`) and ``a_m`` the
+        intended angle (the commanded one plus :meth:`template_bias`) and ``a_m`` the
         measured one (CoM to the template's foot at touchdown),
 
             touchdown_bias <- clip(touchdown_bias - K (a_m - a), +-template_feedback_max_deg),
@@ -484,7 +491,8 @@ class RunGait(Gait):
         so a touchdown that comes late and steep (the swing sole lagging its target at
         speed) places the next soles further ahead."""
         gain = self.settings.touchdown_angle_gain
-        error = stride.measured_touchdown_angle - (stride.touchdown_angle + self.angle_bias)
+        intended = stride.touchdown_angle + self.template_bias(stride.touchdown_angle)
+        error = stride.measured_touchdown_angle - intended
         if gain <= 0.0 or not math.isfinite(error):
             return
         limit = math.radians(self.settings.template_feedback_max_deg)

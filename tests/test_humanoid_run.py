@@ -99,6 +99,13 @@ def test_template_feedback_never_works_against_an_agent_at_its_bound():
     inside.complete = True
     gait.adapt(inside, params)
     assert gait.angle_bias < -0.02
+    # the touchdown feedback measures against the angle the sole was placed for
+    td = RunGait(RunSettings(template_feedback_gain=0.5, touchdown_angle_gain=0.5))
+    td.angle_bounds, td.angle_bias = (lo, hi), -0.02
+    landed = Stride(0.5, 0.7, hi, "left", 0.0)
+    landed.measured_touchdown_angle = hi
+    td.learn_touchdown(landed)
+    assert td.touchdown_bias == 0.0
 
 
 def test_template_feedback_uses_the_energy_map_when_an_energy_is_asked():
