@@ -9,6 +9,7 @@ an agent from its name, the SLIP it serves with that set's bounds, and config ov
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import pickle
 import zipfile
@@ -168,7 +169,7 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
                 )
             bounds = {}
     if isinstance(policy, ApexHeightPolicy):
-        bounds |= {"apex_height": policy.apex_height, "speed_step": policy.speed_step}
+        bounds |= dataclasses.asdict(policy)  # apex_height, speed_step: config fields too
     fields = cls.config_class.field_names()
     given = {k.removesuffix("_deg") for k in config}
     bounds = {k: v for k, v in bounds.items() if k in fields and k not in given}

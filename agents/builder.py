@@ -10,6 +10,7 @@ humanoid command and the benchmarks all build their agents here.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -46,7 +47,7 @@ def agent_config(kind: str, params_name: str | Path, config: str | Path | None =
         # the policy of this set, not of another set with the same SLIP parameters
         policy = load_energy_policy(params_name)
         if policy is not None:
-            cfg |= {"apex_height": policy.apex_height, "speed_step": policy.speed_step}
+            cfg |= dataclasses.asdict(policy)  # apex_height, speed_step
     if config is not None:
         cfg.update(load_agent_config(kind, config))
     elif (CONFIG_DIR / "agents" / f"{kind}.yaml").is_file():
