@@ -37,8 +37,10 @@ def measure(env_id: str, speed: float, strides: int, impact_ms: float) -> list[d
     from slip_gym.config import CONFIG_DIR
     from slip_gym.robots import g1
 
-    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
     env = gym.make(env_id, max_episode_steps=strides)
+    # deadbeat for the env's own SLIP set (v0: g1, v1: g1_v1)
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml",
+                        env.unwrapped.PARAMS)
     obs, _ = env.reset(seed=0, options={"apex_speed": speed, "target_schedule": [speed]})
     runner = env.unwrapped.runner
     robot = runner.robot
@@ -55,11 +57,14 @@ def measure(env_id: str, speed: float, strides: int, impact_ms: float) -> list[d
     step = runner.step
 
     def recorded_step() -> None:
+        # the tick's start time (the gait's events are stamped with it) and the state it
+        # sensed; state.qd is a view of Placo's state that the next tick overwrites
+        t0 = runner.t
         step()
         A = np.asarray(robot.centroidal_map())[3:]
-        qd = np.asarray(robot.state.qd)
+        qd = np.array(robot.state.qd)
         force = runner.log.force[-1]
-        ticks.append((runner.t, A, qd, {"left": force[0], "right": force[1]}))
+        ticks.append((t0, A, qd, {"left": force[0], "right": force[1]}))
 
     runner.step = recorded_step
     for _ in range(strides):
@@ -99,6 +104,8 @@ def measure(env_id: str, speed: float, strides: int, impact_ms: float) -> list[d
             "impact_y": float(k(i1)[1] - before[1]),
             "stance_y": float(k(i_lo)[1] - k(i1)[1]),
             "liftoff_y": float(k(i_lo)[1]),
+            # the same tick's value as the env reports it (info["angular_momentum_liftoff"])
+            "liftoff_controller_y": float(stride.angular_momentum_liftoff[1]),
             **{f"liftoff_{g}_y": float(v[1]) for g, v in split.items()},
         })
     return rows
