@@ -63,6 +63,12 @@ bench: $(STAMP)
 	taskset -c 0 $(BIN)/slip-gym train ppo --params g1 --config configs/agents/ppo_g1_robot.yaml \
 	  --init artifacts/g1/ppo --out artifacts/g1/ppo_robot --quiet
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_run.py --agents-dir artifacts/g1
+	# HumanoidRun-v1's agents are built for its own SLIP set (configs/slip/g1_v1.yaml)
+	for a in deadbeat lookup_table raibert inverse_net ppo; do \
+	  $(BIN)/slip-gym train $$a --params g1_v1 --config configs/agents/$${a}_g1.yaml \
+	    --out artifacts/g1_v1/$$a --quiet || exit 1; done
+	$(BIN)/python benchmarks/bench_humanoid_robust.py --agents-dir artifacts/g1_v1 --workers 2
+	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_momentum.py
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_span.py --conservative
 
 plots: $(STAMP)

@@ -16,12 +16,12 @@ Three measurements, printed as tables (and written with ``--json``):
 3. **Per-tick CPU split** over all default episodes: MuJoCo step, QP build, QP solve and
    the rest (Python: sensing, planning, logging).
 
-    MUJOCO_GL=egl python benchmarks/bench_humanoid_robust.py --agents-dir artifacts/g1 \\
+    MUJOCO_GL=egl python benchmarks/bench_humanoid_robust.py --agents-dir artifacts/g1_v1 \\
         --json results/humanoid_robust.json
 
 Agents: deadbeat, lookup_table and raibert are built when ``--agents-dir`` lacks them;
-inverse_net and ppo must be trained first (``slip-gym train inverse_net --params g1
---config configs/agents/inverse_net_g1.yaml --out artifacts/g1/inverse_net``, the same
+inverse_net and ppo must be trained first (``slip-gym train inverse_net --params g1_v1
+--config configs/agents/inverse_net_g1.yaml --out artifacts/g1_v1/inverse_net``, the same
 for ppo). ``--workers`` runs episodes in parallel processes; each episode's real-time
 factor is its own process's CPU time, so it is a one-core figure either way.
 """
@@ -51,8 +51,8 @@ def episode(job: dict) -> dict:
 
     import slip_gym  # noqa: F401
 
-    agent = get_agent(job["agent"], job["agents_dir"])
     env = gym.make(ENV_ID, max_episode_steps=job["strides"])
+    agent = get_agent(job["agent"], job["agents_dir"], env.unwrapped.PARAMS)
     obs, _ = env.reset(seed=job["seed"], options=job.get("options"))
     rows = []
     cpu0 = time.process_time()

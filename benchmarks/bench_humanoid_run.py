@@ -60,15 +60,19 @@ def trained_on(agent) -> str:
     return text + (f", fine-tuned from {init}" if init else "")
 
 
-def get_agent(name: str, agents_dir: Path | None):
+def get_agent(name: str, agents_dir: Path | None, slip: str = "g1"):
+    """The agent saved as ``agents_dir/name`` (refused unless built for the SLIP set
+    ``slip``), or deadbeat, lookup_table or raibert built for ``slip`` on the spot;
+    None for another name without a saved agent."""
     from slip_gym import agents
     from slip_gym.agents.builder import build_agent
+    from slip_gym.config import load_slip_config
 
     if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
-        return agents.load(agents_dir / name)
+        return agents.load(agents_dir / name, params=load_slip_config(slip).params)
     if name in ("deadbeat", "lookup_table", "raibert"):
         config = Path(__file__).resolve().parent.parent / "configs" / "agents" / f"{name}_g1.yaml"
-        return build_agent(name, config, "g1")
+        return build_agent(name, config, slip)
     return None
 
 

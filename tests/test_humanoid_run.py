@@ -250,7 +250,7 @@ def test_compare_config_runs_every_agent_on_the_humanoid():
     from slip_gym.compare.config import load_compare_config
 
     cfg = load_compare_config("humanoid")
-    assert cfg.env_id == "slip_gym/HumanoidRun-v1" and cfg.params == "g1"
+    assert cfg.env_id == "slip_gym/HumanoidRun-v1" and cfg.params == "g1_v1"
     assert cfg.seeds >= 5  # a 95 % interval from two seeds is only their min and max
     from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM
 
@@ -317,9 +317,9 @@ def test_render_fps_is_the_rate_frames_are_drawn_at():
     from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
     from slip_gym.slip.analysis import stride_period
 
-    slip = load_slip_config("g1")
     for env_id, cls in (("slip_gym/HumanoidRun-v0", HumanoidRunEnv),
                         ("slip_gym/HumanoidRun-v1", HumanoidRunV1Env)):
+        slip = load_slip_config(cls.PARAMS)
         env = gym.make(env_id, render_mode="rgb_array")
         seconds = env.unwrapped.stride_seconds
         assert env.metadata["render_fps"] == 1.0 / seconds
@@ -379,7 +379,6 @@ def _record(tmp_path, env_id, strides=None, speed=None, seed=0):
 
     from slip_gym.agents.builder import build_agent
 
-    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
     kwargs, options = {}, None
     if speed is not None:
         kwargs = {"max_episode_steps": strides, "target_band": (speed, speed)}
@@ -387,6 +386,8 @@ def _record(tmp_path, env_id, strides=None, speed=None, seed=0):
     folder = tmp_path / f"{env_id.split('-')[-1]}_{speed}_{seed}"
     env = RecordVideo(gym.make(env_id, render_mode="rgb_array", **kwargs), str(folder),
                       episode_trigger=lambda e: True, disable_logger=True)
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml",
+                        env.unwrapped.PARAMS)
     obs, _ = env.reset(seed=seed, options=options)
     t = t0 = env.unwrapped.runner.t
     durations = []
@@ -424,8 +425,9 @@ def test_record_video_plays_in_simulated_time(tmp_path, env_id, cases):
         assert frames == n + 1  # the reset's apex and one per stride
         assert abs(frames / fps - sim) <= 0.10 * sim, (speed, frames / fps, sim)
 
-    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml", "g1")
     env = gym.make(env_id, render_mode="rgb_array_list")
+    agent = build_agent("deadbeat", CONFIG_DIR / "agents" / "deadbeat_g1.yaml",
+                        env.unwrapped.PARAMS)
     obs, _ = env.reset(seed=0, options={"apex_speed": 0.95, "target_schedule": [0.95]})
     t0 = env.unwrapped.runner.t
     total = 0

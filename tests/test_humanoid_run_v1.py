@@ -17,16 +17,55 @@ from slip_gym.controllers.running import PUSH_DURATION, G1Runner, load_run_confi
 from slip_gym.envs.humanoid_run_v1 import parse_pushes
 
 
-def test_registered_with_the_v0_spaces():
+def test_registered_with_the_v0_spaces_on_its_own_slip_set():
+    """The observation and action of v0 (shapes, dtypes), with the template and the
+    bounds of configs/slip/g1_v1.yaml: v0's mass, stiffness and rest length, 3 J more,
+    touchdown angles up to 87 deg."""
+    from slip_gym.config import load_slip_config
+
     v1 = gym.make("slip_gym/HumanoidRun-v1")
     v0 = gym.make("slip_gym/HumanoidRun-v0")
     assert v1.spec.max_episode_steps == 60
-    assert v1.observation_space == v0.observation_space
-    assert v1.action_space == v0.action_space
-    assert v1.unwrapped.slip_params == v0.unwrapped.slip_params
+    for space in ("observation_space", "action_space"):
+        a, b = getattr(v1, space), getattr(v0, space)
+        assert (type(a), a.shape, a.dtype) == (type(b), b.shape, b.dtype)
+    slip, old = load_slip_config("g1_v1"), load_slip_config("g1")
+    assert v1.unwrapped.slip_params == slip.params == v1.unwrapped.run_config.humanoid.slip
+    assert v0.unwrapped.slip_params == old.params
+    assert slip.params.energy == pytest.approx(old.params.energy + 3.0)
+    assert [slip.params.mass, slip.params.stiffness, slip.params.rest_length] == [
+        old.params.mass, old.params.stiffness, old.params.rest_length]
+    np.testing.assert_allclose(v1.action_space.low, np.float32(math.radians(78.0)))
+    np.testing.assert_allclose(v1.action_space.high, np.float32(math.radians(87.0)))
+    np.testing.assert_allclose(v0.action_space.high, np.float32(math.radians(86.0)))
     assert v1.unwrapped.run_config.humanoid.momentum is not None
     v1.close()
     v0.close()
+
+
+def test_the_slip_set_covers_the_band_and_the_drift_below_it():
+    """configs/slip/g1_v1.yaml: the env draws in 0.55-1.15 m/s (target_min/max); the
+    template's fixed points at 86 and 80 deg (0.53 and 1.20 m/s) lie beyond the band's
+    ends, and agents are built down to the fixed point at the 87 deg bound (0.40 m/s),
+    where a robot slower than its template still needs an answer."""
+    from slip_gym.agents.builder import build_agent
+    from slip_gym.config import CONFIG_DIR, load_slip_config
+    from slip_gym.slip.analysis import fixed_points
+
+    slip = load_slip_config("g1_v1")
+    assert (slip.target_min, slip.target_max) == (0.55, 1.15)
+    env = gym.make("slip_gym/HumanoidRun-v1")
+    assert env.unwrapped.target_band == (0.55, 1.15)
+    env.close()
+    (slow,) = fixed_points(math.radians(86.0), slip.params)
+    (fast,) = fixed_points(math.radians(80.0), slip.params)
+    (bound,) = fixed_points(slip.angle_max, slip.params)
+    assert slow.speed == pytest.approx(0.533, abs=1e-3) and slow.speed < slip.target_min
+    assert fast.speed == pytest.approx(1.198, abs=1e-3) and fast.speed > slip.target_max
+    assert bound.speed == pytest.approx(slip.speed_min, abs=0.005)
+    table = build_agent("lookup_table", CONFIG_DIR / "agents" / "lookup_table_g1.yaml",
+                        "g1_v1")
+    assert (table.config.speed_min, table.config.speed_max) == (0.40, 1.20)
 
 
 def test_a_run_config_without_the_momentum_qp_is_refused():
@@ -34,6 +73,8 @@ def test_a_run_config_without_the_momentum_qp_is_refused():
     from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
 
     with pytest.raises(ValueError, match="momentum_wbc"):
+        HumanoidRunV1Env(run_config=CONFIG_DIR / "humanoid" / "g1_run.yaml", params="g1")
+    with pytest.raises(ValueError, match="differs from the run config"):  # v0's template
         HumanoidRunV1Env(run_config=CONFIG_DIR / "humanoid" / "g1_run.yaml")
 
 

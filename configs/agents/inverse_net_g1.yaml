@@ -1,4 +1,5 @@
-# G1 template (configs/slip/g1.yaml): train with --params g1; bounds come from that set.
+# G1 templates (configs/slip/g1_v1.yaml for HumanoidRun-v1, g1.yaml for v0): train with
+# --params g1_v1 (or g1); bounds come from that set.
 # Supervised inverse-map network (agents/inverse_net.py), the paper's 2-20-50-20-1 MLP.
 hidden: [20, 50, 20]
 dropout: 0.0           # drop probability after each hidden ReLU (training only)

@@ -1,4 +1,5 @@
-# G1 template (configs/slip/g1.yaml): train with --params g1; bounds come from that set.
+# G1 templates (configs/slip/g1_v1.yaml for HumanoidRun-v1, g1.yaml for v0): train with
+# --params g1_v1 (or g1); bounds come from that set.
 # PPO on slip_gym/SlipReturnMap-v0 (agents/ppo.py, stable-baselines3 names).
 # Observation scaled to about [-1, 1] and action in [-1, 1] by a fixed affine map (no VecNormalize).
 total_timesteps: 499712  # 244 rollouts of 2048 steps, as for the human runner (about 4.5 min on one core)

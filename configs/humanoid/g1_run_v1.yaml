@@ -14,9 +14,9 @@ slip:
   # stance about 0.17 s).
   stiffness: 15000.0
   gravity: 9.81
-  # E [J] = m g (l0 + h) + m v^2 / 2 with the apex h = 2 cm above l0 at v = 1.5 m/s.
-  # The template is conservative: a slower apex is higher (1.0 m/s: 6.3 cm above l0).
-  energy: 239.4
+  # E [J] = m g (l0 + 1.9 cm) + m (1 m/s)^2 / 2: the SLIP set configs/slip/g1_v1.yaml.
+  # The template is conservative: a slower apex is higher (0.55 m/s: 5.5 cm above l0).
+  energy: 242.4
 
 posture:
   bend: 0.33
@@ -27,10 +27,10 @@ momentum_wbc:
   com_weight: 1000.0
   # CAM regulation dk/dt = -cam_gain (k - k_ref) [1/s], weights per world axis
   # (x roll, y pitch, z yaw); k_ref turns the pelvis upright at cam_orientation_gain [1/s].
-  cam_gain: 20.0
+  cam_gain: 35.0
   cam_orientation_gain: 5.0
   cam_weight_x: 10.0
-  cam_weight_y: 100.0
+  cam_weight_y: 150.0
   cam_weight_z: 100.0
   # Pelvis orientation, per world axis; in flight every axis has flight_trunk_weight.
   trunk_kp: 400.0
@@ -65,12 +65,24 @@ run:
   touchdown_angle_deg: 82.0     # touchdown angle before an agent gives one [deg]
   lateral_offset: 0.02          # touchdown sole beside the CoM [m]
   lateral_gain: 0.32            # lateral velocity gain of the touchdown point [s]
-  swing_height: 0.06            # trailing sole height when it passes under the hip [m]
+  swing_height: 0.09            # trailing sole height when it passes under the hip [m]
+  #                               (the folded swing leg swings forward faster at speed)
   clearance: 0.0                # clearance bump of the swing curve [m]
   lift_time: 0.12               # the trailing sole rises to swing_height within [s]
   initial_lateral_speed: 0.1    # lateral CoM speed at the start, towards the first sole [m/s]
   initial_drop: 0.02            # first apex above the template's [m]
-  energy_regulation: bottom     # stance reference reaches E at maximum compression
+  energy_regulation: push       # rest length changes at maximum compression to E
+  # The template's foot is the ankle's point on the floor, 3.5 cm behind the sole centre
+  # (the ankle pitch, 35 N m, cannot hold a pivot at the sole centre at peak force) [m].
+  pivot_offset: -0.035
+  # Stride-to-stride feedback [-]: the swing sole is placed ahead by half the measured
+  # touchdown angle error (the sole lags its target at speed); the stance asks half the
+  # energy the last apex missed on top of E (at most energy_feedback_max J); the angle
+  # moves by a quarter of the next apex speed's miss against the template's.
+  touchdown_angle_gain: 0.5
+  energy_feedback_gain: 0.5
+  energy_feedback_max: 10.0
+  template_feedback_gain: 0.25
   trailing_speed_ratio: 0.0     # lifted trailing sole's forward speed / the CoM's
   min_flight: 0.005             # shorter flights are contact chatter [s]
   liftoff_timeout: 0.05         # lift-off at the latest this long after the template's [s]

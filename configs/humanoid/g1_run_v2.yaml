@@ -1,7 +1,8 @@
 # Running G1 with speed changes at constant apex height: HumanoidRun-v1's controller
-# (configs/humanoid/g1_run_v1.yaml, the same QP settings) following the energy-regulating
-# SLIP of configs/slip/g1_energy.yaml: at maximum compression the stance reference's rest
-# length changes so that the stride ends with the energy E' the env asks for.
+# (configs/humanoid/g1_run_v1.yaml; the settings below are v2's own) following the
+# energy-regulating SLIP of configs/slip/g1_energy.yaml: at maximum compression the
+# stance reference's rest length changes so that the stride ends with the energy E' the
+# env asks for.
 # Loaded strictly by controllers.running.load_run_config.
 description: >
   One-legged SLIP running of the G1 on the momentum-aware QP, each stance regulated to

@@ -37,8 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(default: %(default)s; --agent implies run)")
     parser.add_argument("--agent", default=None, metavar="NAME|DIR",
                         help="run mode: deadbeat, lookup_table or raibert (built on the G1 "
-                        "template, configs/agents/<name>_g1.yaml) or a directory saved by "
-                        "`slip-gym train ... --params g1` (default: deadbeat)")
+                        "template of HumanoidRun-v1, configs/agents/<name>_g1.yaml) or a "
+                        "directory saved by `slip-gym train ... --params g1_v1` (default: "
+                        "deadbeat)")
     parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
                         "(default: %(default)s)")
@@ -62,9 +63,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_run)
 
 
-def _make_agent(name: str, params: Any) -> Any:
+def _make_agent(name: str, params: Any, slip: str) -> Any:
     """A saved agent (refused unless built for ``params``, the robot's template) or one
-    built on the spot for the G1."""
+    built on the spot for the SLIP set ``slip`` (the env's)."""
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym import agents
 
@@ -74,12 +75,12 @@ def _make_agent(name: str, params: Any) -> Any:
     if name not in ("deadbeat", "lookup_table", "raibert"):
         raise ValueError(f"--agent {name!r}: not a saved agent directory, and only deadbeat, "
                          "lookup_table and raibert are built on the spot (train the others "
-                         "with `slip-gym train <agent> --params g1 --out DIR`)")
+                         f"with `slip-gym train <agent> --params {slip} --out DIR`)")
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym.agents.builder import build_agent
     from slip_gym.config import CONFIG_DIR
 
-    return build_agent(name, CONFIG_DIR / "agents" / f"{name}_g1.yaml", "g1")
+    return build_agent(name, CONFIG_DIR / "agents" / f"{name}_g1.yaml", slip)
 
 
 def _run_strides(args: argparse.Namespace) -> int:
@@ -87,7 +88,7 @@ def _run_strides(args: argparse.Namespace) -> int:
     from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
 
     env = HumanoidRunV1Env(run_config=args.config)
-    agent = _make_agent(args.agent or "deadbeat", env.slip_params)
+    agent = _make_agent(args.agent or "deadbeat", env.slip_params, env.PARAMS)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
 

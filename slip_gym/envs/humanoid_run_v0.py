@@ -51,11 +51,11 @@ joint within 1 % of its limit), ``peak_torque_ratio``, ``status``, ``tracking_er
 (set ``MUJOCO_GL=egl`` without a display), one frame per step (the apex a stride ends
 at); ``metadata["render_fps"]`` is ``1 / stride_seconds``, the robot's mean stride time
 over the env's ``target_band`` (the template's stride periods over the band times the
-share the robot measured, ``stride_time_ratio``; 0.32 s on v1, 0.30 s on v0 for the
+share the robot measured, ``stride_time_ratio``; 0.36 s on v1, 0.30 s on v0 for the
 default band), so ``RecordVideo`` (one frame per step and one at reset, written at
 the ``render_fps`` it reads when it wraps the env) plays a default episode at about
 the simulated pace: within 8 % on v1 over six seeds. One rate holds for the whole
-env: a v1 stride lasts 0.36 s at 0.55 m/s and 0.26 s at 1.15 m/s, so for a clip at
+env: a v1 stride lasts 0.40 s at 0.55 m/s and 0.30 s at 1.15 m/s, so for a clip at
 one speed make the env with ``target_band=(v, v)`` (and reset with that speed's
 ``target_schedule``). For every frame of a stride, ``render_mode="rgb_array_list"``:
 ``render()`` returns the frames drawn every 33 ms of simulated time (``frame_fps`` 30
@@ -122,8 +122,9 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     Args:
         run_config: path of the running config (default ``configs/humanoid/g1_run.yaml``).
         params: the SLIP set (name or YAML path) giving the template and the bounds, or
-            a :class:`SlipParams` (then the bounds of ``g1``); the parameters must equal
-            the run config's ``slip`` section (the robot is what it is).
+            a :class:`SlipParams` (then the bounds of :attr:`PARAMS`); default
+            :attr:`PARAMS` (``g1``); the parameters must equal the run config's ``slip``
+            section (the robot is what it is).
         speed_range, target_band, target_hold_strides, failure_penalty: as in
             ``SlipReturnMap-v0``.
         max_stride_seconds: simulated time [s] after which a stride without apex fails.
@@ -146,11 +147,13 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     #: the falls, sum of the robot's times over the sum of the template's); v1: 0.944
     stride_time_ratio = 0.89
     DEFAULT_HORIZON = 60
+    #: the SLIP set a ``SlipParams`` argument must equal (``params`` defaults to it)
+    PARAMS = "g1"
 
     def __init__(
         self,
         run_config: str | Path | None = None,
-        params: str | SlipParams = "g1",
+        params: str | SlipParams | None = None,
         speed_range: tuple[float, float] | None = None,
         target_band: tuple[float, float] | None = None,
         target_hold_strides: int = 5,
@@ -172,6 +175,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         width, height = int_arg("width", width, 1, 16384), int_arg("height", height, 1, 16384)
         if run_config is not None and not isinstance(run_config, str | Path):
             raise TypeError(f"run_config must be a path or None, got {run_config!r:.80}")
+        params = self.PARAMS if params is None else params
         if not isinstance(params, str | Path | SlipParams):
             raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
                             f"{params!r:.80}")
@@ -180,7 +184,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         except (OSError, ValueError) as err:
             raise ValueError(f"run_config: {err}") from None
         try:
-            slip = load_slip_config("g1" if isinstance(params, SlipParams) else params)
+            slip = load_slip_config(self.PARAMS if isinstance(params, SlipParams) else params)
         except (ValueError, FileNotFoundError) as err:
             raise ValueError(f"params: {err}") from None
         if isinstance(params, SlipParams) and params != slip.params:

@@ -7,6 +7,9 @@ The task of ``HumanoidRun-v0`` (observation ``[apex_speed, target_speed]``, acti
 ``configs/humanoid/g1_run_v1.yaml``: a QP that regulates the centroidal angular
 momentum (CAM) and weighs the sole moments per axis, so the momentum left at lift-off
 is removed through the centre of pressure instead of pulling the CoM off the template.
+The template and the bounds are the SLIP set ``configs/slip/g1_v1.yaml`` (v0's
+``g1.yaml`` with 3 J more energy and touchdown angles up to 87 deg); agents are built or
+trained for it with ``--params g1_v1``.
 
 Added ``info`` keys per stride: ``angular_momentum_touchdown`` and
 ``angular_momentum_liftoff``, the CAM vector [kg m^2/s] about the CoM in world axes at
@@ -91,11 +94,11 @@ class HumanoidRunV1Env(HumanoidRunEnv):
 
     #: see :attr:`HumanoidRunEnv.stride_time_ratio`: measured with deadbeat over default
     #: episodes (seeds 0-3, 240 strides)
-    stride_time_ratio = 0.944
+    stride_time_ratio = 1.003
 
     #: the run config (in ``configs/humanoid/``) and the SLIP set when none is given
     RUN_CONFIG = "g1_run_v1.yaml"
-    PARAMS = "g1"
+    PARAMS = "g1_v1"
 
     def __init__(
         self,
