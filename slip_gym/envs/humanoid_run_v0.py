@@ -54,7 +54,7 @@ over the env's ``target_band`` (the template's stride periods over the band time
 share the robot measured, ``stride_time_ratio``; 0.36 s on v1, 0.30 s on v0 for the
 default band), so ``RecordVideo`` (one frame per step and one at reset, written at
 the ``render_fps`` it reads when it wraps the env) plays a default episode at about
-the simulated pace: within 8 % on v1 over six seeds. One rate holds for the whole
+the simulated pace: within 7 % on v1 over six seeds. One rate holds for the whole
 env: a v1 stride lasts 0.40 s at 0.55 m/s and 0.30 s at 1.15 m/s, so for a clip at
 one speed make the env with ``target_band=(v, v)`` (and reset with that speed's
 ``target_schedule``). For every frame of a stride, ``render_mode="rgb_array_list"``:
