@@ -144,7 +144,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     frame_fps = 30.0
     #: the robot's apex-to-apex time over the template's stride period at the same apex
     #: speed, measured with deadbeat over default episodes (seeds 0-2: 26 strides before
-    #: the falls, sum of the robot's times over the sum of the template's); v1: 0.944
+    #: the falls, sum of the robot's times over the sum of the template's); v1: 1.003
     stride_time_ratio = 0.89
     DEFAULT_HORIZON = 60
     #: the SLIP set a ``SlipParams`` argument must equal (``params`` defaults to it)
