@@ -28,13 +28,21 @@ the hip while the touchdown leg swings forward); at the next touchdown it is rep
 to arrive under the CoM at the template's lift-off, moving with the CoM. At lift-off the
 other leg takes over: a quintic from its trailing curve to the touchdown point above,
 replanned at the apex with the agent's angle, arriving with zero horizontal speed and
-the CoM's vertical speed. The pelvis is held upright (yaw optionally free), the waist at
+the CoM's vertical speed. The pelvis is held upright or leaning (yaw optionally free), the waist at
 its posture, the arms more loosely (``arm_weight``); torque limits are the URDF's,
 enforced by the QP. Each stride is recorded as a :class:`Stride`.
+
+Stride to stride (:meth:`RunGait.learn_touchdown`, :meth:`RunGait.adapt`), three
+feedbacks bring the robot's strides to the template's: the touchdown angle, the stance
+energy and the template angle. Their feed-forward (:meth:`RunGait.feedforward`, measured
+by ``tools/calibrate_run_feedforward.py``) adds what they settle to at each speed, so a
+change of speed does not wait for them. The pelvis target may lean forward with the
+speed (:meth:`RunGait.trunk_target`).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,6 +74,8 @@ _SIGN = {"left": 1.0, "right": -1.0}
 _OTHER = {"left": "right", "right": "left"}
 #: a commanded angle this close [rad] to one of RunGait.angle_bounds is at it
 _BOUND_TOL = 1e-6  # float32 action bounds round by up to 6e-8 rad
+#: RunSettings' feed-forward values, one per feedforward_speeds entry
+_FEEDFORWARD = ("feedforward_energy", "feedforward_angle_deg", "feedforward_touchdown_deg")
 
 
 @dataclass(frozen=True)
@@ -100,6 +110,17 @@ class RunSettings:
     pivot_offset: float = 0.0
     energy_feedback_gain: float = 0.0
     energy_feedback_max: float = 10.0
+    #: feed-forward of the three feedbacks over the CoM's forward speed [m/s]: the
+    #: stance energy [J], the template angle and the touchdown angle [deg] added at each
+    #: speed (linear in between, the end values beyond); an empty list: none
+    feedforward_speeds: tuple[float, ...] = ()
+    feedforward_energy: tuple[float, ...] = ()
+    feedforward_angle_deg: tuple[float, ...] = ()
+    feedforward_touchdown_deg: tuple[float, ...] = ()
+    #: the pelvis pitched forward by ``trunk_pitch_deg + trunk_pitch_per_speed_deg v``
+    #: [deg], ``v`` the CoM's forward speed [m/s] of the latest swing plan
+    trunk_pitch_deg: float = 0.0
+    trunk_pitch_per_speed_deg: float = 0.0
 
     def __post_init__(self) -> None:
         if self.energy_regulation not in ("none", "touchdown", "bottom", "push"):
@@ -108,8 +129,10 @@ class RunSettings:
         if self.first_side not in g1.SIDES:
             raise ValueError(f"RunSettings.first_side must be left or right, got "
                              f"{self.first_side!r}")
-        if not math.isfinite(self.pivot_offset):
-            raise ValueError(f"RunSettings.pivot_offset must be finite, got {self.pivot_offset!r}")
+        for name in ("pivot_offset", "trunk_pitch_deg", "trunk_pitch_per_speed_deg"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"RunSettings.{name} must be finite, got "
+                                 f"{getattr(self, name)!r}")
         if not 0.0 < self.touchdown_angle <= math.pi / 2:
             raise ValueError(f"RunSettings.touchdown_angle must be in (0, pi/2], got "
                              f"{self.touchdown_angle!r}")
@@ -124,6 +147,16 @@ class RunSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RunSettings.{name} must be finite and >= 0, got {value!r}")
+        speeds = self.feedforward_speeds
+        for name in ("feedforward_speeds", *_FEEDFORWARD):
+            value = getattr(self, name)
+            if not all(math.isfinite(x) for x in value):
+                raise ValueError(f"RunSettings.{name} must hold finite numbers, got {value!r}")
+            if name != "feedforward_speeds" and len(value) not in (0, len(speeds)):
+                raise ValueError(f"RunSettings.{name} must be empty or have one value per "
+                                 f"speed of feedforward_speeds ({len(speeds)}), got {value!r}")
+        if any(b <= a for a, b in itertools.pairwise(speeds)):
+            raise ValueError(f"RunSettings.feedforward_speeds must increase, got {speeds!r}")
 
 
 @dataclass(frozen=True)
@@ -141,7 +174,8 @@ def load_run_config(path: str | Path | None = None) -> RunConfig:
         section["touchdown_angle"] = math.radians(float(section.pop("touchdown_angle_deg")))
     check_keys(section, set(RunSettings.__dataclass_fields__), f"{path}: run")
     run = RunSettings(**{
-        k: v if isinstance(v, str | bool) else float(v) for k, v in section.items()
+        k: v if isinstance(v, str | bool) else tuple(map(float, v))
+        if isinstance(v, list | tuple) else float(v) for k, v in section.items()
     })
     return RunConfig(humanoid_config_from_dict(data, str(path)), run)
 
@@ -209,6 +243,9 @@ class RunGait(Gait):
         self.touchdown_bias = 0.0
         #: stance energy minus the asked one [J], learnt from the measured apexes
         self.energy_bias = 0.0
+        #: the CoM's forward speed [m/s] the feed-forward reads (:meth:`feedforward`):
+        #: the one of the latest swing plan
+        self.feedforward_speed = self.initial_speed
         self.td_side = settings.first_side
         self.stance_side: str | None = None
         self.flight = True
@@ -271,29 +308,67 @@ class RunGait(Gait):
         lo, hi = self.angle_bounds
         return 1 if angle >= hi - _BOUND_TOL else -1 if angle <= lo + _BOUND_TOL else 0
 
+    def feedforward(self, speed: float | None = None) -> tuple[float, float, float]:
+        """``(energy [J], template angle [rad], touchdown angle [rad])`` of the run
+        settings' feed-forward at ``speed`` [m/s] (default :attr:`feedforward_speed`;
+        zeros without a feed-forward)."""
+        run = self.settings
+        if not run.feedforward_speeds:
+            return 0.0, 0.0, 0.0
+        speed = self.feedforward_speed if speed is None else speed
+        energy, angle, touchdown = (
+            float(np.interp(speed, run.feedforward_speeds, values))
+            if (values := getattr(run, name)) else 0.0 for name in _FEEDFORWARD)
+        return energy, math.radians(angle), math.radians(touchdown)
+
+    def commanded_speed(self, params: SlipParams) -> float:
+        """The apex speed [m/s] the coming stride's asked energy gives at the apex
+        height the stride starts from, ``sqrt(2 (E_a / m - g z))`` (:attr:`feedforward_speed`
+        outside a stride): the speed the stance's energy feed-forward is read at."""
+        if self.stride is None:
+            return self.feedforward_speed
+        kinetic = self.asked_energy(params) / params.mass - params.gravity * self.stride.apex_height
+        return math.sqrt(max(2.0 * kinetic, 0.0))
+
+    def trunk_target(self) -> np.ndarray:
+        """The pelvis orientation target: pitched forward (about the world y axis) by
+        ``trunk_pitch_deg + trunk_pitch_per_speed_deg`` times :attr:`feedforward_speed`
+        [deg]; upright without them."""
+        run = self.settings
+        if run.trunk_pitch_deg == 0.0 and run.trunk_pitch_per_speed_deg == 0.0:
+            return np.eye(3)
+        pitch = math.radians(run.trunk_pitch_deg
+                             + run.trunk_pitch_per_speed_deg * self.feedforward_speed)
+        c, s = math.cos(pitch), math.sin(pitch)
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
     def template_bias(self, angle: float) -> float:
-        """The :attr:`angle_bias` applied to the commanded ``angle`` [rad]: all of it,
-        except at the upper bound (the most speed the agent may ask for) only a positive
-        one and at the lower bound only a negative one, so the template feedback never
-        takes back what a saturated agent asks for."""
+        """The :attr:`angle_bias` plus the feed-forward's template angle applied to the
+        commanded ``angle`` [rad]: all of it, except at the upper bound (the most speed
+        the agent may ask for) only a positive one and at the lower bound only a negative
+        one, so the template feedback never takes back what a saturated agent asks for."""
+        bias = self.angle_bias + self.feedforward()[1]
         side = self._at_bound(angle)
         if side > 0:
-            return max(self.angle_bias, 0.0)
+            return max(bias, 0.0)
         if side < 0:
-            return min(self.angle_bias, 0.0)
-        return self.angle_bias
+            return min(bias, 0.0)
+        return bias
 
     @property
     def planned_angle(self) -> float:
         """The angle [rad] the swing sole is placed for: the commanded one plus
-        :meth:`template_bias` and :attr:`touchdown_bias`."""
-        return min(max(self.angle + self.template_bias(self.angle) + self.touchdown_bias,
-                       0.1), math.pi / 2)
+        :meth:`template_bias`, :attr:`touchdown_bias` and the feed-forward's touchdown
+        angle."""
+        angle = (self.angle + self.template_bias(self.angle) + self.touchdown_bias
+                 + self.feedforward()[2])
+        return min(max(angle, 0.1), math.pi / 2)
 
     def _flight_left(self, loop: G1Loop) -> float:
         """Predicted time [s] until the CoM comes down to the touchdown height."""
         p = loop.config.slip
         com = loop.robot.com_world()
+        self.feedforward_speed = float(loop.com_velocity[0])
         return max(time_to_height(float(com[2]), float(loop.com_velocity[2]),
                                   p.rest_length * math.sin(self.planned_angle), p.gravity),
                    0.03)
@@ -454,7 +529,7 @@ class RunGait(Gait):
         for side in g1.SIDES:
             if side != self.stance_side:
                 wbc.set_foot_target(side, *self._swing_state(loop, side))
-        wbc.set_trunk_target(np.eye(3))
+        wbc.set_trunk_target(self.trunk_target())
         return ref
 
     def observe(self, loop: G1Loop, sensed: Sensed, result: Any) -> None:
@@ -505,8 +580,9 @@ class RunGait(Gait):
 
     def stance_energy(self, params: SlipParams) -> float:
         """The energy [J] the stance reference regulates to: :meth:`asked_energy` plus
-        :attr:`energy_bias`."""
-        return self.asked_energy(params) + self.energy_bias
+        :attr:`energy_bias` and the feed-forward's energy at :meth:`commanded_speed`."""
+        return (self.asked_energy(params) + self.energy_bias
+                + self.feedforward(self.commanded_speed(params))[0])
 
     def adapt(self, stride: Stride, params: SlipParams) -> None:
         """Stride-to-stride feedback towards the template after a completed stride.
