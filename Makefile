@@ -70,6 +70,12 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_humanoid_robust.py --agents-dir artifacts/g1_v1 --workers 2
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_momentum.py
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid_span.py --conservative
+	# HumanoidRun-v2's agents are built for its own SLIP set (configs/slip/g1_v2.yaml)
+	for a in inverse_net_energy ppo_energy; do \
+	  $(BIN)/slip-gym train $$a --params g1_v2 --config configs/agents/$$a.yaml \
+	    --out artifacts/g1_v2/$$a --quiet || exit 1; done
+	$(BIN)/python benchmarks/bench_humanoid_span.py --agents-dir artifacts/g1_v2 --workers 2 \
+	  --stretch 2.0 --seed0 100
 
 plots: $(STAMP)
 	$(BIN)/slip-gym plot return-map --out docs/img

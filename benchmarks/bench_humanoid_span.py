@@ -2,7 +2,7 @@
 constant apex height) from 0.5 to 1.5 m/s, and why the conservative template has none.
 
 Default: ``slip_gym/HumanoidRun-v2`` as a user gets it (``gymnasium.make``, reset options,
-``info``; SLIP set ``g1_energy``, target band 0.5-1.5 m/s, apex height ``h*`` of its
+``info``; SLIP set ``g1_v2``, target band 0.5-1.5 m/s, apex height ``h*`` of its
 ``energy_policy``). Every stride's figures come from ``info``; the real-time factor (RTF)
 of an episode is its simulated time ``env.unwrapped.runner.t`` over the CPU time its own
 process spent stepping it.
@@ -35,17 +35,19 @@ process spent stepping it.
 6. **Stretch** (``--stretch V``): from an apex at 1.0 m/s toward the target ``V``, which
    the energy policy approaches by its speed step a stride, then ``--hold`` strides more
    (env ``target_band=(0.5, V)``, ``speed_range=(0.4, V + 0.1)``, deadbeat_energy): the
-   top apex speed before a fall or the end, and part 5's torque ratios of that episode.
+   top apex speed of the strides that end at a running apex (within 2 cm of ``h*``,
+   before any that does not: a collapsing robot lands lower and faster), and part 5's
+   torque ratios of that episode.
 
     MUJOCO_GL=egl nice -n 5 python benchmarks/bench_humanoid_span.py \\
-        --agents-dir artifacts/g1_energy --workers 2 --stretch 2.0 \\
+        --agents-dir artifacts/g1_v2 --workers 2 --stretch 2.0 \\
         --plot docs/img/humanoid_span_v2.png --json results/humanoid_span_v2.json
 
 Agents: deadbeat_energy, lookup_table_energy and raibert_energy are built on the spot
-(``configs/agents/<name>.yaml``, SLIP set g1_energy) when ``--agents-dir`` lacks them;
+(``configs/agents/<name>.yaml``, SLIP set g1_v2) when ``--agents-dir`` lacks them;
 inverse_net_energy and ppo_energy are loaded from ``--agents-dir/<name>`` (refused if
 made for other parameters) and skipped, with the line to train them, when missing:
-``slip-gym train inverse_net_energy --params g1_energy --config
+``slip-gym train inverse_net_energy --params g1_v2 --config
 configs/agents/inverse_net_energy.yaml --out DIR/inverse_net_energy`` (the same for
 ppo_energy). ``--workers N`` runs the episodes in N spawned processes.
 
@@ -100,7 +102,7 @@ if TYPE_CHECKING:
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV_ID = "slip_gym/HumanoidRun-v2"
-SLIP_SET = "g1_energy"
+SLIP_SET = "g1_v2"
 #: built from configs/agents/<name>.yaml when --agents-dir lacks them; the rest are trained
 BUILT = ("deadbeat_energy", "lookup_table_energy", "raibert_energy")
 TRAINED = ("inverse_net_energy", "ppo_energy")
@@ -110,6 +112,8 @@ SETTLE_TOL = 0.05
 JOINT_GROUPS = ("knee", "hip_pitch", "ankle_pitch", "waist_pitch")
 #: a tick "at the limit": |tau| at least this share of the joint's limit
 AT_LIMIT = 0.99
+#: the stretch counts strides whose next apex is within this of h* [m] (running apexes)
+RUNNING_APEX_TOL = 0.02
 #: per-stride info keys kept (JSON, tables, plot)
 STRIDE_KEYS = ("target_speed", "next_apex_speed", "slip_prediction", "tracking_error",
                "touchdown_angle", "apex_height", "flight_time", "stance_time",
@@ -119,14 +123,22 @@ STRIDE_KEYS = ("target_speed", "next_apex_speed", "slip_prediction", "tracking_e
 
 def energy_agent(name: str, agents_dir: Path | None) -> AgentBase | None:
     """Agent ``name`` for HumanoidRun-v2: ``agents_dir/name`` if saved there (refused if
-    made for other parameters than g1_energy's), else built if it is one of
+    made for other parameters than g1_v2's, or for another energy policy: g1_energy has
+    the same parameters and a 0.1 m/s speed step), else built if it is one of
     :data:`BUILT`, else None."""
     from slip_gym import agents
     from slip_gym.agents.builder import build_agent
-    from slip_gym.config import load_slip_config
+    from slip_gym.config import load_energy_policy, load_slip_config
 
     if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
-        return agents.load(agents_dir / name, params=load_slip_config(SLIP_SET).params)
+        agent = agents.load(agents_dir / name, params=load_slip_config(SLIP_SET).params)
+        policy = load_energy_policy(SLIP_SET)
+        if getattr(agent, "policy", None) != policy:
+            raise ValueError(
+                f"{agents_dir / name}: made for the energy policy "
+                f"{getattr(agent, 'policy', None)}, not {SLIP_SET}'s {policy}; train it with "
+                f"--params {SLIP_SET}")
+        return agent
     if name in BUILT:
         return build_agent(name, None, SLIP_SET)
     return None
@@ -322,6 +334,23 @@ def default_summary(results: list[dict], h_star: float) -> dict:
             "flights_under_40ms": sum(f < 0.04 for f in flights),
             "gap_median": median_abs([g for r in results for g in gaps(r["rows"])]),
             **apex_heights(results, h_star)}
+
+
+def running_top(rows: list[dict], h_star: float,
+                tol: float = RUNNING_APEX_TOL) -> tuple[float, int | None, int]:
+    """The stretch's top speed: ``(speed [m/s], stride, n)`` over the first ``n``
+    strides that complete with their next apex within ``tol`` [m] of ``h_star`` (a
+    running apex); a collapsing stride that lands lower and faster ends the count.
+    ``(nan, None, 0)`` when the first stride is not one."""
+    n = 0
+    while (n < len(rows) and rows[n]["status"] == "ok"
+           and abs(rows[n]["apex_height"] - h_star) <= tol):
+        n += 1
+    if n == 0:
+        return math.nan, None, 0
+    speeds = [r["next_apex_speed"] for r in rows[:n]]
+    top = max(speeds)
+    return top, speeds.index(top) + 1, n
 
 
 def ramp_strides(v0: float, v_top: float, step: float, hold: int) -> int:
@@ -554,17 +583,16 @@ def measure_v2(args: argparse.Namespace) -> dict:
 
     out["stretch"] = None
     for res in by_part["stretch"]:
-        speeds = [r["next_apex_speed"] for r in res["rows"] if r["status"] == "ok"]
-        top = max(speeds, default=math.nan)
+        top, at, running = running_top(res["rows"], h_star)
         out["stretch"] = {"target": args.stretch, "strides": res["strides"],
                           "of": res["strides_planned"], "status": res["status"],
-                          "top_apex_speed": top,
-                          "top_at_stride": speeds.index(top) + 1 if speeds else None,
-                          "torques": res["torques"]}
+                          "top_apex_speed": top, "top_at_stride": at,
+                          "running_strides": running, "torques": res["torques"]}
         s = out["stretch"]
         print(f"\n6. stretch 1.00 -> {args.stretch:.2f} m/s (deadbeat_energy): top apex "
-              f"speed {top:.3f} m/s at stride {s['top_at_stride']}, {s['strides']} strides "
-              f"of {s['of']} run, {s['status']}; peak torque ratios " + ", ".join(
+              f"speed {top:.3f} m/s at stride {at} ({running} strides with the apex within "
+              f"{100 * RUNNING_APEX_TOL:.0f} cm of h*), {s['strides']} strides of {s['of']} "
+              f"run, {s['status']}; peak torque ratios " + ", ".join(
                   f"{g} {res['torques']['groups'][g]['peak_ratio']:.2f}" for g in JOINT_GROUPS))
     out["episodes"] = results
     return out
@@ -760,7 +788,7 @@ def main() -> None:
                         "none: skip the part); a name is a folder of --agents-dir, "
                         f"{', '.join(BUILT)} are built when it is missing")
     parser.add_argument("--agents-dir", type=Path, default=None,
-                        help="folder of saved g1_energy agents, one sub-folder (agent.json) "
+                        help="folder of saved g1_v2 agents, one sub-folder (agent.json) "
                         "each; inverse_net_energy and ppo_energy are skipped without it")
     parser.add_argument("--schedule-agents", nargs="*",
                         default=["inverse_net_energy", "deadbeat_energy"],

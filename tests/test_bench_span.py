@@ -88,12 +88,37 @@ def test_outputs_are_strict_json_and_replace_the_file_whole(span, tmp_path):
 def test_a_missing_agent_says_how_to_train_it(span, tmp_path):
     assert span.missing_agent_line("deadbeat_energy", None) is None
     line = span.missing_agent_line("inverse_net_energy", tmp_path)
-    assert "skipped" in line and (f"slip-gym train inverse_net_energy --params g1_energy "
+    assert "skipped" in line and (f"slip-gym train inverse_net_energy --params g1_v2 "
                                   f"--config configs/agents/inverse_net_energy.yaml --out "
                                   f"{tmp_path / 'inverse_net_energy'}") in line
     assert "slip-gym train" not in span.missing_agent_line("my_agent", tmp_path)
     assert span.ramp_strides(1.0, 2.0, 0.1, 10) == 20
     assert span.ramp_strides(1.0, 1.25, 0.1, 3) == 6
+
+
+def test_the_stretch_counts_running_apexes_only(span):
+    """A collapsing stride lands lower and faster: it and what follows do not count."""
+    def row(v, z, status="ok"):
+        return {"next_apex_speed": v, "apex_height": z, "status": status}
+
+    rows = [row(1.26, 0.688), row(1.78, 0.687), row(1.83, 0.548), row(2.53, 0.45),
+            row(math.nan, math.nan, "fall_pelvis_height")]
+    assert span.running_top(rows, 0.681) == (1.78, 2, 2)
+    assert span.running_top(rows[:1], 0.681) == (1.26, 1, 1)
+    top, at, n = span.running_top(rows[2:], 0.681)
+    assert math.isnan(top) and at is None and n == 0
+
+
+def test_an_agent_saved_for_the_energy_set_is_refused(span, tmp_path):
+    """g1_energy has g1_v2's parameters but a 0.1 m/s speed step: an agent saved for it
+    would ask every stride for another energy than the env, so it is refused."""
+    from slip_gym import agents
+
+    agents.make("deadbeat_energy", slip="g1_energy").save(tmp_path / "deadbeat_energy")
+    with pytest.raises(ValueError, match="energy policy"):
+        span.energy_agent("deadbeat_energy", tmp_path)
+    agents.make("deadbeat_energy", slip="g1_v2").save(tmp_path / "v2" / "deadbeat_energy")
+    assert span.energy_agent("deadbeat_energy", tmp_path / "v2").policy.speed_step == 0.3
 
 
 def test_one_stride_of_an_episode_job(span):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -37,10 +38,85 @@ def test_run_config_is_strict(tmp_path):
     ("energy_regulation", "sometimes"), ("first_side", "middle"),
     ("touchdown_angle", 2.0), ("swing_height", -0.1), ("pivot_offset", math.nan),
     ("touchdown_angle_gain", -0.5), ("energy_feedback_gain", math.inf),
+    ("trunk_pitch_deg", math.nan), ("trunk_pitch_per_speed_deg", math.inf),
+    ("feedforward_energy", (1.0, 2.0)), ("feedforward_angle_deg", (1.0,)),
 ])
 def test_run_settings_validated(field, value):
     with pytest.raises(ValueError, match=field):
         RunSettings(**{field: value})
+
+
+@pytest.mark.parametrize("speeds,energy,match", [
+    ((0.5, 1.0), (1.0,), "one value per speed"),
+    ((1.0, 0.5), (1.0, 2.0), "must increase"),
+    ((0.5, 0.5), (1.0, 2.0), "must increase"),
+    ((0.5, math.nan), (1.0, 2.0), "feedforward_speeds must hold finite"),
+    ((0.5, 1.0), (1.0, math.inf), "feedforward_energy must hold finite"),
+])
+def test_feedforward_lists_validated(speeds, energy, match):
+    with pytest.raises(ValueError, match=match):
+        RunSettings(feedforward_speeds=speeds, feedforward_energy=energy)
+
+
+def test_feedforward_adds_what_the_feedbacks_settle_to():
+    """The feed-forward: linear in the speed between its points, the end values beyond;
+    the angles at the flight speed, the stance energy at the speed its asked energy
+    gives at the stride's apex height."""
+    from slip_gym.controllers.running import RunGait, Stride
+
+    params = load_slip_config("g1_v2").params
+    settings = RunSettings(feedforward_speeds=(0.5, 1.5), feedforward_energy=(1.0, 11.0),
+                           feedforward_angle_deg=(0.5, 2.5),
+                           feedforward_touchdown_deg=(-0.5, -2.5))
+    gait = RunGait(settings)
+    gait.feedforward_speed = 1.0
+    energy, angle, touchdown = gait.feedforward()
+    assert energy == pytest.approx(6.0) and math.degrees(angle) == pytest.approx(1.5)
+    assert math.degrees(touchdown) == pytest.approx(-1.5)
+    assert gait.feedforward(2.0)[0] == pytest.approx(11.0)  # the end value beyond
+    assert gait.feedforward(0.1)[0] == pytest.approx(1.0)
+    a = math.radians(80.0)
+    gait.angle = a
+    assert gait.planned_angle == pytest.approx(a + math.radians(1.5 - 1.5), abs=1e-12)
+    assert gait.template_bias(a) == pytest.approx(math.radians(1.5))
+    # the stance energy: asked 240 J at an apex 0.68 m high -> the speed that energy gives
+    gait.energy_target = 240.0
+    gait.stride = Stride(1.0, 0.68, a, "left", 0.0)
+    speed = math.sqrt(2.0 * (240.0 / params.mass - params.gravity * 0.68))
+    assert gait.commanded_speed(params) == pytest.approx(speed, rel=1e-12)
+    expected = 1.0 + 10.0 * (speed - 0.5)
+    assert gait.stance_energy(params) == pytest.approx(240.0 + expected, rel=1e-12)
+    # without a feed-forward nothing is added, bit for bit
+    plain = RunGait(RunSettings())
+    plain.angle, plain.energy_target, plain.touchdown_bias = a, 240.0, 0.01
+    assert plain.feedforward() == (0.0, 0.0, 0.0)
+    assert plain.planned_angle == a + 0.0 + 0.01
+    assert plain.stance_energy(params) == 240.0
+
+
+def test_trunk_target_leans_forward_with_speed():
+    from slip_gym.controllers.running import RunGait
+
+    assert np.array_equal(RunGait(RunSettings()).trunk_target(), np.eye(3))
+    gait = RunGait(RunSettings(trunk_pitch_deg=1.0, trunk_pitch_per_speed_deg=4.0))
+    gait.feedforward_speed = 1.5
+    rotation = gait.trunk_target()
+    assert np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-15)
+    up = rotation[:, 2]  # the pelvis z axis tilts forward (+x) by 1 + 4 * 1.5 = 7 deg
+    assert math.degrees(math.atan2(up[0], up[2])) == pytest.approx(7.0, rel=1e-12)
+    assert up[1] == 0.0
+
+
+def test_run_config_reads_feedforward_lists(tmp_path):
+    text = (CONFIG_DIR / "humanoid" / "g1_run_v2.yaml").read_text()
+    run = load_run_config(CONFIG_DIR / "humanoid" / "g1_run_v2.yaml").run
+    assert len(run.feedforward_speeds) == len(run.feedforward_energy) >= 2
+    assert all(isinstance(x, float) for x in run.feedforward_angle_deg)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(re.sub(r"feedforward_energy: \[[^,]+,", "feedforward_energy: [", text))
+    assert bad.read_text() != text  # one energy fewer than speeds
+    with pytest.raises(ValueError, match="feedforward_energy"):
+        load_run_config(bad)
 
 
 def test_template_feedback_moves_the_touchdown_towards_the_template():

@@ -20,7 +20,7 @@ from slip_gym.slip import energy_return_map
 
 
 def _episode(seed: int, strides: int, options: dict | None = None) -> list[dict]:
-    agent = build_agent("deadbeat_energy", None, "g1_energy")
+    agent = build_agent("deadbeat_energy", None, "g1_v2")
     env = gym.make("slip_gym/HumanoidRun-v2", max_episode_steps=strides)
     obs, info = env.reset(seed=seed, options=options)
     rows = [info]
@@ -34,18 +34,31 @@ def _episode(seed: int, strides: int, options: dict | None = None) -> list[dict]
     return rows
 
 
-def test_registered_on_the_energy_set_with_the_v1_spaces_and_controller():
+def test_registered_on_its_energy_set_with_the_v1_spaces_and_controller():
     v2 = gym.make("slip_gym/HumanoidRun-v2")
     assert v2.spec.max_episode_steps == 60
     env = v2.unwrapped
-    slip = load_slip_config("g1_energy")
+    slip = load_slip_config("g1_v2")
     assert env.slip_params == slip.params
     assert env.target_band == (slip.target_min, slip.target_max) == (0.5, 1.5)
     assert env.run_config.run.energy_regulation == "push"
     assert env.run_config.humanoid.momentum is not None
-    assert env.policy == load_energy_policy("g1_energy")
+    assert env.policy == load_energy_policy("g1_v2")
+    assert env.policy.speed_step == 0.3
     assert np.isclose(env.action_space.low[0], slip.angle_min)
     v2.close()
+
+
+def test_the_v2_set_is_the_energy_set_with_a_larger_speed_step():
+    """g1_v2 is g1_energy (the SLIP-level set) but for the speed step: the same template,
+    bounds and apex height."""
+    v2, energy = load_slip_config("g1_v2"), load_slip_config("g1_energy")
+    assert v2.params == energy.params
+    assert (v2.angle_min, v2.angle_max, v2.speed_min, v2.speed_max, v2.target_min,
+            v2.target_max) == (energy.angle_min, energy.angle_max, energy.speed_min,
+                               energy.speed_max, energy.target_min, energy.target_max)
+    a, b = load_energy_policy("g1_v2"), load_energy_policy("g1_energy")
+    assert a.apex_height == b.apex_height and (a.speed_step, b.speed_step) == (0.3, 0.1)
 
 
 def test_each_stride_asks_the_policy_energy_and_keeps_the_apex_height():
@@ -53,8 +66,8 @@ def test_each_stride_asks_the_policy_energy_and_keeps_the_apex_height():
     prediction from the measured apex, the apex within 1 cm of h*, flights of 80 ms and
     more (the conservative template's fast apexes fly under 60 ms)."""
     rows = _episode(0, 3, {"apex_speed": 0.8, "target_schedule": [1.2, 1.2, 1.2]})
-    env_params = load_slip_config("g1_energy").params
-    policy = load_energy_policy("g1_energy")
+    env_params = load_slip_config("g1_v2").params
+    policy = load_energy_policy("g1_v2")
     apex, energy = rows[0]["apex_speed"], rows[0]["energy"]
     for info in rows[1:]:
         assert info["status"] == "ok"
@@ -69,7 +82,7 @@ def test_each_stride_asks_the_policy_energy_and_keeps_the_apex_height():
             env_params.mass * (env_params.gravity * info["apex_height"]
                                + 0.5 * info["next_apex_speed"] ** 2), rel=1e-9)
         apex, energy = info["next_apex_speed"], info["energy"]
-    assert rows[-1]["next_apex_speed"] > 0.95  # speeding up by about 0.06 m/s a stride
+    assert rows[-1]["next_apex_speed"] > 1.1  # at most 0.3 m/s a stride toward 1.2
     for key in ("angular_momentum_liftoff", "push_impulse", "measured_touchdown_angle"):
         assert key in rows[-1]
 
@@ -81,7 +94,7 @@ def test_same_seed_same_episode():
 
 def test_a_set_without_an_energy_policy_or_a_conservative_stance_is_refused(tmp_path):
     no_policy = tmp_path / "no_policy.yaml"
-    text = (CONFIG_DIR / "slip" / "g1_energy.yaml").read_text()
+    text = (CONFIG_DIR / "slip" / "g1_v2.yaml").read_text()
     no_policy.write_text(text[:text.index("energy_policy:")])
     with pytest.raises(ValueError, match="energy_policy"):
         HumanoidRunV2Env(params=str(no_policy))
@@ -96,13 +109,15 @@ def test_a_set_without_an_energy_policy_or_a_conservative_stance_is_refused(tmp_
 
 def test_the_stride_feedbacks_learn_from_the_measured_strides():
     """The shipped run config's feedbacks (touchdown angle, energy, template) change
-    after completed strides, and the template's foot is the ankle's point on the floor
-    (``pivot_offset`` -0.035 m behind the sole centre)."""
+    after completed strides, on top of the feed-forward; the template's foot is the
+    ankle's point on the floor (``pivot_offset`` -0.035 m behind the sole centre); the
+    pelvis leans forward with speed."""
     run = HumanoidRunV2Env().run_config.run
     assert run.pivot_offset == -0.035
     assert run.touchdown_angle_gain > 0 and run.energy_feedback_gain > 0
     assert run.template_feedback_gain > 0
-    agent = build_agent("deadbeat_energy", None, "g1_energy")
+    assert len(run.feedforward_speeds) > 1 and run.trunk_pitch_per_speed_deg > 0
+    agent = build_agent("deadbeat_energy", None, "g1_v2")
     env = gym.make("slip_gym/HumanoidRun-v2", max_episode_steps=3)
     obs, _ = env.reset(seed=2, options={"apex_speed": 1.0, "target_schedule": [1.0]})
     gait = env.unwrapped.runner.gait
@@ -111,6 +126,10 @@ def test_the_stride_feedbacks_learn_from_the_measured_strides():
         obs, _, terminated, _, info = env.step(agent.predict(obs, deterministic=True)[0])
         assert info["status"] == "ok" and not terminated
     assert gait.touchdown_bias != 0.0 and gait.energy_bias != 0.0 and gait.angle_bias != 0.0
+    rotation = env.unwrapped.runner.wbc.trunk_target  # leaning 5.33 deg per m/s
+    lean = np.degrees(np.arctan2(rotation[0, 2], rotation[2, 2]))
+    assert lean == pytest.approx(run.trunk_pitch_per_speed_deg * gait.feedforward_speed)
+    assert 4.0 < lean < 7.0  # at about 1 m/s
     last = {"left": "right", "right": "left"}[gait.td_side]  # the last stance's side
     sole = env.unwrapped.runner.sole_hold[last]
     assert gait._stance.foot[0] == pytest.approx(sole[0] - 0.035, abs=1e-12)

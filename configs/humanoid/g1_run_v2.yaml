@@ -1,6 +1,6 @@
 # Running G1 with speed changes at constant apex height: HumanoidRun-v1's controller
 # (configs/humanoid/g1_run_v1.yaml; the settings below are v2's own) following the
-# energy-regulating SLIP of configs/slip/g1_energy.yaml: at maximum compression the
+# energy-regulating SLIP of configs/slip/g1_v2.yaml: at maximum compression the
 # stance reference's rest length changes so that the stride ends with the energy E' the
 # env asks for.
 # Loaded strictly by controllers.running.load_run_config.
@@ -9,7 +9,7 @@ description: >
   the energy of an apex at constant height moving at the commanded speed.
 
 slip:
-  # the template of configs/slip/g1_energy.yaml (its energy is the policy's ceiling)
+  # the template of configs/slip/g1_v2.yaml (its energy is the policy's ceiling)
   mass: 33.34
   rest_length: 0.671
   stiffness: 15000.0
@@ -74,13 +74,29 @@ run:
   # (the ankle pitch, 35 N m, cannot hold a pivot at the sole centre at peak force) [m].
   pivot_offset: -0.035
   # Stride-to-stride feedback [-]: the swing sole is placed ahead by half the measured
-  # touchdown angle error (the sole lags its target at speed); the stance asks half the
-  # energy the last apex missed on top of E' (at most energy_feedback_max J); the angle
-  # moves by a quarter of the next apex speed's miss against the energy template's.
+  # touchdown angle error (the sole lags its target at speed); the stance asks a fifth of
+  # the energy the last apex missed on top of E' (at most energy_feedback_max J); the
+  # angle moves by a tenth of the next apex speed's miss against the energy template's.
+  # (The feed-forward below does most of their work; larger gains pass on more of one
+  # stride's scatter to the next.)
   touchdown_angle_gain: 0.5
-  energy_feedback_gain: 0.5
+  energy_feedback_gain: 0.2
   energy_feedback_max: 10.0
-  template_feedback_gain: 0.25
+  template_feedback_gain: 0.1
+  # What those three feedbacks settle to at steady speeds, applied ahead (so a speed
+  # change does not wait for them to learn the new speed's values): the stance energy
+  # [J] at the speed the stride's asked energy gives, the template and touchdown angles
+  # [deg] at the flight speed; linear in between. Measured on this config without them:
+  #   python tools/calibrate_run_feedforward.py --without-feedforward
+  feedforward_speeds: [0.5, 0.7, 0.9, 1.1, 1.3, 1.5]                 # m/s
+  feedforward_energy: [0.41, 2.514, 4.685, 6.922, 9.225, 11.594]      # J
+  feedforward_angle_deg: [0.481, 0.877, 1.242, 1.575, 1.876, 2.146]   # deg
+  feedforward_touchdown_deg: [-0.631, -0.822, -1.074, -1.389, -1.767, -2.206]  # deg
+  # The pelvis leans forward by 5.33 deg per m/s (8 deg at 1.5 m/s), as runners do: at
+  # speed an upright trunk leaves the waist pitch (35 N m) and the knees at their limits
+  # for most of the stance, and the robot's stance misses the template's by 0.03 m/s
+  # from stride to stride (standard deviation; 0.015 leaning).
+  trunk_pitch_per_speed_deg: 5.33
   trailing_speed_ratio: 0.0     # lifted trailing sole's forward speed / the CoM's
   min_flight: 0.005             # shorter flights are contact chatter [s]
   liftoff_timeout: 0.05         # lift-off at the latest this long after the template's [s]

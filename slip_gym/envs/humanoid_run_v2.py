@@ -15,10 +15,12 @@ with ``E'`` (``energy_regulation: push`` in ``configs/humanoid/g1_run_v2.yaml``,
 puts the template's foot at the ankle and turns on the gait's stride-to-stride
 feedbacks on the touchdown angle, the stance energy and the next apex speed
 (:meth:`~slip_gym.controllers.running.RunGait.learn_touchdown`,
-:meth:`~slip_gym.controllers.running.RunGait.adapt`). A speed change then
-costs no apex height, so the flights stay long over the whole band (0.5-1.5 m/s of
-``configs/slip/g1_energy.yaml``), where the conservative template's fastest apexes fly
-under 60 ms.
+:meth:`~slip_gym.controllers.running.RunGait.adapt`), with what they settle to at
+each speed applied ahead (:meth:`~slip_gym.controllers.running.RunGait.feedforward`),
+and leans the pelvis forward with speed. A speed change then costs no apex height, so
+the flights stay long over the whole band (0.5-1.5 m/s of ``configs/slip/g1_v2.yaml``,
+speed changes of up to 0.3 m/s a stride), where the conservative template's fastest
+apexes fly under 60 ms.
 
 The agent sees ``[apex_speed, target_speed]`` and answers ``[touchdown_angle]``, as on
 v0 and v1; the agents of the energy template (``deadbeat_energy``,
@@ -52,18 +54,18 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
     """The G1 on the energy-regulating template (module docstring).
 
     Args: as :class:`~slip_gym.envs.humanoid_run_v1.HumanoidRunV1Env`; ``run_config``
-    defaults to ``configs/humanoid/g1_run_v2.yaml`` and ``params`` to ``g1_energy``, a
+    defaults to ``configs/humanoid/g1_run_v2.yaml`` and ``params`` to ``g1_v2``, a
     SLIP set (name or YAML path) with an ``energy_policy`` section and the run config's
     template.
     """
 
     #: the robot's mean apex-to-apex time [s] with deadbeat_energy on default episodes,
-    #: seeds 100-119 x 60 strides (0.311 s); ``rgb_array`` draws one frame per stride at
+    #: seeds 100-119 x 60 strides (0.316 s); ``rgb_array`` draws one frame per stride at
     #: ``1 / stride_seconds``
-    robot_stride_seconds = 0.31
+    robot_stride_seconds = 0.32
 
     RUN_CONFIG = "g1_run_v2.yaml"
-    PARAMS = "g1_energy"
+    PARAMS = "g1_v2"
 
     def _setup(self, run_config: str | Path, params: str | Path | SlipParams) -> None:
         """The energy policy of the SLIP set ``params`` (its ``energy_policy`` section)
