@@ -94,8 +94,8 @@ run:
   feedforward_touchdown_deg: [-0.631, -0.822, -1.074, -1.389, -1.767, -2.206]  # deg
   # The pelvis leans forward by 5.33 deg per m/s (8 deg at 1.5 m/s), as runners do: at
   # speed an upright trunk leaves the waist pitch (35 N m) and the knees at their limits
-  # for most of the stance, and the robot's stance misses the template's by 0.03 m/s
-  # from stride to stride (standard deviation; 0.015 leaning).
+  # for most of the stance, and at 1.5 m/s the robot's stance misses the template's by
+  # 0.033 m/s from stride to stride (standard deviation; 0.015 leaning 8 deg).
   trunk_pitch_per_speed_deg: 5.33
   trailing_speed_ratio: 0.0     # lifted trailing sole's forward speed / the CoM's
   min_flight: 0.005             # shorter flights are contact chatter [s]
