@@ -177,8 +177,12 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
     return cls(params, cfg)
 
 
-def load(directory: str | Path, params: SlipParams | None = None) -> AgentBase:
-    """Restore a saved agent; with ``params``, refuse it if it was built for others.
+def load(directory: str | Path, params: SlipParams | None = None,
+         policy: ApexHeightPolicy | None = None) -> AgentBase:
+    """Restore a saved agent; with ``params``, refuse it if it was built for others; with
+    ``policy`` (an energy policy, e.g. ``load_energy_policy("g1_v2")``), refuse it unless
+    it is an agent of the energy template built for that policy (two sets may share the
+    parameters and differ in the policy).
 
     An agent whose ``agent.json`` or payload changed since it was saved, of an unknown
     format, or whose files cannot be read raises :class:`AgentFileError` naming it.
@@ -199,4 +203,10 @@ def load(directory: str | Path, params: SlipParams | None = None) -> AgentBase:
                              f"({type(err).__name__}: {err})") from None
     if params is not None:
         agent.check_params(params, "the requested parameters")
+    if policy is not None:
+        check = getattr(agent, "check_policy", None)
+        if check is None:
+            raise ParamsMismatchError(f"{directory}: a {kind} agent has no energy policy; "
+                                      f"the requested one is {policy}")
+        check(policy, "the requested policy")
     return agent

@@ -35,7 +35,7 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent, check_counts
+from slip_gym.agents.base import AgentConfig, FootPlacementAgent, ParamsMismatchError, check_counts
 from slip_gym.agents.deadbeat import Solutions
 from slip_gym.config import find_slip_config, load_energy_policy
 from slip_gym.slip.dynamics_energy import energy_stride_scalar
@@ -226,6 +226,28 @@ class EnergyAgent(FootPlacementAgent):
         self.policy.check_template(params, self.config.angle_min)
         self.config = dataclasses.replace(self.config, apex_height=self.policy.apex_height,
                                           speed_step=self.policy.speed_step)
+
+    def check_policy(self, policy: ApexHeightPolicy, where: str = "the environment") -> None:
+        """Raise :class:`ParamsMismatchError` naming both energy policies if ``policy``
+        is not the agent's: sets such as ``g1_energy`` and ``g1_v2`` share the SLIP
+        parameters but not the policy, and an agent of the other would ask each stride
+        for another energy than the env."""
+        if policy != self.policy:
+            raise ParamsMismatchError(
+                f"{self.kind} agent was built for the energy policy (apex_height "
+                f"{self.policy.apex_height:g} m, speed_step {self.policy.speed_step:g} m/s) "
+                f"but {where} uses (apex_height {policy.apex_height:g} m, speed_step "
+                f"{policy.speed_step:g} m/s)")
+
+    def check_env(self, env: Any) -> None:
+        """As :meth:`FootPlacementAgent.check_env`, and refuse an env whose energy
+        policy (``policy``) is not the agent's (:meth:`check_policy`)."""
+        super().check_env(env)
+        policies = env.get_attr("policy") if hasattr(env, "get_attr") else [
+            getattr(env.unwrapped, "policy", None)]
+        for policy in policies:
+            if isinstance(policy, ApexHeightPolicy):
+                self.check_policy(policy)
 
     def solve(
         self,

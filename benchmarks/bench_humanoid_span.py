@@ -131,14 +131,8 @@ def energy_agent(name: str, agents_dir: Path | None) -> AgentBase | None:
     from slip_gym.config import load_energy_policy, load_slip_config
 
     if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
-        agent = agents.load(agents_dir / name, params=load_slip_config(SLIP_SET).params)
-        policy = load_energy_policy(SLIP_SET)
-        if getattr(agent, "policy", None) != policy:
-            raise ValueError(
-                f"{agents_dir / name}: made for the energy policy "
-                f"{getattr(agent, 'policy', None)}, not {SLIP_SET}'s {policy}; train it with "
-                f"--params {SLIP_SET}")
-        return agent
+        return agents.load(agents_dir / name, params=load_slip_config(SLIP_SET).params,
+                           policy=load_energy_policy(SLIP_SET))
     if name in BUILT:
         return build_agent(name, None, SLIP_SET)
     return None

@@ -178,6 +178,26 @@ def test_saved_and_loaded(agent, tmp_path):
         agents.load(tmp_path / "db", params=load_slip_config("g1").params)
 
 
+def test_an_agent_of_another_energy_policy_is_refused(agent, tmp_path):
+    """g1_v2 shares g1_energy's SLIP parameters, not its 0.1 m/s step: loading with the
+    policy, or checking an env of the other set, refuses the agent and names both."""
+    from slip_gym.config import load_energy_policy
+
+    agent.save(tmp_path / "db")
+    v2 = load_energy_policy("g1_v2")
+    assert agents.load(tmp_path / "db", params=P, policy=agent.policy).policy == agent.policy
+    with pytest.raises(agents.ParamsMismatchError, match=r"speed_step 0\.1 m/s.*speed_step 0\.3"):
+        agents.load(tmp_path / "db", params=P, policy=v2)
+    env = gym.make("slip_gym/SlipReturnMapEnergy-v0", params="g1_v2")
+    assert env.unwrapped.slip_params == P and env.unwrapped.policy == v2
+    with pytest.raises(agents.ParamsMismatchError, match="energy policy"):
+        agent.check_env(env)
+    agents.make("deadbeat_energy", env=env).check_env(env)
+    agents.make("lookup_table", slip="g1").save(tmp_path / "plain")
+    with pytest.raises(agents.ParamsMismatchError, match="no energy policy"):
+        agents.load(tmp_path / "plain", policy=v2)
+
+
 def test_train_and_evaluate_commands(tmp_path, capsys):
     from slip_gym.cli import main
 
