@@ -368,7 +368,6 @@ class RunGait(Gait):
         """Predicted time [s] until the CoM comes down to the touchdown height."""
         p = loop.config.slip
         com = loop.robot.com_world()
-        self.feedforward_speed = float(loop.com_velocity[0])
         return max(time_to_height(float(com[2]), float(loop.com_velocity[2]),
                                   p.rest_length * math.sin(self.planned_angle), p.gravity),
                    0.03)
@@ -377,6 +376,7 @@ class RunGait(Gait):
                         start_vel: np.ndarray) -> None:
         p, run = loop.config.slip, self.settings
         com, v = loop.robot.com_world(), loop.com_velocity
+        self.feedforward_speed = float(v[0])  # the plan's speed: read by planned_angle
         T = self._flight_left(loop)
         end = np.array([
             com[0] + v[0] * T + p.rest_length * math.cos(self.planned_angle) - run.pivot_offset,

@@ -64,8 +64,9 @@ def episode(job: dict) -> dict:
     from slip_gym.agents.builder import build_agent
 
     env = gym.make(job["env"], max_episode_steps=job["strides"], run_config=job["run_config"])
-    agent = build_agent("deadbeat_energy" if job["env"].endswith("v2") else "deadbeat",
-                        None, env.unwrapped.PARAMS)
+    # the energy template's deadbeat where the env asks each stride for an energy
+    energy = getattr(env.unwrapped, "policy", None) is not None
+    agent = build_agent("deadbeat_energy" if energy else "deadbeat", None, env.unwrapped.PARAMS)
     v = job["speed"]
     obs, _ = env.reset(seed=0, options={"apex_speed": v + job["offset"],
                                         "target_schedule": [v]})
