@@ -186,3 +186,23 @@ def test_step_reward_is_the_sum_of_its_terms_listed_last():
             assert terminated == (info["status"] != "ok") and not truncated
             if terminated:
                 break
+
+
+@pytest.mark.parametrize("env_id", ["slip_gym/SlipReturnMap-v0", "slip_gym/SlipReturnMap3D-v0",
+                                    "slip_gym/SlipReturnMapEnergy-v0"])
+def test_an_angle_bound_of_90_deg_is_a_valid_action(env_id):
+    """float32 rounds pi/2 up: the action space's bound must not, or an action at it (or
+    clipped to it) is outside (0, pi/2] and the stride fails as invalid_state."""
+    from slip_gym.envs.stride_task import float32_angle_max
+
+    assert float(float32_angle_max(math.pi / 2)) <= math.pi / 2
+    assert float32_angle_max(math.pi / 2) == np.nextafter(np.float32(math.pi / 2), np.float32(0))
+    assert float32_angle_max(math.radians(89)) == np.float32(math.radians(89))
+    env = gym.make(env_id, angle_max=math.pi / 2)
+    high = env.action_space.high.copy()
+    assert float(high[0]) <= math.pi / 2
+    for action in (high, high + np.float32(0.5)):
+        env.reset(seed=0, options={"apex_speed": 1.0})
+        _, _, _, _, info = env.step(action)
+        assert info["status"] != "invalid_state"
+        assert info["touchdown_angle"] <= math.pi / 2

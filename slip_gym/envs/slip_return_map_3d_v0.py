@@ -59,6 +59,7 @@ from slip_gym.envs.stride_task import (
     apex_speed_arg,
     check_options,
     check_seed,
+    float32_angle_max,
     number_arg,
     task_config,
 )
@@ -129,7 +130,8 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         )
         self.action_space = spaces.Box(
             low=np.array([cfg.angle_min, -cfg.azimuth_max], np.float32),
-            high=np.array([cfg.angle_max, cfg.azimuth_max], np.float32), dtype=np.float32,
+            high=np.array([float32_angle_max(cfg.angle_max), cfg.azimuth_max], np.float32),
+            dtype=np.float32,
         )
         self._lo = self.action_space.low.astype(np.float64)
         self._hi = self.action_space.high.astype(np.float64)

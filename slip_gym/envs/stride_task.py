@@ -59,6 +59,7 @@ __all__ = [
     "check_task_options",
     "draw_start",
     "draw_target",
+    "float32_angle_max",
     "forfeited_strides",
     "int_arg",
     "is_finite_number",
@@ -351,9 +352,21 @@ def planar_spaces(cfg: SlipConfig) -> tuple[spaces.Box, spaces.Box]:
     v_high = np.nextafter(np.float32(cfg.params.max_apex_speed), np.float32(np.inf))
     observation = spaces.Box(low=np.zeros(2, np.float32), high=np.full(2, v_high, np.float32),
                              dtype=np.float32)
-    action = spaces.Box(low=np.float32(cfg.angle_min), high=np.float32(cfg.angle_max),
+    action = spaces.Box(low=np.float32(cfg.angle_min), high=float32_angle_max(cfg.angle_max),
                         shape=(1,), dtype=np.float32)
     return observation, action
+
+
+def float32_angle_max(angle_max: float) -> np.float32:
+    """``angle_max`` [rad] as a float32 action bound, but never above ``pi/2``: float32
+    rounds ``pi/2`` up, and an action clipped to that bound would be outside the
+    touchdown angles every map accepts, ``(0, pi/2]`` (a failed stride, or an error on
+    the robot, for an action inside the action space)."""
+    high = np.float32(angle_max)
+    limit = np.float32(math.pi / 2)
+    if float(limit) > math.pi / 2:
+        limit = np.nextafter(limit, np.float32(0.0))
+    return min(high, limit)
 
 
 def target_interval(
