@@ -38,6 +38,13 @@ process spent stepping it.
    top apex speed of the strides that end at a running apex (within 2 cm of ``h*``,
    before any that does not: a collapsing robot lands lower and faster), and part 5's
    torque ratios of that episode.
+7. **Schedule variants**: the episode of part 1 is deterministic, and near 1.5 m/s the
+   robot's strides scatter by about 0.03 m/s from stride to stride, so one run can settle
+   a hold within 4 strides or not. Part 7 runs the schedule again for each of
+   ``--schedule-agents`` from every combination of a start apex speed ``--variant-starts``
+   (offsets from the first target) and a first hold of ``--variant-leads`` strides (the
+   later holds keep ``--hold``): falls, and per target change the variants that settle
+   within :data:`SETTLE_WITHIN` strides, with each variant's strides to settle.
 
     MUJOCO_GL=egl nice -n 5 python benchmarks/bench_humanoid_span.py \\
         --agents-dir artifacts/g1_v2 --workers 2 --stretch 2.0 \\
@@ -108,6 +115,8 @@ BUILT = ("deadbeat_energy", "lookup_table_energy", "raibert_energy")
 TRAINED = ("inverse_net_energy", "ppo_energy")
 #: a hold is settled from the stride on whose next apex speeds all stay within this
 SETTLE_TOL = 0.05
+#: part 7 counts the target changes settled within this many strides
+SETTLE_WITHIN = 4
 #: the joint groups of part 5: every joint of g1.JOINT_NAMES ending in "<group>_joint"
 JOINT_GROUPS = ("knee", "hip_pitch", "ankle_pitch", "waist_pitch")
 #: a tick "at the limit": |tau| at least this share of the joint's limit
@@ -257,6 +266,7 @@ def episode(job: dict) -> dict:
     rows = [{**{k: float(i[k]) for k in STRIDE_KEYS}, "status": i["status"]} for i in infos]
     return {
         "part": job["part"], "agent": job["agent"], "seed": job["seed"],
+        "variant": job.get("variant"),
         "options": job.get("options"), "env_kwargs": job.get("env_kwargs", {}),
         "rows": rows, "strides": sum(ok), "strides_planned": job["strides"],
         "status": infos[-1]["status"] if infos else "none", "fell": not all(ok),
@@ -296,14 +306,24 @@ def median_abs(values: list[float]) -> float:
     return float(np.median(np.abs(values))) if values else math.nan
 
 
-def schedule_summary(res: dict, schedule: list[float], hold: int, h_star: float) -> dict:
-    """Part 1 for one agent's schedule episode."""
+def hold_bounds(n_targets: int, hold: int, lead: int | None = None) -> list[tuple[int, int]]:
+    """``(first, end)`` stride indices of each target's hold: the first target ``lead``
+    strides (default ``hold``), every later one ``hold``."""
+    lead = hold if lead is None else lead
+    return [(0, lead)] + [(lead + (b - 1) * hold, lead + b * hold) for b in range(1, n_targets)]
+
+
+def schedule_summary(res: dict, schedule: list[float], hold: int, h_star: float,
+                     lead: int | None = None) -> dict:
+    """Part 1 for one agent's schedule episode (part 7: its first hold ``lead`` strides
+    long)."""
     rows = res["rows"]
     holds, settled = [], []
-    for b, target in enumerate(schedule):
-        block = rows[b * hold:(b + 1) * hold]
+    for b, (target, (i, j)) in enumerate(zip(schedule, hold_bounds(len(schedule), hold,
+                                                                     lead), strict=True)):
+        block = rows[i:j]
         errors = [r["tracking_error"] if r["status"] == "ok" else math.nan for r in block]
-        n, errs = settling(errors, hold)
+        n, errs = settling(errors, j - i)
         holds.append({"from": schedule[b - 1] if b else None, "to": target,
                       "strides_to_settle": n,
                       "settled_error_mean_pct": 100 * float(np.mean(errs)) if errs
@@ -318,6 +338,23 @@ def schedule_summary(res: dict, schedule: list[float], hold: int, h_star: float)
         "peak_torque_ratio": base["peak_torque_ratio"], "qp_failures": base["qp_failures"],
         "joint_limit_fallbacks": base["joint_limit_fallbacks"], "rtf_cpu": base["rtf_cpu"],
     }
+
+
+def variants_summary(results: list[dict], schedule: list[float], hold: int,
+                     h_star: float) -> dict:
+    """Part 7 for one agent's variant episodes (each with its ``variant``: start offset
+    and first hold): falls, and per target change the strides to settle of every variant
+    (None: not settled) and how many settle within :data:`SETTLE_WITHIN`."""
+    per = [(r["variant"], schedule_summary(r, schedule, hold, h_star,
+                                           lead=r["variant"]["lead"])) for r in results]
+    changes = []
+    for b in range(1, len(schedule)):
+        ns = [s["holds"][b]["strides_to_settle"] for _, s in per]
+        changes.append({"from": schedule[b - 1], "to": schedule[b], "strides_to_settle": ns,
+                        "within": sum(n is not None and n <= SETTLE_WITHIN for n in ns),
+                        "of": len(ns)})
+    return {"variants": [v for v, _ in per], "falls": sum(s["falls"] for _, s in per),
+            "changes": changes}
 
 
 def default_summary(results: list[dict], h_star: float) -> dict:
@@ -447,6 +484,22 @@ def print_schedule(table: dict[str, dict], schedule: list[float], hold: int,
         print(f"  {a:<21}" + ", ".join(parts))
 
 
+def print_variants(table: dict[str, dict], starts: list[float], leads: list[int]) -> None:
+    print(f"\n7. schedule variants: start apex speed = first target {fmt_offsets(starts)} m/s, "
+          f"first hold {', '.join(map(str, leads))} strides ({len(starts) * len(leads)} "
+          f"episodes per agent); target changes settled within {SETTLE_WITHIN} strides "
+          "(each variant's strides to settle; - not settled)")
+    for a, s in table.items():
+        parts = [f"{c['from']:.2f}->{c['to']:.2f}: {c['within']}/{c['of']} ("
+                 + " ".join("-" if n is None else str(n) for n in c["strides_to_settle"]) + ")"
+                 for c in s["changes"]]
+        print(f"  {a:<21}falls {s['falls']}; " + ", ".join(parts))
+
+
+def fmt_offsets(offsets: list[float]) -> str:
+    return ", ".join(f"{o:+.2f}" for o in offsets)
+
+
 def print_steady(rows: list[dict], strides: int) -> None:
     print(f"\n2. steady running, deadbeat_energy, {strides} strides from an apex at v "
           "toward the target v")
@@ -489,7 +542,7 @@ def print_torques(table: dict[str, dict]) -> None:
 
 
 def v2_jobs(args: argparse.Namespace, available: list[str]) -> list[dict]:
-    """Every episode of parts 1-3 and 6, in one list (one progress bar, one pool)."""
+    """Every episode of parts 1-3, 6 and 7, in one list (one progress bar, one pool)."""
     from slip_gym.config import load_energy_policy
 
     common = {"agents_dir": args.agents_dir}
@@ -497,6 +550,18 @@ def v2_jobs(args: argparse.Namespace, available: list[str]) -> list[dict]:
     jobs = [{"part": "schedule", "agent": a, "seed": 0, "strides": len(targets),
              "options": {"apex_speed": args.schedule[0], "target_schedule": targets}, **common}
             for a in args.schedule_agents if a in available]
+    for a in args.schedule_agents if args.variant_leads else []:
+        if a not in available:
+            continue
+        for offset in args.variant_starts:
+            for lead in args.variant_leads:
+                jobs.append({
+                    "part": "variant", "agent": a, "seed": 0,
+                    "strides": lead + (len(args.schedule) - 1) * args.hold,
+                    "options": {"apex_speed": args.schedule[0] + offset,
+                                "target_schedule": [args.schedule[0]] * lead + targets[
+                                    args.hold:]},
+                    "variant": {"start_offset": offset, "lead": lead}, **common})
     jobs += [{"part": "steady", "agent": "deadbeat_energy", "seed": 0,
               "strides": args.steady_strides,
               "options": {"apex_speed": v, "target_schedule": [v]}, **common}
@@ -532,7 +597,8 @@ def measure_v2(args: argparse.Namespace) -> dict:
     jobs = v2_jobs(args, available)
     results = run_jobs(jobs, args.workers, episode)
     by_part = {p: [r for r in results if r["part"] == p]
-               for p in ("schedule", "steady", "default", "stretch")}
+               for p in ("schedule", "variant", "steady", "default", "stretch")}
+    variant_agents = list(dict.fromkeys(r["agent"] for r in by_part["variant"]))
     out: dict = {"env": ENV_ID, "slip_set": SLIP_SET, "apex_height_target": h_star}
 
     schedule = {r["agent"]: r for r in by_part["schedule"]}
@@ -570,6 +636,8 @@ def measure_v2(args: argparse.Namespace) -> dict:
                                                   if r["agent"] == a]) for a in agents_run}
     torques |= {f"stretch to {args.stretch:.2f} m/s": r["torques"]
                 for r in by_part["stretch"]}
+    torques |= {f"variants {a}": merge_torque_use([r["torques"] for r in by_part["variant"]
+                                                   if r["agent"] == a]) for a in variant_agents}
     if torques:
         torques["all episodes"] = merge_torque_use([r["torques"] for r in results])
         print_torques(torques)
@@ -588,6 +656,13 @@ def measure_v2(args: argparse.Namespace) -> dict:
               f"{100 * RUNNING_APEX_TOL:.0f} cm of h*), {s['strides']} strides of {s['of']} "
               f"run, {s['status']}; peak torque ratios " + ", ".join(
                   f"{g} {res['torques']['groups'][g]['peak_ratio']:.2f}" for g in JOINT_GROUPS))
+
+    out["variants"] = {a: variants_summary([r for r in by_part["variant"] if r["agent"] == a],
+                                           args.schedule, args.hold, h_star)
+                       for a in variant_agents}
+    if out["variants"]:
+        print_variants(out["variants"], args.variant_starts, args.variant_leads)
+
     out["episodes"] = results
     return out
 
@@ -797,6 +872,13 @@ def main() -> None:
                         help="speeds of the steady episodes, part 2 [m/s] (default 0.5 1.0 "
                         "1.5; none: skip the part)")
     count("--steady-strides", 30, "strides per steady episode")
+    parser.add_argument("--variant-starts", type=float, nargs="+", default=[-0.03, 0.0, 0.03],
+                        help="part 7: start apex speeds of the schedule variants, as offsets "
+                        "from the first target [m/s] (default -0.03 0 0.03)")
+    parser.add_argument("--variant-leads", type=int, nargs="*", default=[8, 10, 12],
+                        help="part 7: strides at the first target before the first change, "
+                        "one variant each with every start (default 8 10 12; none: skip "
+                        "the part)")
     count("--seeds", 20, "default episodes per agent, part 3")
     parser.add_argument("--seed0", type=int, default=0, help="first seed of part 3")
     count("--strides", 60, "strides per default episode")
@@ -826,9 +908,14 @@ def main() -> None:
         value = getattr(args, flag[2:].replace("-", "_"))
         if value < 1:
             parser.error(f"{flag} must be >= 1, got {value}")
-    for v in [*args.schedule, *args.steady_speeds]:
+    for v in [*args.schedule, *args.steady_speeds,
+              *(args.schedule[0] + o for o in args.variant_starts)]:
         if not (math.isfinite(v) and v > 0):
-            parser.error(f"speeds must be finite and > 0 m/s, got {v}")
+            parser.error(f"speeds (and the first target plus each --variant-starts) must be "
+                         f"finite and > 0 m/s, got {v}")
+    for lead in args.variant_leads:
+        if lead < 1:
+            parser.error(f"--variant-leads must be >= 1, got {lead}")
     if args.stretch is not None and not (math.isfinite(args.stretch) and args.stretch > 1.0):
         parser.error(f"--stretch must be a speed above the start's 1.0 m/s, got {args.stretch}")
     if args.plot is not None and args.plot.suffix.lower() != ".png":

@@ -134,3 +134,54 @@ def test_one_stride_of_an_episode_job(span):
     assert len(res["cam_liftoff"]) == 1 and len(res["flights"]) == 1
     summary = span.default_summary([res], 0.681)
     assert summary["falls"] == 0 and summary["strides"] == 1
+
+
+def test_holds_of_a_schedule_variant(span):
+    assert span.hold_bounds(4, 10) == [(0, 10), (10, 20), (20, 30), (30, 40)]
+    assert span.hold_bounds(3, 10, lead=8) == [(0, 8), (8, 18), (18, 28)]
+
+
+def _variant(errors_per_hold: list[list[float]], lead: int, fell: bool = False) -> dict:
+    rows = [{"tracking_error": e, "next_apex_speed": 1.0, "slip_prediction": 1.0,
+             "apex_height": 0.681, "status": "ok" if math.isfinite(e) else "fall_trunk_tilt"}
+            for hold in errors_per_hold for e in hold]
+    ok = [r["status"] == "ok" for r in rows]
+    return {"rows": rows, "strides": sum(ok), "fell": fell, "status": rows[-1]["status"],
+            "flights": [0.1] * sum(ok), "cam_liftoff": [[0.0, 0.0, 0.0]] * sum(ok),
+            "settled_errors": [], "sim_time": 1.0, "cpu_time": 1.0, "peak_torque_ratio": 1.0,
+            "qp_failures": 0, "joint_limit_fallbacks": 0,
+            "variant": {"start_offset": 0.0, "lead": lead}}
+
+
+def test_schedule_variants_count_the_changes_settled_within_four_strides(span):
+    """Each variant's holds start after its own first hold; a change counts when its hold
+    is within 5 % from its 4th stride on."""
+    ok, late = 0.01, 0.2
+    a = _variant([[ok] * 8, [late] * 3 + [ok] * 3, [late] * 4 + [ok] * 2], lead=8)
+    b = _variant([[ok] * 12, [late] * 1 + [ok] * 5, [late, ok, ok, ok, ok, late]], lead=12)
+    c = _variant([[ok] * 10, [late] * 2 + [ok, math.nan]], lead=10, fell=True)
+    s = span.variants_summary([a, b, c], [0.5, 1.5, 0.8], 6, 0.681)
+    assert s["falls"] == 1 and [v["lead"] for v in s["variants"]] == [8, 12, 10]
+    first, second = s["changes"]
+    assert (first["from"], first["to"]) == (0.5, 1.5)
+    assert first["strides_to_settle"] == [4, 2, None] and first["within"] == 2
+    assert second["strides_to_settle"] == [5, None, None] and second["within"] == 0
+    assert second["of"] == 3
+
+
+def test_variant_jobs_cover_every_start_and_first_hold(span):
+    import argparse
+
+    args = argparse.Namespace(
+        agents_dir=None, schedule=[0.5, 1.5, 0.8], hold=10, schedule_agents=["deadbeat_energy"],
+        variant_starts=[-0.03, 0.03], variant_leads=[8, 12], steady_speeds=[],
+        steady_strides=30, agents=[], seed0=0, seeds=1, strides=60, stretch=None)
+    jobs = [j for j in span.v2_jobs(args, ["deadbeat_energy"]) if j["part"] == "variant"]
+    assert len(jobs) == 4
+    for j in jobs:
+        lead = j["variant"]["lead"]
+        targets = j["options"]["target_schedule"]
+        assert targets == [0.5] * lead + [1.5] * 10 + [0.8] * 10 and j["strides"] == len(targets)
+        assert j["options"]["apex_speed"] == pytest.approx(0.5 + j["variant"]["start_offset"])
+    args.variant_leads = []
+    assert not [j for j in span.v2_jobs(args, ["deadbeat_energy"]) if j["part"] == "variant"]
