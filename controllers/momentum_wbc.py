@@ -78,8 +78,8 @@ class MomentumGains:
 
     ``cam_weight_*`` and ``trunk_weight_*`` weigh the CAM and pelvis-orientation tasks
     per world axis (x roll, y pitch, z yaw; in flight the pelvis has
-    ``flight_trunk_weight`` on every axis); ``moment_weight_*`` weigh the contact
-    moments per sole axis.
+    ``flight_trunk_weight`` on every axis, its yaw ``flight_trunk_weight_z`` unless that
+    is None); ``moment_weight_*`` weigh the contact moments per sole axis.
     """
 
     com_kp: float = 900.0
@@ -94,6 +94,7 @@ class MomentumGains:
     trunk_weight_y: float = 100.0
     trunk_weight_z: float = 100.0
     flight_trunk_weight: float = 1.0
+    flight_trunk_weight_z: float | None = None
     waist_weight: float = 1.0
     arm_weight: float = 0.1
     foot_kp: float = 1000.0
@@ -118,6 +119,8 @@ class MomentumGains:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "flight_trunk_weight_z" and value is None:
+                continue
             if f.name == "joint_limits":
                 if not isinstance(value, bool):
                     raise ValueError(f"MomentumGains.joint_limits must be a bool, got {value!r}")
@@ -477,6 +480,8 @@ class MomentumWbc:
             trunk_w = np.array([g.trunk_weight_x, g.trunk_weight_y, g.trunk_weight_z])
         else:
             trunk_w = np.full(3, g.flight_trunk_weight)
+            if g.flight_trunk_weight_z is not None:
+                trunk_w[2] = g.flight_trunk_weight_z
         if self.trunk_yaw_free:
             trunk_w[2] = 0.0
         w = np.sqrt(trunk_w)

@@ -153,9 +153,49 @@ def test_force_task_pulls_the_stance_force_to_its_reference(stance_state):
     assert force_error(10.0) < 0.5 * force_error(0.0)
 
 
+def test_the_flight_yaw_weight_weighs_the_pelvis_yaw_in_flight_only(stance_state):
+    """In flight the pelvis yaw task weighs flight_trunk_weight_z (None: the other axes'
+    flight_trunk_weight): heavier, the yaw's acceleration follows its task closer; in
+    stance it changes nothing."""
+    from slip_gym.controllers.momentum_wbc import _rotation_error
+
+    robot, posture, q, qd = stance_state
+    c, s = math.cos(0.2), math.sin(0.2)
+    yawed = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def solve(contacts, **gains):
+        wbc = _wbc(robot, posture, q, qd, contacts, **gains)
+        wbc.set_com_active(bool(contacts))  # as the running gait: the CoM task in stance
+        wbc.set_trunk_target(yawed @ wbc._frame_T(g1.TRUNK_FRAME)[:3, :3])
+        result = wbc.solve()
+        assert result.ok
+        return wbc, result
+
+    def yaw_residual(wbc, result):
+        J = np.asarray(robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned"))[3:]
+        dJ = np.asarray(robot.frame_jacobian_time_variation(g1.TRUNK_FRAME,
+                                                            "local_world_aligned"))[3:]
+        kp = wbc.gains.trunk_kp
+        e = _rotation_error(wbc.trunk_target, wbc._frame_T(g1.TRUNK_FRAME)[:3, :3])
+        target = kp * e - 2.0 * math.sqrt(kp) * (J @ qd)
+        return abs(float((J @ result.qdd + dJ @ qd - target)[2]))
+
+    base = solve((), flight_trunk_weight=1.0)
+    same = solve((), flight_trunk_weight=1.0, flight_trunk_weight_z=1.0)
+    np.testing.assert_array_equal(base[1].qdd, same[1].qdd)
+    heavy = solve((), flight_trunk_weight=1.0, flight_trunk_weight_z=100.0)
+    assert yaw_residual(*heavy) < 0.5 * yaw_residual(*base)
+    stance = [solve(("right",), flight_trunk_weight_z=w)[1].qdd for w in (None, 100.0)]
+    np.testing.assert_array_equal(*stance)
+
+
 def test_bad_gains_are_rejected():
     with pytest.raises(ValueError, match="cam_gain"):
         MomentumGains(cam_gain=-1.0)
+    with pytest.raises(ValueError, match="flight_trunk_weight_z"):
+        MomentumGains(flight_trunk_weight_z=-1.0)
+    with pytest.raises(ValueError, match="flight_trunk_weight_z"):
+        MomentumGains(flight_trunk_weight_z="100")
     with pytest.raises(ValueError, match="cop_fraction"):
         MomentumGains(cop_fraction=0.0)
     with pytest.raises(ValueError, match="joint_limits"):

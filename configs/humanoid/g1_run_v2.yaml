@@ -30,12 +30,17 @@ momentum_wbc:
   cam_weight_x: 10.0
   cam_weight_y: 100.0
   cam_weight_z: 100.0
-  # Pelvis orientation, per world axis; in flight every axis has flight_trunk_weight.
+  # Pelvis orientation, per world axis; in flight every axis has flight_trunk_weight,
+  # the yaw flight_trunk_weight_z.
   trunk_kp: 400.0
   trunk_weight_x: 300.0
   trunk_weight_y: 300.0
   trunk_weight_z: 300.0
   flight_trunk_weight: 1.0
+  # The yaw held in flight too: with 1.0 the pelvis is yawed by -4 to -5 deg before one
+  # side's touchdown and -10 to -12 deg before the other's, the two sides' soles land
+  # 8 ms apart in time and their stances 0.05 m/s apart in speed (at 1.5 m/s).
+  flight_trunk_weight_z: 100.0
   waist_weight: 1.0
   arm_weight: 0.1
   foot_kp: 2000.0               # swing soles [1/s^2]: the touchdown sole keeps up in the last ms
@@ -89,9 +94,9 @@ run:
   # [deg] at the flight speed; linear in between. Measured on this config without them:
   #   python tools/calibrate_run_feedforward.py --without-feedforward
   feedforward_speeds: [0.5, 0.7, 0.9, 1.1, 1.3, 1.5]                 # m/s
-  feedforward_energy: [0.41, 2.514, 4.685, 6.922, 9.225, 11.594]      # J
-  feedforward_angle_deg: [0.481, 0.877, 1.242, 1.575, 1.876, 2.146]   # deg
-  feedforward_touchdown_deg: [-0.631, -0.822, -1.074, -1.389, -1.767, -2.206]  # deg
+  feedforward_energy: [-0.054, 2.606, 4.948, 6.974, 8.683, 10.075]    # J
+  feedforward_angle_deg: [0.254, 0.761, 1.213, 1.609, 1.95, 2.236]    # deg
+  feedforward_touchdown_deg: [-0.524, -0.697, -0.975, -1.36, -1.851, -2.448]  # deg
   # The pelvis leans forward by 5.33 deg per m/s (8 deg at 1.5 m/s), as runners do: at
   # speed an upright trunk leaves the waist pitch (35 N m) and the knees at their limits
   # for most of the stance, and at 1.5 m/s the robot's stance misses the template's by
