@@ -125,6 +125,10 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=None,
                         help="also write every stride's figures and the table here")
     args = parser.parse_args()
+    for flag, value, low in (("--strides", args.strides, 1), ("--workers", args.workers, 1),
+                             ("--skip", args.skip, 0), ("--degree", args.degree, 0)):
+        if value < low:
+            parser.error(f"{flag} must be >= {low}, got {value}")
     if args.skip >= args.strides:
         parser.error(f"--skip ({args.skip}) must be below --strides ({args.strides})")
     if len(args.speeds) <= args.degree:
@@ -146,7 +150,7 @@ def main() -> None:
                  "strides": args.strides, "skip": args.skip}
                 for v in args.speeds for o in args.start_offsets]
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max(args.workers, 1), mp_context=ctx) as pool:
+        with ProcessPoolExecutor(args.workers, mp_context=ctx) as pool:
             results = list(tqdm(pool.map(episode, jobs), total=len(jobs), desc="episodes",
                                 unit="ep"))
     for r in results:
