@@ -3,6 +3,7 @@ asked of each stance, constant apex height in closed loop, bad sets)."""
 
 from __future__ import annotations
 
+import math
 import pickle
 
 import gymnasium as gym
@@ -49,14 +50,16 @@ def test_registered_on_its_energy_set_with_the_v1_spaces_and_controller():
     v2.close()
 
 
-def test_the_v2_set_is_the_energy_set_with_a_larger_speed_step():
-    """g1_v2 is g1_energy (the SLIP-level set) but for the speed step: the same template,
+def test_the_v2_set_is_the_energy_set_with_a_larger_speed_step_and_a_vertical_leg():
+    """g1_v2 is g1_energy (the SLIP-level set) but for the speed step and the largest
+    touchdown angle (90 deg, the leg vertical, against 89): the same template, speed
     bounds and apex height."""
     v2, energy = load_slip_config("g1_v2"), load_slip_config("g1_energy")
     assert v2.params == energy.params
-    assert (v2.angle_min, v2.angle_max, v2.speed_min, v2.speed_max, v2.target_min,
-            v2.target_max) == (energy.angle_min, energy.angle_max, energy.speed_min,
-                               energy.speed_max, energy.target_min, energy.target_max)
+    assert (v2.angle_min, v2.speed_min, v2.speed_max, v2.target_min, v2.target_max) == (
+        energy.angle_min, energy.speed_min, energy.speed_max, energy.target_min,
+        energy.target_max)
+    assert (v2.angle_max, energy.angle_max) == (math.pi / 2, math.radians(89.0))
     a, b = load_energy_policy("g1_v2"), load_energy_policy("g1_energy")
     assert a.apex_height == b.apex_height and (a.speed_step, b.speed_step) == (0.3, 0.1)
 
