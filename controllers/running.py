@@ -42,6 +42,7 @@ speed (:meth:`RunGait.trunk_target`).
 
 from __future__ import annotations
 
+import collections
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -76,6 +77,8 @@ _OTHER = {"left": "right", "right": "left"}
 _BOUND_TOL = 1e-6  # float32 action bounds round by up to 6e-8 rad
 #: RunSettings' feed-forward values, one per feedforward_speeds entry
 _FEEDFORWARD = ("feedforward_energy", "feedforward_angle_deg", "feedforward_touchdown_deg")
+#: run settings read as integers (every other number is read as a float)
+_INTEGER_SETTINGS = frozenset({"template_feedback_strides"})
 
 
 @dataclass(frozen=True)
@@ -105,6 +108,9 @@ class RunSettings:
     liftoff_min_fraction: float = 0.5
     first_side: str = "right"
     template_feedback_gain: float = 0.0
+    #: the template feedback steps by the mean of the last this many strides' misses
+    #: (2: a left and a right stance, whose misses alternate in sign at speed)
+    template_feedback_strides: int = 1
     template_feedback_max_deg: float = 8.0
     touchdown_angle_gain: float = 0.0
     pivot_offset: float = 0.0
@@ -133,6 +139,10 @@ class RunSettings:
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"RunSettings.{name} must be finite, got "
                                  f"{getattr(self, name)!r}")
+        strides = self.template_feedback_strides
+        if isinstance(strides, bool) or not isinstance(strides, int) or strides < 1:
+            raise ValueError("RunSettings.template_feedback_strides must be an integer >= 1, "
+                             f"got {strides!r}")
         if not 0.0 < self.touchdown_angle <= math.pi / 2:
             raise ValueError(f"RunSettings.touchdown_angle must be in (0, pi/2], got "
                              f"{self.touchdown_angle!r}")
@@ -174,7 +184,7 @@ def load_run_config(path: str | Path | None = None) -> RunConfig:
         section["touchdown_angle"] = math.radians(float(section.pop("touchdown_angle_deg")))
     check_keys(section, set(RunSettings.__dataclass_fields__), f"{path}: run")
     run = RunSettings(**{
-        k: v if isinstance(v, str | bool) else tuple(map(float, v))
+        k: v if isinstance(v, str | bool) or k in _INTEGER_SETTINGS else tuple(map(float, v))
         if isinstance(v, list | tuple) else float(v) for k, v in section.items()
     })
     return RunConfig(humanoid_config_from_dict(data, str(path)), run)
@@ -235,6 +245,10 @@ class RunGait(Gait):
         #: touchdown angle [rad] added to the commanded one so that the robot's next apex
         #: speed follows the template's (``template_feedback_gain``, :meth:`adapt`)
         self.angle_bias = 0.0
+        #: the template feedback's latest steps before averaging [rad], at most
+        #: ``template_feedback_strides`` of them
+        self._template_steps: collections.deque[float] = collections.deque(
+            maxlen=settings.template_feedback_strides)
         #: the agent's angle bounds [rad] (set by the env): a commanded angle at a bound
         #: neither takes the :attr:`angle_bias` that works against it nor teaches it
         self.angle_bounds: tuple[float, float] | None = None
@@ -603,8 +617,12 @@ class RunGait(Gait):
             bias <- clip(bias + K (f(v, a) - v'_robot) / (df/da), +-bias_max),
 
         ``df/da`` by a central difference of 0.5 deg; the next strides are placed for
-        ``a + bias``, so the robot's return map approaches the template's. A stride
-        commanded at one of :attr:`angle_bounds` leaves the bias as it is."""
+        ``a + bias``, so the robot's return map approaches the template's. With
+        ``template_feedback_strides`` ``N`` > 1 the step is the mean of the last ``N``
+        strides' ``K (f(v, a) - v'_robot) / (df/da)`` (fewer at the start): at speed the
+        left and right stances miss by turns, and the mean of two passes on their common
+        part only. A stride commanded at one of :attr:`angle_bounds` leaves the bias (and
+        the steps averaged) as they are."""
         if not stride.complete:
             return
         gain = self.settings.energy_feedback_gain
@@ -629,7 +647,8 @@ class RunGait(Gait):
         if not (math.isfinite(pred) and math.isfinite(slope) and slope > 1e-3):
             return
         limit = math.radians(self.settings.template_feedback_max_deg)
-        step = gain * (pred - stride.next_apex_speed) / slope
+        self._template_steps.append(gain * (pred - stride.next_apex_speed) / slope)
+        step = sum(self._template_steps) / len(self._template_steps)
         self.angle_bias = min(max(self.angle_bias + step, -limit), limit)
 
 

@@ -149,6 +149,56 @@ def test_template_feedback_moves_the_touchdown_towards_the_template():
     assert off.angle_bias == 0.0 and off.planned_angle == off.angle
 
 
+def test_template_feedback_over_two_strides_passes_on_their_common_miss(tmp_path):
+    """With template_feedback_strides 2 the bias steps by the mean of the last two
+    strides' steps: misses that alternate in sign (left and right stances at speed) stop
+    moving it after the first stride, a steady miss moves it as with one stride; a
+    stride at a bound is left out of the mean; the setting is read as an integer."""
+    from slip_gym.controllers.running import RunGait, Stride
+
+    params = load_slip_config("g1").params
+    v, a = 0.8, math.radians(85.0)
+    pred = float(return_map(v, a, params)[0])
+
+    def stride(miss, angle=a):
+        s = Stride(v, 0.7, angle, "left", 0.0, next_apex_speed=pred - miss)
+        s.complete = True
+        return s
+
+    one = RunGait(RunSettings(template_feedback_gain=0.5))
+    two = RunGait(RunSettings(template_feedback_gain=0.5, template_feedback_strides=2))
+    biases = {1: [], 2: []}
+    for miss in (0.05, -0.05, 0.05, -0.05, 0.05):
+        for n, gait in ((1, one), (2, two)):
+            gait.adapt(stride(miss), params)
+            biases[n].append(gait.angle_bias)
+    first = biases[1][0]
+    assert first > 0.0 and biases[2][0] == first  # the mean of one stride
+    assert biases[2][1:] == pytest.approx([first] * 4, abs=1e-12)
+    assert biases[1][1] == pytest.approx(0.0, abs=1e-12)  # one stride: back and forth
+    assert biases[1][2] == pytest.approx(first)
+    steady = RunGait(RunSettings(template_feedback_gain=0.5, template_feedback_strides=2))
+    for _ in range(3):
+        steady.adapt(stride(0.05), params)
+    assert steady.angle_bias == pytest.approx(3 * first)
+    # a stride at the upper bound teaches nothing and is not averaged
+    bounded = RunGait(RunSettings(template_feedback_gain=0.5, template_feedback_strides=2))
+    bounded.angle_bounds = (math.radians(75.0), a)
+    bounded.adapt(stride(-0.05), params)
+    assert bounded.angle_bias == 0.0 and not bounded._template_steps
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="template_feedback_strides"):
+            RunSettings(template_feedback_strides=bad)
+    text = (CONFIG_DIR / "humanoid" / "g1_run_v2.yaml").read_text()
+    assert load_run_config(CONFIG_DIR / "humanoid" / "g1_run_v2.yaml").run \
+        .template_feedback_strides == 2
+    fractional = tmp_path / "fractional.yaml"
+    fractional.write_text(text.replace("template_feedback_strides: 2",
+                                       "template_feedback_strides: 2.5"))
+    with pytest.raises(ValueError, match="template_feedback_strides"):
+        load_run_config(fractional)
+
+
 def test_template_feedback_never_works_against_an_agent_at_its_bound():
     """At the upper bound (the most speed the agent may ask for) a negative bias is not
     applied, at the lower bound a positive one; a stride at a bound teaches nothing."""

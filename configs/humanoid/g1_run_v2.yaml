@@ -81,13 +81,17 @@ run:
   # Stride-to-stride feedback [-]: the swing sole is placed ahead by half the measured
   # touchdown angle error (the sole lags its target at speed); the stance asks a fifth of
   # the energy the last apex missed on top of E' (at most energy_feedback_max J); the
-  # angle moves by a tenth of the next apex speed's miss against the energy template's.
-  # (The feed-forward below does most of their work; larger gains pass on more of one
+  # angle moves by 0.3 of the next apex speed's miss against the energy template's,
+  # averaged over the last two strides (at speed the left and right stances miss by
+  # turns: over one stride, 0.2 raises the scatter at steady 1.5 m/s from 0.026 to
+  # 0.043 m/s, and 0.1 is still learning 1.2 m/s's angle after 20 strides). (The
+  # feed-forward below does most of their work; larger gains pass on more of one
   # stride's scatter to the next.)
   touchdown_angle_gain: 0.5
   energy_feedback_gain: 0.2
   energy_feedback_max: 10.0
-  template_feedback_gain: 0.1
+  template_feedback_gain: 0.3
+  template_feedback_strides: 2
   # What those three feedbacks settle to at steady speeds, applied ahead (so a speed
   # change does not wait for them to learn the new speed's values): the stance energy
   # [J] at the speed the stride's asked energy gives, the template and touchdown angles
