@@ -16,6 +16,7 @@ TOOL = Path(__file__).resolve().parent.parent / "tools" / "calibrate_run_feedfor
     (["--strides", "0"], "--strides must be >= 1, got 0"),
     (["--skip", "-1"], "--skip must be >= 0, got -1"),
     (["--degree", "-1"], "--degree must be >= 0, got -1"),
+    (["--template-strides", "0"], "--template-strides must be >= 1, got 0"),
     (["--skip", "36"], "--skip (36) must be below --strides (36)"),
     (["--degree", "6"], "--degree 6 needs more than 6 speeds"),
 ])

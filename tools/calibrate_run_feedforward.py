@@ -25,8 +25,10 @@ and the command below prints it again. Without the flag the config's own feed-fo
 takes part, and the table printed is the feed-forward plus what the feedbacks still
 learn. While measuring, the energy and template feedback gains are ``--energy-gain`` and
 ``--template-gain`` (a config may run smaller ones, which would not settle within the
-episode), and the energy feedback's clip (``energy_feedback_max``) is raised to
-``--energy-max`` so that it does not cut what is measured.
+episode), the template feedback steps by each stride's miss alone (``--template-strides``
+strides averaged, ``template_feedback_strides``), and the energy feedback's clip
+(``energy_feedback_max``) is raised to ``--energy-max`` so that it does not cut what is
+measured.
 
     MUJOCO_GL=egl python tools/calibrate_run_feedforward.py --without-feedforward \\
         --workers 2 --json results/run_feedforward_v2.json
@@ -118,6 +120,9 @@ def main() -> None:
                         help="energy_feedback_gain while measuring (default 0.5)")
     parser.add_argument("--template-gain", type=float, default=0.25,
                         help="template_feedback_gain while measuring (default 0.25)")
+    parser.add_argument("--template-strides", type=int, default=1,
+                        help="template_feedback_strides while measuring: strides whose "
+                             "misses the template feedback averages (default 1)")
     parser.add_argument("--energy-max", type=float, default=40.0,
                         help="energy_feedback_max [J] while measuring (default 40)")
     parser.add_argument("--workers", type=int, default=1,
@@ -126,7 +131,8 @@ def main() -> None:
                         help="also write every stride's figures and the table here")
     args = parser.parse_args()
     for flag, value, low in (("--strides", args.strides, 1), ("--workers", args.workers, 1),
-                             ("--skip", args.skip, 0), ("--degree", args.degree, 0)):
+                             ("--skip", args.skip, 0), ("--degree", args.degree, 0),
+                             ("--template-strides", args.template_strides, 1)):
         if value < low:
             parser.error(f"{flag} must be >= {low}, got {value}")
     if args.skip >= args.strides:
@@ -138,6 +144,7 @@ def main() -> None:
     config["run"]["energy_feedback_max"] = args.energy_max
     config["run"]["energy_feedback_gain"] = args.energy_gain
     config["run"]["template_feedback_gain"] = args.template_gain
+    config["run"]["template_feedback_strides"] = args.template_strides
     if args.without_feedforward:
         for key in ("feedforward_speeds", *KEYS):
             config["run"].pop(key, None)
