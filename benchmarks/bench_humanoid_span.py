@@ -485,7 +485,8 @@ def print_schedule(table: dict[str, dict], schedule: list[float], hold: int,
 
 
 def print_variants(table: dict[str, dict], starts: list[float], leads: list[int]) -> None:
-    print(f"\n7. schedule variants: start apex speed = first target {fmt_offsets(starts)} m/s, "
+    offsets = ", ".join(f"{o:+.2f}" for o in starts)
+    print(f"\n7. schedule variants: start apex speed = first target {offsets} m/s, "
           f"first hold {', '.join(map(str, leads))} strides ({len(starts) * len(leads)} "
           f"episodes per agent); target changes settled within {SETTLE_WITHIN} strides "
           "(each variant's strides to settle; - not settled)")
@@ -494,10 +495,6 @@ def print_variants(table: dict[str, dict], starts: list[float], leads: list[int]
                  + " ".join("-" if n is None else str(n) for n in c["strides_to_settle"]) + ")"
                  for c in s["changes"]]
         print(f"  {a:<21}falls {s['falls']}; " + ", ".join(parts))
-
-
-def fmt_offsets(offsets: list[float]) -> str:
-    return ", ".join(f"{o:+.2f}" for o in offsets)
 
 
 def print_steady(rows: list[dict], strides: int) -> None:
@@ -550,18 +547,13 @@ def v2_jobs(args: argparse.Namespace, available: list[str]) -> list[dict]:
     jobs = [{"part": "schedule", "agent": a, "seed": 0, "strides": len(targets),
              "options": {"apex_speed": args.schedule[0], "target_schedule": targets}, **common}
             for a in args.schedule_agents if a in available]
-    for a in args.schedule_agents if args.variant_leads else []:
-        if a not in available:
-            continue
-        for offset in args.variant_starts:
-            for lead in args.variant_leads:
-                jobs.append({
-                    "part": "variant", "agent": a, "seed": 0,
-                    "strides": lead + (len(args.schedule) - 1) * args.hold,
-                    "options": {"apex_speed": args.schedule[0] + offset,
-                                "target_schedule": [args.schedule[0]] * lead + targets[
-                                    args.hold:]},
-                    "variant": {"start_offset": offset, "lead": lead}, **common})
+    jobs += [{"part": "variant", "agent": a, "seed": 0,
+              "strides": lead + (len(args.schedule) - 1) * args.hold,
+              "options": {"apex_speed": args.schedule[0] + offset,
+                          "target_schedule": [args.schedule[0]] * lead + targets[args.hold:]},
+              "variant": {"start_offset": offset, "lead": lead}, **common}
+             for a in args.schedule_agents if a in available
+             for offset in args.variant_starts for lead in args.variant_leads]
     jobs += [{"part": "steady", "agent": "deadbeat_energy", "seed": 0,
               "strides": args.steady_strides,
               "options": {"apex_speed": v, "target_schedule": [v]}, **common}
