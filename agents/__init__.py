@@ -24,6 +24,7 @@ from slip_gym.agents.base import (
     ParamsMismatchError,
     SteeringAgent,
     SteeringConfig,
+    env_template,
     load_agent_config,
     read_metadata,
     verify_saved_agent,
@@ -31,9 +32,11 @@ from slip_gym.agents.base import (
 from slip_gym.config import SlipConfig, find_slip_config, load_energy_policy, load_slip_config
 from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.template import Template, TemplateMismatchError
 
 __all__ = [  # the registry and the interface re-exported from slip_gym.agents.base
     "AGENTS",
+    "ALGORITHMS",
     "ENERGY_AGENTS",
     "PLANAR_AGENTS",
     "STEERING_AGENTS",
@@ -44,11 +47,15 @@ __all__ = [  # the registry and the interface re-exported from slip_gym.agents.b
     "ParamsMismatchError",
     "SteeringAgent",
     "SteeringConfig",
+    "TemplateMismatchError",
     "agent_class",
+    "agent_for_template",
+    "algorithm_of",
     "load",
     "load_agent_config",
     "make",
     "read_metadata",
+    "template_kind_of",
 ]
 
 #: Agent name -> "module:class".
@@ -69,6 +76,57 @@ AGENTS: dict[str, str] = {
     "raibert_energy": "slip_gym.agents.raibert_energy:RaibertEnergyAgent",
     "ppo_energy": "slip_gym.agents.ppo_energy:PPOEnergyAgent",
 }
+#: The five algorithms; each name is also the agent of that algorithm for the template of
+#: the env it is made with (``agents.make("deadbeat", env=env)``).
+ALGORITHMS: tuple[str, ...] = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert")
+#: Name suffix -> the template kind of the agents named with it.
+_SUFFIX_KIND = {"": "planar", "_energy": "energy", "_3d": "spatial"}
+_KIND_TITLE = {"planar": "the planar SLIP template", "energy":
+               "the energy-regulating SLIP template", "spatial":
+               "the spatial SLIP template (3D, steering)"}
+
+
+def template_kind_of(name: str) -> str:
+    """The template kind (``planar``, ``energy`` or ``spatial``) agent ``name`` serves."""
+    if name not in AGENTS:
+        raise ValueError(f"unknown agent {name!r}; available: {sorted(AGENTS)}")
+    for suffix, kind in _SUFFIX_KIND.items():
+        if suffix and name.endswith(suffix):
+            return kind
+    return "planar"
+
+
+def algorithm_of(name: str) -> str:
+    """The algorithm of agent ``name`` (``deadbeat_3d`` -> ``deadbeat``)."""
+    kind = template_kind_of(name)
+    suffix = next(s for s, k in _SUFFIX_KIND.items() if k == kind)
+    return name.removesuffix(suffix) if suffix else name
+
+
+def agent_for_template(name: str, template: Template | str, where: str = "agents") -> str:
+    """The agent kind of ``name``'s algorithm for ``template`` (a
+    :class:`~slip_gym.slip.template.Template` or its kind): an algorithm's name
+    (``deadbeat``) gives that template's agent (``deadbeat_energy`` for ``energy``); a
+    name that already names a template's agent (``deadbeat_3d``) is returned as it is
+    when that is ``template``'s kind, else refused with :class:`TemplateMismatchError`
+    naming both templates."""
+    kind = template.kind if isinstance(template, Template) else template
+    if kind not in _KIND_TITLE:
+        raise ValueError(f"{where}: unknown template kind {kind!r}; known: {list(_KIND_TITLE)}")
+    if name in ALGORITHMS:
+        suffix = next(s for s, k in _SUFFIX_KIND.items() if k == kind)
+        return name + suffix
+    own = template_kind_of(name)
+    if own != kind:
+        generic = algorithm_of(name)
+        theirs = template.describe() if isinstance(template, Template) else _KIND_TITLE[kind]
+        raise TemplateMismatchError(
+            f"{where}: agent {name!r} is built for {_KIND_TITLE[own]} but the environment "
+            f"follows {theirs}; {generic!r} builds the {generic} agent of the env's "
+            f"template ({agent_for_template(generic, kind)!r})")
+    return name
+
+
 #: The steering agents of the spatial SLIP (``SlipReturnMap3D-v0``), a subset of AGENTS.
 STEERING_AGENTS: tuple[str, ...] = tuple(name for name in AGENTS if name.endswith("_3d"))
 #: The agents of the energy-regulating SLIP (``SlipReturnMapEnergy-v0``), a subset of AGENTS.
@@ -135,13 +193,21 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
     named set of its parameters. ``config`` overrides the
     fields of the agent's config dataclass (strict: an unknown key is an error; an
     angle may be given in degrees as ``<name>_deg``, e.g. ``angle_max_deg=74``).
-    Deadbeat, lookup table and Raibert (planar and ``_3d``) are ready to use;
+    With ``env``, the agent is built for the env's template
+    (``env.unwrapped.template``): an algorithm's name (:data:`ALGORITHMS`: ``deadbeat``,
+    ``lookup_table``, ``inverse_net``, ``ppo``, ``raibert``) gives that template's agent
+    (``deadbeat_energy`` on ``HumanoidRun-v2``, ``deadbeat_3d`` on ``SlipReturnMap3D-v0``),
+    and a name of another template's agent raises :class:`TemplateMismatchError` naming
+    both templates. Deadbeat, lookup table and Raibert (planar and ``_3d``) are ready to use;
     ``inverse_net``, ``ppo`` and their ``_3d`` forms need ``train()``.
     """
-    cls = agent_class(name)
     where = f"agents.make({name!r})"
     if sum(x is not None for x in (params, env, slip)) > 1:
         raise ValueError(f"{where}: give one of params, slip and env")
+    template = None if env is None else env_template(env)
+    if template is not None:
+        name = agent_for_template(name, template, where)
+    cls = agent_class(name)
     policy = None  # the energy policy, where env or slip (by name or path) has one
     if env is not None:
         params, bounds = _env_bounds(env)
@@ -174,15 +240,21 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
     given = {k.removesuffix("_deg") for k in config}
     bounds = {k: v for k, v in bounds.items() if k in fields and k not in given}
     cfg = cls.config_class.from_dict({**bounds, **config}, where)
-    return cls(params, cfg)
+    agent = cls(params, cfg)
+    if template is not None:
+        agent.check_template(template, "the environment it was made with")
+    return agent
 
 
 def load(directory: str | Path, params: SlipParams | None = None,
-         policy: ApexHeightPolicy | None = None) -> AgentBase:
+         policy: ApexHeightPolicy | None = None, *, template: Template | None = None,
+         env: Any = None) -> AgentBase:
     """Restore a saved agent; with ``params``, refuse it if it was built for others; with
     ``policy`` (an energy policy, e.g. ``load_energy_policy("g1_v2")``), refuse it unless
     it is an agent of the energy template built for that policy (two sets may share the
-    parameters and differ in the policy).
+    parameters and differ in the policy); with ``template`` (or ``env``, whose template
+    counts), refuse it unless it was built for that template. Every refusal is a
+    :class:`TemplateMismatchError` naming both.
 
     An agent whose ``agent.json`` or payload changed since it was saved, of an unknown
     format, or whose files cannot be read raises :class:`AgentFileError` naming it.
@@ -209,4 +281,8 @@ def load(directory: str | Path, params: SlipParams | None = None,
             raise ParamsMismatchError(f"{directory}: a {kind} agent has no energy policy; "
                                       f"the requested one is {policy}")
         check(policy, "the requested policy")
+    if template is not None:
+        agent.check_template(template, "the requested template")
+    if env is not None:
+        agent.check_env(env)
     return agent

@@ -84,6 +84,7 @@ from slip_gym.config import (
 )
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.template import Template, TemplateMismatchError, make_template
 
 __all__ = [
     "METADATA_FILE",
@@ -94,8 +95,10 @@ __all__ = [
     "ParamsMismatchError",
     "SteeringAgent",
     "SteeringConfig",
+    "TemplateMismatchError",
     "as_scalar",
     "check_counts",
+    "env_template",
     "human_bounds",
     "human_default",
     "load_agent_config",
@@ -117,8 +120,10 @@ READABLE_FORMATS = (1, 2)
 DIGEST_KEY = "payload_sha256"
 
 
-class ParamsMismatchError(ValueError):
-    """An agent built for one SLIP is used with another."""
+#: An agent built for one template (kind, SLIP parameters, energy policy) is used with
+#: another: the one error type of every such refusal, whose message names both (the name
+#: agents raised before templates had one of their own).
+ParamsMismatchError = TemplateMismatchError
 
 
 class AgentFileError(ValueError):
@@ -415,6 +420,13 @@ def scalar_or_array(inputs: tuple[Any, ...], single: Any, batch: Any, n_out: int
     return outs[0] if n_out == 1 else tuple(outs)
 
 
+def env_template(env: Any) -> Template | None:
+    """The template an env (a wrapper, a gymnasium vector env or the env itself) follows:
+    its ``unwrapped.template``; None for an env without one."""
+    template = getattr(getattr(env, "unwrapped", env), "template", None)
+    return template if isinstance(template, Template) else None
+
+
 def _params_text(params: SlipParams) -> str:
     return ", ".join(f"{k}={v:.10g}" for k, v in params.as_dict().items())
 
@@ -465,13 +477,41 @@ class AgentBase(ABC):
                 f"but {where} uses ({_params_text(params)})"
             )
 
+    #: The kind of template the agent is built for
+    #: (:data:`~slip_gym.slip.template.TEMPLATE_KINDS`).
+    template_kind: ClassVar[str] = "planar"
+
+    @property
+    def template(self) -> Template:
+        """The template the agent is built for (:mod:`slip_gym.slip.template`): its kind,
+        the SLIP parameters (and, for the energy template, the policy), with the agent's
+        bounds as the operating region."""
+        c = self.config
+        bounds = {"angle_min": c.angle_min, "angle_max": c.angle_max,
+                  "speed_min": c.speed_min, "speed_max": c.speed_max}
+        if self.template_kind == "spatial":
+            bounds |= {"azimuth_max": c.azimuth_max, "heading_max": c.heading_max}
+        policy = getattr(self, "policy", None) if self.template_kind == "energy" else None
+        return make_template(self.template_kind, self.params, policy=policy, **bounds)
+
+    def check_template(self, template: Template, where: str = "the environment") -> None:
+        """Raise :class:`TemplateMismatchError` naming both templates unless ``template``
+        is the agent's (same kind, SLIP parameters and energy policy)."""
+        self.template.check(template, f"{self.kind} agent", where)
+
     def check_env(self, env: Any) -> None:
-        """Refuse an environment (or VecEnv) whose ``slip_params`` differ from ours."""
-        if hasattr(env, "get_attr"):
-            for p in env.get_attr("slip_params"):
-                self.check_params(p, "the vectorised environment")
+        """Refuse an environment (or a gymnasium or SB3 vector env) that follows another
+        template than the agent's (:class:`TemplateMismatchError` naming both); an env
+        without a ``template`` is checked by its ``slip_params``."""
+        if hasattr(env, "get_attr"):  # an SB3 VecEnv
+            for t in env.get_attr("template"):
+                self.check_template(t, "the vectorised environment")
             return
-        self.check_params(env.unwrapped.slip_params)
+        template = env_template(env)
+        if template is None:
+            self.check_params(env.unwrapped.slip_params)
+            return
+        self.check_template(template)
 
     # -- policy -------------------------------------------------------------------------
 
@@ -619,6 +659,7 @@ class SteeringAgent(AgentBase):
     config_class: ClassVar[type[AgentConfig]] = SteeringConfig
     config: SteeringConfig
     n_inputs: ClassVar[int] = 3
+    template_kind: ClassVar[str] = "spatial"
 
     def touchdown_action(
         self,

@@ -219,6 +219,7 @@ class EnergyAgent(FootPlacementAgent):
 
     config_class: ClassVar[type[AgentConfig]] = DeadbeatEnergyConfig
     config: DeadbeatEnergyConfig
+    template_kind: ClassVar[str] = "energy"
 
     def __init__(self, params: SlipParams, config: AgentConfig) -> None:
         super().__init__(params, config)
@@ -238,16 +239,6 @@ class EnergyAgent(FootPlacementAgent):
                 f"{self.policy.apex_height:g} m, speed_step {self.policy.speed_step:g} m/s) "
                 f"but {where} uses (apex_height {policy.apex_height:g} m, speed_step "
                 f"{policy.speed_step:g} m/s)")
-
-    def check_env(self, env: Any) -> None:
-        """As :meth:`FootPlacementAgent.check_env`, and refuse an env whose energy
-        policy (``policy``) is not the agent's (:meth:`check_policy`)."""
-        super().check_env(env)
-        policies = env.get_attr("policy") if hasattr(env, "get_attr") else [
-            getattr(env.unwrapped, "policy", None)]
-        for policy in policies:
-            if isinstance(policy, ApexHeightPolicy):
-                self.check_policy(policy)
 
     def solve(
         self,

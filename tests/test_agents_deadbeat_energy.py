@@ -190,7 +190,9 @@ def test_an_agent_of_another_energy_policy_is_refused(agent, tmp_path):
         agents.load(tmp_path / "db", params=P, policy=v2)
     env = gym.make("slip_gym/SlipReturnMapEnergy-v0", params="g1_v2")
     assert env.unwrapped.slip_params == P and env.unwrapped.policy == v2
-    with pytest.raises(agents.ParamsMismatchError, match="energy policy"):
+    with pytest.raises(agents.TemplateMismatchError,
+                       match=r"built for the energy-regulating.*speed_step 0\.1 m/s.*"
+                             r"follows the energy-regulating.*speed_step 0\.3 m/s"):
         agent.check_env(env)
     agents.make("deadbeat_energy", env=env).check_env(env)
     agents.make("lookup_table", slip="g1").save(tmp_path / "plain")

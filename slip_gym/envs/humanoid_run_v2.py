@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -58,6 +58,8 @@ class HumanoidRunV2Env(HumanoidRunV1Env):
     SLIP set (name or YAML path) with an ``energy_policy`` section and the run config's
     template.
     """
+
+    template_kind: ClassVar[str] = "energy"
 
     #: the robot's mean apex-to-apex time [s] with deadbeat_energy on default episodes,
     #: seeds 100-119 x 60 strides (0.316 s); ``rgb_array`` draws one frame per stride at

@@ -48,7 +48,7 @@ plays in simulated time.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -104,6 +104,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
 
     REACHABLE_SAMPLES = 32
     MIN_REACHABLE_SAMPLES = 1
+    template_kind: ClassVar[str] = "spatial"
 
     def __init__(
         self,

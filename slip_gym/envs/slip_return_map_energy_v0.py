@@ -83,6 +83,8 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, TemplateStrideEnv):
     observation repeats the last apex speed.
     """
 
+    template_kind: ClassVar[str] = "energy"
+
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
     # no speed is sampled for the targets: the fewest the shared checks accept
     REACHABLE_SAMPLES = 2

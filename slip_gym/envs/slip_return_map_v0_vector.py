@@ -557,6 +557,8 @@ class SlipReturnMapVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.max_episode_steps = max_episode_steps
         self.slip_params = e.slip_params
+        #: the template the env follows: the single env's (planar)
+        self.template = e.template
         self.single_observation_space = e.observation_space
         self.single_action_space = e.action_space
         self.observation_space = batch_space(e.observation_space, num_envs)

@@ -43,6 +43,7 @@ from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import Status
+from slip_gym.slip.template import Template, make_template
 
 __all__ = [
     "EpisodeHorizon",
@@ -446,6 +447,25 @@ class StrideTask(EpisodeHorizonMixin):
     (``n_left``: :meth:`EpisodeHorizonMixin.failure_reward`). ``is_success``: every
     stride so far succeeded with ``e <= success_tolerance``.
     """
+
+    #: The kind of template the env follows (:data:`~slip_gym.slip.template.TEMPLATE_KINDS`);
+    #: an ``energy`` env holds its :class:`~slip_gym.slip.energy_policy.ApexHeightPolicy` as
+    #: ``policy``.
+    template_kind: ClassVar[str] = "planar"
+
+    @property
+    def template(self) -> Template:
+        """The template this env follows (:mod:`slip_gym.slip.template`): its kind, SLIP
+        parameters (and energy policy), with the action space's bounds and the SLIP set's
+        speed bounds as its operating region."""
+        low, high = self.action_space.low, self.action_space.high
+        bounds = {"angle_min": float(low[0]), "angle_max": float(high[0]),
+                  "speed_min": self.config.speed_min, "speed_max": self.config.speed_max}
+        if self.template_kind == "spatial":
+            bounds["azimuth_max"] = float(high[1])
+        return make_template(self.template_kind, self.slip_params,
+                             policy=getattr(self, "policy", None)
+                             if self.template_kind == "energy" else None, **bounds)
 
     def _init_task(self, cfg: SlipConfig, band: tuple[float, float], target_hold_strides: int,
                    failure_penalty: float, reachable_samples: int, success_tolerance: float,
