@@ -63,6 +63,7 @@ from slip_gym.agents.base import (
 )
 from slip_gym.config import CONFIG_DIR, load_yaml
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.template import Template, make_template
 
 __all__ = [
     "ENV_IDS",
@@ -75,25 +76,26 @@ __all__ = [
     "load_ppo_weights",
     "make_training_env",
     "policy_spaces",
+    "robot_env",
     "run_directory",
     "run_record",
     "scaled_env",
 ]
 
 MODEL_FILE = "model.zip"
+#: The SLIP env of each template: where a PPO agent trains unless ``env_id`` names another
+#: registered env of its template (a robot's).
 TEMPLATE_ENV = "slip_gym/SlipReturnMap-v0"
-ROBOT_ENV = "slip_gym/HumanoidRun-v0"
 STEERING_ENV = "slip_gym/SlipReturnMap3D-v0"
 ENERGY_ENV = "slip_gym/SlipReturnMapEnergy-v0"
-#: Training environments -> the ``env_kwargs`` each accepts.
+#: The template envs -> the ``env_kwargs`` each accepts (another env's are checked by its
+#: constructor when the training env is made).
 ENV_IDS: dict[str, frozenset[str]] = {
     TEMPLATE_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
                              "target_band"}),
     STEERING_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
                              "target_band"}),
     ENERGY_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band"}),
-    ROBOT_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band",
-                          "max_stride_seconds", "run_config"}),
 }
 #: Fine-tuning record kept beside the checkpoints, so a resumed run still knows its init.
 INIT_RECORD = "init.json"
@@ -103,9 +105,12 @@ INIT_RECORD = "init.json"
 class PPOConfig(AgentConfig):
     """PPO hyperparameters (stable-baselines3 names) and training schedule.
 
-    ``env_id``: the training environment, ``slip_gym/SlipReturnMap-v0`` (template) or
-    ``slip_gym/HumanoidRun-v0`` (the G1, one step per stride); ``env_kwargs``: passed
-    to it (keys per env in :data:`ENV_IDS`); ``total_timesteps``: environment steps
+    ``env_id``: the training environment: the template's SLIP env
+    (:attr:`template_env`, ``slip_gym/SlipReturnMap-v0`` for this class) or any other
+    registered env of the agent's template, e.g. ``slip_gym/HumanoidRun-v0`` (the G1, one
+    step per stride; refused when it follows another template); ``env_kwargs``: passed to
+    it (keys of the template envs in :data:`ENV_IDS`, others checked by the env's
+    constructor); ``total_timesteps``: environment steps
     (strides); ``n_envs``: parallel environments, stepped in this process one by one
     (``vec_env: dummy``), one process each (``subproc``) or, on the template, all in one
     call of the batched return map (``batched``: the ``vector_entry_point`` env, the
@@ -117,8 +122,8 @@ class PPOConfig(AgentConfig):
     copied policy restarts from (None keeps the saved one); ``torch_threads``.
     """
 
-    #: The training environments this agent's policy can act in.
-    env_ids: ClassVar[tuple[str, ...]] = (TEMPLATE_ENV, ROBOT_ENV)
+    #: The SLIP env of the agent's template, the default ``env_id``.
+    template_env: ClassVar[str] = TEMPLATE_ENV
 
     env_id: str = TEMPLATE_ENV
     vec_env: str = "dummy"
@@ -168,10 +173,11 @@ class PPOConfig(AgentConfig):
         if self.batch_size < 2:
             raise ValueError(f"PPOConfig.batch_size must be >= 2 (advantages are "
                              f"normalised per batch), got {self.batch_size!r}")
-        if self.env_id not in self.env_ids:
+        if self.env_id not in gym.registry:
+            known = sorted(i for i in gym.registry if i.startswith("slip_gym/"))
             raise ValueError(
-                f"{type(self).__name__}.env_id must be one of {sorted(self.env_ids)}, got "
-                f"{self.env_id!r}"
+                f"{type(self).__name__}.env_id must be a registered env of the agent's "
+                f"template (the slip_gym ones: {known}), got {self.env_id!r}"
             )
         if self.vec_env not in ("dummy", "subproc", "batched"):
             raise ValueError(f"PPOConfig.vec_env must be 'dummy', 'subproc' or 'batched', got "
@@ -185,7 +191,7 @@ class PPOConfig(AgentConfig):
             raise ValueError(
                 f"PPOConfig.init_log_std must be None or in [-20, 2], got {self.init_log_std!r}"
             )
-        unknown = set(self.env_kwargs) - ENV_IDS[self.env_id]
+        unknown = set(self.env_kwargs) - ENV_IDS.get(self.env_id, set(self.env_kwargs))
         if unknown:
             raise ValueError(
                 f"PPOConfig.env_kwargs: unknown key(s) {sorted(unknown)} for {self.env_id}; "
@@ -194,8 +200,9 @@ class PPOConfig(AgentConfig):
 
     @property
     def on_robot(self) -> bool:
-        """Whether the training environment is the humanoid (``HumanoidRun-v0``)."""
-        return self.env_id == ROBOT_ENV
+        """Whether the agent trains on another env than its template's SLIP env (a
+        robot's, e.g. ``HumanoidRun-v0``: one step a stride, logged per stride)."""
+        return self.env_id != self.template_env
 
 
 def checkpoint_problem(path: str | Path) -> str | None:
@@ -341,15 +348,7 @@ def make_training_env(params: SlipParams, config: PPOConfig) -> gym.Env:
     import slip_gym  # noqa: F401  (registers the environments)
 
     if config.on_robot:
-        env = gym.make(ROBOT_ENV, params=params, **dict(config.env_kwargs))
-        space = env.unwrapped.action_space
-        bounds = (float(space.low[0]), float(space.high[0]))
-        if not np.allclose(bounds, (config.angle_min, config.angle_max), atol=1e-6):
-            env.close()
-            raise ValueError(
-                f"ppo angle bounds {np.degrees([config.angle_min, config.angle_max])} deg "
-                f"differ from {ROBOT_ENV}'s {np.degrees(bounds)} deg"
-            )
+        env = robot_env(config, make_template("planar", params))
     else:
         env = gym.make(
             TEMPLATE_ENV, params=params, angle_min=config.angle_min,
@@ -358,6 +357,33 @@ def make_training_env(params: SlipParams, config: PPOConfig) -> gym.Env:
         )
     scaling = PolicyScaling(config)
     return scaled_env(env, scaling.observation, scaling.action, policy_spaces(params, config))
+
+
+def robot_env(config: PPOConfig, template: Template) -> gym.Env:
+    """``config.env_id`` (not the template's SLIP env) with its own defaults and
+    ``config.env_kwargs``, refused (:class:`~slip_gym.slip.template.TemplateMismatchError`)
+    unless it follows ``template``, the agent's, and (``ValueError``) unless its
+    touchdown-angle bounds are the agent's: the robot env is what it is."""
+    import slip_gym  # noqa: F401  (registers the environments)
+
+    try:
+        env = gym.make(config.env_id, **dict(config.env_kwargs))
+    except TypeError as err:
+        raise ValueError(f"PPOConfig.env_kwargs {sorted(config.env_kwargs)} for "
+                         f"{config.env_id}: {err}") from None
+    theirs = getattr(env.unwrapped, "template", None)
+    if not isinstance(theirs, Template) or not template.same_as(theirs):
+        env.close()
+        template.check(theirs, "the ppo agent", config.env_id)
+    space = env.unwrapped.action_space
+    bounds = (float(space.low[0]), float(space.high[0]))
+    if not np.allclose(bounds, (config.angle_min, config.angle_max), atol=1e-6):
+        env.close()
+        raise ValueError(
+            f"ppo angle bounds {np.degrees([config.angle_min, config.angle_max])} deg "
+            f"differ from {config.env_id}'s {np.degrees(bounds)} deg"
+        )
+    return env
 
 
 def run_config_record(config: PPOConfig) -> dict[str, Any]:

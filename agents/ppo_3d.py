@@ -25,8 +25,9 @@ from gymnasium import spaces
 
 from slip_gym.agents._ppo_callbacks import SteeringTrackingCallback
 from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
-from slip_gym.agents.ppo import STEERING_ENV, PPOConfig, PPOTraining, scaled_env
+from slip_gym.agents.ppo import STEERING_ENV, PPOConfig, PPOTraining, robot_env, scaled_env
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.template import SpatialTemplate
 
 __all__ = ["PPO3DAgent", "PPO3DConfig", "SteeringScaling", "make_steering_env",
            "steering_policy_spaces"]
@@ -37,7 +38,7 @@ class PPO3DConfig(PPOConfig, SteeringConfig):
     """:class:`~slip_gym.agents.ppo.PPOConfig` on the steering env, with the steering
     bounds of :class:`~slip_gym.agents.base.SteeringConfig`."""
 
-    env_ids: ClassVar[tuple[str, ...]] = (STEERING_ENV,)
+    template_env: ClassVar[str] = STEERING_ENV
 
     env_id: str = STEERING_ENV
 
@@ -89,10 +90,13 @@ def make_steering_env(params: SlipParams, config: PPO3DConfig) -> gym.Env:
     :class:`SteeringScaling` (:func:`~slip_gym.agents.ppo.scaled_env`)."""
     import slip_gym  # noqa: F401  (registers the environments)
 
-    env = gym.make(STEERING_ENV, params=params, angle_min=config.angle_min,
-                   angle_max=config.angle_max, azimuth_max=config.azimuth_max,
-                   speed_range=(config.speed_min, config.speed_max),
-                   **dict(config.env_kwargs))
+    if config.on_robot:  # another registered env of the spatial template
+        env = robot_env(config, SpatialTemplate(params))
+    else:
+        env = gym.make(STEERING_ENV, params=params, angle_min=config.angle_min,
+                       angle_max=config.angle_max, azimuth_max=config.azimuth_max,
+                       speed_range=(config.speed_min, config.speed_max),
+                       **dict(config.env_kwargs))
     scaling = SteeringScaling(config)
     return scaled_env(env, scaling.observation, scaling.env_action,
                       steering_policy_spaces(params, config))

@@ -38,9 +38,12 @@ from slip_gym.agents.ppo import (
     PPOAgent,
     PPOConfig,
     policy_spaces,
+    robot_env,
     scaled_env,
 )
+from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.template import EnergyTemplate
 
 __all__ = ["CommandReward", "PPOEnergyAgent", "PPOEnergyConfig", "make_energy_env"]
 
@@ -53,7 +56,7 @@ class PPOEnergyConfig(PPOConfig, DeadbeatEnergyConfig):
     (``apex_height``, ``speed_step``) of :class:`DeadbeatEnergyConfig`; ``reward``:
     ``command`` or ``target`` (see the module docstring)."""
 
-    env_ids: ClassVar[tuple[str, ...]] = (ENERGY_ENV,)
+    template_env: ClassVar[str] = ENERGY_ENV
 
     env_id: str = ENERGY_ENV
     reward: str = "command"
@@ -66,29 +69,51 @@ class PPOEnergyConfig(PPOConfig, DeadbeatEnergyConfig):
 
 
 class CommandReward(gym.Wrapper):
-    """The reward of a successful stride replaced by ``-|v' - v_cmd| / v_cmd`` (from the
-    stride's ``info``); a failed stride keeps the env's failure reward."""
+    """The reward of a successful stride replaced by ``-|v' - v_cmd| / v_cmd``; a failed
+    stride keeps the env's failure reward. ``v_cmd`` is the stride's
+    ``info["commanded_speed"]`` where the env reports it (the SLIP env), else
+    ``policy.commanded_speed`` of the observed apex speed and the stride's target (a
+    robot env, whose stance asks for that command's energy)."""
+
+    def __init__(self, env: gym.Env, policy: ApexHeightPolicy) -> None:
+        super().__init__(env)
+        self.policy = policy
+        self._apex_speed = float("nan")
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._apex_speed = float(obs[0])
+        return obs, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         if info["status"] == "ok":
-            v_cmd = info["commanded_speed"]
+            v_cmd = info.get("commanded_speed")
+            if v_cmd is None:
+                v_cmd = self.policy.commanded_speed(self._apex_speed, info["target_speed"])
             reward = -abs(info["next_apex_speed"] - v_cmd) / v_cmd
+        self._apex_speed = float(obs[0])
         return obs, float(reward), terminated, truncated, info
 
 
 def make_energy_env(params: SlipParams, config: PPOEnergyConfig) -> gym.Env:
     """``SlipReturnMapEnergy-v0`` for these params, bounds and energy policy (its starts
-    from the agent's speed bounds), with :class:`CommandReward` when ``reward`` is
-    ``command``, seen through :class:`~slip_gym.agents.ppo.PolicyScaling`."""
+    from the agent's speed bounds), or ``config.env_id`` where that is a robot env of the
+    agent's template (:func:`~slip_gym.agents.ppo.robot_env`), with :class:`CommandReward`
+    when ``reward`` is ``command``, seen through :class:`~slip_gym.agents.ppo.PolicyScaling`."""
     import slip_gym  # noqa: F401  (registers the environments)
 
-    env = gym.make(ENERGY_ENV, params=params, apex_height=config.apex_height,
-                   speed_step=config.speed_step, angle_min=config.angle_min,
-                   angle_max=config.angle_max, speed_range=(config.speed_min, config.speed_max),
-                   **dict(config.env_kwargs))
+    policy = ApexHeightPolicy(config.apex_height, config.speed_step)
+    if config.on_robot:
+        env = robot_env(config, EnergyTemplate(params, policy=policy))
+    else:
+        env = gym.make(ENERGY_ENV, params=params, apex_height=config.apex_height,
+                       speed_step=config.speed_step, angle_min=config.angle_min,
+                       angle_max=config.angle_max,
+                       speed_range=(config.speed_min, config.speed_max),
+                       **dict(config.env_kwargs))
     if config.reward == "command":
-        env = CommandReward(env)
+        env = CommandReward(env, policy)
     scaling = PolicyScaling(config)
     return scaled_env(env, scaling.observation, scaling.action, policy_spaces(params, config))
 

@@ -22,6 +22,7 @@ from slip_gym import configs as _configs_package
 from slip_gym.io import atomic_write_text
 from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.template import EnergyTemplate, Template
 
 __all__ = [
     "CONFIG_DIR",
@@ -38,6 +39,7 @@ __all__ = [
     "load_yaml",
     "parse_yaml",
     "resolve_config_path",
+    "slip_set_of",
 ]
 
 #: The shipped YAML files: ``configs/`` in a source checkout, installed as the
@@ -312,6 +314,19 @@ def load_energy_policy(name_or_path: str | Path) -> ApexHeightPolicy | None:
         return ApexHeightPolicy(**section)
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
+
+
+def slip_set_of(template: Template) -> str:
+    """The name of the set in ``configs/slip/`` that ``template`` is made of: its SLIP
+    parameters and, for the energy template, its energy policy (``g1_energy`` and
+    ``g1_v2`` share the parameters); ``ValueError`` naming the template when none is."""
+    for path in sorted((CONFIG_DIR / "slip").glob("*.yaml")):
+        if load_slip_config(path).params != template.params:
+            continue
+        policy = load_energy_policy(path)
+        if not isinstance(template, EnergyTemplate) or policy == template.policy:
+            return path.stem
+    raise ValueError(f"no SLIP set in {CONFIG_DIR / 'slip'} is {template.describe()}")
 
 
 def find_slip_config(params: SlipParams) -> SlipConfig | None:

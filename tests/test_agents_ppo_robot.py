@@ -12,10 +12,11 @@ import pytest
 
 from slip_gym import agents
 from slip_gym.agents.builder import build_agent
-from slip_gym.agents.ppo import ROBOT_ENV, TEMPLATE_ENV, PPOConfig, run_directory
+from slip_gym.agents.ppo import TEMPLATE_ENV, PPOConfig, run_directory
 from slip_gym.cli import main
 from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
+ROBOT_ENV = "slip_gym/HumanoidRun-v0"
 ROBOT_CONFIG = CONFIG_DIR / "agents" / "ppo_g1_robot.yaml"
 TINY_TEMPLATE = dict(total_timesteps=128, n_envs=2, n_steps=32, batch_size=32, n_epochs=1,
                      eval_freq=10_000, checkpoint_freq=10_000, eval_pairs=50,
@@ -56,13 +57,28 @@ def test_robot_config_is_strict_and_reads_its_bounds_from_the_slip_set():
     ({"vec_env": "ray"}, "vec_env"),
     ({"init_log_std": 5.0}, "init_log_std"),
     ({"eval_episodes": -1}, "eval_episodes"),
-    ({"env_id": ROBOT_ENV, "env_kwargs": {"reachable_samples": 8}}, "reachable_samples"),
     ({"env_kwargs": {"run_config": "x.yaml"}}, "run_config"),
     ({"env_ids": ROBOT_ENV}, "env_ids"),
 ])
 def test_bad_robot_options_are_refused(bad, match):
     with pytest.raises(ValueError, match=match):
         PPOConfig.from_dict(bad)
+
+
+def test_a_robot_env_checks_its_kwargs_and_template_when_made():
+    """Another env than the template's is made with its own constructor's checks, and
+    refused when it follows another template than the agent's."""
+    from slip_gym.agents.ppo import make_training_env
+
+    g1 = load_slip_config("g1").params
+    bad = build_agent("ppo", None, "g1").config
+    bad = PPOConfig.from_dict({**bad.as_dict(), "env_id": ROBOT_ENV,
+                               "vec_env": "dummy", "env_kwargs": {"reachable_samples": 8}})
+    with pytest.raises(ValueError, match="env_kwargs.*reachable_samples"):
+        make_training_env(g1, bad)
+    human = agents.make("ppo", env_id="slip_gym/SlipReturnMap3D-v0", vec_env="dummy")
+    with pytest.raises(agents.TemplateMismatchError, match="planar SLIP.*spatial SLIP"):
+        make_training_env(human.params, human.config)
 
 
 def test_robot_kwargs_are_accepted():
@@ -207,3 +223,31 @@ def test_compare_preset_pairs_the_two_saved_ppo_agents():
     assert cfg.env_id == ROBOT_ENV and cfg.params == "g1"
     assert {(a.name, a.kind, a.directory) for a in cfg.agents} == {
         ("ppo", "ppo", "artifacts/g1/ppo"), ("ppo_robot", "ppo", "artifacts/g1/ppo_robot")}
+
+
+@pytest.mark.slow
+def test_train_ppo_on_the_energy_humanoid_by_env_id(tmp_path, capsys):
+    """`train ppo --env slip_gym/HumanoidRun-v2 --init DIR`: the plain name trains the
+    energy template's PPO on the robot from a template-trained one, and the result runs
+    in `run-humanoid` on that env and is refused on v1."""
+    v2 = "slip_gym/HumanoidRun-v2"
+    tiny = _yaml(tmp_path / "template.yaml", TINY_TEMPLATE)
+    assert main(["train", "ppo", "--env", "slip_gym/SlipReturnMapEnergy-v0", "--params",
+                 "g1_v2", "--config", str(tiny), "--out", str(tmp_path / "t"),
+                 "--eval-pairs", "50", "--quiet"]) == 2  # the energy env's own set is g1_energy
+    assert "g1_energy" in capsys.readouterr().err
+    assert main(["train", "ppo_energy", "--params", "g1_v2", "--config", str(tiny),
+                 "--out", str(tmp_path / "t"), "--eval-pairs", "50", "--quiet"]) == 0
+    robot = _yaml(tmp_path / "robot.yaml", {**TINY_ROBOT, "env_id": v2})
+    assert main(["train", "ppo", "--env", v2, "--config", str(robot), "--init",
+                 str(tmp_path / "t"), "--out", str(tmp_path / "r"), "--eval-pairs", "50",
+                 "--quiet"]) == 0
+    assert f"on {v2}: 8 strides" in capsys.readouterr().out
+    meta = agents.read_metadata(tmp_path / "r")
+    assert meta["kind"] == "ppo_energy" and meta["config"]["env_id"] == v2
+    assert main(["run-humanoid", "--agent", str(tmp_path / "r"), "--targets", "1.0",
+                 "--hold", "2"]) == 0
+    assert "strides without a fall" in capsys.readouterr().out
+    assert main(["run-humanoid", "--env", "slip_gym/HumanoidRun-v1", "--agent",
+                 str(tmp_path / "r"), "--targets", "1.0", "--hold", "1"]) == 2
+    assert "energy-regulating" in capsys.readouterr().err

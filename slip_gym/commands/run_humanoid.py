@@ -2,8 +2,9 @@
 
 ``--mode stand`` stands (optionally absorbing a push at the pelvis); ``--mode hop`` hops
 in place on both legs, each stance following the SLIP template of
-``configs/humanoid/g1.yaml``; ``--mode run`` runs on ``HumanoidRun-v1`` with the strides
-placed by ``--agent`` (a name, built on the G1 template, or a saved agent directory)
+``configs/humanoid/g1.yaml``; ``--mode run`` runs on ``--env`` (``HumanoidRun-v2`` by
+default) with the strides placed by ``--agent`` (a name, built for the env's template, or
+a saved agent directory of that template)
 towards ``--targets``. ``--video`` records an mp4 through MuJoCo's offscreen
 renderer (set ``MUJOCO_GL=egl`` on a machine without a display); ``--plot`` writes a PNG
 of CoM height, contact phases and the SLIP reference against the robot.
@@ -36,10 +37,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "legs with flight phases, or run with an agent placing the strides "
                         "(default: %(default)s; --agent implies run)")
     parser.add_argument("--agent", default=None, metavar="NAME|DIR",
-                        help="run mode: deadbeat, lookup_table or raibert (built on the G1 "
-                        "template of HumanoidRun-v1, configs/agents/<name>_g1.yaml) or a "
-                        "directory saved by `slip-gym train ... --params g1_v1` (default: "
-                        "deadbeat)")
+                        help="run mode: deadbeat, lookup_table or raibert (built on the spot "
+                        "for the --env's template and SLIP set: deadbeat_energy on "
+                        "HumanoidRun-v2) or a directory saved by `slip-gym train ... --env "
+                        "ID` for that template (default: deadbeat)")
+    parser.add_argument("--env", default="slip_gym/HumanoidRun-v2", metavar="ID",
+                        help="run mode: the humanoid env (default: %(default)s, the "
+                        "recommended one; HumanoidRun-v0 and -v1 stay for their results)")
     parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
                         "(default: %(default)s)")
@@ -54,8 +58,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="write a PNG of CoM height, contact phases and the SLIP "
                         "reference against the robot")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
-                        help="humanoid config (default: configs/humanoid/g1.yaml; run mode: "
-                        "configs/humanoid/g1_run_v1.yaml, HumanoidRun-v1)")
+                        help="humanoid config (default: configs/humanoid/g1.yaml; run mode: the "
+                        "--env's running config, e.g. configs/humanoid/g1_run_v2.yaml)")
     parser.add_argument("--push", type=finite_float, default=None, metavar="N",
                         help="stand mode: horizontal push at the pelvis along +x [N], for "
                         "the duration and start time of the config's 'stand' section "
@@ -63,32 +67,48 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_run)
 
 
-def _make_agent(name: str, params: Any, slip: str) -> Any:
-    """A saved agent (refused unless built for ``params``, the robot's template) or one
-    built on the spot for the SLIP set ``slip`` (the env's)."""
+#: The humanoid env ``--mode run`` runs by default: the recommended one.
+RUN_ENV = "slip_gym/HumanoidRun-v2"
+
+
+def _make_agent(name: str, env: Any) -> Any:
+    """A saved agent (refused unless built for ``env``'s template) or, by an algorithm's
+    name, one built on the spot for the env's template and SLIP set (planar templates
+    with ``configs/agents/<name>_g1.yaml``, others with their agent's default config)."""
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym import agents
 
     path = Path(name)
     if (path / "agent.json").is_file():
-        return agents.load(path, params=params)
-    if name not in ("deadbeat", "lookup_table", "raibert"):
-        raise ValueError(f"--agent {name!r}: not a saved agent directory, and only deadbeat, "
-                         "lookup_table and raibert are built on the spot (train the others "
-                         f"with `slip-gym train <agent> --params {slip} --out DIR`)")
+        return agents.load(path, env=env)
+    if name not in agents.AGENTS:
+        raise ValueError(f"--agent {name!r}: neither a saved agent directory nor an agent "
+                         f"name ({', '.join(agents.ALGORITHMS)})")
+    template = env.unwrapped.template
+    kind = agents.agent_for_template(name, template, f"--agent {name}")
+    algorithm = agents.algorithm_of(kind)
+    if algorithm not in ("deadbeat", "lookup_table", "raibert"):
+        raise ValueError(f"--agent {name!r}: only deadbeat, lookup_table and raibert are built "
+                         "on the spot (train the others with `slip-gym train <agent> --env "
+                         f"{env.spec.id if env.spec else RUN_ENV} --out DIR`)")
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym.agents.builder import build_agent
-    from slip_gym.config import CONFIG_DIR
+    from slip_gym.config import CONFIG_DIR, slip_set_of
 
-    return build_agent(name, CONFIG_DIR / "agents" / f"{name}_g1.yaml", slip)
+    config = CONFIG_DIR / "agents" / f"{algorithm}_g1.yaml" if template.kind == "planar" else None
+    agent = build_agent(kind, config, slip_set_of(template))
+    agent.check_env(env)
+    return agent
 
 
 def _run_strides(args: argparse.Namespace) -> int:
-    # imported on use: `slip-gym --help` imports every command module
-    from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
+    import gymnasium as gym
 
-    env = HumanoidRunV1Env(run_config=args.config)
-    agent = _make_agent(args.agent or "deadbeat", env.slip_params, env.PARAMS)
+    import slip_gym  # noqa: F401  (registers the environments)
+
+    kwargs = {} if args.config is None else {"run_config": args.config}
+    env = gym.make(args.env, **kwargs).unwrapped
+    agent = _make_agent(args.agent or "deadbeat", env)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
 

@@ -46,12 +46,50 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
     return agent_stats(agent, v0, target).as_dict()
 
 
+def _for_env(args: argparse.Namespace) -> tuple[str, str, Any, dict[str, Any]]:
+    """``(agent kind, SLIP set, agent YAML, overrides)`` of ``train AGENT --env ID``: the
+    algorithm's agent for the env's template (another template's agent refused naming
+    both), the env's SLIP set (``--params`` must be it), and for PPO the env as its
+    training env (on a robot env with ``configs/agents/ppo_g1_robot.yaml``'s fine-tuning
+    schedule unless ``--config`` is given)."""
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401  (registers the environments)
+    from slip_gym.agents import agent_for_template, algorithm_of
+    from slip_gym.config import CONFIG_DIR, slip_set_of
+
+    if args.env not in gym.registry:
+        known = sorted(i for i in gym.registry if i.startswith("slip_gym/"))
+        raise ValueError(f"--env {args.env!r}: not a registered env; the slip_gym ones: {known}")
+    env = gym.make(args.env)
+    try:
+        template = env.unwrapped.template
+    finally:
+        env.close()
+    kind = agent_for_template(args.agent, template, f"--env {args.env}")
+    slip = slip_set_of(template)
+    if args.params is not None and args.params != slip:
+        raise ValueError(f"--params {args.params!r}: {args.env} runs on the SLIP set {slip!r} "
+                         "(leave --params out with --env)")
+    config, overrides = args.config, {}
+    if algorithm_of(kind) == "ppo":
+        overrides["env_id"] = args.env
+        from slip_gym.agents import agent_class
+
+        on_template = args.env == agent_class(kind).config_class.template_env
+        if config is None and not on_template:
+            config = CONFIG_DIR / "agents" / "ppo_g1_robot.yaml"
+    return kind, slip, config, overrides
+
+
 def run(args: argparse.Namespace) -> int:
     # imported here, not at the top: every command module is imported by `slip-gym --help`
+    from slip_gym.agents import make
     from slip_gym.agents.base import METADATA_FILE, AgentBase
-    from slip_gym.agents.builder import build_agent
+    from slip_gym.agents.builder import agent_config, build_agent
     from slip_gym.agents.evaluation import TrackingStats
     from slip_gym.agents.evaluation_3d import SteeringStats
+    from slip_gym.config import load_slip_config
     from slip_gym.io import check_output_dir
 
     out = Path(args.out)
@@ -60,7 +98,12 @@ def run(args: argparse.Namespace) -> int:
                      "--out")
     if args.force and out.exists() and not out.is_dir():
         out.unlink()
-    agent = build_agent(args.agent, args.config, args.params)
+    if args.env is not None:
+        args.agent, args.params, args.config, overrides = _for_env(args)
+        agent = make(args.agent, params=load_slip_config(args.params).params,
+                     **agent_config(args.agent, args.params, args.config, overrides))
+    else:
+        agent = build_agent(args.agent, args.config, args.params or "human")
     t0 = time.perf_counter()
     if args.agent == "inverse_net":
         # imported on use: `slip-gym --help` imports every command module
@@ -116,7 +159,9 @@ def register(subparsers: Any) -> None:
         "template) or slip_gym/HumanoidRun-v0 (the G1, one step per stride, e.g. "
         "configs/agents/ppo_g1_robot.yaml), from scratch or from --init.",
     )
-    p.add_argument("agent", choices=AGENT_NAMES, help="agent to build or train")
+    p.add_argument("agent", choices=AGENT_NAMES,
+                   help="agent to build or train (with --env, an algorithm's name builds it "
+                   "for the env's template)")
     p.add_argument("--out", required=True,
                    help="directory to save the agent to: new, empty, or a saved agent "
                    "(replaced); any other folder or file is refused")
@@ -124,8 +169,15 @@ def register(subparsers: Any) -> None:
                    help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,
                    help="agent YAML (default: configs/agents/<agent>.yaml)")
-    p.add_argument("--params", default="human",
-                   help="SLIP parameter set in configs/slip/ or a YAML path (default: human)")
+    p.add_argument("--params", default=None,
+                   help="SLIP parameter set in configs/slip/ or a YAML path (default: human, "
+                   "or the --env's set)")
+    p.add_argument("--env", default=None, metavar="ID",
+                   help="build the agent for this registered env's template and SLIP set "
+                   "(an algorithm's name, e.g. deadbeat, gives that template's agent: "
+                   "deadbeat_energy on slip_gym/HumanoidRun-v2); ppo trains on the env "
+                   "itself, on a robot env with configs/agents/ppo_g1_robot.yaml's schedule "
+                   "unless --config is given, typically with --init")
     p.add_argument("--dataset", default=None,
                    help="inverse_net: train on this .npz (default: generate one per config; "
                    "inverse_net_3d and inverse_net_energy always generate their own)")

@@ -20,7 +20,7 @@ from slip_gym import agents
 from slip_gym.compare.config import CompareConfig, VariantSpec
 from slip_gym.config import load_slip_config
 
-__all__ = ["EvalJob", "episode_plan", "measure_latency", "run_eval_job"]
+__all__ = ["EvalJob", "episode_plan", "make_env", "measure_latency", "run_eval_job"]
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,8 @@ def episode_plan(config: CompareConfig, seed_index: int,
     return v0, [(float(v), float(d)) for v, d in zip(speeds, turns, strict=True)]
 
 
-def _make_env(config: CompareConfig, variant: VariantSpec):
+def make_env(config: CompareConfig, variant: VariantSpec) -> gym.Env:
+    """The comparison's env under ``variant`` (``gymnasium.make`` of its ``env_id``)."""
     kwargs = dict(config.env_kwargs)
     base = load_slip_config(config.params)
     env_params = variant.apply(base.params)
@@ -70,7 +71,7 @@ def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
     """Run every episode of one (agent, variant, seed); per-stride records."""
     cfg = job.config
     agent = agents.load(job.agent_dir)
-    env = _make_env(cfg, job.variant)
+    env = make_env(cfg, job.variant)
     noise_rng = np.random.default_rng([cfg.seed_base + job.seed_index, 7919])
     steering = cfg.steering
     names = ["episode", "stride", "apex_speed", "target_speed", "next_apex_speed", "angle",

@@ -42,8 +42,8 @@ import slip_gym
 from slip_gym import agents
 from slip_gym.agents.builder import agent_config
 from slip_gym.compare import plots
-from slip_gym.compare.config import AgentSpec, CompareConfig
-from slip_gym.compare.evaluate import EvalJob, measure_latency, run_eval_job
+from slip_gym.compare.config import AgentSpec, CompareConfig, VariantSpec
+from slip_gym.compare.evaluate import EvalJob, make_env, measure_latency, run_eval_job
 from slip_gym.compare.executor import make_executor
 from slip_gym.compare.metrics import (
     STEERING_METRICS,
@@ -136,9 +136,10 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     agent = agents.make(job.spec.kind, params=params, **job.config)
     training = directory.with_name(directory.name + ".training")
-    if job.spec.kind in ("inverse_net", "inverse_net_3d"):
+    algorithm = agents.algorithm_of(job.spec.kind)
+    if algorithm == "inverse_net":
         agent.train(log_dir=training / "tensorboard", progress=job.progress)
-    elif job.spec.kind in ("ppo", "ppo_3d"):
+    elif algorithm == "ppo":
         agent.train(out_dir=training, progress=job.progress)
     agent.save(directory, force=True)  # the cache folder's name is ours (its config hash)
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
@@ -330,6 +331,28 @@ def _paired_rows(config: CompareConfig, summary: list[dict],
 RESULTS_MARKER = "summary.csv"
 
 
+def for_env_template(config: CompareConfig) -> CompareConfig:
+    """``config`` with each agent's kind for the template of its env (the nominal
+    variant's ``env.unwrapped.template``): an algorithm's name (``deadbeat``) becomes the
+    template's agent (``deadbeat_energy`` on an energy-regulating env), a name of another
+    template's agent and a saved ``directory`` agent built for another template are
+    refused with :class:`~slip_gym.slip.template.TemplateMismatchError` naming both,
+    before any work."""
+    env = make_env(config, VariantSpec("nominal"))
+    try:
+        template = env.unwrapped.template
+    finally:
+        env.close()
+    specs = []
+    for spec in config.agents:
+        where = f"compare config {config.name!r}: agents.{spec.name}"
+        kind = agents.agent_for_template(spec.kind, template, where)
+        if spec.directory is not None:
+            agents.load(spec.directory).check_template(template, f"the {config.env_id} env")
+        specs.append(spec if kind == spec.kind else dataclasses.replace(spec, kind=kind))
+    return config.replace(agents=tuple(specs))
+
+
 def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
                 force: bool = False) -> CompareResult:
     """Run the whole comparison and write the results folder ``out``.
@@ -340,9 +363,11 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
     into a temporary sibling and moved onto ``out`` at the end, so ``out`` always holds
     one complete run: nothing of an older run stays, two runs into one folder never mix
     (the last to finish wins) and a failed run leaves the old results as they were.
+    Each agent is built for the env's template (:func:`for_env_template`).
     """
     out = Path(out)
     config.check_targets_reachable()
+    config = for_env_template(config)
     check_output_dir(out, (RESULTS_MARKER,), (), force, "results folder")
     if force and out.exists() and not out.is_dir():
         out.unlink()
