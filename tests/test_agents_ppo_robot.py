@@ -74,10 +74,10 @@ def test_a_robot_env_checks_its_kwargs_and_template_when_made():
     bad = build_agent("ppo", None, "g1").config
     bad = PPOConfig.from_dict({**bad.as_dict(), "env_id": ROBOT_ENV,
                                "vec_env": "dummy", "env_kwargs": {"reachable_samples": 8}})
-    with pytest.raises(ValueError, match="env_kwargs.*reachable_samples"):
+    with pytest.raises(ValueError, match=r"env_kwargs.*reachable_samples"):
         make_training_env(g1, bad)
     human = agents.make("ppo", env_id="slip_gym/SlipReturnMap3D-v0", vec_env="dummy")
-    with pytest.raises(agents.TemplateMismatchError, match="planar SLIP.*spatial SLIP"):
+    with pytest.raises(agents.TemplateMismatchError, match=r"planar SLIP.*spatial SLIP"):
         make_training_env(human.params, human.config)
 
 
