@@ -191,6 +191,10 @@ class PPOConfig(AgentConfig):
             raise ValueError(
                 f"PPOConfig.init_log_std must be None or in [-20, 2], got {self.init_log_std!r}"
             )
+        if self.env_id in ENV_IDS and self.env_id != self.template_env:
+            raise ValueError(
+                f"{type(self).__name__}.env_id {self.env_id!r} is the SLIP env of another "
+                f"template; this agent's is {self.template_env!r} (or a robot env of it)")
         unknown = set(self.env_kwargs) - ENV_IDS.get(self.env_id, set(self.env_kwargs))
         if unknown:
             raise ValueError(

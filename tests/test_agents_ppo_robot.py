@@ -76,9 +76,14 @@ def test_a_robot_env_checks_its_kwargs_and_template_when_made():
                                "vec_env": "dummy", "env_kwargs": {"reachable_samples": 8}})
     with pytest.raises(ValueError, match=r"env_kwargs.*reachable_samples"):
         make_training_env(g1, bad)
-    human = agents.make("ppo", env_id="slip_gym/SlipReturnMap3D-v0", vec_env="dummy")
-    with pytest.raises(agents.TemplateMismatchError, match=r"planar SLIP.*spatial SLIP"):
-        make_training_env(human.params, human.config)
+    with pytest.raises(ValueError, match="SLIP env of another template"):
+        agents.make("ppo", env_id="slip_gym/SlipReturnMap3D-v0", vec_env="dummy")
+    planar = build_agent("ppo", None, "g1_v2").config
+    planar = PPOConfig.from_dict({**planar.as_dict(), "env_id": "slip_gym/HumanoidRun-v2",
+                                  "vec_env": "dummy"})
+    with pytest.raises(agents.TemplateMismatchError,
+                       match=r"planar SLIP.*follows the energy-regulating SLIP"):
+        make_training_env(load_slip_config("g1_v2").params, planar)
 
 
 def test_robot_kwargs_are_accepted():
