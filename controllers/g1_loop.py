@@ -4,11 +4,11 @@ One closed loop for every gait (:class:`G1Loop`). One tick (1 ms): **sense** MuJ
 state and foot contact forces (converted to Placo's conventions, the phase machine
 updated), **plan** (the gait, a :class:`Gait` strategy: :class:`StandGait`,
 :class:`HopGait` or :class:`~slip_gym.controllers.running.RunGait`, turns events into
-task targets), **solve** the inverse-dynamics QP (Placo's ``DynamicsSolver``, or the
-momentum-aware :class:`~slip_gym.controllers.momentum_wbc.MomentumWbc` when the config
-has a ``momentum_wbc`` section), **actuate** (the joint torques as MuJoCo motor
-controls, pushes at the pelvis, one MuJoCo step) and **log**. A :class:`FallDetector`
-with the config's ``fall`` thresholds ends a run.
+task targets), **solve** the inverse-dynamics QP of the loop's whole-body controller (a
+:data:`CONTROLLERS` entry: Placo's ``DynamicsSolver`` or the momentum-aware
+:class:`~slip_gym.controllers.momentum_wbc.MomentumWbc`), **actuate** (the joint torques
+as MuJoCo motor controls, pushes at the pelvis, one MuJoCo step) and **log**. A
+:class:`FallDetector` with the config's ``fall`` thresholds ends a run.
 
 Hopping on two legs is a SLIP with its stance point at the midpoint of the soles:
 
@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -49,6 +50,8 @@ from slip_gym.robots import g1
 from slip_gym.slip import SlipParams
 
 __all__ = [
+    "CONTROLLERS",
+    "Controller",
     "FallDetector",
     "FallSettings",
     "G1Loop",
@@ -60,9 +63,12 @@ __all__ = [
     "Sensed",
     "StandGait",
     "StandSettings",
+    "config_controller",
     "hop_metrics",
     "humanoid_config_from_dict",
     "load_humanoid_config",
+    "momentum_controller",
+    "placo_controller",
     "stand_metrics",
 ]
 
@@ -180,6 +186,43 @@ def humanoid_config_from_dict(data: dict[str, Any], path: str) -> HumanoidConfig
         momentum=momentum,
         fall=sections["fall"],
     )
+
+
+#: A whole-body controller of :class:`G1Loop`: ``controller(robot, config, posture)``
+#: builds it on the loop's Placo robot from the config's gains and the posture [rad].
+Controller = Callable[[Any, HumanoidConfig, dict[str, float]], Any]
+
+
+def placo_controller(robot: Any, config: HumanoidConfig,
+                     posture: dict[str, float]) -> PlacoWbc:
+    """Placo's ``DynamicsSolver`` with the config's ``wbc`` gains."""
+    return PlacoWbc(robot, config.gains, posture)
+
+
+def momentum_controller(robot: Any, config: HumanoidConfig,
+                        posture: dict[str, float]) -> MomentumWbc:
+    """The momentum-aware QP with the config's ``momentum_wbc`` gains.
+
+    Raises:
+        ValueError: the config has no ``momentum_wbc`` section.
+    """
+    if config.momentum is None:
+        raise ValueError("the momentum_wbc controller needs a momentum_wbc section in the "
+                         "humanoid config")
+    return MomentumWbc(robot, config.momentum, posture)
+
+
+#: the whole-body controllers by name
+CONTROLLERS: dict[str, Controller] = {
+    "placo_wbc": placo_controller,
+    "momentum_wbc": momentum_controller,
+}
+
+
+def config_controller(config: HumanoidConfig) -> str:
+    """The name of the controller a config's sections configure: ``momentum_wbc`` with a
+    ``momentum_wbc`` section, else ``placo_wbc``."""
+    return "placo_wbc" if config.momentum is None else "momentum_wbc"
 
 
 @dataclass
@@ -433,9 +476,13 @@ class G1Loop:
         config: robot, template, QP gains and gait settings.
         gait: ``"stand"``, ``"hop"`` or a :class:`Gait` (running:
             :class:`~slip_gym.controllers.running.RunGait`).
+        controller: the whole-body controller, a name in :data:`CONTROLLERS` or a
+            :data:`Controller`; None: the one the config configures
+            (:func:`config_controller`).
     """
 
-    def __init__(self, config: HumanoidConfig, gait: str | Gait = "stand") -> None:
+    def __init__(self, config: HumanoidConfig, gait: str | Gait = "stand",
+                 controller: str | Controller | None = None) -> None:
         import mujoco
 
         if isinstance(gait, str):
@@ -444,9 +491,21 @@ class G1Loop:
             gait = StandGait() if gait == "stand" else HopGait(config.hop)
         elif not isinstance(gait, Gait):
             raise TypeError(f"gait must be 'stand', 'hop' or a Gait, got {gait!r:.80}")
+        if controller is None:
+            controller = config_controller(config)
+        if isinstance(controller, str):
+            if controller not in CONTROLLERS:
+                raise ValueError(f"controller must be one of {sorted(CONTROLLERS)} or a "
+                                 f"callable, got {controller!r}")
+            controller = CONTROLLERS[controller]
+        elif not callable(controller):
+            raise TypeError(f"controller must be one of {sorted(CONTROLLERS)} or a callable, "
+                            f"got {controller!r:.80}")
         self.mujoco = mujoco
         self.config = config
         self.gait = gait
+        #: builds :attr:`wbc` on the robot (a :data:`Controller`)
+        self.controller = controller
         self.model = g1.make_mujoco_model()
         self.data = mujoco.MjData(self.model)
         self.robot = g1.make_placo_robot()
@@ -456,10 +515,7 @@ class G1Loop:
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
         self.place_initial_state(0.0)
-        if config.momentum is not None:
-            self.wbc = MomentumWbc(self.robot, config.momentum, self.posture)
-        else:
-            self.wbc = PlacoWbc(self.robot, config.gains, self.posture)
+        self.wbc = controller(self.robot, config, self.posture)
         self.fall_detector = FallDetector(config.fall, self.model)
         self.phases = PhaseMachine()
         self.com_velocity = np.zeros(3)

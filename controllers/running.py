@@ -53,6 +53,7 @@ import numpy as np
 
 from slip_gym.config import CONFIG_DIR, check_keys, load_yaml
 from slip_gym.controllers.g1_loop import (
+    Controller,
     G1Loop,
     Gait,
     HumanoidConfig,
@@ -659,11 +660,16 @@ class G1Runner(G1Loop):
     Args:
         config: the run config (:func:`load_run_config`).
         initial_speed: the first apex speed [m/s] (default ``run.initial_speed``).
+        initial_energy: the template energy [J] of the first apex (None: the template's
+            ``E``).
+        controller: the whole-body controller (see :class:`G1Loop`).
     """
 
     def __init__(self, config: RunConfig, initial_speed: float | None = None,
-                 initial_energy: float | None = None) -> None:
-        super().__init__(config.humanoid, RunGait(config.run, initial_speed, initial_energy))
+                 initial_energy: float | None = None,
+                 controller: str | Controller | None = None) -> None:
+        super().__init__(config.humanoid, RunGait(config.run, initial_speed, initial_energy),
+                         controller)
 
     @property
     def strides(self) -> list[Stride]:

@@ -84,11 +84,14 @@ _ENVS = {
     # as the planar env: a mean velocity error of 1 % over 200 strides, no failure
     "slip_gym/SlipReturnMap3D-v0": (
         "slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv", 200, -2.0),
-    "slip_gym/HumanoidRun-v0": ("slip_gym.envs.humanoid_run_v0:HumanoidRunEnv", 60, None),
-    "slip_gym/HumanoidRun-v1": ("slip_gym.envs.humanoid_run_v1:HumanoidRunV1Env", 60, None),
-    "slip_gym/HumanoidRun-v2": ("slip_gym.envs.humanoid_run_v2:HumanoidRunV2Env", 60, None),
+    "slip_gym/HumanoidRun-v0": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, None),
+    "slip_gym/HumanoidRun-v1": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, None),
+    "slip_gym/HumanoidRun-v2": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, None),
 }
+#: the humanoid ids are configurations of one env (slip_gym.envs.humanoid_run.VERSIONS)
+_KWARGS = {f"slip_gym/HumanoidRun-{v}": {"version": v} for v in ("v0", "v1", "v2")}
 for _id, (_entry, _steps, _threshold) in _ENVS.items():
     if _id not in registry:
         register(id=_id, entry_point=_entry, max_episode_steps=_steps,
-                 reward_threshold=_threshold, additional_wrappers=(EPISODE_HORIZON,))
+                 reward_threshold=_threshold, additional_wrappers=(EPISODE_HORIZON,),
+                 kwargs=_KWARGS.get(_id, {}))

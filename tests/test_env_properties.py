@@ -14,8 +14,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import slip_gym  # noqa: F401  (registers the envs)
-from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
-from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
+from slip_gym.envs.humanoid_run import HumanoidRunEnv
 from slip_gym.envs.slip_return_map_3d_v0 import SlipReturnMap3DEnv
 from slip_gym.envs.slip_return_map_v0 import SlipReturnMapEnv
 
@@ -40,7 +39,7 @@ SLIP_3D_ARGS = ("params", "angle_min", "angle_max", "azimuth_max", "speed_range"
 STATUSES = {"ok", "no_touchdown", "fall", "no_flight", "backward", "invalid_state"}
 HUMANOID_ARGS = ("run_config", "params", "speed_range", "target_band",
                  "target_hold_strides", "failure_penalty", "max_stride_seconds",
-                 "render_mode", "width", "height", "max_episode_steps")
+                 "render_mode", "width", "height", "max_episode_steps", "version")
 ACCEPTED = (TypeError, ValueError)
 
 
@@ -120,8 +119,8 @@ def test_humanoid_constructor(name, value):
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(HUMANOID_ARGS), anything)
 def test_humanoid_v1_constructor(name, value):
-    """v1 takes and checks v0's arguments (construction only)."""
-    _try(lambda: HumanoidRunV1Env(**{name: value}), name)
+    """The v1 configuration takes and checks the same arguments (construction only)."""
+    _try(lambda: HumanoidRunEnv(**{"version": "v1", name: value}), name)
 
 
 @pytest.fixture(scope="module")

@@ -439,13 +439,12 @@ def test_render_fps_is_the_rate_frames_are_drawn_at():
     share), in steps of 1/4096 s; rgb_array_list: the runner draws every round(1 / (30
     dt)) = 33 ticks of 1 ms, so 30.3 frames per second of simulated time, not 30 (a 1 %
     drift of the clip)."""
-    from slip_gym.envs.humanoid_run_v0 import HumanoidRunEnv
-    from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
+    from slip_gym.envs.humanoid_run import VERSIONS
     from slip_gym.slip.analysis import stride_period
 
-    for env_id, cls in (("slip_gym/HumanoidRun-v0", HumanoidRunEnv),
-                        ("slip_gym/HumanoidRun-v1", HumanoidRunV1Env)):
-        slip = load_slip_config(cls.PARAMS)
+    for env_id, version in (("slip_gym/HumanoidRun-v0", VERSIONS["v0"]),
+                            ("slip_gym/HumanoidRun-v1", VERSIONS["v1"])):
+        slip = load_slip_config(version.params)
         env = gym.make(env_id, render_mode="rgb_array")
         seconds = env.unwrapped.stride_seconds
         assert env.metadata["render_fps"] == 1.0 / seconds
@@ -454,10 +453,10 @@ def test_render_fps_is_the_rate_frames_are_drawn_at():
         periods = [stride_period(slip.params, v, slip.angle_min, slip.angle_max)
                    for v in speeds]
         mean = np.trapezoid(periods, speeds) / 0.6
-        assert abs(seconds - cls.stride_time_ratio * mean) <= 0.003
+        assert abs(seconds - version.stride_time_ratio * mean) <= 0.003
         # one speed: that speed's stride; a faster band: shorter strides, a higher rate
         one = gym.make(env_id, render_mode="rgb_array", target_band=(0.95, 0.95))
-        assert abs(one.unwrapped.stride_seconds - cls.stride_time_ratio * stride_period(
+        assert abs(one.unwrapped.stride_seconds - version.stride_time_ratio * stride_period(
             slip.params, 0.95, slip.angle_min, slip.angle_max)) <= 0.003
         fast = gym.make(env_id, render_mode="rgb_array", target_band=(1.0, 1.15))
         assert fast.metadata["render_fps"] > one.metadata["render_fps"] > env.metadata[
@@ -476,7 +475,7 @@ def test_moviepy_writes_every_frame_at_the_render_fps():
     pytest.importorskip("moviepy")
     from moviepy.video.io.ImageSequenceClip import ImageSequenceClip
 
-    from slip_gym.envs.humanoid_run_v0 import _whole_frames
+    from slip_gym.envs.humanoid_run import _whole_frames
 
     frame = np.zeros((2, 2, 3), np.uint8)
 

@@ -14,7 +14,7 @@ pytest.importorskip("placo")
 import slip_gym  # noqa: F401
 from slip_gym.controllers.momentum_wbc import MomentumWbc
 from slip_gym.controllers.running import PUSH_DURATION, G1Runner, load_run_config
-from slip_gym.envs.humanoid_run_v1 import parse_pushes
+from slip_gym.envs.humanoid_run import parse_pushes
 
 
 def test_registered_with_the_v0_spaces_on_its_own_slip_set():
@@ -70,12 +70,13 @@ def test_the_slip_set_covers_the_band_and_the_drift_below_it():
 
 def test_a_run_config_without_the_momentum_qp_is_refused():
     from slip_gym.config import CONFIG_DIR
-    from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
+    from slip_gym.envs.humanoid_run import HumanoidRunEnv
 
     with pytest.raises(ValueError, match="momentum_wbc"):
-        HumanoidRunV1Env(run_config=CONFIG_DIR / "humanoid" / "g1_run.yaml", params="g1")
+        HumanoidRunEnv(version="v1", run_config=CONFIG_DIR / "humanoid" / "g1_run.yaml",
+                       params="g1")
     with pytest.raises(ValueError, match="differs from the run config"):  # v0's template
-        HumanoidRunV1Env(run_config=CONFIG_DIR / "humanoid" / "g1_run.yaml")
+        HumanoidRunEnv(version="v1", run_config=CONFIG_DIR / "humanoid" / "g1_run.yaml")
 
 
 @pytest.mark.parametrize("pushes, match", [

@@ -16,7 +16,7 @@ pytest.importorskip("placo")
 import slip_gym  # noqa: F401
 from slip_gym.agents.builder import build_agent
 from slip_gym.config import CONFIG_DIR, load_energy_policy, load_slip_config
-from slip_gym.envs.humanoid_run_v2 import HumanoidRunV2Env
+from slip_gym.envs.humanoid_run import HumanoidRunEnv
 from slip_gym.slip import energy_return_map
 
 
@@ -100,14 +100,14 @@ def test_a_set_without_an_energy_policy_or_a_conservative_stance_is_refused(tmp_
     text = (CONFIG_DIR / "slip" / "g1_v2.yaml").read_text()
     no_policy.write_text(text[:text.index("energy_policy:")])
     with pytest.raises(ValueError, match="energy_policy"):
-        HumanoidRunV2Env(params=str(no_policy))
+        HumanoidRunEnv(version="v2", params=str(no_policy))
     with pytest.raises(ValueError, match="run config's template"):
-        HumanoidRunV2Env(params="g1")
+        HumanoidRunEnv(version="v2", params="g1")
     text = (CONFIG_DIR / "humanoid" / "g1_run_v2.yaml").read_text()
     bottom = tmp_path / "bottom.yaml"
     bottom.write_text(text.replace("energy_regulation: push", "energy_regulation: bottom"))
     with pytest.raises(ValueError, match="energy_regulation: push"):
-        HumanoidRunV2Env(run_config=bottom)
+        HumanoidRunEnv(version="v2", run_config=bottom)
 
 
 def test_the_stride_feedbacks_learn_from_the_measured_strides():
@@ -115,7 +115,7 @@ def test_the_stride_feedbacks_learn_from_the_measured_strides():
     after completed strides, on top of the feed-forward; the template's foot is the
     ankle's point on the floor (``pivot_offset`` -0.035 m behind the sole centre); the
     pelvis leans forward with speed."""
-    run = HumanoidRunV2Env().run_config.run
+    run = HumanoidRunEnv(version="v2").run_config.run
     assert run.pivot_offset == -0.035
     assert run.touchdown_angle_gain > 0 and run.energy_feedback_gain > 0
     assert run.template_feedback_gain > 0

@@ -29,6 +29,10 @@ import numpy as np
 import pytest
 
 import slip_gym  # noqa: F401  (registers the envs)
+from slip_gym.config import CONFIG_DIR
+from slip_gym.controllers.momentum_wbc import MomentumWbc
+from slip_gym.controllers.placo_wbc import PlacoWbc
+from slip_gym.envs.humanoid_run import VERSIONS, HumanoidRunEnv
 from slip_gym.slip.return_map import return_map_codes
 
 STRIDES = 4
@@ -159,3 +163,41 @@ def test_identical_behaviour(version: str) -> None:
         env.close()
     assert again == first, f"{version}: a second reset runs another episode"
     assert first == DIGESTS[version], f"{version}: digest {first}"
+    wbc = {"v0": PlacoWbc, "v1": MomentumWbc, "v2": MomentumWbc}[version]
+    assert type(env.unwrapped.runner.wbc) is wbc
+
+
+def test_one_env_class_the_versions_are_configurations():
+    """Every humanoid id makes the one HumanoidRunEnv with its version's configuration;
+    no class derives from it, and it derives from no other env."""
+    for key, version in VERSIONS.items():
+        spec = gym.spec(f"slip_gym/HumanoidRun-{key}")
+        assert spec.entry_point == "slip_gym.envs.humanoid_run:HumanoidRunEnv"
+        assert spec.kwargs == {"version": key}
+        env = gym.make(f"slip_gym/HumanoidRun-{key}").unwrapped
+        assert type(env) is HumanoidRunEnv and env.version is version
+        assert env.PARAMS == version.params
+        assert (env.policy is not None) == (version.template == "energy")
+    assert HumanoidRunEnv.__subclasses__() == []
+    assert [b.__name__ for b in HumanoidRunEnv.__bases__] == ["PlanarStrideTask", "Env"]
+
+
+def test_a_version_is_composed_of_its_parts(tmp_path):
+    """A configuration of parts of the registered ones builds; bad parts and a run
+    config that does not configure the controller are refused, naming the value."""
+    mixed = dataclasses.replace(VERSIONS["v1"], name="v0's parts, v1's stride time", controller="placo_wbc",
+                                run_config="g1_run.yaml", params="g1", pushes=False)
+    env = HumanoidRunEnv(version=mixed)
+    assert env.version.controller == "placo_wbc" and env.PARAMS == "g1"
+    with pytest.raises(ValueError, match=r"version must be one of.*'v9'"):
+        HumanoidRunEnv(version="v9")
+    with pytest.raises(ValueError, match=r"controller must be one of.*'osc'"):
+        dataclasses.replace(VERSIONS["v0"], controller="osc")
+    with pytest.raises(ValueError, match=r"template must be one of.*'spring'"):
+        dataclasses.replace(VERSIONS["v0"], template="spring")
+    with pytest.raises(ValueError, match="exactly one of stride_time_ratio"):
+        dataclasses.replace(VERSIONS["v0"], stride_seconds=0.3)
+    with pytest.raises(ValueError, match="has a momentum_wbc section"):
+        HumanoidRunEnv(run_config=CONFIG_DIR / "humanoid" / "g1_run_v1.yaml", params="g1_v1")
+    with pytest.raises(ValueError, match=r"options.*pushes"):
+        gym.make("slip_gym/HumanoidRun-v0").reset(seed=0, options={"pushes": []})

@@ -206,7 +206,7 @@ def test_the_checker_sees_an_arrow_up_and_a_function_level_import(tmp_path):
     assert layer_of("slip_gym.compare.runner") > layer_of("slip_gym.slip.fake")
     assert layer_of("slip_gym") < layer_of("slip_gym.config") < layer_of("slip_gym.robots")
     assert layer_of("slip_gym.agents.ppo") == layer_of("slip_gym.controllers.running")
-    assert layer_of("slip_gym.envs.humanoid_run_v0") < layer_of("slip_gym.compare.runner")
+    assert layer_of("slip_gym.envs.humanoid_run") < layer_of("slip_gym.compare.runner")
     assert layer_of("slip_gym.compare.runner") < layer_of("slip_gym.commands.train")
     assert layer_of("slip_gym.newmodule") is None
     assert unexplained_function_imports(bad) == [5, 6]

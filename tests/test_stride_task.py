@@ -132,7 +132,7 @@ def test_humanoid_v1_takes_the_limit_and_refuses_pickle():
     env = gym.make("slip_gym/HumanoidRun-v1", max_episode_steps=9).unwrapped
     assert env.episode_horizon == 9
     for attempt in (lambda: pickle.dumps(env), lambda: copy.deepcopy(env)):
-        with pytest.raises(TypeError, match="HumanoidRunV1Env cannot be pickled"):
+        with pytest.raises(TypeError, match="HumanoidRunEnv cannot be pickled"):
             attempt()
     with pytest.raises(ValueError, match="options"):
         env.reset(seed=0, options={"other": 1})

@@ -85,9 +85,9 @@ def _make_agent(name: str, params: Any, slip: str) -> Any:
 
 def _run_strides(args: argparse.Namespace) -> int:
     # imported on use: `slip-gym --help` imports every command module
-    from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
+    from slip_gym.envs.humanoid_run import HumanoidRunEnv
 
-    env = HumanoidRunV1Env(run_config=args.config)
+    env = HumanoidRunEnv(run_config=args.config, version="v1")
     agent = _make_agent(args.agent or "deadbeat", env.slip_params, env.PARAMS)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})

@@ -1,0 +1,671 @@
+"""``slip_gym/HumanoidRun-v0``, ``-v1`` and ``-v2``: the G1 humanoid running, one step per
+stride, three configurations of one env.
+
+One step is one stride of the robot, flight apex to flight apex, simulated by the 1 kHz
+MuJoCo + whole-body-QP loop of :class:`controllers.running.G1Runner` (flight, touchdown,
+one-leg stance, lift-off). Observation and action are those of ``SlipReturnMap-v0``:
+``[apex_speed, target_speed]`` (m/s; the apex forward CoM speed *measured on the
+robot*) and ``[touchdown_angle]`` (rad from the horizontal), so every agent plugs in
+unchanged. :class:`HumanoidRunEnv` is composed of a run config (the robot's gait
+settings, ``configs/humanoid/``), a SLIP set (the template and the bounds,
+``configs/slip/``; ``env.unwrapped.slip_params``), a whole-body controller and a
+template kind; a :class:`HumanoidRunVersion` names them, and each registered id is one
+of :data:`VERSIONS`:
+
+======  ==================  ========  ============  ============  ======
+id      run config          SLIP set  controller    template      pushes
+======  ==================  ========  ============  ============  ======
+v0      ``g1_run.yaml``     ``g1``    placo_wbc     conservative  no
+v1      ``g1_run_v1.yaml``  ``g1_v1`` momentum_wbc  conservative  yes
+v2      ``g1_run_v2.yaml``  ``g1_v2`` momentum_wbc  energy        yes
+======  ==================  ========  ============  ============  ======
+
+Controllers (:data:`controllers.g1_loop.CONTROLLERS`): ``placo_wbc`` is Placo's
+``DynamicsSolver`` with the run config's ``wbc`` gains; ``momentum_wbc`` is
+:class:`~slip_gym.controllers.momentum_wbc.MomentumWbc`, a QP that regulates the
+centroidal angular momentum (CAM) and weighs the sole moments per axis, so the momentum
+left at lift-off is removed through the centre of pressure instead of pulling the CoM
+off the template; it needs the run config's ``momentum_wbc`` section and adds the
+``info`` keys ``angular_momentum_touchdown`` and ``angular_momentum_liftoff``, the CAM
+vector [kg m^2/s] about the CoM in world axes at the controller's touchdown and lift-off
+of that stride (NaN where the stride did not get there).
+
+Templates: ``conservative`` is the planar SLIP of :mod:`slip_gym.slip.return_map` at the
+SLIP set's energy; targets are drawn from the speeds it reaches from the measured apex
+speed. ``energy`` is the energy-regulating SLIP of :mod:`slip_gym.slip.return_map_energy`:
+before each stride the env asks the stance for the energy of the SLIP set's
+:class:`~slip_gym.slip.energy_policy.ApexHeightPolicy` (its ``energy_policy`` section),
+
+    v_cmd = v + clip(v_target - v, -speed_step, speed_step)
+    E'    = min(m g h* + m v_cmd^2 / 2, E_max),
+
+and the stance reference's rest length changes at maximum compression so that it ends
+with ``E'`` (the run config's ``energy_regulation: push``, see
+:class:`~slip_gym.controllers.slip_embedding.StanceReference`). A speed change then
+costs no apex height; targets are drawn uniformly from the band (every speed is a target
+at constant height); the agents of the energy template (``deadbeat_energy``,
+``lookup_table_energy``, ``inverse_net_energy``) know ``E'`` from the observation. It
+adds the ``info`` keys ``energy`` [J], the CoM's ``m g z + m v^2 / 2`` at the apex the
+observation shows (also in the reset's ``info``), and ``next_energy`` [J], the ``E'``
+the stride was asked for; ``slip_prediction`` is the energy-regulating template's next
+apex speed from the measured apex.
+
+Reward (terms in ``info``), as in ``SlipReturnMap-v0``::
+
+    reward          = reward_tracking + reward_failure
+    reward_tracking = -|v_next - v_target| / v_target              (0 on a failed stride)
+    reward_failure  = -failure_penalty * n_left                    (0 on a successful stride)
+
+``n_left`` counts against the episode limit in force (the ``TimeLimit`` of
+``gym.make(..., max_episode_steps=H)``, else the constructor's ``max_episode_steps``,
+else 60; :mod:`slip_gym.envs.stride_task`). A stride fails, terminating the episode,
+with status ``backward`` when its next apex has a negative forward speed, or on a fall
+(``status`` ``fall_pelvis_height``: pelvis below 0.4 m; ``fall_trunk_tilt``: pelvis z
+axis over 45 deg from the vertical, a yaw does not count; ``fall_body_contact``: a body
+other than the feet reaches the floor) or when no apex follows within
+``max_stride_seconds`` (``timeout``).
+
+Reset: the robot starts at a flight apex with forward speed ``apex_speed`` (option, or
+drawn from ``speed_range``, by default the SLIP set's target band ``target_min`` to
+``target_max``, its speed bounds unless it sets them), its CoM at the template's apex
+height for that speed (the energy template: the policy's apex height) plus
+``initial_drop`` of the run config (the legs in the bent standing posture). So the first
+observation is the requested speed exactly; later ones are measured.
+``options={"target_schedule": [...]}`` gives one target per stride (the last one held);
+without it targets are drawn every ``target_hold_strides`` strides within
+``target_band``.
+
+Pushes for robustness tests (the versions with ``pushes``)::
+
+    env.reset(options={"pushes": [{"stride": 5, "time": 0.05, "impulse": [10, 0, 0]}]})
+
+applies the impulse [N s] (world frame) to the pelvis as a constant force over
+:data:`~slip_gym.controllers.running.PUSH_DURATION` (0.1 s), starting ``time`` [s]
+after the apex that starts stride ``stride`` (0-based); a push may outlast its stride.
+``info["push_impulse"]`` is the total impulse of the pushes scheduled for that stride.
+
+``info`` per stride: ``next_apex_speed``, ``target_speed``, ``next_target_speed``,
+``touchdown_angle``, ``measured_touchdown_angle`` (the CoM-to-sole angle at the
+measured touchdown [rad]), ``apex_height`` (of the next apex, CoM [m]), ``flight_time`` (s
+with both soles unloaded in MuJoCo within the stride: the end of the flight it starts
+in plus the start of the flight it ends in), ``stance_time`` (controller touchdown to
+lift-off [s]), ``slip_prediction`` (the template's next apex speed from the same apex
+speed and angle, NaN where the template fails), ``peak_ground_force`` [N],
+``qp_failures`` (ticks whose QP failed: the last valid torques were sent),
+``joint_limit_fallbacks`` (ticks solved only without Placo's joint-limit constraints,
+see ``joint_limit_fallback`` in the run config), ``torque_saturation_time`` [s] (any
+joint within 1 % of its limit), ``peak_torque_ratio``, ``status``, ``tracking_error``,
+``reward_tracking``, ``reward_failure``, ``sim_time`` [s], and those of the controller,
+the template and the pushes above.
+
+``render_mode="rgb_array"``: MuJoCo's offscreen renderer, a camera tracking the pelvis
+(set ``MUJOCO_GL=egl`` without a display), one frame per step (the apex a stride ends
+at); ``metadata["render_fps"]`` is ``1 / stride_seconds``, the robot's mean stride time:
+on the conservative versions over the env's ``target_band`` (the template's stride
+periods over the band times the share the robot measured, the version's
+``stride_time_ratio``; 0.36 s on v1, 0.30 s on v0 for the default band), on v2 the
+version's measured ``stride_seconds`` (0.32 s), so ``RecordVideo`` (one frame per step
+and one at reset, written at the ``render_fps`` it reads when it wraps the env) plays a
+default episode at about the simulated pace: within 7 % on v1 over six seeds. One rate
+holds for the whole env: a v1 stride lasts 0.40 s at 0.55 m/s and 0.30 s at 1.15 m/s,
+so for a clip at one speed make the env with ``target_band=(v, v)`` (and reset with
+that speed's ``target_schedule``). For every frame of a stride,
+``render_mode="rgb_array_list"``: ``render()`` returns the frames drawn every 33 ms of
+simulated time (``frame_fps`` 30 rounded to the 1 ms ticks; ``render_fps`` is 30.3)
+during the steps since the last call, for ``gymnasium.utils.save_video.save_video(frames,
+fps=env.metadata["render_fps"])``: a real-time video.
+
+Version history:
+
+* v2: the G1 changing speed at constant apex height: v1's controller on the energy
+  template of the SLIP set ``g1_v2`` (0.5-1.5 m/s, speed changes of up to 0.3 m/s a
+  stride), whose run config ``g1_run_v2.yaml`` puts the template's foot at the ankle,
+  turns on the gait's stride-to-stride feedbacks on the touchdown angle, the stance
+  energy and the next apex speed
+  (:meth:`~slip_gym.controllers.running.RunGait.learn_touchdown`,
+  :meth:`~slip_gym.controllers.running.RunGait.adapt`) with what they settle to at each
+  speed applied ahead (:meth:`~slip_gym.controllers.running.RunGait.feedforward`), and
+  leans the pelvis forward with speed: the flights stay long over the whole band, where
+  the conservative template's fastest apexes fly under 60 ms. Added ``info`` keys
+  ``energy`` and ``next_energy``.
+* v1: the momentum-aware QP (``configs/humanoid/g1_run_v1.yaml``) on the SLIP set
+  ``g1_v1`` (v0's ``g1`` with 3 J more energy and touchdown angles up to 87 deg; agents
+  are built or trained for it with ``--params g1_v1``). Added the ``pushes`` reset
+  option and the ``info`` keys ``angular_momentum_touchdown``,
+  ``angular_momentum_liftoff`` and ``push_impulse``.
+* v0: the first version: Placo's ``DynamicsSolver`` on the conservative template of the
+  SLIP set ``g1`` (``configs/humanoid/g1_run.yaml``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from slip_gym.config import CONFIG_DIR, load_energy_policy, load_slip_config
+from slip_gym.controllers.g1_loop import CONTROLLERS, config_controller
+from slip_gym.controllers.running import G1Runner, load_run_config
+from slip_gym.envs.stride_task import (
+    PlanarStrideTask,
+    check_options,
+    check_seed,
+    check_task_options,
+    int_arg,
+    number_arg,
+    refuse_copy,
+    speed_pair_arg,
+    stride_rate,
+    stride_status,
+    task_config,
+)
+from slip_gym.robots.g1 import ContactSettings
+from slip_gym.slip.analysis import stride_period
+from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import return_map
+from slip_gym.slip.return_map_energy import energy_return_map
+
+__all__ = ["VERSIONS", "HumanoidRunEnv", "HumanoidRunVersion", "parse_pushes"]
+
+#: angles sampled to find the speeds the template reaches (as ``SlipReturnMap-v0``)
+_REACHABLE_SAMPLES = 9
+
+
+def _whole_frames(seconds: float) -> float:
+    """The frame time nearest to ``seconds`` [s] in steps of 1/4096 s, ``T``, at which
+    moviepy writes every frame: ``RecordVideo`` writes ``ImageSequenceClip(frames,
+    fps=1 / T)``, which lasts the sum of ``1 / fps`` over its frames and writes
+    ``int(duration * fps)`` of them. That is every frame where ``1 / fps`` is ``T`` again
+    (a multiple of 1/4096, so the sum is exact) and the float ``fps`` is not below the
+    exact ``1 / T``; at other rates the sum can round down and the last frame is dropped
+    (1/0.29 s writes 61 frames as 60)."""
+    k0 = max(round(seconds * 4096), 1)
+    for k in sorted(range(max(k0 - 64, 1), k0 + 65), key=lambda k: abs(k / 4096 - seconds)):
+        t = k / 4096
+        if 1.0 / (1.0 / t) == t and Fraction(1.0 / t) * Fraction(t) >= 1:
+            return t
+    return k0 / 4096  # pragma: no cover - every 64 steps hold some
+
+
+_PUSH_KEYS = {"stride", "time", "impulse"}
+#: the template kinds of :class:`HumanoidRunVersion`
+TEMPLATES = ("conservative", "energy")
+
+
+@dataclasses.dataclass(frozen=True)
+class HumanoidRunVersion:
+    """One configuration of :class:`HumanoidRunEnv` (the module docstring).
+
+    Attributes:
+        name: the id it is registered as, for messages (``HumanoidRun-v1``).
+        run_config: the default run config, a file name in ``configs/humanoid/``.
+        params: the default SLIP set (a name in ``configs/slip/``).
+        controller: the whole-body controller, a name in
+            :data:`controllers.g1_loop.CONTROLLERS`.
+        template: ``"conservative"`` or ``"energy"`` (the energy-regulating SLIP of the
+            SLIP set's ``energy_policy``).
+        pushes: whether ``reset`` takes the ``pushes`` option (and ``info`` has
+            ``push_impulse``).
+        stride_time_ratio: the robot's apex-to-apex time over the template's stride
+            period at the same apex speed [-], measured with deadbeat over default
+            episodes; ``rgb_array`` draws one frame per stride at the mean over the
+            target band (:attr:`HumanoidRunEnv.stride_seconds`). None where
+            ``stride_seconds`` is given.
+        stride_seconds: the robot's mean apex-to-apex time [s] measured over default
+            episodes, used as it is instead (None: from ``stride_time_ratio``).
+    """
+
+    name: str
+    run_config: str
+    params: str
+    controller: str
+    template: str
+    pushes: bool
+    stride_time_ratio: float | None = None
+    stride_seconds: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"HumanoidRunVersion.controller must be one of "
+                             f"{sorted(CONTROLLERS)}, got {self.controller!r}")
+        if self.template not in TEMPLATES:
+            raise ValueError(f"HumanoidRunVersion.template must be one of {list(TEMPLATES)}, "
+                             f"got {self.template!r}")
+        timing = [x for x in (self.stride_time_ratio, self.stride_seconds) if x is not None]
+        if len(timing) != 1 or not (math.isfinite(timing[0]) and timing[0] > 0.0):
+            raise ValueError("HumanoidRunVersion needs exactly one of stride_time_ratio and "
+                             f"stride_seconds, finite and > 0, got {self.stride_time_ratio!r} "
+                             f"and {self.stride_seconds!r}")
+
+
+#: the registered configurations, ``slip_gym/HumanoidRun-<key>``
+VERSIONS: dict[str, HumanoidRunVersion] = {
+    # seeds 0-2: 26 strides before the falls, sum of the robot's times over the sum of
+    # the template's
+    "v0": HumanoidRunVersion("HumanoidRun-v0", "g1_run.yaml", "g1", "placo_wbc",
+                             "conservative", pushes=False, stride_time_ratio=0.89),
+    # seeds 0-3, 240 strides
+    "v1": HumanoidRunVersion("HumanoidRun-v1", "g1_run_v1.yaml", "g1_v1", "momentum_wbc",
+                             "conservative", pushes=True, stride_time_ratio=1.003),
+    # deadbeat_energy, seeds 100-119 x 60 strides (0.316 s)
+    "v2": HumanoidRunVersion("HumanoidRun-v2", "g1_run_v2.yaml", "g1_v2", "momentum_wbc",
+                             "energy", pushes=True, stride_seconds=0.32),
+}
+
+
+def parse_pushes(pushes: Any) -> list[tuple[int, float, np.ndarray]]:
+    """Check a ``pushes`` reset option and return ``(stride, time, impulse)`` tuples.
+
+    Raises:
+        ValueError: naming the push and the field that is not a non-negative integer
+            stride, a finite non-negative time [s] or three finite impulse components.
+    """
+    if isinstance(pushes, str | bytes | Mapping) or not isinstance(pushes, Sequence):
+        raise ValueError(f"pushes must be a list of dicts, got {pushes!r}")
+    out = []
+    for i, push in enumerate(pushes):
+        if not isinstance(push, Mapping):
+            raise ValueError(f"pushes[{i}] must be a dict with {sorted(_PUSH_KEYS)}, "
+                             f"got {push!r}")
+        keys = set(push)
+        if keys != _PUSH_KEYS:
+            raise ValueError(f"pushes[{i}] must have exactly the keys {sorted(_PUSH_KEYS)}, "
+                             f"got {sorted(map(str, keys))}")
+        stride = push["stride"]
+        if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 0:
+            raise ValueError(f"pushes[{i}].stride must be an integer >= 0, got {stride!r}")
+        t = push["time"]
+        if isinstance(t, bool) or not isinstance(t, int | float | np.number) or not (
+                math.isfinite(float(t)) and float(t) >= 0.0):
+            raise ValueError(f"pushes[{i}].time must be a finite number >= 0 [s], got {t!r}")
+        try:
+            impulse = np.asarray(push["impulse"], dtype=float)
+        except (TypeError, ValueError):
+            impulse = None
+        if impulse is None or impulse.shape != (3,) or not np.all(np.isfinite(impulse)):
+            raise ValueError(f"pushes[{i}].impulse must be three finite numbers [N s], "
+                             f"got {push['impulse']!r}")
+        out.append((int(stride), float(t), impulse))
+    return out
+
+
+class HumanoidRunEnv(PlanarStrideTask, gym.Env):
+    """The G1 running stride by stride (see the module docstring).
+
+    Args:
+        run_config: path of the running config (default the version's, in
+            ``configs/humanoid/``).
+        params: the SLIP set (name or YAML path) giving the template and the bounds, or
+            a :class:`SlipParams` (then the bounds of the version's SLIP set; not with the
+            energy template, whose policy is a section of the set); default the
+            version's; the parameters must equal the run config's ``slip`` section (the
+            robot is what it is).
+        speed_range, target_band, target_hold_strides, failure_penalty: as in
+            ``SlipReturnMap-v0``.
+        max_stride_seconds: simulated time [s] after which a stride without apex fails.
+        render_mode: ``None``, ``"rgb_array"`` or ``"rgb_array_list"``; ``width``/``height``
+            of the frames. ``target_band`` also sets the ``rgb_array`` frame rate (module
+            docstring).
+        max_episode_steps: the episode horizon of the failure penalty when no
+            ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
+        version: a key of :data:`VERSIONS` (``"v0"``, ``"v1"``, ``"v2"``) or a
+            :class:`HumanoidRunVersion`: the controller, the template kind, the pushes and
+            the defaults of ``run_config`` and ``params``.
+
+    The run config must configure the version's controller and nothing it leaves unused
+    (the ``momentum_wbc`` QP needs a ``momentum_wbc`` section, Placo's ``DynamicsSolver``
+    refuses one), and the energy template a stance with ``energy_regulation: push``.
+    The env holds a MuJoCo model and a Placo solver: it cannot be pickled or
+    deep-copied (a ``TypeError`` says so); make another one instead.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "rgb_array_list"],
+                                          "render_fps": 30}
+    #: frames per second of simulated time in ``rgb_array_list`` mode
+    frame_fps = 30.0
+    DEFAULT_HORIZON = 60
+
+    def __init__(
+        self,
+        run_config: str | Path | None = None,
+        params: str | Path | SlipParams | None = None,
+        speed_range: tuple[float, float] | None = None,
+        target_band: tuple[float, float] | None = None,
+        target_hold_strides: int = 5,
+        failure_penalty: float = 1.0,
+        max_stride_seconds: float = 2.0,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 360,
+        max_episode_steps: int | None = None,
+        version: str | HumanoidRunVersion = "v0",
+    ) -> None:
+        if isinstance(version, str) and version in VERSIONS:
+            version = VERSIONS[version]
+        elif not isinstance(version, HumanoidRunVersion):
+            raise ValueError(f"version must be one of {sorted(VERSIONS)} or a "
+                             f"HumanoidRunVersion, got {version!r:.80}")
+        #: the configuration this env runs
+        self.version = version
+        #: the name of the version's SLIP set (the default of ``params``)
+        self.PARAMS = version.params
+        self._init_episode_horizon(max_episode_steps)
+
+        if render_mode is not None and not (isinstance(render_mode, str)
+                                            and render_mode in self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None, 'rgb_array' or 'rgb_array_list', "
+                             f"got {render_mode!r:.80}")
+        if number_arg("max_stride_seconds", max_stride_seconds) <= 0.0:
+            raise ValueError(f"max_stride_seconds must be > 0, got {max_stride_seconds!r}")
+        width, height = int_arg("width", width, 1, 16384), int_arg("height", height, 1, 16384)
+        if run_config is not None and not isinstance(run_config, str | Path):
+            raise TypeError(f"run_config must be a path or None, got {run_config!r:.80}")
+        if run_config is None:
+            run_config = CONFIG_DIR / "humanoid" / version.run_config
+        params = self.PARAMS if params is None else params
+        if not isinstance(params, str | Path | SlipParams):
+            raise TypeError(f"params must be a SlipParams or the name of a SLIP set, got "
+                            f"{params!r:.80}")
+        try:
+            self.run_config = load_run_config(run_config)
+        except (OSError, ValueError) as err:
+            raise ValueError(f"run_config: {err}") from None
+        try:
+            slip = load_slip_config(self.PARAMS if isinstance(params, SlipParams) else params)
+        except (ValueError, FileNotFoundError) as err:
+            raise ValueError(f"params: {err}") from None
+        if isinstance(params, SlipParams) and params != slip.params:
+            raise ValueError(f"params {params} differ from the G1 template {slip.params}")
+        if target_band is None and speed_range is not None:
+            # the target band defaults to the start range: say which argument is bad
+            speed_pair_arg("speed_range", speed_range, slip.params.max_apex_speed)
+        if slip.params != self.run_config.humanoid.slip:
+            raise ValueError(
+                f"the SLIP set {params!r} ({slip.params}) differs from the run config's "
+                f"template ({self.run_config.humanoid.slip})"
+            )
+        # the targets are those the template reaches, within its bounds
+        cfg = task_config(slip.params, slip.angle_min, slip.angle_max,
+                          (slip.target_min, slip.target_max) if speed_range is None
+                          else speed_range)
+        band = check_task_options(cfg, None, [], target_hold_strides, failure_penalty,
+                                  _REACHABLE_SAMPLES, 2, target_band)
+        self._init_planar(cfg, band, target_hold_strides, failure_penalty, _REACHABLE_SAMPLES,
+                          0.0, render_mode)
+        #: the robot's mean stride time [s] over the target band (``rgb_array`` draws one
+        #: frame per stride at ``render_fps = 1 / stride_seconds``)
+        self.stride_seconds = self._stride_seconds()
+        if render_mode == "rgb_array_list":
+            fps = self._frame_rate()
+        elif render_mode == "rgb_array":
+            fps = 1.0 / self.stride_seconds
+        else:
+            fps = stride_rate(self.slip_params, cfg, self._angle_lo, self._angle_hi) or 2
+        self.metadata = {**self.metadata, "render_fps": fps}
+        self.max_stride_seconds = float(max_stride_seconds)
+        self.width, self.height = int(width), int(height)
+        self.runner = None
+        #: called as ``frame_callback(runner)`` at 30 Hz of simulated time inside a step
+        #: (video recording); None for none
+        self.frame_callback = None
+        self._renderer = None
+        self._frames: list[np.ndarray] = []
+        self._check_controller(run_config)
+        self._pushes: list[tuple[int, float, np.ndarray]] = []
+        self._reset_options = frozenset({"apex_speed", "target_schedule"}
+                                        | ({"pushes"} if version.pushes else set()))
+        #: the energy template's :class:`~slip_gym.slip.energy_policy.ApexHeightPolicy`
+        #: (None on the conservative template)
+        self.policy = None
+        if version.template == "energy":
+            self._setup_energy(run_config, params)
+
+    def _check_controller(self, run_config: str | Path) -> None:
+        """The run config configures the version's controller (``run_config``: its path,
+        for the message)."""
+        name, configured = self.version.controller, config_controller(self.run_config.humanoid)
+        if name == "momentum_wbc" and configured != name:
+            raise ValueError(f"run config {run_config} has no momentum_wbc section: "
+                             f"{self.version.name} runs on the momentum-aware QP")
+        if name != configured:
+            raise ValueError(f"run config {run_config} has a {configured} section, which "
+                             f"{self.version.name}'s {name} controller does not use")
+
+    def _setup_energy(self, run_config: str | Path, params: str | Path | SlipParams) -> None:
+        """The energy policy of the SLIP set ``params`` (its ``energy_policy`` section)
+        and a stance that regulates to it (``energy_regulation: push``)."""
+        if not isinstance(params, str | Path):
+            raise TypeError(f"params must be the name or path of a SLIP set with an "
+                            f"energy_policy section, got {params!r:.80}")
+        policy = load_energy_policy(params)
+        if policy is None:
+            raise ValueError(f"params: the SLIP set {params!r} has no energy_policy section")
+        if self.run_config.run.energy_regulation != "push":
+            raise ValueError(f"run config {run_config}: {self.version.name} needs "
+                             f"energy_regulation: push, got "
+                             f"{self.run_config.run.energy_regulation!r}")
+        policy.check_template(self.slip_params, self._angle_lo)
+        self.policy = policy
+        #: the energy [J] of the apex the observation shows
+        self.energy = math.nan
+        self._asked = math.nan
+
+    # -- helpers ------------------------------------------------------------------------
+
+    def _stride_seconds(self) -> float:
+        """The robot's mean apex-to-apex time [s] over the target band ``[v_lo, v_hi]``,
+        where the drawn targets lie::
+
+            T = c / (v_hi - v_lo) * integral of T_slip(v) dv over [v_lo, v_hi]
+
+        with ``T_slip`` the template's stride period at apex speed ``v``
+        (:func:`~slip_gym.slip.analysis.stride_period`, trapezoids on 9 speeds; ``v_lo``
+        alone for a one-speed band) and ``c`` the version's ``stride_time_ratio``, the
+        robot's measured share of it, as a rate moviepy writes every frame at
+        (:func:`_whole_frames`); the version's ``stride_seconds`` where it gives one."""
+        if self.version.stride_seconds is not None:
+            return _whole_frames(self.version.stride_seconds)
+        lo, hi = self.target_band
+        speeds = np.linspace(lo, hi, 9) if hi > lo else np.array([lo])
+        periods = np.array([stride_period(self.slip_params, float(v), self._angle_lo,
+                                          self._angle_hi) for v in speeds])
+        ok = np.isfinite(periods) & (periods > 0.0)
+        if not ok.any():  # no template stride holds these speeds: 2 fps, as without render
+            return 0.5
+        if ok.all() and speeds.size > 1:
+            mean = float(np.trapezoid(periods, speeds)) / (hi - lo)
+        else:
+            mean = float(periods[ok].mean())
+        return _whole_frames(self.version.stride_time_ratio * mean)
+
+    def _frame_rate(self) -> float:
+        """Frames per second of ``rgb_array_list``: the runner draws every ``round(1 /
+        (frame_fps dt))`` ticks of ``dt``, so 1 / (that many ticks) [Hz] (30.3 at 1 kHz)."""
+        # the model's timestep (G1Loop builds the model with these contact settings)
+        dt = ContactSettings().timestep
+        return 1.0 / (max(round(1.0 / (self.frame_fps * dt)), 1) * dt)
+
+    def _obs(self) -> np.ndarray:
+        high = float(self.observation_space.high[0])
+        v = min(max(self._apex_speed, 0.0), high)
+        return np.array([v, self._target], dtype=np.float32)
+
+    def _target_interval(self, speed: float) -> tuple[float, float, bool]:
+        if self.policy is not None:  # every speed of the band is a target at constant height
+            return self.target_band[0], self.target_band[1], True
+        return super()._target_interval(speed)
+
+    def _apex_energy(self) -> float:
+        """``m g z + m v^2 / 2`` [J] of the CoM now (at an apex)."""
+        p = self.slip_params
+        v, z = self.runner.apex_state()
+        return p.mass * p.gravity * z + 0.5 * p.mass * v * v
+
+    # -- gymnasium API ------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start the robot at a flight apex (see the module docstring for ``options``);
+        on the energy template ``info["energy"]`` is the start apex's energy [J]."""
+        check_seed(seed)
+        options = check_options(options, self._reset_options)
+        pushes = parse_pushes(options.pop("pushes")) if "pushes" in options else []
+        super().reset(seed=seed)
+        v0 = self._start_episode(options)
+        self._start_runner(v0)
+        self.runner.gait.angle_bounds = (self._angle_lo, self._angle_hi)
+        self._frames = []
+        self._apex_speed, apex_height = self.runner.apex_state()
+        info = {"apex_speed": self._apex_speed, "target_speed": self._target,
+                "apex_height": apex_height}
+        self._pushes = pushes
+        self.runner.pushes = list(pushes)
+        if self.policy is not None:
+            self.energy = self._apex_energy()
+            info["energy"] = self.energy
+        return self._obs(), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self.runner is None:
+            raise RuntimeError("call reset() before step()")
+        index = self._strides
+        angle, clipped = self._clip_angle(action)
+        v, target = self._apex_speed, self._target
+        energy = self._stride_energy(v, target)
+        prediction = self._prediction(v, angle, energy) if v > 0 else math.nan
+        stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
+                                        frame_callback=self._stride_frame_callback(),
+                                        fps=self.frame_fps, energy=energy)
+        status = stride_status(stride.status, stride.next_apex_speed)
+        ok = status == "ok"
+        if ok:
+            self._apex_speed = stride.next_apex_speed
+            tracking_error = abs(stride.next_apex_speed - target) / target
+        else:
+            tracking_error = math.nan
+        reward_tracking, reward_failure = self._rewards(ok, tracking_error)
+        # a measured apex speed outside the template's range draws from its nearest end
+        self._end_stride(ok, tracking_error,
+                         min(max(self._apex_speed, 0.0), self.slip_params.max_apex_speed))
+        info = {
+            **self._stride_info(stride.next_apex_speed, target, angle),
+            "measured_touchdown_angle": stride.measured_touchdown_angle,
+            "action_clipped": clipped,
+            "apex_height": stride.next_apex_height,
+            "flight_time": stride.flight_time,
+            "stance_time": stride.stance_time,
+            "slip_prediction": prediction,
+            "peak_ground_force": stride.peak_force,
+            "qp_failures": stride.qp_failures,
+            "joint_limit_fallbacks": stride.joint_limit_fallbacks,
+            "torque_saturation_time": stride.saturation_time,
+            "peak_torque_ratio": stride.peak_torque_ratio,
+            "status": status,
+            "tracking_error": tracking_error,
+            "reward_tracking": reward_tracking,
+            "reward_failure": reward_failure,
+            "sim_time": self.runner.t,
+        }
+        info.update(self._version_info(index, stride, ok))
+        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+
+    def _version_info(self, index: int, stride: Any, ok: bool) -> dict[str, Any]:
+        """The ``info`` keys of the controller, the pushes and the template for stride
+        ``index`` (0-based), ``ok`` or failed, as the runner recorded it (``stride``)."""
+        info: dict[str, Any] = {}
+        if self.version.controller == "momentum_wbc":
+            info["angular_momentum_touchdown"] = np.asarray(stride.angular_momentum_touchdown,
+                                                            dtype=float).copy()
+            info["angular_momentum_liftoff"] = np.asarray(stride.angular_momentum_liftoff,
+                                                          dtype=float).copy()
+        if self.version.pushes:
+            info["push_impulse"] = sum((p[2] for p in self._pushes if p[0] == index),
+                                       np.zeros(3))
+        if self.policy is not None:
+            if ok:
+                self.energy = self._apex_energy()
+            info["energy"] = self.energy
+            info["next_energy"] = self._asked  # what this stride asked for (_stride_energy)
+        return info
+
+    def _start_runner(self, apex_speed: float) -> None:
+        """:attr:`runner` at the start of an episode from an apex of ``apex_speed`` [m/s]
+        (on the energy template, at the policy's energy for that speed)."""
+        energy = None if self.policy is None else float(
+            self.policy.energy_at(apex_speed, self.slip_params))
+        self.runner = G1Runner(self.run_config, initial_speed=apex_speed,
+                               initial_energy=energy, controller=self.version.controller)
+
+    def _stride_energy(self, apex_speed: float, target: float) -> float | None:
+        """The energy [J] the coming stance regulates to (None: the template's ``E``)."""
+        if self.policy is None:
+            return None
+        self._asked = float(self.policy.next_energy(apex_speed, target, self.slip_params))
+        return self._asked
+
+    def _prediction(self, apex_speed: float, angle: float, energy: float | None) -> float:
+        """The template's next apex speed [m/s] for this stride (``slip_prediction``)."""
+        if self.policy is None:
+            return float(return_map(apex_speed, angle, self.slip_params)[0])
+        return float(energy_return_map(apex_speed, angle, energy, self.slip_params,
+                                       energy=self.energy)[0])
+
+    def _stride_frame_callback(self) -> Any:
+        """What the runner calls at ``frame_fps`` inside a step: the user's
+        ``frame_callback`` and, in ``rgb_array_list`` mode, a frame for :meth:`render`."""
+        if self.render_mode != "rgb_array_list":
+            return self.frame_callback
+        user = self.frame_callback
+
+        def callback(runner: Any) -> None:
+            self._frames.append(self._draw())
+            if user is not None:
+                user(runner)
+
+        return callback
+
+    def render(self) -> np.ndarray | list[np.ndarray] | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
+            return None
+        if self.runner is None:
+            raise RuntimeError("call reset() before render()")
+        if self.render_mode == "rgb_array_list":
+            frames = self._frames or [self._draw()]
+            self._frames = []
+            return frames
+        return self._draw()
+
+    def _draw(self) -> np.ndarray:
+        """The current state as one RGB frame (height, width, 3)."""
+        import mujoco
+
+        if self._renderer is None or self._renderer_model is not self.runner.model:
+            self.close()
+            self._renderer = mujoco.Renderer(self.runner.model, height=self.height,
+                                             width=self.width)
+            self._renderer_model = self.runner.model
+            self._camera = mujoco.MjvCamera()
+            self._camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+            self._camera.distance = 2.4
+            self._camera.azimuth = 135.0
+            self._camera.elevation = -12.0
+        pelvis = self.runner.data.qpos[:3]
+        self._camera.lookat[:] = [pelvis[0], pelvis[1], 0.55]
+        self._renderer.update_scene(self.runner.data, camera=self._camera)
+        return self._renderer.render().copy()
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        refuse_copy(self)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
