@@ -185,8 +185,9 @@ def test_one_env_class_the_versions_are_configurations():
 def test_a_version_is_composed_of_its_parts(tmp_path):
     """A configuration of parts of the registered ones builds; bad parts and a run
     config that does not configure the controller are refused, naming the value."""
-    mixed = dataclasses.replace(VERSIONS["v1"], name="v0's parts, v1's stride time", controller="placo_wbc",
-                                run_config="g1_run.yaml", params="g1", pushes=False)
+    mixed = dataclasses.replace(VERSIONS["v1"], name="v0's parts, v1's stride time",
+                                controller="placo_wbc", run_config="g1_run.yaml", params="g1",
+                                pushes=False)
     env = HumanoidRunEnv(version=mixed)
     assert env.version.controller == "placo_wbc" and env.PARAMS == "g1"
     with pytest.raises(ValueError, match=r"version must be one of.*'v9'"):
