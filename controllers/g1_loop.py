@@ -8,7 +8,9 @@ task targets), **solve** the inverse-dynamics QP of the loop's whole-body contro
 :data:`CONTROLLERS` entry: Placo's ``DynamicsSolver`` or the momentum-aware
 :class:`~slip_gym.controllers.momentum_wbc.MomentumWbc`), **actuate** (the joint torques
 as MuJoCo motor controls, pushes at the pelvis, one MuJoCo step) and **log**. A
-:class:`FallDetector` with the config's ``fall`` thresholds ends a run.
+:class:`FallDetector` with the config's ``fall`` thresholds ends a run. The compiled
+MuJoCo model and the Placo robot are built once per loop; :meth:`G1Loop.restart` starts
+a new run on them.
 
 Hopping on two legs is a SLIP with its stance point at the midpoint of the soles:
 
@@ -485,12 +487,7 @@ class G1Loop:
                  controller: str | Controller | None = None) -> None:
         import mujoco
 
-        if isinstance(gait, str):
-            if gait not in ("stand", "hop"):
-                raise ValueError(f"gait must be 'stand', 'hop' or a Gait, got {gait!r}")
-            gait = StandGait() if gait == "stand" else HopGait(config.hop)
-        elif not isinstance(gait, Gait):
-            raise TypeError(f"gait must be 'stand', 'hop' or a Gait, got {gait!r:.80}")
+        gait = self._gait(config, gait)
         if controller is None:
             controller = config_controller(config)
         if isinstance(controller, str):
@@ -503,20 +500,45 @@ class G1Loop:
                             f"got {controller!r:.80}")
         self.mujoco = mujoco
         self.config = config
-        self.gait = gait
         #: builds :attr:`wbc` on the robot (a :data:`Controller`)
         self.controller = controller
         self.model = g1.make_mujoco_model()
-        self.data = mujoco.MjData(self.model)
         self.robot = g1.make_placo_robot()
+        #: the robot's state as built (``q``, ``qd``, ``qdd``), restored by :meth:`restart`
+        self._built_state = tuple(np.array(x, copy=True) for x in (
+            self.robot.state.q, self.robot.state.qd, self.robot.state.qdd))
         self.index = g1.StateMap(self.model, self.robot)
         self.nq, self.nv = len(self.robot.state.q), len(self.robot.state.qd)
         self.posture = g1.bent_leg_posture(config.bend)
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
-        self.place_initial_state(0.0)
-        self.wbc = controller(self.robot, config, self.posture)
         self.fall_detector = FallDetector(config.fall, self.model)
+        self.restart(gait)
+
+    @staticmethod
+    def _gait(config: HumanoidConfig, gait: str | Gait) -> Gait:
+        if isinstance(gait, str):
+            if gait not in ("stand", "hop"):
+                raise ValueError(f"gait must be 'stand', 'hop' or a Gait, got {gait!r}")
+            return StandGait() if gait == "stand" else HopGait(config.hop)
+        if not isinstance(gait, Gait):
+            raise TypeError(f"gait must be 'stand', 'hop' or a Gait, got {gait!r:.80}")
+        return gait
+
+    def restart(self, gait: str | Gait) -> None:
+        """Start a new run with ``gait`` (as the constructor's) on the loop's compiled
+        MuJoCo model and Placo robot: new MuJoCo data, the robot's state as built, a new
+        whole-body controller, phase machine and log, time 0, no pushes; the run is the
+        one a new loop runs. The previous run's :attr:`data`, :attr:`log` and gait are
+        left as they were."""
+        gait = self._gait(self.config, gait)
+        self.gait = gait
+        self.data = self.mujoco.MjData(self.model)
+        robot = self.robot
+        q, qd, qdd = self._built_state
+        robot.state.q, robot.state.qd, robot.state.qdd = q.copy(), qd.copy(), qdd.copy()
+        self.place_initial_state(0.0)
+        self.wbc = self.controller(robot, self.config, self.posture)
         self.phases = PhaseMachine()
         self.com_velocity = np.zeros(3)
         self.t = 0.0
@@ -530,7 +552,7 @@ class G1Loop:
         #: stance targets: the soles where they are
         self.sole_hold = {s: self.sole(s) for s in g1.SIDES}
         sole_mid = 0.5 * (self.sole_hold["left"] + self.sole_hold["right"])
-        com = self.robot.com_world()
+        com = robot.com_world()
         self.stand_target = np.array([sole_mid[0], sole_mid[1], com[2]])
         #: each sole's offset from the soles' midpoint (z = 0)
         self.lateral = {s: self.sole_hold[s] - sole_mid for s in g1.SIDES}

@@ -10,7 +10,8 @@ step's observation, reward, ``terminated``, ``truncated`` and the ``info`` value
 later do not change the digest), and then every per-tick array of the runner's log (the
 wall-clock solve times left out), every field of every stride the runner recorded and its
 push windows. A second reset with the same seed on the same env object must give the same
-digest: an episode after the first is the episode a fresh env runs.
+digest, on the compiled MuJoCo model and the Placo robot of the first: an episode after
+the first is the episode a fresh env runs.
 
 The digests are those of the recorded software on x86-64 Linux with the pinned MuJoCo and
 Placo of the project's environment; a different build of either may round differently.
@@ -158,9 +159,13 @@ def test_identical_behaviour(version: str) -> None:
     env = gym.make(f"slip_gym/HumanoidRun-{version}")
     try:
         first = _episode_digest(env, version)
+        runner = env.unwrapped.runner
+        model, robot = runner.model, runner.robot
         again = _episode_digest(env, version)
     finally:
         env.close()
+    # the second reset restarted the compiled model and the robot, not new ones
+    assert env.unwrapped.runner.model is model and env.unwrapped.runner.robot is robot
     assert again == first, f"{version}: a second reset runs another episode"
     assert first == DIGESTS[version], f"{version}: digest {first}"
     wbc = {"v0": PlacoWbc, "v1": MomentumWbc, "v2": MomentumWbc}[version]

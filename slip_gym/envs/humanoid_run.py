@@ -73,7 +73,10 @@ height for that speed (the energy template: the policy's apex height) plus
 observation is the requested speed exactly; later ones are measured.
 ``options={"target_schedule": [...]}`` gives one target per stride (the last one held);
 without it targets are drawn every ``target_hold_strides`` strides within
-``target_band``.
+``target_band``. The first reset compiles the MuJoCo model and builds the Placo robot
+(about 2 s of CPU); a later one starts them again
+(:meth:`~slip_gym.controllers.g1_loop.G1Loop.restart`, a few milliseconds,
+``benchmarks/bench_humanoid_reset.py``), and its episode is the one a new env runs.
 
 Pushes for robustness tests (the versions with ``pushes``)::
 
@@ -151,7 +154,7 @@ import numpy as np
 
 from slip_gym.config import CONFIG_DIR, load_energy_policy, load_slip_config
 from slip_gym.controllers.g1_loop import CONTROLLERS, config_controller
-from slip_gym.controllers.running import G1Runner, load_run_config
+from slip_gym.controllers.running import G1Runner, RunGait, load_run_config
 from slip_gym.envs.stride_task import (
     PlanarStrideTask,
     check_options,
@@ -597,11 +600,15 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
 
     def _start_runner(self, apex_speed: float) -> None:
         """:attr:`runner` at the start of an episode from an apex of ``apex_speed`` [m/s]
-        (on the energy template, at the policy's energy for that speed)."""
+        (on the energy template, at the policy's energy for that speed): built at the
+        first reset, restarted on its model and robot at the later ones."""
         energy = None if self.policy is None else float(
             self.policy.energy_at(apex_speed, self.slip_params))
-        self.runner = G1Runner(self.run_config, initial_speed=apex_speed,
-                               initial_energy=energy, controller=self.version.controller)
+        if self.runner is None:
+            self.runner = G1Runner(self.run_config, initial_speed=apex_speed,
+                                   initial_energy=energy, controller=self.version.controller)
+        else:
+            self.runner.restart(RunGait(self.run_config.run, apex_speed, energy))
 
     def _stride_energy(self, apex_speed: float, target: float) -> float | None:
         """The energy [J] the coming stance regulates to (None: the template's ``E``)."""
