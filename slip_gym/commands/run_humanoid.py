@@ -102,6 +102,7 @@ def _make_agent(name: str, env: Any) -> Any:
 
 
 def _run_strides(args: argparse.Namespace) -> int:
+    # imported on use: `slip-gym --help` imports every command module
     import gymnasium as gym
 
     import slip_gym  # noqa: F401  (registers the environments)

@@ -52,10 +52,11 @@ def _for_env(args: argparse.Namespace) -> tuple[str, str, Any, dict[str, Any]]:
     both), the env's SLIP set (``--params`` must be it), and for PPO the env as its
     training env (on a robot env with ``configs/agents/ppo_g1_robot.yaml``'s fine-tuning
     schedule unless ``--config`` is given)."""
+    # imported on use: `slip-gym --help` imports every command module
     import gymnasium as gym
 
     import slip_gym  # noqa: F401  (registers the environments)
-    from slip_gym.agents import agent_for_template, algorithm_of
+    from slip_gym.agents import agent_class, agent_for_template, algorithm_of
     from slip_gym.config import CONFIG_DIR, slip_set_of
 
     if args.env not in gym.registry:
@@ -74,8 +75,6 @@ def _for_env(args: argparse.Namespace) -> tuple[str, str, Any, dict[str, Any]]:
     config, overrides = args.config, {}
     if algorithm_of(kind) == "ppo":
         overrides["env_id"] = args.env
-        from slip_gym.agents import agent_class
-
         on_template = args.env == agent_class(kind).config_class.template_env
         if config is None and not on_template:
             config = CONFIG_DIR / "agents" / "ppo_g1_robot.yaml"
