@@ -374,15 +374,20 @@ def test_env_draws_starts_and_targets_in_the_slip_sets_target_band(tmp_path):
 
 def test_compare_config_runs_every_agent_on_the_humanoid():
     from slip_gym.compare.config import load_compare_config
-
-    cfg = load_compare_config("humanoid")
-    assert cfg.env_id == "slip_gym/HumanoidRun-v1" and cfg.params == "g1_v1"
-    assert cfg.seeds >= 5  # a 95 % interval from two seeds is only their min and max
+    from slip_gym.compare.runner import for_env_template
     from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM
 
-    assert cfg.episodes * cfg.train_seeds >= MIN_SAMPLES_PER_STRATUM  # an interval per stratum
-    assert {a.kind for a in cfg.agents} == {"deadbeat", "lookup_table", "inverse_net", "raibert",
-                                            "ppo"}
+    names = {"deadbeat", "lookup_table", "inverse_net", "raibert", "ppo"}
+    for preset, env_id, params in (("humanoid", "slip_gym/HumanoidRun-v2", "g1_v2"),
+                                   ("humanoid_v1", "slip_gym/HumanoidRun-v1", "g1_v1")):
+        cfg = load_compare_config(preset)
+        assert cfg.env_id == env_id and cfg.params == params
+        assert cfg.seeds >= 5  # a 95 % interval from two seeds is only their min and max
+        assert cfg.episodes * cfg.train_seeds >= MIN_SAMPLES_PER_STRATUM  # one per stratum
+        assert {a.kind for a in cfg.agents} == names
+    # the recommended preset's names are the energy template's agents
+    kinds = {a.kind for a in for_env_template(load_compare_config("humanoid")).agents}
+    assert kinds == {f"{n}_energy" for n in names}
 
 
 def test_one_stride_of_running():

@@ -18,7 +18,7 @@ import numpy as np
 
 from slip_gym import agents
 from slip_gym.compare.config import CompareConfig, VariantSpec
-from slip_gym.config import load_slip_config
+from slip_gym.config import load_energy_policy, load_slip_config
 
 __all__ = ["EvalJob", "episode_plan", "make_env", "measure_latency", "run_eval_job"]
 
@@ -58,7 +58,10 @@ def make_env(config: CompareConfig, variant: VariantSpec) -> gym.Env:
     kwargs = dict(config.env_kwargs)
     base = load_slip_config(config.params)
     env_params = variant.apply(base.params)
-    kwargs.setdefault("params", env_params)
+    # a set with an energy policy is passed by name where the variant keeps its
+    # parameters: the policy is the set's, not that of another set of the same parameters
+    named = env_params == base.params and load_energy_policy(config.params) is not None
+    kwargs.setdefault("params", config.params if named else env_params)
     if "angle_min" not in kwargs and (config.steering or config.env_id.endswith(
             "SlipReturnMap-v0")):
         kwargs["angle_min"], kwargs["angle_max"] = base.angle_min, base.angle_max
