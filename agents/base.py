@@ -10,9 +10,11 @@ left) for the spatial SLIP. Every agent offers
 - ``touchdown_angle(apex_speed, target_speed)`` (planar) or
   ``touchdown_action(apex_speed, target_speed, target_heading_change)`` (steering):
   numpy broadcasting, float64 radians; scalars (Python or numpy numbers, 0-d arrays)
-  give floats through a fast scalar path; a NaN or infinite input gives a NaN action
-  (every agent: no angle is right for a speed that is not a speed, and a NaN action is
-  refused by the envs);
+  give floats through a fast scalar path; strings, bytes and complex numbers are a
+  ``TypeError``; an input that is not physical gives a NaN action (every agent: a NaN,
+  infinite or negative speed, or one faster than the template's apex can be,
+  :func:`physical_speeds`; no angle is right for a speed that is not a speed, and a NaN
+  action is refused by the envs);
 - ``predict(observation, state=None, episode_start=None, deterministic=True)``: the
   stable-baselines3 signature, so ``evaluate_policy`` drives any agent.
 
@@ -84,6 +86,7 @@ from slip_gym.config import (
 )
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import as_real_array
 
 __all__ = [
     "METADATA_FILE",
@@ -102,9 +105,11 @@ __all__ = [
     "nan_action_where_not_finite",
     "nan_where_not_finite",
     "payload_digest",
+    "physical_speeds",
     "radians_from_deg_keys",
     "read_metadata",
     "scalar_or_array",
+    "speed_limit",
     "steering_scalars",
     "verify_saved_agent",
 ]
@@ -357,10 +362,30 @@ _NUMBER_TYPES = frozenset({int, np.float16, np.float32, np.float64, np.longdoubl
                            np.uint64})
 
 
+def speed_limit(params: SlipParams) -> float:
+    """The fastest apex or target speed [m/s] an agent answers for: the template's
+    ``max_apex_speed`` (the apex on the ground; faster, its return map calls the state
+    ``invalid_state``) rounded up to float32, as the envs' observation bound holds it, so
+    that every observation inside the observation space gets an answer."""
+    return float(np.nextafter(np.float32(params.max_apex_speed), np.float32(np.inf)))
+
+
+def physical_speeds(apex_speed: Any, target_speed: Any, speed_max: float) -> Any:
+    """Whether the speeds [m/s] are ones the template's apex can have, ``0 <= v <=
+    speed_max`` (:func:`speed_limit`) for both: False for a negative, too fast, NaN or
+    infinite speed. Floats give a bool, arrays a bool array. The one definition of the
+    physical inputs of every agent's dispatch (:func:`scalar_or_array`): anywhere else its
+    answer is NaN."""
+    return ((0.0 <= apex_speed) & (apex_speed <= speed_max)
+            & (0.0 <= target_speed) & (target_speed <= speed_max))
+
+
 def nan_where_not_finite(apex_speed: np.ndarray, target_speed: np.ndarray,
-                         angle: np.ndarray) -> np.ndarray:
-    """``angle`` with NaN wherever a speed is NaN or infinite (the agents' rule)."""
-    bad = ~(np.isfinite(apex_speed) & np.isfinite(target_speed))
+                         angle: np.ndarray, speed_max: float = math.inf) -> np.ndarray:
+    """``angle`` with NaN wherever a speed is NaN or infinite, or not physical
+    (:func:`physical_speeds`) for ``speed_max`` (the agents' rule)."""
+    bad = ~(np.isfinite(apex_speed) & np.isfinite(target_speed)
+            & physical_speeds(apex_speed, target_speed, speed_max))
     if bad.any():
         angle = np.where(bad, np.nan, angle)
     return angle
@@ -388,20 +413,32 @@ def nan_action_where_not_finite(
     return angle, azimuth
 
 
-def scalar_or_array(inputs: tuple[Any, ...], single: Any, batch: Any, n_out: int) -> Any:
+#: The names of an agent's inputs, in order (the messages of :func:`scalar_or_array`).
+INPUT_NAMES = ("apex_speed", "target_speed", "target_heading_change")
+
+
+def scalar_or_array(inputs: tuple[Any, ...], single: Any, batch: Any, n_out: int,
+                    speed_max: float) -> Any:
     """The agents' dispatch: when every input is a single number (:func:`as_scalar`),
-    ``single(*floats)`` (NaN for a NaN or infinite input); otherwise the inputs are
-    broadcast, flattened and ``batch(*arrays)`` answers the finite entries, NaN the
-    others, each output reshaped to the broadcast shape. ``n_out`` outputs: one array,
-    or a tuple of them."""
+    ``single(*floats)``; otherwise the inputs (real numbers only: strings, bytes and
+    complex numbers are a ``TypeError`` naming the input) are broadcast, flattened and
+    ``batch(*arrays)`` answers the entries it may answer, each output reshaped to the
+    broadcast shape. Inputs ``(apex_speed, target_speed[, target_heading_change])``: where
+    the speeds are not physical (:func:`physical_speeds` for ``speed_max``) or the heading
+    change is not finite, the answer is NaN and the entry is not passed on. ``n_out``
+    outputs: one array, or a tuple of them."""
     values = [as_scalar(x) for x in inputs]
     if all(v is not None for v in values):
-        if not all(math.isfinite(v) for v in values):
+        if not physical_speeds(values[0], values[1], speed_max) or (
+                len(values) > 2 and not math.isfinite(values[2])):
             return math.nan if n_out == 1 else (math.nan,) * n_out
         return single(*values)
-    arrays = np.broadcast_arrays(*(np.asarray(x, np.float64) for x in inputs))
+    arrays = np.broadcast_arrays(*(as_real_array(x, name)
+                                   for x, name in zip(inputs, INPUT_NAMES, strict=False)))
     flat = [np.ascontiguousarray(x).ravel() for x in arrays]
-    ok = np.logical_and.reduce([np.isfinite(x) for x in flat])
+    ok = physical_speeds(flat[0], flat[1], speed_max)
+    for x in flat[2:]:
+        ok &= np.isfinite(x)
     every = bool(ok.all())
     answers = batch(*flat) if every else batch(*(x[ok] for x in flat))
     outs = []
@@ -437,6 +474,8 @@ class AgentBase(ABC):
             )
         self.params = params
         self.config = config
+        #: the fastest apex or target speed answered [m/s] (:func:`speed_limit`)
+        self.speed_max = speed_limit(params)
         #: sha256 of the training data (None for agents without a dataset).
         self.dataset_hash: str | None = None
         #: Extra facts stored in the metadata (training time, table size, ...).
@@ -499,7 +538,7 @@ class AgentBase(ABC):
         ignored except by the PPO agents.
         """
         d = self.n_inputs
-        obs = np.asarray(observation, dtype=np.float64)
+        obs = as_real_array(observation, "observation")
         if obs.shape[-1:] != (d,) or obs.ndim not in (1, 2):
             raise ValueError(f"observation must have shape ({d},) or (n, {d}), got {obs.shape}")
         if obs.ndim == 1:
@@ -594,9 +633,11 @@ class FootPlacementAgent(AgentBase):
 
         Broadcasts like numpy; two scalars (see :func:`as_scalar`) give a float through
         :meth:`_angle`, otherwise a float64 array through :meth:`_angles`; NaN where a
-        speed is NaN or infinite (those entries are not passed on).
+        speed is not physical (:func:`physical_speeds`: NaN, infinite, negative or above
+        :attr:`speed_max`; those entries are not passed on).
         """
-        return scalar_or_array((apex_speed, target_speed), self._angle, self._angles, 1)
+        return scalar_or_array((apex_speed, target_speed), self._angle, self._angles, 1,
+                               self.speed_max)
 
     @abstractmethod
     def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
@@ -632,10 +673,11 @@ class SteeringAgent(AgentBase):
 
         Broadcasts like numpy; three scalars (see :func:`as_scalar`) give two floats
         through :meth:`_action`, otherwise float64 arrays through :meth:`_actions`; NaN
-        where an input is NaN or infinite (those entries are not passed on).
+        where a speed is not physical (:func:`physical_speeds`) or the heading change is
+        not finite (those entries are not passed on).
         """
         return scalar_or_array((apex_speed, target_speed, target_heading_change), self._action,
-                               self._actions, 2)
+                               self._actions, 2, self.speed_max)
 
     @abstractmethod
     def _actions(self, apex_speed: np.ndarray, target_speed: np.ndarray,

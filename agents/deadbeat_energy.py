@@ -35,12 +35,19 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent, ParamsMismatchError, check_counts
+from slip_gym.agents.base import (
+    AgentConfig,
+    FootPlacementAgent,
+    ParamsMismatchError,
+    check_counts,
+    physical_speeds,
+)
 from slip_gym.agents.deadbeat import Solutions
 from slip_gym.config import find_slip_config, load_energy_policy
 from slip_gym.slip.dynamics_energy import energy_stride_scalar
 from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import as_real_array
 
 __all__ = [
     "NO_VALID_ANGLE",
@@ -283,13 +290,16 @@ class EnergyAgent(FootPlacementAgent):
         energy: np.ndarray | float,
     ) -> np.ndarray | float:
         """The touchdown angle [rad] from the apex ``(apex_speed, energy)`` [m/s, J]
-        toward ``target_speed`` [m/s], broadcast; NaN where an input is NaN or
-        infinite."""
-        v, t, e = np.broadcast_arrays(*(np.asarray(x, np.float64)
-                                        for x in (apex_speed, target_speed, energy)))
-        finite = np.isfinite(v) & np.isfinite(t) & np.isfinite(e)
+        toward ``target_speed`` [m/s], broadcast; NaN where the input is not physical:
+        a speed outside :func:`~slip_gym.agents.base.physical_speeds`, or an energy that
+        is not finite or below the apex's kinetic energy ``m v^2 / 2`` (no apex height
+        at or above the ground; the template's ``invalid_state``)."""
+        v, t, e = np.broadcast_arrays(*(as_real_array(x, name) for x, name in (
+            (apex_speed, "apex_speed"), (target_speed, "target_speed"), (energy, "energy"))))
+        ok = (physical_speeds(v, t, self.speed_max) & np.isfinite(e)
+              & (0.5 * self.params.mass * np.square(v) <= e))
         out = np.full(v.shape, np.nan)
-        out[finite] = self._angles_at_energy(v[finite], t[finite], e[finite])
+        out[ok] = self._angles_at_energy(v[ok], t[ok], e[ok])
         return float(out) if out.ndim == 0 else out
 
     def _angles_at_energy(self, apex_speed: np.ndarray, target_speed: np.ndarray,

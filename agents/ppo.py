@@ -59,10 +59,12 @@ from slip_gym.agents.base import (
     FootPlacementAgent,
     check_counts,
     nan_where_not_finite,
+    physical_speeds,
     radians_from_deg_keys,
 )
 from slip_gym.config import CONFIG_DIR, load_yaml
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import as_real_array
 
 __all__ = [
     "ENV_IDS",
@@ -708,17 +710,18 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
     def _act(self, apex_speed: Any, target_speed: Any, deterministic: bool) -> Any:
         if deterministic:
             return self.touchdown_angle(apex_speed, target_speed)
-        v, t = np.broadcast_arrays(np.asarray(apex_speed, np.float64),
-                                   np.asarray(target_speed, np.float64))
+        v, t = np.broadcast_arrays(as_real_array(apex_speed, "apex_speed"),
+                                   as_real_array(target_speed, "target_speed"))
         angle = self._policy_angles(v.ravel(), t.ravel(), deterministic=False)
-        angle = nan_where_not_finite(v.ravel(), t.ravel(), angle).reshape(v.shape)
+        angle = nan_where_not_finite(v.ravel(), t.ravel(), angle,
+                                     self.speed_max).reshape(v.shape)
         return float(angle) if angle.ndim == 0 else angle
 
     def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
         return self._policy_angles(apex_speed, target_speed, deterministic=True)
 
     def _policy_angles(self, v: np.ndarray, t: np.ndarray, deterministic: bool) -> np.ndarray:
-        ok = np.isfinite(v) & np.isfinite(t)
+        ok = physical_speeds(v, t, self.speed_max)
         if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
             v = np.where(ok, v, self.config.speed_min)
             t = np.where(ok, t, self.config.speed_min)

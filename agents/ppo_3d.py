@@ -24,9 +24,16 @@ import numpy as np
 from gymnasium import spaces
 
 from slip_gym.agents._ppo_callbacks import SteeringTrackingCallback
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig
+from slip_gym.agents.base import (
+    INPUT_NAMES,
+    AgentConfig,
+    SteeringAgent,
+    SteeringConfig,
+    physical_speeds,
+)
 from slip_gym.agents.ppo import STEERING_ENV, PPOConfig, PPOTraining, scaled_env
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import as_real_array
 
 __all__ = ["PPO3DAgent", "PPO3DConfig", "SteeringScaling", "make_steering_env",
            "steering_policy_spaces"]
@@ -117,8 +124,8 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
              deterministic: bool) -> tuple[Any, Any]:
         if deterministic:
             return self.touchdown_action(apex_speed, target_speed, target_heading_change)
-        arrays = np.broadcast_arrays(*(np.asarray(x, np.float64) for x in
-                                       (apex_speed, target_speed, target_heading_change)))
+        arrays = np.broadcast_arrays(*(as_real_array(x, name) for x, name in zip(
+            (apex_speed, target_speed, target_heading_change), INPUT_NAMES, strict=True)))
         out = self._policy_actions(np.column_stack([x.ravel() for x in arrays]), False)
         angle, azimuth = (out[:, i].reshape(arrays[0].shape) for i in (0, 1))
         if angle.ndim == 0:
@@ -132,9 +139,10 @@ class PPO3DAgent(PPOTraining, SteeringAgent):
         return out[:, 0], out[:, 1]
 
     def _policy_actions(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
-        """Actions for the rows of ``obs``; NaN rows where an input is NaN or infinite."""
+        """Actions for the rows of ``obs``; NaN rows where a speed is not physical or the
+        heading change not finite (:func:`~slip_gym.agents.base.physical_speeds`)."""
         scaling = SteeringScaling(self.config)
-        ok = np.all(np.isfinite(obs), axis=1)
+        ok = physical_speeds(obs[:, 0], obs[:, 1], self.speed_max) & np.isfinite(obs[:, 2])
         if not ok.all():  # torch's Normal refuses NaN; those answers become NaN after
             obs = np.where(ok[:, None], obs, [self.config.speed_min, self.config.speed_min, 0.0])
         action, _ = self._model().predict(scaling.observation(obs), deterministic=deterministic)

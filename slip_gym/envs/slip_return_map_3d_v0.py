@@ -61,6 +61,7 @@ from slip_gym.envs.stride_task import (
     check_seed,
     float32_angle_max,
     number_arg,
+    real_action,
     task_config,
 )
 from slip_gym.render import render_stride_3d
@@ -238,13 +239,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         return self._obs(), info
 
     def _parse_action(self, action: Any) -> tuple[float, float]:
-        try:
-            if action is None or isinstance(action, str | bytes | dict):
-                raise TypeError
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError, OverflowError):
-            raise TypeError(f"action must be [touchdown_angle, azimuth] [rad], got "
-                            f"{action!r:.80}") from None
+        a = real_action(action, "[touchdown_angle, azimuth] [rad]").reshape(-1)
         if a.size != 2:
             raise ValueError(
                 f"action must hold [touchdown_angle, azimuth], got shape {np.shape(action)}"

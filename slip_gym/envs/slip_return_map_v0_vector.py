@@ -50,6 +50,7 @@ from slip_gym.envs.stride_task import (
     check_seed,
     int_arg,
     number_arg,
+    real_action,
 )
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip._dop853 import dop853_radial_step, dop853_stance_step
@@ -720,11 +721,7 @@ class SlipReturnMapVectorEnv(VectorEnv):
         return np.stack([self._speed, self._target], axis=1).astype(np.float32)
 
     def _angles(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
-        try:
-            a = np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError, OverflowError):
-            raise TypeError(f"actions must be {self.num_envs} touchdown angles [rad], got "
-                            f"{actions!r:.80}") from None
+        a = real_action(actions, f"{self.num_envs} touchdown angles [rad]", "actions")
         if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got {a.shape}")
         a = a.reshape(self.num_envs)

@@ -42,6 +42,7 @@ from slip_gym.config import SlipConfig, load_slip_config
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import as_real_array
 from slip_gym.slip.status import Status
 
 __all__ = [
@@ -65,6 +66,7 @@ __all__ = [
     "is_finite_number",
     "number_arg",
     "planar_spaces",
+    "real_action",
     "refuse_copy",
     "speed_pair_arg",
     "stride_rate",
@@ -227,21 +229,27 @@ def check_options(options: Any, allowed: frozenset[str]) -> dict[str, Any]:
     return dict(options)
 
 
+def real_action(action: Any, what: str, name: str = "action") -> np.ndarray:
+    """``action`` as a float64 array when it holds only real numbers
+    (:func:`~slip_gym.slip.return_map.as_real_array`), else a ``TypeError`` saying that
+    ``name`` must be ``what``: strings, bytes and complex numbers are never converted."""
+    try:
+        return as_real_array(action, name)
+    except TypeError:
+        raise TypeError(f"{name} must be {what}, got {action!r:.80}") from None
+
+
 def action_angle(action: Any) -> float:
-    """The touchdown angle [rad] an action holds: one finite number (an array of shape
-    (1,), a 1-element sequence or a scalar); ``TypeError``/``ValueError`` naming it."""
+    """The touchdown angle [rad] an action holds: one finite real number (an array of
+    shape (1,), a 1-element sequence or a scalar); ``TypeError``/``ValueError`` naming
+    it."""
     if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
         angle = float(action[0])
     else:
-        try:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError, OverflowError):
-            raise TypeError(f"action must be one touchdown angle [rad], got {action!r:.80}"
-                            ) from None
-        if a.size != 1 or action is None:
+        a = real_action(action, "one touchdown angle [rad]").reshape(-1)
+        if a.size != 1:
             raise ValueError(f"action must hold one touchdown angle, got shape "
-                             f"{np.shape(action)}" if action is not None else
-                             "action must hold one touchdown angle, got None")
+                             f"{np.shape(action)}")
         angle = float(a[0])
     if not math.isfinite(angle):
         raise ValueError(f"action: the touchdown angle must be finite, got {angle!r}")

@@ -8,6 +8,7 @@ direction (68 degrees = 1.187 rad is a typical human angle of attack), the energ
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,8 +17,8 @@ from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES, Status, status_names
 
-__all__ = ["MAX_TRAJECTORY_SAMPLES", "StrideTrajectory", "return_map", "return_map_codes",
-           "stride_trajectory"]
+__all__ = ["MAX_TRAJECTORY_SAMPLES", "REAL_SCALAR_TYPES", "StrideTrajectory", "as_real_array",
+           "return_map", "return_map_codes", "stride_trajectory"]
 
 #: The most samples :func:`stride_trajectory` allocates for one stride.
 MAX_TRAJECTORY_SAMPLES = 2_000_000
@@ -29,16 +30,29 @@ def _check_params(params: SlipParams) -> tuple[float, float, float, float, float
     return params.mass, params.stiffness, params.rest_length, params.gravity, params.energy
 
 
-def _as_float_array(value: object, name: str) -> np.ndarray:
-    if type(value) is not np.ndarray:
-        if value is None or np.asarray(value).dtype.kind not in "biuf":
-            raise TypeError(f"{name} must be numeric, got {value!r:.80}")
-    elif value.dtype.kind not in "biuf":
-        raise TypeError(f"{name} must be numeric, got an array of dtype {value.dtype}")
+#: The scalars the return maps answer through their scalar path: real numbers (Python
+#: and numpy bools, ints and floats, and other ``numbers.Real``). Strings, bytes and
+#: complex numbers take the array path, which refuses them (:func:`as_real_array`).
+REAL_SCALAR_TYPES = (float, int, np.floating, np.integer, np.bool_, numbers.Real)
+
+
+def as_real_array(value: object, name: str) -> np.ndarray:
+    """``value`` as a float64 array when it holds only real numbers (bools, ints,
+    floats); otherwise a ``TypeError`` naming ``name``: strings and bytes (never parsed),
+    complex numbers (a cast would drop the imaginary part), None, other objects and
+    ragged sequences. The one check of the numeric input of the return maps, the
+    agents and the envs' actions."""
+    if type(value) is np.ndarray:
+        if value.dtype.kind not in "biuf":
+            raise TypeError(f"{name} must be numeric, got an array of dtype {value.dtype}")
+        return value.astype(np.float64, copy=False)
     try:
-        return np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise TypeError(f"{name} must be numeric, got {value!r:.80}") from err
+        array = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):  # ragged sequences
+        array = None
+    if array is None or array.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must be numeric, got {value!r:.80}")
+    return array.astype(np.float64, copy=False)
 
 
 def return_map_codes(
@@ -48,8 +62,8 @@ def return_map_codes(
     :data:`~slip_gym.slip.status.STATUS_NAMES`) and always arrays; the fast path for
     internal batch users."""
     m, k, l0, g, E = _check_params(params)
-    v = _as_float_array(apex_speed, "apex_speed")
-    a = _as_float_array(touchdown_angle, "touchdown_angle")
+    v = as_real_array(apex_speed, "apex_speed")
+    a = as_real_array(touchdown_angle, "touchdown_angle")
     v, a = np.broadcast_arrays(v, a)
     shape = v.shape
     v_flat = np.ascontiguousarray(v).ravel()
@@ -79,7 +93,8 @@ def return_map(
         NaN, inf, negative or too-fast speeds and out-of-range angles give
         ``invalid_state``.
     """
-    if np.isscalar(apex_speed) and np.isscalar(touchdown_angle):
+    if isinstance(apex_speed, REAL_SCALAR_TYPES) and isinstance(touchdown_angle,
+                                                                REAL_SCALAR_TYPES):
         m, k, l0, g, E = _check_params(params)
         try:
             v = float(apex_speed)  # type: ignore[arg-type]

@@ -32,7 +32,7 @@ import numpy as np
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip import dynamics_3d as _dyn3
 from slip_gym.slip.params import SlipParams
-from slip_gym.slip.return_map import _as_float_array, _check_params
+from slip_gym.slip.return_map import REAL_SCALAR_TYPES, _check_params, as_real_array
 from slip_gym.slip.status import STATUS_NAMES, status_names
 
 __all__ = [
@@ -74,9 +74,9 @@ def return_map_3d_codes(
     :data:`~slip_gym.slip.status.STATUS_NAMES`) and always arrays; the fast path for
     internal batch users."""
     m, k, l0, g, E = _check_params(params)
-    v = _as_float_array(apex_speed, "apex_speed")
-    a = _as_float_array(touchdown_angle, "touchdown_angle")
-    psi = _as_float_array(azimuth, "azimuth")
+    v = as_real_array(apex_speed, "apex_speed")
+    a = as_real_array(touchdown_angle, "touchdown_angle")
+    psi = as_real_array(azimuth, "azimuth")
     v, a, psi = np.broadcast_arrays(v, a, psi)
     shape = v.shape
     flat = [np.ascontiguousarray(x).ravel() for x in (v, a, psi)]
@@ -111,7 +111,7 @@ def return_map_3d(
         numeric input: NaN, inf, negative or too-fast speeds and out-of-range angles give
         ``invalid_state``.
     """
-    if np.isscalar(apex_speed) and np.isscalar(touchdown_angle) and np.isscalar(azimuth):
+    if all(isinstance(x, REAL_SCALAR_TYPES) for x in (apex_speed, touchdown_angle, azimuth)):
         m, k, l0, g, E = _check_params(params)
         try:
             v, a, psi = float(apex_speed), float(touchdown_angle), float(azimuth)  # type: ignore[arg-type]

@@ -29,7 +29,7 @@ import numpy as np
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip import dynamics_energy as _dyne
 from slip_gym.slip.params import SlipParams
-from slip_gym.slip.return_map import _as_float_array, _check_params
+from slip_gym.slip.return_map import REAL_SCALAR_TYPES, _check_params, as_real_array
 from slip_gym.slip.status import STATUS_NAMES, status_names
 
 __all__ = [
@@ -53,7 +53,7 @@ def energy_return_map_codes(
     the bottom or the leg could not give ``E'``); the fast path for batch users."""
     m, k, l0, g, _ = _check_params(params)
     current = params.energy if energy is None else energy
-    arrays = np.broadcast_arrays(*(_as_float_array(x, name) for x, name in (
+    arrays = np.broadcast_arrays(*(as_real_array(x, name) for x, name in (
         (apex_speed, "apex_speed"), (touchdown_angle, "touchdown_angle"),
         (next_energy, "next_energy"), (current, "energy"))))
     flat = [np.ascontiguousarray(x).ravel() for x in arrays]
@@ -94,7 +94,8 @@ def energy_return_map(
         maximum compression) gives ``fall``.
     """
     scalars = (apex_speed, touchdown_angle, next_energy)
-    if all(np.isscalar(s) for s in scalars) and (energy is None or np.isscalar(energy)):
+    if all(isinstance(s, REAL_SCALAR_TYPES) for s in scalars) and (
+            energy is None or isinstance(energy, REAL_SCALAR_TYPES)):
         m, k, l0, g, e_params = _check_params(params)
         try:
             v, a, e_next = (float(s) for s in scalars)  # type: ignore[arg-type]
