@@ -27,8 +27,8 @@ from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["LookupTableAgent", "LookupTableConfig", "TableAgent", "check_interpolation",
-           "read_table", "table_lookup"]
+__all__ = ["MAX_TABLE_ENTRIES", "LookupTableAgent", "LookupTableConfig", "TableAgent",
+           "check_interpolation", "check_table_size", "read_table", "table_lookup"]
 
 _INTERPOLATIONS = ("bilinear", "nearest")
 
@@ -98,15 +98,38 @@ def table_lookup(table: np.ndarray, v_range: tuple[float, float], t_range: tuple
     return out.reshape(vb.shape)
 
 
-def read_table(directory: Path, shape: tuple[int, ...]) -> np.ndarray:
+#: The most entries a table agent holds: 10 million float64 numbers (80 MB; tabulating
+#: them solves the deadbeat problem at every node).
+MAX_TABLE_ENTRIES = 10_000_000
+
+
+def check_table_size(kind: str, shape: tuple[int, ...]) -> None:
+    """Refuse (``ValueError`` naming the sizes) a table of more than
+    :data:`MAX_TABLE_ENTRIES` entries, before anything is allocated."""
+    entries = math.prod(shape)
+    if entries > MAX_TABLE_ENTRIES:
+        raise ValueError(
+            f"{kind}: a table of {' x '.join(map(str, shape))} = {entries:.3g} entries "
+            f"({entries * 8 / 1e9:.3g} GB of float64) is more than the {MAX_TABLE_ENTRIES:.0e} "
+            f"entries ({MAX_TABLE_ENTRIES * 8 / 1e6:.0f} MB) a table agent may hold")
+
+
+def read_table(directory: Path, shape: tuple[int, ...], low: Any = -math.inf,
+               high: Any = math.inf) -> np.ndarray:
     """The ``table.npy`` of a saved table agent; ``ValueError`` naming ``directory``
-    when its shape is not the config's ``shape`` or it holds non-finite values."""
+    when its shape is not the config's ``shape`` or it holds values that are not finite
+    or lie outside ``[low, high]`` (the answers' bounds, broadcast against the table)."""
     table = np.load(directory / "table.npy", allow_pickle=False)
     if table.shape != shape:
         raise ValueError(f"{directory}: table shape {table.shape} does not match the config "
                          f"{shape}")
     if not np.all(np.isfinite(table)):
         raise ValueError(f"{directory}: table holds non-finite values")
+    outside = (table < low) | (table > high)
+    if outside.any():
+        index = tuple(int(i) for i in np.argwhere(outside)[0])
+        raise ValueError(f"{directory}: table entry {index} = {table[index]!r} [rad] lies "
+                         f"outside the config's action bounds")
     return table
 
 
@@ -125,6 +148,7 @@ class TableAgent:
         """Tabulate the deadbeat answers (:meth:`_tabulate`), or take ``table`` (a saved
         one); then :meth:`_setup`."""
         super().__init__(params, config)  # type: ignore[call-arg]
+        check_table_size(self.kind, self.table_shape(self.config))  # type: ignore[attr-defined]
         self.table = self._tabulate() if table is None else table
         self._setup()
 
@@ -148,6 +172,12 @@ class TableAgent:
         """The shape of the table ``config`` asks for."""
         raise NotImplementedError
 
+    @classmethod
+    def table_bounds(cls, config: Any) -> tuple[Any, Any]:
+        """The bounds ``(low, high)`` [rad] of every entry (broadcast against the table):
+        the touchdown-angle bounds of ``config``."""
+        return config.angle_min, config.angle_max
+
     @property
     def stored_numbers(self) -> int:
         """Table entries (the grid limits are configuration, not counted)."""
@@ -158,7 +188,9 @@ class TableAgent:
 
     @classmethod
     def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
-        return {"table": read_table(directory, cls.table_shape(config))}
+        shape = cls.table_shape(config)
+        check_table_size(cls.kind, shape)  # type: ignore[attr-defined]
+        return {"table": read_table(directory, shape, *cls.table_bounds(config))}
 
     def metadata(self) -> dict[str, Any]:
         meta = super().metadata()  # type: ignore[misc]

@@ -139,6 +139,12 @@ class LookupTable3DAgent(TableAgent, SteeringAgent):
         """Two entries a node: ``(alpha, psi)``."""
         return config.n_speed, config.n_target, config.n_heading, 2
 
+    @classmethod
+    def table_bounds(cls, config: LookupTable3DConfig) -> tuple[np.ndarray, np.ndarray]:
+        """``alpha`` within the angle bounds, ``psi`` within ``+-azimuth_max`` [rad]."""
+        return (np.array([config.angle_min, -config.azimuth_max]),
+                np.array([config.angle_max, config.azimuth_max]))
+
     def _action(self, apex_speed: float, target_speed: float,
                 target_heading_change: float) -> tuple[float, float]:
         return _lookup3(apex_speed, target_speed, target_heading_change, *self._args)

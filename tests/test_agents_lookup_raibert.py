@@ -35,7 +35,8 @@ def test_bilinear_is_linear_along_an_edge_and_clamps(table):
     mid = table.touchdown_angle(c.speed_min + 2.25 * dv, t)
     assert mid == pytest.approx(0.75 * a0 + 0.25 * a1, abs=1e-12)
     assert table.touchdown_angle(1.0, t) == table.touchdown_angle(c.speed_min, t)
-    assert table.touchdown_angle(9.0, 9.0) == table.touchdown_angle(c.speed_max, c.speed_max)
+    fast = 0.5 * (c.speed_max + table.params.max_apex_speed)  # beyond the grid, physical
+    assert table.touchdown_angle(fast, fast) == table.touchdown_angle(c.speed_max, c.speed_max)
 
 
 def test_nearest_returns_node_values(table):

@@ -218,13 +218,13 @@ def test_is_success_every_stride_within_tolerance():
     while not truncated:
         obs, _, terminated, truncated, info = env.step([agent.touchdown_angle(*obs)])
         assert not terminated and info["is_success"] is True
-    env.reset(seed=3)
-    lo = float(env.action_space.low[0])
-    _, _, _, _, info = env.step([lo])
-    first = info["tracking_error"] <= env.unwrapped.success_tolerance
-    assert info["is_success"] == first
-    obs, _, _, _, info = env.step([agent.touchdown_angle(*obs)])
-    assert info["is_success"] == first  # sticks once lost
+    obs, _ = env.reset(seed=3)
+    # a stride that succeeds but misses its target by about 5 %
+    obs, _, terminated, _, info = env.step([agent.touchdown_angle(obs[0], 0.95 * obs[1])])
+    assert not terminated and info["tracking_error"] > env.unwrapped.success_tolerance
+    assert info["is_success"] is False
+    obs, _, terminated, _, info = env.step([agent.touchdown_angle(*obs)])
+    assert not terminated and info["is_success"] is False  # sticks once lost
     strict = gym.make("slip_gym/SlipReturnMap-v0", success_tolerance=0.0)
     strict.reset(seed=0)
     assert strict.step([math.radians(68)])[4]["is_success"] is False

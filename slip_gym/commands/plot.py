@@ -9,6 +9,15 @@ from pathlib import Path
 from slip_gym.commands import positive_float
 
 
+def _angle_deg(text: str) -> float:
+    """A touchdown angle [deg] from the horizontal: finite, in (0, 90]."""
+    value = positive_float(text)
+    if value > 90.0:
+        raise argparse.ArgumentTypeError(f"must be a touchdown angle in (0, 90] deg, got "
+                                         f"{value:g}")
+    return value
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
         "plot",
@@ -33,11 +42,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     rm.add_argument("--force", action="store_true",
                     help="write into --out even when it holds other files (those are kept; "
                     "a file at --out is replaced by the folder)")
-    rm.add_argument("--angles", type=positive_float, nargs="+", default=[62, 65, 68, 71, 74],
-                    metavar="DEG", help="touchdown angles in degrees from the horizontal "
-                    "(default: 62 65 68 71 74)")
+    rm.add_argument("--angles", type=_angle_deg, nargs="+", default=[62, 65, 68, 71, 74],
+                    metavar="DEG", help="touchdown angles in degrees from the horizontal, in "
+                    "(0, 90] (default: 62 65 68 71 74)")
     rm.add_argument("--speed-range", type=positive_float, nargs=2, default=[2.0, 6.0],
-                    metavar=("LOW", "HIGH"), help="apex speed axis [m/s] (default: 2 6)")
+                    metavar=("LOW", "HIGH"), help="apex speed axis [m/s], LOW < HIGH (default: "
+                    "2 6)")
     rm.set_defaults(func=_return_map)
 
     r3 = kinds.add_parser(
@@ -55,13 +65,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "angle and azimuth bounds set the action box (default: %(default)s)")
     r3.add_argument("--out", type=Path, default=Path("results/plots"),
                     help="output folder (default: %(default)s)")
-    r3.add_argument("--speeds", type=float, nargs="+", default=[3.5, 4.0, 4.5, 5.0],
+    r3.add_argument("--speeds", type=positive_float, nargs="+", default=[3.5, 4.0, 4.5, 5.0],
                     metavar="V", help="apex speeds [m/s] of the steering curves "
                     "(default: 3.5 4 4.5 5)")
-    r3.add_argument("--angle", type=float, default=68.0, metavar="DEG",
+    r3.add_argument("--angle", type=_angle_deg, default=68.0, metavar="DEG",
                     help="touchdown angle [deg] of the steering curves and the multiplier "
                     "(default: %(default)s)")
-    r3.add_argument("--apex-speed", type=float, default=4.5, metavar="V",
+    r3.add_argument("--apex-speed", type=positive_float, default=4.5, metavar="V",
                     help="apex speed [m/s] of the reachable set (default: %(default)s)")
     r3.set_defaults(func=_return_map_3d)
 
@@ -75,6 +85,9 @@ def _return_map(args: argparse.Namespace) -> int:
     from slip_gym.io import check_output_dir
     from slip_gym.plots import plot_return_map, plot_status_map, save_figure
 
+    low, high = args.speed_range
+    if not low < high:
+        raise ValueError(f"--speed-range: LOW must be below HIGH, got {low:g} {high:g}")
     names = ("return_map.png", "status_map.png")
     check_output_dir(args.out, names, (), args.force, "--out")
     if args.force and args.out.exists() and not args.out.is_dir():
@@ -103,6 +116,11 @@ def _return_map_3d(args: argparse.Namespace) -> int:
     )
 
     cfg = load_slip_config(args.params)
+    for name, speeds in (("--speeds", args.speeds), ("--apex-speed", [args.apex_speed])):
+        too_fast = [v for v in speeds if v >= cfg.params.max_apex_speed]
+        if too_fast:
+            raise ValueError(f"{name}: {too_fast[0]:g} m/s is not below the largest apex speed "
+                             f"of {args.params!r}, {cfg.params.max_apex_speed:.4g} m/s")
     box = (math.degrees(cfg.angle_min), math.degrees(cfg.angle_max))
     psi_max = math.degrees(cfg.azimuth_max)
     paths = [

@@ -21,7 +21,21 @@ import numpy as np
 from slip_gym.commands import finite_float, positive_float, positive_int
 from slip_gym.humanoid_media import VideoRecorder, plot_run, plot_strides, summarise
 
-__all__ = ["register"]
+__all__ = ["MAX_SECONDS", "register"]
+
+#: The longest ``--seconds`` [s] of simulated time: the run log grows by about 13 MB a
+#: simulated second (measured in hop mode), so this keeps a run under about 1.6 GB.
+MAX_SECONDS = 120.0
+
+
+def _seconds(text: str) -> float:
+    """``--seconds``: a finite number in (0, MAX_SECONDS]."""
+    value = positive_float(text)
+    if value > MAX_SECONDS:
+        raise argparse.ArgumentTypeError(
+            f"must be at most {MAX_SECONDS:g} s, got {value:g} (the run log grows by about "
+            f"13 MB a simulated second: {value:g} s would need about {value * 13e-3:.3g} GB)")
+    return value
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,10 +45,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Simulate the Unitree G1 in MuJoCo under the Placo whole-body "
         "controller at 1 kHz and print a summary of the run.",
     )
-    parser.add_argument("--mode", choices=("stand", "hop", "run"), default="stand",
+    parser.add_argument("--mode", choices=("stand", "hop", "run"), default=None,
                         help="stand still (with an optional push), hop in place on both "
                         "legs with flight phases, or run with an agent placing the strides "
-                        "(default: %(default)s; --agent implies run)")
+                        "(default: stand; --agent implies run, and is refused with stand or "
+                        "hop)")
     parser.add_argument("--agent", default=None, metavar="NAME|DIR",
                         help="run mode: deadbeat, lookup_table or raibert (built on the G1 "
                         "template of HumanoidRun-v1, configs/agents/<name>_g1.yaml) or a "
@@ -45,8 +60,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(default: %(default)s)")
     parser.add_argument("--hold", type=positive_int, default=10,
                         help="run mode: strides per target (default: %(default)s)")
-    parser.add_argument("--seconds", type=positive_float, default=4.0, metavar="S",
-                        help="simulated duration [s] (default: %(default)s)")
+    parser.add_argument("--seconds", type=_seconds, default=4.0, metavar="S",
+                        help="simulated duration [s], at most 120 (default: %(default)s)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE",
                         help="write an mp4 video of the run (MuJoCo offscreen renderer; "
                         "use MUJOCO_GL=egl without a display)")
@@ -124,10 +139,12 @@ def _run(args: argparse.Namespace) -> int:
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym.controllers.g1_loop import G1Loop, load_humanoid_config
 
+    if args.agent is not None and args.mode in ("stand", "hop"):
+        raise ValueError(f"--agent {args.agent!r} places the strides of run mode; --mode "
+                         f"{args.mode} uses no agent (drop --agent, or use --mode run)")
     if args.mode == "run" or args.agent is not None:
         return _run_strides(args)
-    if args.seconds <= 0:
-        raise ValueError(f"--seconds must be > 0, got {args.seconds}")
+    args.mode = args.mode or "stand"
     config = load_humanoid_config(args.config)
     loop = G1Loop(config, args.mode)
     if args.mode == "stand":

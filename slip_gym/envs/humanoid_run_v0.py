@@ -282,6 +282,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.runner is None:
             raise RuntimeError("call reset() before step()")
+        self._check_not_ended()
         angle, clipped = self._clip_angle(action)
         v, target = self._apex_speed, self._target
         energy = self._stride_energy(v, target)

@@ -225,6 +225,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         self._heading = float(wrap_angle(heading))
         self._position = np.zeros(2)
         self._strides = 0
+        self._terminated = False
         self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
         self._last_stride = None
         self._all_within = True
@@ -251,6 +252,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
+        self._check_not_ended()
         angle, azimuth = self._parse_action(action)
         lo, hi = self._lo, self._hi
         clipped = not (lo[0] <= angle <= hi[0] and lo[1] <= azimuth <= hi[1])

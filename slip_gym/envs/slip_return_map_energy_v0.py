@@ -145,6 +145,7 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, TemplateStrideEnv):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
+        self._check_not_ended()
         angle, clipped = self._clip_angle(action)
         v, energy, target = self._apex_speed, self.energy, self._target
         v_cmd = self.policy.commanded_speed(v, target)

@@ -111,6 +111,7 @@ class SlipReturnMapEnv(PlanarStrideTask, TemplateStrideEnv):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
+        self._check_not_ended()
         angle, clipped = self._clip_angle(action)
         v = self._apex_speed
         target = self._target

@@ -696,6 +696,11 @@ class SlipReturnMapVectorEnv(VectorEnv):
                   and mask.shape == (self.num_envs,) and mask.any()):
             raise ValueError(f"options['reset_mask'] must be a bool array of shape "
                              f"({self.num_envs},) with a True, got {mask!r}")
+        never = np.flatnonzero(~mask & ~self._seeded)
+        if never.size:  # they would have no apex to observe
+            raise ValueError(f"options['reset_mask'] leaves sub-environment(s) "
+                             f"{never.tolist()[:10]} out, which were never reset; reset every "
+                             f"sub-environment first (reset() without a mask)")
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):

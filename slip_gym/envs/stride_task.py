@@ -146,9 +146,17 @@ class EpisodeHorizon(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def __init__(self, env: gym.Env) -> None:
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
+        limit = time_limit_of(env)
+        spec = env.unwrapped.spec
+        registered = gym.envs.registry.get(spec.id) if spec is not None else None
+        if limit is None and registered is not None and registered.max_episode_steps:
+            # gym.make(..., max_episode_steps=-1) leaves the TimeLimit out
+            raise ValueError(
+                f"max_episode_steps must be an int >= 1, got -1 (no TimeLimit): {spec.id}'s "
+                f"failure penalty counts the strides a failure forfeits against the limit")
         setter = getattr(env.unwrapped, "set_time_limit", None)
         if setter is not None:
-            setter(time_limit_of(env))
+            setter(limit)
 
 
 def refuse_copy(env: Any) -> None:
@@ -471,9 +479,18 @@ class StrideTask(EpisodeHorizonMixin):
         self._strides = 0
         self._schedule: list[Any] | None = None
         self._all_within = True
+        self._terminated = False  # a failed stride ended the episode
 
     def _new_target(self, speed: float) -> Any:
         raise NotImplementedError
+
+    def _check_not_ended(self) -> None:
+        """Refuse a step after a failed stride terminated the episode (Gymnasium's rule:
+        once ``step`` returns ``terminated=True``, ``reset`` comes next): a
+        ``RuntimeError`` naming the stride and its status."""
+        if self._terminated:
+            raise RuntimeError(f"the episode ended: stride {self._strides} failed and step() "
+                               f"returned terminated=True; call reset() before step()")
 
     def render(self) -> Any:
         """The frame of ``render_mode`` (the subclass's ``_render()``); without a render
@@ -504,6 +521,7 @@ class StrideTask(EpisodeHorizonMixin):
         """Count the stride, update ``is_success`` and, after a successful stride, draw
         the next target from the apex speed ``speed``."""
         self._strides += 1
+        self._terminated = not ok
         self._all_within = self._all_within and ok and error <= self.success_tolerance
         if ok:
             self._target = self._next_target(speed)
@@ -586,6 +604,7 @@ class PlanarStrideTask(StrideTask):
         self._schedule = None if schedule is None else target_schedule_arg(schedule, v_max)
         self._apex_speed = v0
         self._strides = 0
+        self._terminated = False
         if self._schedule is not None:
             self._target = self._schedule[0]
         else:
