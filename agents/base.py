@@ -279,7 +279,7 @@ def read_metadata(directory: str | Path) -> dict[str, Any]:
         raise FileNotFoundError(f"{directory} is not a saved agent (no {METADATA_FILE})")
     try:
         with open(file, encoding="utf-8") as fh:
-            meta = json.load(fh)
+            meta = _from_standard_json(json.load(fh))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise AgentFileError(f"{file}: not readable as JSON ({err})") from None
     if not isinstance(meta, dict):
@@ -589,9 +589,9 @@ class AgentBase(ABC):
         with staged_dir(target) as tmp:
             os.chmod(tmp, 0o755)  # an agent is a plain folder
             self._save_payload(tmp)
-            meta = self.metadata()
+            meta = _from_standard_json(_standard_json(self.metadata()))  # as read back
             meta[DIGEST_KEY] = payload_digest(tmp, meta, self.KEEP_ON_SAVE)
-            text = json.dumps(meta, indent=2, sort_keys=True, default=_json_default)
+            text = json.dumps(_standard_json(meta), indent=2, sort_keys=True, allow_nan=False)
             (tmp / METADATA_FILE).write_text(text + "\n", encoding="utf-8")
             for name in self.KEEP_ON_SAVE:
                 if (target / name).is_dir() and not (tmp / name).exists():
@@ -706,3 +706,35 @@ def _json_default(value: Any) -> Any:
     if isinstance(value, tuple):
         return list(value)
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+#: The names ``agent.json`` stores the floats standard JSON has no number for under (the
+#: names Python's ``json`` would write bare, which other readers refuse); read back as
+#: the floats.
+_NON_FINITE_NAMES = {"Infinity": math.inf, "-Infinity": -math.inf, "NaN": math.nan}
+
+
+def _standard_json(value: Any) -> Any:
+    """``value`` as plain JSON data (numpy values and tuples converted) with every NaN or
+    infinite float replaced by its name in :data:`_NON_FINITE_NAMES`."""
+    if isinstance(value, dict):
+        return {k: _standard_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_standard_json(v) for v in (value.tolist() if isinstance(value, np.ndarray)
+                                            else value)]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
+    return value
+
+
+def _from_standard_json(value: Any) -> Any:
+    """The inverse of :func:`_standard_json`: the names of non-finite floats as floats."""
+    if isinstance(value, dict):
+        return {k: _from_standard_json(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_from_standard_json(v) for v in value]
+    if isinstance(value, str) and value in _NON_FINITE_NAMES:
+        return _NON_FINITE_NAMES[value]
+    return value

@@ -148,8 +148,11 @@ def replace_dir(new: str | Path, target: str | Path) -> Path:
 @contextlib.contextmanager
 def staged_dir(target: str | Path) -> Iterator[Path]:
     """Yield an empty temporary folder beside ``target``; on success it replaces
-    ``target`` (:func:`replace_dir`), on error it is deleted and ``target`` is untouched."""
+    ``target`` (:func:`replace_dir`), on error it is deleted and ``target`` is untouched.
+    A ``target`` that is a symbolic link stays one: the folder it points to is replaced."""
     target = Path(target).absolute()
+    if target.is_symlink():
+        target = Path(os.path.realpath(target))
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.tmp-"))
     try:

@@ -28,9 +28,13 @@ def _run(args: argparse.Namespace) -> int:
     """Replace this process by TensorBoard (``exec``): a signal to ``slip-gym dashboard``
     (Ctrl-C, ``kill -TERM``) reaches TensorBoard itself, so no server outlives it."""
     # imported here, not at the top: every command module is imported by `slip-gym --help`
-    from slip_gym.compare.tensorboard_log import tensorboard_command
+    from slip_gym.compare.tensorboard_log import logdir_of, tensorboard_command
 
     cmd = tensorboard_command(args.results, args.port, args.host)
+    logdir = logdir_of(args.results)
+    if next(logdir.rglob("events.out.tfevents.*"), None) is None:
+        print(f"no runs in {logdir} (no TensorBoard event files): the dashboard stays empty "
+              f"until `slip-gym compare --out {args.results}` writes some", file=sys.stderr)
     print(f"TensorBoard at http://{args.host}:{args.port}/ (Ctrl-C to stop)", flush=True)
     sys.stderr.flush()
     os.execv(cmd[0], cmd)
