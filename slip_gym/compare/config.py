@@ -77,7 +77,8 @@ class VariantSpec:
     """An evaluation condition. ``scale`` multiplies fields of the environment's
     SlipParams (the agents keep the parameters they were built for); scaling ``mass``
     scales ``energy`` too, so each apex speed keeps its apex height. ``obs_noise_std``
-    [m/s] is Gaussian noise on the apex speed the agent observes."""
+    [m/s] is Gaussian noise on the apex speed the agent observes (kept inside the
+    observation space: a noisy speed is never negative)."""
 
     name: str
     scale: dict[str, float] = field(default_factory=dict)

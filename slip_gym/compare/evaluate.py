@@ -89,6 +89,8 @@ def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
             seen = np.array(obs, dtype=np.float32)
             if job.variant.obs_noise_std > 0:
                 seen[0] += np.float32(noise_rng.normal(0.0, job.variant.obs_noise_std))
+                # a noisy speed stays a speed (the agents answer NaN to a negative one)
+                seen = np.clip(seen, env.observation_space.low, env.observation_space.high)
             action, _ = agent.predict(seen, deterministic=True)
             obs_next, _, terminated, truncated, info = env.step(action)
             cols["episode"].append(episode)
