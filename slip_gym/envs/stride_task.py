@@ -25,7 +25,8 @@ its own ``max_episode_steps``).
 
 A stride whose next apex has a negative forward speed went backward: it ends the
 episode with status ``backward`` (:func:`stride_status`), as on the SLIP template,
-where such a stride has no next apex in the running direction.
+where such a stride has no next apex in the running direction. A failed stride
+terminates the episode: a ``step`` after it, before ``reset``, is a ``RuntimeError``.
 """
 
 from __future__ import annotations
