@@ -103,9 +103,14 @@ def test_same_trajectories_when_a_truncation_falls_on_a_due_target():
 
 def test_step_needs_every_sub_environment_reset():
     env = SlipReturnMapVectorEnv(3)
-    env.reset(seed=0, options={"reset_mask": np.array([True, False, True])})
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.full((3, 1), 1.2))
+    # a first reset cannot leave sub-environments without an apex
+    with pytest.raises(ValueError, match="never reset"):
+        env.reset(seed=0, options={"reset_mask": np.array([True, False, True])})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.full((3, 1), 1.2))
+    env.reset(seed=0)
     env.reset(options={"reset_mask": np.array([False, True, False])})
     env.step(np.full((3, 1), 1.2))
     assert all(isinstance(g, np.random.Generator) for g in env.np_random_generators)
