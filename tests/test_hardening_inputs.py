@@ -351,3 +351,20 @@ def test_agent_json_is_standard_json_and_reads_back_non_finite_numbers(tmp_path)
     assert info["best"] == math.inf and info["worst"] == -math.inf
     assert math.isnan(info["missing"]) and info["errors"] == [1.5, math.inf]
     assert info["note"] == "Inf"
+
+
+def test_a_compare_with_observation_noise_larger_than_the_speeds_runs(tmp_path):
+    """Noise of 20 m/s makes the observed speed negative half the time: it is kept inside
+    the observation space, so the agents (which answer NaN for a negative speed) always
+    answer."""
+    from slip_gym.compare import AgentSpec, CompareConfig, VariantSpec, run_compare
+
+    cfg = CompareConfig(
+        agents=(AgentSpec("deadbeat", "deadbeat"),),
+        variants=(VariantSpec("noisy", obs_noise_std=20.0),), seeds=1, episodes=2,
+        strides=6, backend="serial", workers=1, artifacts=str(tmp_path / "artifacts"),
+        latency_queries=10, bootstrap_reps=10, tensorboard=False)
+    result = run_compare(cfg, tmp_path / "out", progress=False)
+    (per_seed,) = result.records[("deadbeat", "noisy")]  # one train seed
+    for records in per_seed:
+        assert records["angle"].size and np.all(np.isfinite(records["angle"]))
