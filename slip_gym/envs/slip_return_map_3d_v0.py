@@ -61,6 +61,7 @@ from slip_gym.envs.stride_task import (
     check_seed,
     float32_angle_max,
     number_arg,
+    real_action,
     task_config,
 )
 from slip_gym.render import render_stride_3d
@@ -225,6 +226,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         self._heading = float(wrap_angle(heading))
         self._position = np.zeros(2)
         self._strides = 0
+        self._terminated = False
         self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
         self._last_stride = None
         self._all_within = True
@@ -239,13 +241,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         return self._obs(), info
 
     def _parse_action(self, action: Any) -> tuple[float, float]:
-        try:
-            if action is None or isinstance(action, str | bytes | dict):
-                raise TypeError
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError, OverflowError):
-            raise TypeError(f"action must be [touchdown_angle, azimuth] [rad], got "
-                            f"{action!r:.80}") from None
+        a = real_action(action, "[touchdown_angle, azimuth] [rad]").reshape(-1)
         if a.size != 2:
             raise ValueError(
                 f"action must hold [touchdown_angle, azimuth], got shape {np.shape(action)}"
@@ -257,6 +253,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
+        self._check_not_ended()
         angle, azimuth = self._parse_action(action)
         lo, hi = self._lo, self._hi
         clipped = not (lo[0] <= angle <= hi[0] and lo[1] <= azimuth <= hi[1])

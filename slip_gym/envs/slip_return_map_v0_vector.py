@@ -50,6 +50,7 @@ from slip_gym.envs.stride_task import (
     check_seed,
     int_arg,
     number_arg,
+    real_action,
 )
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip._dop853 import dop853_radial_step, dop853_stance_step
@@ -697,6 +698,11 @@ class SlipReturnMapVectorEnv(VectorEnv):
                   and mask.shape == (self.num_envs,) and mask.any()):
             raise ValueError(f"options['reset_mask'] must be a bool array of shape "
                              f"({self.num_envs},) with a True, got {mask!r}")
+        never = np.flatnonzero(~mask & ~self._seeded)
+        if never.size:  # they would have no apex to observe
+            raise ValueError(f"options['reset_mask'] leaves sub-environment(s) "
+                             f"{never.tolist()[:10]} out, which were never reset; reset every "
+                             f"sub-environment first (reset() without a mask)")
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
@@ -722,11 +728,7 @@ class SlipReturnMapVectorEnv(VectorEnv):
         return np.stack([self._speed, self._target], axis=1).astype(np.float32)
 
     def _angles(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
-        try:
-            a = np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError, OverflowError):
-            raise TypeError(f"actions must be {self.num_envs} touchdown angles [rad], got "
-                            f"{actions!r:.80}") from None
+        a = real_action(actions, f"{self.num_envs} touchdown angles [rad]", "actions")
         if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got {a.shape}")
         a = a.reshape(self.num_envs)

@@ -25,7 +25,8 @@ its own ``max_episode_steps``).
 
 A stride whose next apex has a negative forward speed went backward: it ends the
 episode with status ``backward`` (:func:`stride_status`), as on the SLIP template,
-where such a stride has no next apex in the running direction.
+where such a stride has no next apex in the running direction. A failed stride
+terminates the episode: a ``step`` after it, before ``reset``, is a ``RuntimeError``.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ from slip_gym.config import SlipConfig, load_slip_config
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
+from slip_gym.slip.return_map import as_real_array
 from slip_gym.slip.status import Status
 from slip_gym.slip.template import Template, make_template
 
@@ -66,6 +68,7 @@ __all__ = [
     "is_finite_number",
     "number_arg",
     "planar_spaces",
+    "real_action",
     "refuse_copy",
     "speed_pair_arg",
     "stride_rate",
@@ -145,9 +148,17 @@ class EpisodeHorizon(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def __init__(self, env: gym.Env) -> None:
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
+        limit = time_limit_of(env)
+        spec = env.unwrapped.spec
+        registered = gym.envs.registry.get(spec.id) if spec is not None else None
+        if limit is None and registered is not None and registered.max_episode_steps:
+            # gym.make(..., max_episode_steps=-1) leaves the TimeLimit out
+            raise ValueError(
+                f"max_episode_steps must be an int >= 1, got -1 (no TimeLimit): {spec.id}'s "
+                f"failure penalty counts the strides a failure forfeits against the limit")
         setter = getattr(env.unwrapped, "set_time_limit", None)
         if setter is not None:
-            setter(time_limit_of(env))
+            setter(limit)
 
 
 def refuse_copy(env: Any) -> None:
@@ -228,21 +239,27 @@ def check_options(options: Any, allowed: frozenset[str]) -> dict[str, Any]:
     return dict(options)
 
 
+def real_action(action: Any, what: str, name: str = "action") -> np.ndarray:
+    """``action`` as a float64 array when it holds only real numbers
+    (:func:`~slip_gym.slip.return_map.as_real_array`), else a ``TypeError`` saying that
+    ``name`` must be ``what``: strings, bytes and complex numbers are never converted."""
+    try:
+        return as_real_array(action, name)
+    except TypeError:
+        raise TypeError(f"{name} must be {what}, got {action!r:.80}") from None
+
+
 def action_angle(action: Any) -> float:
-    """The touchdown angle [rad] an action holds: one finite number (an array of shape
-    (1,), a 1-element sequence or a scalar); ``TypeError``/``ValueError`` naming it."""
+    """The touchdown angle [rad] an action holds: one finite real number (an array of
+    shape (1,), a 1-element sequence or a scalar); ``TypeError``/``ValueError`` naming
+    it."""
     if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
         angle = float(action[0])
     else:
-        try:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError, OverflowError):
-            raise TypeError(f"action must be one touchdown angle [rad], got {action!r:.80}"
-                            ) from None
-        if a.size != 1 or action is None:
+        a = real_action(action, "one touchdown angle [rad]").reshape(-1)
+        if a.size != 1:
             raise ValueError(f"action must hold one touchdown angle, got shape "
-                             f"{np.shape(action)}" if action is not None else
-                             "action must hold one touchdown angle, got None")
+                             f"{np.shape(action)}")
         angle = float(a[0])
     if not math.isfinite(angle):
         raise ValueError(f"action: the touchdown angle must be finite, got {angle!r}")
@@ -483,9 +500,18 @@ class StrideTask(EpisodeHorizonMixin):
         self._strides = 0
         self._schedule: list[Any] | None = None
         self._all_within = True
+        self._terminated = False  # a failed stride ended the episode
 
     def _new_target(self, speed: float) -> Any:
         raise NotImplementedError
+
+    def _check_not_ended(self) -> None:
+        """Refuse a step after a failed stride terminated the episode (Gymnasium's rule:
+        once ``step`` returns ``terminated=True``, ``reset`` comes next): a
+        ``RuntimeError`` naming the stride and its status."""
+        if self._terminated:
+            raise RuntimeError(f"the episode ended: stride {self._strides} failed and step() "
+                               f"returned terminated=True; call reset() before step()")
 
     def render(self) -> Any:
         """The frame of ``render_mode`` (the subclass's ``_render()``); without a render
@@ -516,6 +542,7 @@ class StrideTask(EpisodeHorizonMixin):
         """Count the stride, update ``is_success`` and, after a successful stride, draw
         the next target from the apex speed ``speed``."""
         self._strides += 1
+        self._terminated = not ok
         self._all_within = self._all_within and ok and error <= self.success_tolerance
         if ok:
             self._target = self._next_target(speed)
@@ -598,6 +625,7 @@ class PlanarStrideTask(StrideTask):
         self._schedule = None if schedule is None else target_schedule_arg(schedule, v_max)
         self._apex_speed = v0
         self._strides = 0
+        self._terminated = False
         if self._schedule is not None:
             self._target = self._schedule[0]
         else:
