@@ -277,6 +277,8 @@ def read_metadata(directory: str | Path) -> dict[str, Any]:
             meta = json.load(fh)
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise AgentFileError(f"{file}: not readable as JSON ({err})") from None
+    except RecursionError:
+        raise AgentFileError(f"{file}: nested too deeply to be an agent's metadata") from None
     if not isinstance(meta, dict):
         raise AgentFileError(f"{file}: must hold a JSON object, got {type(meta).__name__}")
     for key, kind in (("kind", str), ("slip_params", dict), ("config", dict)):

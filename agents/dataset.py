@@ -26,8 +26,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
@@ -40,6 +38,7 @@ from tqdm import tqdm
 
 from slip_gym.agents.base import check_counts, human_default, radians_from_deg_keys
 from slip_gym.config import check_field_types, check_keys
+from slip_gym.io import atomic_path, read_npz
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.status import STATUS_NAMES
@@ -229,24 +228,30 @@ def save_dataset(dataset: Dataset, path: str | Path) -> Path:
     path = Path(path)
     if path.suffix != ".npz":
         path = path.with_suffix(".npz")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         np.savez(tmp, x=dataset.x, y=dataset.y, metadata=np.array(json.dumps(dataset.metadata)))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
+#: The most bytes one array of a dataset file may inflate to (checked before it is read):
+#: 2**30, the inputs of 67 million samples of the two-input map.
+MAX_DATASET_ARRAY_BYTES = 2**30
+
+
 def load_dataset(path: str | Path) -> Dataset:
-    """Read a dataset written by :func:`save_dataset`, checking its hash."""
-    with np.load(path, allow_pickle=False) as data:
-        x = data["x"]
-        y = data["y"]
+    """Read a dataset written by :func:`save_dataset`, checking its hash; a file that is
+    not such a dataset (not an ``.npz``, without ``x``, ``y`` or ``metadata``, an array
+    over :data:`MAX_DATASET_ARRAY_BYTES`, metadata without its hash) raises
+    ``ValueError`` naming it."""
+    data = read_npz(path, ("x", "y", "metadata"), MAX_DATASET_ARRAY_BYTES, "dataset")
+    x, y = data["x"], data["y"]
+    try:
         meta = json.loads(str(data["metadata"]))
+    except (ValueError, RecursionError):
+        meta = None
+    if not isinstance(meta, dict) or not isinstance(meta.get("hash"), str):
+        raise ValueError(f"dataset {path}: its metadata is not the JSON object with a 'hash' "
+                         f"that generate-data writes")
     if dataset_hash(x, y) != meta["hash"]:
         raise ValueError(f"{path}: data does not match its stored hash (corrupted or edited)")
     return Dataset(x, y, meta)

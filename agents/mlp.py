@@ -28,6 +28,7 @@ import numpy as np
 
 from slip_gym.agents._mlp import Mlp as _Mlp
 from slip_gym.agents.base import check_counts
+from slip_gym.io import read_npz
 
 __all__ = [
     "CompiledMlp",
@@ -40,6 +41,12 @@ __all__ = [
     "mlp_reference",
     "train_mlp",
 ]
+
+#: The arrays of a saved network's ``weights.npz``.
+WEIGHT_KEYS = ("sizes", "theta", "x_mean", "x_std", "y_mean", "y_std")
+#: The most bytes one of them may inflate to (checked before it is read): 2**28, the
+#: float64 parameters of a network of 33 million.
+MAX_WEIGHTS_BYTES = 2**28
 
 
 @dataclass(frozen=True)
@@ -212,8 +219,8 @@ class NetworkAgent:
 
     @staticmethod
     def _read_weights(directory: Path) -> MlpWeights:
-        with np.load(directory / "weights.npz", allow_pickle=False) as data:
-            return MlpWeights.from_arrays(data)
+        return MlpWeights.from_arrays(read_npz(directory / "weights.npz", WEIGHT_KEYS,
+                                               MAX_WEIGHTS_BYTES, "weights file"))
 
     def _save_payload(self, directory: Path) -> None:
         self._save_weights(directory)

@@ -62,6 +62,7 @@ from slip_gym.agents.base import (
     radians_from_deg_keys,
 )
 from slip_gym.config import CONFIG_DIR, load_yaml
+from slip_gym.io import zip_size_problem
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -198,9 +199,31 @@ class PPOConfig(AgentConfig):
         return self.env_id == ROBOT_ENV
 
 
-def checkpoint_problem(path: str | Path) -> str | None:
-    """Why ``path`` is not a usable checkpoint (truncated, not a zip, no weights), or
-    None when it is one. Nothing in it is unpickled."""
+#: The most bytes the ``data`` member of a PPO zip may inflate to (SB3 writes some
+#: 11 kB of JSON) and any member but the ``.pth`` tensors (a version, system facts).
+MAX_ZIP_DATA_BYTES = 2**24
+MAX_ZIP_OTHER_BYTES = 2**20
+#: The most bytes a ``.pth`` member of a checkpoint may inflate to when the network is
+#: not known (:func:`checkpoint_problem`); :func:`load_ppo_weights` bounds it by the
+#: network's size.
+MAX_ZIP_TENSOR_BYTES = 2**28
+
+
+def _tensor_bytes_limit(model: Any) -> int:
+    """The most bytes a ``.pth`` member of ``model``'s zip can need: 16 MiB for the
+    torch container plus 64 bytes per parameter (float32 weights and two Adam moments
+    take 12)."""
+    n = sum(int(p.numel()) for p in model.policy.parameters())
+    return 2**24 + 64 * n
+
+
+def checkpoint_problem(path: str | Path,
+                       max_tensor_bytes: int = MAX_ZIP_TENSOR_BYTES) -> str | None:
+    """Why ``path`` is not a usable checkpoint (truncated, not a zip, no weights, a
+    member that inflates beyond its bound: :data:`MAX_ZIP_DATA_BYTES` for ``data``,
+    ``max_tensor_bytes`` for a ``.pth``, :data:`MAX_ZIP_OTHER_BYTES` for the others), or
+    None when it is one. Member sizes are checked from the zip's directory before
+    anything is inflated; nothing in it is unpickled."""
     import zipfile
 
     try:
@@ -209,6 +232,11 @@ def checkpoint_problem(path: str | Path) -> str | None:
             missing = sorted({"data", "policy.pth"} - names)
             if missing:
                 return f"it has no {', '.join(missing)}"
+            limits = {name: max_tensor_bytes for name in names if name.endswith(".pth")}
+            limits["data"] = MAX_ZIP_DATA_BYTES
+            problem = zip_size_problem(archive, limits, MAX_ZIP_OTHER_BYTES)
+            if problem is not None:
+                return problem
             bad = archive.testzip()
             if bad is not None:
                 return f"its member {bad} is corrupt"
@@ -728,35 +756,53 @@ class PPOAgent(PPOTraining, FootPlacementAgent):
         return scaling.action(action).reshape(-1)
 
 
+def _first_line(err: BaseException) -> str:
+    """The first line of an error's message, without advice to load unsafely."""
+    text = str(err).strip().splitlines()[0] if str(err).strip() else ""
+    return "" if "weights_only" in text else text[:300]
+
+
 def load_ppo_weights(model: Any, path: str | Path) -> dict[str, int]:
     """Load the tensors of an SB3 PPO zip (policy and optimizer state) into ``model``.
 
     Only the ``.pth`` members are read, with ``torch.load(weights_only=True)``; the
     pickled entries of ``data`` are never deserialised (of it, only the plain JSON
     step counts are read). Returns ``num_timesteps`` and ``n_updates``. A file that is
-    not such a zip, or whose tensors do not fit ``model``, raises ``ValueError``
-    naming it.
+    not such a zip, one with a member larger than its bound (:func:`checkpoint_problem`;
+    a ``.pth`` member: :func:`_tensor_bytes_limit` of ``model``), one whose ``.pth``
+    members hold anything but tensors, or whose tensors do not fit ``model``, raises
+    ``ValueError`` naming it.
     """
     import pickle
     import zipfile
 
     from stable_baselines3.common.save_util import load_from_zip_file
 
-    problem = checkpoint_problem(path)
+    problem = checkpoint_problem(path, _tensor_bytes_limit(model))
     if problem is not None:
         raise ValueError(f"{path}: not a usable PPO file: {problem}")
     try:
         _, params, _ = load_from_zip_file(path, load_data=False, device="cpu")
+    except pickle.UnpicklingError:
+        # torch's refusal: an object that is not a tensor (its advice to unpickle it is
+        # not passed on)
+        raise ValueError(f"{path}: its .pth members hold objects other than tensors; "
+                         f"refused (nothing in the file is unpickled)") from None
+    except (RuntimeError, ValueError, KeyError, TypeError, EOFError, OSError) as err:
+        raise ValueError(f"{path}: its .pth members are not readable tensors "
+                         f"({type(err).__name__}: {_first_line(err)})") from None
+    try:
         model.set_parameters(params, exact_match=True, device="cpu")
-    except (RuntimeError, ValueError, KeyError, TypeError, EOFError, OSError,
-            pickle.UnpicklingError) as err:
+    except (RuntimeError, ValueError, KeyError, TypeError) as err:
         raise ValueError(f"{path}: its tensors do not fit the network of the agent's config "
-                         f"({type(err).__name__}: {err})") from None
+                         f"({type(err).__name__}: {_first_line(err)})") from None
     try:
         with zipfile.ZipFile(path) as archive:
             data = json.loads(archive.read("data"))
-    except (ValueError, OSError, zipfile.BadZipFile) as err:
+    except (ValueError, OSError, zipfile.BadZipFile, RecursionError) as err:
         raise ValueError(f"{path}: its data entry is not JSON ({err})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: its data entry is not a JSON object")
     counts = {"num_timesteps": data.get("num_timesteps", 0), "n_updates": data.get("_n_updates", 0)}
     for key, value in counts.items():
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:

@@ -1,9 +1,12 @@
-"""Safe output: atomic files and folders, and no writing over what is not ours.
+"""Safe output: atomic files and folders, and no writing over what is not ours; bounded
+input from zip archives.
 
 Readers see the old file (or folder) or the new one, never a part; a command that
 writes an output folder first checks that the folder is absent, empty or one of its
 own earlier outputs (:func:`check_output_dir`), so a mistyped ``--out`` never deletes
-someone's files.
+someone's files. An error raised while writing names the path the caller gave, not the
+temporary one beside it. A zip (``.npz``, a PPO ``model.zip``) is read only after the
+sizes its members inflate to are checked (:func:`zip_size_problem`, :func:`read_npz`).
 """
 
 from __future__ import annotations
@@ -13,8 +16,12 @@ import fcntl
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+import zipfile
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 __all__ = [
     "OutputNotOursError",
@@ -22,9 +29,24 @@ __all__ = [
     "atomic_write_text",
     "check_output_dir",
     "check_output_file",
+    "read_npz",
     "replace_dir",
     "staged_dir",
+    "zip_size_problem",
 ]
+
+
+def _name_user_path(err: BaseException, tmp: Path, path: Path) -> None:
+    """Rewrite, in place, the temporary path ``tmp`` to ``path`` in an error escaping a
+    write: its ``filename``/``filename2`` (an ``OSError``) and its string arguments."""
+    old, new = str(tmp), str(path)
+    if isinstance(err, OSError):
+        for attr in ("filename", "filename2"):
+            value = getattr(err, attr, None)
+            if isinstance(value, str) and old in value:
+                setattr(err, attr, value.replace(old, new))
+    if any(isinstance(a, str) and old in a for a in err.args):
+        err.args = tuple(a.replace(old, new) if isinstance(a, str) else a for a in err.args)
 
 
 def _umask() -> int:
@@ -46,6 +68,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         yield tmp_path
         os.chmod(tmp_path, 0o666 & ~_umask())
         os.replace(tmp_path, path)
+    except Exception as err:
+        _name_user_path(err, tmp_path, path)
+        raise
     finally:
         tmp_path.unlink(missing_ok=True)
 
@@ -156,5 +181,70 @@ def staged_dir(target: str | Path) -> Iterator[Path]:
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; outputs are plain
         yield tmp
         replace_dir(tmp, target)
+    except Exception as err:
+        _name_user_path(err, tmp, target)
+        raise
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _size_text(n: int) -> str:
+    return f"{n / 2**20:.1f} MiB" if n >= 2**20 else f"{n} bytes"
+
+
+def zip_size_problem(archive: zipfile.ZipFile, limits: Mapping[str, int],
+                     default: int) -> str | None:
+    """Why ``archive`` is too large to read, from its directory alone (nothing is
+    inflated), or None: a member that inflates to more than ``limits[name]`` bytes
+    (``default`` for a name not in ``limits``), or members that inflate to more than
+    ``sum(limits) + default`` together. A member that inflates to more than its header
+    says fails its CRC check when read, so the header's size bounds what is read."""
+    total = 0
+    budget = sum(limits.values()) + default
+    for info in archive.infolist():
+        limit = limits.get(info.filename, default)
+        if info.file_size > limit:
+            return (f"its member {info.filename} inflates to {_size_text(info.file_size)}, "
+                    f"more than the {_size_text(limit)} this reader accepts")
+        total += info.file_size
+        if total > budget:
+            return (f"its members inflate to more than {_size_text(budget)} together "
+                    f"({len(archive.infolist())} members)")
+    return None
+
+
+def read_npz(path: str | Path, keys: Iterable[str], max_bytes: int,
+             what: str = "file") -> dict[str, Any]:
+    """The arrays ``keys`` of the ``.npz`` file ``path``, read without unpickling, each
+    member checked to inflate to at most ``max_bytes`` before it is read. A file that is
+    not a zip archive, one too large (:func:`zip_size_problem`), one without a key or one
+    holding anything but plain arrays raises ``ValueError`` naming ``what`` and
+    ``path``; a missing file raises ``FileNotFoundError``."""
+    path = Path(path)
+    keys = tuple(keys)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} not found: {path}")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+            problem = zip_size_problem(archive, {}, max_bytes)
+    except (zipfile.BadZipFile, OSError, EOFError) as err:
+        raise ValueError(f"{what} {path}: not an .npz file (not a readable zip archive: "
+                         f"{err})") from None
+    if problem is not None:
+        raise ValueError(f"{what} {path}: refused: {problem}")
+    missing = [k for k in keys if f"{k}.npy" not in names]
+    if missing:
+        found = sorted(n.removesuffix(".npy") for n in names)
+        raise ValueError(f"{what} {path}: has no array {', '.join(map(repr, missing))} "
+                         f"(it holds {found[:8]}{' ...' if len(found) > 8 else ''})")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in keys}
+    except ValueError as err:
+        if "pickle" in str(err):
+            raise ValueError(f"{what} {path}: holds an object array, not plain numbers; "
+                             f"refused (nothing in it is unpickled)") from None
+        raise ValueError(f"{what} {path}: not readable as arrays ({err})") from None
+    except (OSError, EOFError, zipfile.BadZipFile) as err:
+        raise ValueError(f"{what} {path}: not readable as arrays ({err})") from None

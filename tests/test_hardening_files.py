@@ -1,0 +1,196 @@
+"""Files and messages under careless or hostile use: an agent of the old format only when
+trusted, zip members bounded before they are read, outputs never replaced without
+``--force``, one line instead of a traceback, and messages that name what the user gave
+(never a temporary path, never advice to unpickle)."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from slip_gym import agents
+from slip_gym.agents.base import DIGEST_KEY, METADATA_FILE, payload_digest
+from slip_gym.cli import main
+
+#: what loading a trusted format-1 agent warns, once per load
+TRUSTED = pytest.mark.filterwarnings("ignore:.*format 1:UserWarning")
+
+TINY_PPO = dict(total_timesteps=128, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,
+                eval_freq=10_000, checkpoint_freq=64, eval_pairs=20, eval_episodes=0,
+                net_arch=(8, 8))
+
+
+class NotATensor:
+    """Stored in a tampered ``policy.pth``: torch's weights-only loader refuses it."""
+
+
+def _cli(capsys, *argv) -> tuple[int, list[str]]:
+    """Exit status and the stderr lines of ``slip-gym argv``."""
+    capsys.readouterr()
+    try:
+        rc = main([str(a) for a in argv])
+    except KeyboardInterrupt:  # never let an interrupt escape into pytest
+        pytest.fail("KeyboardInterrupt escaped slip_gym.cli.main")
+    return rc, capsys.readouterr().err.strip().splitlines()
+
+
+def _meta(directory: Path) -> dict:
+    return json.loads((directory / METADATA_FILE).read_text())
+
+
+def _write_meta(directory: Path, meta: dict, resign: bool = True) -> None:
+    if resign:  # a tamperer can recompute the digest as well
+        meta[DIGEST_KEY] = payload_digest(directory, meta)
+    (directory / METADATA_FILE).write_text(json.dumps(meta))
+
+
+def _as_format_1(src: Path, dst: Path) -> Path:
+    """A copy of the saved agent ``src`` in format 1 (no digest)."""
+    shutil.copytree(src, dst)
+    meta = _meta(dst)
+    meta["format_version"] = 1
+    meta.pop(DIGEST_KEY)
+    _write_meta(dst, meta, resign=False)
+    return dst
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    """Small saved agents: a lookup table and deadbeat (human set), raibert."""
+    root = tmp_path_factory.mktemp("saved")
+    agents.make("lookup_table", n_speed=6, n_target=6).save(root / "table")
+    agents.make("deadbeat").save(root / "deadbeat")
+    agents.make("raibert").save(root / "raibert")
+    return root
+
+
+@pytest.fixture(scope="module")
+def ppo_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ppo") / "agent"
+    agent = agents.make("ppo", **TINY_PPO)
+    agent.train(out, progress=False)
+    agent.save(out)
+    return out
+
+
+def _rewrite_zip(src: Path, dst: Path, member: str, data: bytes,
+                 compression: int = zipfile.ZIP_STORED) -> None:
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            if item.filename == member:
+                zout.writestr(member, data, compress_type=compression)
+            else:
+                zout.writestr(item, zin.read(item.filename))
+
+
+def _tampered_ppo(ppo_dir: Path, tmp_path: Path, member: str, data: bytes,
+                  compression: int = zipfile.ZIP_STORED) -> Path:
+    d = tmp_path / "ppo"
+    shutil.copytree(ppo_dir, d)
+    _rewrite_zip(ppo_dir / "model.zip", d / "model.zip", member, data, compression)
+    _write_meta(d, _meta(d))
+    return d
+
+
+# -- an old format loads only when trusted ------------------------------------------------
+
+
+def test_ppo_data_member_size_is_checked_before_reading(ppo_dir, tmp_path):
+    # valid JSON that inflates to 20 MiB (whitespace deflates a thousandfold)
+    data = (ppo_dir / "model.zip")
+    with zipfile.ZipFile(data) as z:
+        original = z.read("data")
+    d = _tampered_ppo(ppo_dir, tmp_path, "data", original + b" " * (20 * 2**20),
+                      zipfile.ZIP_DEFLATED)
+    assert (d / "model.zip").stat().st_size < 2**20
+    with pytest.raises(agents.AgentFileError, match=r"member data inflates to 20\.\d MiB"):
+        agents.load(d)
+
+
+def test_npz_member_size_is_checked_before_reading(tmp_path, monkeypatch):
+    import slip_gym.agents.dataset as dataset_module
+
+    monkeypatch.setattr(dataset_module, "MAX_DATASET_ARRAY_BYTES", 2**20, raising=False)
+    path = tmp_path / "big.npz"
+    np.savez_compressed(path, x=np.zeros((2**18, 2)), y=np.zeros(2**18),
+                        metadata=np.array(json.dumps({"hash": "0" * 64})))
+    with pytest.raises(ValueError, match=r"member x\.npy inflates to 4\.0 MiB"):
+        dataset_module.load_dataset(path)
+
+
+# -- outputs are not replaced without --force ---------------------------------------------
+
+
+def test_deeply_nested_agent_json_is_one_line(saved, tmp_path, capsys):
+    d = tmp_path / "deep"
+    shutil.copytree(saved / "deadbeat", d)
+    text = (d / METADATA_FILE).read_text().rstrip()
+    (d / METADATA_FILE).write_text(text[:-1] + ', "x": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    rc, err = _cli(capsys, "evaluate", d)
+    assert rc == 2 and len(err) == 1 and "nested too deeply" in err[0]
+
+
+def test_dataset_without_its_arrays_is_one_line(tmp_path, capsys):
+    path = tmp_path / "other.npz"
+    np.savez(path, a=np.zeros(3))
+    rc, err = _cli(capsys, "train", "inverse_net", "--dataset", path, "--out", tmp_path / "o",
+                   "--quiet")
+    assert rc == 2 and len(err) == 1
+    assert str(path) in err[0] and "has no array 'x', 'y', 'metadata'" in err[0]
+
+
+def _compare_config(tmp_path: Path, **changes) -> Path:
+    data = {"agents": {"raibert": {}}, "seeds": 1, "episodes": 1, "strides": 3,
+            "backend": "serial", "workers": 1, "latency_queries": 10, "bootstrap_reps": 10,
+            "tensorboard": False, "artifacts": str(tmp_path / "artifacts"), **changes}
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_junk_npz_is_not_called_pickled_data(tmp_path, capsys):
+    path = tmp_path / "junk.npz"
+    path.write_text("junk")
+    rc, err = _cli(capsys, "train", "inverse_net", "--dataset", path, "--out", tmp_path / "o",
+                   "--quiet")
+    assert rc == 2 and len(err) == 1 and "not an .npz file" in err[0]
+    assert "pickle" not in err[0]
+
+
+def test_tampered_ppo_tensors_never_suggest_unpickling(ppo_dir, tmp_path):
+    import io
+
+    import torch
+
+    buffer = io.BytesIO()
+    torch.save({"weight": NotATensor()}, buffer)
+    d = _tampered_ppo(ppo_dir, tmp_path, "policy.pth", buffer.getvalue())
+    with pytest.raises(agents.AgentFileError) as info:
+        agents.load(d)
+    text = str(info.value)
+    assert "objects other than tensors" in text and "weights_only" not in text
+    assert "\n" not in text
+
+
+def test_errors_name_the_path_given_not_the_temporary_one(tmp_path):
+    from slip_gym.io import atomic_path, staged_dir
+
+    target = tmp_path / "out"
+    with pytest.raises(FileNotFoundError) as info, staged_dir(target) as tmp:
+        (tmp / "missing" / "summary.csv").write_text("x")
+    assert info.value.filename == str(target / "missing" / "summary.csv")
+    assert ".tmp-" not in str(info.value)
+    file = tmp_path / "x.json"
+    expected = f"^{re.escape(str(file))}: bad$"
+    with pytest.raises(ValueError, match=expected), atomic_path(file) as tmp:
+        raise ValueError(f"{tmp}: bad")
+    assert list(tmp_path.iterdir()) == []
+
+
