@@ -178,21 +178,24 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
 
 
 def load(directory: str | Path, params: SlipParams | None = None,
-         policy: ApexHeightPolicy | None = None) -> AgentBase:
+         policy: ApexHeightPolicy | None = None, *,
+         trust_old_format: bool = False) -> AgentBase:
     """Restore a saved agent; with ``params``, refuse it if it was built for others; with
     ``policy`` (an energy policy, e.g. ``load_energy_policy("g1_v2")``), refuse it unless
     it is an agent of the energy template built for that policy (two sets may share the
     parameters and differ in the policy).
 
     An agent whose ``agent.json`` or payload changed since it was saved, of an unknown
-    format, or whose files cannot be read raises :class:`AgentFileError` naming it.
+    format, or whose files cannot be read raises :class:`AgentFileError` naming it. An
+    agent of format 1 (saved before agents carried a digest, so an edit cannot be
+    detected) is refused as well unless ``trust_old_format``.
     """
     directory = Path(directory)
     meta = read_metadata(directory)
     kind = meta["kind"]
     if kind not in AGENTS:
         raise AgentFileError(f"{directory}: unknown agent kind {kind!r}")
-    verify_saved_agent(directory, meta)
+    verify_saved_agent(directory, meta, trust_old_format)
     try:
         agent = agent_class(kind)._restore(directory, meta)
     except AgentFileError:

@@ -112,7 +112,8 @@ __all__ = [
 METADATA_FILE = "agent.json"
 #: 2: ``agent.json`` holds ``payload_sha256``, a digest of itself and the payload files.
 FORMAT_VERSION = 2
-#: Formats this version reads (1: before the digest; loaded unverified, with a warning).
+#: Formats this version reads (1: before the digest, so nothing shows an edit: loaded
+#: only when trusted, ``trust_old_format``, with a warning).
 READABLE_FORMATS = (1, 2)
 DIGEST_KEY = "payload_sha256"
 
@@ -315,9 +316,12 @@ def payload_digest(directory: str | Path, metadata: dict[str, Any],
     return h.hexdigest()
 
 
-def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
-    """Refuse an unknown ``format_version``, and a format-2 agent whose files or
-    ``agent.json`` changed since it was saved (:class:`AgentFileError`)."""
+def verify_saved_agent(directory: str | Path, metadata: dict[str, Any],
+                       trust_old_format: bool = False) -> None:
+    """Refuse an unknown ``format_version``, a format-2 agent whose files or
+    ``agent.json`` changed since it was saved, and a format-1 agent (saved before the
+    digest: an edit cannot be detected) unless ``trust_old_format``, with which it is
+    loaded with a warning (:class:`AgentFileError`)."""
     import warnings
 
     version = metadata.get("format_version")
@@ -327,8 +331,16 @@ def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
             f"slip_gym reads {list(READABLE_FORMATS)})"
         )
     if version == 1:
+        if not trust_old_format:
+            raise AgentFileError(
+                f"{directory}: saved in agent format 1, before agents carried a digest, so an "
+                f"edit of its files cannot be detected; if you trust them, load it with "
+                f"--trust-old-format (Python: agents.load(..., trust_old_format=True)) and "
+                f"save it again"
+            )
         warnings.warn(f"{directory}: saved before agents carried a digest (format 1); loaded "
-                      "unverified; save it again to add one", UserWarning, stacklevel=3)
+                      "unverified as trusted; save it again to add one", UserWarning,
+                      stacklevel=3)
         return
     expected = metadata.get(DIGEST_KEY)
     if not isinstance(expected, str):

@@ -549,6 +549,7 @@ class PPOTraining:
         total_timesteps: int | None = None,
         progress: bool = True,
         init: str | Path | None = None,
+        trust_old_format: bool = False,
     ) -> dict[str, Any]:
         """Train (or resume) for ``total_timesteps`` environment steps in all.
 
@@ -559,7 +560,8 @@ class PPOTraining:
         ``net_arch``) whose weights start the training, e.g. a template-trained agent
         fine-tuned here on the robot; the step count starts at 0. With both, ``resume``
         restores the weights and the record of ``init`` kept in the run folder's
-        ``init.json`` is checked against ``init``. Returns
+        ``init.json`` is checked against ``init``. ``trust_old_format``: accept an
+        ``init`` agent of format 1 (see :func:`slip_gym.agents.load`). Returns
         a summary (steps, seconds, last evaluation).
         """
         import time
@@ -570,7 +572,7 @@ class PPOTraining:
         torch.set_num_threads(max(1, c.torch_threads))
         out = Path(out_dir)
         total = int(total_timesteps or c.total_timesteps)
-        init_agent, init_record = self._init_source(init)
+        init_agent, init_record = self._init_source(init, trust_old_format)
         record = run_record(self.params, c)
         run_dir = run_directory(out, self.params, c)
         path = None if resume is None else self._resume_path(resume, out, run_dir, record)
@@ -611,13 +613,15 @@ class PPOTraining:
         self.info = {"training": summary}
         return summary
 
-    def _init_source(self, init: str | Path | None) -> tuple[Any, dict[str, Any] | None]:
+    def _init_source(self, init: str | Path | None, trust_old_format: bool = False
+                     ) -> tuple[Any, dict[str, Any] | None]:
         """The saved agent to fine-tune from (checked against this config) and its record
         (directory, env, steps, save time); ``(None, None)`` without one."""
 
         if init is None:
             return None, None
-        init_agent = self._check_init(agents.load(init), Path(init))
+        init_agent = self._check_init(agents.load(init, trust_old_format=trust_old_format),
+                                      Path(init))
         training = init_agent.info.get("training", {})
         return init_agent, {"directory": str(Path(init).resolve()),
                             "env_id": init_agent.config.env_id,

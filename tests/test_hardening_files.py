@@ -102,6 +102,62 @@ def _tampered_ppo(ppo_dir: Path, tmp_path: Path, member: str, data: bytes,
 # -- an old format loads only when trusted ------------------------------------------------
 
 
+def test_format_1_agent_loads_only_when_trusted(saved, tmp_path):
+    d = _as_format_1(saved / "table", tmp_path / "old")
+    np.save(d / "table.npy", np.load(d / "table.npy") + 0.01)  # an edit nothing can detect
+    with pytest.raises(agents.AgentFileError, match=r"format 1.*trust_old_format=True"):
+        agents.load(d)
+    with pytest.warns(UserWarning, match="format 1"):
+        agent = agents.load(d, trust_old_format=True)
+    assert agent.kind == "lookup_table"
+
+
+@TRUSTED
+def test_evaluate_refuses_format_1_unless_trusted(saved, tmp_path, capsys):
+    d = _as_format_1(saved / "deadbeat", tmp_path / "old")
+    rc, err = _cli(capsys, "evaluate", d, "--n-pairs", "20", "--episodes", "0")
+    assert rc == 2 and len(err) == 1
+    assert "--trust-old-format" in err[0] and str(d) in err[0]
+    rc, err = _cli(capsys, "evaluate", d, "--n-pairs", "20", "--episodes", "0",
+                   "--trust-old-format")
+    assert rc == 0
+
+
+@TRUSTED
+def test_compare_refuses_format_1_directory_agent_unless_trusted(saved, tmp_path, capsys):
+    d = _as_format_1(saved / "raibert", tmp_path / "old")
+    config = tmp_path / "c.yaml"
+    config.write_text(yaml.safe_dump({
+        "agents": {"mine": {"kind": "raibert", "directory": str(d)}},
+        "seeds": 1, "episodes": 1, "strides": 3, "backend": "serial", "workers": 1,
+        "latency_queries": 10, "bootstrap_reps": 10, "tensorboard": False,
+        "artifacts": str(tmp_path / "artifacts")}))
+    rc, err = _cli(capsys, "compare", "--config", config, "--out", tmp_path / "out", "--quiet")
+    assert rc == 2 and len(err) == 1 and "--trust-old-format" in err[0]
+    assert not (tmp_path / "out").exists()
+    rc, err = _cli(capsys, "compare", "--config", config, "--out", tmp_path / "out", "--quiet",
+                   "--trust-old-format")
+    assert rc == 0 and (tmp_path / "out" / "summary.csv").is_file()
+
+
+@TRUSTED
+def test_run_humanoid_and_train_init_take_the_trust_flag(saved, tmp_path, capsys):
+    d = _as_format_1(saved / "deadbeat", tmp_path / "old")  # built for the human set
+    rc, err = _cli(capsys, "run-humanoid", "--mode", "run", "--agent", d)
+    assert rc == 2 and len(err) == 1 and "--trust-old-format" in err[0]
+    # trusted, it loads, and is then refused for serving the human set, not the G1's
+    rc, err = _cli(capsys, "run-humanoid", "--mode", "run", "--agent", d, "--trust-old-format")
+    assert rc == 2 and len(err) == 1 and "built for SLIP parameters" in err[0]
+    rc, err = _cli(capsys, "train", "ppo", "--init", d, "--out", tmp_path / "p", "--quiet")
+    assert rc == 2 and len(err) == 1 and "--trust-old-format" in err[0]
+    rc, err = _cli(capsys, "train", "ppo", "--init", d, "--out", tmp_path / "p", "--quiet",
+                   "--trust-old-format")
+    assert rc == 2 and len(err) == 1 and "a deadbeat agent, not a ppo one" in err[0]
+
+
+# -- zip members are bounded before they are read -----------------------------------------
+
+
 def test_ppo_data_member_size_is_checked_before_reading(ppo_dir, tmp_path):
     # valid JSON that inflates to 20 MiB (whitespace deflates a thousandfold)
     data = (ppo_dir / "model.zip")

@@ -24,7 +24,6 @@ import argparse
 import sys
 import tempfile
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -79,14 +78,12 @@ def record(out: Path, artifacts: Path | None) -> int:
                 arrays[f"{tag}{name}_{key}"] = value
         tqdm.write(f"{name}: {time.perf_counter() - t0:.1f} s")
     if artifacts is not None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # format-1 agents load with a warning
-            for name in ("inverse_net", "ppo"):
-                agent = agents.load(artifacts / "g1" / name)
-                c = agent.config
-                vg = np.linspace(c.speed_min, c.speed_max, 1000)
-                arrays[f"artifact_g1_{name}_angle"] = np.asarray(
-                    agent.touchdown_angle(vg, vg[::-1].copy()))
+        for name in ("inverse_net", "ppo"):
+            agent = agents.load(artifacts / "g1" / name)
+            c = agent.config
+            vg = np.linspace(c.speed_min, c.speed_max, 1000)
+            arrays[f"artifact_g1_{name}_angle"] = np.asarray(
+                agent.touchdown_angle(vg, vg[::-1].copy()))
     np.savez(out, **arrays)
     print(f"wrote {out} ({len(arrays)} arrays)")
     return 0

@@ -47,8 +47,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--artifacts", default=None,
                    help="folder of cached agents (default: the config's, normally artifacts/)")
     p.add_argument("--no-tensorboard", action="store_true", help="skip the TensorBoard runs")
+    p.add_argument("--trust-old-format", action="store_true",
+                   help="load saved 'directory' agents of format 1, before agents carried a "
+                   "digest (an edit of their files cannot be detected)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.set_defaults(func=_run)
+    p.set_defaults(func=_run, interrupted="the results folder is as it was; the agents built "
+                   "so far are kept in the artifacts folder and reused by the next run")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -69,6 +73,8 @@ def _run(args: argparse.Namespace) -> int:
     }.items() if v is not None}
     if args.no_tensorboard:
         changes["tensorboard"] = False
+    if args.trust_old_format:
+        changes["trust_old_format"] = True
     config = config.replace(**changes)
     out = args.out or Path("results") / config.name
     result = run_compare(config, out, progress=not args.quiet, force=args.force)

@@ -10,6 +10,7 @@ from typing import Any
 
 from slip_gym.commands import non_negative_int, positive_int
 from slip_gym.config import atomic_write_text, load_slip_config
+from slip_gym.io import check_output_file
 
 
 def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> dict[str, float]:
@@ -61,14 +62,32 @@ def evaluate_in_env(agent: Any, params_name: str, episodes: int, seed: int) -> d
     }
 
 
+#: The keys of the JSON object ``--json`` writes.
+_EVALUATION_KEYS = frozenset({"agent_dir", "kind", "tracking", "single_query_latency_us"})
+
+
+def _is_evaluation(path: Path) -> bool:
+    """Whether ``path`` is a JSON file written by ``evaluate --json`` (read only when
+    it is small)."""
+    try:
+        if path.stat().st_size > 2**20:
+            return False
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+        return False
+    return isinstance(data, dict) and _EVALUATION_KEYS <= data.keys()
+
+
 def run(args: argparse.Namespace) -> int:
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym import agents
     from slip_gym.agents.deadbeat_energy import EnergyAgent
     from slip_gym.agents.evaluation import agent_stats, feasible_pairs, mean_query_seconds
 
+    if args.json:  # before any work: never over a file that is not ours
+        check_output_file(args.json, _is_evaluation, args.force, "--json")
     params = load_slip_config(args.params).params
-    agent = agents.load(args.agent_dir, params=params)
+    agent = agents.load(args.agent_dir, params=params, trust_old_format=args.trust_old_format)
     c = agent.config
     if isinstance(agent, EnergyAgent):
         # imported on use: `slip-gym --help` imports every command module
@@ -134,5 +153,12 @@ def register(subparsers: Any) -> None:
                    help="seed of the held-out pairs")
     p.add_argument("--episodes", type=non_negative_int, default=10,
                    help="evaluate_policy episodes (0 to skip; default: 10)")
-    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p.add_argument("--json", default=None,
+                   help="also write the figures to this JSON file: new, or one written by "
+                   "evaluate earlier (replaced); any other file is refused")
+    p.add_argument("--force", action="store_true",
+                   help="replace --json even when it is not an evaluation")
+    p.add_argument("--trust-old-format", action="store_true",
+                   help="load an agent saved in format 1, before agents carried a digest "
+                   "(an edit of its files cannot be detected)")
     p.set_defaults(func=run)

@@ -53,6 +53,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--plot", type=Path, default=None, metavar="FILE",
                         help="write a PNG of CoM height, contact phases and the SLIP "
                         "reference against the robot")
+    parser.add_argument("--force", action="store_true",
+                        help="replace --video and --plot files that exist already")
+    parser.add_argument("--trust-old-format", action="store_true",
+                        help="run mode: load a saved agent of format 1, before agents "
+                        "carried a digest (an edit of its files cannot be detected)")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="humanoid config (default: configs/humanoid/g1.yaml; run mode: "
                         "configs/humanoid/g1_run_v1.yaml, HumanoidRun-v1)")
@@ -63,7 +68,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_run)
 
 
-def _make_agent(name: str, params: Any, slip: str) -> Any:
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse, before any simulation, a ``--video`` or ``--plot`` file that exists
+    already (unless ``--force``)."""
+    # imported on use: `slip-gym --help` imports every command module
+    from slip_gym.io import check_output_file
+
+    for option, path in (("--video", args.video), ("--plot", args.plot)):
+        if path is not None:
+            check_output_file(path, lambda _: False, args.force, option)
+
+
+def _make_agent(name: str, params: Any, slip: str, trust_old_format: bool = False) -> Any:
     """A saved agent (refused unless built for ``params``, the robot's template) or one
     built on the spot for the SLIP set ``slip`` (the env's)."""
     # imported on use: `slip-gym --help` imports every command module
@@ -71,7 +87,7 @@ def _make_agent(name: str, params: Any, slip: str) -> Any:
 
     path = Path(name)
     if (path / "agent.json").is_file():
-        return agents.load(path, params=params)
+        return agents.load(path, params=params, trust_old_format=trust_old_format)
     if name not in ("deadbeat", "lookup_table", "raibert"):
         raise ValueError(f"--agent {name!r}: not a saved agent directory, and only deadbeat, "
                          "lookup_table and raibert are built on the spot (train the others "
@@ -88,7 +104,13 @@ def _run_strides(args: argparse.Namespace) -> int:
     from slip_gym.envs.humanoid_run_v1 import HumanoidRunV1Env
 
     env = HumanoidRunV1Env(run_config=args.config)
-    agent = _make_agent(args.agent or "deadbeat", env.slip_params, env.PARAMS)
+    v_max = env.slip_params.max_apex_speed
+    for v in args.targets:
+        if v > v_max:
+            raise ValueError(f"--targets {v:g}: a target apex speed must be at most "
+                             f"{v_max:.4g} m/s (the fastest apex of the {env.PARAMS} template)")
+    agent = _make_agent(args.agent or "deadbeat", env.slip_params, env.PARAMS,
+                        args.trust_old_format)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
 
@@ -124,6 +146,7 @@ def _run(args: argparse.Namespace) -> int:
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym.controllers.g1_loop import G1Loop, load_humanoid_config
 
+    _check_outputs(args)
     if args.mode == "run" or args.agent is not None:
         return _run_strides(args)
     if args.seconds <= 0:

@@ -76,7 +76,8 @@ def run(args: argparse.Namespace) -> int:
         agent.train(log_dir=out / "tensorboard", progress=not args.quiet)
     elif args.agent in ("ppo", "ppo_3d", "ppo_energy"):
         agent.train(out_dir=out, resume=args.resume, total_timesteps=args.total_steps,
-                    progress=not args.quiet, init=args.init)
+                    progress=not args.quiet, init=args.init,
+                    trust_old_format=args.trust_old_format)
     elif args.dataset or args.resume or args.total_steps or args.init:
         raise ValueError(f"{args.agent} takes no --dataset/--resume/--total-steps/--init")
     seconds = time.perf_counter() - t0
@@ -139,6 +140,9 @@ def register(subparsers: Any) -> None:
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "
                    "parameters, bounds and net_arch must match")
+    p.add_argument("--trust-old-format", action="store_true",
+                   help="--init: accept an agent saved in format 1, before agents carried a "
+                   "digest (an edit of its files cannot be detected)")
     p.add_argument("--eval-pairs", type=positive_int, default=2000,
                    help="held-out pairs for the final evaluation (default: 2000)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")

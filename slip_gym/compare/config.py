@@ -121,7 +121,11 @@ class CompareConfig:
     ``train_seeds``: how many times an agent whose training is random (its config has
     a ``seed``: ``inverse_net``, ``ppo``) is trained, with seeds ``seed, seed + 1,
     ...``; every trained copy is evaluated on every evaluation seed. Agents without
-    randomness (and saved ``directory`` agents) are built once."""
+    randomness (and saved ``directory`` agents) are built once.
+
+    ``trust_old_format``: load saved ``directory`` agents of format 1 (saved before
+    agents carried a digest, so an edit of their files cannot be detected; refused
+    otherwise)."""
 
     name: str = "default"
     env_id: str = "slip_gym/SlipReturnMap-v0"
@@ -147,6 +151,7 @@ class CompareConfig:
     artifacts: str = "artifacts"
     tensorboard: bool = True
     stride_scalars: bool = True
+    trust_old_format: bool = False
 
     def __post_init__(self) -> None:
         check_field_types(self, "compare config")

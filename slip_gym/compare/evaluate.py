@@ -69,7 +69,7 @@ def _make_env(config: CompareConfig, variant: VariantSpec):
 def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
     """Run every episode of one (agent, variant, seed); per-stride records."""
     cfg = job.config
-    agent = agents.load(job.agent_dir)
+    agent = agents.load(job.agent_dir, trust_old_format=cfg.trust_old_format)
     env = _make_env(cfg, job.variant)
     noise_rng = np.random.default_rng([cfg.seed_base + job.seed_index, 7919])
     steering = cfg.steering

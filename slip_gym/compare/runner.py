@@ -87,6 +87,7 @@ class BuildJob:
     config: dict[str, Any]
     directory: str
     progress: bool = False
+    trust_old_format: bool = False
 
 
 def train_seed_count(spec: AgentSpec, config: CompareConfig) -> int:
@@ -122,7 +123,8 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     params = load_slip_config(job.params_name).params
     directory = Path(job.directory)
     if job.spec.directory is not None:
-        agent = agents.load(directory, params=params)  # a saved agent: fail, never rebuild
+        # a saved agent: fail, never rebuild
+        agent = agents.load(directory, params=params, trust_old_format=job.trust_old_format)
         if agent.kind != job.spec.kind:
             raise ValueError(f"agents.{job.spec.name}: {directory} holds a {agent.kind} "
                              f"agent, the config says kind {job.spec.kind!r}")
@@ -144,9 +146,9 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
 
 
-def _agent_facts(directory: Path) -> dict[str, Any]:
+def _agent_facts(directory: Path, trust_old_format: bool = False) -> dict[str, Any]:
     """Stored numbers, training samples and time of a saved agent."""
-    agent = agents.load(directory)
+    agent = agents.load(directory, trust_old_format=trust_old_format)
     return {"stored_numbers": agent.stored_numbers, **agent.training_facts()}
 
 
@@ -362,7 +364,8 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
     for spec in config.agents:
         seeds_of[spec.name] = train_seed_count(spec, config)
         if spec.directory is not None:
-            builds.append(BuildJob(spec, config.params, {}, spec.directory))
+            builds.append(BuildJob(spec, config.params, {}, spec.directory,
+                                   trust_old_format=config.trust_old_format))
             continue
         cfg = agent_config(spec.kind, config.params, spec.config, spec.overrides)
         for t in range(seeds_of[spec.name]):
@@ -394,10 +397,12 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
     for spec in config.agents:
         mine = [(b, info) for b, info in zip(builds, built, strict=True) if b.spec is spec]
         first = Path(mine[0][0].directory)
-        facts = _agent_facts(first)
-        lat = measure_latency(agents.load(first), config)
+        trust = config.trust_old_format
+        facts = _agent_facts(first, trust)
+        lat = measure_latency(agents.load(first, trust_old_format=trust), config)
         latency[spec.name] = lat
-        train_seconds = [_agent_facts(Path(b.directory))["train_seconds"] for b, _ in mine]
+        train_seconds = [_agent_facts(Path(b.directory), trust)["train_seconds"]
+                         for b, _ in mine]
         timing.append({"agent": spec.name, "latency_median_us": float(np.median(lat) * 1e6),
                        "latency_p99_us": float(np.percentile(lat, 99) * 1e6),
                        "build_seconds": sum(info["build_seconds"] for _, info in mine),
