@@ -184,6 +184,43 @@ def test_npz_member_size_is_checked_before_reading(tmp_path, monkeypatch):
 # -- outputs are not replaced without --force ---------------------------------------------
 
 
+def test_evaluate_json_is_not_replaced_without_force(saved, tmp_path, capsys):
+    out = tmp_path / "x.json"
+    out.write_text("my notes\n")
+    args = ("evaluate", saved / "deadbeat", "--n-pairs", "20", "--episodes", "0", "--json", out)
+    rc, err = _cli(capsys, *args)
+    assert rc == 2 and len(err) == 1 and "--json" in err[0] and "--force" in err[0]
+    assert out.read_text() == "my notes\n"
+    assert _cli(capsys, *args, "--force")[0] == 0
+    assert json.loads(out.read_text())["kind"] == "deadbeat"
+    assert _cli(capsys, *args)[0] == 0  # its own earlier output is replaced
+
+
+@pytest.mark.parametrize("option,name", [("--video", "f.mp4"), ("--plot", "f.png")])
+def test_run_humanoid_outputs_are_not_replaced_without_force(tmp_path, capsys, option, name):
+    out = tmp_path / name
+    out.write_bytes(b"the user's file")
+    rc, err = _cli(capsys, "run-humanoid", "--seconds", "0.01", option, out)
+    assert rc == 2 and len(err) == 1 and option in err[0] and "--force" in err[0]
+    assert out.read_bytes() == b"the user's file"
+
+
+def test_plot_return_map_3d_refuses_an_output_that_is_not_ours(tmp_path, capsys):
+    folder = tmp_path / "thesis"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("notes")
+    rc, err = _cli(capsys, "plot", "return-map-3d", "--out", folder)
+    assert rc == 2 and len(err) == 1 and "notes.txt" in err[0] and "--force" in err[0]
+    assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
+    file = tmp_path / "a_file"
+    file.write_text("keep")
+    rc, err = _cli(capsys, "plot", "return-map-3d", "--out", file)
+    assert rc == 2 and file.read_text() == "keep"
+
+
+# -- one line, never a traceback ----------------------------------------------------------
+
+
 def test_deeply_nested_agent_json_is_one_line(saved, tmp_path, capsys):
     d = tmp_path / "deep"
     shutil.copytree(saved / "deadbeat", d)

@@ -8,6 +8,12 @@ from pathlib import Path
 
 from slip_gym.commands import positive_float
 
+#: The figures each kind of plot writes into ``--out`` (either kind's folder is ours).
+RETURN_MAP_FILES = ("return_map.png", "status_map.png")
+RETURN_MAP_3D_FILES = ("steering.png", "reachable_set_3d.png", "heading_multiplier.png")
+_PLOT_INTERRUPTED = ("the figures reported as written are complete; the others are as they "
+                     "were")
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
@@ -54,7 +60,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="named SLIP parameter set in configs/slip/ or a YAML path; its "
                     "angle and azimuth bounds set the action box (default: %(default)s)")
     r3.add_argument("--out", type=Path, default=Path("results/plots"),
-                    help="output folder (default: %(default)s)")
+                    help="output folder (default: %(default)s): new, empty or one holding "
+                    "the figures of `slip-gym plot` already (only these are replaced); any "
+                    "other folder or file is refused")
+    r3.add_argument("--force", action="store_true",
+                    help="write into --out even when it holds other files (those are kept; "
+                    "a file at --out is replaced by the folder)")
     r3.add_argument("--speeds", type=float, nargs="+", default=[3.5, 4.0, 4.5, 5.0],
                     metavar="V", help="apex speeds [m/s] of the steering curves "
                     "(default: 3.5 4 4.5 5)")
@@ -75,8 +86,8 @@ def _return_map(args: argparse.Namespace) -> int:
     from slip_gym.io import check_output_dir
     from slip_gym.plots import plot_return_map, plot_status_map, save_figure
 
-    names = ("return_map.png", "status_map.png")
-    check_output_dir(args.out, names, (), args.force, "--out")
+    names = RETURN_MAP_FILES
+    check_output_dir(args.out, names + RETURN_MAP_3D_FILES, (), args.force, "--out")
     if args.force and args.out.exists() and not args.out.is_dir():
         args.out.unlink()
     params = load_slip_config(args.params).params
@@ -95,6 +106,7 @@ def _return_map_3d(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
     from slip_gym.config import load_slip_config
+    from slip_gym.io import check_output_dir
     from slip_gym.plots import (
         plot_heading_multiplier,
         plot_reachable_set_3d,
@@ -102,16 +114,19 @@ def _return_map_3d(args: argparse.Namespace) -> int:
         save_figure,
     )
 
+    check_output_dir(args.out, RETURN_MAP_FILES + RETURN_MAP_3D_FILES, (), args.force, "--out")
+    if args.force and args.out.exists() and not args.out.is_dir():
+        args.out.unlink()
     cfg = load_slip_config(args.params)
     box = (math.degrees(cfg.angle_min), math.degrees(cfg.angle_max))
     psi_max = math.degrees(cfg.azimuth_max)
+    steering, reachable, multiplier = (args.out / name for name in RETURN_MAP_3D_FILES)
     paths = [
         save_figure(plot_steering(cfg.params, tuple(args.speeds), args.angle, psi_max),
-                    args.out / "steering.png"),
+                    steering),
         save_figure(plot_reachable_set_3d(cfg.params, args.apex_speed, box, psi_max),
-                    args.out / "reachable_set_3d.png"),
-        save_figure(plot_heading_multiplier(cfg.params, angle_deg=args.angle),
-                    args.out / "heading_multiplier.png"),
+                    reachable),
+        save_figure(plot_heading_multiplier(cfg.params, angle_deg=args.angle), multiplier),
     ]
     print("\n".join(f"wrote {p}" for p in paths))
     return 0
