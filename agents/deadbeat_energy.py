@@ -79,7 +79,7 @@ class DeadbeatEnergyConfig(AgentConfig):
         super().__post_init__()
         check_counts(self, 3, "n_scan")
         if not (self.speed_tol > 0.0 and self.angle_tol > 0.0):
-            raise ValueError(f"DeadbeatEnergyConfig.speed_tol and angle_tol must be "
+            raise ValueError(f"{type(self).__name__}.speed_tol and angle_tol must be "
                              f"positive, got {self.speed_tol!r}, {self.angle_tol!r}")
         if self.apex_height is not None or self.speed_step is not None:
             ApexHeightPolicy(0.5 if self.apex_height is None else self.apex_height,
@@ -194,7 +194,8 @@ def solve_energy_batch(apex_speed: np.ndarray | float, target_speed: np.ndarray 
                                 out_c.reshape(shape))
 
 
-def _resolve_policy(params: SlipParams, config: DeadbeatEnergyConfig) -> ApexHeightPolicy:
+def _resolve_policy(params: SlipParams, config: DeadbeatEnergyConfig,
+                    kind: str) -> ApexHeightPolicy:
     base = None
     named = find_slip_config(params)
     if named is not None:
@@ -203,7 +204,7 @@ def _resolve_policy(params: SlipParams, config: DeadbeatEnergyConfig) -> ApexHei
         None if base is None else base.apex_height)
     if height is None:
         raise ValueError(
-            "deadbeat_energy needs DeadbeatEnergyConfig.apex_height: the SLIP parameters "
+            f"{kind} needs {type(config).__name__}.apex_height: the SLIP parameters "
             f"({params}) belong to no set with an energy_policy section")
     step = config.speed_step if config.speed_step is not None else (
         0.1 if base is None else base.speed_step)
@@ -222,7 +223,7 @@ class EnergyAgent(FootPlacementAgent):
 
     def __init__(self, params: SlipParams, config: AgentConfig) -> None:
         super().__init__(params, config)
-        self.policy = _resolve_policy(params, self.config)
+        self.policy = _resolve_policy(params, self.config, self.kind)
         self.policy.check_template(params, self.config.angle_min)
         self.config = dataclasses.replace(self.config, apex_height=self.policy.apex_height,
                                           speed_step=self.policy.speed_step)

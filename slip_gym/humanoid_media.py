@@ -11,12 +11,49 @@ costs nothing.
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["VideoRecorder", "draw_caption", "plot_run", "plot_strides", "summarise"]
+from slip_gym.io import atomic_path
+
+__all__ = ["RenderingUnavailableError", "VideoRecorder", "draw_caption", "offscreen_renderer",
+           "plot_run", "plot_strides", "summarise"]
+
+_GL_HINT = ("set MUJOCO_GL=egl (a GPU or Mesa's EGL) or MUJOCO_GL=osmesa (software "
+            "rendering) before starting")
+
+
+class RenderingUnavailableError(OSError):
+    """MuJoCo cannot open an offscreen OpenGL context on this machine; the message says
+    which ``MUJOCO_GL`` backend to set."""
+
+
+def offscreen_renderer(model: Any, height: int, width: int) -> Any:
+    """A ``mujoco.Renderer`` of ``height`` x ``width`` pixels for ``model``, or
+    :class:`RenderingUnavailableError` naming the ``MUJOCO_GL`` backend to set where
+    none can be opened (a machine without a display and without ``MUJOCO_GL``, a
+    backend whose library is missing)."""
+    import mujoco
+
+    backend = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if (backend in ("", "glfw") and sys.platform.startswith("linux")
+            and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))):
+        raise RenderingUnavailableError(
+            f"MuJoCo cannot render offscreen: MUJOCO_GL is {backend or 'not set'} (GLFW, "
+            f"which needs a display) and there is no display (DISPLAY is not set); {_GL_HINT}"
+        )
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as err:  # MuJoCo's and PyOpenGL's errors share no base class
+        raise RenderingUnavailableError(
+            f"MuJoCo cannot open an OpenGL context with MUJOCO_GL={backend or 'glfw'} "
+            f"({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}); "
+            f"{_GL_HINT}"
+        ) from err
 
 
 class VideoRecorder:
@@ -31,7 +68,7 @@ class VideoRecorder:
         import mujoco
 
         self.mujoco = mujoco
-        self.renderer = mujoco.Renderer(model, height=height, width=width)
+        self.renderer = offscreen_renderer(model, height, width)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.distance = 2.2
@@ -52,9 +89,8 @@ class VideoRecorder:
     def save(self, path: Path, fps: float = 30.0) -> Path:
         import imageio.v2 as imageio
 
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with imageio.get_writer(path, fps=fps, codec="libx264", quality=7,
-                                macro_block_size=1) as writer:
+        with atomic_path(path) as tmp, imageio.get_writer(
+                tmp, fps=fps, codec="libx264", quality=7, macro_block_size=1) as writer:
             for frame in self.frames:
                 writer.append_data(frame)
         return path

@@ -91,6 +91,13 @@ def _listing(path: Path, limit: int = 4) -> str:
     return shown + (f", ... ({len(names)} entries)" if len(names) > limit else "")
 
 
+def _kind(path: Path) -> str:
+    """What ``path`` (which exists or is a link) is, for a message."""
+    if path.is_symlink() and not path.exists():
+        return f"a dangling symbolic link (to {os.readlink(path)}, which does not exist)"
+    return "a file" if path.is_file() else "neither a file nor a folder"
+
+
 def check_output_dir(
     path: str | Path,
     markers: Iterable[str],
@@ -111,8 +118,8 @@ def check_output_dir(
         return path
     if not path.is_dir():
         raise OutputNotOursError(
-            f"{what} {path} is a file, not a folder; choose another path or pass --force to "
-            f"replace it"
+            f"{what} {path} is {_kind(path)}, not a folder; choose another path or pass "
+            f"--force to replace it"
         )
     entries = {p.name for p in path.iterdir()}
     if not entries or entries & set(markers) or entries <= set(allowed):
@@ -132,6 +139,9 @@ def check_output_file(
     path = Path(path)
     if path.is_dir():
         raise OutputNotOursError(f"{what} {path} is a folder; give a file path")
+    if not force and path.is_symlink() and not path.exists():
+        raise OutputNotOursError(f"{what} {path} is {_kind(path)}; choose another path or "
+                                 f"pass --force to replace the link")
     if force or not path.exists() or is_ours(path):
         return path
     raise OutputNotOursError(

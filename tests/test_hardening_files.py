@@ -6,8 +6,12 @@ trusted, zip members bounded before they are read, outputs never replaced withou
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
+import socket
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -248,6 +252,53 @@ def _compare_config(tmp_path: Path, **changes) -> Path:
     return path
 
 
+def test_unknown_env_id_is_refused_before_any_work(tmp_path, capsys):
+    config = _compare_config(tmp_path, env_id="slip_gym/Nope-v0")
+    rc, err = _cli(capsys, "compare", "--config", config, "--out", tmp_path / "out", "--quiet")
+    assert rc == 2 and len(err) == 1 and "'slip_gym/Nope-v0'" in err[0]
+    assert "slip_gym/SlipReturnMap-v0" in err[0]
+    assert not (tmp_path / "artifacts").exists() and not (tmp_path / "out").exists()
+
+
+def test_ray_backend_without_ray_says_how_to_install(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` fails as if not installed
+    config = _compare_config(tmp_path)
+    rc, err = _cli(capsys, "compare", "--config", config, "--out", tmp_path / "out", "--quiet",
+                   "--backend", "ray")
+    assert rc == 2 and len(err) == 1 and "pip install 'slip-gym[ray]'" in err[0]
+    assert not (tmp_path / "artifacts").exists()
+
+
+def test_ctrl_c_is_one_line_saying_what_is_left(tmp_path, capsys, monkeypatch):
+    import slip_gym.agents.dataset as dataset_module
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(dataset_module, "generate_dataset", interrupted)
+    out = tmp_path / "d.npz"
+    rc, err = _cli(capsys, "generate-data", "--out", out, "--quiet")
+    assert rc == 130 and len(err) == 1
+    assert "interrupted" in err[0] and "nothing was written" in err[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_video_without_an_opengl_backend_says_which_to_set(tmp_path):
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run(
+        [sys.executable, "-m", "slip_gym.cli", "run-humanoid", "--seconds", "0.01",
+         "--video", str(tmp_path / "v.mp4")],
+        env=env, capture_output=True, text=True, timeout=300)
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert len(err) == 1 and "MUJOCO_GL=egl" in err[0]
+    assert not (tmp_path / "v.mp4").exists()
+
+
+# -- messages name what the user gave -----------------------------------------------------
+
+
 def test_junk_npz_is_not_called_pickled_data(tmp_path, capsys):
     path = tmp_path / "junk.npz"
     path.write_text("junk")
@@ -287,3 +338,46 @@ def test_errors_name_the_path_given_not_the_temporary_one(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_targets_beyond_the_template_name_the_option(capsys):
+    rc, err = _cli(capsys, "run-humanoid", "--mode", "run", "--targets", "1e9")
+    assert rc == 2 and len(err) == 1 and "--targets" in err[0]
+    assert "options[" not in err[0]
+
+
+def test_negative_seed_base_names_the_key(tmp_path, capsys):
+    config = _compare_config(tmp_path, seed_base=-5)
+    rc, err = _cli(capsys, "compare", "--config", config, "--out", tmp_path / "out", "--quiet")
+    assert rc == 2 and len(err) == 1 and "seed_base" in err[0] and "-5" in err[0]
+
+
+def test_lookup_table_energy_errors_name_it():
+    with pytest.raises(ValueError, match=r"^LookupTableEnergyConfig\.speed_tol"):
+        agents.make("lookup_table_energy", slip="g1_energy", speed_tol=-1.0)
+    params = agents.make("deadbeat").params.replace(mass=71.0)  # of no named set
+    with pytest.raises(ValueError, match=r"^lookup_table_energy needs LookupTableEnergyConfig"):
+        agents.make("lookup_table_energy", params=params, angle_min=1.0, angle_max=1.3,
+                    speed_min=1.0, speed_max=5.0)
+
+
+def test_dashboard_names_a_bad_host_and_a_busy_port(tmp_path, capsys, monkeypatch):
+    def no_exec(*args):
+        raise RuntimeError("TensorBoard would have started")
+
+    monkeypatch.setattr(os, "execv", no_exec)
+    rc, err = _cli(capsys, "dashboard", tmp_path, "--host", "999.1.1.1")
+    assert rc == 2 and len(err) == 1 and "--host '999.1.1.1'" in err[0]
+    assert "in use" not in err[0]
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        rc, err = _cli(capsys, "dashboard", tmp_path, "--port", port)
+    assert rc == 2 and len(err) == 1 and f"--port {port}: already in use" in err[0]
+
+
+def test_dangling_symlink_is_called_a_link(tmp_path, capsys):
+    link = tmp_path / "out"
+    link.symlink_to(tmp_path / "gone")
+    rc, err = _cli(capsys, "train", "deadbeat", "--out", link, "--quiet")
+    assert rc == 2 and len(err) == 1 and "dangling symbolic link" in err[0]
+    assert "is a file" not in err[0]

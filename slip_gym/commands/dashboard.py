@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import os
+import socket
 import sys
 from pathlib import Path
 
@@ -24,12 +26,35 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run)
 
 
+def check_listen_address(host: str, port: int) -> None:
+    """Refuse (``ValueError`` naming the option) a ``host`` that does not resolve or is
+    not an address of this machine, and a ``port`` already in use there: TensorBoard
+    itself reports either as "port already in use"."""
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError) as err:
+        raise ValueError(f"--host {host!r}: not a host name or address that resolves "
+                         f"({getattr(err, 'strerror', None) or err})") from None
+    family, kind, proto, _, address = infos[0]
+    with socket.socket(family, kind, proto) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(address)
+        except OSError as err:
+            if err.errno == errno.EADDRINUSE:
+                raise ValueError(f"--port {port}: already in use on {host}; choose another "
+                                 f"port") from None
+            raise ValueError(f"--host {host!r}: cannot listen there ({err.strerror}); give "
+                             f"an address of this machine, e.g. 127.0.0.1") from None
+
+
 def _run(args: argparse.Namespace) -> int:
     """Replace this process by TensorBoard (``exec``): a signal to ``slip-gym dashboard``
     (Ctrl-C, ``kill -TERM``) reaches TensorBoard itself, so no server outlives it."""
     # imported here, not at the top: every command module is imported by `slip-gym --help`
     from slip_gym.compare.tensorboard_log import tensorboard_command
 
+    check_listen_address(args.host, args.port)
     cmd = tensorboard_command(args.results, args.port, args.host)
     print(f"TensorBoard at http://{args.host}:{args.port}/ (Ctrl-C to stop)", flush=True)
     sys.stderr.flush()

@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "(default: 62 65 68 71 74)")
     rm.add_argument("--speed-range", type=positive_float, nargs=2, default=[2.0, 6.0],
                     metavar=("LOW", "HIGH"), help="apex speed axis [m/s] (default: 2 6)")
-    rm.set_defaults(func=_return_map)
+    rm.set_defaults(func=_return_map, interrupted=_PLOT_INTERRUPTED)
 
     r3 = kinds.add_parser(
         "return-map-3d",
@@ -74,7 +74,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "(default: %(default)s)")
     r3.add_argument("--apex-speed", type=float, default=4.5, metavar="V",
                     help="apex speed [m/s] of the reachable set (default: %(default)s)")
-    r3.set_defaults(func=_return_map_3d)
+    r3.set_defaults(func=_return_map_3d, interrupted=_PLOT_INTERRUPTED)
 
 
 def _return_map(args: argparse.Namespace) -> int:

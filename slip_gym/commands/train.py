@@ -146,4 +146,6 @@ def register(subparsers: Any) -> None:
     p.add_argument("--eval-pairs", type=positive_int, default=2000,
                    help="held-out pairs for the final evaluation (default: 2000)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, interrupted="the agent was not saved; --out holds what it held "
+                   "before and the training logs written so far (tensorboard/ and, for ppo, "
+                   "checkpoints/, from which --resume latest continues)")

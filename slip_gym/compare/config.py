@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from slip_gym.config import (
@@ -106,6 +107,16 @@ class VariantSpec:
         return params.replace(**changes) if changes else params
 
 
+def _check_env_id(env_id: str) -> None:
+    """Refuse an ``env_id`` that names no registered environment, before any work."""
+    try:
+        gym.spec(env_id)
+    except gym.error.Error:
+        known = sorted(k for k in gym.registry if k.startswith("slip_gym/"))
+        raise ValueError(f"compare config: env_id {env_id!r} is not a registered "
+                         f"environment; the slip_gym ones are {known}") from None
+
+
 @dataclass(frozen=True)
 class CompareConfig:
     """Everything a comparison run depends on (the resolved copy is written with the
@@ -155,6 +166,7 @@ class CompareConfig:
 
     def __post_init__(self) -> None:
         check_field_types(self, "compare config")
+        _check_env_id(self.env_id)
         if not self.agents:
             raise ValueError("compare config: 'agents' must name at least one agent")
         names = [a.name for a in self.agents]
@@ -165,6 +177,9 @@ class CompareConfig:
             value = getattr(self, key)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"compare config: {key} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.seed_base, int) and self.seed_base >= 0):
+            raise ValueError(f"compare config: seed_base must be an integer >= 0, got "
+                             f"{self.seed_base!r}")
         for key in ("target_band", "start_speed_range"):
             lo, hi = getattr(self, key)
             if not (0 < lo <= hi and math.isfinite(hi)):

@@ -14,8 +14,8 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-__all__ = ["BACKENDS", "Executor", "ProcessExecutor", "RayExecutor", "SerialExecutor",
-           "make_executor"]
+__all__ = ["BACKENDS", "BackendUnavailableError", "Executor", "ProcessExecutor", "RayExecutor",
+           "SerialExecutor", "check_backend", "make_executor"]
 
 
 class Executor(ABC):
@@ -101,12 +101,7 @@ class RayExecutor(Executor):
     ``address="auto"`` or ``"ray://host:10001"`` joins a cluster."""
 
     def __init__(self, address: str | None = None, workers: int | None = None) -> None:
-        try:
-            import ray
-        except ImportError as err:  # pragma: no cover - depends on the optional extra
-            raise RuntimeError(
-                "the ray backend needs Ray: pip install 'slip-gym[ray]'"
-            ) from err
+        ray = _import_ray()
         self._ray = ray
         self._owns = not ray.is_initialized()
         if self._owns:
@@ -138,6 +133,30 @@ class RayExecutor(Executor):
 
 
 BACKENDS = ("serial", "process", "ray")
+
+
+class BackendUnavailableError(ValueError):
+    """The backend asked for cannot run here (``ray`` without Ray installed)."""
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise BackendUnavailableError(
+            "backend 'ray' needs Ray, which is not installed: pip install 'slip-gym[ray]' "
+            "(or use backend process)"
+        ) from None
+    return ray
+
+
+def check_backend(backend: str) -> None:
+    """Refuse, before any work, a backend that is unknown or cannot run here
+    (:class:`BackendUnavailableError`: ``ray`` without Ray)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
+    if backend == "ray":
+        _import_ray()
 
 
 def make_executor(backend: str, workers: int | None = None,

@@ -44,7 +44,7 @@ from slip_gym.agents.builder import agent_config
 from slip_gym.compare import plots
 from slip_gym.compare.config import AgentSpec, CompareConfig
 from slip_gym.compare.evaluate import EvalJob, measure_latency, run_eval_job
-from slip_gym.compare.executor import make_executor
+from slip_gym.compare.executor import check_backend, make_executor
 from slip_gym.compare.metrics import (
     STEERING_METRICS,
     Records,
@@ -344,6 +344,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
     (the last to finish wins) and a failed run leaves the old results as they were.
     """
     out = Path(out)
+    check_backend(config.backend)
     config.check_targets_reachable()
     check_output_dir(out, (RESULTS_MARKER,), (), force, "results folder")
     if force and out.exists() and not out.is_dir():

@@ -89,6 +89,7 @@ from slip_gym.envs.stride_task import (
     stride_status,
     task_config,
 )
+from slip_gym.humanoid_media import offscreen_renderer
 from slip_gym.robots.g1 import ContactSettings
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
@@ -365,8 +366,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
 
         if self._renderer is None or self._renderer_model is not self.runner.model:
             self.close()
-            self._renderer = mujoco.Renderer(self.runner.model, height=self.height,
-                                             width=self.width)
+            self._renderer = offscreen_renderer(self.runner.model, self.height, self.width)
             self._renderer_model = self.runner.model
             self._camera = mujoco.MjvCamera()
             self._camera.type = mujoco.mjtCamera.mjCAMERA_FREE
