@@ -381,3 +381,45 @@ def test_dangling_symlink_is_called_a_link(tmp_path, capsys):
     rc, err = _cli(capsys, "train", "deadbeat", "--out", link, "--quiet")
     assert rc == 2 and len(err) == 1 and "dangling symbolic link" in err[0]
     assert "is a file" not in err[0]
+
+
+def _slow_job(folder: str) -> None:
+    """Runs in a pool worker: marks its start, waits, and marks its clean-up."""
+    import time
+
+    Path(folder, "started").touch()
+    try:
+        time.sleep(120)
+    finally:
+        Path(folder, "cleaned").touch()
+
+
+def test_ctrl_c_ends_the_process_pool_quietly(tmp_path, capfd):
+    import signal
+    import threading
+    import time
+
+    from slip_gym.compare.executor import ProcessExecutor
+
+    def interrupt_once_started():
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "started").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        for pid in workers:  # Ctrl-C reaches the whole process group: the workers ...
+            os.kill(pid, signal.SIGINT)
+        time.sleep(0.5)
+        os.kill(os.getpid(), signal.SIGINT)  # ... and the pool's owner
+
+    executor = ProcessExecutor(1)
+    with pytest.raises(KeyboardInterrupt), executor:
+        assert executor.map(int, ["1"]) == [1]  # the worker starts, then waits idle
+        processes = list(executor._pool._processes.values())
+        workers = [p.pid for p in processes]
+        for pid in workers:  # an interrupt while it waits
+            os.kill(pid, signal.SIGINT)
+        time.sleep(0.5)
+        threading.Thread(target=interrupt_once_started, daemon=True).start()
+        executor.map(_slow_job, [str(tmp_path)])  # one while it works
+    assert not any(p.is_alive() for p in processes)  # ended on leaving the block
+    assert (tmp_path / "cleaned").exists()  # the job's finally block ran
+    assert "Traceback" not in capfd.readouterr().err

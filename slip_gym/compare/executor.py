@@ -8,9 +8,12 @@ depend on the backend.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import threading
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -52,7 +55,14 @@ class SerialExecutor(Executor):
         return out
 
 
+def _exit_on_terminate(signum: int, frame: Any) -> None:
+    raise SystemExit(128 + signum)  # a job's finally blocks run (temporary folders go)
+
+
 def _init_worker(slots: Any = None) -> None:
+    # Ctrl-C is the pool owner's to handle (it ends the workers with SIGTERM): a worker
+    # interrupted on its own would print a traceback of wherever it was
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     # One BLAS/torch thread per worker: the pool already uses every core.
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if slots is not None:
@@ -67,6 +77,9 @@ def _init_worker(slots: Any = None) -> None:
         torch.set_num_threads(1)
     except ImportError:  # pragma: no cover - torch is a dependency
         pass
+    # from here on SIGTERM ends a job through its finally blocks (before: at once, as
+    # there is nothing to clean up)
+    signal.signal(signal.SIGTERM, _exit_on_terminate)
 
 
 class ProcessExecutor(Executor):
@@ -86,7 +99,10 @@ class ProcessExecutor(Executor):
         )
 
     def map(self, fn, args, progress=None):
-        futures = [self._pool.submit(fn, a) for a in args]
+        # workers start on submit: started with SIGINT ignored, they ignore it from the
+        # first instruction on (before their initializer runs)
+        with _sigint_ignored():
+            futures = [self._pool.submit(fn, a) for a in args]
         if progress:
             for f in futures:
                 f.add_done_callback(lambda _f: progress(1))
@@ -94,6 +110,39 @@ class ProcessExecutor(Executor):
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def __exit__(self, exc_type: Any, *exc: object) -> None:
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            self.terminate()
+        else:
+            self.close()
+
+    def terminate(self, grace_seconds: float = 30.0) -> None:
+        """Cancel the queued jobs and end the running ones (SIGTERM: their ``finally``
+        blocks run; SIGKILL after ``grace_seconds``), without waiting for them."""
+        # the pool's own processes (a private attribute; Python 3.14 has terminate_workers)
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.join(grace_seconds)
+            if process.is_alive():
+                process.kill()
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored in the block (in the main thread; elsewhere signals cannot be set)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler if previous is None
+                      else previous)
 
 
 class RayExecutor(Executor):
