@@ -225,11 +225,12 @@ def zip_size_problem(archive: zipfile.ZipFile, limits: Mapping[str, int],
 
 def read_npz(path: str | Path, keys: Iterable[str], max_bytes: int,
              what: str = "file") -> dict[str, Any]:
-    """The arrays ``keys`` of the ``.npz`` file ``path``, read without unpickling, each
-    member checked to inflate to at most ``max_bytes`` before it is read. A file that is
-    not a zip archive, one too large (:func:`zip_size_problem`), one without a key or one
-    holding anything but plain arrays raises ``ValueError`` naming ``what`` and
-    ``path``; a missing file raises ``FileNotFoundError``."""
+    """The arrays ``keys`` of the ``.npz`` file ``path``, read without unpickling, after
+    checking that each of them inflates to at most ``max_bytes`` (any other member to at
+    most 1 MiB). A file that is not a zip archive, one too large
+    (:func:`zip_size_problem`), one without a key or one holding anything but plain
+    arrays raises ``ValueError`` naming ``what`` and ``path``; a missing file raises
+    ``FileNotFoundError``."""
     path = Path(path)
     keys = tuple(keys)
     if not path.is_file():
@@ -237,7 +238,7 @@ def read_npz(path: str | Path, keys: Iterable[str], max_bytes: int,
     try:
         with zipfile.ZipFile(path) as archive:
             names = set(archive.namelist())
-            problem = zip_size_problem(archive, {}, max_bytes)
+            problem = zip_size_problem(archive, {f"{k}.npy": max_bytes for k in keys}, 2**20)
     except (zipfile.BadZipFile, OSError, EOFError) as err:
         raise ValueError(f"{what} {path}: not an .npz file (not a readable zip archive: "
                          f"{err})") from None

@@ -11,8 +11,8 @@ from slip_gym.commands import positive_float
 #: The figures each kind of plot writes into ``--out`` (either kind's folder is ours).
 RETURN_MAP_FILES = ("return_map.png", "status_map.png")
 RETURN_MAP_3D_FILES = ("steering.png", "reachable_set_3d.png", "heading_multiplier.png")
-_PLOT_INTERRUPTED = ("the figures reported as written are complete; the others are as they "
-                     "were")
+_PLOT_INTERRUPTED = ("each figure is written whole: those written before the interruption "
+                     "are complete, the others are as they were")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
