@@ -120,7 +120,8 @@ __all__ = [
 METADATA_FILE = "agent.json"
 #: 2: ``agent.json`` holds ``payload_sha256``, a digest of itself and the payload files.
 FORMAT_VERSION = 2
-#: Formats this version reads (1: before the digest; loaded unverified, with a warning).
+#: Formats this version reads (1: before the digest, so nothing shows an edit: loaded
+#: only when trusted, ``trust_old_format``, with a warning).
 READABLE_FORMATS = (1, 2)
 DIGEST_KEY = "payload_sha256"
 
@@ -287,6 +288,8 @@ def read_metadata(directory: str | Path) -> dict[str, Any]:
             meta = _from_standard_json(json.load(fh))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise AgentFileError(f"{file}: not readable as JSON ({err})") from None
+    except RecursionError:
+        raise AgentFileError(f"{file}: nested too deeply to be an agent's metadata") from None
     if not isinstance(meta, dict):
         raise AgentFileError(f"{file}: must hold a JSON object, got {type(meta).__name__}")
     for key, kind in (("kind", str), ("slip_params", dict), ("config", dict)):
@@ -323,9 +326,12 @@ def payload_digest(directory: str | Path, metadata: dict[str, Any],
     return h.hexdigest()
 
 
-def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
-    """Refuse an unknown ``format_version``, and a format-2 agent whose files or
-    ``agent.json`` changed since it was saved (:class:`AgentFileError`)."""
+def verify_saved_agent(directory: str | Path, metadata: dict[str, Any],
+                       trust_old_format: bool = False) -> None:
+    """Refuse an unknown ``format_version``, a format-2 agent whose files or
+    ``agent.json`` changed since it was saved, and a format-1 agent (saved before the
+    digest: an edit cannot be detected) unless ``trust_old_format``, with which it is
+    loaded with a warning (:class:`AgentFileError`)."""
     import warnings
 
     version = metadata.get("format_version")
@@ -335,8 +341,16 @@ def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
             f"slip_gym reads {list(READABLE_FORMATS)})"
         )
     if version == 1:
+        if not trust_old_format:
+            raise AgentFileError(
+                f"{directory}: saved in agent format 1, before agents carried a digest, so an "
+                f"edit of its files cannot be detected; if you trust them, load it with "
+                f"--trust-old-format (Python: agents.load(..., trust_old_format=True)) and "
+                f"save it again"
+            )
         warnings.warn(f"{directory}: saved before agents carried a digest (format 1); loaded "
-                      "unverified; save it again to add one", UserWarning, stacklevel=3)
+                      "unverified as trusted; save it again to add one", UserWarning,
+                      stacklevel=3)
         return
     expected = metadata.get(DIGEST_KEY)
     if not isinstance(expected, str):

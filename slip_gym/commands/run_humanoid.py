@@ -72,6 +72,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--plot", type=Path, default=None, metavar="FILE",
                         help="write a PNG of CoM height, contact phases and the SLIP "
                         "reference against the robot")
+    parser.add_argument("--force", action="store_true",
+                        help="replace --video and --plot files that exist already")
+    parser.add_argument("--trust-old-format", action="store_true",
+                        help="run mode: load a saved agent of format 1, before agents "
+                        "carried a digest (an edit of its files cannot be detected)")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="humanoid config (default: configs/humanoid/g1.yaml; run mode: the "
                         "--env's running config, e.g. configs/humanoid/g1_run_v2.yaml)")
@@ -86,7 +91,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 RUN_ENV = "slip_gym/HumanoidRun-v2"
 
 
-def _make_agent(name: str, env: Any) -> Any:
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse, before any simulation, a ``--video`` or ``--plot`` file that exists
+    already (unless ``--force``)."""
+    # imported on use: `slip-gym --help` imports every command module
+    from slip_gym.io import check_output_file
+
+    for option, path in (("--video", args.video), ("--plot", args.plot)):
+        if path is not None:
+            check_output_file(path, lambda _: False, args.force, option)
+
+
+def _make_agent(name: str, env: Any, trust_old_format: bool = False) -> Any:
     """A saved agent (refused unless built for ``env``'s template) or, by an algorithm's
     name, one built on the spot for the env's template and SLIP set (planar templates
     with ``configs/agents/<name>_g1.yaml``, others with their agent's default config)."""
@@ -95,7 +111,7 @@ def _make_agent(name: str, env: Any) -> Any:
 
     path = Path(name)
     if (path / "agent.json").is_file():
-        return agents.load(path, env=env)
+        return agents.load(path, env=env, trust_old_format=trust_old_format)
     if name not in agents.AGENTS:
         raise ValueError(f"--agent {name!r}: neither a saved agent directory nor an agent "
                          f"name ({', '.join(agents.ALGORITHMS)})")
@@ -124,7 +140,12 @@ def _run_strides(args: argparse.Namespace) -> int:
 
     kwargs = {} if args.config is None else {"run_config": args.config}
     env = gym.make(args.env, **kwargs).unwrapped
-    agent = _make_agent(args.agent or "deadbeat", env)
+    v_max = env.slip_params.max_apex_speed
+    for v in args.targets:
+        if v > v_max:
+            raise ValueError(f"--targets {v:g}: a target apex speed must be at most "
+                             f"{v_max:.4g} m/s (the fastest apex of the {env.PARAMS} template)")
+    agent = _make_agent(args.agent or "deadbeat", env, args.trust_old_format)
     targets = [v for v in args.targets for _ in range(args.hold)]
     obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
 
@@ -163,6 +184,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.agent is not None and args.mode in ("stand", "hop"):
         raise ValueError(f"--agent {args.agent!r} places the strides of run mode; --mode "
                          f"{args.mode} uses no agent (drop --agent, or use --mode run)")
+    _check_outputs(args)
     if args.mode == "run" or args.agent is not None:
         return _run_strides(args)
     args.mode = args.mode or "stand"

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from slip_gym.config import (
@@ -107,6 +108,16 @@ class VariantSpec:
         return params.replace(**changes) if changes else params
 
 
+def _check_env_id(env_id: str) -> None:
+    """Refuse an ``env_id`` that names no registered environment, before any work."""
+    try:
+        gym.spec(env_id)
+    except gym.error.Error:
+        known = sorted(k for k in gym.registry if k.startswith("slip_gym/"))
+        raise ValueError(f"compare config: env_id {env_id!r} is not a registered "
+                         f"environment; the slip_gym ones are {known}") from None
+
+
 @dataclass(frozen=True)
 class CompareConfig:
     """Everything a comparison run depends on (the resolved copy is written with the
@@ -122,7 +133,11 @@ class CompareConfig:
     ``train_seeds``: how many times an agent whose training is random (its config has
     a ``seed``: ``inverse_net``, ``ppo``) is trained, with seeds ``seed, seed + 1,
     ...``; every trained copy is evaluated on every evaluation seed. Agents without
-    randomness (and saved ``directory`` agents) are built once."""
+    randomness (and saved ``directory`` agents) are built once.
+
+    ``trust_old_format``: load saved ``directory`` agents of format 1 (saved before
+    agents carried a digest, so an edit of their files cannot be detected; refused
+    otherwise)."""
 
     name: str = "default"
     env_id: str = "slip_gym/SlipReturnMap-v0"
@@ -148,9 +163,11 @@ class CompareConfig:
     artifacts: str = "artifacts"
     tensorboard: bool = True
     stride_scalars: bool = True
+    trust_old_format: bool = False
 
     def __post_init__(self) -> None:
         check_field_types(self, "compare config")
+        _check_env_id(self.env_id)
         if not self.agents:
             raise ValueError("compare config: 'agents' must name at least one agent")
         names = [a.name for a in self.agents]
@@ -161,6 +178,9 @@ class CompareConfig:
             value = getattr(self, key)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"compare config: {key} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.seed_base, int) and self.seed_base >= 0):
+            raise ValueError(f"compare config: seed_base must be an integer >= 0, got "
+                             f"{self.seed_base!r}")
         for key in ("target_band", "start_speed_range"):
             lo, hi = getattr(self, key)
             if not (0 < lo <= hi and math.isfinite(hi)):

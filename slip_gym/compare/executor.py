@@ -8,14 +8,17 @@ depend on the backend.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import threading
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-__all__ = ["BACKENDS", "Executor", "ProcessExecutor", "RayExecutor", "SerialExecutor",
-           "make_executor"]
+__all__ = ["BACKENDS", "BackendUnavailableError", "Executor", "ProcessExecutor", "RayExecutor",
+           "SerialExecutor", "check_backend", "make_executor"]
 
 
 class Executor(ABC):
@@ -52,7 +55,14 @@ class SerialExecutor(Executor):
         return out
 
 
+def _exit_on_terminate(signum: int, frame: Any) -> None:
+    raise SystemExit(128 + signum)  # a job's finally blocks run (temporary folders go)
+
+
 def _init_worker(slots: Any = None) -> None:
+    # Ctrl-C is the pool owner's to handle (it ends the workers with SIGTERM): a worker
+    # interrupted on its own would print a traceback of wherever it was
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     # One BLAS/torch thread per worker: the pool already uses every core.
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if slots is not None:
@@ -67,6 +77,9 @@ def _init_worker(slots: Any = None) -> None:
         torch.set_num_threads(1)
     except ImportError:  # pragma: no cover - torch is a dependency
         pass
+    # from here on SIGTERM ends a job through its finally blocks (before: at once, as
+    # there is nothing to clean up)
+    signal.signal(signal.SIGTERM, _exit_on_terminate)
 
 
 class ProcessExecutor(Executor):
@@ -86,7 +99,10 @@ class ProcessExecutor(Executor):
         )
 
     def map(self, fn, args, progress=None):
-        futures = [self._pool.submit(fn, a) for a in args]
+        # workers start on submit: started with SIGINT ignored, they ignore it from the
+        # first instruction on (before their initializer runs)
+        with _sigint_ignored():
+            futures = [self._pool.submit(fn, a) for a in args]
         if progress:
             for f in futures:
                 f.add_done_callback(lambda _f: progress(1))
@@ -95,18 +111,46 @@ class ProcessExecutor(Executor):
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
+    def __exit__(self, exc_type: Any, *exc: object) -> None:
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            self.terminate()
+        else:
+            self.close()
+
+    def terminate(self, grace_seconds: float = 30.0) -> None:
+        """Cancel the queued jobs and end the running ones (SIGTERM: their ``finally``
+        blocks run; SIGKILL after ``grace_seconds``), without waiting for them."""
+        # the pool's own processes (a private attribute; Python 3.14 has terminate_workers)
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.join(grace_seconds)
+            if process.is_alive():
+                process.kill()
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored in the block (in the main thread; elsewhere signals cannot be set)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler if previous is None
+                      else previous)
+
 
 class RayExecutor(Executor):
     """Jobs as Ray tasks: ``address=None`` starts a local Ray instance (``ray.init()``),
     ``address="auto"`` or ``"ray://host:10001"`` joins a cluster."""
 
     def __init__(self, address: str | None = None, workers: int | None = None) -> None:
-        try:
-            import ray
-        except ImportError as err:  # pragma: no cover - depends on the optional extra
-            raise RuntimeError(
-                "the ray backend needs Ray: pip install 'slip-gym[ray]'"
-            ) from err
+        ray = _import_ray()
         self._ray = ray
         self._owns = not ray.is_initialized()
         if self._owns:
@@ -138,6 +182,30 @@ class RayExecutor(Executor):
 
 
 BACKENDS = ("serial", "process", "ray")
+
+
+class BackendUnavailableError(ValueError):
+    """The backend asked for cannot run here (``ray`` without Ray installed)."""
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise BackendUnavailableError(
+            "backend 'ray' needs Ray, which is not installed: pip install 'slip-gym[ray]' "
+            "(or use backend process)"
+        ) from None
+    return ray
+
+
+def check_backend(backend: str) -> None:
+    """Refuse, before any work, a backend that is unknown or cannot run here
+    (:class:`BackendUnavailableError`: ``ray`` without Ray)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
+    if backend == "ray":
+        _import_ray()
 
 
 def make_executor(backend: str, workers: int | None = None,

@@ -44,7 +44,7 @@ from slip_gym.agents.builder import agent_config
 from slip_gym.compare import plots
 from slip_gym.compare.config import AgentSpec, CompareConfig, VariantSpec
 from slip_gym.compare.evaluate import EvalJob, make_env, measure_latency, run_eval_job
-from slip_gym.compare.executor import make_executor
+from slip_gym.compare.executor import check_backend, make_executor
 from slip_gym.compare.metrics import (
     STEERING_METRICS,
     Records,
@@ -87,6 +87,7 @@ class BuildJob:
     config: dict[str, Any]
     directory: str
     progress: bool = False
+    trust_old_format: bool = False
 
 
 def train_seed_count(spec: AgentSpec, config: CompareConfig) -> int:
@@ -122,7 +123,8 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     params = load_slip_config(job.params_name).params
     directory = Path(job.directory)
     if job.spec.directory is not None:
-        agent = agents.load(directory, params=params)  # a saved agent: fail, never rebuild
+        # a saved agent: fail, never rebuild
+        agent = agents.load(directory, params=params, trust_old_format=job.trust_old_format)
         if agent.kind != job.spec.kind:
             raise ValueError(f"agents.{job.spec.name}: {directory} holds a {agent.kind} "
                              f"agent, the config says kind {job.spec.kind!r}")
@@ -145,9 +147,9 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     return {"name": job.spec.name, "cached": False, "build_seconds": time.perf_counter() - t0}
 
 
-def _agent_facts(directory: Path) -> dict[str, Any]:
+def _agent_facts(directory: Path, trust_old_format: bool = False) -> dict[str, Any]:
     """Stored numbers, training samples and time of a saved agent."""
-    agent = agents.load(directory)
+    agent = agents.load(directory, trust_old_format=trust_old_format)
     return {"stored_numbers": agent.stored_numbers, **agent.training_facts()}
 
 
@@ -348,7 +350,8 @@ def for_env_template(config: CompareConfig) -> CompareConfig:
         where = f"compare config {config.name!r}: agents.{spec.name}"
         kind = agents.agent_for_template(spec.kind, template, where)
         if spec.directory is not None:
-            agents.load(spec.directory).check_template(template, f"the {config.env_id} env")
+            agents.load(spec.directory, trust_old_format=config.trust_old_format).check_template(
+                template, f"the {config.env_id} env")
         specs.append(spec if kind == spec.kind else dataclasses.replace(spec, kind=kind))
     return config.replace(agents=tuple(specs))
 
@@ -366,6 +369,7 @@ def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
     Each agent is built for the env's template (:func:`for_env_template`).
     """
     out = Path(out)
+    check_backend(config.backend)
     config.check_targets_reachable()
     config = for_env_template(config)
     check_output_dir(out, (RESULTS_MARKER,), (), force, "results folder")
@@ -387,7 +391,8 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
     for spec in config.agents:
         seeds_of[spec.name] = train_seed_count(spec, config)
         if spec.directory is not None:
-            builds.append(BuildJob(spec, config.params, {}, spec.directory))
+            builds.append(BuildJob(spec, config.params, {}, spec.directory,
+                                   trust_old_format=config.trust_old_format))
             continue
         cfg = agent_config(spec.kind, config.params, spec.config, spec.overrides)
         for t in range(seeds_of[spec.name]):
@@ -419,10 +424,12 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
     for spec in config.agents:
         mine = [(b, info) for b, info in zip(builds, built, strict=True) if b.spec is spec]
         first = Path(mine[0][0].directory)
-        facts = _agent_facts(first)
-        lat = measure_latency(agents.load(first), config)
+        trust = config.trust_old_format
+        facts = _agent_facts(first, trust)
+        lat = measure_latency(agents.load(first, trust_old_format=trust), config)
         latency[spec.name] = lat
-        train_seconds = [_agent_facts(Path(b.directory))["train_seconds"] for b, _ in mine]
+        train_seconds = [_agent_facts(Path(b.directory), trust)["train_seconds"]
+                         for b, _ in mine]
         timing.append({"agent": spec.name, "latency_median_us": float(np.median(lat) * 1e6),
                        "latency_p99_us": float(np.percentile(lat, 99) * 1e6),
                        "build_seconds": sum(info["build_seconds"] for _, info in mine),
