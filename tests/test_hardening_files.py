@@ -108,7 +108,8 @@ def _tampered_ppo(ppo_dir: Path, tmp_path: Path, member: str, data: bytes,
 
 def test_format_1_agent_loads_only_when_trusted(saved, tmp_path):
     d = _as_format_1(saved / "table", tmp_path / "old")
-    np.save(d / "table.npy", np.load(d / "table.npy") + 0.01)  # an edit nothing can detect
+    table = np.load(d / "table.npy")  # an edit nothing can detect, inside the action bounds
+    np.save(d / "table.npy", np.minimum(table + 0.01, table.max()))
     with pytest.raises(agents.AgentFileError, match=r"format 1.*trust_old_format=True"):
         agents.load(d)
     with pytest.warns(UserWarning, match="format 1"):
@@ -149,9 +150,9 @@ def test_run_humanoid_and_train_init_take_the_trust_flag(saved, tmp_path, capsys
     d = _as_format_1(saved / "deadbeat", tmp_path / "old")  # built for the human set
     rc, err = _cli(capsys, "run-humanoid", "--mode", "run", "--agent", d)
     assert rc == 2 and len(err) == 1 and "--trust-old-format" in err[0]
-    # trusted, it loads, and is then refused for serving the human set, not the G1's
+    # trusted, it loads, and is then refused for serving the human set's template
     rc, err = _cli(capsys, "run-humanoid", "--mode", "run", "--agent", d, "--trust-old-format")
-    assert rc == 2 and len(err) == 1 and "built for SLIP parameters" in err[0]
+    assert rc == 2 and len(err) == 1 and "built for the planar SLIP template (mass=80" in err[0]
     rc, err = _cli(capsys, "train", "ppo", "--init", d, "--out", tmp_path / "p", "--quiet")
     assert rc == 2 and len(err) == 1 and "--trust-old-format" in err[0]
     rc, err = _cli(capsys, "train", "ppo", "--init", d, "--out", tmp_path / "p", "--quiet",
