@@ -715,9 +715,10 @@ def run_config_with(stiffness: float, energy: float):
     """configs/humanoid/g1_run.yaml with another template stiffness and energy."""
     import yaml
 
+    from slip_gym.config import load_yaml
     from slip_gym.controllers.running import load_run_config
 
-    data = yaml.safe_load((ROOT / "configs" / "humanoid" / "g1_run.yaml").read_text())
+    data = load_yaml(ROOT / "configs" / "humanoid" / "g1_run.yaml")
     data["slip"].update(stiffness=float(stiffness), energy=float(energy))
     with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
         yaml.safe_dump(data, f)

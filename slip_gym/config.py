@@ -25,11 +25,13 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "CONFIG_DIR",
+    "IDENTIFIER_MAX",
     "ConfigLoader",
     "ConfigTypeError",
     "SlipConfig",
     "atomic_write_text",
     "check_field_types",
+    "check_identifier",
     "check_keys",
     "coerce_value",
     "find_slip_config",
@@ -38,6 +40,7 @@ __all__ = [
     "load_yaml",
     "parse_yaml",
     "resolve_config_path",
+    "yaml_line",
 ]
 
 #: The shipped YAML files: ``configs/`` in a source checkout, installed as the
@@ -63,8 +66,9 @@ def resolve_config_path(name_or_path: str | Path, group: str) -> Path:
 
 class ConfigLoader(yaml.SafeLoader):
     """PyYAML's safe loader for hand-written configs: no anchors or aliases (a few
-    nested aliases expand to gigabytes: the "billion laughs"), and YAML 1.2 floats, so
-    ``3e-4`` is a number (YAML 1.1 reads it as a string)."""
+    nested aliases expand to gigabytes: the "billion laughs"), no key given twice in
+    one mapping, and YAML 1.2 floats, so ``3e-4`` is a number (YAML 1.1 reads it as a
+    string)."""
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
@@ -74,6 +78,26 @@ class ConfigLoader(yaml.SafeLoader):
                 None, None, f"YAML {kind} {'*&'[kind == 'anchor']}{event.anchor} not allowed "
                 "in a config (write the values out)", event.start_mark)
         return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
+        """PyYAML's mapping, but a key given twice is an error at its second line (PyYAML
+        keeps the last value: a silently wrong config)."""
+        if isinstance(node, yaml.MappingNode):
+            first: dict[Any, int] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    seen = first.get(key)
+                except TypeError:  # an unhashable key: PyYAML's own error follows
+                    continue
+                if seen is not None:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r} (first given on line {seen + 1})",
+                        key_node.start_mark)
+                first[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep)
 
 
 ConfigLoader.yaml_implicit_resolvers = {
@@ -86,8 +110,8 @@ ConfigLoader.add_implicit_resolver(
 
 
 def parse_yaml(text: str, where: str = "<string>") -> Any:
-    """Parse config text with :class:`ConfigLoader`; a syntax error, an anchor or an
-    alias raises ``ValueError`` naming ``where`` and the line."""
+    """Parse config text with :class:`ConfigLoader`; a syntax error, an anchor, an
+    alias or a duplicate key raises ``ValueError`` naming ``where`` and the line."""
     try:
         return yaml.load(text, Loader=ConfigLoader)  # ConfigLoader is a SafeLoader
     except yaml.YAMLError as err:
@@ -108,6 +132,45 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ValueError(f"{path}: top level must be a mapping, got {type(data).__name__}")
     return data
+
+
+def yaml_line(path: str | Path, keys: tuple[str | int, ...]) -> int | None:
+    """The line (1-based) of the node at ``keys`` (mapping keys and list indices) in the
+    YAML file ``path``, or None when it is not there: for messages about a value that
+    is wrong only next to another one (a name given twice)."""
+    try:
+        node = yaml.compose(Path(path).read_text(encoding="utf-8"), Loader=ConfigLoader)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    for key in keys:
+        if isinstance(node, yaml.MappingNode):
+            node = next((v for k, v in node.value if k.value == key), None)
+        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int):
+            node = node.value[key] if 0 <= key < len(node.value) else None
+        else:
+            node = None
+        if node is None:
+            return None
+    return node.start_mark.line + 1
+
+
+#: The longest name :func:`check_identifier` accepts [characters].
+IDENTIFIER_MAX = 64
+_IDENTIFIER = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+
+
+def check_identifier(value: Any, where: str) -> str:
+    """``value`` when it is a name safe to become part of a file name: letters, digits,
+    ``_``, ``-`` and ``.``, not starting with ``.``, at most :data:`IDENTIFIER_MAX`
+    characters (no path separator, no ``..``, nothing absolute); else a ``ValueError``
+    naming ``where`` and the value."""
+    if not (isinstance(value, str) and len(value) <= IDENTIFIER_MAX
+            and _IDENTIFIER.fullmatch(value)):
+        raise ValueError(
+            f"{where} must be a name of letters, digits, '_', '-' and '.' (not starting "
+            f"with '.', at most {IDENTIFIER_MAX} characters), got {value!r:.80}"
+        )
+    return value
 
 
 def check_keys(data: dict[str, Any], allowed: set[str] | frozenset[str], where: str) -> None:

@@ -180,7 +180,7 @@ def test_variant_scales_environment_only():
     from slip_gym.compare import VariantSpec
 
     p = SlipParams()
-    heavy = VariantSpec("m+10", scale={"mass": 1.1}).apply(p)
+    heavy = VariantSpec("mass_x1.1", scale={"mass": 1.1}).apply(p)
     assert heavy.mass == pytest.approx(88.0) and heavy.energy == pytest.approx(1.1 * p.energy)
     assert heavy.apex_height(5.0) == pytest.approx(p.apex_height(5.0))
     with pytest.raises(ValueError, match="stiffnes"):

@@ -140,7 +140,9 @@ def main() -> None:
     if len(args.speeds) <= args.degree:
         parser.error(f"--degree {args.degree} needs more than {args.degree} speeds")
 
-    config = yaml.safe_load(args.run_config.read_text())
+    from slip_gym.config import load_yaml
+
+    config = load_yaml(args.run_config)
     config["run"]["energy_feedback_max"] = args.energy_max
     config["run"]["energy_feedback_gain"] = args.energy_gain
     config["run"]["template_feedback_gain"] = args.template_gain

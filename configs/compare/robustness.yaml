@@ -11,10 +11,10 @@ agents:
   raibert: {}
 variants:
   - {name: nominal}
-  - {name: stiffness-10%, scale: {stiffness: 0.9}}
-  - {name: stiffness+10%, scale: {stiffness: 1.1}}
-  - {name: mass-10%, scale: {mass: 0.9}}
-  - {name: mass+10%, scale: {mass: 1.1}}
+  - {name: stiffness_x0.9, scale: {stiffness: 0.9}}
+  - {name: stiffness_x1.1, scale: {stiffness: 1.1}}
+  - {name: mass_x0.9, scale: {mass: 0.9}}
+  - {name: mass_x1.1, scale: {mass: 1.1}}
   - {name: speed-noise-0.05, obs_noise_std: 0.05}
   - {name: speed-noise-0.1, obs_noise_std: 0.1}
 seeds: 10

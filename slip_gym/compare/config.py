@@ -12,10 +12,12 @@ import numpy as np
 
 from slip_gym.config import (
     check_field_types,
+    check_identifier,
     check_keys,
     load_slip_config,
     load_yaml,
     resolve_config_path,
+    yaml_line,
 )
 from slip_gym.slip.dynamics import reachable_range
 
@@ -48,6 +50,7 @@ class AgentSpec:
     directory: str | None = None
 
     def __post_init__(self) -> None:
+        check_identifier(self.name, "agents: the agent name")  # it names files and folders
         check_field_types(self, f"agents.{self.name}")
         if self.directory is not None and (self.config is not None or self.overrides):
             raise ValueError(f"agents.{self.name}: a saved 'directory' takes no config or "
@@ -84,6 +87,7 @@ class VariantSpec:
     obs_noise_std: float = 0.0
 
     def __post_init__(self) -> None:
+        check_identifier(self.name, "variants: the variant name")  # it names files
         check_field_types(self, f"variant {self.name!r}")
         for key, value in self.scale.items():
             if key not in _PARAM_FIELDS:
@@ -155,6 +159,9 @@ class CompareConfig:
         names = [a.name for a in self.agents]
         if len(set(names)) != len(names):
             raise ValueError(f"compare config: duplicate agent names {names}")
+        names = [v.name for v in self.variants]
+        if len(set(names)) != len(names):
+            raise ValueError(f"compare config: duplicate variant names {names}")
         for key in ("seeds", "train_seeds", "episodes", "strides", "target_hold", "latency_queries",
                     "bootstrap_reps", "workers"):
             value = getattr(self, key)
@@ -242,6 +249,8 @@ def _parse_compare(path: Path, data: dict[str, Any]) -> CompareConfig:
     if not isinstance(agents_raw, dict):
         raise ValueError(f"{where}: agents must be a mapping of name -> spec (e.g. "
                          f"'deadbeat: {{kind: deadbeat}}'), got a {type(agents_raw).__name__}")
+    for name in agents_raw:
+        check_identifier(name, f"{where}: agents: the agent name")
     agents = tuple(AgentSpec.from_dict(n, d, where) for n, d in agents_raw.items())
     variants_raw = data.pop("variants", None)
     variants = (VariantSpec("nominal"),)
@@ -257,6 +266,15 @@ def _parse_compare(path: Path, data: dict[str, Any]) -> CompareConfig:
             if not isinstance(item.get("name"), str) or not item["name"]:
                 raise ValueError(f"{where}: variants[{i}] needs a 'name' (a string), got "
                                  f"{item.get('name')!r}")
+            check_identifier(item["name"], f"{where}: variants[{i}].name")
+            taken = [v.name for v in out]
+            if item["name"] in taken:
+                earlier = taken.index(item["name"])
+                line = yaml_line(path, ("variants", i, "name"))
+                raise ValueError(
+                    f"{where}:{f' line {line}:' if line else ''} variants[{i}].name "
+                    f"{item['name']!r} repeats variants[{earlier}] (their records would "
+                    f"merge into one row): give each variant its own name")
             scale = item.get("scale") or {}
             if not isinstance(scale, dict):
                 raise ValueError(f"{where}: variants[{i}].scale must be a mapping, got "

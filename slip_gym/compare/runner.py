@@ -114,7 +114,8 @@ def _artifact_dir(root: Path, spec: AgentSpec, params_name: str, cfg: dict[str, 
                       "config": cfg, "version": slip_gym.__version__},
                      sort_keys=True, default=str)
     digest = hashlib.sha256(key.encode()).hexdigest()[:12]
-    return root / f"{spec.name}-{params_name}-{digest}"
+    slip_name = load_slip_config(params_name).name  # a set's name, or a YAML path's stem
+    return root / f"{spec.name}-{slip_name}-{digest}"
 
 
 def run_build_job(job: BuildJob) -> dict[str, Any]:
