@@ -50,8 +50,12 @@ sets of :mod:`slip_gym.agents.evaluation`).
 
 A saved agent is a directory::
 
-    agent.json      kind, SLIP parameters, config, dataset hash, package version, extras
+    agent.json      kind, SLIP parameters, config, dataset hash, package version, extras,
+                    the list of its payload files and their digest
     <payload>       the agent's weights / table (one or more files, agent-specific)
+
+Other files in the directory (a ``.DS_Store``, notes) are not part of the agent: the
+digest covers ``agent.json`` and the files it lists, nothing else.
 
 written into a temporary sibling directory and renamed into place, so a reader sees
 the old agent or the new one, never half of one.
@@ -68,7 +72,7 @@ import os
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any, ClassVar
 
 import numpy as np
@@ -87,6 +91,7 @@ from slip_gym.slip.params import SlipParams
 
 __all__ = [
     "METADATA_FILE",
+    "PAYLOAD_NAMES",
     "AgentBase",
     "AgentConfig",
     "AgentFileError",
@@ -94,6 +99,7 @@ __all__ = [
     "ParamsMismatchError",
     "SteeringAgent",
     "SteeringConfig",
+    "agent_folder_names",
     "as_scalar",
     "check_counts",
     "human_bounds",
@@ -110,11 +116,16 @@ __all__ = [
 ]
 
 METADATA_FILE = "agent.json"
-#: 2: ``agent.json`` holds ``payload_sha256``, a digest of itself and the payload files.
-FORMAT_VERSION = 2
+#: 3: ``agent.json`` lists its payload files (``payload_files``) and holds
+#: ``payload_sha256``, a digest of itself and those files (2: of every file in the folder).
+FORMAT_VERSION = 3
 #: Formats this version reads (1: before the digest; loaded unverified, with a warning).
-READABLE_FORMATS = (1, 2)
+READABLE_FORMATS = (1, 2, 3)
 DIGEST_KEY = "payload_sha256"
+PAYLOAD_KEY = "payload_files"
+#: The payload files the agents of this package write: what an agent folder of format 2
+#: (which lists none) holds beside ``agent.json`` and the training logs.
+PAYLOAD_NAMES = frozenset({"table.npy", "weights.npz", "model.pt", "model.zip"})
 
 
 class ParamsMismatchError(ValueError):
@@ -289,6 +300,7 @@ def read_metadata(directory: str | Path) -> dict[str, Any]:
 
 
 def _payload_files(directory: Path, skip: tuple[str, ...]) -> list[Path]:
+    """Every file under ``directory`` but ``agent.json`` and the folders ``skip``."""
     files = []
     for path in sorted(directory.rglob("*")):
         rel = path.relative_to(directory)
@@ -298,24 +310,60 @@ def _payload_files(directory: Path, skip: tuple[str, ...]) -> list[Path]:
     return files
 
 
-def payload_digest(directory: str | Path, metadata: dict[str, Any],
-                   skip: tuple[str, ...] = ("tensorboard", "checkpoints")) -> str:
-    """sha256 over ``agent.json`` (all but its digest) and every payload file (name and
-    bytes; the training-log folders ``skip`` are not part of the agent)."""
-    directory = Path(directory)
+def _listed_files(directory: Path, metadata: dict[str, Any]) -> list[Path]:
+    """The payload files ``agent.json`` lists (format 3), each a relative path inside
+    ``directory`` that exists; else :class:`AgentFileError` naming the entry."""
+    listed = metadata.get(PAYLOAD_KEY)
+    if not (isinstance(listed, list) and all(isinstance(n, str) for n in listed)):
+        raise AgentFileError(f"{directory}: {METADATA_FILE} must list its payload files "
+                             f"({PAYLOAD_KEY}: a list of names), got {listed!r:.80}")
+    if len(set(listed)) != len(listed):
+        raise AgentFileError(f"{directory}: {METADATA_FILE} lists a payload file twice")
+    files = []
+    for name in sorted(listed):
+        rel = PurePosixPath(name)
+        if (not name or rel.is_absolute() or ".." in rel.parts or rel.as_posix() != name
+                or "\\" in name or rel.name == METADATA_FILE):
+            raise AgentFileError(f"{directory}: {METADATA_FILE} lists {name!r}, which is not "
+                                 "a file name inside the agent's folder")
+        path = directory / rel
+        if not path.is_file():
+            raise AgentFileError(f"{directory}: payload file {name} listed in "
+                                 f"{METADATA_FILE} is missing")
+        files.append(path)
+    return files
+
+
+def _digest(directory: Path, metadata: dict[str, Any], files: list[Path]) -> str:
     h = hashlib.sha256()
     meta = {k: v for k, v in metadata.items() if k != DIGEST_KEY}
     h.update(json.dumps(meta, sort_keys=True, default=_json_default).encode())
-    for path in _payload_files(directory, skip):
+    for path in files:
         h.update(b"\0" + path.relative_to(directory).as_posix().encode() + b"\0")
         with open(path, "rb") as fh:
             h.update(hashlib.file_digest(fh, "sha256").digest())
     return h.hexdigest()
 
 
+def payload_digest(directory: str | Path, metadata: dict[str, Any],
+                   skip: tuple[str, ...] = ("tensorboard", "checkpoints")) -> str:
+    """sha256 over ``agent.json`` (all but its digest) and the payload files (name and
+    bytes): those ``agent.json`` lists, or for format 2 every file of the folder but
+    the training-log folders ``skip``."""
+    directory = Path(directory)
+    if metadata.get("format_version") == 2:
+        return _digest(directory, metadata, _payload_files(directory, skip))
+    return _digest(directory, metadata, _listed_files(directory, metadata))
+
+
 def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
-    """Refuse an unknown ``format_version``, and a format-2 agent whose files or
-    ``agent.json`` changed since it was saved (:class:`AgentFileError`)."""
+    """Refuse an unknown ``format_version``, and a format-2 or -3 agent whose payload
+    files or ``agent.json`` changed since it was saved (:class:`AgentFileError`).
+
+    Files a format-3 ``agent.json`` does not list are not part of the agent and are
+    ignored. Format 2 covered every file of the folder: a file added since (one not
+    in :data:`PAYLOAD_NAMES`) is ignored, with a warning naming it, when the digest
+    holds without it."""
     import warnings
 
     version = metadata.get("format_version")
@@ -331,11 +379,42 @@ def verify_saved_agent(directory: str | Path, metadata: dict[str, Any]) -> None:
     expected = metadata.get(DIGEST_KEY)
     if not isinstance(expected, str):
         raise AgentFileError(f"{directory}: {METADATA_FILE} has no {DIGEST_KEY}")
-    if payload_digest(directory, metadata) != expected:
-        raise AgentFileError(
-            f"{directory}: {METADATA_FILE} or the payload files changed since the agent was "
-            f"saved (digest mismatch); refusing to load it"
-        )
+    directory = Path(directory)
+    if payload_digest(directory, metadata) == expected:
+        return
+    extra: list[str] = []
+    if version == 2:
+        files = _payload_files(directory, AgentBase.KEEP_ON_SAVE)
+        payload = [p for p in files if p.relative_to(directory).as_posix() in PAYLOAD_NAMES]
+        extra = [p.relative_to(directory).as_posix() for p in files if p not in payload]
+        if extra and _digest(directory, metadata, payload) == expected:
+            warnings.warn(f"{directory}: ignored {', '.join(extra)}: not part of the agent "
+                          "(save it again to list its payload files)", UserWarning,
+                          stacklevel=3)
+            return
+    raise AgentFileError(
+        f"{directory}: {METADATA_FILE} or the payload files changed since the agent was "
+        f"saved (digest mismatch); refusing to load it"
+    )
+
+
+def agent_folder_names(directory: str | Path) -> set[str]:
+    """What an agent folder of this package holds at its top level (for
+    :func:`~slip_gym.io.check_output_dir`): ``agent.json``, the :data:`PAYLOAD_NAMES`,
+    the training-log folders (``name/``) and, where ``agent.json`` is of format 3 and
+    holds, the payload files it lists."""
+    directory = Path(directory)
+    names = {METADATA_FILE, *PAYLOAD_NAMES, *(f"{n}/" for n in AgentBase.KEEP_ON_SAVE)}
+    try:
+        meta = read_metadata(directory)
+        if meta.get("format_version") == FORMAT_VERSION:
+            verify_saved_agent(directory, meta)
+            for path in _listed_files(directory, meta):
+                parts = path.relative_to(directory).parts
+                names.add(parts[0] if len(parts) == 1 else f"{parts[0]}/")
+    except (OSError, ValueError):
+        pass  # not a readable agent of this format: only the fixed names are ours
+    return names
 
 
 def as_scalar(value: Any) -> float | None:
@@ -536,21 +615,25 @@ class AgentBase(ABC):
     def save(self, directory: str | Path, force: bool = False) -> Path:
         """Save atomically to ``directory``.
 
-        ``directory`` must be absent, empty, a saved agent (replaced as a whole) or hold
-        only the ``KEEP_ON_SAVE`` folders of a training; anything else raises
-        :class:`~slip_gym.io.OutputNotOursError` naming it unless ``force``. The payload
+        ``directory`` must be absent, empty, or hold only what an agent folder holds
+        (:func:`agent_folder_names`: a saved agent, replaced as a whole, or the
+        ``KEEP_ON_SAVE`` folders of a training); anything else raises
+        :class:`~slip_gym.io.OutputNotOursError` naming the first foreign entry unless
+        ``force``. The payload
         and ``agent.json`` are written into a temporary sibling, which is then renamed
         onto ``directory``; the ``KEEP_ON_SAVE`` sub-folders (training logs) are moved
         across first.
         """
         target = Path(directory).absolute()
-        check_output_dir(target, (METADATA_FILE,), self.KEEP_ON_SAVE, force, "agent folder")
+        check_output_dir(target, agent_folder_names(target), force, "agent folder")
         if force and target.exists() and not target.is_dir():
             target.unlink()
         with staged_dir(target) as tmp:
             os.chmod(tmp, 0o755)  # an agent is a plain folder
             self._save_payload(tmp)
             meta = self.metadata()
+            meta[PAYLOAD_KEY] = [p.relative_to(tmp).as_posix()
+                                 for p in _payload_files(tmp, self.KEEP_ON_SAVE)]
             meta[DIGEST_KEY] = payload_digest(tmp, meta, self.KEEP_ON_SAVE)
             text = json.dumps(meta, indent=2, sort_keys=True, default=_json_default)
             (tmp / METADATA_FILE).write_text(text + "\n", encoding="utf-8")

@@ -62,10 +62,12 @@ from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["SCALING_MARKER", "ScalingConfig", "run_scaling", "run_scaling_into"]
+__all__ = ["SCALING_ENTRIES", "SCALING_MARKER", "ScalingConfig", "run_scaling", "run_scaling_into"]
 
 #: A file every scaling output holds: a folder with it is an earlier output.
 SCALING_MARKER = "scaling.json"
+#: Everything a scaling output holds: any other entry in the folder is someone else's.
+SCALING_ENTRIES = (SCALING_MARKER, "scaling.csv", "scaling.md", "scaling.png")
 #: The templates the experiment runs on (``ScalingConfig.template``).
 TEMPLATES = ("conservative", "energy")
 
@@ -303,10 +305,12 @@ class _EnergyCase:
 def run_scaling_into(params: SlipParams, config: ScalingConfig, out_dir: str | Path,
                      progress: bool = True, force: bool = False) -> list[dict[str, Any]]:
     """:func:`run_scaling` into a temporary sibling of ``out_dir``, moved onto it at the
-    end. ``out_dir`` must be absent, empty or an earlier scaling output; any other
-    folder or file raises :class:`~slip_gym.io.OutputNotOursError` unless ``force``."""
+    end. ``out_dir`` must be absent, empty or an earlier scaling output (nothing but
+    :data:`SCALING_ENTRIES`); any other folder or file raises
+    :class:`~slip_gym.io.OutputNotOursError` naming the first foreign entry unless
+    ``force``."""
     out = Path(out_dir)
-    check_output_dir(out, (SCALING_MARKER,), (), force, "output folder")
+    check_output_dir(out, SCALING_ENTRIES, force, "output folder")
     if force and out.exists() and not out.is_dir():
         out.unlink()
     with staged_dir(out) as tmp:

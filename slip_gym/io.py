@@ -1,9 +1,9 @@
 """Safe output: atomic files and folders, and no writing over what is not ours.
 
 Readers see the old file (or folder) or the new one, never a part; a command that
-writes an output folder first checks that the folder is absent, empty or one of its
-own earlier outputs (:func:`check_output_dir`), so a mistyped ``--out`` never deletes
-someone's files.
+writes an output folder first checks that the folder is absent, empty or holds only
+what the command itself writes there (:func:`check_output_dir`), so a mistyped
+``--out`` never deletes someone's files.
 """
 
 from __future__ import annotations
@@ -60,26 +60,21 @@ class OutputNotOursError(ValueError):
     """An output path holds something this command did not write; ``--force`` replaces it."""
 
 
-def _listing(path: Path, limit: int = 4) -> str:
-    names = sorted(p.name for p in path.iterdir())
-    shown = ", ".join(names[:limit])
-    return shown + (f", ... ({len(names)} entries)" if len(names) > limit else "")
-
-
 def check_output_dir(
     path: str | Path,
-    markers: Iterable[str],
-    allowed: Iterable[str] = (),
+    ours: Iterable[str],
     force: bool = False,
     what: str = "output folder",
 ) -> Path:
     """Refuse an output folder that is not ours, before anything is written to it.
 
-    ``path`` may be absent, an empty folder, a folder holding one of ``markers`` (a file
-    this command writes, e.g. ``agent.json``: an earlier output of the same command), or
-    a folder holding nothing but ``allowed`` entries (e.g. the logs of an interrupted
-    training). Anything else (another file, a folder of other files) raises
-    :class:`OutputNotOursError` naming it, unless ``force``. Returns ``path``.
+    ``path`` may be absent, an empty folder, or a folder whose every entry is one of
+    ``ours``: the names this command writes there (``"records/"``, with a slash, is a
+    folder; ``"summary.csv"`` a file), so an earlier output of the same command, or the
+    logs of an interrupted training. Anything else (another file or folder, a link, a
+    file where a folder belongs) raises :class:`OutputNotOursError` naming the first
+    such entry, unless ``force``: one file of the right name beside someone's work does
+    not make the folder ours. Returns ``path``.
     """
     path = Path(path)
     if force or not (path.exists() or path.is_symlink()):
@@ -89,13 +84,19 @@ def check_output_dir(
             f"{what} {path} is a file, not a folder; choose another path or pass --force to "
             f"replace it"
         )
-    entries = {p.name for p in path.iterdir()}
-    if not entries or entries & set(markers) or entries <= set(allowed):
-        return path
-    raise OutputNotOursError(
-        f"{what} {path} holds files this command did not write ({_listing(path)}); choose "
-        f"an empty or new folder, or pass --force to replace its contents"
-    )
+    files = {name for name in ours if not name.endswith("/")}
+    folders = {name.rstrip("/") for name in ours if name.endswith("/")}
+    for entry in sorted(path.iterdir()):
+        mine = not entry.is_symlink() and (
+            entry.name in folders if entry.is_dir() else entry.name in files)
+        if not mine:
+            kind = "folder" if entry.is_dir() and not entry.is_symlink() else "file"
+            raise OutputNotOursError(
+                f"{what} {path} holds {entry.name!r}, a {kind} this command did not write; "
+                f"choose an empty or new folder, or pass --force to replace the folder "
+                f"(everything in it is deleted)"
+            )
+    return path
 
 
 def check_output_file(

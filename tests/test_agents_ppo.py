@@ -108,7 +108,7 @@ def test_batched_training_saves_loads_and_resumes_as_the_others(tmp_path):
     assert (run_dir / "best_model.zip").is_file()
     saved = tmp_path / "saved"
     agent.save(saved)
-    assert json.loads((saved / "agent.json").read_text())["format_version"] == 2
+    assert json.loads((saved / "agent.json").read_text())["format_version"] == 3
     loaded = agents.load(saved)
     assert loaded.config.vec_env == "batched"
     v, t = np.linspace(4.0, 4.8, 7), np.linspace(4.8, 4.0, 7)

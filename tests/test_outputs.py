@@ -59,7 +59,7 @@ def test_save_refuses_a_folder_that_is_not_an_agent(tmp_path):
 
     project = _project(tmp_path)
     agent = agents.make("raibert")
-    with pytest.raises(OutputNotOursError, match=r"paper\.tex"):
+    with pytest.raises(OutputNotOursError, match=r"holds '\.git', a folder"):
         agent.save(project)
     _untouched(project)
     # an interrupted training leaves only its logs: that folder is ours
@@ -88,18 +88,21 @@ def test_other_commands_refuse_foreign_outputs(tmp_path, capsys):
 def test_check_output_dir_rules(tmp_path):
     from slip_gym.io import OutputNotOursError, check_output_dir
 
-    assert check_output_dir(tmp_path / "new", ("agent.json",)) == tmp_path / "new"
+    ours = ("agent.json", "model.zip", "tensorboard/")
+    assert check_output_dir(tmp_path / "new", ours) == tmp_path / "new"
     (tmp_path / "empty").mkdir()
-    check_output_dir(tmp_path / "empty", ("agent.json",))
+    check_output_dir(tmp_path / "empty", ours)
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "agent.json").write_text("{}")
     (tmp_path / "mine" / "model.zip").write_text("")
-    check_output_dir(tmp_path / "mine", ("agent.json",))
+    (tmp_path / "mine" / "tensorboard").mkdir()
+    check_output_dir(tmp_path / "mine", ours)
     (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "agent.json").write_text("{}")
     (tmp_path / "other" / "data.csv").write_text("")
-    with pytest.raises(OutputNotOursError, match=r"data\.csv"):
-        check_output_dir(tmp_path / "other", ("agent.json",))
-    check_output_dir(tmp_path / "other", ("agent.json",), force=True)
+    with pytest.raises(OutputNotOursError, match=r"holds 'data\.csv', a file"):
+        check_output_dir(tmp_path / "other", ours)
+    check_output_dir(tmp_path / "other", ours, force=True)
 
 
 def test_staged_dir_replaces_whole_or_not_at_all(tmp_path):

@@ -26,7 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="results folder (default: results/<config name>): new, empty or an "
                    "earlier results folder, which is replaced as a whole when the run "
-                   "completes; any other folder or file is refused")
+                   "completes; a folder holding anything a results folder does not, or a file, is "
+                   "refused")
     p.add_argument("--force", action="store_true",
                    help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--backend", choices=("serial", "process", "ray"), default=None,

@@ -66,6 +66,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     r3.set_defaults(func=_return_map_3d)
 
 
+#: The figures ``plot return-map-3d`` writes into ``--out``.
+PLOTS_3D = ("steering.png", "reachable_set_3d.png", "heading_multiplier.png")
+
+
 def _return_map(args: argparse.Namespace) -> int:
     # imported on use: `slip-gym --help` imports every command module
     import matplotlib
@@ -76,7 +80,8 @@ def _return_map(args: argparse.Namespace) -> int:
     from slip_gym.plots import plot_return_map, plot_status_map, save_figure
 
     names = ("return_map.png", "status_map.png")
-    check_output_dir(args.out, names, (), args.force, "--out")
+    # the folder is shared with `plot return-map-3d`: its figures are ours too
+    check_output_dir(args.out, (*names, *PLOTS_3D), args.force, "--out")
     if args.force and args.out.exists() and not args.out.is_dir():
         args.out.unlink()
     params = load_slip_config(args.params).params

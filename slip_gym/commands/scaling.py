@@ -43,7 +43,8 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--out", required=True,
                    help="output folder: new, empty or an earlier scaling output (replaced "
-                   "as a whole); any other folder or file is refused")
+                   "as a whole); a folder holding anything a scaling output does not, or a file, "
+                   "is refused")
     p.add_argument("--force", action="store_true",
                    help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,

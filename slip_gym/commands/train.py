@@ -48,7 +48,7 @@ def quick_evaluation(agent: Any, n_pairs: int = 2000, seed: int = 12345) -> dict
 
 def run(args: argparse.Namespace) -> int:
     # imported here, not at the top: every command module is imported by `slip-gym --help`
-    from slip_gym.agents.base import METADATA_FILE, AgentBase
+    from slip_gym.agents.base import agent_folder_names
     from slip_gym.agents.builder import build_agent
     from slip_gym.agents.evaluation import TrackingStats
     from slip_gym.agents.evaluation_3d import SteeringStats
@@ -56,8 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     # before any training log is written there: never into a folder that is not ours
-    check_output_dir(out, (METADATA_FILE,), AgentBase.KEEP_ON_SAVE, args.force,
-                     "--out")
+    check_output_dir(out, agent_folder_names(out), args.force, "--out")
     if args.force and out.exists() and not out.is_dir():
         out.unlink()
     agent = build_agent(args.agent, args.config, args.params)
@@ -119,7 +118,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("agent", choices=AGENT_NAMES, help="agent to build or train")
     p.add_argument("--out", required=True,
                    help="directory to save the agent to: new, empty, or a saved agent "
-                   "(replaced); any other folder or file is refused")
+                   "(replaced); a folder holding anything an agent folder does not (notes, "
+                   "other files or folders) or a file is refused")
     p.add_argument("--force", action="store_true",
                    help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,

@@ -57,8 +57,9 @@ from slip_gym.compare.tensorboard_log import write_runs
 from slip_gym.config import load_slip_config
 from slip_gym.io import atomic_path, atomic_write_text, check_output_dir, staged_dir
 
-__all__ = ["PAIRED_COLUMNS", "RESULTS_MARKER", "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob",
-           "CompareResult", "run_build_job", "run_compare", "train_seed_count"]
+__all__ = ["PAIRED_COLUMNS", "RESULTS_ENTRIES", "RESULTS_MARKER", "STEERING_COLUMNS",
+           "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job", "run_compare",
+           "train_seed_count"]
 
 SUMMARY_COLUMNS = (
     "agent", "variant", "train_seeds", "strides", "failures", "failures_per_100",
@@ -329,22 +330,27 @@ def _paired_rows(config: CompareConfig, summary: list[dict],
 
 #: A file every results folder holds: a folder with it is an earlier comparison's.
 RESULTS_MARKER = "summary.csv"
+#: Everything a results folder holds (``name/``: a folder): any other entry in ``--out``
+#: is someone else's.
+RESULTS_ENTRIES = (RESULTS_MARKER, "paired.csv", "timing.csv", "summary.md", "config.yaml",
+                   "versions.json", "plots/", "records/", "tensorboard/")
 
 
 def run_compare(config: CompareConfig, out: str | Path, progress: bool = True,
                 force: bool = False) -> CompareResult:
     """Run the whole comparison and write the results folder ``out``.
 
-    ``out`` must be absent, empty or an earlier results folder (it is replaced as a
-    whole); any other folder or file raises
-    :class:`~slip_gym.io.OutputNotOursError` unless ``force``. The results are written
+    ``out`` must be absent, empty or an earlier results folder, holding nothing but
+    :data:`RESULTS_ENTRIES` (it is replaced as a whole); any other folder or file
+    raises :class:`~slip_gym.io.OutputNotOursError` naming the first foreign entry
+    unless ``force``. The results are written
     into a temporary sibling and moved onto ``out`` at the end, so ``out`` always holds
     one complete run: nothing of an older run stays, two runs into one folder never mix
     (the last to finish wins) and a failed run leaves the old results as they were.
     """
     out = Path(out)
     config.check_targets_reachable()
-    check_output_dir(out, (RESULTS_MARKER,), (), force, "results folder")
+    check_output_dir(out, RESULTS_ENTRIES, force, "results folder")
     if force and out.exists() and not out.is_dir():
         out.unlink()
     with staged_dir(out) as tmp:
