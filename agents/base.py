@@ -83,6 +83,7 @@ from slip_gym.config import (
     SlipConfig,
     check_field_types,
     check_keys,
+    check_size,
     load_slip_config,
     load_yaml,
 )
@@ -102,6 +103,7 @@ __all__ = [
     "agent_folder_names",
     "as_scalar",
     "check_counts",
+    "check_sizes",
     "human_bounds",
     "human_default",
     "load_agent_config",
@@ -164,6 +166,22 @@ def check_counts(config: Any, minimum: int, *names: str) -> None:
         if isinstance(value, bool) or not (isinstance(value, int) and value >= minimum):
             raise ValueError(f"{type(config).__name__}.{name} must be an int >= {minimum}, "
                              f"got {value!r}")
+
+
+def check_sizes(config: Any, **ceilings: str) -> None:
+    """Refuse (``ValueError`` naming the field, the ceiling and what the value would
+    take) a count field of ``config`` above its ceiling: ``ceilings`` maps a field name
+    to its key in :data:`~slip_gym.config.CEILINGS`; a tuple field (network widths) has
+    each value checked and its length against ``network.layers``."""
+    for name, key in ceilings.items():
+        value = getattr(config, name)
+        where = f"{type(config).__name__}.{name}"
+        if isinstance(value, tuple):
+            check_size(len(value), "network.layers", f"the length of {where}")
+            for i, v in enumerate(value):
+                check_size(v, key, f"{where}[{i}]")
+        elif isinstance(value, int) and not isinstance(value, bool):
+            check_size(value, key, where)
 
 
 @functools.cache

@@ -38,7 +38,7 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
-from slip_gym.agents.base import check_counts, human_default, radians_from_deg_keys
+from slip_gym.agents.base import check_counts, check_sizes, human_default, radians_from_deg_keys
 from slip_gym.config import check_field_types, check_keys
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -98,6 +98,7 @@ class DatasetConfig:
             raise ValueError("DatasetConfig: need 0 < energy_min < energy_max")
         if self.workers < 1 or self.chunk < 1:
             raise ValueError("DatasetConfig: workers and chunk must be >= 1")
+        check_sizes(self, n_valid="dataset.samples", chunk="dataset.chunk", workers="threads")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "dataset config") -> DatasetConfig:

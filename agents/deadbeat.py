@@ -37,6 +37,7 @@ from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
     check_counts,
+    check_sizes,
 )
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -78,6 +79,7 @@ class DeadbeatConfig(AgentConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_counts(self, 3, "n_scan")
+        check_sizes(self, n_scan="solver.n_scan")
         if not (self.speed_tol > 0.0 and self.angle_tol > 0.0):
             raise ValueError("DeadbeatConfig.speed_tol and angle_tol must be positive")
 

@@ -39,6 +39,7 @@ from slip_gym.agents.base import (
     SteeringAgent,
     SteeringConfig,
     check_counts,
+    check_sizes,
 )
 from slip_gym.agents.deadbeat import NO_VALID_ANGLE, REACHED, Solutions, _solve_one
 from slip_gym.slip.dynamics_3d import stride_scalar_3d
@@ -73,6 +74,7 @@ class Deadbeat3DConfig(SteeringConfig):
             raise ValueError(f"Deadbeat3DConfig.tol must be positive, got {self.tol!r}")
         check_counts(self, 1, "max_newton")
         check_counts(self, 3, "n_scan")
+        check_sizes(self, max_newton="solver.max_newton", n_scan="solver.n_scan")
 
 
 @nb.njit(cache=True)

@@ -35,7 +35,13 @@ from typing import Any, ClassVar
 import numba as nb
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, FootPlacementAgent, ParamsMismatchError, check_counts
+from slip_gym.agents.base import (
+    AgentConfig,
+    FootPlacementAgent,
+    ParamsMismatchError,
+    check_counts,
+    check_sizes,
+)
 from slip_gym.agents.deadbeat import Solutions
 from slip_gym.config import find_slip_config, load_energy_policy
 from slip_gym.slip.dynamics_energy import energy_stride_scalar
@@ -78,6 +84,7 @@ class DeadbeatEnergyConfig(AgentConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_counts(self, 3, "n_scan")
+        check_sizes(self, n_scan="solver.n_scan")
         if not (self.speed_tol > 0.0 and self.angle_tol > 0.0):
             raise ValueError(f"DeadbeatEnergyConfig.speed_tol and angle_tol must be "
                              f"positive, got {self.speed_tol!r}, {self.angle_tol!r}")

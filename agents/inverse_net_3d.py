@@ -34,7 +34,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, SteeringAgent, SteeringConfig, check_counts
+from slip_gym.agents.base import (
+    AgentConfig,
+    SteeringAgent,
+    SteeringConfig,
+    check_counts,
+    check_sizes,
+)
 from slip_gym.agents.mlp import MlpTraining, NetworkAgent, train_mlp
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import return_map_3d_codes
@@ -58,6 +64,7 @@ class InverseNet3DConfig(SteeringConfig, MlpTraining):
         SteeringConfig.__post_init__(self)
         MlpTraining.__post_init__(self)
         check_counts(self, 1, "n_samples", "chunk")
+        check_sizes(self, n_samples="dataset.samples", chunk="dataset.chunk")
 
 
 def generate_dataset_3d(params: SlipParams, config: InverseNet3DConfig,

@@ -24,7 +24,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from slip_gym.agents.base import AgentConfig, check_counts
+from slip_gym.agents.base import AgentConfig, check_counts, check_sizes
 from slip_gym.agents.deadbeat_energy import REACHED, DeadbeatEnergyConfig, EnergyAgent
 from slip_gym.agents.mlp import MlpTraining, NetworkAgent, train_mlp
 
@@ -44,6 +44,7 @@ class InverseNetEnergyConfig(DeadbeatEnergyConfig, MlpTraining):
         DeadbeatEnergyConfig.__post_init__(self)
         MlpTraining.__post_init__(self)
         check_counts(self, 100, "n_samples")
+        check_sizes(self, n_samples="dataset.samples")
         if not self.height_span > 0.0:
             raise ValueError(f"InverseNetEnergyConfig.height_span must be positive, got "
                              f"{self.height_span!r}")

@@ -25,6 +25,7 @@ import numpy as np
 
 from slip_gym.agents.base import AgentConfig, FootPlacementAgent
 from slip_gym.agents.deadbeat import solve_batch
+from slip_gym.config import check_size
 from slip_gym.slip.params import SlipParams
 
 __all__ = ["LookupTableAgent", "LookupTableConfig", "TableAgent", "check_interpolation",
@@ -47,6 +48,8 @@ class LookupTableConfig(AgentConfig):
         if not (isinstance(self.n_speed, int) and isinstance(self.n_target, int)
                 and self.n_speed >= 2 and self.n_target >= 2):
             raise ValueError("LookupTableConfig: n_speed and n_target must be ints >= 2")
+        check_size(self.n_speed * self.n_target, "table.cells",
+                   "LookupTableConfig: the cells (n_speed x n_target)")
         check_interpolation(self, _INTERPOLATIONS)
 
 

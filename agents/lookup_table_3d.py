@@ -33,6 +33,7 @@ from slip_gym.agents.base import (
 )
 from slip_gym.agents.deadbeat_3d import solve_batch_3d
 from slip_gym.agents.lookup_table import TableAgent, check_interpolation
+from slip_gym.config import check_size
 
 __all__ = ["LookupTable3DAgent", "LookupTable3DConfig"]
 
@@ -52,6 +53,8 @@ class LookupTable3DConfig(SteeringConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_counts(self, 2, "n_speed", "n_target", "n_heading")
+        check_size(self.n_speed * self.n_target * self.n_heading, "table.cells",
+                   "LookupTable3DConfig: the cells (n_speed x n_target x n_heading)")
         check_interpolation(self, _INTERPOLATIONS)
 
 

@@ -35,6 +35,7 @@ from slip_gym.agents.deadbeat_energy import (
 )
 from slip_gym.agents.lookup_table import TableAgent, check_interpolation
 from slip_gym.agents.lookup_table_3d import _INTERPOLATIONS, _coord
+from slip_gym.config import check_size
 
 __all__ = ["LookupTableEnergyAgent", "LookupTableEnergyConfig"]
 
@@ -55,6 +56,8 @@ class LookupTableEnergyConfig(DeadbeatEnergyConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_counts(self, 2, "n_speed", "n_target", "n_height")
+        check_size(self.n_speed * self.n_target * self.n_height, "table.cells",
+                   "LookupTableEnergyConfig: the cells (n_speed x n_target x n_height)")
         if not self.height_span > 0.0:
             raise ValueError(f"LookupTableEnergyConfig.height_span must be positive, got "
                              f"{self.height_span!r}")

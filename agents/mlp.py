@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from slip_gym.agents._mlp import Mlp as _Mlp
-from slip_gym.agents.base import check_counts
+from slip_gym.agents.base import check_counts, check_sizes
 
 __all__ = [
     "CompiledMlp",
@@ -81,6 +81,9 @@ class MlpTraining:
         if not self.learning_rate > 0.0:
             raise ValueError(f"{name}.learning_rate must be > 0, got {self.learning_rate!r}")
         check_counts(self, 1, "batch_size", "max_epochs", "torch_threads")
+        check_sizes(self, hidden="network.width", batch_size="training.batch_size",
+                    max_epochs="training.epochs", patience="training.patience",
+                    lr_patience="training.patience", torch_threads="threads")
 
     def training(self) -> MlpTraining:
         """The :class:`MlpTraining` fields of this config (of a subclass too)."""

@@ -58,10 +58,11 @@ from slip_gym.agents.base import (
     AgentConfig,
     FootPlacementAgent,
     check_counts,
+    check_sizes,
     nan_where_not_finite,
     radians_from_deg_keys,
 )
-from slip_gym.config import CONFIG_DIR, load_yaml
+from slip_gym.config import CONFIG_DIR, check_size, load_yaml
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
@@ -152,6 +153,13 @@ class PPOConfig(AgentConfig):
         check_counts(self, 1, "total_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs",
                      "eval_freq", "checkpoint_freq", "eval_pairs", "torch_threads")
         check_counts(self, 0, "eval_episodes")
+        check_sizes(self, total_timesteps="ppo.total_timesteps", n_envs="ppo.n_envs",
+                    n_steps="ppo.rollout", batch_size="ppo.rollout", n_epochs="ppo.n_epochs",
+                    net_arch="network.width", eval_freq="ppo.eval_freq",
+                    checkpoint_freq="ppo.eval_freq", eval_pairs="evaluation.pairs",
+                    eval_episodes="evaluation.episodes", torch_threads="threads")
+        check_size(self.n_steps * self.n_envs, "ppo.rollout",
+                   "PPOConfig: the rollout (n_steps x n_envs)")
         if not self.net_arch or min(self.net_arch) < 1:
             raise ValueError(f"PPOConfig.net_arch must be one or more widths >= 1, got "
                              f"{self.net_arch!r}")

@@ -45,7 +45,7 @@ import numba as nb
 import numpy as np
 from tqdm import tqdm
 
-from slip_gym.agents.base import human_default, radians_from_deg_keys
+from slip_gym.agents.base import check_counts, check_sizes, human_default, radians_from_deg_keys
 from slip_gym.agents.dataset import DatasetConfig, generate_dataset
 from slip_gym.agents.deadbeat import REACHED, _solve_one, solve_batch
 from slip_gym.agents.deadbeat_energy import (
@@ -57,7 +57,7 @@ from slip_gym.agents.evaluation import tracking_stats
 from slip_gym.agents.evaluation_energy import energy_errors, feasible_energy_queries
 from slip_gym.agents.lookup_table import table_lookup
 from slip_gym.agents.mlp import MlpTraining, mlp_forward, train_mlp
-from slip_gym.config import atomic_write_text, check_field_types, check_keys
+from slip_gym.config import atomic_write_text, check_field_types, check_keys, check_size
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.dynamics import stride_scalar
 from slip_gym.slip.params import SlipParams
@@ -104,6 +104,22 @@ class ScalingConfig:
         if not self.height_span > 0.0:
             raise ValueError(f"ScalingConfig.height_span must be positive, got "
                              f"{self.height_span!r}")
+        for name in ("widths", "table_sizes_2d", "table_sizes_3d"):
+            sizes = getattr(self, name)
+            if not sizes or min(sizes) < (1 if name == "widths" else 2):
+                raise ValueError(f"ScalingConfig.{name} must be one or more sizes >= "
+                                 f"{1 if name == 'widths' else 2}, got {sizes!r}")
+            check_size(len(sizes), "cli.sizes", f"the length of ScalingConfig.{name}")
+        check_counts(self, 1, "n_valid", "max_epochs", "n_pairs", "torch_threads")
+        check_sizes(self, n_valid="dataset.samples", max_epochs="training.epochs",
+                    n_pairs="evaluation.pairs", torch_threads="threads")
+        for w in self.widths:  # hidden widths (w, 5w/2, w)
+            check_size(round(2.5 * w), "network.width", f"ScalingConfig.widths: {w} (its "
+                       f"middle layer, 5w/2)")
+        for name, dims in (("table_sizes_2d", 2), ("table_sizes_3d", 3)):
+            for n in getattr(self, name):
+                check_size(n ** dims, "table.cells", f"ScalingConfig.{name}: {n} ({n}^{dims} "
+                           f"cells)")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "scaling config") -> ScalingConfig:

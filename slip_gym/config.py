@@ -24,16 +24,22 @@ from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
 
 __all__ = [
+    "CEILINGS",
+    "CEILING_COSTS",
     "CONFIG_DIR",
     "IDENTIFIER_MAX",
+    "UNIT_COSTS",
     "ConfigLoader",
     "ConfigTypeError",
     "SlipConfig",
     "atomic_write_text",
+    "check_ceiling",
     "check_field_types",
     "check_identifier",
     "check_keys",
+    "check_size",
     "coerce_value",
+    "cost_estimate",
     "find_slip_config",
     "load_energy_policy",
     "load_slip_config",
@@ -171,6 +177,103 @@ def check_identifier(value: Any, where: str) -> str:
             f"with '.', at most {IDENTIFIER_MAX} characters), got {value!r:.80}"
         )
     return value
+
+
+#: The ceiling of each count and size a config or the command line gives, checked
+#: before anything is allocated (docs/guide.md lists them): ``compare.*`` the fields of
+#: a comparison (``agents``, ``variants``: how many; ``*_in_all``: their products, see
+#: :class:`~slip_gym.compare.config.CompareConfig`), ``evaluation.pairs`` the held-out
+#: pairs (``evaluate --n-pairs``, ``train --eval-pairs``, PPO ``eval_pairs``),
+#: ``dataset.samples`` the samples a network learns from (``generate-data --n-valid``,
+#: ``n_valid``, ``n_samples``), ``table.cells`` the cells of a lookup table,
+#: ``network.*`` and ``training.*`` the networks', ``ppo.*`` PPO's sizes (``rollout``:
+#: ``n_steps x n_envs``), ``threads`` every thread or worker count, ``solver.*`` the
+#: deadbeat solvers' iterations, ``cli.*`` the command line's lists and counts.
+CEILINGS: dict[str, int] = {
+    "compare.agents": 64, "compare.variants": 64, "compare.seeds": 1000,
+    "compare.train_seeds": 100, "compare.episodes": 10_000, "compare.strides": 10_000,
+    "compare.target_hold": 10_000, "compare.latency_queries": 1_000_000,
+    "compare.bootstrap_reps": 100_000, "compare.workers": 256,
+    "compare.strides_in_all": 10_000_000, "compare.bootstrap_in_all": 100_000_000,
+    "evaluation.pairs": 1_000_000, "evaluation.episodes": 100_000,
+    "dataset.samples": 10_000_000, "dataset.chunk": 10_000_000,
+    "table.cells": 1_000_000,
+    "network.width": 4096, "network.layers": 16,
+    "training.batch_size": 1_000_000, "training.epochs": 1_000_000,
+    "training.patience": 1_000_000,
+    "ppo.total_timesteps": 1_000_000_000, "ppo.n_envs": 256, "ppo.rollout": 10_000_000,
+    "ppo.n_epochs": 1000, "ppo.eval_freq": 1_000_000_000,
+    "threads": 256,
+    "solver.n_scan": 10_000, "solver.max_newton": 1000,
+    "cli.curves": 100, "cli.targets": 100, "cli.hold": 10_000, "cli.sizes": 64,
+}
+
+#: What one unit of a bounded count costs: ``(peak memory [bytes], wall time [s])``,
+#: measured by ``benchmarks/bench_ceilings.py`` (two x86-64 cores, shared; a compare
+#: stride with the deadbeat agent, among the fastest). A value above its ceiling is
+#: refused with these figures times the units it asks for: an order of magnitude, not
+#: a promise.
+UNIT_COSTS: dict[str, tuple[float, float]] = {
+    "compare_stride": (320.0, 400e-6),
+    "bootstrap_element": (20.0, 140e-9),
+    "evaluation_pair": (96.0, 900e-6),
+    "dataset_sample": (105.0, 30e-6),
+    "table_cell": (47.0, 410e-6),
+    "ppo_step": (0.0, 3.7e-3),
+}
+
+
+#: The :data:`UNIT_COSTS` entry of each ceiling whose cost grows with its value.
+CEILING_COSTS: dict[str, str] = {
+    "evaluation.pairs": "evaluation_pair", "dataset.samples": "dataset_sample",
+    "table.cells": "table_cell", "ppo.total_timesteps": "ppo_step",
+    "compare.strides_in_all": "compare_stride", "compare.bootstrap_in_all": "bootstrap_element",
+}
+
+
+def _amount(n_bytes: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n_bytes >= size:
+            return f"{n_bytes / size:.3g} {unit}"
+    return f"{n_bytes:.3g} B"
+
+
+def _duration(seconds: float) -> str:
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
+def cost_estimate(units: float, cost: str) -> str:
+    """``"about 8 GB of memory and 3.1 h"``: what ``units`` of ``UNIT_COSTS[cost]``
+    take."""
+    n_bytes, seconds = UNIT_COSTS[cost]
+    parts = ([f"{_amount(units * n_bytes)} of memory"] if n_bytes else []) + (
+        [_duration(units * seconds)] if seconds else [])
+    return "about " + " and ".join(parts)
+
+
+def check_ceiling(value: int, ceiling: int, where: str, cost: str | None = None,
+                  units: float | None = None) -> None:
+    """Refuse a count above its ceiling, before anything is allocated: a ``ValueError``
+    naming ``where``, the value, the ceiling and, with ``cost`` (a key of
+    :data:`UNIT_COSTS`), what ``units`` (default: ``value``) of it would take."""
+    if value <= ceiling:
+        return
+    estimate = ""
+    if cost is not None:
+        n = value if units is None else units
+        noun = cost.rsplit("_", 1)[-1] + "s"
+        estimate = (f" ({n:.3g} {noun}{'' if units is None else ' in all'}: "
+                    f"{cost_estimate(n, cost)})")
+    raise ValueError(f"{where} is {value}, above its ceiling of {ceiling}{estimate}")
+
+
+def check_size(value: int, key: str, where: str) -> None:
+    """:func:`check_ceiling` against ``CEILINGS[key]``, with its :data:`CEILING_COSTS`
+    estimate."""
+    check_ceiling(value, CEILINGS[key], where, CEILING_COSTS.get(key))
 
 
 def check_keys(data: dict[str, Any], allowed: set[str] | frozenset[str], where: str) -> None:

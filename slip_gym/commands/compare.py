@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
-from slip_gym.commands import positive_int
+from slip_gym.commands import count
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,23 +34,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backend", choices=("serial", "process", "ray"), default=None,
                    help="where jobs run: in this process, a local process pool, or a Ray "
                    "cluster (default: the config's, normally process)")
-    p.add_argument("--workers", type=positive_int, default=None,
-                   help="parallel jobs for the process pool / local Ray (default: config)")
+    p.add_argument("--workers", type=count("compare.workers"), default=None,
+                   help="parallel jobs for the process pool / local Ray (default: config; "
+                   "at most 256)")
     p.add_argument("--ray-address", default=None,
                    help="Ray cluster address for --backend ray ('auto', 'ray://host:10001'); "
                    "empty: start a local Ray instance")
-    p.add_argument("--seeds", type=positive_int, default=None,
-                   help="override the number of evaluation seeds")
-    p.add_argument("--train-seeds", type=positive_int, default=None,
+    p.add_argument("--seeds", type=count("compare.seeds"), default=None,
+                   help="override the number of evaluation seeds (at most 1000)")
+    p.add_argument("--train-seeds", type=count("compare.train_seeds"), default=None,
                    help="override how many times each agent with random training "
-                   "(inverse_net, ppo) is trained, seeds seed, seed + 1, ...")
-    p.add_argument("--episodes", type=positive_int, default=None,
-                   help="override the episodes per seed")
+                   "(inverse_net, ppo) is trained, seeds seed, seed + 1, ... (at most 100)")
+    p.add_argument("--episodes", type=count("compare.episodes"), default=None,
+                   help="override the episodes per seed (at most 10000; the config's other "
+                   "ceilings, e.g. 10 million strides in all, are listed in docs/guide.md)")
     p.add_argument("--artifacts", default=None,
                    help="folder of cached agents (default: the config's, normally artifacts/)")
     p.add_argument("--no-tensorboard", action="store_true", help="skip the TensorBoard runs")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_run)
+
+
+def config_from_args(args: argparse.Namespace) -> Any:
+    """The preset of ``--config`` with the options' overrides, checked (a comparison's
+    :class:`~slip_gym.compare.config.CompareConfig`, or a scaling preset as it is)."""
+    # imported on use: `slip-gym --help` imports every command module
+    from slip_gym.compare.config import ScalingPreset, load_preset
+
+    config = load_preset(args.config)
+    if isinstance(config, ScalingPreset):
+        return config
+    changes = {k: v for k, v in {
+        "backend": args.backend, "workers": args.workers, "ray_address": args.ray_address,
+        "seeds": args.seeds, "train_seeds": args.train_seeds, "episodes": args.episodes,
+        "artifacts": args.artifacts,
+    }.items() if v is not None}
+    if args.no_tensorboard:
+        changes["tensorboard"] = False
+    return config.replace(**changes)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -58,19 +80,11 @@ def _run(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
     from slip_gym.compare import run_compare
-    from slip_gym.compare.config import ScalingPreset, load_preset
+    from slip_gym.compare.config import ScalingPreset
 
-    config = load_preset(args.config)
+    config = config_from_args(args)
     if isinstance(config, ScalingPreset):
         return _run_scaling(config, args)
-    changes = {k: v for k, v in {
-        "backend": args.backend, "workers": args.workers, "ray_address": args.ray_address,
-        "seeds": args.seeds, "train_seeds": args.train_seeds, "episodes": args.episodes,
-        "artifacts": args.artifacts,
-    }.items() if v is not None}
-    if args.no_tensorboard:
-        changes["tensorboard"] = False
-    config = config.replace(**changes)
     out = args.out or Path("results") / config.name
     result = run_compare(config, out, progress=not args.quiet, force=args.force)
     print((result.out / "summary.md").read_text())

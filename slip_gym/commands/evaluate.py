@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from slip_gym.commands import non_negative_int, positive_int
+from slip_gym.commands import count, non_negative_int
 from slip_gym.config import atomic_write_text, load_slip_config
 
 
@@ -128,11 +128,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("agent_dir", help="directory of a saved agent (with agent.json)")
     p.add_argument("--params", default="human",
                    help="SLIP parameter set the agent must serve (default: human)")
-    p.add_argument("--n-pairs", type=positive_int, default=5000,
-                   help="held-out pairs (steering agents: targets) (default: 5000)")
+    p.add_argument("--n-pairs", type=count("evaluation.pairs"),
+                   default=5000, help="held-out pairs (steering agents: targets) (default: "
+                   "5000; at most 1000000, about 100 MB and 15 min)")
     p.add_argument("--seed", type=non_negative_int, default=12345,
                    help="seed of the held-out pairs")
-    p.add_argument("--episodes", type=non_negative_int, default=10,
-                   help="evaluate_policy episodes (0 to skip; default: 10)")
+    p.add_argument("--episodes", type=count("evaluation.episodes", minimum=0), default=10,
+                   help="evaluate_policy episodes (0 to skip; default: 10; at most 100000)")
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
     p.set_defaults(func=run)

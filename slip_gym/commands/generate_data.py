@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from slip_gym.commands import non_negative_int, positive_int
+from slip_gym.commands import count, non_negative_int
 from slip_gym.config import CONFIG_DIR, load_slip_config, load_yaml
 
 
@@ -67,8 +67,9 @@ def register(subparsers: Any) -> None:
                    help="SLIP parameter set in configs/slip/ or a YAML path (default: human)")
     p.add_argument("--config", default=None,
                    help="dataset YAML (default: configs/agents/dataset.yaml)")
-    p.add_argument("--n-valid", type=positive_int, default=None,
-                   help="samples to keep (overrides config)")
+    p.add_argument("--n-valid", type=count("dataset.samples"),
+                   default=None, help="samples to keep (overrides config; at most 10000000, "
+                   "about 1 GB and 5 min)")
     p.add_argument("--seed", type=non_negative_int, default=None,
                    help="random seed (overrides config)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -6,7 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
-from slip_gym.commands import positive_float
+from slip_gym.commands import check_list, positive_float
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "a file at --out is replaced by the folder)")
     rm.add_argument("--angles", type=positive_float, nargs="+", default=[62, 65, 68, 71, 74],
                     metavar="DEG", help="touchdown angles in degrees from the horizontal "
-                    "(default: 62 65 68 71 74)")
+                    "(default: 62 65 68 71 74; at most 100 angles)")
     rm.add_argument("--speed-range", type=positive_float, nargs=2, default=[2.0, 6.0],
                     metavar=("LOW", "HIGH"), help="apex speed axis [m/s] (default: 2 6)")
     rm.set_defaults(func=_return_map)
@@ -57,7 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="output folder (default: %(default)s)")
     r3.add_argument("--speeds", type=float, nargs="+", default=[3.5, 4.0, 4.5, 5.0],
                     metavar="V", help="apex speeds [m/s] of the steering curves "
-                    "(default: 3.5 4 4.5 5)")
+                    "(default: 3.5 4 4.5 5; at most 100 speeds)")
     r3.add_argument("--angle", type=float, default=68.0, metavar="DEG",
                     help="touchdown angle [deg] of the steering curves and the multiplier "
                     "(default: %(default)s)")
@@ -79,6 +79,7 @@ def _return_map(args: argparse.Namespace) -> int:
     from slip_gym.io import check_output_dir
     from slip_gym.plots import plot_return_map, plot_status_map, save_figure
 
+    check_list(args.angles, "cli.curves", "--angles")
     names = ("return_map.png", "status_map.png")
     # the folder is shared with `plot return-map-3d`: its figures are ours too
     check_output_dir(args.out, (*names, *PLOTS_3D), args.force, "--out")
@@ -107,6 +108,7 @@ def _return_map_3d(args: argparse.Namespace) -> int:
         save_figure,
     )
 
+    check_list(args.speeds, "cli.curves", "--speeds")
     cfg = load_slip_config(args.params)
     box = (math.degrees(cfg.angle_min), math.degrees(cfg.angle_max))
     psi_max = math.degrees(cfg.azimuth_max)

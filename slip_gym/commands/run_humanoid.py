@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from slip_gym.commands import finite_float, positive_float, positive_int
+from slip_gym.commands import check_list, count, finite_float, positive_float
 from slip_gym.humanoid_media import VideoRecorder, plot_run, plot_strides, summarise
 
 __all__ = ["register"]
@@ -42,9 +42,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "deadbeat)")
     parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
-                        "(default: %(default)s)")
-    parser.add_argument("--hold", type=positive_int, default=10,
-                        help="run mode: strides per target (default: %(default)s)")
+                        "(default: %(default)s; at most 100 of them)")
+    parser.add_argument("--hold", type=count("cli.hold"), default=10,
+                        help="run mode: strides per target (default: %(default)s; at most "
+                        "10000)")
     parser.add_argument("--seconds", type=positive_float, default=4.0, metavar="S",
                         help="simulated duration [s] (default: %(default)s)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE",
@@ -124,6 +125,7 @@ def _run(args: argparse.Namespace) -> int:
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym.controllers.g1_loop import G1Loop, load_humanoid_config
 
+    check_list(args.targets, "cli.targets", "--targets")
     if args.mode == "run" or args.agent is not None:
         return _run_strides(args)
     if args.seconds <= 0:

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from slip_gym.commands import positive_int
+from slip_gym.commands import count
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
                "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d",
@@ -132,14 +132,16 @@ def register(subparsers: Any) -> None:
     p.add_argument("--resume", default=None,
                    help="ppo, ppo_3d, ppo_energy: resume from this checkpoint .zip (or 'latest' in "
                    "OUT/checkpoints)")
-    p.add_argument("--total-steps", type=positive_int, default=None,
+    p.add_argument("--total-steps", type=count("ppo.total_timesteps"),
+                   default=None,
                    help="ppo, ppo_3d, ppo_energy: environment steps, strides on the robot "
-                   "(overrides config total_timesteps)")
+                   "(overrides config total_timesteps; at most 1000000000)")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "
                    "parameters, bounds and net_arch must match")
-    p.add_argument("--eval-pairs", type=positive_int, default=2000,
-                   help="held-out pairs for the final evaluation (default: 2000)")
+    p.add_argument("--eval-pairs", type=count("evaluation.pairs"),
+                   default=2000, help="held-out pairs for the final evaluation (default: "
+                   "2000; at most 1000000)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)

@@ -11,6 +11,8 @@ from typing import Any
 import numpy as np
 
 from slip_gym.config import (
+    CEILINGS,
+    check_ceiling,
     check_field_types,
     check_identifier,
     check_keys,
@@ -167,6 +169,7 @@ class CompareConfig:
             value = getattr(self, key)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"compare config: {key} must be an integer >= 1, got {value!r}")
+        self._check_ceilings()
         for key in ("target_band", "start_speed_range"):
             lo, hi = getattr(self, key)
             if not (0 < lo <= hi and math.isfinite(hi)):
@@ -179,6 +182,33 @@ class CompareConfig:
             raise ValueError(
                 f"compare config: settle_tolerance must be in (0, 1), got {self.settle_tolerance}"
             )
+
+    def _check_ceilings(self) -> None:
+        """Each count at most its ceiling (``compare.*`` of
+        :data:`~slip_gym.config.CEILINGS`), and so are the strides in all (agents x
+        variants x train_seeds x seeds x episodes x strides: records of about 320 B a
+        stride) and the bootstrap per (agent, variant) (bootstrap_reps x train_seeds x
+        seeds x episodes resampled episode errors: about 20 B each); the message
+        estimates what the run would take."""
+        runs = len(self.agents) * len(self.variants) * self.train_seeds * self.seeds
+        strides = runs * self.episodes * self.strides
+        resampled = self.bootstrap_reps * self.train_seeds * self.seeds * self.episodes
+        costs = {"seeds": ("compare_stride", strides), "train_seeds": ("compare_stride", strides),
+                 "episodes": ("compare_stride", strides), "strides": ("compare_stride", strides),
+                 "bootstrap_reps": ("bootstrap_element", resampled)}
+        sizes = {"agents": len(self.agents), "variants": len(self.variants)}
+        for key in ("agents", "variants", "seeds", "train_seeds", "episodes", "strides",
+                    "target_hold", "latency_queries", "bootstrap_reps", "workers"):
+            cost, units = costs.get(key, (None, None))
+            value = sizes[key] if key in sizes else getattr(self, key)
+            check_ceiling(value, CEILINGS[f"compare.{key}"], f"compare config: {key}", cost,
+                          units)
+        check_ceiling(strides, CEILINGS["compare.strides_in_all"], "compare config: the "
+                      "strides in all (agents x variants x train_seeds x seeds x episodes x "
+                      "strides)", "compare_stride")
+        check_ceiling(resampled, CEILINGS["compare.bootstrap_in_all"], "compare config: the "
+                      "bootstrap (bootstrap_reps x train_seeds x seeds x episodes)",
+                      "bootstrap_element")
 
     @property
     def steering(self) -> bool:
