@@ -45,7 +45,8 @@ def test_every_count_of_the_compare_config_has_a_ceiling():
     assert counts and counts <= {k.removeprefix("compare.") for k in CEILINGS}
 
 
-def test_evaluate_n_pairs_far_above_the_ceiling_is_one_line(capsys):
+def test_evaluate_n_pairs_far_above_the_ceiling_is_one_line(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     with pytest.raises(SystemExit) as exit_:
         main(["evaluate", "no-such-agent", "--n-pairs", "1000000000"])
     assert exit_.value.code == 2
@@ -64,7 +65,8 @@ def test_evaluate_n_pairs_far_above_the_ceiling_is_one_line(capsys):
     (["evaluate", "x", "--episodes", str(10**6)], "--episodes"),
     (["run-humanoid", "--hold", str(10**9)], "--hold"),
 ])
-def test_command_line_counts_have_ceilings(argv, option, capsys):
+def test_command_line_counts_have_ceilings(argv, option, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # whatever happens, nothing lands beside the sources
     with pytest.raises(SystemExit):
         main(argv)
     assert f"argument {option}: must be at most" in capsys.readouterr().err
