@@ -40,6 +40,7 @@ from slip_gym.agents.base import (
     FootPlacementAgent,
     ParamsMismatchError,
     check_counts,
+    check_sizes,
     physical_speeds,
 )
 from slip_gym.agents.deadbeat import Solutions
@@ -85,6 +86,7 @@ class DeadbeatEnergyConfig(AgentConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_counts(self, 3, "n_scan")
+        check_sizes(self, n_scan="solver.n_scan")
         if not (self.speed_tol > 0.0 and self.angle_tol > 0.0):
             raise ValueError(f"{type(self).__name__}.speed_tol and angle_tol must be "
                              f"positive, got {self.speed_tol!r}, {self.angle_tol!r}")

@@ -25,14 +25,22 @@ from slip_gym.slip.params import SlipParams
 from slip_gym.slip.template import EnergyTemplate, Template
 
 __all__ = [
+    "CEILINGS",
+    "CEILING_COSTS",
     "CONFIG_DIR",
+    "IDENTIFIER_MAX",
+    "UNIT_COSTS",
     "ConfigLoader",
     "ConfigTypeError",
     "SlipConfig",
     "atomic_write_text",
+    "check_ceiling",
     "check_field_types",
+    "check_identifier",
     "check_keys",
+    "check_size",
     "coerce_value",
+    "cost_estimate",
     "find_slip_config",
     "load_energy_policy",
     "load_slip_config",
@@ -40,6 +48,7 @@ __all__ = [
     "parse_yaml",
     "resolve_config_path",
     "slip_set_of",
+    "yaml_line",
 ]
 
 #: The shipped YAML files: ``configs/`` in a source checkout, installed as the
@@ -65,8 +74,9 @@ def resolve_config_path(name_or_path: str | Path, group: str) -> Path:
 
 class ConfigLoader(yaml.SafeLoader):
     """PyYAML's safe loader for hand-written configs: no anchors or aliases (a few
-    nested aliases expand to gigabytes: the "billion laughs"), and YAML 1.2 floats, so
-    ``3e-4`` is a number (YAML 1.1 reads it as a string)."""
+    nested aliases expand to gigabytes: the "billion laughs"), no key given twice in
+    one mapping, and YAML 1.2 floats, so ``3e-4`` is a number (YAML 1.1 reads it as a
+    string)."""
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
@@ -76,6 +86,26 @@ class ConfigLoader(yaml.SafeLoader):
                 None, None, f"YAML {kind} {'*&'[kind == 'anchor']}{event.anchor} not allowed "
                 "in a config (write the values out)", event.start_mark)
         return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
+        """PyYAML's mapping, but a key given twice is an error at its second line (PyYAML
+        keeps the last value: a silently wrong config)."""
+        if isinstance(node, yaml.MappingNode):
+            first: dict[Any, int] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    seen = first.get(key)
+                except TypeError:  # an unhashable key: PyYAML's own error follows
+                    continue
+                if seen is not None:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r} (first given on line {seen + 1})",
+                        key_node.start_mark)
+                first[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep)
 
 
 ConfigLoader.yaml_implicit_resolvers = {
@@ -88,8 +118,8 @@ ConfigLoader.add_implicit_resolver(
 
 
 def parse_yaml(text: str, where: str = "<string>") -> Any:
-    """Parse config text with :class:`ConfigLoader`; a syntax error, an anchor or an
-    alias raises ``ValueError`` naming ``where`` and the line."""
+    """Parse config text with :class:`ConfigLoader`; a syntax error, an anchor, an
+    alias or a duplicate key raises ``ValueError`` naming ``where`` and the line."""
     try:
         return yaml.load(text, Loader=ConfigLoader)  # ConfigLoader is a SafeLoader
     except yaml.YAMLError as err:
@@ -110,6 +140,142 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ValueError(f"{path}: top level must be a mapping, got {type(data).__name__}")
     return data
+
+
+def yaml_line(path: str | Path, keys: tuple[str | int, ...]) -> int | None:
+    """The line (1-based) of the node at ``keys`` (mapping keys and list indices) in the
+    YAML file ``path``, or None when it is not there: for messages about a value that
+    is wrong only next to another one (a name given twice)."""
+    try:
+        node = yaml.compose(Path(path).read_text(encoding="utf-8"), Loader=ConfigLoader)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    for key in keys:
+        if isinstance(node, yaml.MappingNode):
+            node = next((v for k, v in node.value if k.value == key), None)
+        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int):
+            node = node.value[key] if 0 <= key < len(node.value) else None
+        else:
+            node = None
+        if node is None:
+            return None
+    return node.start_mark.line + 1
+
+
+#: The longest name :func:`check_identifier` accepts [characters].
+IDENTIFIER_MAX = 64
+_IDENTIFIER = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+
+
+def check_identifier(value: Any, where: str) -> str:
+    """``value`` when it is a name safe to become part of a file name: letters, digits,
+    ``_``, ``-`` and ``.``, not starting with ``.``, at most :data:`IDENTIFIER_MAX`
+    characters (no path separator, no ``..``, nothing absolute); else a ``ValueError``
+    naming ``where`` and the value."""
+    if not (isinstance(value, str) and len(value) <= IDENTIFIER_MAX
+            and _IDENTIFIER.fullmatch(value)):
+        raise ValueError(
+            f"{where} must be a name of letters, digits, '_', '-' and '.' (not starting "
+            f"with '.', at most {IDENTIFIER_MAX} characters), got {value!r:.80}"
+        )
+    return value
+
+
+#: The ceiling of each count and size a config or the command line gives, checked
+#: before anything is allocated (docs/guide.md lists them): ``compare.*`` the fields of
+#: a comparison (``agents``, ``variants``: how many; ``*_in_all``: their products, see
+#: :class:`~slip_gym.compare.config.CompareConfig`), ``evaluation.pairs`` the held-out
+#: pairs (``evaluate --n-pairs``, ``train --eval-pairs``, PPO ``eval_pairs``),
+#: ``dataset.samples`` the samples a network learns from (``generate-data --n-valid``,
+#: ``n_valid``, ``n_samples``), ``table.cells`` the cells of a lookup table,
+#: ``network.*`` and ``training.*`` the networks', ``ppo.*`` PPO's sizes (``rollout``:
+#: ``n_steps x n_envs``), ``threads`` every thread or worker count, ``solver.*`` the
+#: deadbeat solvers' iterations, ``cli.*`` the command line's lists and counts.
+CEILINGS: dict[str, int] = {
+    "compare.agents": 64, "compare.variants": 64, "compare.seeds": 1000,
+    "compare.train_seeds": 100, "compare.episodes": 10_000, "compare.strides": 10_000,
+    "compare.target_hold": 10_000, "compare.latency_queries": 1_000_000,
+    "compare.bootstrap_reps": 100_000, "compare.workers": 256,
+    "compare.strides_in_all": 10_000_000, "compare.bootstrap_in_all": 100_000_000,
+    "evaluation.pairs": 1_000_000, "evaluation.episodes": 100_000,
+    "dataset.samples": 10_000_000, "dataset.chunk": 10_000_000,
+    "table.cells": 1_000_000,
+    "network.width": 4096, "network.layers": 16,
+    "training.batch_size": 1_000_000, "training.epochs": 1_000_000,
+    "training.patience": 1_000_000,
+    "ppo.total_timesteps": 1_000_000_000, "ppo.n_envs": 256, "ppo.rollout": 10_000_000,
+    "ppo.n_epochs": 1000, "ppo.eval_freq": 1_000_000_000,
+    "threads": 256,
+    "solver.n_scan": 10_000, "solver.max_newton": 1000,
+    "cli.curves": 100, "cli.targets": 100, "cli.hold": 10_000, "cli.sizes": 64,
+}
+
+#: What one unit of a bounded count costs: ``(peak memory [bytes], wall time [s])``,
+#: measured by ``benchmarks/bench_ceilings.py`` (two x86-64 cores, shared; a compare
+#: stride with the deadbeat agent, among the fastest). A value above its ceiling is
+#: refused with these figures times the units it asks for: an order of magnitude, not
+#: a promise.
+UNIT_COSTS: dict[str, tuple[float, float]] = {
+    "compare_stride": (320.0, 400e-6),
+    "bootstrap_element": (20.0, 140e-9),
+    "evaluation_pair": (96.0, 900e-6),
+    "dataset_sample": (105.0, 30e-6),
+    "table_cell": (47.0, 410e-6),
+    "ppo_step": (0.0, 3.7e-3),
+}
+
+
+#: The :data:`UNIT_COSTS` entry of each ceiling whose cost grows with its value.
+CEILING_COSTS: dict[str, str] = {
+    "evaluation.pairs": "evaluation_pair", "dataset.samples": "dataset_sample",
+    "table.cells": "table_cell", "ppo.total_timesteps": "ppo_step",
+    "compare.strides_in_all": "compare_stride", "compare.bootstrap_in_all": "bootstrap_element",
+}
+
+
+def _amount(n_bytes: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n_bytes >= size:
+            return f"{n_bytes / size:.3g} {unit}"
+    return f"{n_bytes:.3g} B"
+
+
+def _duration(seconds: float) -> str:
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
+def cost_estimate(units: float, cost: str) -> str:
+    """``"about 8 GB of memory and 3.1 h"``: what ``units`` of ``UNIT_COSTS[cost]``
+    take."""
+    n_bytes, seconds = UNIT_COSTS[cost]
+    parts = ([f"{_amount(units * n_bytes)} of memory"] if n_bytes else []) + (
+        [_duration(units * seconds)] if seconds else [])
+    return "about " + " and ".join(parts)
+
+
+def check_ceiling(value: int, ceiling: int, where: str, cost: str | None = None,
+                  units: float | None = None) -> None:
+    """Refuse a count above its ceiling, before anything is allocated: a ``ValueError``
+    naming ``where``, the value, the ceiling and, with ``cost`` (a key of
+    :data:`UNIT_COSTS`), what ``units`` (default: ``value``) of it would take."""
+    if value <= ceiling:
+        return
+    estimate = ""
+    if cost is not None:
+        n = value if units is None else units
+        noun = cost.rsplit("_", 1)[-1] + "s"
+        estimate = (f" ({n:.3g} {noun}{'' if units is None else ' in all'}: "
+                    f"{cost_estimate(n, cost)})")
+    raise ValueError(f"{where} is {value}, above its ceiling of {ceiling}{estimate}")
+
+
+def check_size(value: int, key: str, where: str) -> None:
+    """:func:`check_ceiling` against ``CEILINGS[key]``, with its :data:`CEILING_COSTS`
+    estimate."""
+    check_ceiling(value, CEILINGS[key], where, CEILING_COSTS.get(key))
 
 
 def check_keys(data: dict[str, Any], allowed: set[str] | frozenset[str], where: str) -> None:

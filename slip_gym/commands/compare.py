@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
-from slip_gym.commands import positive_int
+from slip_gym.commands import count
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -26,24 +27,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="results folder (default: results/<config name>): new, empty or an "
                    "earlier results folder, which is replaced as a whole when the run "
-                   "completes; any other folder or file is refused")
+                   "completes; a folder holding anything a results folder does not, or a file, is "
+                   "refused")
     p.add_argument("--force", action="store_true",
                    help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--backend", choices=("serial", "process", "ray"), default=None,
                    help="where jobs run: in this process, a local process pool, or a Ray "
                    "cluster (default: the config's, normally process)")
-    p.add_argument("--workers", type=positive_int, default=None,
-                   help="parallel jobs for the process pool / local Ray (default: config)")
+    p.add_argument("--workers", type=count("compare.workers"), default=None,
+                   help="parallel jobs for the process pool / local Ray (default: config; "
+                   "at most 256)")
     p.add_argument("--ray-address", default=None,
                    help="Ray cluster address for --backend ray ('auto', 'ray://host:10001'); "
                    "empty: start a local Ray instance")
-    p.add_argument("--seeds", type=positive_int, default=None,
-                   help="override the number of evaluation seeds")
-    p.add_argument("--train-seeds", type=positive_int, default=None,
+    p.add_argument("--seeds", type=count("compare.seeds"), default=None,
+                   help="override the number of evaluation seeds (at most 1000)")
+    p.add_argument("--train-seeds", type=count("compare.train_seeds"), default=None,
                    help="override how many times each agent with random training "
-                   "(inverse_net, ppo) is trained, seeds seed, seed + 1, ...")
-    p.add_argument("--episodes", type=positive_int, default=None,
-                   help="override the episodes per seed")
+                   "(inverse_net, ppo) is trained, seeds seed, seed + 1, ... (at most 100)")
+    p.add_argument("--episodes", type=count("compare.episodes"), default=None,
+                   help="override the episodes per seed (at most 10000; the config's other "
+                   "ceilings, e.g. 10 million strides in all, are listed in docs/guide.md)")
     p.add_argument("--artifacts", default=None,
                    help="folder of cached agents (default: the config's, normally artifacts/)")
     p.add_argument("--no-tensorboard", action="store_true", help="skip the TensorBoard runs")
@@ -55,17 +59,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "so far are kept in the artifacts folder and reused by the next run")
 
 
-def _run(args: argparse.Namespace) -> int:
+def config_from_args(args: argparse.Namespace) -> Any:
+    """The preset of ``--config`` with the options' overrides, checked (a comparison's
+    :class:`~slip_gym.compare.config.CompareConfig`, or a scaling preset as it is)."""
     # imported on use: `slip-gym --help` imports every command module
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from slip_gym.compare import run_compare
     from slip_gym.compare.config import ScalingPreset, load_preset
 
     config = load_preset(args.config)
     if isinstance(config, ScalingPreset):
-        return _run_scaling(config, args)
+        return config
     changes = {k: v for k, v in {
         "backend": args.backend, "workers": args.workers, "ray_address": args.ray_address,
         "seeds": args.seeds, "train_seeds": args.train_seeds, "episodes": args.episodes,
@@ -75,7 +77,20 @@ def _run(args: argparse.Namespace) -> int:
         changes["tensorboard"] = False
     if args.trust_old_format:
         changes["trust_old_format"] = True
-    config = config.replace(**changes)
+    return config.replace(**changes)
+
+
+def _run(args: argparse.Namespace) -> int:
+    # imported on use: `slip-gym --help` imports every command module
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from slip_gym.compare import run_compare
+    from slip_gym.compare.config import ScalingPreset
+
+    config = config_from_args(args)
+    if isinstance(config, ScalingPreset):
+        return _run_scaling(config, args)
     out = args.out or Path("results") / config.name
     result = run_compare(config, out, progress=not args.quiet, force=args.force)
     print((result.out / "summary.md").read_text())

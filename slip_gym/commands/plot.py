@@ -6,7 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
-from slip_gym.commands import positive_float
+from slip_gym.commands import check_list, positive_float
 
 #: The figures each kind of plot writes into ``--out`` (either kind's folder is ours).
 RETURN_MAP_FILES = ("return_map.png", "status_map.png")
@@ -50,7 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "a file at --out is replaced by the folder)")
     rm.add_argument("--angles", type=_angle_deg, nargs="+", default=[62, 65, 68, 71, 74],
                     metavar="DEG", help="touchdown angles in degrees from the horizontal, in "
-                    "(0, 90] (default: 62 65 68 71 74)")
+                    "(0, 90] (default: 62 65 68 71 74; at most 100 angles)")
     rm.add_argument("--speed-range", type=positive_float, nargs=2, default=[2.0, 6.0],
                     metavar=("LOW", "HIGH"), help="apex speed axis [m/s], LOW < HIGH (default: "
                     "2 6)")
@@ -78,7 +78,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "a file at --out is replaced by the folder)")
     r3.add_argument("--speeds", type=positive_float, nargs="+", default=[3.5, 4.0, 4.5, 5.0],
                     metavar="V", help="apex speeds [m/s] of the steering curves "
-                    "(default: 3.5 4 4.5 5)")
+                    "(default: 3.5 4 4.5 5; at most 100 speeds)")
     r3.add_argument("--angle", type=_angle_deg, default=68.0, metavar="DEG",
                     help="touchdown angle [deg] of the steering curves and the multiplier "
                     "(default: %(default)s)")
@@ -99,8 +99,10 @@ def _return_map(args: argparse.Namespace) -> int:
     low, high = args.speed_range
     if not low < high:
         raise ValueError(f"--speed-range: LOW must be below HIGH, got {low:g} {high:g}")
+    check_list(args.angles, "cli.curves", "--angles")
     names = RETURN_MAP_FILES
-    check_output_dir(args.out, names + RETURN_MAP_3D_FILES, (), args.force, "--out")
+    # the folder is shared with `plot return-map-3d`: its figures are ours too
+    check_output_dir(args.out, names + RETURN_MAP_3D_FILES, args.force, "--out")
     if args.force and args.out.exists() and not args.out.is_dir():
         args.out.unlink()
     params = load_slip_config(args.params).params
@@ -127,7 +129,8 @@ def _return_map_3d(args: argparse.Namespace) -> int:
         save_figure,
     )
 
-    check_output_dir(args.out, RETURN_MAP_FILES + RETURN_MAP_3D_FILES, (), args.force, "--out")
+    check_list(args.speeds, "cli.curves", "--speeds")
+    check_output_dir(args.out, RETURN_MAP_FILES + RETURN_MAP_3D_FILES, args.force, "--out")
     if args.force and args.out.exists() and not args.out.is_dir():
         args.out.unlink()
     cfg = load_slip_config(args.params)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from slip_gym.commands import finite_float, positive_float, positive_int
+from slip_gym.commands import check_list, count, finite_float, positive_float
 from slip_gym.humanoid_media import VideoRecorder, plot_run, plot_strides, summarise
 
 __all__ = ["MAX_SECONDS", "register"]
@@ -61,9 +61,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "recommended one; HumanoidRun-v0 and -v1 stay for their results)")
     parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
-                        "(default: %(default)s)")
-    parser.add_argument("--hold", type=positive_int, default=10,
-                        help="run mode: strides per target (default: %(default)s)")
+                        "(default: %(default)s; at most 100 of them)")
+    parser.add_argument("--hold", type=count("cli.hold"), default=10,
+                        help="run mode: strides per target (default: %(default)s; at most "
+                        "10000)")
     parser.add_argument("--seconds", type=_seconds, default=4.0, metavar="S",
                         help="simulated duration [s], at most 120 (default: %(default)s)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE",
@@ -185,6 +186,7 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(f"--agent {args.agent!r} places the strides of run mode; --mode "
                          f"{args.mode} uses no agent (drop --agent, or use --mode run)")
     _check_outputs(args)
+    check_list(args.targets, "cli.targets", "--targets")
     if args.mode == "run" or args.agent is not None:
         return _run_strides(args)
     args.mode = args.mode or "stand"

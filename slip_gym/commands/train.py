@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from slip_gym.commands import positive_int
+from slip_gym.commands import count
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
                "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d",
@@ -84,7 +84,7 @@ def _for_env(args: argparse.Namespace) -> tuple[str, str, Any, dict[str, Any]]:
 def run(args: argparse.Namespace) -> int:
     # imported here, not at the top: every command module is imported by `slip-gym --help`
     from slip_gym.agents import make
-    from slip_gym.agents.base import METADATA_FILE, AgentBase
+    from slip_gym.agents.base import agent_folder_names
     from slip_gym.agents.builder import agent_config, build_agent
     from slip_gym.agents.evaluation import TrackingStats
     from slip_gym.agents.evaluation_3d import SteeringStats
@@ -93,8 +93,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     # before any training log is written there: never into a folder that is not ours
-    check_output_dir(out, (METADATA_FILE,), AgentBase.KEEP_ON_SAVE, args.force,
-                     "--out")
+    check_output_dir(out, agent_folder_names(out), args.force, "--out")
     if args.force and out.exists() and not out.is_dir():
         out.unlink()
     if args.env is not None:
@@ -164,7 +163,8 @@ def register(subparsers: Any) -> None:
                    "for the env's template)")
     p.add_argument("--out", required=True,
                    help="directory to save the agent to: new, empty, or a saved agent "
-                   "(replaced); any other folder or file is refused")
+                   "(replaced); a folder holding anything an agent folder does not (notes, "
+                   "other files or folders) or a file is refused")
     p.add_argument("--force", action="store_true",
                    help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,
@@ -184,9 +184,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--resume", default=None,
                    help="ppo, ppo_3d, ppo_energy: resume from this checkpoint .zip (or 'latest' in "
                    "OUT/checkpoints)")
-    p.add_argument("--total-steps", type=positive_int, default=None,
+    p.add_argument("--total-steps", type=count("ppo.total_timesteps"),
+                   default=None,
                    help="ppo, ppo_3d, ppo_energy: environment steps, strides on the robot "
-                   "(overrides config total_timesteps)")
+                   "(overrides config total_timesteps; at most 1000000000)")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "
@@ -194,8 +195,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--trust-old-format", action="store_true",
                    help="--init: accept an agent saved in format 1, before agents carried a "
                    "digest (an edit of its files cannot be detected)")
-    p.add_argument("--eval-pairs", type=positive_int, default=2000,
-                   help="held-out pairs for the final evaluation (default: 2000)")
+    p.add_argument("--eval-pairs", type=count("evaluation.pairs"),
+                   default=2000, help="held-out pairs for the final evaluation (default: "
+                   "2000; at most 1000000)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run, interrupted="the agent was not saved; --out holds what it held "
                    "before and the training logs written so far (tensorboard/ and, for ppo, "

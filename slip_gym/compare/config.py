@@ -12,11 +12,15 @@ import gymnasium as gym
 import numpy as np
 
 from slip_gym.config import (
+    CEILINGS,
+    check_ceiling,
     check_field_types,
+    check_identifier,
     check_keys,
     load_slip_config,
     load_yaml,
     resolve_config_path,
+    yaml_line,
 )
 from slip_gym.slip.dynamics import reachable_range
 
@@ -49,6 +53,7 @@ class AgentSpec:
     directory: str | None = None
 
     def __post_init__(self) -> None:
+        check_identifier(self.name, "agents: the agent name")  # it names files and folders
         check_field_types(self, f"agents.{self.name}")
         if self.directory is not None and (self.config is not None or self.overrides):
             raise ValueError(f"agents.{self.name}: a saved 'directory' takes no config or "
@@ -86,6 +91,7 @@ class VariantSpec:
     obs_noise_std: float = 0.0
 
     def __post_init__(self) -> None:
+        check_identifier(self.name, "variants: the variant name")  # it names files
         check_field_types(self, f"variant {self.name!r}")
         for key, value in self.scale.items():
             if key not in _PARAM_FIELDS:
@@ -173,6 +179,9 @@ class CompareConfig:
         names = [a.name for a in self.agents]
         if len(set(names)) != len(names):
             raise ValueError(f"compare config: duplicate agent names {names}")
+        names = [v.name for v in self.variants]
+        if len(set(names)) != len(names):
+            raise ValueError(f"compare config: duplicate variant names {names}")
         for key in ("seeds", "train_seeds", "episodes", "strides", "target_hold", "latency_queries",
                     "bootstrap_reps", "workers"):
             value = getattr(self, key)
@@ -181,6 +190,7 @@ class CompareConfig:
         if not (isinstance(self.seed_base, int) and self.seed_base >= 0):
             raise ValueError(f"compare config: seed_base must be an integer >= 0, got "
                              f"{self.seed_base!r}")
+        self._check_ceilings()
         for key in ("target_band", "start_speed_range"):
             lo, hi = getattr(self, key)
             if not (0 < lo <= hi and math.isfinite(hi)):
@@ -193,6 +203,33 @@ class CompareConfig:
             raise ValueError(
                 f"compare config: settle_tolerance must be in (0, 1), got {self.settle_tolerance}"
             )
+
+    def _check_ceilings(self) -> None:
+        """Each count at most its ceiling (``compare.*`` of
+        :data:`~slip_gym.config.CEILINGS`), and so are the strides in all (agents x
+        variants x train_seeds x seeds x episodes x strides: records of about 320 B a
+        stride) and the bootstrap per (agent, variant) (bootstrap_reps x train_seeds x
+        seeds x episodes resampled episode errors: about 20 B each); the message
+        estimates what the run would take."""
+        runs = len(self.agents) * len(self.variants) * self.train_seeds * self.seeds
+        strides = runs * self.episodes * self.strides
+        resampled = self.bootstrap_reps * self.train_seeds * self.seeds * self.episodes
+        costs = {"seeds": ("compare_stride", strides), "train_seeds": ("compare_stride", strides),
+                 "episodes": ("compare_stride", strides), "strides": ("compare_stride", strides),
+                 "bootstrap_reps": ("bootstrap_element", resampled)}
+        sizes = {"agents": len(self.agents), "variants": len(self.variants)}
+        for key in ("agents", "variants", "seeds", "train_seeds", "episodes", "strides",
+                    "target_hold", "latency_queries", "bootstrap_reps", "workers"):
+            cost, units = costs.get(key, (None, None))
+            value = sizes[key] if key in sizes else getattr(self, key)
+            check_ceiling(value, CEILINGS[f"compare.{key}"], f"compare config: {key}", cost,
+                          units)
+        check_ceiling(strides, CEILINGS["compare.strides_in_all"], "compare config: the "
+                      "strides in all (agents x variants x train_seeds x seeds x episodes x "
+                      "strides)", "compare_stride")
+        check_ceiling(resampled, CEILINGS["compare.bootstrap_in_all"], "compare config: the "
+                      "bootstrap (bootstrap_reps x train_seeds x seeds x episodes)",
+                      "bootstrap_element")
 
     @property
     def steering(self) -> bool:
@@ -263,6 +300,8 @@ def _parse_compare(path: Path, data: dict[str, Any]) -> CompareConfig:
     if not isinstance(agents_raw, dict):
         raise ValueError(f"{where}: agents must be a mapping of name -> spec (e.g. "
                          f"'deadbeat: {{kind: deadbeat}}'), got a {type(agents_raw).__name__}")
+    for name in agents_raw:
+        check_identifier(name, f"{where}: agents: the agent name")
     agents = tuple(AgentSpec.from_dict(n, d, where) for n, d in agents_raw.items())
     variants_raw = data.pop("variants", None)
     variants = (VariantSpec("nominal"),)
@@ -278,6 +317,15 @@ def _parse_compare(path: Path, data: dict[str, Any]) -> CompareConfig:
             if not isinstance(item.get("name"), str) or not item["name"]:
                 raise ValueError(f"{where}: variants[{i}] needs a 'name' (a string), got "
                                  f"{item.get('name')!r}")
+            check_identifier(item["name"], f"{where}: variants[{i}].name")
+            taken = [v.name for v in out]
+            if item["name"] in taken:
+                earlier = taken.index(item["name"])
+                line = yaml_line(path, ("variants", i, "name"))
+                raise ValueError(
+                    f"{where}:{f' line {line}:' if line else ''} variants[{i}].name "
+                    f"{item['name']!r} repeats variants[{earlier}] (their records would "
+                    f"merge into one row): give each variant its own name")
             scale = item.get("scale") or {}
             if not isinstance(scale, dict):
                 raise ValueError(f"{where}: variants[{i}].scale must be a mapping, got "
