@@ -28,8 +28,8 @@ from slip_gym.agents.deadbeat import solve_batch
 from slip_gym.config import check_size
 from slip_gym.slip.params import SlipParams
 
-__all__ = ["MAX_TABLE_ENTRIES", "LookupTableAgent", "LookupTableConfig", "TableAgent",
-           "check_interpolation", "check_table_size", "read_table", "table_lookup"]
+__all__ = ["LookupTableAgent", "LookupTableConfig", "TableAgent", "check_interpolation",
+           "read_table", "table_lookup"]
 
 _INTERPOLATIONS = ("bilinear", "nearest")
 
@@ -101,22 +101,6 @@ def table_lookup(table: np.ndarray, v_range: tuple[float, float], t_range: tuple
     return out.reshape(vb.shape)
 
 
-#: The most entries a table agent holds: 10 million float64 numbers (80 MB; tabulating
-#: them solves the deadbeat problem at every node).
-MAX_TABLE_ENTRIES = 10_000_000
-
-
-def check_table_size(kind: str, shape: tuple[int, ...]) -> None:
-    """Refuse (``ValueError`` naming the sizes) a table of more than
-    :data:`MAX_TABLE_ENTRIES` entries, before anything is allocated."""
-    entries = math.prod(shape)
-    if entries > MAX_TABLE_ENTRIES:
-        raise ValueError(
-            f"{kind}: a table of {' x '.join(map(str, shape))} = {entries:.3g} entries "
-            f"({entries * 8 / 1e9:.3g} GB of float64) is more than the {MAX_TABLE_ENTRIES:.0e} "
-            f"entries ({MAX_TABLE_ENTRIES * 8 / 1e6:.0f} MB) a table agent may hold")
-
-
 def read_table(directory: Path, shape: tuple[int, ...], low: Any = -math.inf,
                high: Any = math.inf) -> np.ndarray:
     """The ``table.npy`` of a saved table agent; ``ValueError`` naming ``directory``
@@ -151,7 +135,6 @@ class TableAgent:
         """Tabulate the deadbeat answers (:meth:`_tabulate`), or take ``table`` (a saved
         one); then :meth:`_setup`."""
         super().__init__(params, config)  # type: ignore[call-arg]
-        check_table_size(self.kind, self.table_shape(self.config))  # type: ignore[attr-defined]
         self.table = self._tabulate() if table is None else table
         self._setup()
 
@@ -191,9 +174,10 @@ class TableAgent:
 
     @classmethod
     def _saved_arguments(cls, directory: Path, config: AgentConfig) -> dict[str, Any]:
-        shape = cls.table_shape(config)
-        check_table_size(cls.kind, shape)  # type: ignore[attr-defined]
-        return {"table": read_table(directory, shape, *cls.table_bounds(config))}
+        # the config's ceiling on its cells (slip_gym.config.CEILINGS) already bounds the
+        # shape: nothing is read that would not fit
+        return {"table": read_table(directory, cls.table_shape(config),
+                                    *cls.table_bounds(config))}
 
     def metadata(self) -> dict[str, Any]:
         meta = super().metadata()  # type: ignore[misc]

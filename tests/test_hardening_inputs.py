@@ -235,16 +235,16 @@ def test_bad_plot_and_run_options_are_one_line_errors(argv, names, tmp_path, cap
 
 
 def test_a_huge_table_is_refused_before_allocating(tmp_path):
-    with pytest.raises(ValueError, match="100000 x 100000"):
+    with pytest.raises(ValueError, match=r"n_speed x n_target\) is 10000000000"):
         agents.make("lookup_table", n_speed=100_000, n_target=100_000)
-    with pytest.raises(ValueError, match="2000 x 2000 x 2000 x 2"):
+    with pytest.raises(ValueError, match=r"n_speed x n_target x n_heading\) is 8000000000"):
         agents.make("lookup_table_3d", n_speed=2000, n_target=2000, n_heading=2000)
     # a saved agent whose config asks for one is refused before its table is read
     small = agents.make("lookup_table", n_speed=3, n_target=3)
     small.save(tmp_path / "a")
     _edit_metadata(tmp_path / "a", lambda meta: meta["config"].update(n_speed=100_000,
                                                                        n_target=100_000))
-    with pytest.raises(agents.AgentFileError, match="100000 x 100000"):
+    with pytest.raises(agents.AgentFileError, match=r"n_speed x n_target\) is 10000000000"):
         agents.load(tmp_path / "a")
 
 
