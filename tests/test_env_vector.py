@@ -2,6 +2,7 @@
 observations, rewards, terminations, truncations and infos for the same seeds."""
 
 import copy
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -175,6 +176,63 @@ def test_failure_penalty_counts_against_the_vector_limit(limit):
     assert single.step(np.array([62 * deg], np.float32))[1] == reward[0]
     unlimited = SlipReturnMapVectorEnv(1, max_episode_steps=None)
     assert unlimited._env.episode_horizon == SlipReturnMapVectorEnv(1)._env.episode_horizon
+
+
+def test_the_kernel_scores_every_stride_with_score_stride():
+    """Random batches with failed strides and strides at the limit: every
+    sub-environment's reward terms, reward, termination and is_success are the single
+    envs' score_stride of its status and tracking error, its strides so far and the
+    vector limit (the horizon of its failure penalty)."""
+    from slip_gym.envs.stride_task import score_stride
+
+    n, limit, tol, penalty = 64, 4, 0.1, 0.7
+    env = gym.make_vec(ENV, num_envs=n, vectorization_mode="vector_entry_point",
+                       max_episode_steps=limit, speed_range=(2.5, 5.1), success_tolerance=tol,
+                       failure_penalty=penalty)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    low, high = env.single_action_space.low, env.single_action_space.high
+    strides, succeeded = np.zeros(n, int), np.ones(n, bool)
+    seen = {"failed": 0, "failed last": 0, "success": 0, "no success": 0}
+    for _ in range(30):
+        _, reward, terminated, truncated, info = env.step(rng.uniform(low, high, (n, 1)))
+        for i in np.flatnonzero(info.get("_status", np.zeros(n, bool))).tolist():
+            ok = info["status"][i] == "ok"
+            expected = score_stride(ok, float(info["tracking_error"][i]), int(strides[i]),
+                                    limit, penalty, tol, bool(succeeded[i]))
+            got = (info["reward_tracking"][i], info["reward_failure"][i], reward[i],
+                   terminated[i], info["is_success"][i])
+            assert got == expected, (i, strides[i], info["status"][i])
+            seen["failed"] += not ok
+            seen["failed last"] += not ok and strides[i] == limit - 1
+            strides[i] += 1
+            succeeded[i] = expected[4]
+            if terminated[i] or truncated[i]:
+                seen["success" if expected[4] else "no success"] += 1
+        ended = terminated | truncated  # NEXT_STEP: reset at the next step
+        strides[ended], succeeded[ended] = 0, True
+    assert min(seen.values()) > 0, seen
+
+
+def test_the_compiled_score_is_score_stride_to_the_bit():
+    """The kernel's compiled copy against the Python function on random strides: failed
+    ones (NaN error), errors at the tolerance, strides before the horizon, on its last
+    stride and past it."""
+    from slip_gym.envs.slip_return_map_v0_vector import _score_stride
+    from slip_gym.envs.stride_task import score_stride
+
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        ok = bool(rng.random() < 0.7)
+        tol = float(rng.choice([0.0, 0.02, rng.uniform(0, 0.2)]))
+        error = float(rng.choice([tol, rng.uniform(0, 0.2)])) if ok else math.nan
+        horizon = int(rng.integers(1, 12))
+        args = (ok, error, int(rng.integers(0, horizon + 3)), horizon,
+                float(rng.uniform(0, 2)), tol, bool(rng.random() < 0.8))
+        a, b = _score_stride(*args), score_stride(*args)
+        assert [np.float64(x).tobytes() for x in a[:3]] == [
+            np.float64(x).tobytes() for x in b[:3]], args
+        assert (bool(a[3]), bool(a[4])) == b[3:], args
 
 
 def test_bad_arguments_are_refused_by_name():

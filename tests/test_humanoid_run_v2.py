@@ -137,3 +137,30 @@ def test_the_stride_feedbacks_learn_from_the_measured_strides():
     sole = env.unwrapped.runner.sole_hold[last]
     assert gait._stance.foot[0] == pytest.approx(sole[0] - 0.035, abs=1e-12)
     env.close()
+
+
+def test_is_success_and_the_reward_are_the_stride_score():
+    """Two strides placed by deadbeat_energy at 1.0 m/s (within the humanoid's 5 %), then
+    the lowest angle: each stride's reward terms, end and is_success are score_stride's,
+    and is_success holds until the stride that misses (about 2 s reset, 3 strides)."""
+    from slip_gym.envs.stride_task import score_stride
+
+    agent = build_agent("deadbeat_energy", None, "g1_v2")
+    env = gym.make("slip_gym/HumanoidRun-v2", max_episode_steps=10)
+    tol = env.unwrapped.success_tolerance
+    assert tol == env.unwrapped.SUCCESS_TOLERANCE == 0.05
+    obs, _ = env.reset(seed=0, options={"apex_speed": 1.0, "target_schedule": [1.0]})
+    succeeded, flags = True, []
+    for n in range(3):
+        action = agent.predict(obs, deterministic=True)[0] if n < 2 else env.action_space.low
+        obs, reward, terminated, _, info = env.step(action)
+        expected = score_stride(info["status"] == "ok", info["tracking_error"], n, 10, 1.0,
+                                tol, succeeded)
+        assert (info["reward_tracking"], info["reward_failure"], reward, terminated,
+                info["is_success"]) == expected, info["status"]
+        succeeded = expected[4]
+        flags.append(succeeded)
+        if terminated:
+            break
+    assert flags == [True, True, False], flags
+    env.close()

@@ -71,6 +71,62 @@ def test_shared_rules():
     assert forfeited_strides(10, 1) == 9 and forfeited_strides(10, 12) == 1
 
 
+def test_score_stride_terms_end_and_success():
+    """The one scoring of a stride: -e on a success, the forfeited strides' penalty on a
+    failure (at least one, on the horizon's last stride and past it), the reward their
+    sum, the end on a failure, and is_success while every stride is within the
+    tolerance (inclusive), lost for good once not."""
+    from slip_gym.envs.stride_task import score_stride
+
+    assert score_stride(True, 0.01, 3, 10, 1.0, 0.02, True) == (-0.01, 0.0, -0.01, False, True)
+    assert score_stride(True, 0.02, 3, 10, 1.0, 0.02, True)[4] is True
+    assert score_stride(True, 0.03, 3, 10, 1.0, 0.02, True)[4] is False
+    assert score_stride(True, 0.0, 3, 10, 1.0, 0.02, False)[4] is False
+    assert score_stride(False, math.nan, 3, 10, 0.5, 0.02, True) == (0.0, -3.5, -3.5, True,
+                                                                      False)
+    assert score_stride(False, math.nan, 9, 10, 2.0, 0.02, True)[:3] == (0.0, -2.0, -2.0)
+    assert score_stride(False, math.nan, 12, 10, 2.0, 0.02, True)[:3] == (0.0, -2.0, -2.0)
+    assert score_stride(False, 0.0, 0, 1, 1.0, 1.0, True) == (0.0, -1.0, -1.0, True, False)
+
+
+@pytest.mark.parametrize(("env_id", "agent", "slip"), [
+    ("slip_gym/SlipReturnMap-v0", "deadbeat", "human"),
+    ("slip_gym/SlipReturnMap3D-v0", "deadbeat_3d", "human"),
+    ("slip_gym/SlipReturnMapEnergy-v0", "deadbeat_energy", "g1_energy")])
+def test_every_template_env_scores_its_strides_with_score_stride(env_id, agent, slip):
+    """Short episodes, every other one placed by deadbeat, the rest by random actions
+    (failures, strides off the target, strides at the limit): each stride's reward
+    terms, reward, end and is_success are score_stride's of its status and relative
+    error, its strides before, the limit in force and the default tolerance."""
+    from slip_gym import agents
+    from slip_gym.envs.stride_task import score_stride
+
+    limit = 4
+    env = gym.make(env_id, max_episode_steps=limit, failure_penalty=0.7)
+    tol = env.unwrapped.success_tolerance
+    placer = agents.make(agent, slip=slip)
+    env.action_space.seed(5)
+    seen = {"failed": 0, "success": 0, "no success": 0}
+    for episode in range(12):
+        obs, _ = env.reset(seed=episode)
+        succeeded, done, n = True, False, 0
+        while not done:
+            action = (placer.predict(obs, deterministic=True)[0] if episode % 2 == 0
+                      else env.action_space.sample())
+            obs, reward, terminated, truncated, info = env.step(action)
+            ok = info["status"] == "ok"
+            error = (info["velocity_error"] / info["target_speed"] if "velocity_error" in info
+                     else info["tracking_error"])
+            expected = score_stride(ok, error, n, limit, 0.7, tol, succeeded)
+            assert (info["reward_tracking"], info["reward_failure"], reward, terminated,
+                    info["is_success"]) == expected, (episode, n, info["status"])
+            assert type(info["is_success"]) is bool
+            succeeded, n, done = expected[4], n + 1, terminated or truncated
+            seen["failed"] += not ok
+        seen["success" if succeeded else "no success"] += 1
+    assert min(seen.values()) > 0, seen
+
+
 def test_humanoid_takes_the_limit_of_gym_make_without_a_reset():
     assert gym.make("slip_gym/HumanoidRun-v0").unwrapped.episode_horizon == 60
     assert gym.make("slip_gym/HumanoidRun-v0",

@@ -45,7 +45,8 @@ speed and angle, NaN where the template fails), ``peak_ground_force`` [N],
 see ``joint_limit_fallback`` in the run config), ``torque_saturation_time`` [s] (any
 joint within 1 % of its limit), ``peak_torque_ratio``, ``status``, ``tracking_error``,
 ``reward_tracking``,
-``reward_failure``, ``sim_time`` [s].
+``reward_failure``, ``sim_time`` [s], ``is_success`` (every stride of the episode so far
+succeeded within ``SUCCESS_TOLERANCE``, 5 %, of its target).
 
 ``render_mode="rgb_array"``: MuJoCo's offscreen renderer, a camera tracking the pelvis
 (set ``MUJOCO_GL=egl`` without a display), one frame per step (the apex a stride ends
@@ -147,6 +148,10 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     #: the falls, sum of the robot's times over the sum of the template's); v1: 1.003
     stride_time_ratio = 0.89
     DEFAULT_HORIZON = 60
+    #: ``success_tolerance``: the relative tracking error every stride of a successful
+    #: episode stays within (``info["is_success"]``), the 5 % band the span benchmark
+    #: counts a hold settled in
+    SUCCESS_TOLERANCE = 0.05
     #: the SLIP set a ``SlipParams`` argument must equal (``params`` defaults to it)
     PARAMS = "g1"
 
@@ -204,7 +209,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         band = check_task_options(cfg, None, [], target_hold_strides, failure_penalty,
                                   _REACHABLE_SAMPLES, 2, target_band)
         self._init_planar(cfg, band, target_hold_strides, failure_penalty, _REACHABLE_SAMPLES,
-                          0.0, render_mode)
+                          self.SUCCESS_TOLERANCE, render_mode)
         #: the robot's mean stride time [s] over the target band (``rgb_array`` draws one
         #: frame per stride at ``render_fps = 1 / stride_seconds``)
         self.stride_seconds = self._stride_seconds()
@@ -296,10 +301,10 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
             tracking_error = abs(stride.next_apex_speed - target) / target
         else:
             tracking_error = math.nan
-        reward_tracking, reward_failure = self._rewards(ok, tracking_error)
         # a measured apex speed outside the template's range draws from its nearest end
-        self._end_stride(ok, tracking_error,
-                         min(max(self._apex_speed, 0.0), self.slip_params.max_apex_speed))
+        score = self._score_stride(ok, tracking_error,
+                                   min(max(self._apex_speed, 0.0), self.slip_params.max_apex_speed))
+        reward_tracking, reward_failure = score[:2]
         info = {
             **self._stride_info(stride.next_apex_speed, target, angle),
             "measured_touchdown_angle": stride.measured_touchdown_angle,
@@ -319,7 +324,7 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
             "reward_failure": reward_failure,
             "sim_time": self.runner.t,
         }
-        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+        return self._step_result(info, score)
 
     def _make_runner(self, apex_speed: float) -> G1Runner:
         """The runner of an episode starting at an apex of ``apex_speed`` [m/s]."""

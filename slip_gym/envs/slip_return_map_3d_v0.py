@@ -283,7 +283,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
             apex_height = float(self.slip_params.apex_height(v_next))
         else:
             error = speed_error = heading_error = apex_height = math.nan
-        rewards = self._score_stride(ok, error / target_speed, self._apex_speed)
+        score = self._score_stride(ok, error / target_speed, self._apex_speed)
         info = {
             "apex_speed": v,
             "next_apex_speed": float(stride.next_apex_speed),
@@ -306,7 +306,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
             "speed_error": speed_error,
             "heading_error": heading_error,
         }
-        return self._step_result(ok, info, *rewards)
+        return self._step_result(info, score)
 
     def _render(self) -> np.ndarray:
         if self._last_stride is None:

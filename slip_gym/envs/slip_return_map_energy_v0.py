@@ -159,7 +159,7 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, TemplateStrideEnv):
             apex_height = self._apex_height(v_next, e_next)
         else:
             tracking_error = apex_height = math.nan
-        rewards = self._score_stride(ok, tracking_error, self._apex_speed)
+        score = self._score_stride(ok, tracking_error, self._apex_speed)
         info = {
             **self._stride_info(float(v_next), target, angle),
             "apex_height": apex_height,
@@ -171,7 +171,7 @@ class SlipReturnMapEnergyEnv(PlanarStrideTask, TemplateStrideEnv):
             "action_clipped": clipped,
             "tracking_error": tracking_error,
         }
-        return self._step_result(ok, info, *rewards)
+        return self._step_result(info, score)
 
 
 def _policy(params: SlipParams | str, apex_height: Any, speed_step: Any) -> ApexHeightPolicy:

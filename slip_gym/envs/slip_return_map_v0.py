@@ -123,7 +123,7 @@ class SlipReturnMapEnv(PlanarStrideTask, TemplateStrideEnv):
             apex_height = float(self.slip_params.apex_height(v_next))
         else:
             tracking_error = apex_height = math.nan
-        rewards = self._score_stride(ok, tracking_error, self._apex_speed)
+        score = self._score_stride(ok, tracking_error, self._apex_speed)
         info = {
             **self._stride_info(float(v_next), target, angle),
             "apex_height": apex_height,
@@ -131,7 +131,7 @@ class SlipReturnMapEnv(PlanarStrideTask, TemplateStrideEnv):
             "action_clipped": clipped,
             "tracking_error": tracking_error,
         }
-        return self._step_result(ok, info, *rewards)
+        return self._step_result(info, score)
 
     def _render(self) -> np.ndarray:
         if self._last_stride is None:

@@ -8,9 +8,10 @@ exactly as ``gymnasium.make("slip_gym/SlipReturnMap-v0")`` does inside
 ``np_random``, seeded ``seed + i`` by ``reset(seed=seed)``), ``TimeLimit`` truncation
 at ``max_episode_steps`` and ``info`` keys with their ``_key`` masks. The failure
 penalty counts the strides a failure forfeits against that same ``max_episode_steps``
-(:func:`~slip_gym.envs.stride_task.forfeited_strides`; without a limit, the single env's
-default horizon), and bad arguments, seeds, options and actions raise the
-``TypeError``/``ValueError`` naming them that the single env raises. Autoreset
+(without a limit, the single env's default horizon), every stride scored by the single
+env's :func:`~slip_gym.envs.stride_task.score_stride`, and bad arguments, seeds, options
+and actions raise the ``TypeError``/``ValueError`` naming them that the single env
+raises. Autoreset
 follows Gymnasium's default ``NEXT_STEP`` mode: the step after an episode ends resets
 that sub-environment (reward 0, not terminated, not truncated, the reset's ``info``);
 ``SAME_STEP`` resets at once and puts the last observation and info in
@@ -50,6 +51,7 @@ from slip_gym.envs.stride_task import (
     check_seed,
     int_arg,
     number_arg,
+    score_stride,
 )
 from slip_gym.slip import dynamics as _dyn
 from slip_gym.slip._dop853 import dop853_radial_step, dop853_stance_step
@@ -83,6 +85,9 @@ def _step_lanes(x, y, u, w, h, kc, l0, g, x1, y1, u1, w1):  # pragma: no cover -
     for j in range(x.shape[0]):
         x1[j], y1[j], u1[j], w1[j] = _lane_step(x[j], y[j], u[j], w[j], h[j], kc, l0, g)
 
+
+#: the single envs' scoring of a stride (reward terms, end, success), compiled for the kernel
+_score_stride = nb.njit(cache=True)(score_stride)
 
 _lane_radial_step = nb.njit(error_model="numpy", inline="always", cache=True)(
     dop853_radial_step.py_func)
@@ -333,9 +338,10 @@ def _step_kernel(speed, target, strides, all_within, live, same_step, angle, cli
     the ones not in ``live`` (done at the last step), each drawing its start speed and
     target (:func:`_draw_starts`, :func:`_draw_targets`) after any target due in this
     step; the intervals of the due targets and of the starts are computed together.
-    ``speed``, ``target``, ``strides`` and ``all_within`` are updated in place. A
-    failure costs ``penalty * max(1, horizon - strides)``
-    (:func:`~slip_gym.envs.stride_task.forfeited_strides`).
+    ``speed``, ``target``, ``strides`` and ``all_within`` are updated in place. Each
+    stride's reward terms, reward, termination and ``is_success`` are those of
+    :func:`~slip_gym.envs.stride_task.score_stride` (compiled), so a failure costs
+    ``penalty * max(1, horizon - strides)``.
 
     The step's ``info`` arrays hold 0 (status code ``none_code``) outside ``live``, as
     Gymnasium's masked vector infos; without ``same_step`` the starts' ``target_speed``
@@ -380,24 +386,22 @@ def _step_kernel(speed, target, strides, all_within, live, same_step, angle, cli
         out_target[i] = target[i]
         out_angle[i] = angle[i]
         out_clipped[i] = clipped[i]
-        if status == _dyn.OK:
+        ok = status == _dyn.OK
+        if ok:
             out_v[i] = vx
-            err = abs(vx - target[i]) / target[i]
-            out_error[i] = err
-            out_tracking[i] = -err
+            out_error[i] = abs(vx - target[i]) / target[i]
             speed[i] = vx
             out_height[i] = (E - 0.5 * m * vx**two) / (m * g)
         else:
             out_v[i] = nan
             out_error[i] = nan
             out_height[i] = nan
-            out_failure[i] = -penalty * max(1, horizon - strides[i])
-            out_terminated[i] = True
-        out_reward[i] = out_tracking[i] + out_failure[i]
+        (out_tracking[i], out_failure[i], out_reward[i], out_terminated[i],
+         all_within[i]) = _score_stride(ok, out_error[i], strides[i], horizon, penalty, tol,
+                                        all_within[i])
+        out_success[i] = all_within[i]
         strides[i] += 1
         out_truncated[i] = limit > 0 and strides[i] >= limit
-        all_within[i] = all_within[i] and out_error[i] <= tol
-        out_success[i] = all_within[i]
         if same_step:
             out_ended[i] = out_terminated[i] or out_truncated[i]
         if status == _dyn.OK:

@@ -1,6 +1,8 @@
 """What every stride-level environment shares, whatever world runs its strides (the SLIP
 template in 2D or 3D, the humanoid): its operating region (:func:`task_config`), the
-task itself (:class:`StrideTask`: target schedule, reward terms, success flag;
+score of a stride (:func:`score_stride`: reward terms, end, ``is_success``; the one
+definition, which the vector env's kernel compiles), the task itself
+(:class:`StrideTask`: target schedule, reward terms, success flag;
 :class:`PlanarStrideTask` adds the planar spaces, the action clip, the targets the
 template reaches and the first ``info`` keys; :class:`TemplateStrideEnv` is the
 constructor of the envs whose strides the SLIP template runs), the episode horizon
@@ -35,6 +37,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
+import numba as nb
 import numpy as np
 from gymnasium import spaces
 
@@ -66,6 +69,7 @@ __all__ = [
     "number_arg",
     "planar_spaces",
     "refuse_copy",
+    "score_stride",
     "speed_pair_arg",
     "stride_rate",
     "stride_status",
@@ -84,10 +88,54 @@ def stride_status(status: str, next_apex_speed: float) -> str:
     return status
 
 
+@nb.njit(cache=True)
 def forfeited_strides(horizon: int, strides_before: int) -> int:
     """Strides a failure at stride ``strides_before + 1`` forfeits, itself included:
-    ``max(1, horizon - strides_before)``."""
+    ``max(1, horizon - strides_before)`` (compiled, so that the vector env's kernel
+    calls it too)."""
     return max(1, int(horizon) - int(strides_before))
+
+
+def score_stride(ok: bool, error: float, strides_before: int, horizon: int,
+                 failure_penalty: float, success_tolerance: float,
+                 succeeded: bool) -> tuple[float, float, float, bool, bool]:
+    """The score of one stride, the one definition every stride-level env uses (the
+    single envs through :meth:`StrideTask._score_stride`, the vector env's compiled
+    kernel through a compiled copy of this function, tested equal to it).
+
+    Args:
+        ok: whether the stride succeeded (status ``ok``).
+        error: its relative tracking error ``e`` (NaN, or anything, when it failed).
+        strides_before: strides of the episode before this one.
+        horizon: ``H``, the episode horizon the failure penalty counts against
+            (:attr:`EpisodeHorizonMixin.episode_horizon`).
+        failure_penalty: the cost of each forfeited stride.
+        success_tolerance: the largest ``e`` of a stride that keeps the episode a
+            success.
+        succeeded: whether every earlier stride of the episode kept it a success.
+
+    Returns:
+        ``(reward_tracking, reward_failure, reward, terminated, is_success)``::
+
+            reward_tracking = -e          (0 on a failed stride)
+            reward_failure  = -failure_penalty * max(1, H - strides_before)
+                                          (0 on a successful stride)
+            reward          = reward_tracking + reward_failure
+            terminated      = not ok
+            is_success      = succeeded and ok and e <= success_tolerance
+
+    So an episode whose every stride is a success returns at least
+    ``-success_tolerance * H`` over ``H`` strides: the ``reward_threshold`` of the
+    registered envs.
+    """
+    if ok:
+        tracking = -error
+        failure = 0.0
+    else:
+        tracking = 0.0
+        failure = -failure_penalty * forfeited_strides(horizon, strides_before)
+    return (tracking, failure, tracking + failure, not ok,
+            succeeded and ok and error <= success_tolerance)
 
 
 def check_max_episode_steps(value: Any) -> int | None:
@@ -131,10 +179,6 @@ class EpisodeHorizonMixin:
             if value is not None:
                 return value
         return self.DEFAULT_HORIZON
-
-    def failure_reward(self, failure_penalty: float, strides_before: int) -> float:
-        """``-failure_penalty * n_left`` for a failure after ``strides_before`` strides."""
-        return -failure_penalty * forfeited_strides(self.episode_horizon, strides_before)
 
 
 class EpisodeHorizon(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -437,14 +481,9 @@ class StrideTask(EpisodeHorizonMixin):
 
     Target schedule: ``options['target_schedule']`` gives one target per stride (the
     last one held); without it a target is drawn at reset and every
-    ``target_hold_strides`` strides. Reward terms of a stride with relative tracking
-    error ``e``::
-
-        reward_tracking = -e                          (0 on a failed stride)
-        reward_failure  = -failure_penalty * n_left   (0 on a successful stride)
-
-    (``n_left``: :meth:`EpisodeHorizonMixin.failure_reward`). ``is_success``: every
-    stride so far succeeded with ``e <= success_tolerance``.
+    ``target_hold_strides`` strides. Reward terms, end and ``is_success`` of a stride:
+    :func:`score_stride` (``is_success``: every stride so far succeeded with
+    ``e <= success_tolerance``).
     """
 
     def _init_task(self, cfg: SlipConfig, band: tuple[float, float], target_hold_strides: int,
@@ -486,34 +525,26 @@ class StrideTask(EpisodeHorizonMixin):
             return self._new_target(speed)
         return self._target
 
-    def _rewards(self, ok: bool, error: float) -> tuple[float, float]:
-        """``(reward_tracking, reward_failure)`` of a stride with relative error ``error``."""
-        if ok:
-            return -error, 0.0
-        return 0.0, self.failure_reward(self.failure_penalty, self._strides)
-
-    def _end_stride(self, ok: bool, error: float, speed: float) -> None:
-        """Count the stride, update ``is_success`` and, after a successful stride, draw
-        the next target from the apex speed ``speed``."""
+    def _score_stride(self, ok: bool, error: float,
+                      speed: float) -> tuple[float, float, float, bool, bool]:
+        """:func:`score_stride` of this stride (relative error ``error``) in this episode;
+        then the stride counted and, after a successful stride, the next target drawn
+        from the apex speed ``speed``. Returns the score."""
+        score = score_stride(ok, error, self._strides, self.episode_horizon,
+                             self.failure_penalty, self.success_tolerance, self._all_within)
+        self._all_within = score[4]
         self._strides += 1
-        self._all_within = self._all_within and ok and error <= self.success_tolerance
         if ok:
             self._target = self._next_target(speed)
+        return score
 
-    def _score_stride(self, ok: bool, error: float, speed: float) -> tuple[float, float]:
-        """:meth:`_rewards` of the stride, then :meth:`_end_stride`: the reward terms
-        ``(reward_tracking, reward_failure)``, the stride counted, the target advanced."""
-        rewards = self._rewards(ok, error)
-        self._end_stride(ok, error, speed)
-        return rewards
-
-    def _step_result(self, ok: bool, info: dict[str, Any], reward_tracking: float,
-                     reward_failure: float) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """``step``'s answer: ``info`` ends with the reward terms and ``is_success``;
-        ``reward = reward_tracking + reward_failure``; a failed stride terminates."""
-        info.update(reward_tracking=reward_tracking, reward_failure=reward_failure,
-                    is_success=self._all_within)
-        return self._obs(), reward_tracking + reward_failure, not ok, False, info
+    def _step_result(self, info: dict[str, Any], score: tuple[float, float, float, bool, bool]
+                     ) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """``step``'s answer from the stride's :meth:`_score_stride`: ``info`` ends with
+        the reward terms (unless it holds them already) and ``is_success``."""
+        tracking, failure, reward, terminated, success = score
+        info.update(reward_tracking=tracking, reward_failure=failure, is_success=success)
+        return self._obs(), reward, terminated, False, info
 
     def _obs(self) -> Any:
         raise NotImplementedError
