@@ -70,23 +70,27 @@ if "slip_gym/SlipReturnMap-v0" not in registry:
         entry_point="slip_gym.envs.slip_return_map_v0:SlipReturnMapEnv",
         vector_entry_point="slip_gym.envs.slip_return_map_v0_vector:SlipReturnMapVectorEnv",
         max_episode_steps=200,
-        # an episode return of -2: a mean tracking error of 1 % over 200 strides, no failure
-        reward_threshold=-2.0,
+        # -success_tolerance * max_episode_steps = -0.02 * 200 (see _ENVS)
+        reward_threshold=-4.0,
         additional_wrappers=(EPISODE_HORIZON,),
     )
     registry["slip_gym/SlipReturnMap-v0"] = HorizonSpec(**{
         f.name: getattr(registry["slip_gym/SlipReturnMap-v0"], f.name)
         for f in dataclasses.fields(EnvSpec) if f.init})
-#: the other envs: id -> (entry point, max_episode_steps, reward_threshold)
+#: the other envs: id -> (entry point, max_episode_steps, reward_threshold). Every
+#: reward_threshold is -success_tolerance * max_episode_steps, the return of an episode
+#: of the registered length whose every stride ends at the success tolerance
+#: (slip_gym.envs.stride_task.score_stride): an episode that ends with info["is_success"]
+#: returns at least that much. The template envs' tolerance is 0.02 (2 %) over 200
+#: strides, the humanoid's 0.05 (5 %) over 60.
 _ENVS = {
     "slip_gym/SlipReturnMapEnergy-v0": (
-        "slip_gym.envs.slip_return_map_energy_v0:SlipReturnMapEnergyEnv", 200, None),
-    # as the planar env: a mean velocity error of 1 % over 200 strides, no failure
+        "slip_gym.envs.slip_return_map_energy_v0:SlipReturnMapEnergyEnv", 200, -4.0),
     "slip_gym/SlipReturnMap3D-v0": (
-        "slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv", 200, -2.0),
-    "slip_gym/HumanoidRun-v0": ("slip_gym.envs.humanoid_run_v0:HumanoidRunEnv", 60, None),
-    "slip_gym/HumanoidRun-v1": ("slip_gym.envs.humanoid_run_v1:HumanoidRunV1Env", 60, None),
-    "slip_gym/HumanoidRun-v2": ("slip_gym.envs.humanoid_run_v2:HumanoidRunV2Env", 60, None),
+        "slip_gym.envs.slip_return_map_3d_v0:SlipReturnMap3DEnv", 200, -4.0),
+    "slip_gym/HumanoidRun-v0": ("slip_gym.envs.humanoid_run_v0:HumanoidRunEnv", 60, -3.0),
+    "slip_gym/HumanoidRun-v1": ("slip_gym.envs.humanoid_run_v1:HumanoidRunV1Env", 60, -3.0),
+    "slip_gym/HumanoidRun-v2": ("slip_gym.envs.humanoid_run_v2:HumanoidRunV2Env", 60, -3.0),
 }
 for _id, (_entry, _steps, _threshold) in _ENVS.items():
     if _id not in registry:

@@ -127,6 +127,20 @@ def test_every_template_env_scores_its_strides_with_score_stride(env_id, agent, 
     assert min(seen.values()) > 0, seen
 
 
+def test_every_registered_env_has_the_reward_threshold_of_its_success_tolerance():
+    """reward_threshold = -success_tolerance * max_episode_steps on every slip_gym id:
+    the least an episode of the registered length returns when it ends a success."""
+    ids = sorted(i for i in gym.registry if i.startswith("slip_gym/"))
+    assert len(ids) == 6, ids
+    for env_id in ids:
+        spec = gym.spec(env_id)
+        env = gym.make(env_id)
+        tol = env.unwrapped.success_tolerance
+        assert tol > 0.0, env_id
+        assert spec.reward_threshold == pytest.approx(-tol * spec.max_episode_steps), env_id
+        env.close()
+
+
 def test_humanoid_takes_the_limit_of_gym_make_without_a_reset():
     assert gym.make("slip_gym/HumanoidRun-v0").unwrapped.episode_horizon == 60
     assert gym.make("slip_gym/HumanoidRun-v0",
