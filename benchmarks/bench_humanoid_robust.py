@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import multiprocessing
 import os
 import time
@@ -38,8 +37,9 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-import numpy as np
 from bench_humanoid_run import get_agent  # a saved G1 agent, or one built on the spot
+
+from slip_gym.compare.humanoid_figures import episodes_summary, strides_after_change
 
 ENV_ID = "slip_gym/HumanoidRun-v1"
 PUSH_TIMES = (0.0, 0.05, 0.1, 0.15)
@@ -67,13 +67,9 @@ def episode(job: dict) -> dict:
     sim = runner.t
     split = dict(runner.cpu_time)
     env.close()
-    changes = [i for i in range(1, len(rows)) if rows[i]["target_speed"]
-               != rows[i - 1]["target_speed"]]
-    settled = []
-    for i, r in enumerate(rows):
-        since = i - max([c for c in changes if c <= i], default=0)
-        if r["status"] == "ok" and since >= 2:
-            settled.append(r["tracking_error"])
+    after = strides_after_change([r["target_speed"] for r in rows],
+                                 [r["status"] == "ok" for r in rows])
+    settled = [r["tracking_error"] for r, keep in zip(rows, after, strict=True) if keep]
     ok = [r for r in rows if r["status"] == "ok"]
     return {
         "agent": job["agent"], "seed": job["seed"], "strides": len(ok),
@@ -86,26 +82,6 @@ def episode(job: dict) -> dict:
         "joint_limit_fallbacks": int(sum(r["joint_limit_fallbacks"] for r in rows)),
         "peak_torque_ratio": float(max((r["peak_torque_ratio"] for r in rows), default=0)),
         "sim_time": sim, "cpu_time": cpu, "cpu_split": split,
-    }
-
-
-def summarise(results: list[dict]) -> dict:
-    errors = [e for r in results for e in r["settled_errors"]]
-    flights = [f for r in results for f in r["flights"]]
-    cam = np.array([c for r in results for c in r["cam_liftoff"]]).reshape(-1, 3)
-    return {
-        "episodes": len(results),
-        "falls": int(sum(r["fell"] for r in results)),
-        "strides": int(sum(r["strides"] for r in results)),
-        "error_mean_pct": 100 * float(np.mean(errors)) if errors else math.nan,
-        "flight_min_s": float(min(flights)) if flights else math.nan,
-        "cam_pitch_liftoff_median": float(np.median(np.abs(cam[:, 1]))) if len(cam) else math.nan,
-        "qp_failures": int(sum(r["qp_failures"] for r in results)),
-        "joint_limit_fallbacks": int(sum(r["joint_limit_fallbacks"] for r in results)),
-        "peak_torque_ratio": float(max(r["peak_torque_ratio"] for r in results)),
-        "rtf_cpu": float(sum(r["sim_time"] for r in results)
-                         / max(sum(r["cpu_time"] for r in results), 1e-9)),
-        "end_statuses": sorted({r["status"] for r in results if r["fell"]}),
     }
 
 
@@ -175,7 +151,8 @@ def main() -> None:
     jobs = [{"agent": a, "seed": s, "strides": args.strides, "agents_dir": args.agents_dir}
             for a in available for s in range(args.seed0, args.seed0 + args.seeds)]
     results = run_jobs(jobs, args.workers)
-    table = {a: summarise([r for r in results if r["agent"] == a]) for a in available}
+    table = {a: episodes_summary([r for r in results if r["agent"] == a])
+             for a in available}
     print(f"\n{ENV_ID}, default reset(seed=s), seeds {args.seed0}-{args.seed0 + args.seeds - 1}"
           f", {args.strides} strides")
     print(f"{'agent':<13}{'falls':>7}{'strides':>9}{'err %':>7}{'fl min':>8}{'|Ly| lo':>8}"

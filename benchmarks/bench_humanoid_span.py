@@ -94,15 +94,30 @@ import math
 import os
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
-from bench_humanoid_robust import (  # the episode pool; falls, errors, flights, CAM, RTF
-    run_jobs,
-    summarise,
+from bench_humanoid_robust import run_jobs  # the episode pool
+
+from slip_gym.compare.humanoid_figures import (
+    AT_LIMIT,
+    JOINT_GROUPS,
+    RUNNING_APEX_TOL,
+    SETTLE_TOL,
+    SETTLE_WITHIN,
+    apex_heights,
+    default_summary,
+    merge_torque_use,
+    ramp_strides,
+    running_top,
+    schedule_summary,
+    strict_json,
+    strides_after_change,
+    torque_use,
+    variants_summary,
 )
+from slip_gym.io import atomic_path, atomic_write_text
 
 if TYPE_CHECKING:
     from slip_gym.agents import AgentBase
@@ -113,16 +128,6 @@ SLIP_SET = "g1_v2"
 #: built from configs/agents/<name>.yaml when --agents-dir lacks them; the rest are trained
 BUILT = ("deadbeat_energy", "lookup_table_energy", "raibert_energy")
 TRAINED = ("inverse_net_energy", "ppo_energy")
-#: a hold is settled from the stride on whose next apex speeds all stay within this
-SETTLE_TOL = 0.05
-#: part 7 counts the target changes settled within this many strides
-SETTLE_WITHIN = 4
-#: the joint groups of part 5: every joint of g1.JOINT_NAMES ending in "<group>_joint"
-JOINT_GROUPS = ("knee", "hip_pitch", "ankle_pitch", "waist_pitch")
-#: a tick "at the limit": |tau| at least this share of the joint's limit
-AT_LIMIT = 0.99
-#: the stretch counts strides whose next apex is within this of h* [m] (running apexes)
-RUNNING_APEX_TOL = 0.02
 #: per-stride info keys kept (JSON, tables, plot)
 STRIDE_KEYS = ("target_speed", "next_apex_speed", "slip_prediction", "tracking_error",
                "touchdown_angle", "apex_height", "flight_time", "stance_time",
@@ -160,79 +165,14 @@ def missing_agent_line(name: str, agents_dir: Path | None) -> str | None:
     return line
 
 
-def joint_groups() -> dict[str, list[int]]:
-    """Indices into the runner's torque vector (``g1.JOINT_NAMES`` order) per group."""
-    from slip_gym.robots import g1
-
-    return {grp: [i for i, n in enumerate(g1.JOINT_NAMES) if n.endswith(f"{grp}_joint")]
-            for grp in JOINT_GROUPS}
-
-
-def torque_use(tau: np.ndarray, stance: np.ndarray, limits: np.ndarray) -> dict:
-    """Part 5 for one episode from the per-tick torques ``tau`` (ticks, joints) [N m],
-    the stance flags ``stance`` (ticks,) and the limits (joints,) [N m], with
-    ``ratio = |tau| / limit``: ``stance_ticks``; per joint (``g1.JOINT_NAMES``) the peak
-    ratio over all ticks and the stance ticks at >= :data:`AT_LIMIT`; per group of
-    :data:`JOINT_GROUPS` the peak ratio of its joints and the stance ticks with any of
-    them at >= :data:`AT_LIMIT`."""
-    from slip_gym.robots import g1
-
-    ratio = np.abs(np.asarray(tau, dtype=float).reshape(-1, len(limits))) / limits
-    stance = np.asarray(stance, dtype=bool)
-    at_limit = ratio[stance] >= AT_LIMIT
-    peak = ratio.max(axis=0) if len(ratio) else np.zeros(len(limits))
-    return {
-        "stance_ticks": int(stance.sum()),
-        "joints": {n: {"peak_ratio": float(peak[j]), "at_limit_ticks": int(at_limit[:, j].sum())}
-                   for j, n in enumerate(g1.JOINT_NAMES)},
-        "groups": {grp: {"peak_ratio": float(peak[idx].max()),
-                         "at_limit_ticks": int(at_limit[:, idx].any(axis=1).sum())}
-                   for grp, idx in joint_groups().items()},
-    }
-
-
-def merge_torque_use(uses: list[dict]) -> dict:
-    """:func:`torque_use` over several episodes: peaks the largest, ticks summed."""
-    def merged(key: str) -> dict:
-        names = uses[0][key] if uses else {}
-        return {n: {"peak_ratio": max(u[key][n]["peak_ratio"] for u in uses),
-                    "at_limit_ticks": sum(u[key][n]["at_limit_ticks"] for u in uses)}
-                for n in names}
-
-    return {"stance_ticks": sum(u["stance_ticks"] for u in uses),
-            "joints": merged("joints"), "groups": merged("groups")}
-
-
-def settled_after_change(targets: list[float], ok: list[bool], after: int = 2) -> list[bool]:
-    """Per stride: completed and at least ``after`` strides after the last target change
-    (the start counts as one)."""
-    since, out = 0, []
-    for i, target in enumerate(targets):
-        since = 0 if i > 0 and target != targets[i - 1] else since + (i > 0)
-        out.append(ok[i] and since >= after)
-    return out
-
-
-def settling(errors: list[float], hold: int, tol: float = SETTLE_TOL) -> tuple[int | None,
-                                                                                 list[float]]:
-    """One hold's relative errors (NaN for a failed stride; fewer than ``hold`` when the
-    episode ended): ``(n, settled)``, the hold is within ``tol`` from its ``n``-th stride
-    (1-based) to its end, and those errors; ``(None, [])`` when it does not end so."""
-    if len(errors) < hold or not all(math.isfinite(e) for e in errors):
-        return None, []
-    k = len(errors)
-    while k > 0 and errors[k - 1] <= tol:
-        k -= 1
-    return (k + 1, errors[k:]) if k < len(errors) else (None, [])
-
-
 #: the agents that ran a stride in this process (see :func:`episode`)
 _WARM: set[str] = set()
 
 
 def episode(job: dict) -> dict:
     """One episode of ``job`` (agent, seed, strides, reset options, env keywords): its
-    per-stride info (:data:`STRIDE_KEYS`), the fields :func:`summarise` reads and its
+    per-stride info (:data:`STRIDE_KEYS`), the fields
+    :func:`~slip_gym.compare.humanoid_figures.episodes_summary` reads and its
     torque use (:func:`torque_use`)."""
     # in the worker process: gymnasium and the registration of the slip_gym envs
     import gymnasium as gym
@@ -262,7 +202,7 @@ def episode(job: dict) -> dict:
     sim = float(runner.t)
     env.close()
     ok = [i["status"] == "ok" for i in infos]
-    settled = settled_after_change([i["target_speed"] for i in infos], ok)
+    settled = strides_after_change([i["target_speed"] for i in infos], ok)
     rows = [{**{k: float(i[k]) for k in STRIDE_KEYS}, "status": i["status"]} for i in infos]
     return {
         "part": job["part"], "agent": job["agent"], "seed": job["seed"],
@@ -281,140 +221,6 @@ def episode(job: dict) -> dict:
         "sim_time": sim, "cpu_time": cpu, "rtf_cpu": sim / cpu if cpu > 0 else math.nan,
         "torques": torques,
     }
-
-
-def gaps(rows: list[dict]) -> list[float]:
-    """``next_apex_speed - slip_prediction`` [m/s] of the completed strides the template
-    predicts."""
-    return [r["next_apex_speed"] - r["slip_prediction"] for r in rows
-            if r["status"] == "ok" and math.isfinite(r["slip_prediction"])]
-
-
-def apex_heights(results: list[dict], h_star: float) -> dict[str, float]:
-    """Apex height range [m] of the completed strides and its largest deviation from
-    ``h_star``."""
-    z = [r["apex_height"] for res in results for r in res["rows"] if r["status"] == "ok"]
-    if not z:
-        return {"apex_height_min": math.nan, "apex_height_max": math.nan,
-                "apex_height_dev_max": math.nan}
-    return {"apex_height_min": min(z), "apex_height_max": max(z),
-            "apex_height_dev_max": max(abs(v - h_star) for v in z)}
-
-
-def median_abs(values: list[float]) -> float:
-    """The median of ``|values|`` (NaN for none)."""
-    return float(np.median(np.abs(values))) if values else math.nan
-
-
-def hold_bounds(n_targets: int, hold: int, lead: int | None = None) -> list[tuple[int, int]]:
-    """``(first, end)`` stride indices of each target's hold: the first target ``lead``
-    strides (default ``hold``), every later one ``hold``."""
-    lead = hold if lead is None else lead
-    return [(0, lead)] + [(lead + (b - 1) * hold, lead + b * hold) for b in range(1, n_targets)]
-
-
-def schedule_summary(res: dict, schedule: list[float], hold: int, h_star: float,
-                     lead: int | None = None) -> dict:
-    """Part 1 for one agent's schedule episode (part 7: its first hold ``lead`` strides
-    long)."""
-    rows = res["rows"]
-    holds, settled = [], []
-    for b, (target, (i, j)) in enumerate(zip(schedule, hold_bounds(len(schedule), hold,
-                                                                     lead), strict=True)):
-        block = rows[i:j]
-        errors = [r["tracking_error"] if r["status"] == "ok" else math.nan for r in block]
-        n, errs = settling(errors, j - i)
-        holds.append({"from": schedule[b - 1] if b else None, "to": target,
-                      "strides_to_settle": n,
-                      "settled_error_mean_pct": 100 * float(np.mean(errs)) if errs
-                      else math.nan})
-        settled += errs
-    base = summarise([res])
-    return {
-        "falls": base["falls"], "strides": res["strides"], "status": res["status"],
-        "flight_min_s": base["flight_min_s"], "holds": holds,
-        "settled_error_mean_pct": 100 * float(np.mean(settled)) if settled else math.nan,
-        **apex_heights([res], h_star), "gap_median": median_abs(gaps(rows)),
-        "peak_torque_ratio": base["peak_torque_ratio"], "qp_failures": base["qp_failures"],
-        "joint_limit_fallbacks": base["joint_limit_fallbacks"], "rtf_cpu": base["rtf_cpu"],
-    }
-
-
-def variants_summary(results: list[dict], schedule: list[float], hold: int,
-                     h_star: float) -> dict:
-    """Part 7 for one agent's variant episodes (each with its ``variant``: start offset
-    and first hold): falls, and per target change the strides to settle of every variant
-    (None: not settled) and how many settle within :data:`SETTLE_WITHIN`."""
-    per = [(r["variant"], schedule_summary(r, schedule, hold, h_star,
-                                           lead=r["variant"]["lead"])) for r in results]
-    changes = []
-    for b in range(1, len(schedule)):
-        ns = [s["holds"][b]["strides_to_settle"] for _, s in per]
-        changes.append({"from": schedule[b - 1], "to": schedule[b], "strides_to_settle": ns,
-                        "within": sum(n is not None and n <= SETTLE_WITHIN for n in ns),
-                        "of": len(ns)})
-    return {"variants": [v for v, _ in per], "falls": sum(s["falls"] for _, s in per),
-            "changes": changes}
-
-
-def default_summary(results: list[dict], h_star: float) -> dict:
-    """Part 3 for one agent's default episodes: :func:`summarise` plus short flights,
-    the gap and the apex heights."""
-    flights = [f for r in results for f in r["flights"]]
-    return {**summarise(results),
-            "flights_under_40ms": sum(f < 0.04 for f in flights),
-            "gap_median": median_abs([g for r in results for g in gaps(r["rows"])]),
-            **apex_heights(results, h_star)}
-
-
-def running_top(rows: list[dict], h_star: float,
-                tol: float = RUNNING_APEX_TOL) -> tuple[float, int | None, int]:
-    """The stretch's top speed: ``(speed [m/s], stride, n)`` over the first ``n``
-    strides that complete with their next apex within ``tol`` [m] of ``h_star`` (a
-    running apex); a collapsing stride that lands lower and faster ends the count.
-    ``(nan, None, 0)`` when the first stride is not one."""
-    n = 0
-    while (n < len(rows) and rows[n]["status"] == "ok"
-           and abs(rows[n]["apex_height"] - h_star) <= tol):
-        n += 1
-    if n == 0:
-        return math.nan, None, 0
-    speeds = [r["next_apex_speed"] for r in rows[:n]]
-    top = max(speeds)
-    return top, speeds.index(top) + 1, n
-
-
-def ramp_strides(v0: float, v_top: float, step: float, hold: int) -> int:
-    """Strides of the stretch: the policy's ramp from ``v0`` to ``v_top`` by ``step`` a
-    stride, then ``hold`` more."""
-    return math.ceil((v_top - v0) / step - 1e-9) + hold
-
-
-def write_atomically(path: Path, write: Callable[[Path], Any]) -> None:
-    """``write(tmp)`` into a temporary file beside ``path``, then replace ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def plain(value: Any) -> Any:
-    """``value`` as strict JSON: numpy to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [plain(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def plot_schedule(results: dict[str, dict], out: Path) -> None:
@@ -449,7 +255,8 @@ def plot_schedule(results: dict[str, dict], out: Path) -> None:
     bottom.set_ylabel("robot - template [m/s]")
     bottom.legend(fontsize=7)
     fig.tight_layout()
-    write_atomically(out, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
 
 
@@ -916,8 +723,7 @@ def main() -> None:
 
     figures = conservative(args) if args.conservative else measure_v2(args)
     if args.json is not None:
-        write_atomically(args.json, lambda tmp: tmp.write_text(
-            json.dumps(plain(figures), indent=1, default=float)))
+        atomic_write_text(args.json, json.dumps(strict_json(figures), indent=1, default=float))
         print(f"wrote {args.json}")
 
 

@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, iqm, stratified_bootstrap_ci
 
 __all__ = ["STEERING_METRICS", "Records", "agent_metrics", "episode_failures", "episode_scores",
-           "settle_strides", "steering_metrics"]
+           "settle", "settle_strides", "steering_metrics"]
 
 #: ``records[train_seed][eval_seed]``: per-stride arrays of one evaluation job.
 Records = list[list[dict[str, np.ndarray]]]
@@ -63,6 +64,32 @@ def episode_failures(records: Records, episodes: int) -> np.ndarray:
                 m = rec["episode"] == e
                 out[t, s, e] = (np.count_nonzero(rec["status"][m] != "ok"), m.sum())
     return out
+
+
+def settle(errors: Sequence[float], tolerance: float,
+           length: int | None = None) -> tuple[int | None, list[float]]:
+    """When the strides that held one target settle: the definition of "settled" the
+    humanoid benchmarks count their holds by.
+
+    ``errors`` are the relative tracking errors ``e`` of the segment's strides in order
+    (NaN or inf for a failed stride). The segment settles at stride ``n`` (1-based) when
+    that stride and every later one of the segment end within the band,
+    ``e <= tolerance`` (inclusive), and stride ``n - 1`` does not: the settling time of
+    a step response, counted in strides. Its settled error is the errors of strides
+    ``n`` on (their mean is what the docs report as the error once settled).
+
+    Returns ``(n, settled errors)``, or ``(None, [])`` when the segment does not settle:
+    its last stride is outside the band or failed, it is empty, or ``length`` (the
+    strides the segment was planned to last) is given and it is shorter (its episode
+    ended inside it).
+    """
+    values = [float(e) for e in errors]
+    if not values or (length is not None and len(values) < length):
+        return None, []
+    k = len(values)
+    while k > 0 and values[k - 1] <= tolerance:
+        k -= 1
+    return (k + 1, values[k:]) if k < len(values) else (None, [])
 
 
 def settle_strides(rec: dict[str, np.ndarray], tolerance: float) -> tuple[list[int], list[bool]]:
