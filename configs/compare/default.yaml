@@ -15,7 +15,7 @@ strides: 30
 target_hold: 5
 target_band: [3.8, 5.1]       # m/s, targets drawn uniformly
 start_speed_range: [4.0, 5.0] # m/s, first apex of each episode
-settle_tolerance: 0.02        # settled: every stride from then to the target change within 2 %
+settle_tolerance: 0.02        # within 2 % of the target counts as settled
 backend: process
 workers: 2
 artifacts: artifacts
