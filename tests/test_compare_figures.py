@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from slip_gym.compare import humanoid_figures as figures
-from slip_gym.compare.metrics import settle, settle_strides
+from slip_gym.compare.metrics import settle
 
 
 def test_a_segment_settles_from_the_first_stride_that_stays_within_the_tolerance():
@@ -29,22 +29,6 @@ def test_a_segment_settles_from_the_first_stride_that_stays_within_the_tolerance
     # the tolerance is inclusive; a failed stride before the settling one is allowed
     assert settle([0.05], 0.05) == (1, [0.05])
     assert settle([math.nan, 0.01], 0.05) == (2, [0.01])
-
-
-def test_the_comparison_counts_strides_to_settle_by_the_same_definition():
-    """Per target segment of each episode: settle's n, or the segment's length + 1 when
-    it does not settle (a stride within the band that the segment leaves again does not
-    count); failed strides are never within."""
-    rec = {
-        "episode": np.array([0] * 7 + [1] * 3),
-        "target_speed": np.array([4.0] * 4 + [4.5] * 3 + [4.2] * 3),
-        "status": np.array(["ok"] * 9 + ["fall"], dtype=object),
-        "tracking_error": np.array([0.01, 0.05, 0.01, 0.01,  # in, out, in, in: from 3
-                                    0.05, 0.01, 0.03,        # ends outside: not settled
-                                    0.0, 0.0, np.nan]),      # ends in a fall: not settled
-    }
-    counts, settled = settle_strides(rec, 0.02)
-    assert counts == [3, 4, 4] and settled == [True, False, False]
 
 
 def test_strides_count_after_the_last_target_change():

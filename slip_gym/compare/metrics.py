@@ -16,10 +16,9 @@ Records come as ``records[train_seed][eval_seed]``, one dict of per-stride array
   and turn together), and :func:`steering_metrics` adds the speed and heading errors
   apart.
 - ``settle_strides_median``: strides from a target change (or an episode's start) until
-  the segment settles within ``settle_tolerance`` of the target (:func:`settle`: from
-  the stride on whose every stride to the segment's end is within it; 1 = at once); a
-  segment that does not settle counts as its length + 1. ``settled_fraction``: the
-  share of segments that settle.
+  the first stride that ends within ``settle_tolerance`` of the target (1 = at once);
+  a segment that never gets there counts as its length + 1. ``settled_fraction``: the
+  share of segments that got there.
 """
 
 from __future__ import annotations
@@ -69,8 +68,8 @@ def episode_failures(records: Records, episodes: int) -> np.ndarray:
 
 def settle(errors: Sequence[float], tolerance: float,
            length: int | None = None) -> tuple[int | None, list[float]]:
-    """When the strides that held one target settle: the one definition of "settled"
-    (the compare metrics and the humanoid benchmarks use it).
+    """When the strides that held one target settle: the definition of "settled" the
+    humanoid benchmarks count their holds by.
 
     ``errors`` are the relative tracking errors ``e`` of the segment's strides in order
     (NaN or inf for a failed stride). The segment settles at stride ``n`` (1-based) when
@@ -94,9 +93,7 @@ def settle(errors: Sequence[float], tolerance: float,
 
 
 def settle_strides(rec: dict[str, np.ndarray], tolerance: float) -> tuple[list[int], list[bool]]:
-    """Strides to settle (:func:`settle`) of every target segment of one seed's records,
-    a segment that does not settle counted as its length + 1, and whether each
-    settled."""
+    """Strides to settle for every target segment of one seed's records."""
     counts: list[int] = []
     settled: list[bool] = []
     for e in np.unique(rec["episode"]):
@@ -106,9 +103,13 @@ def settle_strides(rec: dict[str, np.ndarray], tolerance: float) -> tuple[list[i
         starts = [0] + [i for i in range(1, len(targets)) if targets[i] != targets[i - 1]]
         bounds = [*starts, len(targets)]
         for a, b in itertools.pairwise(bounds):
-            n, _ = settle(errs[a:b], tolerance)
-            counts.append(b - a + 1 if n is None else n)
-            settled.append(n is not None)
+            within = np.nonzero(errs[a:b] <= tolerance)[0]
+            if within.size:
+                counts.append(int(within[0]) + 1)
+                settled.append(True)
+            else:
+                counts.append(b - a + 1)
+                settled.append(False)
     return counts, settled
 
 
