@@ -93,7 +93,11 @@ def settle(errors: Sequence[float], tolerance: float,
 
 
 def settle_strides(rec: dict[str, np.ndarray], tolerance: float) -> tuple[list[int], list[bool]]:
-    """Strides to settle for every target segment of one seed's records."""
+    """Strides to settle for every target segment of one seed's records: the comparison's
+    count, from the first stride within ``tolerance`` (a segment that enters the band
+    and leaves it again counts as settled here, not by :func:`settle`, the benchmarks'
+    definition; the comparison keeps its own so that its published tables stay as they
+    were)."""
     counts: list[int] = []
     settled: list[bool] = []
     for e in np.unique(rec["episode"]):
