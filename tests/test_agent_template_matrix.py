@@ -77,7 +77,9 @@ def test_every_agent_on_every_env_builds_for_its_template_or_is_refused(env_id, 
         statuses.append(info["status"])
         if terminated or truncated:
             obs, _ = env.reset()
-    if agents.algorithm_of(kind) == "deadbeat":  # the exact answer lands every stride
+    # on the template itself the exact answer lands every stride (a robot may still fall:
+    # HumanoidRun-v0's default episodes do)
+    if agents.algorithm_of(kind) == "deadbeat" and env_id.startswith("slip_gym/SlipReturnMap"):
         assert statuses == ["ok"] * 5, statuses
 
 
