@@ -476,6 +476,11 @@ def as_scalar(value: Any) -> float | None:
 _NUMBER_TYPES = frozenset({int, np.float16, np.float32, np.float64, np.longdouble, np.int8,
                            np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32,
                            np.uint64})
+#: The scalar types of the agents' fast path (Python and numpy floats).
+_FLOAT_TYPES = frozenset({float, np.float64, np.float32})
+#: The observation dtypes of ``predict``'s fast path (the envs' float32, and float64),
+#: compared by identity: hashing a dtype costs more than the whole query.
+_FLOAT32, _FLOAT64 = np.dtype(np.float32), np.dtype(np.float64)
 
 
 def speed_limit(params: SlipParams) -> float:
@@ -689,6 +694,12 @@ class AgentBase(ABC):
         ignored except by the PPO agents.
         """
         d = self.n_inputs
+        if (type(observation) is np.ndarray and observation.shape == (d,)
+                and (observation.dtype is _FLOAT32 or observation.dtype is _FLOAT64)):
+            # one observation of an env (float32): its values as Python floats, the same
+            # numbers the general path below passes on
+            out = self._act(*observation.tolist(), deterministic)
+            return np.array(out if type(out) is tuple else (out,), np.float32), state
         obs = as_real_array(observation, "observation")
         if obs.shape[-1:] != (d,) or obs.ndim not in (1, 2):
             raise ValueError(f"observation must have shape ({d},) or (n, {d}), got {obs.shape}")
@@ -791,6 +802,12 @@ class FootPlacementAgent(AgentBase):
         speed is not physical (:func:`physical_speeds`: NaN, infinite, negative or above
         :attr:`speed_max`; those entries are not passed on).
         """
+        # the query of an env loop, two physical speeds as Python or numpy floats, goes
+        # straight to _angle: the same floats scalar_or_array would pass it
+        if type(apex_speed) in _FLOAT_TYPES and type(target_speed) in _FLOAT_TYPES:
+            v, t = float(apex_speed), float(target_speed)
+            if 0.0 <= v <= self.speed_max and 0.0 <= t <= self.speed_max:
+                return self._angle(v, t)
         return scalar_or_array((apex_speed, target_speed), self._angle, self._angles, 1,
                                self.speed_max)
 

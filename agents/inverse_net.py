@@ -113,6 +113,14 @@ class InverseNetAgent(NetworkAgent, FootPlacementAgent):
     def _angle(self, apex_speed: float, target_speed: float) -> float:
         return self._compiled().one(apex_speed, target_speed)
 
+    def _bind_compiled(self) -> None:
+        # once trained, one query is the compiled pass itself, with no Python frame
+        # between the dispatch and C (before, _angle says the agent is not trained)
+        if self._net is None:
+            self.__dict__.pop("_angle", None)
+        else:
+            self._angle = self._net.one  # type: ignore[method-assign]
+
     def _angles(self, apex_speed: np.ndarray, target_speed: np.ndarray) -> np.ndarray:
         return self._compiled().many(np.column_stack([apex_speed, target_speed]))
 

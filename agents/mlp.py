@@ -196,6 +196,10 @@ class NetworkAgent:
     def weights(self, value: MlpWeights | None) -> None:
         self._weights = value
         self._net = None if value is None else CompiledMlp(value, *self._output_bounds())
+        self._bind_compiled()
+
+    def _bind_compiled(self) -> None:
+        """Called when the compiled pass changes (default: nothing)."""
 
     def _trained_weights(self) -> MlpWeights:
         if self._weights is None:

@@ -2,14 +2,17 @@
 2-20-50-20-1 network, timed in the same run for
 
 - ``C``: the compiled pass of :mod:`slip_gym.agents.mlp` (``one`` and ``many``) and an
-  ``inverse_net`` agent's ``touchdown_angle`` (which uses it);
+  ``inverse_net`` agent's ``touchdown_angle`` (which uses it) from Python floats and from
+  numpy float64 scalars, and its ``predict`` on one float32 observation (an env's);
 - ``numba``: the same loops compiled by numba (a single-query function of two floats,
   and a batch function), the alternative to a C extension;
 - ``numpy``: the layer equations as matrix products;
 - ``torch``: the float32 training model.
 
 Prints microseconds per query and each alternative's time as a multiple of the C
-pass's. Random weights (no training): the cost does not depend on their values.
+pass's. Random weights (no training): the cost does not depend on their values. Then the
+same three agent queries of a ``lookup_table`` agent against its compiled (numba)
+bilinear lookup.
 
     python benchmarks/bench_mlp.py [--queries 20000] [--batch 100000] [--repeats 5]
 """
@@ -26,6 +29,7 @@ import numba as nb
 import numpy as np
 
 from slip_gym import agents
+from slip_gym.agents.lookup_table import _lookup
 from slip_gym.agents.mlp import (
     CompiledMlp,
     MlpWeights,
@@ -123,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(1)
     x = rng.uniform(3.0, 5.2, (args.batch, 2))
     vs, ts = x[:args.queries, 0].tolist(), x[:args.queries, 1].tolist()
+    vs64, ts64 = list(x[:args.queries, 0]), list(x[:args.queries, 1])  # numpy float64
+    obs32 = [np.array(row, np.float32) for row in x[:args.queries]]
     nb_args = (w.x_mean, w.x_std, w.theta, w.sizes, float(w.y_mean), float(w.y_std))
 
     # the passes agree before they are timed
@@ -132,10 +138,19 @@ def main(argv: list[str] | None = None) -> int:
     _numba_many(x[:1000], *nb_args, out)
     np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12)
 
-    def singles(fn: Callable[[float, float], Any]) -> Callable[[], None]:
+    def singles(fn: Callable[[float, float], Any], a: list | None = None,
+                b: list | None = None) -> Callable[[], None]:
+        first, second = (vs, ts) if a is None else (a, b)
+
         def run() -> None:
-            for v, t in zip(vs, ts, strict=True):
+            for v, t in zip(first, second, strict=True):
                 fn(v, t)
+        return run
+
+    def observations(fn: Callable[[np.ndarray], Any]) -> Callable[[], None]:
+        def run() -> None:
+            for o in obs32:
+                fn(o)
         return run
 
     def torch_one(v: float, t: float) -> float:
@@ -147,6 +162,9 @@ def main(argv: list[str] | None = None) -> int:
     one = {
         "C one()": _best(singles(net.one), args.repeats) / n,
         "agent touchdown_angle (C)": _best(singles(agent.touchdown_angle), args.repeats) / n,
+        "  from numpy float64": _best(singles(agent.touchdown_angle, vs64, ts64),
+                                      args.repeats) / n,
+        "agent predict (float32 obs)": _best(observations(agent.predict), args.repeats) / n,
         "numba single-query": _best(singles(lambda v, t: _numba_one(v, t, *nb_args)),
                                     args.repeats) / n,
         "numpy (1-row batch)": _best(singles(lambda v, t: mlp_reference(w, np.array([[v, t]]))),
@@ -175,6 +193,22 @@ def main(argv: list[str] | None = None) -> int:
     print(f"a batch of {args.batch} rows (per row):")
     for name, sec in many.items():
         print(f"  {name:28s} {1e9 * sec:8.1f} ns   {sec / base:6.2f} x C")
+
+    table = agents.make("lookup_table")  # the 46 x 46 bilinear table of the human runner
+    lookup_args = table._args
+    assert table.touchdown_angle(vs[0], ts[0]) == _lookup(vs[0], ts[0], *lookup_args)
+    lookups = {
+        "compiled lookup": _best(singles(lambda v, t: _lookup(v, t, *lookup_args)),
+                                 args.repeats) / n,
+        "agent touchdown_angle": _best(singles(table.touchdown_angle), args.repeats) / n,
+        "  from numpy float64": _best(singles(table.touchdown_angle, vs64, ts64),
+                                      args.repeats) / n,
+        "agent predict (float32 obs)": _best(observations(table.predict), args.repeats) / n,
+    }
+    base = lookups["compiled lookup"]
+    print(f"one query of lookup_table (best of {args.repeats} x {n}):")
+    for name, sec in lookups.items():
+        print(f"  {name:28s} {1e6 * sec:8.3f} us   {sec / base:6.1f} x lookup")
     return 0
 
 
