@@ -697,9 +697,24 @@ class AgentBase(ABC):
         if (type(observation) is np.ndarray and observation.shape == (d,)
                 and (observation.dtype is _FLOAT32 or observation.dtype is _FLOAT64)):
             # one observation of an env (float32): its values as Python floats, the same
-            # numbers the general path below passes on
-            out = self._act(*observation.tolist(), deterministic)
-            return np.array(out if type(out) is tuple else (out,), np.float32), state
+            # numbers the general path below passes on; a deterministic action is every
+            # agent's touchdown answer (what _act gives for deterministic=True)
+            values = observation.tolist()
+            if not deterministic:
+                out = self._act(*values, deterministic)
+            elif d == 2:
+                v, t = values
+                # touchdown_angle's own fast path, inline: one Python frame less
+                out = (self._angle(v, t)  # type: ignore[attr-defined]
+                       if 0.0 <= v <= self.speed_max and 0.0 <= t <= self.speed_max
+                       else self.touchdown_angle(v, t))  # type: ignore[attr-defined]
+            else:
+                out = self.touchdown_action(*values)  # type: ignore[attr-defined]
+            if type(out) is tuple:
+                return np.array(out, _FLOAT32), state
+            action = np.empty(1, _FLOAT32)  # cheaper than np.array((out,), np.float32)
+            action[0] = out
+            return action, state
         obs = as_real_array(observation, "observation")
         if obs.shape[-1:] != (d,) or obs.ndim not in (1, 2):
             raise ValueError(f"observation must have shape ({d},) or (n, {d}), got {obs.shape}")

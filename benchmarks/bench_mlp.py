@@ -195,11 +195,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {name:28s} {1e9 * sec:8.1f} ns   {sec / base:6.2f} x C")
 
     table = agents.make("lookup_table")  # the 46 x 46 bilinear table of the human runner
-    lookup_args = table._args
-    assert table.touchdown_angle(vs[0], ts[0]) == _lookup(vs[0], ts[0], *lookup_args)
+    grid, v0, dv, t0, dt, nearest = table._args
+    assert table.touchdown_angle(vs[0], ts[0]) == _lookup(vs[0], ts[0], *table._args)
+
+    def compiled_lookups() -> None:  # the numba function called as it is, no wrapper
+        for v, t in zip(vs, ts, strict=True):
+            _lookup(v, t, grid, v0, dv, t0, dt, nearest)
+
     lookups = {
-        "compiled lookup": _best(singles(lambda v, t: _lookup(v, t, *lookup_args)),
-                                 args.repeats) / n,
+        "compiled lookup": _best(compiled_lookups, args.repeats) / n,
         "agent touchdown_angle": _best(singles(table.touchdown_angle), args.repeats) / n,
         "  from numpy float64": _best(singles(table.touchdown_angle, vs64, ts64),
                                       args.repeats) / n,
