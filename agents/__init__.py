@@ -32,7 +32,13 @@ from slip_gym.agents.base import (
 from slip_gym.config import SlipConfig, find_slip_config, load_energy_policy, load_slip_config
 from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
-from slip_gym.slip.template import Template, TemplateMismatchError
+from slip_gym.slip.template import (
+    EnergyTemplate,
+    PlanarTemplate,
+    SpatialTemplate,
+    Template,
+    TemplateMismatchError,
+)
 
 __all__ = [  # the registry and the interface re-exported from slip_gym.agents.base
     "AGENTS",
@@ -81,9 +87,9 @@ AGENTS: dict[str, str] = {
 ALGORITHMS: tuple[str, ...] = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert")
 #: Name suffix -> the template kind of the agents named with it.
 _SUFFIX_KIND = {"": "planar", "_energy": "energy", "_3d": "spatial"}
-_KIND_TITLE = {"planar": "the planar SLIP template", "energy":
-               "the energy-regulating SLIP template", "spatial":
-               "the spatial SLIP template (3D, steering)"}
+#: Template kind -> how messages name it (the templates' own titles).
+_KIND_TITLE = {cls.kind: f"the {cls.title}"
+               for cls in (PlanarTemplate, EnergyTemplate, SpatialTemplate)}
 
 
 def template_kind_of(name: str) -> str:
