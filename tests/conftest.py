@@ -40,22 +40,3 @@ def _tamper_zip(src, dst, marker):
 def tamper_ppo_zip():
     """``tamper_ppo_zip(src, dst, marker)``: a PPO zip that runs code if unpickled."""
     return _tamper_zip
-
-
-#: A PPO run that exercises training, checkpoints and saving in seconds.
-TINY_PPO = dict(total_timesteps=128, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,
-                eval_freq=10_000, checkpoint_freq=64, eval_pairs=20, eval_episodes=0,
-                net_arch=(8, 8))
-
-
-@pytest.fixture(scope="session")
-def ppo_dir(tmp_path_factory):
-    """A saved PPO agent trained with :data:`TINY_PPO` (with its checkpoints); tests copy
-    it before changing anything."""
-    from slip_gym import agents
-
-    out = tmp_path_factory.mktemp("ppo") / "agent"
-    agent = agents.make("ppo", **TINY_PPO)
-    agent.train(out, progress=False)
-    agent.save(out)
-    return out

@@ -9,12 +9,16 @@ import zipfile
 
 import numpy as np
 import pytest
-from conftest import TINY_PPO  # the tiny run behind the shared ppo_dir
 
 from slip_gym import agents
 from slip_gym.agents.base import METADATA_FILE
 from slip_gym.cli import main
 from slip_gym.config import load_slip_config
+
+TINY_PPO = dict(total_timesteps=128, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,
+                eval_freq=10_000, checkpoint_freq=64, eval_pairs=20, eval_episodes=0,
+                net_arch=(8, 8))
+
 
 #: what loading a damaged or edited agent raises (``AgentFileError``, a ValueError)
 AgentFileError = getattr(agents, "AgentFileError", ValueError)
@@ -35,6 +39,15 @@ def _edit_meta(directory, change, resign=False):
 def table_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("lookup") / "agent"
     agents.make("lookup_table", n_speed=6, n_target=6).save(out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def ppo_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ppo") / "agent"
+    agent = agents.make("ppo", **TINY_PPO)
+    agent.train(out, progress=False)
+    agent.save(out)
     return out
 
 

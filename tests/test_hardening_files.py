@@ -26,6 +26,11 @@ from slip_gym.cli import main
 #: what loading a trusted format-1 agent warns, once per load
 TRUSTED = pytest.mark.filterwarnings("ignore:.*format 1:UserWarning")
 
+TINY_PPO = dict(total_timesteps=128, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,
+                eval_freq=10_000, checkpoint_freq=64, eval_pairs=20, eval_episodes=0,
+                net_arch=(8, 8))
+
+
 class NotATensor:
     """Stored in a tampered ``policy.pth``: torch's weights-only loader refuses it."""
 
@@ -68,6 +73,15 @@ def saved(tmp_path_factory):
     agents.make("deadbeat").save(root / "deadbeat")
     agents.make("raibert").save(root / "raibert")
     return root
+
+
+@pytest.fixture(scope="module")
+def ppo_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ppo") / "agent"
+    agent = agents.make("ppo", **TINY_PPO)
+    agent.train(out, progress=False)
+    agent.save(out)
+    return out
 
 
 def _rewrite_zip(src: Path, dst: Path, member: str, data: bytes,
