@@ -92,7 +92,12 @@ from slip_gym.config import (
 from slip_gym.io import check_output_dir, staged_dir
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import as_real_array
-from slip_gym.slip.template import Template, TemplateMismatchError, make_template
+from slip_gym.slip.template import (
+    Template,
+    TemplateMismatchError,
+    make_template,
+    params_text,
+)
 
 __all__ = [
     "METADATA_FILE",
@@ -580,10 +585,6 @@ def env_template(env: Any) -> Template | None:
     return template if isinstance(template, Template) else None
 
 
-def _params_text(params: SlipParams) -> str:
-    return ", ".join(f"{k}={v:.10g}" for k, v in params.as_dict().items())
-
-
 class AgentBase(ABC):
     """What every agent shares: the SLIP it serves, its config, the params check and
     persistence. Subclasses set ``kind`` and ``config_class`` and, when they hold learned
@@ -628,8 +629,8 @@ class AgentBase(ABC):
         """Raise :class:`ParamsMismatchError` naming both parameter sets if they differ."""
         if params != self.params:
             raise ParamsMismatchError(
-                f"{self.kind} agent was built for SLIP parameters ({_params_text(self.params)}) "
-                f"but {where} uses ({_params_text(params)})"
+                f"{self.kind} agent was built for SLIP parameters ({params_text(self.params)}) "
+                f"but {where} uses ({params_text(params)})"
             )
 
     #: The kind of template the agent is built for
@@ -796,7 +797,7 @@ class AgentBase(ABC):
         return agent
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(params=({_params_text(self.params)}))"
+        return f"{type(self).__name__}(params=({params_text(self.params)}))"
 
 
 class FootPlacementAgent(AgentBase):

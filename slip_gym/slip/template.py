@@ -63,6 +63,7 @@ __all__ = [
     "Template",
     "TemplateMismatchError",
     "make_template",
+    "params_text",
 ]
 
 #: The template kinds, in the order the docs list them.
@@ -74,7 +75,8 @@ class TemplateMismatchError(ValueError):
     an env, or asked for by a caller, of another. The message names both."""
 
 
-def _params_text(params: SlipParams) -> str:
+def params_text(params: SlipParams) -> str:
+    """``mass=80, stiffness=20000, ...``: SLIP parameters for a message."""
     return ", ".join(f"{k}={v:.10g}" for k, v in params.as_dict().items())
 
 
@@ -160,7 +162,7 @@ class Template(ABC):
 
     def describe(self) -> str:
         """One line for messages: the title and the parameters."""
-        return f"the {self.title} ({_params_text(self.params)})"
+        return f"the {self.title} ({params_text(self.params)})"
 
     def check(self, other: Any, what: str, where: str) -> None:
         """Raise :class:`TemplateMismatchError` unless ``other`` is the same template:
@@ -229,7 +231,7 @@ class EnergyTemplate(Template):
                                      "speed_step": self.policy.speed_step}
 
     def describe(self) -> str:
-        return (f"the {self.title} ({_params_text(self.params)}; apex_height "
+        return (f"the {self.title} ({params_text(self.params)}; apex_height "
                 f"{self.policy.apex_height:g} m, speed_step {self.policy.speed_step:g} m/s)")
 
 
