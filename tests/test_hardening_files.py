@@ -395,6 +395,29 @@ def _slow_job(folder: str) -> None:
         Path(folder, "cleaned").touch()
 
 
+def _process_ended(pid: int, timeout: float = 10.0) -> bool:
+    """Whether process ``pid`` is gone or a zombie within ``timeout`` [s] (Linux's
+    /proc; elsewhere by whether a signal can still reach it)."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except FileNotFoundError:
+            return True
+        except OSError:  # no /proc
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                return True
+            state = "R"
+        if state in ("Z", "X"):
+            return True
+        time.sleep(0.05)
+    return False
+
+
 def test_ctrl_c_ends_the_process_pool_quietly(tmp_path, capfd):
     import signal
     import threading
@@ -421,6 +444,8 @@ def test_ctrl_c_ends_the_process_pool_quietly(tmp_path, capfd):
         time.sleep(0.5)
         threading.Thread(target=interrupt_once_started, daemon=True).start()
         executor.map(_slow_job, [str(tmp_path)])  # one while it works
-    assert not any(p.is_alive() for p in processes)  # ended on leaving the block
+    # ended on leaving the block: by the process table, since Process.is_alive() says
+    # True for a worker the pool's own thread has already reaped
+    assert all(_process_ended(p.pid) for p in processes), [p.pid for p in processes]
     assert (tmp_path / "cleaned").exists()  # the job's finally block ran
     assert "Traceback" not in capfd.readouterr().err

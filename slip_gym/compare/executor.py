@@ -55,8 +55,22 @@ class SerialExecutor(Executor):
         return out
 
 
+class _Terminated(SystemExit):
+    """SIGTERM in a pool worker: raised through the job, so its finally blocks run."""
+
+
 def _exit_on_terminate(signum: int, frame: Any) -> None:
-    raise SystemExit(128 + signum)  # a job's finally blocks run (temporary folders go)
+    raise _Terminated(128 + signum)  # a job's finally blocks run (temporary folders go)
+
+
+def _run_job(fn: Any, arg: Any) -> Any:
+    """``fn(arg)`` in a pool worker; ended by SIGTERM, the worker exits once the job's
+    finally blocks have run (the pool would otherwise catch the exit as the job's result
+    and keep the worker waiting for more)."""
+    try:
+        return fn(arg)
+    except _Terminated as ended:
+        os._exit(int(ended.code))
 
 
 def _init_worker(slots: Any = None) -> None:
@@ -102,7 +116,7 @@ class ProcessExecutor(Executor):
         # workers start on submit: started with SIGINT ignored, they ignore it from the
         # first instruction on (before their initializer runs)
         with _sigint_ignored():
-            futures = [self._pool.submit(fn, a) for a in args]
+            futures = [self._pool.submit(_run_job, fn, a) for a in args]
         if progress:
             for f in futures:
                 f.add_done_callback(lambda _f: progress(1))
@@ -126,9 +140,13 @@ class ProcessExecutor(Executor):
         for process in processes:
             process.terminate()
         for process in processes:
-            process.join(grace_seconds)
+            try:
+                process.join(grace_seconds)
+            except KeyboardInterrupt:  # Ctrl-C again: stop waiting, end it now
+                pass
             if process.is_alive():
                 process.kill()
+                process.join()
 
 
 @contextlib.contextmanager
