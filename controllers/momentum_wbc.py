@@ -223,6 +223,8 @@ class MomentumWbc:
                            np.zeros(3))
         self.com_active = True
         self.trunk_target = np.eye(3)
+        #: sole orientation targets (world frame rotation matrices): flat, yaw 0 by default
+        self.foot_rotation = {s: _EYE3 for s in g1.SIDES}
         self.trunk_yaw_free = False
         self.cam_target = np.zeros(3)
         self.force_target: dict[str, np.ndarray | None] = {s: None for s in g1.SIDES}
@@ -271,12 +273,18 @@ class MomentumWbc:
     def set_foot_target(self, side: str, position: np.ndarray,
                         velocity: np.ndarray | None = None,
                         acceleration: np.ndarray | None = None) -> None:
-        """Sole target [m, m/s, m/s^2], world frame; the sole is kept flat (yaw 0)."""
+        """Sole target [m, m/s, m/s^2], world frame; the sole is kept flat at the yaw of
+        :meth:`set_foot_rotation` (0 unless set)."""
         self.foot_target[side] = (
             np.asarray(position, float),
             np.zeros(3) if velocity is None else np.asarray(velocity, float),
             np.zeros(3) if acceleration is None else np.asarray(acceleration, float),
         )
+
+    def set_foot_rotation(self, side: str, rotation: np.ndarray) -> None:
+        """Sole orientation target (world frame rotation matrix) of ``side``, held by its
+        pose task in contact and in swing."""
+        self.foot_rotation[side] = np.asarray(rotation, float)
 
     def set_com_target(self, position: np.ndarray, velocity: np.ndarray | None = None,
                        acceleration: np.ndarray | None = None) -> None:
@@ -409,7 +417,7 @@ class MomentumWbc:
             J, bias, T = J_sole[side], bias_sole[side], T_sole[side]
             v_sole = J @ qd
             p_ref, v_ref, a_ref = self.foot_target[side]
-            e_rot = _rotation_error(_EYE3, T[:3, :3])
+            e_rot = _rotation_error(self.foot_rotation[side], T[:3, :3])
             kp = self.foot_kp[side]
             kd = 2.0 * math.sqrt(kp)
             if self.contact[side]:
