@@ -589,11 +589,12 @@ class G1Loop:
 
     # -- state ---------------------------------------------------------------------------
 
-    def place_initial_state(self, sole_height: float) -> None:
-        """Bent-leg posture, pelvis upright, soles ``sole_height`` [m] above the floor."""
+    def place_initial_state(self, sole_height: float, yaw: float = 0.0) -> None:
+        """Bent-leg posture, pelvis upright and turned by ``yaw`` [rad] about the vertical,
+        soles ``sole_height`` [m] above the floor."""
         robot = self.robot
         q = robot.state.q.copy()
-        q[:7] = [0, 0, 0, 0, 0, 0, 1]
+        q[:7] = [0, 0, 0, 0, 0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)]
         robot.state.q = q
         robot.state.qd = np.zeros(self.nv)
         for name, value in self.posture.items():

@@ -63,6 +63,7 @@ from slip_gym.controllers.g1_loop import (
 from slip_gym.controllers.slip_embedding import StanceReference, SwingTrajectory, time_to_height
 from slip_gym.robots import g1
 from slip_gym.slip import SlipParams, return_map
+from slip_gym.slip.return_map_3d import return_map_3d, wrap_angle
 from slip_gym.slip.return_map_energy import energy_return_map
 
 __all__ = [
@@ -127,6 +128,16 @@ class RunSettings:
     #: [deg], ``v`` the CoM's forward speed [m/s] of the latest swing plan
     trunk_pitch_deg: float = 0.0
     trunk_pitch_per_speed_deg: float = 0.0
+    #: steering: the gait plans in a frame turning with the run's heading, and the swing
+    #: sole is placed at the agent's leg azimuth from it (:meth:`RunGait.set_azimuth`)
+    steering: bool = False
+    #: steering: the lateral CoM speed [m/s] at an apex towards the coming stance sole
+    #: (the biped's sway) that the lateral placement keeps; it sets the step width
+    sway_speed: float = 0.12
+    #: heading feedback [-]: the heading change asked of the stance moves by this share
+    #: of what the robot missed against the template's (:meth:`RunGait.adapt_heading`)
+    heading_feedback_gain: float = 0.0
+    heading_feedback_max_deg: float = 5.0
 
     #: given in degrees as ``touchdown_angle_deg`` in a config (:func:`from_mapping`)
     angle_fields: ClassVar[tuple[str, ...]] = ("touchdown_angle",)
@@ -154,7 +165,8 @@ class RunSettings:
                      "touchdown_velocity_ratio", "stance_foot_kp",
                      "trailing_orientation_weight", "trailing_speed_ratio",
                      "min_flight", "liftoff_timeout", "liftoff_min_fraction",
-                     "template_feedback_gain",
+                     "template_feedback_gain", "sway_speed", "heading_feedback_gain",
+                     "heading_feedback_max_deg",
                      "template_feedback_max_deg", "touchdown_angle_gain", "energy_feedback_gain",
                      "energy_feedback_max"):
             value = getattr(self, name)
@@ -224,6 +236,12 @@ class Stride:
     #: controller's touchdown and lift-off of this stride
     angular_momentum_touchdown: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
     angular_momentum_liftoff: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    #: the commanded leg azimuth [rad] from the heading, positive to the left (steering)
+    azimuth: float = 0.0
+    #: the run's heading [rad], world yaw, at the apex the stride starts from and at the one
+    #: it ends at (steering; :meth:`RunGait.apex_heading`)
+    heading: float = math.nan
+    next_heading: float = math.nan
     complete: bool = False
     status: str = "running"
 
@@ -281,6 +299,16 @@ class RunGait(Gait):
         self._lateral_ref: np.ndarray | None = None
         self._t_event = 0.0
         self._stance: StanceReference | None = None
+        #: steering: the commanded leg azimuth [rad], and the heading change [rad] added
+        #: to the template's so that the robot's follow it (``heading_feedback_gain``)
+        self.azimuth = 0.0
+        self.heading_bias = 0.0
+        #: steering: the heading change [rad] the coming stance is placed for
+        self.planned_turn = 0.0
+        self.heading = 0.0
+        self._cs = (1.0, 0.0)
+        #: steering: the heading the run starts at [rad] (set before :meth:`attach`)
+        self.initial_heading = 0.0
 
     def in_flight(self) -> bool:
         return self.flight
@@ -295,10 +323,18 @@ class RunGait(Gait):
             self.initial_energy - 0.5 * p.mass * v0 * v0) / (p.mass * p.gravity)
         com_z = float(loop.robot.com_world()[2])  # CoM above the soles at the posture
         drop = max(apex_z - com_z, 0.0) + run.initial_drop
-        loop.place_initial_state(drop)
-        loop.data.qvel[0] = v0
-        # towards the first stance sole, as in the symmetric gait
-        loop.data.qvel[1] = _SIGN[run.first_side] * run.initial_lateral_speed
+        if run.steering:
+            self.set_heading(self.initial_heading)
+            loop.place_initial_state(drop, yaw=self.initial_heading)
+            # towards the first stance sole, as in the symmetric gait
+            vel = self._world(np.array([v0, _SIGN[run.first_side] * run.initial_lateral_speed,
+                                        0.0]))
+            loop.data.qvel[0], loop.data.qvel[1] = vel[0], vel[1]
+        else:
+            loop.place_initial_state(drop)
+            loop.data.qvel[0] = v0
+            # towards the first stance sole, as in the symmetric gait
+            loop.data.qvel[1] = _SIGN[run.first_side] * run.initial_lateral_speed
         loop.mujoco.mj_forward(loop.model, loop.data)
         q, qd = g1.mujoco_to_placo_state(loop.data.qpos, loop.data.qvel, loop.index,
                                          loop.nq, loop.nv)
@@ -320,6 +356,54 @@ class RunGait(Gait):
         trailing = _OTHER[self.td_side]
         self._plan_trailing(loop, trailing, loop.sole(trailing), np.zeros(3))
         self._plan_touchdown(loop, self.td_side, loop.sole(self.td_side), np.zeros(3))
+
+    # -- the heading frame (steering) ------------------------------------------------------
+
+    def set_heading(self, heading: float) -> None:
+        """The run's heading [rad] (world yaw): the frame the gait plans in."""
+        self.heading = float(heading)
+        self._cs = (math.cos(self.heading), math.sin(self.heading))
+
+    def _frame(self, x: np.ndarray) -> np.ndarray:
+        """A world vector in the heading frame (x forward, y to the left); without
+        steering ``x`` itself."""
+        if not self.settings.steering:
+            return x
+        c, s = self._cs
+        return np.array([c * x[0] + s * x[1], c * x[1] - s * x[0], x[2]])
+
+    def _world(self, x: np.ndarray) -> np.ndarray:
+        """A heading-frame vector in world axes; without steering ``x`` itself."""
+        if not self.settings.steering:
+            return x
+        c, s = self._cs
+        return np.array([c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]])
+
+    def _yaw_rotation(self, yaw: float | None = None) -> np.ndarray:
+        yaw = self.heading if yaw is None else yaw
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def apex_heading(self, velocity: np.ndarray, side: str) -> float:
+        """The run's heading [rad] at an apex with CoM ``velocity`` [m/s] before a
+        touchdown on ``side``: the velocity's yaw less the sway, a lateral speed of
+        ``sway_speed`` towards that side (which alternates from apex to apex)."""
+        vx, vy = float(velocity[0]), float(velocity[1])
+        speed = math.hypot(vx, vy)
+        sway = _SIGN[side] * self.settings.sway_speed / max(speed, 1e-6)
+        return math.atan2(vy, vx) - math.asin(min(max(sway, -0.5), 0.5))
+
+    def set_azimuth(self, loop: G1Loop, azimuth: float) -> None:
+        """The agent's leg azimuth [rad] from the heading, positive to the left (needs
+        ``steering``); in flight the swing sole is replanned."""
+        if not self.settings.steering:
+            raise ValueError("a leg azimuth needs a run config with steering: true")
+        if not (math.isfinite(azimuth) and abs(azimuth) < math.pi / 2):
+            raise ValueError(f"leg azimuth must be finite and within +-pi/2, got {azimuth!r}")
+        self.azimuth = float(azimuth)
+        if self.flight:
+            p, v, _ = self._swing_state(loop, self.td_side)
+            self._plan_touchdown(loop, self.td_side, p, v)
 
     # -- planning ------------------------------------------------------------------------
 
@@ -353,16 +437,19 @@ class RunGait(Gait):
         return math.sqrt(max(2.0 * kinetic, 0.0))
 
     def trunk_target(self) -> np.ndarray:
-        """The pelvis orientation target: pitched forward (about the world y axis) by
-        ``trunk_pitch_deg + trunk_pitch_per_speed_deg`` times :attr:`feedforward_speed`
-        [deg]; upright without them."""
+        """The pelvis orientation target: pitched forward (about the world y axis, with
+        steering the heading frame's) by ``trunk_pitch_deg + trunk_pitch_per_speed_deg``
+        times :attr:`feedforward_speed` [deg]; upright without them; with steering yawed
+        to the heading."""
         run = self.settings
         if run.trunk_pitch_deg == 0.0 and run.trunk_pitch_per_speed_deg == 0.0:
-            return np.eye(3)
+            return self._yaw_rotation() if run.steering else np.eye(3)
         pitch = math.radians(run.trunk_pitch_deg
                              + run.trunk_pitch_per_speed_deg * self.feedforward_speed)
         c, s = math.cos(pitch), math.sin(pitch)
-        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        rotation = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        # steering: pitched about the heading frame's y axis, yawed to the heading
+        return self._yaw_rotation() @ rotation if run.steering else rotation
 
     def template_bias(self, angle: float) -> float:
         """The :attr:`angle_bias` plus the feed-forward's template angle applied to the
@@ -397,14 +484,19 @@ class RunGait(Gait):
     def _plan_touchdown(self, loop: G1Loop, side: str, start: np.ndarray,
                         start_vel: np.ndarray) -> None:
         p, run = loop.config.slip, self.settings
-        com, v = loop.robot.com_world(), loop.com_velocity
+        com, v = self._frame(loop.robot.com_world()), self._frame(loop.com_velocity)
         self.feedforward_speed = float(v[0])  # the plan's speed: read by planned_angle
         T = self._flight_left(loop)
-        end = np.array([
-            com[0] + v[0] * T + p.rest_length * math.cos(self.planned_angle) - run.pivot_offset,
-            com[1] + v[1] * T + _SIGN[side] * run.lateral_offset + run.lateral_gain * v[1],
-            0.0,
-        ])
+        if run.steering:
+            end = self._world(self._steering_touchdown(loop, side, com, v, T))
+            loop.wbc.set_foot_rotation(side, self._yaw_rotation())
+        else:
+            end = np.array([
+                com[0] + v[0] * T + p.rest_length * math.cos(self.planned_angle)
+                - run.pivot_offset,
+                com[1] + v[1] * T + _SIGN[side] * run.lateral_offset + run.lateral_gain * v[1],
+                0.0,
+            ])
         vz_td = float(v[2]) - p.gravity * T
         self._swing[side] = SwingTrajectory(
             start=np.asarray(start, float), end=end, duration=T, clearance=0.0,
@@ -414,6 +506,38 @@ class RunGait(Gait):
         self._swing_t0[side] = loop.t
         weight = loop.wbc.gains.swing_weight
         loop.wbc.set_swing_weights(side, weight, weight)
+
+    def _steering_touchdown(self, loop: G1Loop, side: str, com: np.ndarray, v: np.ndarray,
+                            T: float) -> np.ndarray:
+        """The touchdown sole [m] in the heading frame (CoM ``com`` and velocity ``v``
+        there, touchdown in ``T`` [s]). Forward: the template's foot at the azimuth,
+        ``l0 cos(alpha) cos(psi)`` ahead of the CoM at touchdown. Sideways: where the
+        stance turns the velocity by the template's heading change for the agent's action,
+        ``dtheta = f_theta(v, alpha, psi)`` (plus :attr:`heading_bias`), and leaves the
+        sway towards the next sole: the lift-off lateral speed the template's stance from
+        the predicted touchdown gives, ``v_y' = P (y_td - y_s) + Q v_y`` (the lateral
+        equation ``y'' = (z'' + g)(y - y_s) / z`` along its sagittal motion), is set to
+        ``v' sin(dtheta) - s u cos(dtheta)`` (``u`` the ``sway_speed``, ``s`` the side's
+        sign, ``v'`` the template's next apex speed)."""
+        p, run = loop.config.slip, self.settings
+        alpha = self.planned_angle
+        reach = p.rest_length * math.cos(alpha)
+        x_sole = com[0] + v[0] * T + reach * math.cos(self.azimuth) - run.pivot_offset
+        com_td = np.array([com[0] + v[0] * T, 0.0, p.rest_length * math.sin(alpha)])
+        vel_td = np.array([v[0], 0.0, min(float(v[2]) - p.gravity * T, -1e-3)])
+        stance = StanceReference.from_touchdown(
+            np.array([x_sole + run.pivot_offset, 0.0, 0.0]), com_td, vel_td, p,
+            regulation=run.energy_regulation, energy=self.stance_energy(p))
+        P = float(_lateral_reference(stance, 1.0, 0.0, 0.0, p.gravity)[-1, 1])
+        Q = float(_lateral_reference(stance, 0.0, 1.0, 0.0, p.gravity)[-1, 1])
+        speed, turn = return_map_3d(max(float(v[0]), 1e-3), self.angle, self.azimuth, p)[:2]
+        if not (math.isfinite(speed) and math.isfinite(turn)):
+            speed, turn = float(v[0]), 0.0  # a failing template stride: keep the heading
+        turn += self.heading_bias
+        self.planned_turn = turn
+        want = speed * math.sin(turn) - _SIGN[side] * run.sway_speed * math.cos(turn)
+        y_td = com[1] + v[1] * T
+        return np.array([x_sole, y_td - (want - Q * float(v[1])) / P, 0.0])
 
     def _plan_trailing(self, loop: G1Loop, side: str, start: np.ndarray,
                        start_vel: np.ndarray, end_x: float | None = None,
@@ -426,19 +550,22 @@ class RunGait(Gait):
         a quintic to ``end_x`` (under the CoM at the template's lift-off) in ``duration``,
         arriving at the CoM's speed."""
         run = self.settings
-        com, v = loop.robot.com_world(), loop.com_velocity
+        com, v = self._frame(loop.robot.com_world()), self._frame(loop.com_velocity)
         speed = float(v[0])
         if end_x is None:
             duration = run.lift_time
             speed *= run.trailing_speed_ratio
-            end_x = float(start[0]) + speed * duration
+            end_x = float(self._frame(start)[0]) + speed * duration
         duration = max(float(duration), 0.03)
-        end = np.array([end_x, com[1] + _SIGN[side] * run.lateral_offset, run.swing_height])
+        end = self._world(np.array([end_x, com[1] + _SIGN[side] * run.lateral_offset,
+                                    run.swing_height]))
         self._swing[side] = SwingTrajectory(
             start=np.asarray(start, float), end=end, duration=duration,
             clearance=run.clearance, start_velocity=np.asarray(start_vel, float),
-            end_velocity=np.array([speed, 0.0, 0.0]),
+            end_velocity=self._world(np.array([speed, 0.0, 0.0])),
         )
+        if run.steering:
+            loop.wbc.set_foot_rotation(side, self._yaw_rotation())
         self._swing_t0[side] = loop.t
         # a trailing sole need not stay flat; the touchdown sole must
         loop.wbc.set_swing_weights(side, loop.wbc.gains.swing_weight,
@@ -465,15 +592,20 @@ class RunGait(Gait):
         side = self.td_side
         sole = loop.sole(side)
         sole[2] = 0.0
-        com, v = loop.robot.com_world(), loop.com_velocity.copy()
-        foot = np.array([sole[0] + run.pivot_offset, com[1], 0.0])
+        com, v = self._frame(loop.robot.com_world()), self._frame(loop.com_velocity.copy())
+        sole_f = self._frame(sole)
+        foot = np.array([sole_f[0] + run.pivot_offset, com[1], 0.0])
         self._stance = StanceReference.from_touchdown(
             foot, com, np.array([v[0], 0.0, min(float(v[2]), -1e-3)]), p,
             regulation=run.energy_regulation, energy=self.stance_energy(p),
         )
         self._lateral_ref = _lateral_reference(self._stance, float(com[1]), float(v[1]),
-                                               float(sole[1]), p.gravity)
+                                               float(sole_f[1]), p.gravity)
         loop.sole_hold[side] = sole
+        if run.steering:
+            # the stance sole holds the yaw it landed with
+            R = loop.robot.get_T_world_frame(g1.SOLE_FRAMES[side])[:3, :3]
+            loop.wbc.set_foot_rotation(side, self._yaw_rotation(math.atan2(R[1, 0], R[0, 0])))
         self.stance_side = side
         loop.wbc.set_contact(side, True)
         loop.wbc.set_foot_kp(side, run.stance_foot_kp)
@@ -494,9 +626,9 @@ class RunGait(Gait):
 
     def _lifting_off(self, loop: G1Loop, com: np.ndarray, since: float) -> bool:
         stance = self._stance
-        r = com - stance.foot
+        r = self._frame(com) - stance.foot
         r[1] = 0.0
-        extending = float(r @ loop.com_velocity) > 0.0
+        extending = float(r @ self._frame(loop.com_velocity)) > 0.0
         reached = float(np.linalg.norm(r)) >= stance.liftoff_length
         if since >= self.settings.liftoff_min_fraction * stance.duration and reached \
                 and extending:
@@ -542,9 +674,9 @@ class RunGait(Gait):
         else:
             p_ref, v_ref, a_ref = self._stance.sample(since)
             y, vy, ay = _sample_lateral(self._lateral_ref, self._stance, since)
-            p_ref = np.array([p_ref[0], y, p_ref[2]])
-            v_ref = np.array([v_ref[0], vy, v_ref[2]])
-            a_ref = np.array([a_ref[0], ay, a_ref[2]])
+            p_ref = self._world(np.array([p_ref[0], y, p_ref[2]]))
+            v_ref = self._world(np.array([v_ref[0], vy, v_ref[2]]))
+            a_ref = self._world(np.array([a_ref[0], ay, a_ref[2]]))
             ref = p_ref
             wbc.set_com_target(p_ref, v_ref, a_ref)
             wbc.set_foot_target(self.stance_side, loop.sole_hold[self.stance_side])
@@ -644,7 +776,9 @@ class RunGait(Gait):
             return  # at a bound the agent cannot follow: the bias would only wind up
         v, a, d = stride.apex_speed, stride.touchdown_angle, math.radians(0.5)
         speeds, angles = np.array([v, v, v]), np.array([a, a - d, a + d])
-        if self.energy_target is None:
+        if self.settings.steering:
+            pred, lo, hi = return_map_3d(speeds, angles, np.full(3, stride.azimuth), params)[0]
+        elif self.energy_target is None:
             pred, lo, hi = return_map(speeds, angles, params)[0]
         else:
             # the energy-regulating template from the stride's apex energy to its E'
@@ -658,6 +792,29 @@ class RunGait(Gait):
         self._template_steps.append(gain * (pred - stride.next_apex_speed) / slope)
         step = sum(self._template_steps) / len(self._template_steps)
         self.angle_bias = min(max(self.angle_bias + step, -limit), limit)
+
+    def adapt_heading(self, stride: Stride, params: SlipParams) -> None:
+        """Heading feedback after a completed stride (steering, ``heading_feedback_gain``
+        ``K``): with ``dtheta`` the template's heading change for the stride's apex speed
+        and commanded action and ``dtheta_robot`` the robot's (the change of
+        :attr:`heading`), ``heading_bias <- clip(heading_bias + K (dtheta -
+        dtheta_robot), +-heading_feedback_max_deg)``."""
+        gain = self.settings.heading_feedback_gain
+        if gain <= 0.0 or not stride.complete:
+            return
+        turn = return_map_3d(stride.apex_speed, stride.touchdown_angle, stride.azimuth,
+                             params)[1]
+        if not math.isfinite(turn):
+            return
+        measured = float(wrap_angle(stride.next_heading - stride.heading))
+        limit = math.radians(self.settings.heading_feedback_max_deg)
+        step = gain * (turn - measured)
+        self.heading_bias = min(max(self.heading_bias + step, -limit), limit)
+
+    def next_heading(self, loop: G1Loop) -> float:
+        """The run's heading [rad] at the apex now (steering): :meth:`apex_heading` before
+        the coming touchdown."""
+        return self.apex_heading(loop.com_velocity, self.td_side)
 
 
 class G1Runner(G1Loop):
@@ -674,9 +831,13 @@ class G1Runner(G1Loop):
 
     def __init__(self, config: RunConfig, initial_speed: float | None = None,
                  initial_energy: float | None = None,
-                 controller: str | Controller | None = None) -> None:
-        super().__init__(config.humanoid, RunGait(config.run, initial_speed, initial_energy),
-                         controller)
+                 controller: str | Controller | None = None,
+                 initial_heading: float = 0.0) -> None:
+        gait = RunGait(config.run, initial_speed, initial_energy)
+        if initial_heading != 0.0 and not config.run.steering:
+            raise ValueError("an initial heading needs a run config with steering: true")
+        gait.initial_heading = float(initial_heading)
+        super().__init__(config.humanoid, gait, controller)
 
     @property
     def strides(self) -> list[Stride]:
@@ -716,25 +877,36 @@ class G1Runner(G1Loop):
         return self.gait.at_apex(self)
 
     def apex_state(self) -> tuple[float, float]:
-        """``(forward CoM speed [m/s], CoM height [m])`` now."""
-        return float(self.com_velocity[0]), float(self.robot.com_world()[2])
+        """``(forward CoM speed [m/s], CoM height [m])`` now; forward along the heading
+        with steering."""
+        return (float(self.gait._frame(self.com_velocity)[0]),
+                float(self.robot.com_world()[2]))
+
+    def set_azimuth(self, azimuth: float) -> None:
+        """The agent's leg azimuth [rad] for the coming touchdown (steering)."""
+        self.gait.set_azimuth(self, azimuth)
 
     def run_stride(self, angle: float | None = None, max_seconds: float = 2.0,
                    frame_callback: Any = None, fps: float = 30.0,
-                   energy: float | None = None) -> Stride:
+                   energy: float | None = None, azimuth: float | None = None) -> Stride:
         """From an apex: set ``angle`` [rad] (else keep the current one), simulate to the
         next apex (or a fall, or ``max_seconds``) and return the stride's figures.
         ``energy`` [J]: what the stance regulates to (``regulation: push`` or ``bottom``;
-        None: the template's ``E``)."""
+        None: the template's ``E``). ``azimuth`` [rad]: the leg azimuth (steering; else
+        keep the current one)."""
         gait = self.gait
         if energy is not None and not (math.isfinite(energy) and energy > 0.0):
             raise ValueError(f"energy must be finite and > 0 [J], got {energy!r}")
         gait.energy_target = None if energy is None else float(energy)
+        if azimuth is not None:
+            gait.set_azimuth(self, azimuth)
         if angle is not None:
             self.set_touchdown_angle(angle)
         gait.apex_seen = True
         v, z = self.apex_state()
         stride = Stride(v, z, gait.angle, gait.td_side, self.t)
+        if gait.settings.steering:
+            stride.azimuth, stride.heading = gait.azimuth, gait.heading
         index = len(gait.strides)
         for k, delay, impulse in gait.pushes:
             if k == index:
@@ -754,10 +926,15 @@ class G1Runner(G1Loop):
                 self.log.fell = True
                 break
             if gait.at_apex(self) and not math.isnan(stride.t_liftoff):
+                if gait.settings.steering:
+                    stride.next_heading = gait.next_heading(self)
+                    gait.set_heading(stride.next_heading)
                 stride.next_apex_speed, stride.next_apex_height = self.apex_state()
                 stride.complete = True
                 stride.status = "ok"
                 gait.adapt(stride, self.config.slip)
+                if gait.settings.steering:
+                    gait.adapt_heading(stride, self.config.slip)
                 break
         else:
             stride.status = "timeout"

@@ -76,6 +76,19 @@ DIGESTS = {
 }
 
 
+#: fields of the hashed dataclasses added after the digests were recorded (the steering
+#: fields of ``Stride``): hashed only where a version sets them off their defaults
+_LATER_FIELDS = frozenset({"azimuth", "heading", "next_heading"})
+
+
+def _at_default(value: Any, f: dataclasses.Field) -> bool:
+    x = getattr(value, f.name)
+    default = f.default
+    if isinstance(x, float) and isinstance(default, float) and math.isnan(default):
+        return math.isnan(x)
+    return x == default
+
+
 def _feed(h: Any, value: Any) -> None:
     """Add ``value`` to the hash ``h`` with its type and shape (NaN in one form)."""
     if value is None:
@@ -105,6 +118,8 @@ def _feed(h: Any, value: Any) -> None:
             _feed(h, item)
     elif dataclasses.is_dataclass(value):
         for f in dataclasses.fields(value):
+            if f.name in _LATER_FIELDS and _at_default(value, f):
+                continue  # a field added after the digests, as the versions leave it
             _feed(h, f.name)
             _feed(h, getattr(value, f.name))
     else:

@@ -52,24 +52,21 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium import spaces
 
 from slip_gym.config import SlipConfig
 from slip_gym.envs.stride_task import (
     INFO_DOCS,
     Doc,
+    SpatialStrideTask,
     TemplateStrideEnv,
     apex_speed_arg,
     check_options,
     check_seed,
-    float32_angle_max,
     number_arg,
-    real_action,
     shared_info,
     task_config,
 )
 from slip_gym.render import render_stride_3d
-from slip_gym.slip import dynamics_3d as _dyn3
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map_3d import stride_3d, wrap_angle
 
@@ -89,7 +86,7 @@ def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
     return float(out) if np.ndim(out) == 0 else out
 
 
-class SlipReturnMap3DEnv(TemplateStrideEnv):
+class SlipReturnMap3DEnv(SpatialStrideTask, TemplateStrideEnv):
     """Spatial SLIP return-map environment (see the module docstring).
 
     Args:
@@ -109,18 +106,7 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
 
     REACHABLE_SAMPLES = 32
     MIN_REACHABLE_SAMPLES = 1
-    template_kind: ClassVar[str] = "spatial"
 
-    OBSERVATION_DOC = (
-        ("apex_speed", Doc("m/s", "horizontal speed at the flight apex")),
-        ("target_speed", Doc("m/s", "the speed `v*` the next apex should have")),
-        ("target_heading_change", Doc("rad", "the heading change `dtheta*` the stride "
-                                             "should make, counter-clockwise from above")),
-    )
-    ACTION_DOC = (
-        ("touchdown_angle", Doc("rad", "leg angle from the horizontal ground at touchdown")),
-        ("azimuth", Doc("rad", "leg azimuth from the apex velocity, positive to the left")),
-    )
     _HEADING = Doc("rad", "world heading of the apex velocity, counter-clockwise from above "
                           "(reset: the start heading)")
     _POSITION = Doc("m", "world horizontal position `(x, y)` of the apex the observation "
@@ -178,85 +164,6 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
                      speed_range: Any) -> SlipConfig:
         return task_config(params, angle_min, angle_max, speed_range, self._azimuth_max)
 
-    def _init_spaces(self, cfg: SlipConfig) -> tuple[float, float]:
-        v_high = np.nextafter(np.float32(cfg.params.max_apex_speed), np.float32(np.inf))
-        pi32 = np.float32(math.pi)
-        self.observation_space = spaces.Box(
-            low=np.array([0.0, 0.0, -pi32], np.float32),
-            high=np.array([v_high, v_high, pi32], np.float32), dtype=np.float32,
-        )
-        self.action_space = spaces.Box(
-            low=np.array([cfg.angle_min, -cfg.azimuth_max], np.float32),
-            high=np.array([float32_angle_max(cfg.angle_max), cfg.azimuth_max], np.float32),
-            dtype=np.float32,
-        )
-        self._lo = self.action_space.low.astype(np.float64)
-        self._hi = self.action_space.high.astype(np.float64)
-        self._apex_speed = math.nan
-        self._heading = 0.0
-        self._position = np.zeros(2)
-        self._target = (math.nan, math.nan)
-        # the stride rate is that of psi = 0, where the spatial stride is the planar one
-        return float(self._lo[0]), float(self._hi[0])
-
-    # -- schedule -----------------------------------------------------------------------
-
-    def reachable_targets(self, speed: float, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """``n`` actions drawn uniformly from the action box (``np_random``) and the
-        ``(n, 2)`` array of the (v', dtheta) they reach from ``speed`` (NaN rows where
-        the stride fails)."""
-        actions = self.np_random.uniform(self._lo, self._hi, size=(n, 2))
-        v_next = np.empty(n)
-        dtheta = np.empty(n)
-        codes = np.empty(n, np.int8)
-        _dyn3.return_map_3d_batch(np.full(n, float(speed)), actions[:, 0].copy(),
-                                  actions[:, 1].copy(), *self._args, v_next, dtheta, codes)
-        return actions, np.column_stack([v_next, dtheta])
-
-    def _draw_target(self, speed: float) -> tuple[float, float]:
-        _actions, reach = self.reachable_targets(speed, self.reachable_samples)
-        band_lo, band_hi = self.target_band
-        ok = np.isfinite(reach[:, 0])
-        inside = ok & (reach[:, 0] >= band_lo) & (reach[:, 0] <= band_hi)
-        if inside.any():
-            v, d = reach[np.flatnonzero(inside)[0]]
-            return float(v), float(d)
-        if ok.any():
-            gap = np.where(ok, np.maximum(band_lo - reach[:, 0], reach[:, 0] - band_hi), np.inf)
-            v, d = reach[int(np.argmin(gap))]
-            return float(v), float(d)
-        return float(min(max(speed, band_lo), band_hi)), 0.0
-
-    def _new_target(self, speed: float) -> tuple[float, float]:
-        return self._draw_target(speed)
-
-    # -- gymnasium API ------------------------------------------------------------------
-
-    def _obs(self) -> np.ndarray:
-        return np.array([self._apex_speed, *self._target], dtype=np.float32)
-
-    def _parse_schedule(self, schedule: Any) -> list[tuple[float, float]]:
-        """``options['target_schedule']``: non-empty ``(speed, heading_change)`` pairs."""
-        name = "options['target_schedule']"
-        v_max = self.slip_params.max_apex_speed
-        try:
-            if isinstance(schedule, str | bytes | dict):
-                raise TypeError
-            arr = np.asarray(schedule, dtype=np.float64)
-        except (TypeError, ValueError, OverflowError):
-            raise TypeError(f"{name} must be a sequence of (speed, heading_change) pairs, got "
-                            f"{schedule!r:.80}") from None
-        if arr.size == 0 or arr.size % 2 or not (
-            np.all(np.isfinite(arr)) and np.all(arr.reshape(-1, 2)[:, 0] > 0.0)
-            and np.all(arr.reshape(-1, 2)[:, 0] <= v_max)
-            and np.all(np.abs(arr.reshape(-1, 2)[:, 1]) <= math.pi)
-        ):
-            raise ValueError(
-                f"{name} must be non-empty (speed, heading_change) pairs with speeds in "
-                f"(0, {v_max:.6g}] and |heading_change| <= pi, got {schedule!r:.80}"
-            )
-        return [(float(v), float(d)) for v, d in arr.reshape(-1, 2)]
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -295,25 +202,11 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         }
         return self._obs(), info
 
-    def _parse_action(self, action: Any) -> tuple[float, float]:
-        a = real_action(action, "[touchdown_angle, azimuth] [rad]").reshape(-1)
-        if a.size != 2:
-            raise ValueError(
-                f"action must hold [touchdown_angle, azimuth], got shape {np.shape(action)}"
-            )
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()!r}")
-        return float(a[0]), float(a[1])
-
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if math.isnan(self._apex_speed):
             raise RuntimeError("call reset() before step()")
         self._check_not_ended()
-        angle, azimuth = self._parse_action(action)
-        lo, hi = self._lo, self._hi
-        clipped = not (lo[0] <= angle <= hi[0] and lo[1] <= azimuth <= hi[1])
-        angle = min(max(angle, self._lo[0]), self._hi[0])
-        azimuth = min(max(azimuth, self._lo[1]), self._hi[1])
+        angle, azimuth, clipped = self._clip_action(action)
 
         v = self._apex_speed
         target_speed, target_turn = self._target
