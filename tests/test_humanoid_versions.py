@@ -33,7 +33,7 @@ import slip_gym  # noqa: F401  (registers the envs)
 from slip_gym.config import CONFIG_DIR
 from slip_gym.controllers.momentum_wbc import MomentumWbc
 from slip_gym.controllers.placo_wbc import PlacoWbc
-from slip_gym.envs.humanoid_run import VERSIONS, HumanoidRunEnv
+from slip_gym.envs.humanoid_run import STEER_VERSIONS, VERSIONS, HumanoidRunEnv
 from slip_gym.slip.return_map import return_map_codes
 
 STRIDES = 4
@@ -198,8 +198,17 @@ def test_one_env_class_the_versions_are_configurations():
         assert type(env) is HumanoidRunEnv and env.version is version
         assert env.PARAMS == version.params
         assert (env.policy is not None) == (version.template == "energy")
+    for key, version in STEER_VERSIONS.items():
+        spec = gym.spec(f"slip_gym/HumanoidSteer-{key}")
+        assert spec.entry_point == "slip_gym.envs.humanoid_run:HumanoidRunEnv"
+        assert spec.kwargs == {"version": f"steer-{key}"}
+        env = gym.make(f"slip_gym/HumanoidSteer-{key}").unwrapped
+        assert type(env) is HumanoidRunEnv and env.version is version
+        assert env.template.kind == "spatial" and env.PARAMS == version.params
     assert HumanoidRunEnv.__subclasses__() == []
-    assert [b.__name__ for b in HumanoidRunEnv.__bases__] == ["PlanarStrideTask", "Env"]
+    # the template's task pieces: planar (and energy) or spatial, picked by the version
+    assert [b.__name__ for b in HumanoidRunEnv.__bases__] == [
+        "PlanarStrideTask", "SpatialStrideTask", "Env"]
 
 
 def test_a_version_is_composed_of_its_parts(tmp_path):

@@ -1,5 +1,5 @@
-"""``slip_gym/HumanoidRun-v0``, ``-v1`` and ``-v2``: the G1 humanoid running, one step per
-stride, three configurations of one env.
+"""``slip_gym/HumanoidRun-v0``, ``-v1``, ``-v2`` and ``slip_gym/HumanoidSteer-v0``: the G1
+humanoid running (and turning), one step per stride, four configurations of one env.
 
 One step is one stride of the robot, flight apex to flight apex, simulated by the 1 kHz
 MuJoCo + whole-body-QP loop of :class:`controllers.running.G1Runner` (flight, touchdown,
@@ -134,7 +134,40 @@ Both offscreen modes use MuJoCo's renderer, a camera tracking the pelvis; on a L
 machine without a display and without ``MUJOCO_GL``, the env sets it to the first of
 EGL and OSMesa that opens (:func:`slip_gym.humanoid_media.select_gl_backend`).
 
+Steering (``HumanoidSteer-v0``, the ``spatial`` template: the 3D SLIP with steering of
+the SLIP set ``g1_steer``, conservative at its energy, which each stance regulates to).
+The agent sees ``[apex_speed, target_speed, target_heading_change]`` (m/s, m/s, rad; the
+CoM's speed along the run's heading measured on the robot) and answers
+``[touchdown_angle, azimuth]`` (rad), exactly as on ``SlipReturnMap3D-v0``, so every
+agent of the spatial template plugs in. The gait plans in a frame turning with the
+run's heading (``steering: true`` in the run config,
+:class:`~slip_gym.controllers.running.RunGait`): the swing sole lands ``l0 cos(alpha)
+cos(psi)`` ahead of the CoM and sideways where the template's stance from the predicted
+touchdown turns the velocity by the template's heading change for the action
+(``heading_change_prediction``) while keeping the biped's sway; the soles and the
+pelvis yaw to the heading; the QP regulates the yaw angular momentum and weighs the
+soles' yaw moments. The heading is the apex velocity's yaw less the sway, the lateral
+speed ``sway_speed`` of the run config towards the coming stance sole. Reward, as on
+``SlipReturnMap3D-v0``: ``reward_tracking = -|v'_h - v*_h| / v*`` (``v'_h = v' (cos
+dtheta, sin dtheta)`` the next apex velocity in the frame of the current heading,
+``v*_h`` the target's), ``reward_failure`` as above. Targets ``(v*, dtheta*)`` are drawn
+every ``target_hold_strides`` strides from what the template reaches from the measured
+apex with an action drawn from the action box
+(:class:`~slip_gym.envs.stride_task.SpatialStrideTask`); ``reset(options=...)`` takes
+``apex_speed`` (else uniform in ``speed_range``), ``heading`` [rad] (the start heading),
+``target_schedule`` (``(speed, heading_change)`` pairs, one per stride, the last one
+held) and ``pushes``. ``info`` has every key above that a stride of the robot makes and
+those of ``SlipReturnMap3D-v0`` (``heading_change``, ``target_heading_change``,
+``heading``, ``apex_position``, ``foot_position``, ``velocity_error``, ...; radians and
+metres), the CoM position and the yaw angular momentum at touchdown and lift-off.
+
 Version history:
+
+* HumanoidSteer-v0: the G1 turning while it runs: v2's controller in a heading frame
+  (``configs/humanoid/g1_steer.yaml``) on the spatial template of ``g1_steer``; the
+  stance sole's roll moment weighs less and the roll angular momentum more than on v2
+  (the CoM's lateral motion, which the heading change is, follows the template's to
+  0.01 m/s instead of 0.06).
 
 * v2: the G1 changing speed at constant apex height: v1's controller on the energy
   template of the SLIP set ``g1_v2`` (0.5-1.5 m/s, speed changes of up to 0.3 m/s a
@@ -170,10 +203,13 @@ import numpy as np
 from slip_gym.config import CONFIG_DIR, load_energy_policy, load_slip_config
 from slip_gym.controllers.g1_loop import CONTROLLERS, config_controller
 from slip_gym.controllers.running import G1Runner, RunGait, load_run_config
+from slip_gym.envs.slip_return_map_3d_v0 import velocity_error
 from slip_gym.envs.stride_task import (
     INFO_DOCS,
     Doc,
     PlanarStrideTask,
+    SpatialStrideTask,
+    apex_speed_arg,
     check_options,
     check_seed,
     check_task_options,
@@ -199,17 +235,21 @@ from slip_gym.robots.g1 import ContactSettings
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import return_map
+from slip_gym.slip.return_map_3d import return_map_3d, wrap_angle
 from slip_gym.slip.return_map_energy import energy_return_map
 
-__all__ = ["VERSIONS", "HumanoidRunEnv", "HumanoidRunVersion", "parse_pushes"]
+__all__ = ["ALL_VERSIONS", "STEER_VERSIONS", "VERSIONS", "HumanoidRunEnv", "HumanoidRunVersion",
+           "parse_pushes"]
 
 #: angles sampled to find the speeds the template reaches (as ``SlipReturnMap-v0``)
 _REACHABLE_SAMPLES = 9
+#: actions drawn to find the targets the spatial template reaches (as ``SlipReturnMap3D-v0``)
+_SPATIAL_SAMPLES = 32
 
 
 _PUSH_KEYS = {"stride", "time", "impulse"}
-#: the template kinds of :class:`HumanoidRunVersion`
-TEMPLATES = ("planar", "energy")
+#: the template kinds of :class:`HumanoidRunVersion` (``spatial``: :class:`HumanoidSteerEnv`)
+TEMPLATES = ("planar", "energy", "spatial")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -224,8 +264,9 @@ class HumanoidRunVersion:
         controller: the whole-body controller, a name in
             :data:`controllers.g1_loop.CONTROLLERS`.
         template: the kind of :mod:`slip_gym.slip.template` the env follows,
-            ``"planar"`` (the conservative SLIP) or ``"energy"`` (the energy-regulating
-            SLIP of the SLIP set's ``energy_policy``).
+            ``"planar"`` (the conservative SLIP), ``"energy"`` (the energy-regulating
+            SLIP of the SLIP set's ``energy_policy``) or ``"spatial"`` (the 3D SLIP with
+            steering, :class:`HumanoidSteerEnv`).
         pushes: whether ``reset`` takes the ``pushes`` option (and ``info`` has
             ``push_impulse``).
         stride_time_ratio: the robot's apex-to-apex time over the template's stride
@@ -273,6 +314,16 @@ VERSIONS: dict[str, HumanoidRunVersion] = {
     "v2": HumanoidRunVersion("HumanoidRun-v2", "g1_run_v2.yaml", "g1_v2", "momentum_wbc",
                              "energy", pushes=True, stride_seconds=0.32),
 }
+#: the registered configurations on the spatial template, ``slip_gym/HumanoidSteer-<key>``
+STEER_VERSIONS: dict[str, HumanoidRunVersion] = {
+    # deadbeat_3d, default episodes
+    "v0": HumanoidRunVersion("HumanoidSteer-v0", "g1_steer.yaml", "g1_v1", "momentum_wbc",
+                             "spatial", pushes=True, stride_seconds=0.33),
+}
+#: every configuration by the ``version`` key the registry passes: those of
+#: :data:`VERSIONS`, and ``steer-<key>`` for those of :data:`STEER_VERSIONS`
+ALL_VERSIONS: dict[str, HumanoidRunVersion] = {
+    **VERSIONS, **{f"steer-{k}": v for k, v in STEER_VERSIONS.items()}}
 
 
 #: The ``info`` keys of ``reset`` (:meth:`HumanoidRunEnv.reset`; the energy template adds
@@ -341,6 +392,67 @@ STATUS_DOCS: dict[str, str] = {
 }
 
 
+#: The ``info`` keys of ``reset`` on the spatial template (``HumanoidSteer-v0``)
+STEER_RESET_INFO: dict[str, Doc] = {
+    "apex_speed": RESET_INFO["apex_speed"],
+    "target_speed": RESET_INFO["target_speed"],
+    "target_heading_change": Doc("rad", "target heading change of the first stride"),
+    "heading": Doc("rad", "the start heading, world yaw of the apex velocity, "
+                          "counter-clockwise from above"),
+    "apex_position": Doc("m", "world horizontal position `(x, y)` of the CoM at the start "
+                              "apex"),
+    "com_position": Doc("m", "world position of the CoM at the start apex"),
+    "apex_height": RESET_INFO["apex_height"],
+}
+#: The ``info`` keys of every ``step`` on the spatial template (with those of
+#: :data:`CONTROLLER_INFO` and :data:`PUSH_INFO`)
+STEER_STEP_INFO: dict[str, Doc] = {
+    "apex_speed": Doc("m/s", "forward CoM speed along the heading at the apex the stride "
+                             "starts from"),
+    "next_apex_speed": Doc("m/s", "forward CoM speed along the heading at the apex the "
+                                  "stride ends at (NaN where none was reached)"),
+    "heading_change": Doc("rad", "the robot's heading change `dtheta` over the stride, in "
+                                 "(-pi, pi] (NaN where no next apex was reached)"),
+    "heading_change_prediction": Doc("rad", "the template's heading change for the same "
+                                            "apex speed and action (NaN where it fails)"),
+    "target_speed": INFO_DOCS["target_speed"],
+    "target_heading_change": Doc("rad", "target heading change `dtheta*` of this stride"),
+    "next_target_speed": INFO_DOCS["next_target_speed"],
+    "next_target_heading_change": Doc("rad", "target heading change of the next stride"),
+    "touchdown_angle": INFO_DOCS["touchdown_angle"],
+    "azimuth": Doc("rad", "the action's leg azimuth, clipped to the action bounds"),
+    "action_clipped": INFO_DOCS["action_clipped"],
+    "heading": Doc("rad", "the run's heading after the stride: world yaw of the apex "
+                          "velocity less the sway towards the next stance sole"),
+    "apex_position": Doc("m", "world horizontal position `(x, y)` of the CoM at the apex "
+                              "the stride ends at (NaN where none was reached)"),
+    "com_position": Doc("m", "world position of the CoM at the end of the stride"),
+    "foot_position": Doc("m", "world horizontal position `(x, y)` of the stance sole "
+                              "(NaN where the stride had no touchdown)"),
+    "stride_time": Doc("s", "apex-to-apex time of the stride (NaN where it failed)"),
+    "velocity_error": Doc("m/s", "`abs(v'_h - v*_h)`, the distance of the horizontal "
+                                 "velocity from its target (NaN on a failed stride)"),
+    "speed_error": Doc("m/s", "`v' - v*` (NaN on a failed stride)"),
+    "heading_error": Doc("rad", "`dtheta - dtheta*` wrapped to (-pi, pi] (NaN on a "
+                                "failed stride)"),
+    "yaw_momentum_touchdown": Doc("kg m^2/s", "the vertical component of the centroidal "
+                                              "angular momentum at the controller's "
+                                              "touchdown (NaN where not reached)"),
+    "yaw_momentum_liftoff": Doc("kg m^2/s", "the same at the controller's lift-off (NaN "
+                                            "where not reached)"),
+    **{k: STEP_INFO[k] for k in (
+        "measured_touchdown_angle", "apex_height", "flight_time", "stance_time",
+        "peak_ground_force", "qp_failures", "joint_limit_fallbacks",
+        "torque_saturation_time", "peak_torque_ratio", "status", "sim_time")},
+    "slip_prediction": Doc("m/s", "the template's next apex speed from the same apex speed "
+                                  "and action (NaN where the template fails)"),
+    "tracking_error": Doc("", "`velocity_error / v*` (NaN on a failed stride)"),
+    **shared_info("reward_tracking", "reward_failure"),
+    "is_success": Doc("", "whether every stride of the episode so far succeeded with "
+                          "`velocity_error / v*` within `SUCCESS_TOLERANCE` (5 %)"),
+}
+
+
 def parse_pushes(pushes: Any) -> list[tuple[int, float, np.ndarray]]:
     """Check a ``pushes`` reset option and return ``(stride, time, impulse)`` tuples.
 
@@ -377,7 +489,7 @@ def parse_pushes(pushes: Any) -> list[tuple[int, float, np.ndarray]]:
     return out
 
 
-class HumanoidRunEnv(PlanarStrideTask, gym.Env):
+class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
     """The G1 running stride by stride (see the module docstring).
 
     Args:
@@ -436,15 +548,19 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         max_episode_steps: int | None = None,
         version: str | HumanoidRunVersion = "v0",
     ) -> None:
-        if isinstance(version, str) and version in VERSIONS:
-            version = VERSIONS[version]
+        if isinstance(version, str) and version in ALL_VERSIONS:
+            version = ALL_VERSIONS[version]
         elif not isinstance(version, HumanoidRunVersion):
-            raise ValueError(f"version must be one of {sorted(VERSIONS)} or a "
+            raise ValueError(f"version must be one of {sorted(ALL_VERSIONS)} or a "
                              f"HumanoidRunVersion, got {version!r:.80}")
         #: the configuration this env runs
         self.version = version
         #: the kind of its template (``env.unwrapped.template``)
         self.template_kind = version.template
+        spatial = version.template == "spatial"
+        #: the task's pieces of the template (observation, action, targets, info keys)
+        self._task = SpatialStrideTask if spatial else PlanarStrideTask
+        self.OBSERVATION_DOC, self.ACTION_DOC = self._task.OBSERVATION_DOC, self._task.ACTION_DOC
         self._init_episode_horizon(max_episode_steps)
 
         if render_mode is not None and not (isinstance(render_mode, str)
@@ -491,11 +607,13 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         # the targets are those the template reaches, within its bounds
         cfg = task_config(slip.params, slip.angle_min, slip.angle_max,
                           (slip.target_min, slip.target_max) if speed_range is None
-                          else speed_range)
+                          else speed_range, slip.azimuth_max)
+        samples = _SPATIAL_SAMPLES if spatial else _REACHABLE_SAMPLES
         band = check_task_options(cfg, None, [], target_hold_strides, failure_penalty,
-                                  _REACHABLE_SAMPLES, 2, target_band)
-        self._init_planar(cfg, band, target_hold_strides, failure_penalty, _REACHABLE_SAMPLES,
-                          self.SUCCESS_TOLERANCE, render_mode)
+                                  samples, 2, target_band)
+        self._init_task(cfg, band, target_hold_strides, failure_penalty, samples,
+                        self.SUCCESS_TOLERANCE, render_mode)
+        self._angle_lo, self._angle_hi = self._init_spaces(cfg)
         #: the robot's mean stride time [s] over the target band (``rgb_array`` draws one
         #: frame per stride at ``render_fps = 1 / stride_seconds``)
         self.stride_seconds = self._stride_seconds()
@@ -521,12 +639,17 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         self._check_controller(run_config)
         self._pushes: list[tuple[int, float, np.ndarray]] = []
         self._reset_options = frozenset({"apex_speed", "target_schedule"}
-                                        | ({"pushes"} if version.pushes else set()))
+                                        | ({"pushes"} if version.pushes else set())
+                                        | ({"heading"} if spatial else set()))
         #: the energy template's :class:`~slip_gym.slip.energy_policy.ApexHeightPolicy`
         #: (None on the conservative template)
         self.policy = None
         if version.template == "energy":
             self._setup_energy(run_config, params)
+        if spatial and not self.run_config.run.steering:
+            raise ValueError(f"run config {run_config}: {version.name} follows the spatial "
+                             "template, so its gait must steer (steering: true in its run "
+                             "section)")
 
     def _check_controller(self, run_config: str | Path) -> None:
         """The run config configures the version's controller (``run_config``: its path,
@@ -594,10 +717,42 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         dt = ContactSettings().timestep
         return 1.0 / (max(round(1.0 / (self.frame_fps * dt)), 1) * dt)
 
+    # -- the template's task -----------------------------------------------------------
+
+    def _init_spaces(self, cfg: Any) -> tuple[float, float]:
+        return self._task._init_spaces(self, cfg)
+
+    def _new_target(self, speed: float) -> Any:
+        return self._task._new_target(self, speed)
+
     def _obs(self) -> np.ndarray:
         high = float(self.observation_space.high[0])
         v = min(max(self._apex_speed, 0.0), high)
+        if self.template_kind == "spatial":
+            return np.array([v, *self._target], dtype=np.float32)
         return np.array([v, self._target], dtype=np.float32)
+
+    def _start_episode(self, options: dict[str, Any]) -> float:
+        """The task's start from the checked reset ``options``; returns the start apex
+        speed. Spatial: ``apex_speed`` (else uniform in ``speed_range``), ``heading``
+        and the first target (``target_schedule``, else drawn)."""
+        self._heading = 0.0
+        if self.template_kind != "spatial":
+            return super()._start_episode(options)
+        if "apex_speed" in options:
+            v0 = apex_speed_arg(options["apex_speed"], self.slip_params.max_apex_speed)
+        else:
+            v0 = float(self.np_random.uniform(self.config.speed_min, self.config.speed_max))
+        self._heading = float(wrap_angle(number_arg("options['heading']",
+                                                    options.get("heading", 0.0))))
+        schedule = options.get("target_schedule")
+        self._schedule = None if schedule is None else self._parse_schedule(schedule)
+        self._apex_speed = v0
+        self._strides = 0
+        self._terminated = False
+        self._all_within = True
+        self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
+        return v0
 
     def _target_interval(self, speed: float) -> tuple[float, float, bool]:
         if self.policy is not None:  # every speed of the band is a target at constant height
@@ -635,12 +790,20 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         if self.policy is not None:
             self.energy = self._apex_energy()
             info["energy"] = self.energy
+        if self.template_kind == "spatial":
+            com = np.asarray(self.runner.robot.com_world(), float).copy()
+            info = {"apex_speed": info["apex_speed"], "target_speed": self._target[0],
+                    "target_heading_change": self._target[1], "heading": self._heading,
+                    "apex_position": com[:2].copy(), "com_position": com,
+                    "apex_height": info["apex_height"]}
         return self._obs(), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.runner is None:
             raise RuntimeError("call reset() before step()")
         self._check_not_ended()
+        if self.template_kind == "spatial":
+            return self._step_spatial(action)
         index = self._strides
         angle, clipped = self._clip_angle(action)
         v, target = self._apex_speed, self._target
@@ -662,25 +825,31 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
         reward_tracking, reward_failure = score[:2]
         info = {
             **self._stride_info(stride.next_apex_speed, target, angle),
-            "measured_touchdown_angle": stride.measured_touchdown_angle,
+            **self._robot_info(stride, status),
             "action_clipped": clipped,
+            "slip_prediction": prediction,
+            "tracking_error": tracking_error,
+            "reward_tracking": reward_tracking,
+            "reward_failure": reward_failure,
+        }
+        info.update(self._version_info(index, stride, ok))
+        return self._step_result(info, score)
+
+    def _robot_info(self, stride: Any, status: str) -> dict[str, Any]:
+        """The ``info`` keys of what the robot measured in ``stride``."""
+        return {
+            "measured_touchdown_angle": stride.measured_touchdown_angle,
             "apex_height": stride.next_apex_height,
             "flight_time": stride.flight_time,
             "stance_time": stride.stance_time,
-            "slip_prediction": prediction,
             "peak_ground_force": stride.peak_force,
             "qp_failures": stride.qp_failures,
             "joint_limit_fallbacks": stride.joint_limit_fallbacks,
             "torque_saturation_time": stride.saturation_time,
             "peak_torque_ratio": stride.peak_torque_ratio,
             "status": status,
-            "tracking_error": tracking_error,
-            "reward_tracking": reward_tracking,
-            "reward_failure": reward_failure,
             "sim_time": self.runner.t,
         }
-        info.update(self._version_info(index, stride, ok))
-        return self._step_result(info, score)
 
     def _version_info(self, index: int, stride: Any, ok: bool) -> dict[str, Any]:
         """The ``info`` keys of the controller, the pushes and the template for stride
@@ -704,7 +873,12 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
     def info_docs(self, at: str) -> dict[str, Doc]:
         """The ``info`` keys of ``reset`` (``at="reset"``) or ``step`` (``"step"``) on this
         version, each with its unit and meaning."""
-        docs = dict(super().info_docs(at))
+        spatial = self.version.template == "spatial"
+        if at in ("reset", "step"):
+            docs = dict({"reset": STEER_RESET_INFO, "step": STEER_STEP_INFO}[at] if spatial
+                        else {"reset": RESET_INFO, "step": STEP_INFO}[at])
+        else:
+            docs = dict(super().info_docs(at))  # the message naming a bad `at`
         energy = self.version.template == "energy"
         if at == "reset":
             return docs | ({"energy": Doc("J", "the CoM's `m g z + m v^2 / 2` at the start "
@@ -717,15 +891,20 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
 
     def _start_runner(self, apex_speed: float) -> None:
         """:attr:`runner` at the start of an episode from an apex of ``apex_speed`` [m/s]
-        (on the energy template, at the policy's energy for that speed): built at the
-        first reset, restarted on its model and robot at the later ones."""
+        (on the energy template, at the policy's energy for that speed; spatial: at the
+        episode's start heading): built at the first reset, restarted on its model and
+        robot at the later ones."""
         energy = None if self.policy is None else float(
             self.policy.energy_at(apex_speed, self.slip_params))
+        heading = self._heading
         if self.runner is None:
             self.runner = G1Runner(self.run_config, initial_speed=apex_speed,
-                                   initial_energy=energy, controller=self.version.controller)
+                                   initial_energy=energy, controller=self.version.controller,
+                                   initial_heading=heading)
         else:
-            self.runner.restart(RunGait(self.run_config.run, apex_speed, energy))
+            gait = RunGait(self.run_config.run, apex_speed, energy)
+            gait.initial_heading = heading
+            self.runner.restart(gait)
 
     def _stride_energy(self, apex_speed: float, target: float) -> float | None:
         """The energy [J] the coming stance regulates to (None: the template's ``E``)."""
@@ -761,6 +940,75 @@ class HumanoidRunEnv(PlanarStrideTask, gym.Env):
                 user(runner)
 
         return callback
+
+    def _step_spatial(self, action: Any) -> tuple[np.ndarray, float, bool, bool,
+                                                   dict[str, Any]]:
+        """:meth:`step` on the spatial template: the action ``[touchdown_angle, azimuth]``,
+        the robot's heading change against the target's (:data:`STEER_STEP_INFO`)."""
+        index = self._strides
+        angle, azimuth, clipped = self._clip_action(action)
+        v, (target_speed, target_turn) = self._apex_speed, self._target
+        heading = self._heading
+        if v > 0:
+            prediction, predicted_turn = (float(x) for x in return_map_3d(
+                v, angle, azimuth, self.slip_params)[:2])
+        else:
+            prediction = predicted_turn = math.nan
+        stride = self.runner.run_stride(angle, max_seconds=self.max_stride_seconds,
+                                        frame_callback=self._stride_frame_callback(),
+                                        fps=self.frame_fps, azimuth=azimuth)
+        status = stride_status(stride.status, stride.next_apex_speed)
+        ok = status == "ok"
+        com = np.asarray(self.runner.robot.com_world(), float).copy()
+        if ok:
+            v_next = stride.next_apex_speed
+            turn = float(wrap_angle(stride.next_heading - heading))
+            error = velocity_error(v_next, turn, target_speed, target_turn)
+            speed_error = v_next - target_speed
+            heading_error = float(wrap_angle(turn - target_turn))
+            self._apex_speed = float(v_next)
+            self._heading = float(wrap_angle(stride.next_heading))
+            apex_position = com[:2].copy()
+        else:
+            turn = error = speed_error = heading_error = math.nan
+            apex_position = np.full(2, math.nan)
+        touched = math.isfinite(stride.t_touchdown)
+        foot = (self.runner.sole_hold[stride.side][:2].copy() if touched
+                else np.full(2, math.nan))
+        score = self._score_stride(ok, error / target_speed,
+                                   min(max(self._apex_speed, 0.0),
+                                       self.slip_params.max_apex_speed))
+        reward_tracking, reward_failure = score[:2]
+        info = {
+            "apex_speed": v,
+            "next_apex_speed": stride.next_apex_speed,
+            "heading_change": turn,
+            "heading_change_prediction": predicted_turn,
+            "target_speed": target_speed,
+            "target_heading_change": target_turn,
+            "next_target_speed": self._target[0],
+            "next_target_heading_change": self._target[1],
+            "touchdown_angle": angle,
+            "azimuth": azimuth,
+            "action_clipped": clipped,
+            "heading": self._heading,
+            "apex_position": apex_position,
+            "com_position": com,
+            "foot_position": foot,
+            "stride_time": stride.t_end - stride.t_start if ok else math.nan,
+            "velocity_error": error,
+            "speed_error": speed_error,
+            "heading_error": heading_error,
+            "yaw_momentum_touchdown": float(stride.angular_momentum_touchdown[2]),
+            "yaw_momentum_liftoff": float(stride.angular_momentum_liftoff[2]),
+            **self._robot_info(stride, status),
+            "slip_prediction": prediction,
+            "tracking_error": error / target_speed,
+            "reward_tracking": reward_tracking,
+            "reward_failure": reward_failure,
+        }
+        info.update(self._version_info(index, stride, ok))
+        return self._step_result(info, score)
 
     def render(self) -> np.ndarray | list[np.ndarray] | None:
         """``rgb_array``: the current state as one frame; ``rgb_array_list``: the frames
