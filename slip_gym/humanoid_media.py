@@ -21,6 +21,7 @@ backend). Where none opens, :func:`offscreen_renderer` raises
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -35,7 +36,7 @@ from slip_gym.io import atomic_path
 
 __all__ = ["GL_BACKENDS", "LiveViewer", "RenderingUnavailableError", "VideoRecorder",
            "draw_caption", "follow_pelvis", "has_display", "offscreen_renderer", "plot_run",
-           "plot_strides", "select_gl_backend", "summarise"]
+           "plot_steering", "plot_strides", "select_gl_backend", "summarise"]
 
 _GL_HINT = ("set MUJOCO_GL=egl (a GPU or Mesa's EGL) or MUJOCO_GL=osmesa (software "
             "rendering) before starting")
@@ -395,6 +396,70 @@ def plot_strides(rows: list[dict], path: Path, title: str) -> Path:
     ax.set_ylabel("apex speed [m/s]")
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_steering(rows: list[dict], com_xy: np.ndarray, start_position: np.ndarray,
+                  start_heading: float, path: Path, title: str) -> Path:
+    """A steering run from above and stride by stride: the CoM's path (``com_xy``, world
+    [m], every tick), the apexes and the footholds against the commanded path (from the
+    start apex, each stride the robot's apex-to-apex distance along the commanded
+    heading: the start heading plus the target heading changes so far); the heading per
+    stride (robot, commanded, and the template's from the robot's previous heading); the
+    next apex speed against its target. ``rows``: the step ``info`` dicts of a spatial
+    env (``HumanoidSteer-v0``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    fig = plt.figure(figsize=(12, 5.2))
+    top = fig.add_subplot(1, 2, 1)
+    top.plot(com_xy[:, 0], com_xy[:, 1], "-", color="0.4", lw=1, label="CoM")
+    apexes = np.array([start_position[:2]] + [r["apex_position"] for r in ok])
+    top.plot(apexes[:, 0], apexes[:, 1], "o", ms=3, color="C0", label="apexes")
+    feet = np.array([r["foot_position"] for r in rows
+                     if np.all(np.isfinite(r["foot_position"]))])
+    if len(feet):
+        top.plot(feet[0::2, 0], feet[0::2, 1], "s", ms=5, mfc="none", color="C1",
+                 label="footholds")
+        top.plot(feet[1::2, 0], feet[1::2, 1], "s", ms=5, mfc="none", color="C2")
+    commanded, heading, point = [apexes[0]], start_heading, apexes[0]
+    for k, r in enumerate(ok):
+        heading += r["target_heading_change"]
+        step = float(np.linalg.norm(apexes[k + 1] - apexes[k]))
+        point = point + step * np.array([math.cos(heading), math.sin(heading)])
+        commanded.append(point)
+    commanded = np.array(commanded)
+    top.plot(commanded[:, 0], commanded[:, 1], "k--", lw=1, label="commanded path")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set(xlabel="x [m]", ylabel="y [m]", title="from above")
+    top.legend(fontsize=8)
+
+    n = np.arange(1, len(rows) + 1)
+    hd = fig.add_subplot(2, 2, 2)
+    robot = [math.degrees(r["heading"]) for r in rows]
+    cmd = np.degrees(start_heading + np.cumsum([r["target_heading_change"] for r in rows]))
+    before = [start_heading] + [r["heading"] for r in rows[:-1]]
+    template = [math.degrees(b + r["heading_change_prediction"]) for b, r in
+                zip(before, rows, strict=True)]
+    hd.step(n, cmd, "k--", where="mid", label="commanded")
+    hd.plot(n, robot, "o-", ms=3, label="robot")
+    hd.plot(n, template, "x", ms=4, label="template from the robot's last heading")
+    hd.set(ylabel="heading [deg]")
+    hd.legend(fontsize=7)
+    sp = fig.add_subplot(2, 2, 4, sharex=hd)
+    sp.step(n, [r["target_speed"] for r in rows], "k--", where="mid", label="target")
+    sp.plot(n, [r["next_apex_speed"] for r in rows], "o-", ms=3, label="robot")
+    sp.plot(n, [r["slip_prediction"] for r in rows], "x", ms=4, label="template")
+    sp.set(xlabel="stride", ylabel="next apex speed [m/s]")
+    sp.legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

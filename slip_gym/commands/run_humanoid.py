@@ -28,6 +28,7 @@ from slip_gym.humanoid_media import (
     VideoRecorder,
     has_display,
     plot_run,
+    plot_steering,
     plot_strides,
     select_gl_backend,
     summarise,
@@ -73,6 +74,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
                         "(default: %(default)s; at most 100 of them)")
+    parser.add_argument("--turns", type=finite_float, nargs="+", default=None, metavar="DEG",
+                        help="run mode on a steering env (HumanoidSteer-v0): target heading "
+                        "changes [deg a stride], each held --hold strides; --targets pairs "
+                        "with them one to one, or one target serves them all (default: 0, "
+                        "straight ahead)")
     parser.add_argument("--hold", type=count("cli.hold"), default=10,
                         help="run mode: strides per target (default: %(default)s; at most "
                         "10000)")
@@ -87,8 +93,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "display (DISPLAY; xvfb-run on a server); the run goes on when the "
                         "window is closed")
     parser.add_argument("--plot", type=Path, default=None, metavar="FILE",
-                        help="write a PNG of CoM height, contact phases and the SLIP "
-                        "reference against the robot")
+                        help="write a PNG: stand and hop, CoM height, contact phases and the "
+                        "SLIP reference against the robot; run, the next apex speed per "
+                        "stride against the target and the template (on a steering env "
+                        "also the top view: the CoM's path and the footholds against the "
+                        "commanded heading)")
     parser.add_argument("--force", action="store_true",
                         help="replace --video and --plot files that exist already")
     parser.add_argument("--trust-old-format", action="store_true",
@@ -173,10 +182,32 @@ def _run_env_strides(args: argparse.Namespace, env: Any) -> int:
             raise ValueError(f"--targets {v:g}: a target apex speed must be at most "
                              f"{v_max:.4g} m/s (the fastest apex of the {env.PARAMS} template)")
     agent = _make_agent(args.agent or "deadbeat", env, args.trust_old_format)
-    targets = [v for v in args.targets for _ in range(args.hold)]
-    obs, _ = env.reset(seed=0, options={"apex_speed": targets[0], "target_schedule": targets})
+    spatial = env.template.kind == "spatial"
+    if args.turns is not None and not spatial:
+        raise ValueError(f"--turns: {args.env} runs straight ahead (the {env.template.kind} "
+                         "template); turning takes a steering env, slip_gym/HumanoidSteer-v0")
+    if spatial:
+        turns = args.turns or [0.0]
+        speeds = args.targets
+        if len(speeds) not in (1, len(turns)) and len(turns) != 1:
+            raise ValueError(f"--targets has {len(speeds)} speeds and --turns {len(turns)} "
+                             "heading changes: give as many of each, or one of either")
+        count_ = max(len(speeds), len(turns))
+        pairs = [(speeds[min(i, len(speeds) - 1)], math.radians(turns[min(i, len(turns) - 1)]))
+                 for i in range(count_)]
+        targets = [p for p in pairs for _ in range(args.hold)]
+        start = targets[0][0]
+    else:
+        targets = [v for v in args.targets for _ in range(args.hold)]
+        start = targets[0]
+    obs, _ = env.reset(seed=0, options={"apex_speed": start, "target_schedule": targets})
 
     def caption(runner: Any) -> str:
+        if spatial:
+            v = runner.gait._frame(runner.com_velocity)[0]
+            return (f"CoM speed {v:.2f} m/s   target {env._target[0]:.2f} m/s, "
+                    f"{math.degrees(env._target[1]):+.1f} deg/stride   heading "
+                    f"{math.degrees(runner.gait.heading):.0f} deg   t = {runner.t:.2f} s")
         return (f"CoM speed {runner.com_velocity[0]:.2f} m/s   target {env._target:.2f} m/s   "
                 f"t = {runner.t:.2f} s")
 
@@ -187,11 +218,15 @@ def _run_env_strides(args: argparse.Namespace, env: Any) -> int:
         action, _ = agent.predict(obs, deterministic=True)
         obs, _, terminated, _, info = env.step(action)
         rows.append(info)
+        turn = (f", turn {math.degrees(info['heading_change']):+.1f} deg (target "
+                f"{math.degrees(info['target_heading_change']):+.1f}, SLIP "
+                f"{math.degrees(info['heading_change_prediction']):+.1f}, azimuth "
+                f"{math.degrees(info['azimuth']):+.1f})" if spatial else "")
         print(f"stride {i + 1:2d}: target {info['target_speed']:.2f} m/s, angle "
               f"{math.degrees(info['touchdown_angle']):.1f} deg -> apex "
               f"{info['next_apex_speed']:.3f}"
-              f" m/s (SLIP {info['slip_prediction']:.3f}), flight {info['flight_time'] * 1e3:.0f}"
-              f" ms, {info['status']}")
+              f" m/s (SLIP {info['slip_prediction']:.3f}){turn}, flight "
+              f"{info['flight_time'] * 1e3:.0f} ms, {info['status']}")
         if terminated:
             break
     ok = [r for r in rows if r["status"] == "ok"]
@@ -199,8 +234,15 @@ def _run_env_strides(args: argparse.Namespace, env: Any) -> int:
     if recorder is not None:
         print(f"wrote {recorder.save(args.video)}")
     if args.plot is not None:
-        plot_strides(rows, args.plot, f"{args.env}, agent {agent.kind}: next apex speed per "
-                     f"stride ({len(ok)} of {len(targets)} strides without a fall)")
+        title = (f"{args.env}, agent {agent.kind} ({len(ok)} of {len(targets)} strides "
+                 "without a fall)")
+        if spatial:
+            com = np.asarray(env.runner.log.com)
+            plot_steering(rows, com[:, :2], start_position=np.asarray(env.runner.log.com[0]),
+                          start_heading=0.0, path=args.plot, title=title)
+        else:
+            plot_strides(rows, args.plot, f"{args.env}, agent {agent.kind}: next apex speed "
+                         f"per stride ({len(ok)} of {len(targets)} strides without a fall)")
         print(f"wrote {args.plot}")
     return 0
 

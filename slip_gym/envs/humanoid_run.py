@@ -941,6 +941,38 @@ class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
 
         return callback
 
+    def set_target(self, target_speed: float,
+                   target_heading_change: float | None = None) -> np.ndarray:
+        """Replace the coming stride's target (a command, for a user or a path follower
+        steering the run live): ``target_speed`` [m/s] and, on the spatial template,
+        ``target_heading_change`` [rad]. The target drawn or scheduled for the strides
+        after it is unchanged. Returns the observation with the new target.
+
+        Raises:
+            ValueError: a speed outside ``(0, max_apex_speed]``, a heading change not
+                finite or over pi, or one given (missing) on a planar (spatial) template.
+        """
+        if self.runner is None:
+            raise RuntimeError("call reset() before set_target()")
+        v_max = self.slip_params.max_apex_speed
+        speed = number_arg("target_speed", target_speed)
+        if not 0.0 < speed <= v_max:
+            raise ValueError(f"target_speed must be in (0, {v_max:.6g}] m/s, got "
+                             f"{target_speed!r}")
+        spatial = self.template_kind == "spatial"
+        if spatial != (target_heading_change is not None):
+            raise ValueError(f"the {self.template_kind} template's target "
+                             f"{'needs' if spatial else 'has no'} target_heading_change")
+        if spatial:
+            turn = number_arg("target_heading_change", target_heading_change)
+            if abs(turn) > math.pi:
+                raise ValueError(f"target_heading_change must be within +-pi rad, got "
+                                 f"{target_heading_change!r}")
+            self._target = (speed, turn)
+        else:
+            self._target = speed
+        return self._obs()
+
     def _step_spatial(self, action: Any) -> tuple[np.ndarray, float, bool, bool,
                                                    dict[str, Any]]:
         """:meth:`step` on the spatial template: the action ``[touchdown_angle, azimuth]``,
