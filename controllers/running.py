@@ -300,9 +300,15 @@ class RunGait(Gait):
         self._t_event = 0.0
         self._stance: StanceReference | None = None
         #: steering: the commanded leg azimuth [rad], and the heading change [rad] added
-        #: to the template's so that the robot's follow it (``heading_feedback_gain``)
+        #: to the template's so that the robot's follow it (``heading_feedback_gain``),
+        #: one per stance side (turning, the inner and outer stances differ)
         self.azimuth = 0.0
-        self.heading_bias = 0.0
+        self.heading_bias = {s: 0.0 for s in g1.SIDES}
+        #: steering: the template feedback's :attr:`angle_bias` and latest steps per
+        #: stance side
+        self.side_angle_bias = {s: 0.0 for s in g1.SIDES}
+        self._side_steps = {s: collections.deque(maxlen=settings.template_feedback_strides)
+                            for s in g1.SIDES}
         #: steering: the heading change [rad] the coming stance is placed for
         self.planned_turn = 0.0
         self.heading = 0.0
@@ -456,7 +462,9 @@ class RunGait(Gait):
         commanded ``angle`` [rad]: all of it, except at the upper bound (the most speed
         the agent may ask for) only a positive one and at the lower bound only a negative
         one, so the template feedback never takes back what a saturated agent asks for."""
-        bias = self.angle_bias + self.feedforward()[1]
+        angle_bias = (self.side_angle_bias[self.td_side] if self.settings.steering
+                      else self.angle_bias)
+        bias = angle_bias + self.feedforward()[1]
         side = self._at_bound(angle)
         if side > 0:
             return max(bias, 0.0)
@@ -513,7 +521,8 @@ class RunGait(Gait):
         there, touchdown in ``T`` [s]). Forward: the template's foot at the azimuth,
         ``l0 cos(alpha) cos(psi)`` ahead of the CoM at touchdown. Sideways: where the
         stance turns the velocity by the template's heading change for the agent's action,
-        ``dtheta = f_theta(v, alpha, psi)`` (plus :attr:`heading_bias`), and leaves the
+        ``dtheta = f_theta(v, alpha, psi)`` (plus the side's :attr:`heading_bias`), and
+        leaves the
         sway towards the next sole: the lift-off lateral speed the template's stance from
         the predicted touchdown gives, ``v_y' = P (y_td - y_s) + Q v_y`` (the lateral
         equation ``y'' = (z'' + g)(y - y_s) / z`` along its sagittal motion), is set to
@@ -533,7 +542,7 @@ class RunGait(Gait):
         speed, turn = return_map_3d(max(float(v[0]), 1e-3), self.angle, self.azimuth, p)[:2]
         if not (math.isfinite(speed) and math.isfinite(turn)):
             speed, turn = float(v[0]), 0.0  # a failing template stride: keep the heading
-        turn += self.heading_bias
+        turn += self.heading_bias[side]
         self.planned_turn = turn
         want = speed * math.sin(turn) - _SIGN[side] * run.sway_speed * math.cos(turn)
         y_td = com[1] + v[1] * T
@@ -789,6 +798,13 @@ class RunGait(Gait):
         if not (math.isfinite(pred) and math.isfinite(slope) and slope > 1e-3):
             return
         limit = math.radians(self.settings.template_feedback_max_deg)
+        if self.settings.steering:
+            # per stance side: turning, the inner and the outer stance miss apart
+            steps = self._side_steps[stride.side]
+            steps.append(gain * (pred - stride.next_apex_speed) / slope)
+            bias = self.side_angle_bias[stride.side] + sum(steps) / len(steps)
+            self.side_angle_bias[stride.side] = min(max(bias, -limit), limit)
+            return
         self._template_steps.append(gain * (pred - stride.next_apex_speed) / slope)
         step = sum(self._template_steps) / len(self._template_steps)
         self.angle_bias = min(max(self.angle_bias + step, -limit), limit)
@@ -797,8 +813,8 @@ class RunGait(Gait):
         """Heading feedback after a completed stride (steering, ``heading_feedback_gain``
         ``K``): with ``dtheta`` the template's heading change for the stride's apex speed
         and commanded action and ``dtheta_robot`` the robot's (the change of
-        :attr:`heading`), ``heading_bias <- clip(heading_bias + K (dtheta -
-        dtheta_robot), +-heading_feedback_max_deg)``."""
+        :attr:`heading`), the stride's side's ``heading_bias <- clip(heading_bias + K
+        (dtheta - dtheta_robot), +-heading_feedback_max_deg)``."""
         gain = self.settings.heading_feedback_gain
         if gain <= 0.0 or not stride.complete:
             return
@@ -809,7 +825,8 @@ class RunGait(Gait):
         measured = float(wrap_angle(stride.next_heading - stride.heading))
         limit = math.radians(self.settings.heading_feedback_max_deg)
         step = gain * (turn - measured)
-        self.heading_bias = min(max(self.heading_bias + step, -limit), limit)
+        bias = self.heading_bias[stride.side] + step
+        self.heading_bias[stride.side] = min(max(bias, -limit), limit)
 
     def next_heading(self, loop: G1Loop) -> float:
         """The run's heading [rad] at the apex now (steering): :meth:`apex_heading` before

@@ -90,7 +90,7 @@ run:
   energy_feedback_gain: 0.2
   energy_feedback_max: 10.0
   template_feedback_gain: 0.3
-  template_feedback_strides: 2
+  template_feedback_strides: 1
   # What those three feedbacks settle to at steady speeds, applied ahead (so a speed
   # change does not wait for them to learn the new speed's values): the stance energy
   # [J] at the speed the stride's asked energy gives, the template and touchdown angles

@@ -205,9 +205,9 @@ def _run_env_strides(args: argparse.Namespace, env: Any) -> int:
     def caption(runner: Any) -> str:
         if spatial:
             v = runner.gait._frame(runner.com_velocity)[0]
-            return (f"CoM speed {v:.2f} m/s   target {env._target[0]:.2f} m/s, "
-                    f"{math.degrees(env._target[1]):+.1f} deg/stride   heading "
-                    f"{math.degrees(runner.gait.heading):.0f} deg   t = {runner.t:.2f} s")
+            return (f"{v:.2f} m/s (target {env._target[0]:.2f})  turn "
+                    f"{math.degrees(env._target[1]):+.1f} deg/stride  heading "
+                    f"{math.degrees(runner.gait.heading):.0f} deg  t {runner.t:.1f} s")
         return (f"CoM speed {runner.com_velocity[0]:.2f} m/s   target {env._target:.2f} m/s   "
                 f"t = {runner.t:.2f} s")
 
