@@ -150,14 +150,16 @@ _BOUND_KEYS = ("angle_min", "angle_max", "speed_min", "speed_max")
 
 def _bounds_of(slip: SlipConfig) -> dict[str, float]:
     return {"angle_min": slip.angle_min, "angle_max": slip.angle_max,
-            "azimuth_max": slip.azimuth_max,
+            "azimuth_max": slip.azimuth_max, "heading_max": slip.heading_max,
             "speed_min": slip.speed_min, "speed_max": slip.speed_max}
 
 
-def _env_bounds(env: Any) -> tuple[SlipParams, dict[str, float]]:
+def _env_bounds(env: Any, kind: str | None) -> tuple[SlipParams, dict[str, float]]:
     """The SLIP and bounds an environment (or its ``unwrapped``) runs with: its action
     space for the angles (the named set's where they agree to float32 round-off), the
-    named set's speed bounds (else the env's start speeds)."""
+    named set's speed bounds (else the env's start speeds) and heading bound; the named
+    set is the one of its parameters made for ``kind``, the env's template kind
+    (:func:`~slip_gym.config.find_slip_config`)."""
     u = getattr(env, "unwrapped", env)
     params = getattr(u, "slip_params", None)
     if not isinstance(params, SlipParams):
@@ -167,12 +169,13 @@ def _env_bounds(env: Any) -> tuple[SlipParams, dict[str, float]]:
               "angle_max": float(u.action_space.high[0])}
     if u.action_space.shape == (2,):  # the spatial SLIP: [angle, azimuth]
         bounds["azimuth_max"] = float(u.action_space.high[1])
-    named = find_slip_config(params)
+    named = find_slip_config(params, kind)
     if named is not None:
         for key, exact in _bounds_of(named).items():
             if key in bounds and abs(exact - bounds[key]) < 1e-6:
                 bounds[key] = exact
-        bounds.update(speed_min=named.speed_min, speed_max=named.speed_max)
+        bounds.update(speed_min=named.speed_min, speed_max=named.speed_max,
+                      heading_max=named.heading_max)
     else:
         bounds.update(speed_min=u.config.speed_min, speed_max=u.config.speed_max)
     return params, bounds
@@ -211,7 +214,7 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
     cls = agent_class(name)
     policy = None  # the energy policy, where env or slip (by name or path) has one
     if env is not None:
-        params, bounds = _env_bounds(env)
+        params, bounds = _env_bounds(env, cls.template_kind)
         policy = getattr(getattr(env, "unwrapped", env), "policy", None)
     elif slip is not None:
         if not isinstance(slip, SlipConfig):
@@ -223,7 +226,7 @@ def make(name: str, params: SlipParams | None = None, *, env: Any = None,
             params = load_slip_config("human").params
         if not isinstance(params, SlipParams):
             raise TypeError(f"{where}: params must be a SlipParams, got {type(params).__name__}")
-        named = find_slip_config(params)
+        named = find_slip_config(params, cls.template_kind)
         if named is not None:
             bounds = _bounds_of(named)
         else:

@@ -922,7 +922,7 @@ class SteeringAgent(AgentBase):
 def _resolve_policy(params: SlipParams, config: EnergyConfig, kind: str) -> ApexHeightPolicy:
     """The energy policy of an agent: the config's ``apex_height``/``speed_step`` where
     given, else the ``energy_policy`` of the named set of ``params``."""
-    named = find_slip_config(params)
+    named = find_slip_config(params, "energy")
     base = None if named is None else load_energy_policy(named.name)
     height = config.apex_height if config.apex_height is not None else (
         None if base is None else base.apex_height)

@@ -17,7 +17,7 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar
 
 import yaml
 
@@ -25,7 +25,7 @@ from slip_gym import configs as _configs_package
 from slip_gym.io import atomic_write_text
 from slip_gym.slip.energy_policy import ApexHeightPolicy
 from slip_gym.slip.params import SlipParams
-from slip_gym.slip.template import EnergyTemplate, Template
+from slip_gym.slip.template import TEMPLATE_KINDS, EnergyTemplate, Template
 
 __all__ = [
     "CEILINGS",
@@ -51,6 +51,7 @@ __all__ = [
     "load_yaml",
     "parse_yaml",
     "resolve_config_path",
+    "slip_agent_config",
     "slip_set_of",
     "yaml_line",
 ]
@@ -303,7 +304,11 @@ class SlipConfig:
     that some angle in the bounds can hold (a fixed point of the map), so that a held
     target stays reachable. ``azimuth_max`` [rad] bounds the leg azimuth of the spatial
     model, ``|psi| <= azimuth_max`` (measured from the apex velocity, positive to the
-    left; default 20 degrees).
+    left; default 20 degrees), and ``heading_max`` [rad] the target heading change per
+    stride its steering agents are built for, ``|dtheta*| <= heading_max`` (default 30
+    degrees). ``template`` names the one template kind the set is made for (``spatial``
+    for a steering set that shares its SLIP parameters with a planar one), or None: any
+    (:func:`find_slip_config`).
     """
 
     name: str
@@ -315,6 +320,8 @@ class SlipConfig:
     target_min: float | None = None
     target_max: float | None = None
     azimuth_max: float = math.radians(20.0)
+    heading_max: float = math.radians(30.0)
+    template: str | None = None
 
     def __post_init__(self) -> None:
         if self.target_min is None:
@@ -322,7 +329,7 @@ class SlipConfig:
         if self.target_max is None:
             object.__setattr__(self, "target_max", self.speed_max)
         for field in ("angle_min", "angle_max", "speed_min", "speed_max", "target_min",
-                      "target_max", "azimuth_max"):
+                      "target_max", "azimuth_max", "heading_max"):
             value = getattr(self, field)
             if not (isinstance(value, int | float) and math.isfinite(value)):
                 raise ValueError(f"SlipConfig.{field} must be a finite number, got {value!r}")
@@ -333,6 +340,11 @@ class SlipConfig:
             )
         if not 0.0 < self.azimuth_max < math.pi / 2:
             raise ValueError(f"need 0 < azimuth_max < pi/2, got azimuth_max={self.azimuth_max!r}")
+        if not 0.0 < self.heading_max <= math.pi / 2:
+            raise ValueError(f"need 0 < heading_max <= pi/2, got heading_max={self.heading_max!r}")
+        if self.template is not None and self.template not in TEMPLATE_KINDS:
+            raise ValueError(f"template must be one of {list(TEMPLATE_KINDS)} or None, got "
+                             f"{self.template!r:.80}")
         if not 0.0 <= self.speed_min < self.speed_max <= self.params.max_apex_speed:
             raise ValueError(
                 f"need 0 <= speed_min < speed_max <= max_apex_speed="
@@ -524,17 +536,31 @@ class _SlipBounds:
     target_min: float | None = None
     target_max: float | None = None
     azimuth_max_deg: float = 20.0
+    heading_max_deg: float = 30.0
 
 
 @dataclass(frozen=True)
 class _SlipFile:
     """A ``configs/slip/<name>.yaml`` file as written (``params``: the five
-    :class:`~slip_gym.slip.params.SlipParams` fields, all of them)."""
+    :class:`~slip_gym.slip.params.SlipParams` fields, all of them; ``template``: the
+    template kind the set is made for, left out for any; ``agent_configs``: agent name
+    -> the file in ``configs/agents/`` its agents of that name are built with by
+    default, see :func:`slip_agent_config`)."""
 
     params: dict[str, Any]
     bounds: _SlipBounds
     description: str = ""
     energy_policy: ApexHeightPolicy | None = None
+    template: Literal["planar", "energy", "spatial"] | None = None
+    agent_configs: dict[str, str] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for kind, file in self.agent_configs.items():
+            check_identifier(kind, "agent_configs: an agent name")
+            check_identifier(file, f"agent_configs: {kind}")
+            if not (CONFIG_DIR / "agents" / file).is_file():
+                raise ValueError(f"agent_configs: {kind}: no file {file!r} in "
+                                 f"{CONFIG_DIR / 'agents'}")
 
 
 def _load_slip_file(name_or_path: str | Path) -> tuple[Path, _SlipFile]:
@@ -561,9 +587,19 @@ def load_slip_config(name_or_path: str | Path = "human") -> SlipConfig:
             target_min=bounds.target_min,
             target_max=bounds.target_max,
             azimuth_max=math.radians(bounds.azimuth_max_deg),
+            heading_max=math.radians(bounds.heading_max_deg),
+            template=data.template,
         )
     except ValueError as err:
         raise ValueError(f"{path}: bounds: {err}") from None
+
+
+def slip_agent_config(name_or_path: str | Path, kind: str) -> Path | None:
+    """The agent config (a file in ``configs/agents/``) the SLIP set ``name_or_path``
+    names for agent ``kind`` in its ``agent_configs`` section (``lookup_table_3d:
+    lookup_table_3d_g1.yaml``: a grid for the set's scale), or None when it names none."""
+    file = _load_slip_file(name_or_path)[1].agent_configs.get(kind)
+    return None if file is None else CONFIG_DIR / "agents" / file
 
 
 def load_energy_policy(name_or_path: str | Path) -> ApexHeightPolicy | None:
@@ -574,24 +610,35 @@ def load_energy_policy(name_or_path: str | Path) -> ApexHeightPolicy | None:
     return _load_slip_file(name_or_path)[1].energy_policy
 
 
+def _named_sets(params: SlipParams, kind: str | None) -> list[tuple[Path, SlipConfig]]:
+    """The sets of ``configs/slip/`` with parameters ``params`` that serve the template
+    ``kind``, those made for it (their ``template``) first, then those made for any;
+    sorted by name within each. ``kind`` None: the sets made for any."""
+    found = [(path, load_slip_config(path))
+             for path in sorted((CONFIG_DIR / "slip").glob("*.yaml"))]
+    found = [(path, slip) for path, slip in found if slip.params == params]
+    own = [(path, slip) for path, slip in found if kind is not None and slip.template == kind]
+    return own + [(path, slip) for path, slip in found if slip.template is None]
+
+
 def slip_set_of(template: Template) -> str:
     """The name of the set in ``configs/slip/`` that ``template`` is made of: its SLIP
     parameters and, for the energy template, its energy policy (``g1_energy`` and
-    ``g1_v2`` share the parameters); ``ValueError`` naming the template when none is."""
-    for path in sorted((CONFIG_DIR / "slip").glob("*.yaml")):
-        if load_slip_config(path).params != template.params:
-            continue
+    ``g1_v2`` share the parameters); a set made for the template's kind comes before one
+    made for any (``g1_steer`` and ``g1_v1`` share the parameters: ``g1_steer`` for the
+    spatial template, ``g1_v1`` for the planar one); ``ValueError`` naming the template
+    when none is."""
+    for path, _slip in _named_sets(template.params, template.kind):
         policy = load_energy_policy(path)
         if not isinstance(template, EnergyTemplate) or policy == template.policy:
             return path.stem
     raise ValueError(f"no SLIP set in {CONFIG_DIR / 'slip'} is {template.describe()}")
 
 
-def find_slip_config(params: SlipParams) -> SlipConfig | None:
+def find_slip_config(params: SlipParams, kind: str | None = None) -> SlipConfig | None:
     """The named set in ``configs/slip/`` whose parameters equal ``params`` (with its
-    bounds), or None when they belong to none."""
-    for path in sorted((CONFIG_DIR / "slip").glob("*.yaml")):
-        slip = load_slip_config(path)
-        if slip.params == params:
-            return slip
-    return None
+    bounds), or None when they belong to none. With ``kind`` (a template kind) a set made
+    for that kind comes first (see :func:`slip_set_of`); a set made for another kind
+    is never the answer."""
+    found = _named_sets(params, kind)
+    return found[0][1] if found else None

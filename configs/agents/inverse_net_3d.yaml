@@ -1,6 +1,5 @@
 # Mirror-symmetric inverse network of the spatial map (agents/inverse_net.py):
 # (v, v*, |dtheta*|) -> (alpha, psi / dtheta*), 3-20-50-20-2 = 2192 numbers.
-heading_max_deg: 30.0
 hidden: [20, 50, 20]
 learning_rate: 3.0e-3
 batch_size: 1024

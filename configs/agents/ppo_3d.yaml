@@ -1,6 +1,5 @@
 # PPO on slip_gym/SlipReturnMap3D-v0 (agents/ppo.py, stable-baselines3 names).
 # Observation scaled to about [-1, 1], action in [-1, 1]^2 mapped onto the action box.
-heading_max_deg: 30.0
 total_timesteps: 200704  # 98 rollouts of 2048 steps
 n_envs: 8
 learning_rate: 3.0e-4

@@ -12,6 +12,7 @@ bounds:
   angle_min_deg: 62.0  # touchdown angle from the horizontal
   angle_max_deg: 74.0
   azimuth_max_deg: 20.0  # leg azimuth from the apex velocity (spatial model), +-
+  heading_max_deg: 30.0  # target heading change per stride the steering agents serve, +-
   speed_min: 3.0       # m/s, apex and target speeds the agents are built for
   speed_max: 5.2       # touchdown stops being possible just above 5.2 m/s at 62 deg
   # Apex speeds the envs start from and ask for: speeds some angle in 62-74 deg can

@@ -152,7 +152,8 @@ def register(subparsers: Any) -> None:
         "train",
         help="build or train a foot-placement agent and save it",
         description="Build (deadbeat, lookup_table, raibert) or train (inverse_net, ppo) "
-        "an agent from configs/agents/<agent>.yaml and the SLIP parameter set, evaluate it "
+        "an agent from its config (configs/agents/<agent>.yaml unless the SLIP set names "
+        "another) and the SLIP parameter set, evaluate it "
         "on held-out feasible pairs of the template and save it atomically to --out. The "
         "_3d agents steer the spatial SLIP (slip_gym/SlipReturnMap3D-v0): they are "
         "evaluated on held-out reachable (speed, heading change) targets by their speed and "
@@ -175,7 +176,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace --out even when it holds other files (they are deleted)")
     p.add_argument("--config", default=None,
-                   help="agent YAML (default: configs/agents/<agent>.yaml)")
+                   help="agent YAML (default: the one the --params set names for the agent "
+                   "in its agent_configs section, else configs/agents/<agent>.yaml)")
     p.add_argument("--params", default=None,
                    help="SLIP parameter set in configs/slip/ or a YAML path (default: human, "
                    "or the --env's set)")

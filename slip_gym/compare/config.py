@@ -40,7 +40,8 @@ _PARAM_FIELDS = ("mass", "stiffness", "rest_length", "gravity", "energy")
 @dataclass(frozen=True)
 class AgentSpec:
     """One agent to compare: ``kind`` for ``agents.make``, ``config`` a YAML of overrides
-    (default ``configs/agents/<kind>.yaml``), ``overrides`` inline ones applied last.
+    (default: the one the SLIP set names for ``kind``, else ``configs/agents/<kind>.yaml``),
+    ``overrides`` inline ones applied last.
 
     ``directory``: instead, a saved agent (``slip-gym train ... --out DIR``) used as it
     is, e.g. a PPO fine-tuned on the robot, which the runner cannot rebuild from a

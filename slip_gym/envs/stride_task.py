@@ -427,7 +427,8 @@ def task_config(
     else:
         starts = (base.target_min, base.target_max)
     return SlipConfig(name=base.name, params=p, angle_min=angle_lo, angle_max=angle_hi,
-                      speed_min=starts[0], speed_max=starts[1], azimuth_max=psi_max)
+                      speed_min=starts[0], speed_max=starts[1], azimuth_max=psi_max,
+                      heading_max=base.heading_max, template=base.template)
 
 
 def check_task_options(
@@ -634,6 +635,7 @@ class StrideTask(EpisodeHorizonMixin):
                   "speed_min": self.config.speed_min, "speed_max": self.config.speed_max}
         if self.template_kind == "spatial":
             bounds["azimuth_max"] = float(high[1])
+            bounds["heading_max"] = self.config.heading_max
         return make_template(self.template_kind, self.slip_params,
                              policy=getattr(self, "policy", None)
                              if self.template_kind == "energy" else None, **bounds)
