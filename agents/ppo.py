@@ -127,7 +127,7 @@ ENV_IDS: dict[str, frozenset[str]] = {
     TEMPLATE_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
                              "target_band"}),
     STEERING_ENV: frozenset({"target_hold_strides", "failure_penalty", "reachable_samples",
-                             "target_band"}),
+                             "target_band", "target_heading_max"}),
     ENERGY_ENV: frozenset({"target_hold_strides", "failure_penalty", "target_band"}),
 }
 #: The template kind of each SLIP env.

@@ -109,6 +109,32 @@ def test_targets_are_reachable_and_held():
         assert len(set(held[:4])) == 1 and held[4] != held[3]
 
 
+def test_target_heading_max_limits_the_drawn_turns():
+    """On the G1 steering set a uniformly drawn action turns the runner by up to some 45 deg
+    within the target band; target_heading_max keeps the drawn targets to the turns the
+    agents are built for."""
+    limit = math.radians(12.0)
+    free, limited = (make(params="g1_steer", target_hold_strides=1, **kw)
+                     for kw in ({}, {"target_heading_max": limit}))
+    turns = {}
+    for name, env in (("free", free), ("limited", limited)):
+        obs, _ = env.reset(seed=4)
+        env.action_space.seed(4)
+        seen = [abs(float(obs[2]))]
+        for _ in range(200):
+            obs, _r, terminated, truncated, _info = env.step(env.action_space.sample())
+            seen.append(abs(float(obs[2])))
+            if terminated or truncated:
+                obs, _ = env.reset()
+        turns[name] = np.array(seen)
+    assert turns["free"].max() > math.radians(20.0)
+    assert turns["limited"].max() <= np.float32(limit)
+    assert np.median(turns["limited"]) > math.radians(3.0)  # turns are still drawn
+    for bad in (0.0, -0.1, 4.0, math.nan):
+        with pytest.raises(ValueError, match="target_heading_max"):
+            make(target_heading_max=bad)
+
+
 def test_target_schedule_and_planar_limit():
     """With psi = 0 and a straight schedule the spatial env is the planar one."""
     env3 = make()

@@ -29,10 +29,12 @@ about the vertical through the foot.
 Targets: at reset and every ``target_hold_strides`` strides a target pair
 ``(v*, dtheta*)`` is drawn from what the current apex can reach with the bounded action:
 ``reachable_samples`` actions are drawn uniformly from the action box, simulated, and the
-first whose next speed lies in ``target_band`` becomes the target (when none does, the
-one nearest to the band). The pair is held: a held ``dtheta*`` asks for the same turn at
-every stride (a circle). ``reset(options={"target_schedule": [(v, dtheta), ...]})``
-replaces it with given targets, one per stride (the last one held).
+first whose next speed lies in ``target_band`` (and, with ``target_heading_max``, whose
+turn is at most that, ``|dtheta| <= target_heading_max``) becomes the target (when none
+does, the one nearest to the band, its turn clipped to ``target_heading_max``). The pair
+is held: a held ``dtheta*`` asks for the same turn at every stride (a circle).
+``reset(options={"target_schedule": [(v, dtheta), ...]})`` replaces it with given
+targets, one per stride (the last one held).
 
 ``info["is_success"]`` after every stride: whether every stride of the episode so far
 succeeded with a relative velocity error ``|v'_h - v*_h| / v*`` within
@@ -95,6 +97,9 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
     Args:
         azimuth_max: azimuth bound [rad], ``|psi| <= azimuth_max``. Default: the config's
             (20 degrees for ``human``).
+        target_heading_max: the largest turn per stride [rad] a drawn target asks for, in
+            ``(0, pi]`` (default None: any turn the action box reaches); a target schedule
+            is not limited by it.
         params, angle_min, angle_max, speed_range, and as keywords ``target_band``,
             ``target_hold_strides``, ``failure_penalty``, ``reachable_samples`` (actions
             drawn from the action box to find a reachable target, default 32),
@@ -169,9 +174,16 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         angle_max: float | None = None,
         azimuth_max: float | None = None,
         speed_range: tuple[float, float] | None = None,
+        target_heading_max: float | None = None,
         **options: Any,
     ) -> None:
         self._azimuth_max = azimuth_max
+        if target_heading_max is not None:
+            target_heading_max = number_arg("target_heading_max", target_heading_max)
+            if not 0.0 < target_heading_max <= math.pi:
+                raise ValueError(f"target_heading_max must be in (0, pi] rad, got "
+                                 f"{target_heading_max!r}")
+        self.target_heading_max = target_heading_max
         super().__init__(params, angle_min, angle_max, speed_range, **options)
 
     def _task_config(self, params: SlipParams | str, angle_min: Any, angle_max: Any,
@@ -218,12 +230,17 @@ class SlipReturnMap3DEnv(TemplateStrideEnv):
         band_lo, band_hi = self.target_band
         ok = np.isfinite(reach[:, 0])
         inside = ok & (reach[:, 0] >= band_lo) & (reach[:, 0] <= band_hi)
+        limit = self.target_heading_max
+        if limit is not None:
+            inside &= np.abs(reach[:, 1]) <= limit
         if inside.any():
             v, d = reach[np.flatnonzero(inside)[0]]
             return float(v), float(d)
         if ok.any():
             gap = np.where(ok, np.maximum(band_lo - reach[:, 0], reach[:, 0] - band_hi), np.inf)
             v, d = reach[int(np.argmin(gap))]
+            if limit is not None:
+                d = min(max(d, -limit), limit)
             return float(v), float(d)
         return float(min(max(speed, band_lo), band_hi)), 0.0
 
