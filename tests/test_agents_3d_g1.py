@@ -126,6 +126,9 @@ def test_the_set_names_its_agents_configs():
     assert agent_config("raibert_3d", "g1_steer", CONFIG_DIR / "agents" / "raibert_3d.yaml")[
         "gain"] == 0.05
     assert agent_config("lookup_table_3d", "human")["n_speed"] == 10
+    # PPO trains on the turns the set's agents are built for
+    ppo = agent_config("ppo_3d", "g1_steer")
+    assert ppo["env_kwargs"]["target_heading_max"] == pytest.approx(STEER.heading_max, abs=1e-15)
 
 
 @pytest.mark.parametrize(("section", "message"), [
@@ -227,7 +230,8 @@ def test_table_and_raibert_drive_the_env(name, built):
 @pytest.mark.slow
 def test_trained_inverse_net_3d_tracks_g1_targets():
     """The default network trained for the set (about 20-100 s): measured 0.053 % / 0.21 %
-    and 0.009 / 0.051 deg (median / p95) on 20 000 held-out targets."""
+    and 0.009 / 0.051 deg (median / p95) on 20 000 held-out targets, medians of 0.21 % and
+    0.043 deg on the env's turn schedule."""
     net = build_agent("inverse_net_3d", None, "g1_steer")
     net.train(progress=False)
     stats = agent_steering_stats(net, *_held_out(20_000, seed=2026))
@@ -237,3 +241,19 @@ def test_trained_inverse_net_3d_tracks_g1_targets():
     assert stats.failure_rate <= 0.001
     speed, heading, _ = drive(net, _turn_schedule())
     assert np.median(speed) <= 0.01 and np.median(heading) <= math.radians(0.1)
+
+
+@pytest.mark.slow
+def test_trained_ppo_3d_tracks_g1_targets(tmp_path):
+    """The set's PPO config (499 712 steps, about 8 min on 2 loaded cores): measured
+    0.69 % / 3.99 % and 0.50 / 1.86 deg (median / p95) on 2000 held-out targets, medians
+    of 0.48 % and 0.40 deg on the env's turn schedule."""
+    agent = build_agent("ppo_3d", None, "g1_steer")
+    agent.train(tmp_path, progress=False)
+    stats = agent_steering_stats(agent, *_held_out(2000, seed=12345))
+    assert stats.speed_median <= 0.015 and stats.speed_p95 <= 0.06, stats.line()
+    assert stats.heading_median <= math.radians(1.0), stats.line()
+    assert stats.heading_p95 <= math.radians(3.0), stats.line()
+    assert stats.failure_rate == 0.0
+    speed, heading, _ = drive(agent, _turn_schedule())
+    assert np.median(speed) <= 0.03 and np.median(heading) <= math.radians(1.5)

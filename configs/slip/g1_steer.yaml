@@ -34,3 +34,4 @@ bounds:
 agent_configs:         # the files in configs/agents/ its agents are built with by default
   lookup_table_3d: lookup_table_3d_g1.yaml
   raibert_3d: raibert_3d_g1.yaml
+  ppo_3d: ppo_3d_g1.yaml
