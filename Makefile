@@ -56,6 +56,11 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_agents.py --ppo artifacts/bench-ppo
 	$(BIN)/slip-gym train ppo_3d --out artifacts/bench-ppo3d --quiet
 	$(BIN)/python benchmarks/bench_agents_3d.py --ppo artifacts/bench-ppo3d
+	# the G1 steering set's agents (configs/slip/g1_steer.yaml names their configs)
+	for a in inverse_net_3d ppo_3d; do \
+	  $(BIN)/slip-gym train $$a --params g1_steer --out artifacts/g1_steer/$$a --quiet || exit 1; done
+	$(BIN)/python benchmarks/bench_agents_3d.py --params g1_steer \
+	  --net artifacts/g1_steer/inverse_net_3d --ppo artifacts/g1_steer/ppo_3d
 	taskset -c 0 $(BIN)/python benchmarks/bench_humanoid.py
 	for a in deadbeat lookup_table raibert inverse_net ppo; do \
 	  $(BIN)/slip-gym train $$a --params g1 --config configs/agents/$${a}_g1.yaml \

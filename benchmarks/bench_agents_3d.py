@@ -1,19 +1,25 @@
 """The steering agents on held-out reachable targets of the spatial SLIP, in one run.
 
-Each agent's action for 20 000 held-out reachable targets ``(v0, v*, dtheta*)`` of the
-``human`` SLIP (:mod:`slip_gym.agents.evaluation`) is simulated with the exact
-spatial map. Printed per agent: speed errors (relative) and heading errors (deg),
-failures, the single-call latency of ``touchdown_action(v, v*, dtheta*)`` and the
-stored numbers; for ``deadbeat_3d`` the largest residuals in m/s and rad. The scaling
-part compares the table with the network at equal stored numbers and builds the table
-at the planar table's resolution (46 points per axis) to show what it costs and buys.
-Targets: deadbeat residuals <= 1e-9 (m/s and rad); inverse_net_3d median speed error
-<= 0.3 % and median heading error <= 0.1 deg.
+Each agent's action for 20 000 held-out reachable targets ``(v0, v*, dtheta*)`` of a
+SLIP set (``--params``, default ``human``; ``g1_steer`` for the G1 steering;
+:mod:`slip_gym.agents.evaluation`) is simulated with the exact spatial map. The agents
+are built with the configs the set names (``agent_configs`` in ``configs/slip/``, else
+``configs/agents/<agent>.yaml``). Printed per agent: speed errors (relative) and heading
+errors (deg), failures, the single-call latency of ``touchdown_action(v, v*, dtheta*)``
+and the stored numbers; for ``deadbeat_3d`` the largest residuals in m/s and rad. Then
+each agent drives ``SlipReturnMap3D-v0`` on the set (``--episodes``; targets drawn by the
+env within the agents' ``heading_max``), with the per-stride errors printed. The
+scaling part compares the table with the network at equal stored numbers and builds the
+table at the planar table's resolution (46 points per axis) to show what it costs and
+buys. Targets: deadbeat residuals <= 1e-9 (m/s and rad); inverse_net_3d median speed
+error <= 0.3 % and median heading error <= 0.1 deg.
 
-    python benchmarks/bench_agents_3d.py [--net DIR] [--ppo DIR] [--no-full-table]
+    python benchmarks/bench_agents_3d.py [--params SET] [--net DIR] [--ppo DIR]
+        [--episodes N] [--no-full-table]
 
 Without ``--net`` the network is trained here (dataset and training timed). Without
-``--ppo`` PPO is skipped (``slip-gym train ppo_3d --out DIR``).
+``--ppo`` PPO is skipped (``slip-gym train ppo_3d --params SET --out DIR``). A saved
+agent of another set is refused.
 """
 
 from __future__ import annotations
@@ -25,8 +31,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+import slip_gym  # noqa: F401  (registers the environments)
 from slip_gym import agents, return_map_3d
 from slip_gym.agents.builder import build_agent
 from slip_gym.agents.evaluation import agent_steering_stats, mean_query_seconds, reachable_targets
@@ -41,9 +49,36 @@ def _line(name: str, stats: dict[str, float], latency: float, stored: int) -> st
             f"{stored} numbers")
 
 
+def env_errors(agent: Any, params_name: str, episodes: int, seed: int) -> dict[str, float]:
+    """Per-stride errors of ``agent`` driving ``SlipReturnMap3D-v0`` on the set for
+    ``episodes`` episodes (targets drawn by the env, held 5 strides, turns limited to the
+    agent's ``heading_max``): relative speed and absolute heading errors [rad] (median,
+    p95) of the strides and the fraction of episodes a failed stride ended."""
+    env = gym.make("slip_gym/SlipReturnMap3D-v0", params=params_name, target_hold_strides=5,
+                   target_heading_max=agent.config.heading_max)
+    agent.check_env(env)
+    speed, heading, failed = [], [], 0
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed + episode)
+        done = False
+        while not done:
+            action, _ = agent.predict(obs, deterministic=True)
+            obs, _r, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+            if info["status"] == "ok":
+                speed.append(abs(info["speed_error"]) / info["target_speed"])
+                heading.append(abs(info["heading_error"]))
+            failed += int(terminated)
+    env.close()
+    s, h = np.asarray(speed), np.asarray(heading)
+    return {"strides": float(s.size), "speed_median": float(np.median(s)),
+            "speed_p95": float(np.quantile(s, 0.95)), "heading_median": float(np.median(h)),
+            "heading_p95": float(np.quantile(h, 0.95)), "failed_episodes": failed / episodes}
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     results: dict[str, Any] = {}
-    deadbeat = build_agent("deadbeat_3d", None, "human")
+    deadbeat = build_agent("deadbeat_3d", None, args.params)
     c = deadbeat.config
     targets = reachable_targets(deadbeat.params, args.targets, c.speed_min, c.speed_max,
                                 c.angle_min, c.angle_max, c.azimuth_max, c.heading_max,
@@ -71,19 +106,19 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     built: dict[str, Any] = {"deadbeat_3d": deadbeat}
     for name in ("lookup_table_3d", "raibert_3d"):
         t0 = time.perf_counter()
-        built[name] = build_agent(name, None, "human")
+        built[name] = build_agent(name, None, args.params)
         print(f"{name}: built in {time.perf_counter() - t0:.1f} s")
     if args.net:
-        built["inverse_net_3d"] = agents.load(args.net)
+        built["inverse_net_3d"] = agents.load(args.net, deadbeat.params)
     else:
-        net = build_agent("inverse_net_3d", None, "human")
+        net = build_agent("inverse_net_3d", None, args.params)
         t0 = time.perf_counter()
         summary = net.train(progress=not args.quiet)
         print(f"inverse_net_3d: dataset and training {time.perf_counter() - t0:.1f} s "
               f"({summary['epochs']} epochs, {summary['n_train']} samples)")
         built["inverse_net_3d"] = net
     if args.ppo:
-        built["ppo_3d"] = agents.load(args.ppo)
+        built["ppo_3d"] = agents.load(args.ppo, deadbeat.params)
 
     for name, agent in built.items():
         stats = agent_steering_stats(agent, v, t, d).as_dict()
@@ -92,6 +127,18 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         stored = agent.stored_numbers
         print(_line(name, stats, latency, stored))
         results[name] = {**stats, "latency_s": latency, "stored_numbers": stored}
+    if args.episodes:
+        print(f"on SlipReturnMap3D-v0 ({args.params}): {args.episodes} episodes of 200 strides, "
+              f"targets drawn by the env with |dtheta*| <= {math.degrees(c.heading_max):g} deg, "
+              "held 5 strides")
+    for name, agent in built.items() if args.episodes else ():
+        on_env = env_errors(agent, args.params, args.episodes, args.seed)
+        print(f"{name:>16}: speed median {100 * on_env['speed_median']:.4f} % p95 "
+              f"{100 * on_env['speed_p95']:.4f} %; heading median "
+              f"{math.degrees(on_env['heading_median']):.4f} deg p95 "
+              f"{math.degrees(on_env['heading_p95']):.4f} deg; "
+              f"{100 * on_env['failed_episodes']:.1f} % of episodes ended by a failed stride")
+        results[name]["env"] = on_env
     net_stats = results["inverse_net_3d"]
     ok_net = net_stats["speed_median"] <= 0.003 and math.degrees(net_stats["heading_median"]) <= 0.1
     print(f"inverse_net_3d targets (median speed <= 0.3 %, heading <= 0.1 deg): "
@@ -121,11 +168,15 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--params", default="human",
+                        help="SLIP set in configs/slip/ (default human; g1_steer: the G1)")
     parser.add_argument("--targets", type=int, default=20_000,
                         help="held-out reachable targets (default 20000)")
     parser.add_argument("--seed", type=int, default=2026, help="seed of the held-out targets")
     parser.add_argument("--net", default=None, help="saved inverse_net_3d (default: train one)")
     parser.add_argument("--ppo", default=None, help="saved ppo_3d (default: skip PPO)")
+    parser.add_argument("--episodes", type=int, default=20,
+                        help="episodes on SlipReturnMap3D-v0 per agent (default 20; 0: none)")
     parser.add_argument("--no-full-table", dest="full_table", action="store_false",
                         help="skip building the 46 x 46 x 46 table")
     parser.add_argument("--json", default=None, help="also write the figures to this file")
