@@ -245,7 +245,7 @@ def test_trained_inverse_net_3d_tracks_g1_targets():
 
 @pytest.mark.slow
 def test_trained_ppo_3d_tracks_g1_targets(tmp_path):
-    """The set's PPO config (499 712 steps, about 8 min on 2 loaded cores): measured
+    """The set's PPO config (499 712 steps, 2-8 min on the 2-core machine): measured
     0.69 % / 3.99 % and 0.50 / 1.86 deg (median / p95) on 2000 held-out targets, medians
     of 0.48 % and 0.40 deg on the env's turn schedule."""
     agent = build_agent("ppo_3d", None, "g1_steer")
