@@ -429,7 +429,8 @@ def task_config(
     else:
         starts = (base.target_min, base.target_max)
     return SlipConfig(name=base.name, params=p, angle_min=angle_lo, angle_max=angle_hi,
-                      speed_min=starts[0], speed_max=starts[1], azimuth_max=psi_max)
+                      speed_min=starts[0], speed_max=starts[1], azimuth_max=psi_max,
+                      heading_max=base.heading_max, template=base.template)
 
 
 def check_task_options(
@@ -636,6 +637,7 @@ class StrideTask(EpisodeHorizonMixin):
                   "speed_min": self.config.speed_min, "speed_max": self.config.speed_max}
         if self.template_kind == "spatial":
             bounds["azimuth_max"] = float(high[1])
+            bounds["heading_max"] = self.config.heading_max
         return make_template(self.template_kind, self.slip_params,
                              policy=getattr(self, "policy", None)
                              if self.template_kind == "energy" else None, **bounds)
@@ -793,11 +795,15 @@ class SpatialStrideTask(StrideTask):
     """:class:`StrideTask` with the spatial observation ``[apex_speed, target_speed,
     target_heading_change]`` and action ``[touchdown_angle, azimuth]`` of the 3D SLIP
     with steering, and targets ``(v*, dtheta*)`` drawn from what the template reaches
-    from the apex speed with an action drawn from the action box (within ``target_band``;
-    when none does, the one nearest to it): the task of ``SlipReturnMap3D-v0`` and
-    ``HumanoidSteer-v0``. A subclass calls :meth:`_init_task` and :meth:`_init_spaces`."""
+    from the apex speed with an action drawn from the action box (within ``target_band``
+    and, where ``target_heading_max`` [rad] is set, with a turn of at most that; when none
+    does, the one nearest to the band, its turn clipped): the task of
+    ``SlipReturnMap3D-v0`` and ``HumanoidSteer-v0``. A subclass calls :meth:`_init_task`
+    and :meth:`_init_spaces`."""
 
     template_kind: ClassVar[str] = "spatial"
+    #: the largest turn per stride [rad] of a drawn target (None: any the action box reaches)
+    target_heading_max: float | None = None
 
     OBSERVATION_DOC = (
         ("apex_speed", Doc("m/s", "horizontal speed at the flight apex")),
@@ -851,12 +857,17 @@ class SpatialStrideTask(StrideTask):
         band_lo, band_hi = self.target_band
         ok = np.isfinite(reach[:, 0])
         inside = ok & (reach[:, 0] >= band_lo) & (reach[:, 0] <= band_hi)
+        limit = self.target_heading_max
+        if limit is not None:
+            inside &= np.abs(reach[:, 1]) <= limit
         if inside.any():
             v, d = reach[np.flatnonzero(inside)[0]]
             return float(v), float(d)
         if ok.any():
             gap = np.where(ok, np.maximum(band_lo - reach[:, 0], reach[:, 0] - band_hi), np.inf)
             v, d = reach[int(np.argmin(gap))]
+            if limit is not None:
+                d = min(max(d, -limit), limit)
             return float(v), float(d)
         return float(min(max(speed, band_lo), band_hi)), 0.0
 
