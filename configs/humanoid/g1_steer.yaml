@@ -9,9 +9,9 @@ description: >
   One-legged SLIP running of the G1 on the momentum-aware QP, turning stride by stride
   as the 3D SLIP with steering does, each stance regulated to the template's energy.
 
-# The SLIP template: the set configs/slip/g1_v1.yaml (the spatial template of its
-# parameters).
-slip_set: g1_v1
+# The SLIP template: the set configs/slip/g1_steer.yaml (the spatial template of
+# HumanoidRun-v1's parameters, leg azimuths up to 25 deg).
+slip_set: g1_steer
 
 posture:
   bend: 0.33

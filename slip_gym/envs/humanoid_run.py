@@ -245,6 +245,9 @@ __all__ = ["ALL_VERSIONS", "STEER_VERSIONS", "VERSIONS", "HumanoidRunEnv", "Huma
 _REACHABLE_SAMPLES = 9
 #: actions drawn to find the targets the spatial template reaches (as ``SlipReturnMap3D-v0``)
 _SPATIAL_SAMPLES = 32
+#: the default largest turn [rad] a drawn target asks of a stride on the spatial template:
+#: 8 deg, about 0.45 rad/s at 1 m/s
+TARGET_HEADING_MAX = math.radians(8.0)
 
 
 _PUSH_KEYS = {"stride", "time", "impulse"}
@@ -317,7 +320,7 @@ VERSIONS: dict[str, HumanoidRunVersion] = {
 #: the registered configurations on the spatial template, ``slip_gym/HumanoidSteer-<key>``
 STEER_VERSIONS: dict[str, HumanoidRunVersion] = {
     # deadbeat_3d, default episodes
-    "v0": HumanoidRunVersion("HumanoidSteer-v0", "g1_steer.yaml", "g1_v1", "momentum_wbc",
+    "v0": HumanoidRunVersion("HumanoidSteer-v0", "g1_steer.yaml", "g1_steer", "momentum_wbc",
                              "spatial", pushes=True, stride_seconds=0.33),
 }
 #: every configuration by the ``version`` key the registry passes: those of
@@ -509,9 +512,12 @@ class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
             the ``rgb_array`` frame rate (module docstring).
         max_episode_steps: the episode horizon of the failure penalty when no
             ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
-        version: a key of :data:`VERSIONS` (``"v0"``, ``"v1"``, ``"v2"``) or a
-            :class:`HumanoidRunVersion`: the controller, the template kind, the pushes and
-            the defaults of ``run_config`` and ``params``.
+        version: a key of :data:`ALL_VERSIONS` (``"v0"``, ``"v1"``, ``"v2"``,
+            ``"steer-v0"``) or a :class:`HumanoidRunVersion`: the controller, the template
+            kind, the pushes and the defaults of ``run_config`` and ``params``.
+        target_heading_max: spatial template: the largest turn [rad] a drawn target asks
+            of a stride, in ``(0, pi]`` (default :data:`TARGET_HEADING_MAX`, 8 deg); a
+            target schedule is not limited by it.
 
     The run config must configure the version's controller and nothing it leaves unused
     (the ``momentum_wbc`` QP needs a ``momentum_wbc`` section, Placo's ``DynamicsSolver``
@@ -547,6 +553,7 @@ class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
         height: int = 360,
         max_episode_steps: int | None = None,
         version: str | HumanoidRunVersion = "v0",
+        target_heading_max: float | None = None,
     ) -> None:
         if isinstance(version, str) and version in ALL_VERSIONS:
             version = ALL_VERSIONS[version]
@@ -646,6 +653,17 @@ class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
         self.policy = None
         if version.template == "energy":
             self._setup_energy(run_config, params)
+        if target_heading_max is not None:
+            if not spatial:
+                raise ValueError(f"target_heading_max: {version.name} runs straight ahead (the "
+                                 f"{version.template} template has no heading change)")
+            target_heading_max = number_arg("target_heading_max", target_heading_max)
+            if not 0.0 < target_heading_max <= math.pi:
+                raise ValueError(f"target_heading_max must be in (0, pi] rad, got "
+                                 f"{target_heading_max!r}")
+        #: spatial: the largest turn [rad] a drawn target asks of a stride
+        self.target_heading_max = (None if not spatial else TARGET_HEADING_MAX
+                                   if target_heading_max is None else target_heading_max)
         if spatial and not self.run_config.run.steering:
             raise ValueError(f"run config {run_config}: {version.name} follows the spatial "
                              "template, so its gait must steer (steering: true in its run "
