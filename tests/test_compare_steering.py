@@ -143,3 +143,24 @@ def test_the_commanded_path_is_the_exact_inverse_meeting_every_target(steering_r
                                atol=1e-9)
     with pytest.raises(ValueError, match="does not steer"):
         commanded_path(load_compare_config("default"))
+
+
+def test_the_humanoid_steering_preset_runs_on_the_robot():
+    """configs/compare/humanoid_steering.yaml: every algorithm on HumanoidSteer-v0 with
+    (speed, turn) targets; its env is the registered one on the set's template."""
+    from slip_gym.compare.config import VariantSpec
+    from slip_gym.compare.evaluate import make_env
+
+    cfg = load_compare_config("humanoid_steering")
+    assert cfg.steering and cfg.env_id == "slip_gym/HumanoidSteer-v0"
+    assert sorted(a.name for a in cfg.agents) == [
+        "deadbeat", "inverse_net", "lookup_table", "ppo", "raibert"]
+    assert cfg.seeds >= 5
+    _, targets = episode_plan(cfg, 0, 0)
+    assert all(abs(d) <= math.radians(8.0) + 1e-12 for _, d in targets)
+    env = make_env(cfg, VariantSpec("nominal"))
+    try:
+        assert env.unwrapped.template.kind == "spatial"
+        assert env.unwrapped.PARAMS == "g1_steer"
+    finally:
+        env.close()

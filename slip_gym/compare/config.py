@@ -26,6 +26,7 @@ from slip_gym.config import (
 from slip_gym.slip.dynamics import reachable_range
 
 __all__ = [
+    "STEERING_ENVS",
     "AgentSpec",
     "CompareConfig",
     "ScalingPreset",
@@ -35,6 +36,8 @@ __all__ = [
 ]
 
 _PARAM_FIELDS = ("mass", "stiffness", "rest_length", "gravity", "energy")
+#: the envs (id names without the version) whose targets are speed-turn pairs
+STEERING_ENVS = ("SlipReturnMap3D", "HumanoidSteer")
 
 
 @dataclass(frozen=True)
@@ -230,7 +233,7 @@ class CompareConfig:
     @property
     def steering(self) -> bool:
         """Whether the comparison runs on the steering env (targets are speed-turn pairs)."""
-        return self.env_id.split("/")[-1].startswith("SlipReturnMap3D")
+        return self.env_id.split("/")[-1].startswith(STEERING_ENVS)
 
     def as_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -63,10 +63,11 @@ def make_env(config: CompareConfig, variant: VariantSpec) -> gym.Env:
     # parameters: the policy is the set's, not that of another set of the same parameters
     named = env_params == base.params and load_energy_policy(config.params) is not None
     kwargs.setdefault("params", config.params if named else env_params)
-    if "angle_min" not in kwargs and (config.steering or config.env_id.endswith(
-            "SlipReturnMap-v0")):
+    template_env = config.env_id.split("/")[-1].startswith("SlipReturnMap")
+    if "angle_min" not in kwargs and template_env and (
+            config.steering or config.env_id.endswith("SlipReturnMap-v0")):
         kwargs["angle_min"], kwargs["angle_max"] = base.angle_min, base.angle_max
-    if config.steering:
+    if config.steering and template_env:
         kwargs.setdefault("azimuth_max", base.azimuth_max)
     return gym.make(config.env_id, max_episode_steps=config.strides, **kwargs)
 
