@@ -38,6 +38,18 @@ energy and the template angle. Their feed-forward (:meth:`RunGait.feedforward`, 
 by ``tools/calibrate_run_feedforward.py``) adds what they settle to at each speed, so a
 change of speed does not wait for them. The pelvis target may lean forward with the
 speed (:meth:`RunGait.trunk_target`).
+
+Steering (``steering: true``). Everything above is planned in a frame that turns with the
+run's heading (x forward, y to the left; :meth:`RunGait.set_heading`), the references
+turned into the world's, the swing soles and the pelvis yawed to the heading, the stance
+sole holding the yaw it landed with. The heading is the apex velocity's yaw less the
+sway, ``sway_speed`` towards the coming stance sole (:meth:`RunGait.apex_heading`). The
+touchdown sole lands ``l0 cos(alpha) cos(psi)`` ahead of the CoM at touchdown and
+sideways where the template's stance from the predicted touchdown turns the velocity by
+the template's heading change for the agent's angle and azimuth and keeps the sway
+(:meth:`RunGait._steering_touchdown`); the heading and the template feedbacks learn one
+value per stance side (:meth:`RunGait.adapt_heading`, :meth:`RunGait.adapt`). Without
+steering the frame changes are the identity (the same arithmetic as before).
 """
 
 from __future__ import annotations
@@ -771,7 +783,9 @@ class RunGait(Gait):
         strides' ``K (f(v, a) - v'_robot) / (df/da)`` (fewer at the start): at speed the
         left and right stances miss by turns, and the mean of two passes on their common
         part only. A stride commanded at one of :attr:`angle_bounds` leaves the bias (and
-        the steps averaged) as they are."""
+        the steps averaged) as they are. With steering, ``f`` is the spatial map at the
+        stride's azimuth and each stance side has its own bias and steps
+        (:attr:`side_angle_bias`): turning, the inner and outer stances miss apart."""
         if not stride.complete:
             return
         gain = self.settings.energy_feedback_gain
