@@ -15,7 +15,8 @@ Four measurements, printed as tables (and written with ``--json``):
    drawn by the env), ``--strides`` strides, for each agent: falls, the mean speed error
    and the median heading error per stride at least ``--settle`` strides after a target
    change, the shortest flight of a completed stride, the template-to-robot gap of the
-   heading change (median of |robot - template|), the peak torque ratio, the real-time
+   heading change (median of |robot - template|), the peak torque ratio, the largest
+   stance-sole yaw moment over what the sole's corner friction gives, the real-time
    factor (simulated time over the episode's CPU time, one process per episode).
 3. **Lateral pushes** of ``--push`` N s to the left and right at ``--turn-speed`` while
    turning ``--push-turn`` deg a stride, at stride 5 and 0, 0.08, 0.16 and 0.24 s after
@@ -65,7 +66,7 @@ def _row(info: dict) -> dict:
     keep = ("status", "next_apex_speed", "target_speed", "target_heading_change",
             "heading_change", "heading_change_prediction", "heading", "stride_time",
             "flight_time", "peak_torque_ratio", "qp_failures", "speed_error",
-            "heading_error")
+            "heading_error", "peak_yaw_moment_ratio")
     out = {k: info[k] for k in keep}
     out["apex_position"] = [float(x) for x in info["apex_position"]]
     out["foot_position"] = [float(x) for x in info["foot_position"]]
@@ -175,6 +176,7 @@ def _after_change(rows: list[dict], settle: int) -> list[bool]:
 
 def default_summary(results: list[dict], settle: int) -> dict:
     speed, heading, gap, flights, torque, sim, cpu, qp = [], [], [], [], [], 0.0, 0.0, 0
+    yaw = []
     for res in results:
         rows = res["rows"]
         for r, keep in zip(rows, _after_change(rows, settle), strict=True):
@@ -186,6 +188,8 @@ def default_summary(results: list[dict], settle: int) -> dict:
                 for r in ok if math.isfinite(r["heading_change_prediction"])]
         flights += [r["flight_time"] for r in ok]
         torque += [r["peak_torque_ratio"] for r in rows]
+        yaw += [r["peak_yaw_moment_ratio"] for r in ok
+                if math.isfinite(r["peak_yaw_moment_ratio"])]
         qp += sum(r["qp_failures"] for r in rows)
         sim += res["sim_time"]
         cpu += res["cpu_time"]
@@ -200,6 +204,8 @@ def default_summary(results: list[dict], settle: int) -> dict:
         "gap_p90_deg": float(np.percentile(gap, 90)) if gap else math.nan,
         "flight_min_s": float(min(flights)) if flights else math.nan,
         "peak_torque_ratio": float(max(torque)) if torque else math.nan,
+        "yaw_moment_ratio_max": float(max(yaw)) if yaw else math.nan,
+        "yaw_moment_ratio_p99": float(np.percentile(yaw, 99)) if yaw else math.nan,
         "qp_failures": int(qp), "rtf_cpu": sim / cpu if cpu > 0 else math.nan,
     }
 
@@ -343,12 +349,14 @@ def main() -> None:
         print(f"\n{ENV_ID}, default reset(seed=s), seeds {seeds[0]}-{seeds[-1]}, "
               f"{args.strides} strides; errors {args.settle} strides after a target change")
         print(f"{'agent':<16}{'falls':>7}{'strides':>9}{'v err %':>9}{'dth err':>9}"
-              f"{'gap med':>9}{'gap p90':>9}{'fl min':>8}{'tau/lim':>8}{'RTF':>6}  falls")
+              f"{'gap med':>9}{'gap p90':>9}{'fl min':>8}{'tau/lim':>8}{'Mz/fric':>8}"
+              f"{'RTF':>6}  falls")
         for a, s in table.items():
             print(f"{a:<16}{s['falls']:>4}/{s['episodes']:<2}{s['strides']:>9}"
                   f"{s['speed_error_mean_pct']:>9.2f}{s['heading_error_median_deg']:>8.2f}d"
                   f"{s['gap_median_deg']:>8.2f}d{s['gap_p90_deg']:>8.2f}d"
                   f"{s['flight_min_s'] * 1e3:>7.0f}m{s['peak_torque_ratio']:>8.3f}"
+                  f"{s['yaw_moment_ratio_max']:>8.2f}"
                   f"{s['rtf_cpu']:>6.2f}  {', '.join(s['end_statuses'])}")
         split = {k: sum(r["cpu_split"][k] for r in results) for k in results[0]["cpu_split"]}
         ticks = sum(r["sim_time"] for r in results) / 1e-3

@@ -250,6 +250,11 @@ class Stride:
     angular_momentum_liftoff: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
     #: the commanded leg azimuth [rad] from the heading, positive to the left (steering)
     azimuth: float = 0.0
+    #: steering: the largest stance-sole yaw moment the QP asked for, over what friction
+    #: at the sole's corners can give, ``|M_z| / (mu f_z r)`` (``r`` the sole's
+    #: half-diagonal), over the stance ticks whose sole carries a tenth of the weight or
+    #: more (NaN without one)
+    peak_yaw_moment_ratio: float = math.nan
     #: the run's heading [rad], world yaw, at the apex the stride starts from and at the one
     #: it ends at (steering; :meth:`RunGait.apex_heading`)
     heading: float = math.nan
@@ -726,6 +731,14 @@ class RunGait(Gait):
             stride.saturation_time += dt
         if not self.flight and forces[_OTHER[self.stance_side]] > 0.0:
             stride.other_foot_contacts += 1
+        if self.settings.steering and not self.flight and result.ok:
+            wrench = result.wrench[self.stance_side]
+            p = loop.config.slip
+            if wrench[2] > 0.1 * p.mass * p.gravity:  # the sole carries weight
+                lever = 0.5 * math.hypot(g1.SOLE_LENGTH, g1.SOLE_WIDTH)
+                ratio = abs(float(wrench[5])) / (loop.wbc.gains.mu * float(wrench[2]) * lever)
+                peak = stride.peak_yaw_moment_ratio
+                stride.peak_yaw_moment_ratio = ratio if math.isnan(peak) else max(peak, ratio)
 
     def at_apex(self, loop: G1Loop) -> bool:
         """In flight with the CoM no longer rising, for the first time this flight."""

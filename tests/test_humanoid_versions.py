@@ -78,7 +78,7 @@ DIGESTS = {
 
 #: fields of the hashed dataclasses added after the digests were recorded (the steering
 #: fields of ``Stride``): hashed only where a version sets them off their defaults
-_LATER_FIELDS = frozenset({"azimuth", "heading", "next_heading"})
+_LATER_FIELDS = frozenset({"azimuth", "heading", "next_heading", "peak_yaw_moment_ratio"})
 
 
 def _at_default(value: Any, f: dataclasses.Field) -> bool:

@@ -443,6 +443,11 @@ STEER_STEP_INFO: dict[str, Doc] = {
                                               "touchdown (NaN where not reached)"),
     "yaw_momentum_liftoff": Doc("kg m^2/s", "the same at the controller's lift-off (NaN "
                                             "where not reached)"),
+    "peak_yaw_moment_ratio": Doc("", "the largest yaw moment the QP asked of the stance "
+                                     "sole over what friction at its corners gives, "
+                                     "`abs(M_z) / (mu f_z r)` with `r` the sole's "
+                                     "half-diagonal, over the ticks the sole carries a "
+                                     "tenth of the weight or more (NaN without one)"),
     **{k: STEP_INFO[k] for k in (
         "measured_touchdown_angle", "apex_height", "flight_time", "stance_time",
         "peak_ground_force", "qp_failures", "joint_limit_fallbacks",
@@ -1051,6 +1056,7 @@ class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
             "heading_error": heading_error,
             "yaw_momentum_touchdown": float(stride.angular_momentum_touchdown[2]),
             "yaw_momentum_liftoff": float(stride.angular_momentum_liftoff[2]),
+            "peak_yaw_moment_ratio": stride.peak_yaw_moment_ratio,
             **self._robot_info(stride, status),
             "slip_prediction": prediction,
             "tracking_error": error / target_speed,
