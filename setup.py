@@ -9,7 +9,11 @@ from setuptools import Extension, setup
 # about a tenth of a numba dispatch (benchmarks/bench_mlp.py). -ffp-contract=off: every
 # sum and product is rounded as written, as in the numba kernels the tables match bit for
 # bit.
-setup(ext_modules=[Extension(
-    "slip_gym.agents._mlp", ["agents/_mlp.c"], include_dirs=[numpy.get_include()],
-    extra_compile_args=["-O3", "-ffp-contract=off"],
-)])
+# The momentum QP's row assembly (controllers/_wbc.c): the same flags, so each entry is
+# rounded as the numpy expressions it replaces.
+setup(ext_modules=[
+    Extension("slip_gym.agents._mlp", ["agents/_mlp.c"], include_dirs=[numpy.get_include()],
+              extra_compile_args=["-O3", "-ffp-contract=off"]),
+    Extension("slip_gym.controllers._wbc", ["controllers/_wbc.c"],
+              include_dirs=[numpy.get_include()], extra_compile_args=["-O3", "-ffp-contract=off"]),
+])

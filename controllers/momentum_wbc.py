@@ -62,6 +62,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from slip_gym.controllers import _wbc
 from slip_gym.robots import g1
 
 if TYPE_CHECKING:
@@ -165,6 +166,11 @@ def _expression(A: np.ndarray, b: np.ndarray):
     return e
 
 
+def _contiguous(x: np.ndarray | None) -> np.ndarray | None:
+    """``x`` as a C-contiguous float64 array (None stays None)."""
+    return None if x is None else np.ascontiguousarray(x, float)
+
+
 def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Rotation vector [rad] of ``E = R_ref R^T`` (world axes): ``theta / (2 sin theta)
     vee(E - E^T)``, ``cos theta = (tr E - 1) / 2``."""
@@ -179,6 +185,32 @@ def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
 
         return np.asarray(pin.log3(E))
     return (theta / (2.0 * math.sin(theta))) * vee
+
+
+class _Layout:
+    """The QP of one contact set: its blocks' buffers, zero wherever no task writes
+    (the joint-limit rows, constant, filled here), the problem and its variable, and one
+    ``placo.Expression`` per block."""
+
+    def __init__(self, wbc: MomentumWbc, contacts: int, joint_limits: bool) -> None:
+        import placo
+
+        nv, nj = wbc.nv, len(g1.JOINT_NAMES)
+        n = nv + 6 * contacts
+        self.problem = placo.Problem()
+        self.x = self.problem.add_variable(n)
+        n_eq = 6 + 6 * contacts
+        n_ineq = 9 * contacts + (2 * nj if joint_limits else 0)
+        ineq_A = ineq_b = None
+        if n_ineq:
+            ineq_A, ineq_b = np.zeros((n_ineq, n)), np.zeros(n_ineq)
+            if joint_limits:
+                ineq_A[9 * contacts:] = wbc._limit_rows[:, :n]
+        rows = wbc._soft_rows
+        #: eq_A, eq_b, ineq_A, ineq_b (None without inequalities), tau_A, tau_b, S, sb
+        self.blocks = (np.zeros((n_eq, n)), np.zeros(n_eq), ineq_A, ineq_b,
+                       np.zeros((nj, n)), np.zeros(nj), np.zeros((rows, n)), np.zeros(rows))
+        self.expressions = tuple(placo.Expression() for _ in range(4))
 
 
 class MomentumWbc:
@@ -241,11 +273,9 @@ class MomentumWbc:
         self._limit_rows = np.zeros((2 * nj, n))
         self._limit_rows[self._joint_rows, self._v_index] = -gains.dt
         self._limit_rows[nj + self._joint_rows, self._v_index] = gains.dt
-        # the soft block, filled each tick: torques, 2 soles (moments and force, or
+        # the most soft rows: torques, 2 soles (moments and force, or
         # swing pose), CoM, CAM, trunk, posture
-        rows = nj + 2 * 6 + 3 + 3 + 3 + nj
-        self._soft_A = np.zeros((rows, n))
-        self._soft_b = np.zeros(rows)
+        self._soft_rows = nj + 2 * 6 + 3 + 3 + 3 + nj
         self._sqrt_moment_w = np.sqrt([gains.moment_weight_x, gains.moment_weight_y,
                                        gains.moment_weight_z])
         cam_w = np.array([gains.cam_weight_x, gains.cam_weight_y, gains.cam_weight_z])
@@ -254,6 +284,11 @@ class MomentumWbc:
         self._posture_w_key: float | None = None
         self._posture_w = np.zeros(nj)
         self._tau_map = (np.zeros((nj, n)), np.zeros(nj))
+        self._trunk_w: dict[tuple[bool, bool], np.ndarray] = {}
+        self._layouts: dict[tuple[bool, bool, bool], _Layout] = {}
+        self._zero3 = np.zeros(3)
+        self._params_gains: MomentumGains | None = None
+        self._params = np.zeros(19)
 
     # -- state and targets ----------------------------------------------------------------
 
@@ -355,16 +390,17 @@ class MomentumWbc:
         :data:`g1.SIDES` order). The rows are stacked into one equality block, one
         inequality block (``>= 0``), the torque limits and one soft block whose rows
         carry ``sqrt(weight)``: the same cost as one soft constraint per task, with a
-        few calls into Placo per tick. The torques' affine map ``tau = T x + t`` is
-        kept for :meth:`solve`.
+        few calls into Placo per tick. The blocks live in buffers kept per contact set
+        (:meth:`_layout`) and are filled by the compiled ``assemble`` of
+        ``controllers/_wbc.c`` from the pinocchio quantities and the matrix-vector
+        products computed here; the problem and its variable are kept per contact set
+        too, their constraints replaced each tick. The torques' affine map
+        ``tau = T x + t`` is kept for :meth:`solve`.
         """
-        import placo
-
         g = self.gains
         robot = self.robot
-        nv = self.nv
-        contacts = [side for side in g1.SIDES if self.contact[side]]
-        n = nv + 6 * len(contacts)
+        contact = self.contact
+        layout = self._layout(contact["left"], contact["right"], joint_limits)
         qd = np.asarray(robot.state.qd)
         q = np.asarray(robot.state.q)
         A_G, dAv = self._centroidal()
@@ -379,148 +415,93 @@ class MomentumWbc:
             cam_ref = cam_ref + np.asarray(self.pin_data.Ig.inertia) @ (
                 g.cam_orientation_gain * e_t)
 
-        # soft rows go into one preallocated block: S x + sb, each row times sqrt(w)
-        S = self._soft_A
-        S[:, :n] = 0.0
-        sb = self._soft_b
-        r = 0
-
-        # dynamics: M qdd + h - J_c^T w = S^T tau
-        D = np.zeros((nv, n))
-        D[:, :nv] = robot.mass_matrix()
-        h = np.asarray(robot.non_linear_effects())
-        J_sole, bias_sole, T_sole = {}, {}, {}
+        M = robot.mass_matrix()
+        h = robot.non_linear_effects()
+        sole = []
         for side in g1.SIDES:
             frame = g1.SOLE_FRAMES[side]
-            J_sole[side] = np.asarray(robot.frame_jacobian(frame, "local_world_aligned"))
-            bias_sole[side] = np.asarray(
-                robot.frame_jacobian_time_variation(frame, "local_world_aligned")) @ qd
-            T_sole[side] = self._frame_T(frame)
-        for k, side in enumerate(contacts):
-            D[:, nv + 6 * k: nv + 6 * k + 6] = -J_sole[side].T
-        tau_A = D[self._v_index]
-        tau_b = h[self._v_index]
+            J = robot.frame_jacobian(frame, "local_world_aligned")
+            T = self._frame_T(frame)
+            sole.append((J, robot.frame_jacobian_time_variation(frame, "local_world_aligned")
+                         @ qd, T, J @ qd, _rotation_error(self.foot_rotation[side], T[:3, :3])))
+        (J_l, bias_l, T_l, v_l, e_l), (J_r, bias_r, T_r, v_r, e_r) = sole
+        com_on = self.com_active and g.com_weight > 0.0
+        v_com = A_G[:3] @ qd / self.mass if com_on else None
+        J_t = robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned")[3:]
+        bias_t = robot.frame_jacobian_time_variation(
+            g1.TRUNK_FRAME, "local_world_aligned")[3:] @ qd
+        params = self._gain_params()
+        params[:6] = (self.foot_kp["left"], self.foot_kp["right"],
+                      *self.swing_weights["left"], *self.swing_weights["right"])
+        params[12] = g.com_weight if com_on else 0.0
+        eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb = layout.blocks
+        rows = _wbc.assemble(
+            eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb,
+            M, h, J_l, J_r, bias_l, bias_r, T_l, T_r, v_l, v_r, e_l, e_r,
+            np.array(self.foot_target["left"], float), np.array(self.foot_target["right"], float),
+            _contiguous(self.force_target["left"]), _contiguous(self.force_target["right"]),
+            A_G, dAv, self.last_cam, np.ascontiguousarray(cam_ref, float), J_t, bias_t,
+            J_t @ qd, e_t, robot.com_world() if com_on else self._zero3, v_com,
+            np.array(self.com_target, float),
+            q, qd, self.posture, self.q_lower, self.q_upper, self._sqrt_posture_w(),
+            self._sqrt_trunk_w(), self._sqrt_cam_w if self._cam_active else None,
+            self._sqrt_moment_w, self._v_index, self._q_index,
+            contact["left"], contact["right"], joint_limits, params)
         self._tau_map = (tau_A, tau_b)
-        eq_A, eq_b, ineq_A, ineq_b = [D[:6]], [h[:6]], [], []
-        nj = tau_A.shape[0]
-        if g.torque_cost > 0.0:
-            w = math.sqrt(g.torque_cost)
-            S[r:r + nj, :n] = w * tau_A
-            sb[r:r + nj] = w * tau_b
-            r += nj
 
-        # contacts and soles
-        sqrt_moment = self._sqrt_moment_w
-        half_w = 0.5 * g1.SOLE_WIDTH * g.cop_fraction
-        half_l = 0.5 * g1.SOLE_LENGTH * g.cop_fraction
-        for side in g1.SIDES:
-            J, bias, T = J_sole[side], bias_sole[side], T_sole[side]
-            v_sole = J @ qd
-            p_ref, v_ref, a_ref = self.foot_target[side]
-            e_rot = _rotation_error(self.foot_rotation[side], T[:3, :3])
-            kp = self.foot_kp[side]
-            kd = 2.0 * math.sqrt(kp)
-            if self.contact[side]:
-                col = nv + 6 * contacts.index(side)
-                target = np.concatenate([kp * (p_ref - T[:3, 3]) - kd * v_sole[:3],
-                                         kp * e_rot - kd * v_sole[3:]])
-                A = np.zeros((6, n))
-                A[:, :nv] = J
-                eq_A.append(A)
-                eq_b.append(bias - target)
-                # the wrench in the sole's axes: w_s = blockdiag(R^T, R^T) w
-                Rt = T[:3, :3].T
-                W = np.zeros((6, n))
-                W[:3, col:col + 3] = Rt
-                W[3:, col + 3:col + 6] = Rt
-                fz = W[2]
-                ineq_A.append(np.array([
-                    fz,
-                    g.mu * fz - W[0], g.mu * fz + W[0], g.mu * fz - W[1], g.mu * fz + W[1],
-                    half_w * fz - W[3], half_w * fz + W[3],
-                    half_l * fz - W[4], half_l * fz + W[4]]))
-                lower = np.zeros(9)
-                lower[0] = -g.min_normal_force
-                ineq_b.append(lower)
-                S[r:r + 3, :n] = sqrt_moment[:, None] * W[3:]
-                sb[r:r + 3] = 0.0
-                r += 3
-                force = self.force_target[side]
-                if force is not None and g.force_weight > 0.0:
-                    w = math.sqrt(g.force_weight)
-                    S[r:r + 3, col:col + 3] = w * _EYE3
-                    sb[r:r + 3] = -w * force
-                    r += 3
-            else:
-                target_lin = a_ref + kp * (p_ref - T[:3, 3]) + kd * (v_ref - v_sole[:3])
-                target_ang = kp * e_rot - kd * v_sole[3:]
-                w_pos, w_rot = self.swing_weights[side]
-                w_pos, w_rot = math.sqrt(w_pos), math.sqrt(w_rot)
-                S[r:r + 3, :nv] = w_pos * J[:3]
-                sb[r:r + 3] = w_pos * (bias[:3] - target_lin)
-                S[r + 3:r + 6, :nv] = w_rot * J[3:]
-                sb[r + 3:r + 6] = w_rot * (bias[3:] - target_ang)
-                r += 6
-
-        # centre of mass (linear momentum) and centroidal angular momentum
-        if self.com_active and g.com_weight > 0.0:
-            p_ref, v_ref, a_ref = self.com_target
-            com = np.asarray(robot.com_world())
-            v_com = A_G[:3] @ qd / self.mass
-            a_star = a_ref + g.com_kp * (p_ref - com) + 2.0 * math.sqrt(g.com_kp) * (
-                v_ref - v_com)
-            w = math.sqrt(g.com_weight) / self.mass
-            S[r:r + 3, :nv] = w * A_G[:3]
-            sb[r:r + 3] = w * (dAv[:3] - self.mass * a_star)
-            r += 3
-        if self._cam_active:
-            w = self._sqrt_cam_w
-            S[r:r + 3, :nv] = w[:, None] * A_G[3:]
-            sb[r:r + 3] = w * (dAv[3:] + g.cam_gain * (self.last_cam - cam_ref))
-            r += 3
-
-        # trunk orientation
-        J_t = np.asarray(robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned"))[3:]
-        bias_t = np.asarray(robot.frame_jacobian_time_variation(
-            g1.TRUNK_FRAME, "local_world_aligned"))[3:] @ qd
-        a_t = g.trunk_kp * e_t - 2.0 * math.sqrt(g.trunk_kp) * (J_t @ qd)
-        if self.com_active:
-            trunk_w = np.array([g.trunk_weight_x, g.trunk_weight_y, g.trunk_weight_z])
-        else:
-            trunk_w = np.full(3, g.flight_trunk_weight)
-            if g.flight_trunk_weight_z is not None:
-                trunk_w[2] = g.flight_trunk_weight_z
-        if self.trunk_yaw_free:
-            trunk_w[2] = 0.0
-        w = np.sqrt(trunk_w)
-        S[r:r + 3, :nv] = w[:, None] * J_t
-        sb[r:r + 3] = w * (bias_t - a_t)
-        r += 3
-
-        # posture: qdd_j = kp (q_ref - q) - kd qd_j, the waist and arms weighted apart
-        qj = q[self._q_index]
-        qdj = qd[self._v_index]
-        a_post = g.posture_kp * (self.posture - qj) - 2.0 * math.sqrt(g.posture_kp) * qdj
-        w = self._sqrt_posture_w()
-        S[r + self._joint_rows, self._v_index] = w
-        sb[r:r + nj] = -w * a_post
-        r += nj
-
-        if joint_limits:
-            # qd + qdd dt <= sqrt(2 qdd_safe (q_max - q)), and the same towards q_min
-            up = np.sqrt(2.0 * g.qdd_safe * np.maximum(self.q_upper - qj, 0.0))
-            down = np.sqrt(2.0 * g.qdd_safe * np.maximum(qj - self.q_lower, 0.0))
-            ineq_A.append(self._limit_rows[:, :n])
-            ineq_b.append(np.concatenate([up - qdj, down + qdj]))
-
-        problem = placo.Problem()
-        x = problem.add_variable(n)
-        problem.add_constraint(_expression(np.vstack(eq_A), np.concatenate(eq_b)) == 0)
-        if ineq_A:  # none in flight without joint-limit safety
-            problem.add_constraint(_expression(np.vstack(ineq_A), np.concatenate(ineq_b)) >= 0)
-        problem.add_limit(_expression(tau_A, tau_b), self.limits)
-        problem.add_constraint(_expression(S[:r, :n], sb[:r]) == 0).configure("soft", 1.0)
+        problem, x, expressions = layout.problem, layout.x, layout.expressions
+        problem.clear_constraints()
+        e_eq, e_ineq, e_tau, e_soft = expressions
+        e_eq.A, e_eq.b = eq_A, eq_b
+        problem.add_constraint(e_eq == 0)
+        if ineq_A is not None:  # none in flight without joint-limit safety
+            e_ineq.A, e_ineq.b = ineq_A, ineq_b
+            problem.add_constraint(e_ineq >= 0)
+        e_tau.A, e_tau.b = tau_A, tau_b
+        problem.add_limit(e_tau, self.limits)
+        e_soft.A, e_soft.b = S[:rows], sb[:rows]
+        problem.add_constraint(e_soft == 0).configure("soft", 1.0)
         return problem, x
+
+    def _gain_params(self) -> np.ndarray:
+        """The scalars of ``assemble`` (controllers/_wbc.c) from :attr:`gains` (made again
+        when the gains are replaced); the first six and ``com_weight`` are the tick's."""
+        g = self.gains
+        if self._params_gains is not g:
+            self._params[:] = (
+                0.0, 0.0, 0.0, 0.0, 0.0, 0.0, g.torque_cost, g.mu,
+                0.5 * g1.SOLE_WIDTH * g.cop_fraction, 0.5 * g1.SOLE_LENGTH * g.cop_fraction,
+                g.min_normal_force, g.force_weight, 0.0, g.com_kp, self.mass, g.cam_gain,
+                g.trunk_kp, g.posture_kp, g.qdd_safe)
+            self._params_gains = g
+            self._trunk_w.clear()
+        return self._params
+
+    def _sqrt_trunk_w(self) -> np.ndarray:
+        """sqrt of the trunk task's weights per world axis: stance or flight, the yaw
+        free or not."""
+        key = (self.com_active, self.trunk_yaw_free)
+        w = self._trunk_w.get(key)
+        if w is None:
+            g = self.gains
+            if self.com_active:
+                trunk_w = np.array([g.trunk_weight_x, g.trunk_weight_y, g.trunk_weight_z])
+            else:
+                trunk_w = np.full(3, g.flight_trunk_weight)
+                if g.flight_trunk_weight_z is not None:
+                    trunk_w[2] = g.flight_trunk_weight_z
+            if self.trunk_yaw_free:
+                trunk_w[2] = 0.0
+            w = self._trunk_w[key] = np.sqrt(trunk_w)
+        return w
+
+    def _layout(self, left: bool, right: bool, joint_limits: bool) -> _Layout:
+        """The buffers, problem and variable of a contact set (made on first use)."""
+        key = (left, right, joint_limits)
+        layout = self._layouts.get(key)
+        if layout is None:
+            layout = self._layouts[key] = _Layout(self, int(left) + int(right), joint_limits)
+        return layout
 
     def _sqrt_posture_w(self) -> np.ndarray:
         """sqrt of the posture weights per joint (waist and arms apart)."""

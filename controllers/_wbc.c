@@ -1,0 +1,356 @@
+/* The momentum-aware QP's rows (controllers/momentum_wbc.py, MomentumWbc.build), filled
+ * in place from the tick's pinocchio quantities.
+ *
+ * assemble(eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb,
+ *          M, h, J_l, J_r, bias_l, bias_r, T_l, T_r, v_l, v_r, e_l, e_r,
+ *          foot_l, foot_r, force_l, force_r,
+ *          A_G, dAv, last_cam, cam_ref, J_t, bias_t, Jt_qd, e_t, com, v_com, com_target,
+ *          q, qd, posture, q_lower, q_upper, w_posture, w_trunk, w_cam, w_moment,
+ *          v_index, q_index, contact_l, contact_r, joint_limits, params) -> rows
+ *
+ * Every array is C-contiguous: float64, the two index arrays int64. The outputs are
+ * the blocks MomentumWbc hands to placo.Problem, shaped for this tick's columns
+ * n = nv + 6 (contacts): eq_A (6 + 6 contacts, n), ineq_A (9 contacts [+ 2 nj], n;
+ * its joint-limit rows are constant and left as they are), tau_A (nj, n), S (rows, n).
+ * Entries this function does not write must be zero (the buffers are made with
+ * zeros; S is cleared here, its rows moving with the tasks that are on).
+ * The inputs are the pinocchio quantities (mass matrix, non-linear effects, sole
+ * Jacobians and their bias accelerations dJ qd, placements, sole twists J qd,
+ * orientation errors), the targets (foot_* rows: position, velocity, acceleration;
+ * force_* a (3,) array or None; com_target likewise) and the square roots of the task
+ * weights; v_com and w_cam are None when their task is off. params (float64):
+ * foot_kp l/r, swing weights l (pos, rot), r (pos, rot), torque_cost, mu, half width,
+ * half length, min_normal_force, force_weight, com_weight (0: no CoM task), com_kp,
+ * mass, cam_gain, trunk_kp, posture_kp, qdd_safe. Returns the soft rows written.
+ *
+ * Each entry is computed with the operations, and in the order, of the numpy
+ * expressions it replaces (one rounding per operation; compiled with
+ * -ffp-contract=off, so no product is fused into a sum): the rows equal the ones
+ * numpy builds bit for bit. The matrix-vector products stay in numpy.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#define N_ARGS 50
+#define N_PARAMS 19
+
+/* The data of a C-contiguous array of ``type`` with ``size`` elements (any shape); with
+ * rows >= 0 also its shape (rows, cols); NULL with an error naming ``name`` otherwise. */
+static void *array_data(PyObject *obj, const char *name, int type, Py_ssize_t size,
+                        Py_ssize_t rows, Py_ssize_t cols) {
+    if (!PyArray_Check(obj)) {
+        PyErr_Format(PyExc_TypeError, "assemble: %s must be a numpy array", name);
+        return NULL;
+    }
+    PyArrayObject *a = (PyArrayObject *)obj;
+    if (PyArray_TYPE(a) != type || !PyArray_IS_C_CONTIGUOUS(a)) {
+        PyErr_Format(PyExc_ValueError, "assemble: %s must be C-contiguous %s", name,
+                     type == NPY_DOUBLE ? "float64" : "int64");
+        return NULL;
+    }
+    if (rows >= 0) {
+        if (PyArray_NDIM(a) != 2 || PyArray_DIM(a, 0) != rows || PyArray_DIM(a, 1) != cols) {
+            PyErr_Format(PyExc_ValueError, "assemble: %s must have the shape (%zd, %zd)",
+                         name, rows, cols);
+            return NULL;
+        }
+    } else if (size >= 0 && PyArray_SIZE(a) != size) {
+        PyErr_Format(PyExc_ValueError, "assemble: %s must have %zd elements, got %zd", name,
+                     size, (Py_ssize_t)PyArray_SIZE(a));
+        return NULL;
+    }
+    return PyArray_DATA(a);
+}
+
+static Py_ssize_t rows_of(PyObject *obj) {
+    return PyArray_Check(obj) && PyArray_NDIM((PyArrayObject *)obj) >= 1
+               ? PyArray_DIM((PyArrayObject *)obj, 0) : -1;
+}
+
+static Py_ssize_t cols_of(PyObject *obj) {
+    return PyArray_Check(obj) && PyArray_NDIM((PyArrayObject *)obj) == 2
+               ? PyArray_DIM((PyArrayObject *)obj, 1) : -1;
+}
+
+#define GET(var, k, size)                                                  \
+    double *var = array_data(args[k], #var, NPY_DOUBLE, size, -1, 0);      \
+    if (var == NULL) return NULL;
+#define GET2(var, k, rows, cols)                                           \
+    double *var = array_data(args[k], #var, NPY_DOUBLE, -1, rows, cols);   \
+    if (var == NULL) return NULL;
+#define GET_OPT(var, k, size)                                              \
+    double *var = NULL;                                                    \
+    if (args[k] != Py_None) {                                              \
+        var = array_data(args[k], #var, NPY_DOUBLE, size, -1, 0);          \
+        if (var == NULL) return NULL;                                      \
+    }
+
+/* (x >= 0 or NaN) ? x : 0, numpy's maximum(x, 0.0) */
+static inline double np_maximum0(double x) { return (x >= 0.0 || isnan(x)) ? x : 0.0; }
+
+static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != N_ARGS) {
+        PyErr_Format(PyExc_TypeError, "assemble takes %d arguments, got %zd", N_ARGS, nargs);
+        return NULL;
+    }
+    const Py_ssize_t nv = rows_of(args[8]), nj = rows_of(args[44]);
+    if (nv < 6 || nj <= 0 || nj > nv) {
+        PyErr_SetString(PyExc_ValueError, "assemble: M must be (nv, nv), v_index (nj,)");
+        return NULL;
+    }
+    const int contact[2] = {PyObject_IsTrue(args[46]), PyObject_IsTrue(args[47])};
+    const int joint_limits = PyObject_IsTrue(args[48]);
+    if (contact[0] < 0 || contact[1] < 0 || joint_limits < 0) return NULL;
+    const int nc = contact[0] + contact[1];
+    const Py_ssize_t n = nv + 6 * nc;
+    const Py_ssize_t n_eq = 6 + 6 * nc, n_ineq = 9 * nc + (joint_limits ? 2 * nj : 0);
+    const Py_ssize_t n_soft = rows_of(args[6]);
+    if (n_soft < nj + 2 * 6 + 3 + 3 + 3 + nj || cols_of(args[6]) != n) {
+        PyErr_SetString(PyExc_ValueError, "assemble: S must have the tick's columns and room "
+                                          "for every soft row");
+        return NULL;
+    }
+    GET2(eq_A, 0, n_eq, n)
+    GET(eq_b, 1, n_eq)
+    double *ineq_A = NULL, *ineq_b = NULL;
+    if (n_ineq > 0) {
+        ineq_A = array_data(args[2], "ineq_A", NPY_DOUBLE, -1, n_ineq, n);
+        if (ineq_A == NULL) return NULL;
+        ineq_b = array_data(args[3], "ineq_b", NPY_DOUBLE, n_ineq, -1, 0);
+        if (ineq_b == NULL) return NULL;
+    }
+    GET2(tau_A, 4, nj, n)
+    GET(tau_b, 5, nj)
+    GET2(S, 6, n_soft, n)
+    GET(sb, 7, n_soft)
+    GET2(M, 8, nv, nv)
+    GET(h, 9, nv)
+    GET2(J_l, 10, 6, nv)
+    GET2(J_r, 11, 6, nv)
+    GET(bias_l, 12, 6)
+    GET(bias_r, 13, 6)
+    GET2(T_l, 14, 4, 4)
+    GET2(T_r, 15, 4, 4)
+    GET(v_l, 16, 6)
+    GET(v_r, 17, 6)
+    GET(e_l, 18, 3)
+    GET(e_r, 19, 3)
+    GET2(foot_l, 20, 3, 3)
+    GET2(foot_r, 21, 3, 3)
+    GET_OPT(force_l, 22, 3)
+    GET_OPT(force_r, 23, 3)
+    GET2(A_G, 24, 6, nv)
+    GET(dAv, 25, 6)
+    GET(last_cam, 26, 3)
+    GET(cam_ref, 27, 3)
+    GET2(J_t, 28, 3, nv)
+    GET(bias_t, 29, 3)
+    GET(Jt_qd, 30, 3)
+    GET(e_t, 31, 3)
+    GET(com, 32, 3)
+    GET_OPT(v_com, 33, 3)
+    GET2(com_target, 34, 3, 3)
+    GET(q, 35, -1)
+    GET(qd, 36, nv)
+    GET(posture, 37, nj)
+    GET(q_lower, 38, nj)
+    GET(q_upper, 39, nj)
+    GET(w_posture, 40, nj)
+    GET(w_trunk, 41, 3)
+    GET_OPT(w_cam, 42, 3)
+    GET(w_moment, 43, 3)
+    int64_t *v_index = array_data(args[44], "v_index", NPY_INT64, nj, -1, 0);
+    if (v_index == NULL) return NULL;
+    int64_t *q_index = array_data(args[45], "q_index", NPY_INT64, nj, -1, 0);
+    if (q_index == NULL) return NULL;
+    GET(params, 49, N_PARAMS)
+    const Py_ssize_t nq = PyArray_SIZE((PyArrayObject *)args[35]);
+    for (Py_ssize_t i = 0; i < nj; i++) {
+        if (v_index[i] < 0 || v_index[i] >= nv || q_index[i] < 0 || q_index[i] >= nq) {
+            PyErr_SetString(PyExc_ValueError, "assemble: an index is out of range");
+            return NULL;
+        }
+    }
+
+    const double foot_kp[2] = {params[0], params[1]};
+    const double swing_w[2][2] = {{params[2], params[3]}, {params[4], params[5]}};
+    const double torque_cost = params[6], mu = params[7], half_w = params[8],
+                 half_l = params[9], min_normal_force = params[10], force_weight = params[11],
+                 com_weight = params[12], com_kp = params[13], mass = params[14],
+                 cam_gain = params[15], trunk_kp = params[16], posture_kp = params[17],
+                 qdd_safe = params[18];
+    const double *J[2] = {J_l, J_r}, *bias[2] = {bias_l, bias_r}, *T[2] = {T_l, T_r};
+    const double *v[2] = {v_l, v_r}, *e_rot[2] = {e_l, e_r}, *foot[2] = {foot_l, foot_r};
+    const double *force[2] = {force_l, force_r};
+
+    /* dynamics: the first six rows of D = [M, -J_c^T] and of h; tau = D[v_index] x + h */
+    int col[2] = {0, 0};
+    for (int s = 0, k = 0; s < 2; s++)
+        if (contact[s]) col[s] = (int)(nv + 6 * k++);
+    for (Py_ssize_t r = 0; r < 6; r++) {
+        double *row = eq_A + r * n;
+        memcpy(row, M + r * nv, nv * sizeof(double));
+        for (int s = 0; s < 2; s++)
+            if (contact[s])
+                for (int j = 0; j < 6; j++) row[col[s] + j] = -J[s][j * nv + r];
+        eq_b[r] = h[r];
+    }
+    for (Py_ssize_t i = 0; i < nj; i++) {
+        const int64_t r = v_index[i];
+        double *row = tau_A + i * n;
+        memcpy(row, M + r * nv, nv * sizeof(double));
+        for (int s = 0; s < 2; s++)
+            if (contact[s])
+                for (int j = 0; j < 6; j++) row[col[s] + j] = -J[s][j * nv + r];
+        tau_b[i] = h[r];
+    }
+
+    memset(S, 0, n_soft * n * sizeof(double));
+    Py_ssize_t r = 0;
+    if (torque_cost > 0.0) {
+        const double w = sqrt(torque_cost);
+        for (Py_ssize_t i = 0; i < nj; i++) {
+            for (Py_ssize_t c = 0; c < n; c++) S[(r + i) * n + c] = w * tau_A[i * n + c];
+            sb[r + i] = w * tau_b[i];
+        }
+        r += nj;
+    }
+
+    /* contacts and soles */
+    Py_ssize_t r_eq = 6, r_ineq = 0;
+    for (int s = 0; s < 2; s++) {
+        const double *Js = J[s], *Ts = T[s], *vs = v[s], *es = e_rot[s];
+        const double *p_ref = foot[s], *v_ref = foot[s] + 3, *a_ref = foot[s] + 6;
+        const double kp = foot_kp[s], kd = 2.0 * sqrt(kp);
+        if (contact[s]) {
+            const int c0 = col[s];
+            double target[6];
+            for (int i = 0; i < 3; i++) {
+                target[i] = kp * (p_ref[i] - Ts[i * 4 + 3]) - kd * vs[i];
+                target[3 + i] = kp * es[i] - kd * vs[3 + i];
+            }
+            for (int i = 0; i < 6; i++) {
+                memcpy(eq_A + (r_eq + i) * n, Js + i * nv, nv * sizeof(double));
+                eq_b[r_eq + i] = bias[s][i] - target[i];
+            }
+            r_eq += 6;
+            /* W (6 x 6, the contact's columns): the wrench in the sole's axes */
+            double W[6][6] = {{0.0}};
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    W[i][j] = Ts[j * 4 + i];
+                    W[3 + i][3 + j] = Ts[j * 4 + i];
+                }
+            for (int c = 0; c < 6; c++) {
+                const double fz = W[2][c];
+                const double rows9[9] = {
+                    fz,
+                    mu * fz - W[0][c], mu * fz + W[0][c], mu * fz - W[1][c], mu * fz + W[1][c],
+                    half_w * fz - W[3][c], half_w * fz + W[3][c],
+                    half_l * fz - W[4][c], half_l * fz + W[4][c]};
+                for (int i = 0; i < 9; i++) ineq_A[(r_ineq + i) * n + c0 + c] = rows9[i];
+            }
+            for (int i = 0; i < 9; i++) ineq_b[r_ineq + i] = 0.0;
+            ineq_b[r_ineq] = -min_normal_force;
+            r_ineq += 9;
+            for (int i = 0; i < 3; i++) {
+                for (int c = 0; c < 6; c++) S[(r + i) * n + c0 + c] = w_moment[i] * W[3 + i][c];
+                sb[r + i] = 0.0;
+            }
+            r += 3;
+            if (force[s] != NULL && force_weight > 0.0) {
+                const double w = sqrt(force_weight);
+                for (int i = 0; i < 3; i++) {
+                    for (int j = 0; j < 3; j++) S[(r + i) * n + c0 + j] = w * (i == j ? 1.0 : 0.0);
+                    sb[r + i] = -w * force[s][i];
+                }
+                r += 3;
+            }
+        } else {
+            const double w_pos = sqrt(swing_w[s][0]), w_rot = sqrt(swing_w[s][1]);
+            for (int i = 0; i < 3; i++) {
+                const double target_lin =
+                    a_ref[i] + kp * (p_ref[i] - Ts[i * 4 + 3]) + kd * (v_ref[i] - vs[i]);
+                const double target_ang = kp * es[i] - kd * vs[3 + i];
+                for (Py_ssize_t c = 0; c < nv; c++) {
+                    S[(r + i) * n + c] = w_pos * Js[i * nv + c];
+                    S[(r + 3 + i) * n + c] = w_rot * Js[(3 + i) * nv + c];
+                }
+                sb[r + i] = w_pos * (bias[s][i] - target_lin);
+                sb[r + 3 + i] = w_rot * (bias[s][3 + i] - target_ang);
+            }
+            r += 6;
+        }
+    }
+
+    /* centre of mass (linear momentum) and centroidal angular momentum */
+    if (v_com != NULL && com_weight > 0.0) {
+        const double *p_ref = com_target, *v_ref = com_target + 3, *a_ref = com_target + 6;
+        const double kd = 2.0 * sqrt(com_kp), w = sqrt(com_weight) / mass;
+        for (int i = 0; i < 3; i++) {
+            const double a_star = a_ref[i] + com_kp * (p_ref[i] - com[i]) + kd * (v_ref[i] - v_com[i]);
+            for (Py_ssize_t c = 0; c < nv; c++) S[(r + i) * n + c] = w * A_G[i * nv + c];
+            sb[r + i] = w * (dAv[i] - mass * a_star);
+        }
+        r += 3;
+    }
+    if (w_cam != NULL) {
+        for (int i = 0; i < 3; i++) {
+            for (Py_ssize_t c = 0; c < nv; c++) S[(r + i) * n + c] = w_cam[i] * A_G[(3 + i) * nv + c];
+            sb[r + i] = w_cam[i] * (dAv[3 + i] + cam_gain * (last_cam[i] - cam_ref[i]));
+        }
+        r += 3;
+    }
+
+    /* trunk orientation */
+    {
+        const double kd = 2.0 * sqrt(trunk_kp);
+        for (int i = 0; i < 3; i++) {
+            const double a_t = trunk_kp * e_t[i] - kd * Jt_qd[i];
+            for (Py_ssize_t c = 0; c < nv; c++) S[(r + i) * n + c] = w_trunk[i] * J_t[i * nv + c];
+            sb[r + i] = w_trunk[i] * (bias_t[i] - a_t);
+        }
+        r += 3;
+    }
+
+    /* posture, and the joint-limit safety bounds */
+    {
+        const double kd = 2.0 * sqrt(posture_kp), two_safe = 2.0 * qdd_safe;
+        for (Py_ssize_t i = 0; i < nj; i++) {
+            const double qj = q[q_index[i]], qdj = qd[v_index[i]];
+            const double a_post = posture_kp * (posture[i] - qj) - kd * qdj;
+            S[(r + i) * n + v_index[i]] = w_posture[i];
+            sb[r + i] = -w_posture[i] * a_post;
+            if (joint_limits) {
+                const double up = sqrt(two_safe * np_maximum0(q_upper[i] - qj));
+                const double down = sqrt(two_safe * np_maximum0(qj - q_lower[i]));
+                ineq_b[r_ineq + i] = up - qdj;
+                ineq_b[r_ineq + nj + i] = down + qdj;
+            }
+        }
+        r += nj;
+    }
+    return PyLong_FromSsize_t(r);
+}
+
+static PyMethodDef methods[] = {
+    {"assemble", (PyCFunction)(void (*)(void))assemble, METH_FASTCALL,
+     "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_wbc",
+    "The momentum-aware QP's row assembly (controllers/_wbc.c).", -1, methods,
+};
+
+PyMODINIT_FUNC PyInit__wbc(void) {
+    import_array();
+    return PyModule_Create(&module);
+}
