@@ -1,6 +1,7 @@
-"""The compiled passes (agents/_mlp.c): declared here, not in pyproject.toml, because the
-table agents' predict builds its action with numpy's C API, whose headers are found at
-build time. Everything else about the distribution is in pyproject.toml."""
+"""The compiled passes (agents/_mlp.c, controllers/_wbc.c): declared here, not in
+pyproject.toml, because they use numpy's C API (the table agents' predict builds its
+action with it, the QP's assembly reads its arrays), whose headers are found at build
+time. Everything else about the distribution is in pyproject.toml."""
 
 import numpy
 from setuptools import Extension, setup

@@ -24,7 +24,8 @@ def test_wheel_claims_only_slip_gym(built_wheel):
                      "slip_gym/configs/slip/g1.yaml", "slip_gym/configs/agents/ppo.yaml",
                      "slip_gym/hyperparams/ppo.yml", "slip_gym/py.typed"):
         assert expected in names, expected
-    assert any(n.startswith("slip_gym/agents/_mlp") and n.endswith(".so") for n in names)
+    for compiled in ("slip_gym/agents/_mlp", "slip_gym/controllers/_wbc"):
+        assert any(n.startswith(compiled) and n.endswith(".so") for n in names), compiled
     assert "slip_gym-0.1.0.dist-info/licenses/LICENSE" in names
     assert not [n for n in names if n.startswith("tests/") or "/tests/" in n]
 
