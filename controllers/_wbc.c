@@ -23,6 +23,8 @@
  * half length, min_normal_force, force_weight, com_weight (0: no CoM task), com_kp,
  * mass, cam_gain, trunk_kp, posture_kp, qdd_safe. Returns the soft rows written.
  *
+ * rotation_error(E): the orientation error of momentum_wbc.py (see below).
+ *
  * Each entry is computed with the operations, and in the order, of the numpy
  * expressions it replaces (one rounding per operation; compiled with
  * -ffp-contract=off, so no product is fused into a sum): the rows equal the ones
@@ -339,9 +341,45 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     return PyLong_FromSsize_t(r);
 }
 
+/* rotation_error(E) -> (3,) or None: the rotation vector [rad] of E = R_ref R^T (a
+ * C-contiguous float64 (3, 3)), theta / (2 sin theta) vee(E - E^T) with
+ * cos theta = (tr E - 1) / 2 clipped to [-1, 1], 0.5 vee(E - E^T) below 1e-6 rad; None
+ * within 1e-3 rad of a half turn, where the skew part vanishes (the caller takes
+ * pinocchio's log3 there). As momentum_wbc.py's Python expressions, rounding for
+ * rounding. */
+static PyObject *rotation_error(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 1) {
+        PyErr_SetString(PyExc_TypeError, "rotation_error takes one argument");
+        return NULL;
+    }
+    const double *E = array_data(args[0], "E", NPY_DOUBLE, -1, 3, 3);
+    if (E == NULL) return NULL;
+    const double vee[3] = {E[7] - E[5], E[2] - E[6], E[3] - E[1]};
+    double c = 0.5 * (E[0] + E[4] + E[8] - 1.0);
+    if (-1.0 > c) c = -1.0; /* Python's max(c, -1.0), then min(c, 1.0) */
+    if (1.0 < c) c = 1.0;
+    const double theta = acos(c);
+    double scale;
+    if (theta < 1e-6)
+        scale = 0.5;
+    else if (theta > M_PI - 1e-3)
+        Py_RETURN_NONE;
+    else
+        scale = theta / (2.0 * sin(theta));
+    npy_intp dim = 3;
+    PyObject *out = PyArray_SimpleNew(1, &dim, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+    double *e = PyArray_DATA((PyArrayObject *)out);
+    for (int i = 0; i < 3; i++) e[i] = scale * vee[i];
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"assemble", (PyCFunction)(void (*)(void))assemble, METH_FASTCALL,
      "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
+    {"rotation_error", (PyCFunction)(void (*)(void))rotation_error, METH_FASTCALL,
+     "The rotation vector of E = R_ref R^T (3, 3), or None near a half turn."},
     {NULL, NULL, 0, NULL},
 };
 

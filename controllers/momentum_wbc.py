@@ -173,18 +173,15 @@ def _contiguous(x: np.ndarray | None) -> np.ndarray | None:
 
 def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Rotation vector [rad] of ``E = R_ref R^T`` (world axes): ``theta / (2 sin theta)
-    vee(E - E^T)``, ``cos theta = (tr E - 1) / 2``."""
+    vee(E - E^T)``, ``cos theta = (tr E - 1) / 2`` (``controllers/_wbc.c``); near a half
+    turn, where the skew part vanishes, pinocchio's ``log3``."""
     E = R_ref @ R.T
-    vee = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    cos = min(max(0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0), -1.0), 1.0)
-    theta = math.acos(cos)
-    if theta < 1e-6:
-        return 0.5 * vee
-    if theta > math.pi - 1e-3:  # near a half turn the skew part vanishes
+    e = _wbc.rotation_error(E)
+    if e is None:
         import pinocchio as pin
 
         return np.asarray(pin.log3(E))
-    return (theta / (2.0 * math.sin(theta))) * vee
+    return e
 
 
 class _Layout:
@@ -287,6 +284,7 @@ class MomentumWbc:
         self._trunk_w: dict[tuple[bool, bool], np.ndarray] = {}
         self._layouts: dict[tuple[bool, bool, bool], _Layout] = {}
         self._zero3 = np.zeros(3)
+        self._zero_v = np.zeros(self.nv)
         self._params_gains: MomentumGains | None = None
         self._params = np.zeros(19)
 
@@ -371,15 +369,17 @@ class MomentumWbc:
         """``[m v_CoM; k]`` [kg m/s, kg m^2/s] about the CoM, world axes."""
         return np.asarray(self.robot.centroidal_map()) @ np.asarray(self.robot.state.qd)
 
-    def _centroidal(self) -> tuple[np.ndarray, np.ndarray]:
-        """``A_G`` (6 x nv) and ``dA_G qd`` (6) at the current state."""
+    def _centroidal(self, q: np.ndarray | None = None,
+                    qd: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``A_G`` (6 x nv) and ``dA_G qd`` (6) at the current state (``q``, ``qd``: the
+        robot's, given by a caller that has them)."""
         import pinocchio as pin
 
-        robot = self.robot
-        q, qd = np.asarray(robot.state.q), np.asarray(robot.state.qd)
+        if q is None or qd is None:
+            q, qd = np.asarray(self.robot.state.q), np.asarray(self.robot.state.qd)
         pin.computeCentroidalMomentumTimeVariation(self.model, self.pin_data, q, qd,
-                                                   np.zeros(self.nv))
-        return np.asarray(robot.centroidal_map()), np.asarray(self.pin_data.dhg.vector)
+                                                   self._zero_v)
+        return self.robot.centroidal_map(), np.asarray(self.pin_data.dhg.vector)
 
     # -- the QP --------------------------------------------------------------------------
 
@@ -403,7 +403,7 @@ class MomentumWbc:
         layout = self._layout(contact["left"], contact["right"], joint_limits)
         qd = np.asarray(robot.state.qd)
         q = np.asarray(robot.state.q)
-        A_G, dAv = self._centroidal()
+        A_G, dAv = self._centroidal(q, qd)
         self.last_cam = A_G[3:] @ qd
         R_t = self._frame_T(g1.TRUNK_FRAME)[:3, :3]
         e_t = _rotation_error(self.trunk_target, R_t)

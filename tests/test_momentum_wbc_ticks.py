@@ -6,21 +6,27 @@ target, with the controller's gains and posture) and what ``MomentumWbc.solve`` 
 for them. Each tick is replayed on one controller, out of its recorded order's context
 (the ticks kept are not consecutive and the episodes follow each other), through the
 public setters; ``qdd``, the wrenches and the torques must equal the recorded ones to
-1e-9.
+1e-9. The compiled orientation error rounds as numpy's.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("placo")
+pin = pytest.importorskip("pinocchio")
 
-from slip_gym.controllers.momentum_wbc import MomentumGains, MomentumWbc
-from slip_gym.robots import g1
+from slip_gym.controllers.momentum_wbc import (  # noqa: E402
+    MomentumGains,
+    MomentumWbc,
+    _rotation_error,
+)
+from slip_gym.robots import g1  # noqa: E402
 
 FIXTURE = Path(__file__).parent / "data" / "momentum_wbc_ticks.npz"
 TOL = 1e-9
@@ -98,3 +104,30 @@ def test_a_tick_does_not_depend_on_the_one_before(recorded, robot):
         _apply(wbc, a, k)
         taus.append(wbc.solve().tau)
     assert np.array_equal(taus[0], taus[3]) and np.array_equal(taus[2], taus[4])
+
+
+def _rotation_error_reference(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The orientation error as numpy and Python's math compute it."""
+    E = R_ref @ R.T
+    vee = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    cos = min(max(0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0), -1.0), 1.0)
+    theta = math.acos(cos)
+    if theta < 1e-6:
+        return 0.5 * vee
+    if theta > math.pi - 1e-3:
+        return np.asarray(pin.log3(E))
+    return (theta / (2.0 * math.sin(theta))) * vee
+
+
+def test_the_compiled_orientation_error_rounds_as_numpy():
+    """The compiled error of two rotations equals numpy's bit for bit, at every angle up
+    to a half turn (and pinocchio's log3 within 1e-3 rad of it)."""
+    rng = np.random.default_rng(3)
+    for angle in [0.0, 1e-9, 1e-6, 2e-6, 0.01, 0.3, 1.0, 2.0, 3.0, math.pi - 2e-3,
+                  math.pi - 5e-4, math.pi, *rng.uniform(0.0, math.pi, 40)]:
+        axis = rng.normal(size=3)
+        R_ref = pin.exp3(rng.normal(size=3))
+        R = pin.exp3(angle * axis / np.linalg.norm(axis)) @ R_ref
+        got = _rotation_error(R_ref, R)
+        want = _rotation_error_reference(R_ref, R)
+        assert got.tobytes() == want.tobytes(), angle
