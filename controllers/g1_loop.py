@@ -307,8 +307,9 @@ class FallDetector:
             return "fall_pelvis_height"
         if g1.pelvis_tilt(data.qpos[3:7]) > self._tilt:
             return "fall_trunk_tilt"
-        low = data.geom_xpos[self._geoms, 2] - self._radius
-        if np.any(low < 0.0) or np.any(data.xpos[self._knees, 2] < self.settings.knee_height):
+        # z - r < 0 exactly where z < r
+        if (data.geom_xpos[self._geoms, 2] < self._radius).any() or \
+                (data.xpos[self._knees, 2] < self.settings.knee_height).any():
             return "fall_body_contact"
         return None
 
@@ -533,6 +534,8 @@ class G1Loop:
         self.posture = g1.bent_leg_posture(config.bend)
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
+        self._foot_body = g1.foot_body_ids(self.model)
+        self._sole_frames = tuple(g1.SOLE_FRAMES[s] for s in g1.SIDES)
         self.fall_detector = FallDetector(config.fall, self.model)
         self.restart(gait)
 
@@ -658,7 +661,7 @@ class G1Loop:
         q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
         self.wbc.set_state(q, qd)
         self.com_velocity = np.asarray(self.robot.com_jacobian() @ qd)
-        forces = g1.foot_normal_forces(self.model, data)
+        forces = g1.foot_normal_forces(self.model, data, self._foot_body)
         return Sensed(forces, self.phases.update(forces), self.robot.com_world())
 
     def solve(self) -> Any:
@@ -674,8 +677,9 @@ class G1Loop:
         """Torques as motor controls, the pushes at the pelvis, one MuJoCo step."""
         model, data = self.model, self.data
         data.ctrl[self.index.mj_ctrl] = result.tau
-        data.xfrc_applied[self.pelvis_id, :] = 0.0
-        data.xfrc_applied[self.pelvis_id, :3] = self.push_force()
+        pelvis = data.xfrc_applied[self.pelvis_id]
+        pelvis[:] = 0.0
+        pelvis[:3] = self.push_force()
         start = time.perf_counter()
         self.mujoco.mj_step(model, data)
         self.cpu_time["mujoco_step"] += time.perf_counter() - start
@@ -709,7 +713,8 @@ class G1Loop:
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
-        log.sole_z.append((self.sole("left")[2], self.sole("right")[2]))
+        T_world = self.robot.get_T_world_frame
+        log.sole_z.append(tuple(T_world(frame)[2, 3] for frame in self._sole_frames))
         log.pelvis_z.append(float(self.data.qpos[2]))
 
     def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:

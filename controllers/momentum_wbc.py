@@ -528,7 +528,7 @@ class MomentumWbc:
             try:
                 problem.solve()
                 sol = np.asarray(x.value)
-                ok = bool(np.all(np.isfinite(sol)))
+                ok = bool(np.isfinite(sol).all())
             except RuntimeError:
                 ok = False
             t2 = time.perf_counter()

@@ -32,6 +32,7 @@ velocity, with a clearance bump on top so the sole does not scuff the ground.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -315,13 +316,21 @@ class SwingTrajectory:
     start_velocity: np.ndarray | None = None
     end_velocity: np.ndarray | None = None
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
+    @functools.cached_property
+    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``T``, ``p1``, ``v1``, the Hermite basis rows ``[p0, v0 T, v1 T, p1]`` and the
+        clearance vector, made at the first :meth:`sample` (the curve's arrays are not
+        changed after it is made)."""
         T = max(self.duration, 1e-6)
         p0 = np.asarray(self.start, dtype=float)
         p1 = np.asarray(self.end, dtype=float)
         v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
         v1 = np.zeros(3) if self.end_velocity is None else np.asarray(self.end_velocity)
+        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), self.clearance * _EZ
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
+        T, p1, v1, basis, up = self._terms
         if t >= T:
             return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
         s = max(t / T, 0.0)
@@ -343,12 +352,10 @@ class SwingTrajectory:
             -24 * s + 84 * s**2 - 60 * s**3,
             60 * s - 180 * s**2 + 120 * s**3,
         ])
-        basis = np.array([p0, v0 * T, v1 * T, p1])
         pos = h @ basis
         vel = dh @ basis / T
         acc = ddh @ basis / T**2
         c = 64 * s**3 * (1 - s) ** 3
         dc = 64 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / T
         ddc = 64 * (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / T**2
-        up = self.clearance * _EZ
         return pos + up * c, vel + up * dc, acc + up * ddc

@@ -55,6 +55,7 @@ __all__ = [
     "StateMap",
     "bent_leg_posture",
     "effort_limits",
+    "foot_body_ids",
     "foot_normal_forces",
     "make_mujoco_model",
     "make_placo_robot",
@@ -304,7 +305,8 @@ class StateMap:
 
 
 def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat_wxyz / np.linalg.norm(quat_wxyz)
+    # Python floats: the same roundings as numpy's scalars, at a fraction of their cost
+    w, x, y, z = (quat_wxyz / np.linalg.norm(quat_wxyz)).tolist()
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
@@ -360,17 +362,26 @@ def placo_to_mujoco_state(
     return qpos, qvel
 
 
-def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
-    """Measured normal contact force [N] on each foot (sum over its active contacts)."""
+def foot_body_ids(model: mujoco.MjModel) -> dict[int, str]:
+    """The foot bodies' ids in ``model``, to their side."""
+    return {model.body(FOOT_BODIES[s]).id: s for s in SIDES}
+
+
+def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData,
+                       foot_body: dict[int, str] | None = None) -> dict[str, float]:
+    """Measured normal contact force [N] on each foot (sum over its active contacts);
+    ``foot_body``: :func:`foot_body_ids` of ``model``, where the caller keeps it."""
     import mujoco
 
-    foot_body = {model.body(FOOT_BODIES[s]).id: s for s in SIDES}
+    if foot_body is None:
+        foot_body = foot_body_ids(model)
     forces = {s: 0.0 for s in SIDES}
     wrench = np.zeros(6)
+    body_of = model.geom_bodyid
     for i in range(data.ncon):
         contact = data.contact[i]
         for geom in (contact.geom1, contact.geom2):
-            side = foot_body.get(int(model.geom_bodyid[geom]))
+            side = foot_body.get(int(body_of[geom]))
             if side is not None:
                 mujoco.mj_contactForce(model, data, i, wrench)
                 forces[side] += float(wrench[0])
