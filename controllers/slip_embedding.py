@@ -334,28 +334,33 @@ class SwingTrajectory:
         if t >= T:
             return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
         s = max(t / T, 0.0)
+        # each power once: the same values as the written-out polynomials
+        s2, s3, s4, s5 = s**2, s**3, s**4, s**5
         h = np.array([
-            1 - 10 * s**3 + 15 * s**4 - 6 * s**5,
-            s - 6 * s**3 + 8 * s**4 - 3 * s**5,
-            -4 * s**3 + 7 * s**4 - 3 * s**5,
-            10 * s**3 - 15 * s**4 + 6 * s**5,
+            1 - 10 * s3 + 15 * s4 - 6 * s5,
+            s - 6 * s3 + 8 * s4 - 3 * s5,
+            -4 * s3 + 7 * s4 - 3 * s5,
+            10 * s3 - 15 * s4 + 6 * s5,
         ])
         dh = np.array([
-            -30 * s**2 + 60 * s**3 - 30 * s**4,
-            1 - 18 * s**2 + 32 * s**3 - 15 * s**4,
-            -12 * s**2 + 28 * s**3 - 15 * s**4,
-            30 * s**2 - 60 * s**3 + 30 * s**4,
+            -30 * s2 + 60 * s3 - 30 * s4,
+            1 - 18 * s2 + 32 * s3 - 15 * s4,
+            -12 * s2 + 28 * s3 - 15 * s4,
+            30 * s2 - 60 * s3 + 30 * s4,
         ])
         ddh = np.array([
-            -60 * s + 180 * s**2 - 120 * s**3,
-            -36 * s + 96 * s**2 - 60 * s**3,
-            -24 * s + 84 * s**2 - 60 * s**3,
-            60 * s - 180 * s**2 + 120 * s**3,
+            -60 * s + 180 * s2 - 120 * s3,
+            -36 * s + 96 * s2 - 60 * s3,
+            -24 * s + 84 * s2 - 60 * s3,
+            60 * s - 180 * s2 + 120 * s3,
         ])
+        T2 = T**2
         pos = h @ basis
         vel = dh @ basis / T
-        acc = ddh @ basis / T**2
-        c = 64 * s**3 * (1 - s) ** 3
-        dc = 64 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / T
-        ddc = 64 * (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / T**2
+        acc = ddh @ basis / T2
+        u = 1 - s
+        u2, u3 = u**2, u**3
+        c = 64 * s3 * u3
+        dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T
+        ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2
         return pos + up * c, vel + up * dc, acc + up * ddc

@@ -305,8 +305,10 @@ class StateMap:
 
 
 def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
-    # Python floats: the same roundings as numpy's scalars, at a fraction of their cost
-    w, x, y, z = (quat_wxyz / np.linalg.norm(quat_wxyz)).tolist()
+    # np.linalg.norm's sum (x.dot(x)) and square root; Python floats after: the same
+    # roundings as numpy's scalars, at a fraction of their cost
+    quat = np.asarray(quat_wxyz, dtype=float).ravel()
+    w, x, y, z = (quat / math.sqrt(quat.dot(quat))).tolist()
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
@@ -317,7 +319,7 @@ def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
 def pelvis_tilt(quat_wxyz: np.ndarray) -> float:
     """Angle [rad] between the pelvis z axis and the world's vertical, for MuJoCo's
     ``(w, x, y, z)`` free-joint quaternion: roll and pitch count, a yaw does not."""
-    w, x, y, z = (float(c) for c in quat_wxyz)
+    w, x, y, z = np.asarray(quat_wxyz, dtype=float).tolist()
     norm2 = w * w + x * x + y * y + z * z
     cos_tilt = 1.0 - 2.0 * (x * x + y * y) / norm2  # R[2, 2]
     return math.acos(min(1.0, max(-1.0, cos_tilt)))
