@@ -6,12 +6,15 @@
  *          foot_l, foot_r, force_l, force_r,
  *          A_G, dAv, last_cam, cam_ref, J_t, bias_t, Jt_qd, e_t, com, v_com, com_target,
  *          q, qd, posture, q_lower, q_upper, w_posture, w_trunk, w_cam, w_moment,
- *          v_index, q_index, contact_l, contact_r, joint_limits, params) -> rows
+ *          v_index, q_index, contact_l, contact_r, joint_limits, params, limits) -> rows
  *
  * Every array is C-contiguous: float64, the two index arrays int64. The outputs are
  * the blocks MomentumWbc hands to placo.Problem, shaped for this tick's columns
- * n = nv + 6 (contacts): eq_A (6 + 6 contacts, n), ineq_A (9 contacts [+ 2 nj], n;
- * its joint-limit rows are constant and left as they are), tau_A (nj, n), S (rows, n).
+ * n = nv + 6 (contacts): eq_A (6 + 6 contacts, n), ineq_A (9 contacts [+ 2 nj] + 2 nj,
+ * n: the contacts' rows, the joint-limit rows, constant and left as they are, then the
+ * torque limits |tau| <= limits as rows of ">= 0", written as placo.Problem.add_limit
+ * writes them: -(T x + t - limits) >= 0, then T x + t + limits >= 0), tau_A (nj, n),
+ * S (rows, n).
  * Entries this function does not write must be zero (the buffers are made with
  * zeros; S is cleared here, its rows moving with the tasks that are on).
  * The inputs are the pinocchio quantities (mass matrix, non-linear effects, sole
@@ -38,7 +41,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#define N_ARGS 50
+#define N_ARGS 51
 #define N_PARAMS 19
 
 /* The data of a C-contiguous array of ``type`` with ``size`` elements (any shape); with
@@ -111,7 +114,7 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     if (contact[0] < 0 || contact[1] < 0 || joint_limits < 0) return NULL;
     const int nc = contact[0] + contact[1];
     const Py_ssize_t n = nv + 6 * nc;
-    const Py_ssize_t n_eq = 6 + 6 * nc, n_ineq = 9 * nc + (joint_limits ? 2 * nj : 0);
+    const Py_ssize_t n_eq = 6 + 6 * nc, n_ineq = 9 * nc + (joint_limits ? 2 * nj : 0) + 2 * nj;
     const Py_ssize_t n_soft = rows_of(args[6]);
     if (n_soft < nj + 2 * 6 + 3 + 3 + 3 + nj || cols_of(args[6]) != n) {
         PyErr_SetString(PyExc_ValueError, "assemble: S must have the tick's columns and room "
@@ -120,13 +123,8 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     }
     GET2(eq_A, 0, n_eq, n)
     GET(eq_b, 1, n_eq)
-    double *ineq_A = NULL, *ineq_b = NULL;
-    if (n_ineq > 0) {
-        ineq_A = array_data(args[2], "ineq_A", NPY_DOUBLE, -1, n_ineq, n);
-        if (ineq_A == NULL) return NULL;
-        ineq_b = array_data(args[3], "ineq_b", NPY_DOUBLE, n_ineq, -1, 0);
-        if (ineq_b == NULL) return NULL;
-    }
+    GET2(ineq_A, 2, n_ineq, n)
+    GET(ineq_b, 3, n_ineq)
     GET2(tau_A, 4, nj, n)
     GET(tau_b, 5, nj)
     GET2(S, 6, n_soft, n)
@@ -172,6 +170,7 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     int64_t *q_index = array_data(args[45], "q_index", NPY_INT64, nj, -1, 0);
     if (q_index == NULL) return NULL;
     GET(params, 49, N_PARAMS)
+    GET(limits, 50, nj)
     const Py_ssize_t nq = PyArray_SIZE((PyArrayObject *)args[35]);
     for (Py_ssize_t i = 0; i < nj; i++) {
         if (v_index[i] < 0 || v_index[i] >= nv || q_index[i] < 0 || q_index[i] >= nq) {
@@ -337,6 +336,20 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
             }
         }
         r += nj;
+        if (joint_limits) r_ineq += 2 * nj;
+    }
+
+    /* torque limits: add_limit's [T; -T] x + [t; -t] <= [l; l] as placo makes it a row
+     * of ">= 0": its expression times -1 (exact), [t; -t] + (-[l; l]) before that */
+    for (Py_ssize_t i = 0; i < nj; i++) {
+        const double *row = tau_A + i * n;
+        double *up = ineq_A + (r_ineq + i) * n, *down = ineq_A + (r_ineq + nj + i) * n;
+        for (Py_ssize_t c = 0; c < n; c++) {
+            up[c] = -row[c];
+            down[c] = -(-row[c]);
+        }
+        ineq_b[r_ineq + i] = -(tau_b[i] + (-limits[i]));
+        ineq_b[r_ineq + nj + i] = -((-tau_b[i]) + (-limits[i]));
     }
     return PyLong_FromSsize_t(r);
 }

@@ -197,17 +197,16 @@ class _Layout:
         self.problem = placo.Problem()
         self.x = self.problem.add_variable(n)
         n_eq = 6 + 6 * contacts
-        n_ineq = 9 * contacts + (2 * nj if joint_limits else 0)
-        ineq_A = ineq_b = None
-        if n_ineq:
-            ineq_A, ineq_b = np.zeros((n_ineq, n)), np.zeros(n_ineq)
-            if joint_limits:
-                ineq_A[9 * contacts:] = wbc._limit_rows[:, :n]
+        # the contacts' rows, the joint-limit rows, the torque limits' (two per joint)
+        n_ineq = 9 * contacts + (2 * nj if joint_limits else 0) + 2 * nj
+        ineq_A, ineq_b = np.zeros((n_ineq, n)), np.zeros(n_ineq)
+        if joint_limits:
+            ineq_A[9 * contacts:9 * contacts + 2 * nj] = wbc._limit_rows[:, :n]
         rows = wbc._soft_rows
-        #: eq_A, eq_b, ineq_A, ineq_b (None without inequalities), tau_A, tau_b, S, sb
+        #: eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb
         self.blocks = (np.zeros((n_eq, n)), np.zeros(n_eq), ineq_A, ineq_b,
                        np.zeros((nj, n)), np.zeros(nj), np.zeros((rows, n)), np.zeros(rows))
-        self.expressions = tuple(placo.Expression() for _ in range(4))
+        self.expressions = tuple(placo.Expression() for _ in range(3))
 
 
 class MomentumWbc:
@@ -388,9 +387,10 @@ class MomentumWbc:
 
         Only the contact soles have wrench columns (``x = [qdd, w_c...]``, contacts in
         :data:`g1.SIDES` order). The rows are stacked into one equality block, one
-        inequality block (``>= 0``), the torque limits and one soft block whose rows
-        carry ``sqrt(weight)``: the same cost as one soft constraint per task, with a
-        few calls into Placo per tick. The blocks live in buffers kept per contact set
+        inequality block (``>= 0``; its last rows are the torque limits, as
+        ``placo.Problem.add_limit`` would add them) and one soft block whose rows carry
+        ``sqrt(weight)``: the same cost as one soft constraint per task, with three
+        constraints given to Placo per tick. The blocks live in buffers kept per contact set
         (:meth:`_layout`) and are filled by the compiled ``assemble`` of
         ``controllers/_wbc.c`` from the pinocchio quantities and the matrix-vector
         products computed here; the problem and its variable are kept per contact set
@@ -446,19 +446,16 @@ class MomentumWbc:
             q, qd, self.posture, self.q_lower, self.q_upper, self._sqrt_posture_w(),
             self._sqrt_trunk_w(), self._sqrt_cam_w if self._cam_active else None,
             self._sqrt_moment_w, self._v_index, self._q_index,
-            contact["left"], contact["right"], joint_limits, params)
+            contact["left"], contact["right"], joint_limits, params, self.limits)
         self._tau_map = (tau_A, tau_b)
 
         problem, x, expressions = layout.problem, layout.x, layout.expressions
         problem.clear_constraints()
-        e_eq, e_ineq, e_tau, e_soft = expressions
+        e_eq, e_ineq, e_soft = expressions
         e_eq.A, e_eq.b = eq_A, eq_b
         problem.add_constraint(e_eq == 0)
-        if ineq_A is not None:  # none in flight without joint-limit safety
-            e_ineq.A, e_ineq.b = ineq_A, ineq_b
-            problem.add_constraint(e_ineq >= 0)
-        e_tau.A, e_tau.b = tau_A, tau_b
-        problem.add_limit(e_tau, self.limits)
+        e_ineq.A, e_ineq.b = ineq_A, ineq_b
+        problem.add_constraint(e_ineq >= 0)
         e_soft.A, e_soft.b = S[:rows], sb[:rows]
         problem.add_constraint(e_soft == 0).configure("soft", 1.0)
         return problem, x
