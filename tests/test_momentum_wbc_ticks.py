@@ -87,8 +87,10 @@ def test_recorded_ticks_solve_as_recorded(recorded, robot):
                                            atol=TOL, err_msg=f"{where} {side}")
             np.testing.assert_allclose(result.tau, a["tau"][k], rtol=0, atol=TOL, err_msg=where)
             contacts.add(tuple(bool(c) for c in a["contact"][k]))
-    # flight, either stance and double support are all among the recorded ticks
+    # flight, either stance and double support are all among the recorded ticks, and
+    # ticks solved by the joint-limit fallback
     assert contacts == {(False, False), (True, False), (False, True), (True, True)}
+    assert arrays["v2/joint_limit_fallback"].any()
 
 
 def test_a_tick_does_not_depend_on_the_one_before(recorded, robot):

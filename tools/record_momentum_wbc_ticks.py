@@ -8,9 +8,9 @@ stiffnesses, swing weights, arm weight, trunk yaw free), and what it returns (``
 The episodes are HumanoidRun-v2's and -v1's as ``gymnasium.make`` gives them, reset with
 :data:`SEED` and stepped by the deadbeat agent of their SLIP set, and
 :data:`STAND_SECONDS` of standing on both soles (``G1Loop``'s stand gait) with v2's
-controller and a push; the ticks kept are every tick within two of a contact change and
-an evenly spread sample of the rest. The gains and the posture bend of each episode's
-controller are stored with its ticks.
+controller and a push; the ticks kept are every tick within two of a contact change,
+every tick the joint-limit fallback solved and an evenly spread sample of the rest. The
+gains and the posture bend of each episode's controller are stored with its ticks.
 
     python tools/record_momentum_wbc_ticks.py --out tests/data/momentum_wbc_ticks.npz
 
@@ -33,7 +33,7 @@ from slip_gym.io import atomic_path
 SEED = 7
 #: episode: (SLIP set of its deadbeat agent, agent name, strides, ticks kept)
 EPISODES = {
-    "v2": ("g1_v2", "deadbeat_energy", 4, 200),
+    "v2": ("g1_v2", "deadbeat_energy", 12, 200),
     "v1": ("g1_v1", "deadbeat", 2, 50),
     "stand": (None, None, 0, 30),
 }
@@ -130,11 +130,13 @@ def record_episode(episode: str) -> tuple[list[dict], Any, float]:
 
 
 def select(ticks: list[dict], count: int) -> np.ndarray:
-    """Indices of the ticks kept: within two ticks of a contact change, then evenly
-    spread over the rest up to ``count``."""
+    """Indices of the ticks kept: within two ticks of a contact change, every tick
+    solved by the joint-limit fallback or failed, then evenly spread over the rest up to
+    ``count``."""
     contact = np.array([t["contact"] for t in ticks])
     change = np.flatnonzero(np.any(contact[1:] != contact[:-1], axis=1)) + 1
     near = {int(i + d) for i in change for d in range(-2, 3) if 0 <= i + d < len(ticks)}
+    near |= {i for i, t in enumerate(ticks) if t["joint_limit_fallback"] or not t["ok"]}
     rest = np.array([i for i in range(len(ticks)) if i not in near])
     spread = rest[np.linspace(0, rest.size - 1, max(count - len(near), 0)).astype(int)]
     return np.unique(np.concatenate([sorted(near), spread]).astype(int))
