@@ -300,6 +300,9 @@ class FallDetector:
                                 if int(model.geom_bodyid[i]) not in low_links | {0}], dtype=int)
         self._radius = model.geom_rbound[self._geoms]
         self._knees = np.array([model.body(f"{s}_knee_link").id for s in g1.SIDES])
+        # the heights' places in the flattened (n, 3) position arrays
+        self._geom_z = 3 * self._geoms + 2
+        self._knee_z = 3 * self._knees + 2
 
     def reason(self, data: Any) -> str | None:
         """``fall_pelvis_height``, ``fall_trunk_tilt``, ``fall_body_contact`` or None."""
@@ -308,8 +311,8 @@ class FallDetector:
         if g1.pelvis_tilt(data.qpos[3:7]) > self._tilt:
             return "fall_trunk_tilt"
         # z - r < 0 exactly where z < r
-        if (data.geom_xpos[self._geoms, 2] < self._radius).any() or \
-                (data.xpos[self._knees, 2] < self.settings.knee_height).any():
+        if (data.geom_xpos.ravel().take(self._geom_z) < self._radius).any() or \
+                (data.xpos.ravel().take(self._knee_z) < self.settings.knee_height).any():
             return "fall_body_contact"
         return None
 
@@ -713,8 +716,8 @@ class G1Loop:
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
-        T_world = self.robot.get_T_world_frame
-        log.sole_z.append(tuple(T_world(frame)[2, 3] for frame in self._sole_frames))
+        T_world, (left, right) = self.robot.get_T_world_frame, self._sole_frames
+        log.sole_z.append((T_world(left)[2, 3], T_world(right)[2, 3]))
         log.pelvis_z.append(float(self.data.qpos[2]))
 
     def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:

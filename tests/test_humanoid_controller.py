@@ -394,3 +394,27 @@ def test_fall_thresholds_come_from_the_config(tmp_path, config):
         load_humanoid_config(path)
     with pytest.raises(ValueError, match="knee_height"):
         FallSettings(knee_height=-1.0)
+
+
+def test_a_body_at_the_floor_is_a_fall(config):
+    """A geom above the knees whose bounding sphere reaches below the floor, or a knee
+    origin below ``knee_height``, is a body contact; the feet's geoms are not."""
+    import dataclasses
+
+    from slip_gym.controllers.g1_loop import FallSettings
+
+    loop = G1Loop(config, "stand")
+    detector = loop.fall_detector
+    assert loop.fall_reason() is None
+    for geom, radius in zip(detector._geoms[:3], detector._radius[:3], strict=True):
+        z = float(loop.data.geom_xpos[geom, 2])
+        loop.data.geom_xpos[geom, 2] = radius * (1.0 - 1e-9)
+        assert loop.fall_reason() == "fall_body_contact"
+        loop.data.geom_xpos[geom, 2] = radius
+        assert loop.fall_reason() is None
+        loop.data.geom_xpos[geom, 2] = z
+    feet = [i for i in range(loop.model.ngeom) if i not in set(detector._geoms.tolist())]
+    loop.data.geom_xpos[feet, 2] = -1.0
+    assert loop.fall_reason() is None
+    high_knees = G1Loop(dataclasses.replace(config, fall=FallSettings(knee_height=1.0)), "stand")
+    assert high_knees.fall_reason() == "fall_body_contact"

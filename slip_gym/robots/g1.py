@@ -378,12 +378,13 @@ def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData,
     if foot_body is None:
         foot_body = foot_body_ids(model)
     forces = {s: 0.0 for s in SIDES}
+    if data.ncon == 0:
+        return forces
     wrench = np.zeros(6)
-    body_of = model.geom_bodyid
-    for i in range(data.ncon):
-        contact = data.contact[i]
-        for geom in (contact.geom1, contact.geom2):
-            side = foot_body.get(int(body_of[geom]))
+    # each contact's two geoms' bodies, in the contacts' order
+    for i, bodies in enumerate(model.geom_bodyid[data.contact.geom].tolist()):
+        for body in bodies:
+            side = foot_body.get(body)
             if side is not None:
                 mujoco.mj_contactForce(model, data, i, wrench)
                 forces[side] += float(wrench[0])
