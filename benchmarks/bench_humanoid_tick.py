@@ -88,8 +88,11 @@ def reference_build(self, joint_limits: bool):
         cam_ref = cam_ref + np.asarray(self.pin_data.Ig.inertia) @ (
             g.cam_orientation_gain * e_t)
     nj = len(g1.JOINT_NAMES)
-    S = np.zeros((nj + 2 * 6 + 3 + 3 + 3 + nj, nv + 12))
-    sb = np.zeros(S.shape[0])
+    if not hasattr(self, "_reference_soft"):  # one soft block per controller, as before
+        rows = nj + 2 * 6 + 3 + 3 + 3 + nj
+        self._reference_soft = (np.zeros((rows, nv + 12)), np.zeros(rows))
+    S, sb = self._reference_soft
+    S[:, :n] = 0.0
     r = 0
     D = np.zeros((nv, n))
     D[:, :nv] = robot.mass_matrix()
