@@ -32,6 +32,7 @@ velocity, with a clearance bump on top so the sole does not scuff the ground.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import math
 from dataclasses import dataclass
@@ -283,12 +284,22 @@ class StanceReference:
             p, v = self.position[-1], self.velocity[-1]
             return p + v * dt + 0.5 * g * dt * dt, v + g * dt, g
         t = max(t, 0.0)
-        i = min(int(np.searchsorted(self.t, t, side="right")) - 1, len(self.t) - 2)
-        i = max(i, 0)
-        w = (t - self.t[i]) / (self.t[i + 1] - self.t[i]) if len(self.t) > 1 else 0.0
-        def lerp(a: np.ndarray) -> np.ndarray:
-            return (1.0 - w) * a[i] + w * a[min(i + 1, len(a) - 1)]
-        return lerp(self.position), lerp(self.velocity), lerp(self.acceleration)
+        times, rows = self._samples
+        n = len(times)
+        # bisect_right on the same floats: numpy's searchsorted(side="right")
+        i = max(min(bisect.bisect_right(times, t) - 1, n - 2), 0)
+        w = (t - times[i]) / (times[i + 1] - times[i]) if n > 1 else 0.0
+        # position, velocity and acceleration interpolated as one row of nine
+        row = (1.0 - w) * rows[i] + w * rows[min(i + 1, n - 1)]
+        return row[:3], row[3:6], row[6:]
+
+    @functools.cached_property
+    def _samples(self) -> tuple[list[float], np.ndarray]:
+        """The sample times as floats and ``[position, velocity, acceleration]`` as the
+        rows of one (n, 9) array, made at the first :meth:`sample` (the arrays are not
+        changed after the reference is made)."""
+        return (np.asarray(self.t, dtype=float).tolist(),
+                np.hstack([self.position, self.velocity, self.acceleration]).astype(float))
 
 
 @dataclass(frozen=True)
@@ -363,4 +374,7 @@ class SwingTrajectory:
         c = 64 * s3 * u3
         dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T
         ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2
-        return pos + up * c, vel + up * dc, acc + up * ddc
+        pos += up * c
+        vel += up * dc
+        acc += up * ddc
+        return pos, vel, acc

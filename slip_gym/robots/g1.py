@@ -299,6 +299,13 @@ class StateMap:
         self.mj_ctrl = np.array([model.actuator(n).id for n in JOINT_NAMES])
         self.placo_q = np.array([robot.get_joint_offset(n) for n in JOINT_NAMES])
         self.placo_v = np.array([robot.get_joint_v_offset(n) for n in JOINT_NAMES])
+        #: one copy each way: pinocchio's q from MuJoCo's qpos (the base position, the
+        #: quaternion's (x, y, z, w) from MuJoCo's (w, x, y, z), the joints), pinocchio's
+        #: qd[3:] from MuJoCo's qvel (the base's angular velocity, the joints)
+        self.q_from_qpos = (np.concatenate([[0, 1, 2, 3, 4, 5, 6], self.placo_q]),
+                            np.concatenate([[0, 1, 2, 4, 5, 6, 3], self.mj_qpos]))
+        self.qd_from_qvel = (np.concatenate([[3, 4, 5], self.placo_v]),
+                             np.concatenate([[3, 4, 5], self.mj_qvel]))
         free = model.joint("floating_base")
         if free.qposadr[0] != 0 or free.dofadr[0] != 0:
             raise ValueError("the free joint must come first in qpos/qvel")
@@ -336,14 +343,12 @@ def mujoco_to_placo_state(
     """
     q = np.zeros(nq)
     qd = np.zeros(nv)
-    q[0:3] = qpos[0:3]
-    q[3:6] = qpos[4:7]
-    q[6] = qpos[3]
+    to, source = index.q_from_qpos
+    q[to] = qpos[source]
+    to, source = index.qd_from_qvel
+    qd[to] = qvel[source]
     rotation = _quat_wxyz_to_matrix(qpos[3:7])
     qd[0:3] = rotation.T @ qvel[0:3]
-    qd[3:6] = qvel[3:6]
-    q[index.placo_q] = qpos[index.mj_qpos]
-    qd[index.placo_v] = qvel[index.mj_qvel]
     return q, qd
 
 
