@@ -300,6 +300,9 @@ class FallDetector:
                                 if int(model.geom_bodyid[i]) not in low_links | {0}], dtype=int)
         self._radius = model.geom_rbound[self._geoms]
         self._knees = np.array([model.body(f"{s}_knee_link").id for s in g1.SIDES])
+        # the heights' places in the flattened (n, 3) position arrays
+        self._geom_z = 3 * self._geoms + 2
+        self._knee_z = 3 * self._knees + 2
 
     def reason(self, data: Any) -> str | None:
         """``fall_pelvis_height``, ``fall_trunk_tilt``, ``fall_body_contact`` or None."""
@@ -307,8 +310,9 @@ class FallDetector:
             return "fall_pelvis_height"
         if g1.pelvis_tilt(data.qpos[3:7]) > self._tilt:
             return "fall_trunk_tilt"
-        low = data.geom_xpos[self._geoms, 2] - self._radius
-        if np.any(low < 0.0) or np.any(data.xpos[self._knees, 2] < self.settings.knee_height):
+        # z - r < 0 exactly where z < r
+        if (data.geom_xpos.ravel().take(self._geom_z) < self._radius).any() or \
+                (data.xpos.ravel().take(self._knee_z) < self.settings.knee_height).any():
             return "fall_body_contact"
         return None
 
@@ -533,6 +537,8 @@ class G1Loop:
         self.posture = g1.bent_leg_posture(config.bend)
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
+        self._foot_body = g1.foot_body_ids(self.model)
+        self._sole_frames = tuple(g1.SOLE_FRAMES[s] for s in g1.SIDES)
         self.fall_detector = FallDetector(config.fall, self.model)
         self.restart(gait)
 
@@ -659,7 +665,7 @@ class G1Loop:
         q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
         self.wbc.set_state(q, qd)
         self.com_velocity = np.asarray(self.robot.com_jacobian() @ qd)
-        forces = g1.foot_normal_forces(self.model, data)
+        forces = g1.foot_normal_forces(self.model, data, self._foot_body)
         return Sensed(forces, self.phases.update(forces), self.robot.com_world())
 
     def solve(self) -> Any:
@@ -675,8 +681,9 @@ class G1Loop:
         """Torques as motor controls, the pushes at the pelvis, one MuJoCo step."""
         model, data = self.model, self.data
         data.ctrl[self.index.mj_ctrl] = result.tau
-        data.xfrc_applied[self.pelvis_id, :] = 0.0
-        data.xfrc_applied[self.pelvis_id, :3] = self.push_force()
+        pelvis = data.xfrc_applied[self.pelvis_id]
+        pelvis[:] = 0.0
+        pelvis[:3] = self.push_force()
         start = time.perf_counter()
         self.mujoco.mj_step(model, data)
         self.cpu_time["mujoco_step"] += time.perf_counter() - start
@@ -710,7 +717,8 @@ class G1Loop:
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
-        log.sole_z.append((self.sole("left")[2], self.sole("right")[2]))
+        T_world, (left, right) = self.robot.get_T_world_frame, self._sole_frames
+        log.sole_z.append((T_world(left)[2, 3], T_world(right)[2, 3]))
         log.pelvis_z.append(float(self.data.qpos[2]))
 
     def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:

@@ -32,6 +32,8 @@ velocity, with a clearance bump on top so the sole does not scuff the ground.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import math
 from dataclasses import dataclass
 
@@ -282,12 +284,22 @@ class StanceReference:
             p, v = self.position[-1], self.velocity[-1]
             return p + v * dt + 0.5 * g * dt * dt, v + g * dt, g
         t = max(t, 0.0)
-        i = min(int(np.searchsorted(self.t, t, side="right")) - 1, len(self.t) - 2)
-        i = max(i, 0)
-        w = (t - self.t[i]) / (self.t[i + 1] - self.t[i]) if len(self.t) > 1 else 0.0
-        def lerp(a: np.ndarray) -> np.ndarray:
-            return (1.0 - w) * a[i] + w * a[min(i + 1, len(a) - 1)]
-        return lerp(self.position), lerp(self.velocity), lerp(self.acceleration)
+        times, rows = self._samples
+        n = len(times)
+        # bisect_right on the same floats: numpy's searchsorted(side="right")
+        i = max(min(bisect.bisect_right(times, t) - 1, n - 2), 0)
+        w = (t - times[i]) / (times[i + 1] - times[i]) if n > 1 else 0.0
+        # position, velocity and acceleration interpolated as one row of nine
+        row = (1.0 - w) * rows[i] + w * rows[min(i + 1, n - 1)]
+        return row[:3], row[3:6], row[6:]
+
+    @functools.cached_property
+    def _samples(self) -> tuple[list[float], np.ndarray]:
+        """The sample times as floats and ``[position, velocity, acceleration]`` as the
+        rows of one (n, 9) array, made at the first :meth:`sample` (the arrays are not
+        changed after the reference is made)."""
+        return (np.asarray(self.t, dtype=float).tolist(),
+                np.hstack([self.position, self.velocity, self.acceleration]).astype(float))
 
 
 @dataclass(frozen=True)
@@ -315,40 +327,54 @@ class SwingTrajectory:
     start_velocity: np.ndarray | None = None
     end_velocity: np.ndarray | None = None
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
+    @functools.cached_property
+    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``T``, ``p1``, ``v1``, the Hermite basis rows ``[p0, v0 T, v1 T, p1]`` and the
+        clearance vector, made at the first :meth:`sample` (the curve's arrays are not
+        changed after it is made)."""
         T = max(self.duration, 1e-6)
         p0 = np.asarray(self.start, dtype=float)
         p1 = np.asarray(self.end, dtype=float)
         v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
         v1 = np.zeros(3) if self.end_velocity is None else np.asarray(self.end_velocity)
+        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), self.clearance * _EZ
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
+        T, p1, v1, basis, up = self._terms
         if t >= T:
             return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
         s = max(t / T, 0.0)
+        # each power once: the same values as the written-out polynomials
+        s2, s3, s4, s5 = s**2, s**3, s**4, s**5
         h = np.array([
-            1 - 10 * s**3 + 15 * s**4 - 6 * s**5,
-            s - 6 * s**3 + 8 * s**4 - 3 * s**5,
-            -4 * s**3 + 7 * s**4 - 3 * s**5,
-            10 * s**3 - 15 * s**4 + 6 * s**5,
+            1 - 10 * s3 + 15 * s4 - 6 * s5,
+            s - 6 * s3 + 8 * s4 - 3 * s5,
+            -4 * s3 + 7 * s4 - 3 * s5,
+            10 * s3 - 15 * s4 + 6 * s5,
         ])
         dh = np.array([
-            -30 * s**2 + 60 * s**3 - 30 * s**4,
-            1 - 18 * s**2 + 32 * s**3 - 15 * s**4,
-            -12 * s**2 + 28 * s**3 - 15 * s**4,
-            30 * s**2 - 60 * s**3 + 30 * s**4,
+            -30 * s2 + 60 * s3 - 30 * s4,
+            1 - 18 * s2 + 32 * s3 - 15 * s4,
+            -12 * s2 + 28 * s3 - 15 * s4,
+            30 * s2 - 60 * s3 + 30 * s4,
         ])
         ddh = np.array([
-            -60 * s + 180 * s**2 - 120 * s**3,
-            -36 * s + 96 * s**2 - 60 * s**3,
-            -24 * s + 84 * s**2 - 60 * s**3,
-            60 * s - 180 * s**2 + 120 * s**3,
+            -60 * s + 180 * s2 - 120 * s3,
+            -36 * s + 96 * s2 - 60 * s3,
+            -24 * s + 84 * s2 - 60 * s3,
+            60 * s - 180 * s2 + 120 * s3,
         ])
-        basis = np.array([p0, v0 * T, v1 * T, p1])
+        T2 = T**2
         pos = h @ basis
         vel = dh @ basis / T
-        acc = ddh @ basis / T**2
-        c = 64 * s**3 * (1 - s) ** 3
-        dc = 64 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / T
-        ddc = 64 * (6 * s * (1 - s) ** 3 - 18 * s**2 * (1 - s) ** 2 + 6 * s**3 * (1 - s)) / T**2
-        up = self.clearance * _EZ
-        return pos + up * c, vel + up * dc, acc + up * ddc
+        acc = ddh @ basis / T2
+        u = 1 - s
+        u2, u3 = u**2, u**3
+        c = 64 * s3 * u3
+        dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T
+        ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2
+        pos += up * c
+        vel += up * dc
+        acc += up * ddc
+        return pos, vel, acc

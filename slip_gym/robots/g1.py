@@ -55,6 +55,7 @@ __all__ = [
     "StateMap",
     "bent_leg_posture",
     "effort_limits",
+    "foot_body_ids",
     "foot_normal_forces",
     "make_mujoco_model",
     "make_placo_robot",
@@ -298,13 +299,23 @@ class StateMap:
         self.mj_ctrl = np.array([model.actuator(n).id for n in JOINT_NAMES])
         self.placo_q = np.array([robot.get_joint_offset(n) for n in JOINT_NAMES])
         self.placo_v = np.array([robot.get_joint_v_offset(n) for n in JOINT_NAMES])
+        #: one copy each way: pinocchio's q from MuJoCo's qpos (the base position, the
+        #: quaternion's (x, y, z, w) from MuJoCo's (w, x, y, z), the joints), pinocchio's
+        #: qd[3:] from MuJoCo's qvel (the base's angular velocity, the joints)
+        self.q_from_qpos = (np.concatenate([[0, 1, 2, 3, 4, 5, 6], self.placo_q]),
+                            np.concatenate([[0, 1, 2, 4, 5, 6, 3], self.mj_qpos]))
+        self.qd_from_qvel = (np.concatenate([[3, 4, 5], self.placo_v]),
+                             np.concatenate([[3, 4, 5], self.mj_qvel]))
         free = model.joint("floating_base")
         if free.qposadr[0] != 0 or free.dofadr[0] != 0:
             raise ValueError("the free joint must come first in qpos/qvel")
 
 
 def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat_wxyz / np.linalg.norm(quat_wxyz)
+    # np.linalg.norm's sum (x.dot(x)) and square root; Python floats after: the same
+    # roundings as numpy's scalars, at a fraction of their cost
+    quat = np.asarray(quat_wxyz, dtype=float).ravel()
+    w, x, y, z = (quat / math.sqrt(quat.dot(quat))).tolist()
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
@@ -315,7 +326,7 @@ def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
 def pelvis_tilt(quat_wxyz: np.ndarray) -> float:
     """Angle [rad] between the pelvis z axis and the world's vertical, for MuJoCo's
     ``(w, x, y, z)`` free-joint quaternion: roll and pitch count, a yaw does not."""
-    w, x, y, z = (float(c) for c in quat_wxyz)
+    w, x, y, z = np.asarray(quat_wxyz, dtype=float).tolist()
     norm2 = w * w + x * x + y * y + z * z
     cos_tilt = 1.0 - 2.0 * (x * x + y * y) / norm2  # R[2, 2]
     return math.acos(min(1.0, max(-1.0, cos_tilt)))
@@ -332,14 +343,12 @@ def mujoco_to_placo_state(
     """
     q = np.zeros(nq)
     qd = np.zeros(nv)
-    q[0:3] = qpos[0:3]
-    q[3:6] = qpos[4:7]
-    q[6] = qpos[3]
+    to, source = index.q_from_qpos
+    q[to] = qpos[source]
+    to, source = index.qd_from_qvel
+    qd[to] = qvel[source]
     rotation = _quat_wxyz_to_matrix(qpos[3:7])
     qd[0:3] = rotation.T @ qvel[0:3]
-    qd[3:6] = qvel[3:6]
-    q[index.placo_q] = qpos[index.mj_qpos]
-    qd[index.placo_v] = qvel[index.mj_qvel]
     return q, qd
 
 
@@ -360,17 +369,27 @@ def placo_to_mujoco_state(
     return qpos, qvel
 
 
-def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
-    """Measured normal contact force [N] on each foot (sum over its active contacts)."""
+def foot_body_ids(model: mujoco.MjModel) -> dict[int, str]:
+    """The foot bodies' ids in ``model``, to their side."""
+    return {model.body(FOOT_BODIES[s]).id: s for s in SIDES}
+
+
+def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData,
+                       foot_body: dict[int, str] | None = None) -> dict[str, float]:
+    """Measured normal contact force [N] on each foot (sum over its active contacts);
+    ``foot_body``: :func:`foot_body_ids` of ``model``, where the caller keeps it."""
     import mujoco
 
-    foot_body = {model.body(FOOT_BODIES[s]).id: s for s in SIDES}
+    if foot_body is None:
+        foot_body = foot_body_ids(model)
     forces = {s: 0.0 for s in SIDES}
+    if data.ncon == 0:
+        return forces
     wrench = np.zeros(6)
-    for i in range(data.ncon):
-        contact = data.contact[i]
-        for geom in (contact.geom1, contact.geom2):
-            side = foot_body.get(int(model.geom_bodyid[geom]))
+    # each contact's two geoms' bodies, in the contacts' order
+    for i, bodies in enumerate(model.geom_bodyid[data.contact.geom].tolist()):
+        for body in bodies:
+            side = foot_body.get(body)
             if side is not None:
                 mujoco.mj_contactForce(model, data, i, wrench)
                 forces[side] += float(wrench[0])
