@@ -84,6 +84,7 @@ from slip_gym.agents.base import (
     radians_from_deg_keys,
     template_agents,
 )
+from slip_gym.agents.ray_backend import RayVecEnv
 from slip_gym.config import CONFIG_DIR, check_size, load_yaml
 from slip_gym.io import zip_size_problem
 from slip_gym.slip.energy_policy import ApexHeightPolicy
@@ -132,6 +133,8 @@ ENV_IDS: dict[str, frozenset[str]] = {
 }
 #: The template kind of each SLIP env.
 _ENV_KIND = {TEMPLATE_ENV: "planar", STEERING_ENV: "spatial", ENERGY_ENV: "energy"}
+#: How the training envs are stepped (:class:`PPOOptions`' ``vec_env``).
+VEC_ENVS = ("dummy", "subproc", "ray", "batched")
 #: Fine-tuning record kept beside the checkpoints, so a resumed run still knows its init.
 INIT_RECORD = "init.json"
 
@@ -147,7 +150,10 @@ class PPOOptions:
     it (keys of the template envs in :data:`ENV_IDS`, others checked by the env's
     constructor); ``total_timesteps``: environment steps
     (strides); ``n_envs``: parallel environments, stepped in this process one by one
-    (``vec_env: dummy``), one process each (``subproc``) or, on the template, all in one
+    (``vec_env: dummy``), one process each (``subproc``), in Ray actors spread over a
+    cluster (``ray``: :class:`~slip_gym.agents.ray_backend.RayVecEnv`, on the cluster
+    this process is connected to, else a local Ray instance; the same transitions as
+    ``dummy``) or, on the template, all in one
     call of the batched return map (``batched``: the ``vector_entry_point`` env, the
     same transitions as ``dummy``); ``net_arch``: hidden widths
     of policy and value networks; ``eval_freq``/``checkpoint_freq``: in environment
@@ -221,8 +227,8 @@ class PPOOptions:
                 f"{type(self).__name__}.env_id must be a registered env of the agent's "
                 f"template (the slip_gym ones: {known}), got {self.env_id!r}"
             )
-        if self.vec_env not in ("dummy", "subproc", "batched"):
-            raise ValueError(f"PPOConfig.vec_env must be 'dummy', 'subproc' or 'batched', got "
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"PPOConfig.vec_env must be one of {list(VEC_ENVS)}, got "
                              f"{self.vec_env!r}")
         if self.vec_env == "batched" and self.env_id != TEMPLATE_ENV:
             raise ValueError(f"PPOConfig.vec_env 'batched' needs env_id {TEMPLATE_ENV}, got "
@@ -664,13 +670,19 @@ class PPO(AgentBase):
         env.seed(seed)
         return env
 
-    def _vec_env(self, n_envs: int, seed: int) -> Any:
+    def _vec_env(self, n_envs: int, seed: int, local: bool = False) -> Any:
+        """``n_envs`` training environments as ``config.vec_env`` steps them (``local``:
+        in this process, for ``subproc`` and ``ray``), env ``i`` seeded ``seed + i``."""
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
         if self.config.vec_env == "batched":
             return self._batched_vec_env(n_envs, seed)
-        cls = SubprocVecEnv if self.config.vec_env == "subproc" and n_envs > 1 else DummyVecEnv
+        cls: Any = DummyVecEnv
+        if self.config.vec_env == "subproc" and n_envs > 1 and not local:
+            cls = SubprocVecEnv
+        elif self.config.vec_env == "ray" and not local:
+            cls = RayVecEnv
         return make_vec_env(self._env_factory(), n_envs=n_envs, seed=seed, vec_env_cls=cls)
 
     def _check_init(self, init: Any, directory: Path) -> Any:
@@ -779,7 +791,8 @@ class PPO(AgentBase):
         run_dir = run_directory(out, self.params, c)
         path = None if resume is None else self._resume_path(resume, out, run_dir, record)
         env = self._vec_env(c.n_envs, c.seed)
-        eval_env = self._vec_env(1, c.seed + 10_000) if c.eval_episodes > 0 else None
+        eval_env = self._vec_env(1, c.seed + 10_000, local=True) if c.eval_episodes > 0 \
+            else None
         model = self._new_model(env, seed=c.seed, tensorboard_log=str(out / "tensorboard"))
         if path is not None:
             run_dir = path.parent
@@ -794,7 +807,7 @@ class PPO(AgentBase):
         if remaining > 0:
             with warnings.catch_warnings():
                 # the evaluation env is one env in this process, the training envs may be
-                # worker processes (vec_env subproc): the same env either way
+                # worker processes or Ray actors (vec_env subproc, ray): the same env
                 warnings.filterwarnings("ignore", message="Training and eval env are not of")
                 model.learn(total_timesteps=remaining, callback=callbacks, tb_log_name="ppo",
                             reset_num_timesteps=resume is None)

@@ -37,9 +37,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=count("compare.workers"), default=None,
                    help="parallel jobs for the process pool / local Ray (default: config; "
                    "at most 256)")
-    p.add_argument("--ray-address", default=None,
-                   help="Ray cluster address for --backend ray ('auto', 'ray://host:10001'); "
-                   "empty: start a local Ray instance")
+    p.add_argument("--address", "--ray-address", dest="ray_address", default=None,
+                   metavar="ADDR",
+                   help="--backend ray: the cluster to run the jobs on (one CPU each, spread "
+                   "over its nodes; slip-gym installed on every node): 'auto' (the cluster "
+                   "this machine is a node of), 'HOST:PORT' (its head node's GCS port, as "
+                   "`ray start --head` prints it) or 'ray://HOST:PORT' (its Ray Client "
+                   "server, 10001 by default); default: the config's ray_address, else a "
+                   "local Ray instance of --workers CPUs")
     p.add_argument("--seeds", type=count("compare.seeds"), default=None,
                    help="override the number of evaluation seeds (at most 1000)")
     p.add_argument("--train-seeds", type=count("compare.train_seeds"), default=None,

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -81,6 +83,56 @@ def _for_env(args: argparse.Namespace) -> tuple[str, str, Any, dict[str, Any]]:
     return kind, slip, config, overrides
 
 
+def _vec_env_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The config overrides of ``--workers`` and ``--backend`` (``n_envs``, ``vec_env``),
+    refused for an agent that steps no environments, and ``--address`` without
+    ``--backend ray``; with ``--backend ray``, Ray must be installed."""
+    given = [f"--{name}" for name in ("workers", "backend", "address")
+             if getattr(args, name) is not None]
+    if not given:
+        return {}
+    if not args.agent.startswith("ppo"):
+        raise ValueError(f"{'/'.join(given)}: {args.agent} steps no environments; only ppo "
+                         "does")
+    if args.address is not None and args.backend != "ray":
+        raise ValueError(f"--address {args.address!r}: a Ray cluster's address, for "
+                         "--backend ray only")
+    overrides: dict[str, Any] = {}
+    if args.workers is not None:
+        overrides["n_envs"] = args.workers
+    if args.backend == "ray":
+        # imported on use: Ray is optional, and `slip-gym --help` imports this module
+        from slip_gym.agents.ray_backend import import_ray, parse_address
+
+        import_ray()
+        if args.address is not None:
+            parse_address(args.address, "--address")
+        overrides["vec_env"] = "ray"
+    elif args.workers == 1:
+        overrides["vec_env"] = "dummy"
+    else:  # --backend subprocess, or --workers N > 1
+        overrides["vec_env"] = "subproc"
+    return overrides
+
+
+@contextlib.contextmanager
+def _ray_connection(args: argparse.Namespace) -> Iterator[None]:
+    """With ``--backend ray``: connected to the cluster of ``--address`` (or a new local
+    Ray instance) for the block, the connection made here ended after it."""
+    if args.backend != "ray":
+        yield
+        return
+    # imported on use: Ray is optional, and `slip-gym --help` imports this module
+    from slip_gym.agents.ray_backend import connect, import_ray
+
+    owned = connect(args.address, what="--address")
+    try:
+        yield
+    finally:
+        if owned:
+            import_ray().shutdown()
+
+
 def run(args: argparse.Namespace) -> int:
     # imported here, not at the top: every command module is imported by `slip-gym --help`
     from slip_gym.agents import make
@@ -95,14 +147,11 @@ def run(args: argparse.Namespace) -> int:
     check_output_dir(out, agent_folder_names(out), args.force, "--out")
     if args.force and out.exists() and not out.is_dir():
         out.unlink()
+    stepping = _vec_env_overrides(args)  # before any work: Ray may be missing
     overrides: dict[str, Any] = {}
     if args.env is not None:
         args.agent, args.params, args.config, overrides = _for_env(args)
-    if args.workers is not None:
-        if not args.agent.startswith("ppo"):
-            raise ValueError(f"--workers: {args.agent} steps no environments; only ppo does")
-        overrides |= {"n_envs": args.workers,
-                      "vec_env": "subproc" if args.workers > 1 else "dummy"}
+    overrides |= stepping
     if overrides:
         slip = args.params or "human"
         agent = make(args.agent, params=load_slip_config(slip).params,
@@ -123,9 +172,10 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         agent.train(log_dir=out / "tensorboard", progress=not args.quiet)
     elif args.agent in ("ppo", "ppo_3d", "ppo_energy"):
-        agent.train(out_dir=out, resume=args.resume, total_timesteps=args.total_steps,
-                    progress=not args.quiet, init=args.init,
-                    trust_old_format=args.trust_old_format)
+        with _ray_connection(args):
+            agent.train(out_dir=out, resume=args.resume, total_timesteps=args.total_steps,
+                        progress=not args.quiet, init=args.init,
+                        trust_old_format=args.trust_old_format)
     elif args.dataset or args.resume or args.total_steps or args.init:
         raise ValueError(f"{args.agent} takes no --dataset/--resume/--total-steps/--init")
     seconds = time.perf_counter() - t0
@@ -198,7 +248,21 @@ def register(subparsers: Any) -> None:
     p.add_argument("--workers", type=count("ppo.n_envs"), default=None,
                    help="ppo, ppo_3d, ppo_energy: step this many environments, each in its "
                    "own process (SB3's SubprocVecEnv; overrides config n_envs and vec_env; "
-                   "1: one env in this process)")
+                   "1: one env in this process), or with --backend ray in Ray actors")
+    p.add_argument("--backend", choices=("subprocess", "ray"), default=None,
+                   help="ppo, ppo_3d, ppo_energy: where the training environments step: "
+                   "subprocess (the default with --workers: one local process each, 1 "
+                   "worker in this process) or ray (Ray actors spread over the cluster of "
+                   "--address, one environment each while the cluster has a CPU for each, "
+                   "else a few each; the same seed gives the same weights as subprocess; "
+                   "needs pip install 'slip-gym[ray]' and slip-gym on every node); without "
+                   "--workers the config's n_envs environments")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="--backend ray: the cluster to train on: 'auto' (the cluster this "
+                   "machine is a node of), 'HOST:PORT' (its head node's GCS port, 6379 by "
+                   "default, as `ray start --head` prints it) or 'ray://HOST:PORT' (its "
+                   "Ray Client server, 10001 by default); default: a local Ray instance "
+                   "started for the run")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "

@@ -198,6 +198,11 @@ class CompareConfig:
             raise ValueError(
                 f"compare config: settle_tolerance must be in (0, 1), got {self.settle_tolerance}"
             )
+        if self.ray_address:  # empty: a local Ray instance
+            # imported on use: the module holds the Ray VecEnv (stable-baselines3, torch)
+            from slip_gym.agents.ray_backend import parse_address
+
+            parse_address(self.ray_address, "compare config: ray_address")
 
     def _check_ceilings(self) -> None:
         """Each count at most its ceiling (``compare.*`` of

@@ -17,6 +17,8 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
+from slip_gym.agents.ray_backend import BackendUnavailableError, connect, import_ray
+
 __all__ = ["BACKENDS", "BackendUnavailableError", "Executor", "ProcessExecutor", "RayExecutor",
            "SerialExecutor", "check_backend", "make_executor"]
 
@@ -164,24 +166,20 @@ def _sigint_ignored() -> Iterator[None]:
 
 
 class RayExecutor(Executor):
-    """Jobs as Ray tasks: ``address=None`` starts a local Ray instance (``ray.init()``),
-    ``address="auto"`` or ``"ray://host:10001"`` joins a cluster."""
+    """Jobs as Ray tasks of one CPU each, spread over the cluster's nodes (Ray's
+    ``SPREAD``): ``address=None`` starts a local Ray instance of ``workers`` CPUs,
+    ``"auto"``, ``"host:port"`` or ``"ray://host:10001"`` joins a cluster
+    (:func:`~slip_gym.agents.ray_backend.connect`: a cluster that is not there is a
+    :class:`BackendUnavailableError` naming the address). Every node needs the same
+    slip-gym installed."""
 
     def __init__(self, address: str | None = None, workers: int | None = None) -> None:
-        ray = _import_ray()
-        self._ray = ray
-        self._owns = not ray.is_initialized()
-        if self._owns:
-            kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-            if address:
-                kwargs["address"] = address
-            elif workers:
-                kwargs["num_cpus"] = workers
-            ray.init(**kwargs)
+        self._ray = import_ray()
+        self._owns = connect(address, None if address else workers, what="ray_address")
 
     def map(self, fn, args, progress=None):
         ray = self._ray
-        remote = ray.remote(num_cpus=1)(fn)
+        remote = ray.remote(num_cpus=1, scheduling_strategy="SPREAD")(fn)
         refs = [remote.remote(a) for a in args]
         index = {ref: i for i, ref in enumerate(refs)}
         out: list[Any] = [None] * len(refs)
@@ -202,28 +200,13 @@ class RayExecutor(Executor):
 BACKENDS = ("serial", "process", "ray")
 
 
-class BackendUnavailableError(ValueError):
-    """The backend asked for cannot run here (``ray`` without Ray installed)."""
-
-
-def _import_ray() -> Any:
-    try:
-        import ray
-    except ImportError:
-        raise BackendUnavailableError(
-            "backend 'ray' needs Ray, which is not installed: pip install 'slip-gym[ray]' "
-            "(or use backend process)"
-        ) from None
-    return ray
-
-
 def check_backend(backend: str) -> None:
     """Refuse, before any work, a backend that is unknown or cannot run here
     (:class:`BackendUnavailableError`: ``ray`` without Ray)."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
     if backend == "ray":
-        _import_ray()
+        import_ray()
 
 
 def make_executor(backend: str, workers: int | None = None,
