@@ -207,15 +207,16 @@ class RayVecEnv(VecEnv):
         self.closed = False
 
     def _get(self, refs: Any) -> Any:
-        """``ray.get``; an actor lost on the way (its node gone) raises ``ConnectionError``
-        naming the environments it held."""
+        """``ray.get``; an actor that failed to start or was lost on the way (its node
+        gone) raises ``ConnectionError`` with Ray's reason and the actors' environments."""
         try:
             return self._ray.get(refs)
         except self._ray.exceptions.RayActorError as err:
-            held = [f"{a}-{b - 1}" for a, b in self.slices]
+            held = ", ".join(f"{a}-{b - 1}" for a, b in self.slices)
             first = str(err).strip().splitlines()[0] if str(err).strip() else ""
-            raise ConnectionError(f"a Ray actor of the training envs (envs {', '.join(held)}"
-                                  f" in {len(self.actors)} actors) is gone: {first}") from None
+            raise ConnectionError(f"a Ray actor of the training envs (envs {held} in "
+                                  f"{len(self.actors)} actors) failed or is gone: "
+                                  f"{first}") from None
 
     def nodes(self) -> list[str]:
         """The Ray node id each actor runs on, in actor order."""

@@ -169,7 +169,7 @@ def test_a_lost_actor_is_an_error_naming_the_envs(fake_ray):
     env.reset()
     env.actors[1].dead = True
     env.step_async(np.zeros((2, 1), np.float32))
-    with pytest.raises(ConnectionError, match=r"envs 0-0, 1-1 in 2 actors\) is gone"):
+    with pytest.raises(ConnectionError, match=r"envs 0-0, 1-1 in 2 actors\) failed or is gone"):
         env.step_wait()
 
 

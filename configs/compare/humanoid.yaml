@@ -5,6 +5,9 @@
 # the template. One stride costs about 0.6 s of CPU; 5 seeds x 5 episodes x 30 strides per
 # agent: 5 evaluation seeds as strata, 5 episodes in each, the fewest a 95 % interval is
 # reported from (MIN_SAMPLES_PER_STRATUM). configs/compare/humanoid_v1.yaml runs v1.
+# On a Ray cluster: backend: ray with ray_address: HEAD:PORT here, or
+# `slip-gym compare --config humanoid --backend ray --address HEAD:PORT`; the jobs spread
+# over the nodes and summary.csv is the process pool's (docs/guide.md, "On a Ray cluster").
 env_id: slip_gym/HumanoidRun-v2
 params: g1_v2
 agents:
