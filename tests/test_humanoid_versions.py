@@ -33,7 +33,7 @@ import slip_gym  # noqa: F401  (registers the envs)
 from slip_gym.config import CONFIG_DIR
 from slip_gym.controllers.momentum_wbc import MomentumWbc
 from slip_gym.controllers.placo_wbc import PlacoWbc
-from slip_gym.envs.humanoid_run import VERSIONS, HumanoidRunEnv
+from slip_gym.envs.humanoid_run import STEER_VERSIONS, VERSIONS, HumanoidRunEnv
 from slip_gym.slip.return_map import return_map_codes
 
 STRIDES = 4
@@ -76,6 +76,19 @@ DIGESTS = {
 }
 
 
+#: fields of the hashed dataclasses added after the digests were recorded (the steering
+#: fields of ``Stride``): hashed only where a version sets them off their defaults
+_LATER_FIELDS = frozenset({"azimuth", "heading", "next_heading"})
+
+
+def _at_default(value: Any, f: dataclasses.Field) -> bool:
+    x = getattr(value, f.name)
+    default = f.default
+    if isinstance(x, float) and isinstance(default, float) and math.isnan(default):
+        return math.isnan(x)
+    return x == default
+
+
 def _feed(h: Any, value: Any) -> None:
     """Add ``value`` to the hash ``h`` with its type and shape (NaN in one form)."""
     if value is None:
@@ -105,6 +118,8 @@ def _feed(h: Any, value: Any) -> None:
             _feed(h, item)
     elif dataclasses.is_dataclass(value):
         for f in dataclasses.fields(value):
+            if f.name in _LATER_FIELDS and _at_default(value, f):
+                continue  # a field added after the digests, as the versions leave it
             _feed(h, f.name)
             _feed(h, getattr(value, f.name))
     else:
@@ -183,8 +198,17 @@ def test_one_env_class_the_versions_are_configurations():
         assert type(env) is HumanoidRunEnv and env.version is version
         assert env.PARAMS == version.params
         assert (env.policy is not None) == (version.template == "energy")
+    for key, version in STEER_VERSIONS.items():
+        spec = gym.spec(f"slip_gym/HumanoidSteer-{key}")
+        assert spec.entry_point == "slip_gym.envs.humanoid_run:HumanoidRunEnv"
+        assert spec.kwargs == {"version": f"steer-{key}"}
+        env = gym.make(f"slip_gym/HumanoidSteer-{key}").unwrapped
+        assert type(env) is HumanoidRunEnv and env.version is version
+        assert env.template.kind == "spatial" and env.PARAMS == version.params
     assert HumanoidRunEnv.__subclasses__() == []
-    assert [b.__name__ for b in HumanoidRunEnv.__bases__] == ["PlanarStrideTask", "Env"]
+    # the template's task pieces: planar (and energy) or spatial, picked by the version
+    assert [b.__name__ for b in HumanoidRunEnv.__bases__] == [
+        "PlanarStrideTask", "SpatialStrideTask", "Env"]
 
 
 def test_a_version_is_composed_of_its_parts(tmp_path):
