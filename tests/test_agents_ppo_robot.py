@@ -54,7 +54,7 @@ def test_robot_config_is_strict_and_reads_its_bounds_from_the_slip_set():
 
 @pytest.mark.parametrize("bad, match", [
     ({"env_id": "slip_gym/Nope-v0"}, "env_id"),
-    ({"vec_env": "ray"}, "vec_env"),
+    ({"vec_env": "threads"}, "vec_env .*threads"),
     ({"init_log_std": 5.0}, "init_log_std"),
     ({"eval_episodes": -1}, "eval_episodes"),
     ({"env_kwargs": {"run_config": "x.yaml"}}, "run_config"),
