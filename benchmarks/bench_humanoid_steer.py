@@ -267,7 +267,7 @@ def main() -> None:
     parser.add_argument("--settle", type=int, default=2,
                         help="strides after a target change left out of the errors")
     parser.add_argument("--turn-speed", type=float, default=1.0, help="speed of the turns [m/s]")
-    parser.add_argument("--turn-rate", type=float, default=9.0,
+    parser.add_argument("--turn-rate", type=float, default=10.0,
                         help="the commanded heading's ramp [deg a stride]")
     parser.add_argument("--max-turn", type=float, default=12.0,
                         help="largest target heading change of a stride [deg]")

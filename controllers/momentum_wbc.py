@@ -58,7 +58,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -116,15 +116,18 @@ class MomentumGains:
     qdd_safe: float = 100.0
     joint_limits: bool = True
     dt: float = 0.001
+    #: a contact sole's yaw moment kept within what friction at its corners gives,
+    #: ``|M_z| <= mu f_z r`` (``r`` the sole's half-diagonal; sole axes)
+    yaw_friction: bool = False
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name == "flight_trunk_weight_z" and value is None:
                 continue
-            if f.name == "joint_limits":
+            if f.name in ("joint_limits", "yaw_friction"):
                 if not isinstance(value, bool):
-                    raise ValueError(f"MomentumGains.joint_limits must be a bool, got {value!r}")
+                    raise ValueError(f"MomentumGains.{f.name} must be a bool, got {value!r}")
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"MomentumGains.{f.name} must be a number, got {value!r}")
@@ -458,7 +461,30 @@ class MomentumWbc:
         problem.add_constraint(e_ineq >= 0)
         e_soft.A, e_soft.b = S[:rows], sb[:rows]
         problem.add_constraint(e_soft == 0).configure("soft", 1.0)
+        if g.yaw_friction and (contact["left"] or contact["right"]):
+            problem.add_constraint(self._yaw_friction_rows(layout, T_l, T_r) >= 0)
         return problem, x
+
+    def _yaw_friction_rows(self, layout: Any, T_l: np.ndarray, T_r: np.ndarray) -> Any:
+        """``mu r f_z -+ M_z >= 0`` per contact sole, in its axes (``gains.yaw_friction``):
+        the yaw moment friction at the sole's corners can give."""
+        n = layout.blocks[0].shape[1]
+        lever = self.gains.mu * 0.5 * math.hypot(g1.SOLE_LENGTH, g1.SOLE_WIDTH)
+        rows = []
+        k = 0
+        for side, T in (("left", T_l), ("right", T_r)):
+            if not self.contact[side]:
+                continue
+            col = self.nv + 6 * k
+            k += 1
+            z = np.asarray(T)[:3, 2]  # the sole's z axis in world axes
+            row = np.zeros((2, n))
+            row[:, col:col + 3] = lever * z
+            row[0, col + 3:col + 6] = -z
+            row[1, col + 3:col + 6] = z
+            rows.append(row)
+        A = np.vstack(rows)
+        return _expression(A, np.zeros(A.shape[0]))
 
     def _gain_params(self) -> np.ndarray:
         """The scalars of ``assemble`` (controllers/_wbc.c) from :attr:`gains` (made again

@@ -76,6 +76,8 @@ def test_a_commanded_turn_follows_the_template(env, deadbeat):
         assert np.all(np.isfinite(r["foot_position"]))
         assert math.isfinite(r["yaw_momentum_liftoff"])
         assert r["peak_torque_ratio"] <= 1.0 + 1e-6
+        # the QP keeps the stance sole's yaw moment within its corners' friction
+        assert r["peak_yaw_moment_ratio"] <= 1.05
         assert r["flight_time"] >= 0.04
     turning = steps[3:8]
     assert all(r["azimuth"] < 0.0 for r in turning)  # a foot to the right turns left
@@ -129,3 +131,11 @@ def test_a_planar_env_refuses_a_heading():
             env.unwrapped.set_target(1.0, 0.1)
     finally:
         env.close()
+
+
+def test_the_yaw_friction_bound_is_a_flag():
+    from slip_gym.controllers.momentum_wbc import MomentumGains
+
+    assert MomentumGains().yaw_friction is False  # the HumanoidRun versions run without
+    with pytest.raises(ValueError, match="yaw_friction must be a bool"):
+        MomentumGains(yaw_friction=1.0)

@@ -57,6 +57,10 @@ momentum_wbc:
   moment_weight_x: 30.0         # a tenth of v2's: the sole may roll its centre of pressure
   moment_weight_y: 0.001
   moment_weight_z: 300.0
+  # The stance sole's yaw moment within what friction at its corners gives (turning asks
+  # the sole for yaw moments; without the bound the QP asked up to 6.5 times that at
+  # lift-off ticks).
+  yaw_friction: true
   qdd_safe: 100.0
   # Joint-limit safety; a QP infeasible with it is solved again without (counted).
   joint_limits: true
