@@ -251,9 +251,9 @@ class Stride:
     #: the commanded leg azimuth [rad] from the heading, positive to the left (steering)
     azimuth: float = 0.0
     #: steering: the largest stance-sole yaw moment the QP asked for, over what friction
-    #: at the sole's corners can give, ``|M_z| / (mu f_z r)`` (``r`` the sole's
-    #: half-diagonal), over the stance ticks whose sole carries a tenth of the weight or
-    #: more (NaN without one)
+    #: at the sole's corners can give, ``|M_z| / (mu f_z r)`` in the sole's axes (``r``
+    #: its half-diagonal), over the stance ticks whose sole carries a tenth of the weight
+    #: or more (NaN without one)
     peak_yaw_moment_ratio: float = math.nan
     #: the run's heading [rad], world yaw, at the apex the stride starts from and at the one
     #: it ends at (steering; :meth:`RunGait.apex_heading`)
@@ -733,10 +733,13 @@ class RunGait(Gait):
             stride.other_foot_contacts += 1
         if self.settings.steering and not self.flight and result.ok:
             wrench = result.wrench[self.stance_side]
+            # the normal force and the yaw moment in the sole's axes
+            z = loop.robot.get_T_world_frame(g1.SOLE_FRAMES[self.stance_side])[:3, 2]
+            fz, mz = float(z @ wrench[:3]), float(z @ wrench[3:])
             p = loop.config.slip
-            if wrench[2] > 0.1 * p.mass * p.gravity:  # the sole carries weight
+            if fz > 0.1 * p.mass * p.gravity:  # the sole carries weight
                 lever = 0.5 * math.hypot(g1.SOLE_LENGTH, g1.SOLE_WIDTH)
-                ratio = abs(float(wrench[5])) / (loop.wbc.gains.mu * float(wrench[2]) * lever)
+                ratio = abs(mz) / (loop.wbc.gains.mu * fz * lever)
                 peak = stride.peak_yaw_moment_ratio
                 stride.peak_yaw_moment_ratio = ratio if math.isnan(peak) else max(peak, ratio)
 

@@ -94,7 +94,9 @@ run:
   energy_feedback_gain: 0.2
   energy_feedback_max: 10.0
   template_feedback_gain: 0.3
-  template_feedback_strides: 1
+  template_feedback_strides: 2   # per stance side (steering): the mean of its last two misses;
+  #                               one (each stance's own) let the sides' biases chase each other
+  #                               into a growing speed and heading oscillation at 0.6-0.7 m/s
   # What those three feedbacks settle to at steady speeds, applied ahead (so a speed
   # change does not wait for them to learn the new speed's values): the stance energy
   # [J] at the speed the stride's asked energy gives, the template and touchdown angles
