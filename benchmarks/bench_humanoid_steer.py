@@ -218,6 +218,7 @@ def plot_gap(results: list[dict], path: Path) -> None:
 
     fig, (ax, hx) = plt.subplots(1, 2, figsize=(10, 4.2))
     agents = sorted({r["agent"] for r in results})
+    lim, outside = 15.0, 0
     for a in agents:
         pairs = [(math.degrees(r["heading_change_prediction"]),
                   math.degrees(r["heading_change"]))
@@ -226,13 +227,14 @@ def plot_gap(results: list[dict], path: Path) -> None:
         if not pairs:
             continue
         x, y = np.array(pairs).T
+        outside += int(np.sum((np.abs(x) > lim) | (np.abs(y) > lim)))
         ax.plot(x, y, ".", ms=3, alpha=0.5, label=a)
         hx.hist(y - x, bins=np.linspace(-4, 4, 41), histtype="step", label=a)
-    lim = ax.get_xlim()
-    ax.plot(lim, lim, "k--", lw=0.8, label="robot = template")
-    ax.set(xlabel="template's heading change [deg/stride]",
+    ax.plot((-lim, lim), (-lim, lim), "k--", lw=0.8, label="robot = template")
+    ax.set(xlim=(-lim, lim), ylim=(-lim, lim),
+           xlabel="template's heading change [deg/stride]",
            ylabel="robot's heading change [deg/stride]",
-           title="HumanoidSteer-v0: heading change per stride")
+           title=f"heading change per stride ({outside} strides beyond +-{lim:g} deg)")
     ax.legend(fontsize=7)
     hx.set(xlabel="robot - template [deg/stride]", ylabel="strides",
            title="template-to-robot gap")
