@@ -164,3 +164,6 @@ def test_the_humanoid_steering_preset_runs_on_the_robot():
         assert env.unwrapped.PARAMS == "g1_steer"
     finally:
         env.close()
+    # the commanded path is the template's through the targets, not the robot's
+    path = commanded_path(cfg)
+    assert path.shape == (cfg.strides + 1, 2) and np.all(path[0] == 0.0)

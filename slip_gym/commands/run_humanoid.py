@@ -131,7 +131,8 @@ def _check_outputs(args: argparse.Namespace) -> None:
 def _make_agent(name: str, env: Any, trust_old_format: bool = False) -> Any:
     """A saved agent (refused unless built for ``env``'s template) or, by an algorithm's
     name, one built on the spot for the env's template and SLIP set (planar templates
-    with ``configs/agents/<name>_g1.yaml``, others with their agent's default config)."""
+    with ``configs/agents/<name>_g1.yaml``, others with the config their SLIP set names, else
+    their agent's default)."""
     # imported on use: `slip-gym --help` imports every command module
     from slip_gym import agents
 

@@ -8,6 +8,7 @@ schedules and returns per-stride records as numpy arrays.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -75,7 +76,8 @@ def make_env(config: CompareConfig, variant: VariantSpec) -> gym.Env:
 def commanded_path(config: CompareConfig, seed_index: int = 0, episode: int = 0) -> np.ndarray:
     """The path a steering episode's targets command: the apex positions [m], ``(n + 1,
     2)`` from the origin, of the strides the exact spatial inverse (``deadbeat_3d`` on the
-    comparison's nominal template) runs through episode ``episode`` of evaluation seed
+    comparison's nominal template, ``SlipReturnMap3D-v0`` of its SLIP set where the
+    comparison runs a robot) runs through episode ``episode`` of evaluation seed
     ``seed_index`` (:func:`episode_plan`): every reachable target met to the inverse's
     precision. Ends at a failed stride (a ``ValueError`` on a comparison that does not
     steer)."""
@@ -83,7 +85,12 @@ def commanded_path(config: CompareConfig, seed_index: int = 0, episode: int = 0)
         raise ValueError(f"commanded_path: the comparison {config.name!r} on "
                          f"{config.env_id} does not steer (no heading targets)")
     v0, targets = episode_plan(config, seed_index, episode)
-    env = make_env(config, VariantSpec("nominal"))
+    if config.env_id.split("/")[-1].startswith("SlipReturnMap3D"):
+        env = make_env(config, VariantSpec("nominal"))
+    else:  # a robot: the path the template runs through the targets
+        template = dataclasses.replace(config, env_id="slip_gym/SlipReturnMap3D-v0",
+                                       env_kwargs={})
+        env = make_env(template, VariantSpec("nominal"))
     try:
         agent = agents.make("deadbeat", env=env)  # the spatial one on the steering env
         obs, info = env.reset(seed=config.seed_base + seed_index,
