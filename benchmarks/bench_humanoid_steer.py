@@ -45,6 +45,8 @@ from pathlib import Path
 import numpy as np
 from bench_humanoid_robust import run_jobs
 
+from slip_gym.slip.return_map_3d import wrap_angle
+
 ENV_ID = "slip_gym/HumanoidSteer-v0"
 BUILT = ("deadbeat_3d", "lookup_table_3d", "raibert_3d")
 PUSH_TIMES = (0.0, 0.08, 0.16, 0.24)
@@ -56,10 +58,6 @@ def _agent(name: str, agents_dir: Path | None, env):
     if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
         return agents.load(agents_dir / name, env=env)
     return agents.make(name, env=env)
-
-
-def _wrap(x: float) -> float:
-    return (x + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _row(info: dict) -> dict:
@@ -96,7 +94,7 @@ def episode(job: dict) -> dict:
     for k in range(job["strides"]):
         if plan is not None:
             rate = math.radians(job["max_turn"])
-            want = min(max(_wrap(plan[k + 1] - u._heading), -rate), rate)
+            want = min(max(float(wrap_angle(plan[k + 1] - u._heading)), -rate), rate)
             obs = u.set_target(job["speed"], want)
         action, _ = agent.predict(obs, deterministic=True)
         obs, _, terminated, truncated, info = env.step(action)
@@ -149,14 +147,14 @@ def turn_figures(result: dict, job: dict) -> list[dict]:
         for k in range(start, len(rows)):
             if rows[k]["status"] != "ok":
                 break
-            if abs(_wrap(headings[k + 1] - goal)) <= math.radians(5.0):
+            if abs(float(wrap_angle(headings[k + 1] - goal))) <= math.radians(5.0):
                 within = k + 1 - start
                 break
         turned = [r for r in rows[start:end] if r["status"] == "ok"]
         rate = (abs(sum(r["heading_change"] for r in turned))
                 / max(sum(r["stride_time"] for r in turned), 1e-9)) if turned else math.nan
         check = end + 3
-        err = (math.degrees(_wrap(headings[check] - goal))
+        err = (math.degrees(float(wrap_angle(headings[check] - goal)))
                if check < len(headings) and rows[check - 1]["status"] == "ok" else math.nan)
         out.append({"turn": goal_index, "strides_to_5deg": within, "yaw_rate": rate,
                     "error_3_after_deg": err, "ramp_strides": ramp})

@@ -203,13 +203,12 @@ import numpy as np
 from slip_gym.config import CONFIG_DIR, load_energy_policy, load_slip_config
 from slip_gym.controllers.g1_loop import CONTROLLERS, config_controller
 from slip_gym.controllers.running import G1Runner, RunGait, load_run_config
-from slip_gym.envs.slip_return_map_3d_v0 import velocity_error
 from slip_gym.envs.stride_task import (
     INFO_DOCS,
+    SPATIAL_INFO,
     Doc,
     PlanarStrideTask,
     SpatialStrideTask,
-    apex_speed_arg,
     check_options,
     check_seed,
     check_task_options,
@@ -221,6 +220,7 @@ from slip_gym.envs.stride_task import (
     stride_rate,
     stride_status,
     task_config,
+    velocity_error,
     whole_frame_time,
 )
 from slip_gym.humanoid_media import (
@@ -419,11 +419,11 @@ STEER_STEP_INFO: dict[str, Doc] = {
     "heading_change_prediction": Doc("rad", "the template's heading change for the same "
                                             "apex speed and action (NaN where it fails)"),
     "target_speed": INFO_DOCS["target_speed"],
-    "target_heading_change": Doc("rad", "target heading change `dtheta*` of this stride"),
+    "target_heading_change": SPATIAL_INFO["target_heading_change"],
     "next_target_speed": INFO_DOCS["next_target_speed"],
-    "next_target_heading_change": Doc("rad", "target heading change of the next stride"),
+    "next_target_heading_change": SPATIAL_INFO["next_target_heading_change"],
     "touchdown_angle": INFO_DOCS["touchdown_angle"],
-    "azimuth": Doc("rad", "the action's leg azimuth, clipped to the action bounds"),
+    "azimuth": SPATIAL_INFO["azimuth"],
     "action_clipped": INFO_DOCS["action_clipped"],
     "heading": Doc("rad", "the run's heading after the stride: world yaw of the apex "
                           "velocity less the sway towards the next stance sole"),
@@ -432,12 +432,10 @@ STEER_STEP_INFO: dict[str, Doc] = {
     "com_position": Doc("m", "world position of the CoM at the end of the stride"),
     "foot_position": Doc("m", "world horizontal position `(x, y)` of the stance sole "
                               "(NaN where the stride had no touchdown)"),
-    "stride_time": Doc("s", "apex-to-apex time of the stride (NaN where it failed)"),
-    "velocity_error": Doc("m/s", "`abs(v'_h - v*_h)`, the distance of the horizontal "
-                                 "velocity from its target (NaN on a failed stride)"),
-    "speed_error": Doc("m/s", "`v' - v*` (NaN on a failed stride)"),
-    "heading_error": Doc("rad", "`dtheta - dtheta*` wrapped to (-pi, pi] (NaN on a "
-                                "failed stride)"),
+    "stride_time": SPATIAL_INFO["stride_time"],
+    "velocity_error": SPATIAL_INFO["velocity_error"],
+    "speed_error": SPATIAL_INFO["speed_error"],
+    "heading_error": SPATIAL_INFO["heading_error"],
     "yaw_momentum_touchdown": Doc("kg m^2/s", "the vertical component of the centroidal "
                                               "angular momentum at the controller's "
                                               "touchdown (NaN where not reached)"),
@@ -760,22 +758,7 @@ class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
         speed. Spatial: ``apex_speed`` (else uniform in ``speed_range``), ``heading``
         and the first target (``target_schedule``, else drawn)."""
         self._heading = 0.0
-        if self.template_kind != "spatial":
-            return super()._start_episode(options)
-        if "apex_speed" in options:
-            v0 = apex_speed_arg(options["apex_speed"], self.slip_params.max_apex_speed)
-        else:
-            v0 = float(self.np_random.uniform(self.config.speed_min, self.config.speed_max))
-        self._heading = float(wrap_angle(number_arg("options['heading']",
-                                                    options.get("heading", 0.0))))
-        schedule = options.get("target_schedule")
-        self._schedule = None if schedule is None else self._parse_schedule(schedule)
-        self._apex_speed = v0
-        self._strides = 0
-        self._terminated = False
-        self._all_within = True
-        self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
-        return v0
+        return self._task._start_episode(self, options)
 
     def _target_interval(self, speed: float) -> tuple[float, float, bool]:
         if self.policy is not None:  # every speed of the band is a target at constant height

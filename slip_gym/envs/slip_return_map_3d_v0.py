@@ -58,15 +58,16 @@ import numpy as np
 from slip_gym.config import SlipConfig
 from slip_gym.envs.stride_task import (
     INFO_DOCS,
+    SPATIAL_INFO,
     Doc,
     SpatialStrideTask,
     TemplateStrideEnv,
-    apex_speed_arg,
     check_options,
     check_seed,
     number_arg,
     shared_info,
     task_config,
+    velocity_error,
 )
 from slip_gym.render import render_stride_3d
 from slip_gym.slip.params import SlipParams
@@ -75,17 +76,6 @@ from slip_gym.slip.return_map_3d import stride_3d, wrap_angle
 __all__ = ["SlipReturnMap3DEnv", "velocity_error"]
 
 _RESET_OPTIONS = frozenset({"apex_speed", "heading", "target_schedule"})
-
-
-def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
-                   target_heading_change: Any) -> Any:
-    """``|v'_h - v*_h|`` [m/s]: the distance of the horizontal velocity vectors
-    ``v' (cos dtheta, sin dtheta)`` and ``v* (cos dtheta*, sin dtheta*)`` (numpy-friendly)."""
-    d = np.asarray(heading_change) - np.asarray(target_heading_change)
-    # v'^2 + v*^2 - 2 v' v* cos(d), written as a sum of squares that stays >= 0
-    sq = (np.asarray(speed) - target_speed) ** 2 + 4.0 * speed * target_speed * np.sin(0.5 * d) ** 2
-    out = np.sqrt(sq)
-    return float(out) if np.ndim(out) == 0 else out
 
 
 class SlipReturnMap3DEnv(SpatialStrideTask, TemplateStrideEnv):
@@ -127,26 +117,24 @@ class SlipReturnMap3DEnv(SpatialStrideTask, TemplateStrideEnv):
         "heading_change": Doc("rad", "heading change `dtheta` of the stride, in (-pi, pi] "
                                      "(NaN where no next apex was reached)"),
         "target_speed": INFO_DOCS["target_speed"],
-        "target_heading_change": Doc("rad", "target heading change `dtheta*` of this stride"),
+        "target_heading_change": SPATIAL_INFO["target_heading_change"],
         "next_target_speed": INFO_DOCS["next_target_speed"],
-        "next_target_heading_change": Doc("rad", "target heading change of the next stride"),
+        "next_target_heading_change": SPATIAL_INFO["next_target_heading_change"],
         "touchdown_angle": INFO_DOCS["touchdown_angle"],
-        "azimuth": Doc("rad", "the action's leg azimuth, clipped to the action bounds"),
+        "azimuth": SPATIAL_INFO["azimuth"],
         **shared_info("status", "action_clipped"),
         "heading": Doc("rad", "world heading of the apex velocity after the stride"),
         "apex_position": _POSITION,
         "apex_height": INFO_DOCS["apex_height"],
         "foot_position": Doc("m", "world horizontal position `(x, y)` of the foot in stance "
                                   "(NaN where the stride had no touchdown)"),
-        "stride_time": Doc("s", "apex-to-apex time of the stride (NaN where it failed)"),
+        "stride_time": SPATIAL_INFO["stride_time"],
         "angular_momentum_z": Doc("kg m^2/s", "angular momentum `L_z` about the vertical "
                                               "through the foot (NaN where the stride had no "
                                               "touchdown)"),
-        "velocity_error": Doc("m/s", "`abs(v'_h - v*_h)`, the distance of the horizontal "
-                                     "velocity from its target (NaN on a failed stride)"),
-        "speed_error": Doc("m/s", "`v' - v*` (NaN on a failed stride)"),
-        "heading_error": Doc("rad", "`dtheta - dtheta*` wrapped to (-pi, pi] (NaN on a "
-                                    "failed stride)"),
+        "velocity_error": SPATIAL_INFO["velocity_error"],
+        "speed_error": SPATIAL_INFO["speed_error"],
+        "heading_error": SPATIAL_INFO["heading_error"],
         "reward_tracking": Doc("", "`-velocity_error / v*` (0 on a failed stride)"),
         **shared_info("reward_failure"),
         "is_success": Doc("", "whether every stride of the episode so far succeeded with "
@@ -189,21 +177,9 @@ class SlipReturnMap3DEnv(SpatialStrideTask, TemplateStrideEnv):
         check_seed(seed)
         options = check_options(options, _RESET_OPTIONS)
         super().reset(seed=seed)
-        if "apex_speed" in options:
-            v0 = apex_speed_arg(options["apex_speed"], self.slip_params.max_apex_speed)
-        else:
-            v0 = float(self.np_random.uniform(self.config.speed_min, self.config.speed_max))
-        heading = number_arg("options['heading']", options.get("heading", 0.0))
-        schedule = options.get("target_schedule")
-        self._schedule = None if schedule is None else self._parse_schedule(schedule)
-        self._apex_speed = v0
-        self._heading = float(wrap_angle(heading))
+        v0 = self._start_episode(options)
         self._position = np.zeros(2)
-        self._strides = 0
-        self._terminated = False
-        self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
         self._last_stride = None
-        self._all_within = True
         info = {
             "apex_speed": v0,
             "target_speed": self._target[0],

@@ -50,6 +50,7 @@ from slip_gym.slip import dynamics_3d as _dyn3
 from slip_gym.slip.analysis import stride_period
 from slip_gym.slip.params import SlipParams
 from slip_gym.slip.return_map import as_real_array
+from slip_gym.slip.return_map_3d import wrap_angle
 from slip_gym.slip.status import Status
 from slip_gym.slip.template import Template, make_template
 
@@ -57,6 +58,7 @@ __all__ = [
     "INFO_DOCS",
     "PLANAR_ACTION_DOC",
     "PLANAR_OBSERVATION_DOC",
+    "SPATIAL_INFO",
     "TEMPLATE_STATUS_DOCS",
     "Doc",
     "EpisodeHorizon",
@@ -91,6 +93,7 @@ __all__ = [
     "target_schedule_arg",
     "task_config",
     "time_limit_of",
+    "velocity_error",
     "whole_frame_time",
 ]
 
@@ -791,6 +794,31 @@ class PlanarStrideTask(StrideTask):
                 "next_target_speed": self._target, "touchdown_angle": angle}
 
 
+def velocity_error(speed: Any, heading_change: Any, target_speed: Any,
+                   target_heading_change: Any) -> Any:
+    """``|v'_h - v*_h|`` [m/s]: the distance of the horizontal velocity vectors
+    ``v' (cos dtheta, sin dtheta)`` and ``v* (cos dtheta*, sin dtheta*)`` (numpy-friendly)."""
+    d = np.asarray(heading_change) - np.asarray(target_heading_change)
+    # v'^2 + v*^2 - 2 v' v* cos(d), written as a sum of squares that stays >= 0
+    sq = (np.asarray(speed) - target_speed) ** 2 + 4.0 * speed * target_speed * np.sin(0.5 * d) ** 2
+    out = np.sqrt(sq)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+#: The ``info`` keys of a stride on the spatial template that every spatial env returns
+#: with the same meaning (``SlipReturnMap3D-v0``, ``HumanoidSteer-v0``)
+SPATIAL_INFO: dict[str, Doc] = {
+    "target_heading_change": Doc("rad", "target heading change `dtheta*` of this stride"),
+    "next_target_heading_change": Doc("rad", "target heading change of the next stride"),
+    "azimuth": Doc("rad", "the action's leg azimuth, clipped to the action bounds"),
+    "stride_time": Doc("s", "apex-to-apex time of the stride (NaN where it failed)"),
+    "velocity_error": Doc("m/s", "`abs(v'_h - v*_h)`, the distance of the horizontal "
+                                 "velocity from its target (NaN on a failed stride)"),
+    "speed_error": Doc("m/s", "`v' - v*` (NaN on a failed stride)"),
+    "heading_error": Doc("rad", "`dtheta - dtheta*` wrapped to (-pi, pi] (NaN on a "
+                                "failed stride)"),
+}
+
 class SpatialStrideTask(StrideTask):
     """:class:`StrideTask` with the spatial observation ``[apex_speed, target_speed,
     target_heading_change]`` and action ``[touchdown_angle, azimuth]`` of the 3D SLIP
@@ -910,6 +938,25 @@ class SpatialStrideTask(StrideTask):
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a.tolist()!r}")
         return float(a[0]), float(a[1])
+
+    def _start_episode(self, options: dict[str, Any]) -> float:
+        """Reset the task from checked reset ``options`` and return the start apex speed:
+        ``apex_speed`` (else drawn uniformly from the start speeds), ``heading`` [rad]
+        (default 0) and the first target (``target_schedule``, else drawn)."""
+        if "apex_speed" in options:
+            v0 = apex_speed_arg(options["apex_speed"], self.slip_params.max_apex_speed)
+        else:
+            v0 = float(self.np_random.uniform(self.config.speed_min, self.config.speed_max))
+        heading = number_arg("options['heading']", options.get("heading", 0.0))
+        schedule = options.get("target_schedule")
+        self._schedule = None if schedule is None else self._parse_schedule(schedule)
+        self._apex_speed = v0
+        self._heading = float(wrap_angle(heading))
+        self._strides = 0
+        self._terminated = False
+        self._target = self._schedule[0] if self._schedule else self._draw_target(v0)
+        self._all_within = True
+        return v0
 
     def _clip_action(self, action: Any) -> tuple[float, float, bool]:
         """The action's touchdown angle and azimuth [rad] clipped to the action bounds,
