@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from slip_gym.io import atomic_path
+from slip_gym.plots import save_figure
 
 __all__ = ["GL_BACKENDS", "LiveViewer", "RenderingUnavailableError", "VideoRecorder",
            "draw_caption", "follow_pelvis", "has_display", "offscreen_renderer", "plot_run",
@@ -314,7 +315,7 @@ def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
 
     a = log.as_arrays()
     t = a["t"]
-    fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True,
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True, dpi=110,
                              gridspec_kw={"height_ratios": [3, 2, 1]})
     ax = axes[0]
     if loop.mode == "stand":
@@ -350,10 +351,7 @@ def plot_run(loop: Any, log: Any, path: Path, title: str = "") -> Path:
     ax.set_xlabel("time [s]")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def summarise(loop: Any, log: Any) -> dict[str, float]:
@@ -388,7 +386,7 @@ def plot_strides(rows: list[dict], path: Path, title: str) -> Path:
     import matplotlib.pyplot as plt
 
     n = range(1, len(rows) + 1)
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = plt.subplots(figsize=(8, 4), dpi=110)
     ax.step(n, [r["target_speed"] for r in rows], "k--", where="mid", label="target")
     ax.plot(n, [r["next_apex_speed"] for r in rows], "o-", label="robot next apex speed")
     ax.plot(n, [r["slip_prediction"] for r in rows], "x", label="SLIP prediction")
@@ -397,10 +395,7 @@ def plot_strides(rows: list[dict], path: Path, title: str) -> Path:
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_steering(rows: list[dict], com_xy: np.ndarray, start_position: np.ndarray,
@@ -418,7 +413,7 @@ def plot_steering(rows: list[dict], com_xy: np.ndarray, start_position: np.ndarr
     import matplotlib.pyplot as plt
 
     ok = [r for r in rows if r["status"] == "ok"]
-    fig = plt.figure(figsize=(12, 5.2))
+    fig = plt.figure(figsize=(12, 5.2), dpi=110)
     top = fig.add_subplot(1, 2, 1)
     top.plot(com_xy[:, 0], com_xy[:, 1], "-", color="0.4", lw=1, label="CoM")
     apexes = np.array([start_position[:2]] + [r["apex_position"] for r in ok])
@@ -461,7 +456,4 @@ def plot_steering(rows: list[dict], com_xy: np.ndarray, start_position: np.ndarr
     sp.legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
