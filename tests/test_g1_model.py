@@ -67,6 +67,21 @@ def test_actuators_are_torque_motors_with_urdf_effort_limits(models):
     assert efforts["left_ankle_pitch_joint"] == 35.0
 
 
+def test_velocity_limits_are_the_urdf_ones(models):
+    """g1.velocity_limits() reads the URDF's <limit velocity>: pinocchio, which parses the
+    same file, holds the same values."""
+    _, robot, _ = models
+    speeds = g1.velocity_limits()
+    assert set(speeds) == set(g1.JOINT_NAMES)
+    pin_velocity = np.asarray(robot.model.velocityLimit)
+    for name in g1.JOINT_NAMES:
+        assert pin_velocity[robot.get_joint_v_offset(name)] == speeds[name]
+    assert speeds["left_knee_joint"] == 20.0
+    assert speeds["right_hip_pitch_joint"] == 32.0
+    assert speeds["left_ankle_pitch_joint"] == 30.0
+    assert speeds["waist_pitch_joint"] == 30.0
+
+
 def test_joint_ranges_are_equal(models):
     model, robot, _ = models
     lower = np.asarray(robot.model.lowerPositionLimit)

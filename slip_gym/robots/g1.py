@@ -64,6 +64,7 @@ __all__ = [
     "placo_to_mujoco_state",
     "share_dir",
     "urdf_path",
+    "velocity_limits",
 ]
 
 _URDF_RELATIVE = "example-robot-data/robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
@@ -254,7 +255,8 @@ def make_mujoco_model(settings: ContactSettings | None = None) -> mujoco.MjModel
 
 
 @cache
-def _effort_limits() -> dict[str, float]:
+def _urdf_limits(attribute: str) -> dict[str, float]:
+    """The ``attribute`` of every revolute joint's ``<limit>`` in the URDF, per name."""
     import xml.etree.ElementTree as ET
 
     root = ET.fromstring(_urdf_text())
@@ -262,13 +264,24 @@ def _effort_limits() -> dict[str, float]:
     for joint in root.iter("joint"):
         limit = joint.find("limit")
         if joint.get("type") == "revolute" and limit is not None:
-            limits[joint.get("name")] = float(limit.get("effort"))
+            limits[joint.get("name")] = float(limit.get(attribute))
     return limits
+
+
+def _effort_limits() -> dict[str, float]:
+    return _urdf_limits("effort")
 
 
 def effort_limits() -> dict[str, float]:
     """URDF effort limits [N m] per joint name."""
     return dict(_effort_limits())
+
+
+def velocity_limits() -> dict[str, float]:
+    """URDF velocity limits [rad/s] per joint name (the ``velocity`` of each revolute
+    joint's ``<limit>``); the MuJoCo model's motors limit only the torque, so a run can
+    exceed them (``benchmarks/bench_humanoid_ramp.py`` counts the ticks that come near)."""
+    return dict(_urdf_limits("velocity"))
 
 
 def bent_leg_posture(bend: float) -> dict[str, float]:
