@@ -260,6 +260,8 @@ class RunLog:
     mode: list = field(default_factory=list)  # controller: 0 flight, 1 stance/stand
     force: list = field(default_factory=list)  # normal force per foot [N]
     tau: list = field(default_factory=list)
+    #: joint speeds [rad/s] after the tick's step (``g1.JOINT_NAMES`` order)
+    qd: list = field(default_factory=list)
     qp_ok: list = field(default_factory=list)
     solve_time: list = field(default_factory=list)
     solve_cpu_time: list = field(default_factory=list)
@@ -714,6 +716,7 @@ class G1Loop:
         log.mode.append(0 if self.gait.in_flight() else 1)
         log.force.append((sensed.forces["left"], sensed.forces["right"]))
         log.tau.append(result.tau.copy())
+        log.qd.append(self.data.qvel[self.index.mj_qvel])  # fancy indexing: a copy
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
