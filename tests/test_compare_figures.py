@@ -93,6 +93,10 @@ def test_the_stretch_counts_running_apexes_only():
     assert figures.running_top(rows[:1], 0.681) == (1.26, 1, 1)
     top, at, n = figures.running_top(rows[2:], 0.681)
     assert math.isnan(top) and at is None and n == 0
+    # one height per stride (a conservative template's apex height at each speed)
+    assert figures.running_top(rows[:2], [0.688, 0.72]) == (1.26, 1, 1)
+    with pytest.raises(ValueError, match="one per stride"):
+        figures.running_top(rows, [0.681, 0.681])
     assert figures.ramp_strides(1.0, 2.0, 0.1, 10) == 20
     assert figures.ramp_strides(1.0, 1.25, 0.1, 3) == 6
 

@@ -18,6 +18,7 @@ the hold is within 5 % of the target.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -86,7 +87,8 @@ def torque_use(tau: np.ndarray, stance: np.ndarray, limits: np.ndarray) -> dict:
     ``ratio = |tau| / limit``: ``stance_ticks``; per joint (``g1.JOINT_NAMES``) the peak
     ratio over all ticks and the stance ticks at >= :data:`AT_LIMIT`; per group of
     :data:`JOINT_GROUPS` the peak ratio of its joints and the stance ticks with any of
-    them at >= :data:`AT_LIMIT`."""
+    them at >= :data:`AT_LIMIT`. The same figures of any per-joint quantity against its
+    limits: the joint speeds [rad/s] against the velocity limits give their use."""
     ratio = np.abs(np.asarray(tau, dtype=float).reshape(-1, len(limits))) / limits
     stance = np.asarray(stance, dtype=bool)
     at_limit = ratio[stance] >= AT_LIMIT
@@ -225,15 +227,21 @@ def default_summary(results: list[dict], h_star: float) -> dict:
             **apex_heights(results, h_star)}
 
 
-def running_top(rows: list[dict], h_star: float,
+def running_top(rows: list[dict], h_star: float | Sequence[float],
                 tol: float = RUNNING_APEX_TOL) -> tuple[float, int | None, int]:
     """The stretch's top speed: ``(speed [m/s], stride, n)`` over the first ``n``
     strides that complete with their next apex within ``tol`` [m] of ``h_star`` (a
-    running apex); a collapsing stride that lands lower and faster ends the count.
-    ``(nan, None, 0)`` when the first stride is not one."""
+    running apex; one height for every stride, or one per stride: a conservative
+    template's apex height at each stride's speed); a collapsing stride that lands lower
+    and faster ends the count. ``(nan, None, 0)`` when the first stride is not one."""
+    heights = (np.broadcast_to(float(h_star), len(rows)) if np.ndim(h_star) == 0
+               else np.asarray(h_star, dtype=float))
+    if len(heights) != len(rows):
+        raise ValueError(f"h_star must be one height or one per stride ({len(rows)}), got "
+                         f"{len(heights)}")
     n = 0
     while (n < len(rows) and rows[n]["status"] == "ok"
-           and abs(rows[n]["apex_height"] - h_star) <= tol):
+           and abs(rows[n]["apex_height"] - heights[n]) <= tol):
         n += 1
     if n == 0:
         return math.nan, None, 0
