@@ -58,7 +58,7 @@ shares of the running strides (bottom).
     MUJOCO_GL=egl nice -n 5 taskset -c 1 .venv/bin/python benchmarks/bench_humanoid_ramp.py \\
         --seeds 3 --json /tmp/ramp_v2.json
 
-(about a minute per episode on one core.)
+(50 s on one core of a loaded machine: every episode fell within six strides.)
 """
 
 from __future__ import annotations
@@ -362,6 +362,11 @@ def fmt(x: float, spec: str = ".3f") -> str:
     return format(x, spec) if isinstance(x, int | float) and math.isfinite(x) else "-"
 
 
+def ms(seconds: float) -> str:
+    """``seconds`` in whole milliseconds (``-`` for NaN)."""
+    return f"{1e3 * seconds:.0f}ms" if math.isfinite(seconds) else "-"
+
+
 def print_report(out: dict, show_joints: int) -> None:
     ramp, s = out["ramp"], out["summary"]
     print(f"\n{out['env']} ({out['agent']}, SLIP set {out['slip_set']}, l0 "
@@ -381,13 +386,13 @@ def print_report(out: dict, show_joints: int) -> None:
         print(f"{i:>3}{r['start']:>7.2f}{fmt(r['top_apex_speed']):>8}"
               f"{fmt(r['top_froude'], '.2f'):>6}{r['top_at_stride'] or '-':>4}"
               f"{r['running_strides']:>5}{end['stride']:>5}  {end['status']:<20}"
-              + "".join(f"{fmt(1e3 * nt[k], '.0f'):>6}ms" for k in TIMING_KEYS)
+              + "".join(f"{ms(nt[k]):>8}" for k in TIMING_KEYS)
               + "  " + ", ".join(binding(r["limits"]["running"])[:3]))
     nt = s["near_top"]
     print(f"all: top {fmt(s['top_apex_speed'])} m/s (Froude {fmt(s['top_froude'], '.3f')}; "
           f"episodes' tops {', '.join(fmt(v) for v in s['top_apex_speeds'])}), falls "
           f"{s['falls']}/{s['episodes']} ({', '.join(s['end_statuses']) or 'none'}); near "
-          f"the top: " + ", ".join(f"{k.replace('_time', '')} {fmt(1e3 * nt[k], '.0f')} ms"
+          f"the top: " + ", ".join(f"{k.replace('_time', '')} {ms(nt[k])}"
                                    for k in TIMING_KEYS))
     best = max(range(len(out["episodes"])),
                key=lambda i: np.nan_to_num(out["episodes"][i]["top_apex_speed"], nan=-1.0))
@@ -400,7 +405,7 @@ def print_report(out: dict, show_joints: int) -> None:
         print(f"{r['stride']:>3}{r['target_speed']:>8.2f}{r['apex_speed']:>8.3f}"
               f"{fmt(r['next_apex_speed']):>8}{fmt(r['apex_height']):>8}"
               f"{'yes' if r['running'] else 'no':>5}"
-              + "".join(f"{fmt(1e3 * r[k], '.0f'):>7}ms" for k in TIMING_KEYS)
+              + "".join(f"{ms(r[k]):>9}" for k in TIMING_KEYS)
               + f"  {r['status']}")
     # the whole episodes differ from their running strides where a stride was not one
     labels = ["running"] + (["episode"] if any(r["running_strides"] < len(r["rows"])
@@ -476,7 +481,13 @@ def plot_ramp(out: dict, path: Path, show_joints: int) -> None:
 def measure(args: argparse.Namespace) -> dict:
     """Build the env once for its template, run the episodes, print and return every
     figure."""
-    env = make_env(args.env, args.run_config, args.params)
+    import gymnasium as gym
+
+    try:
+        env = make_env(args.env, args.run_config, args.params)
+    except (gym.error.Error, TypeError, ValueError) as err:
+        raise SystemExit(f"--env {args.env} (--run-config {args.run_config}, --params "
+                         f"{args.params}): {err}") from None
     u = env.unwrapped
     if getattr(u, "template_kind", None) not in ("planar", "energy"):
         raise SystemExit(f"--env {args.env}: the ramp runs a HumanoidRun version (a planar "
@@ -495,7 +506,10 @@ def measure(args: argparse.Namespace) -> dict:
     if top <= args.start:
         raise SystemExit(f"--top {top_asked:.3f} m/s (the ceiling {ceiling:.3f}) must lie above "
                          f"--start {args.start}")
-    agent = resolve_agent_name(args.agent, env)
+    try:
+        agent = resolve_agent_name(args.agent, env)
+    except ValueError as err:  # TemplateMismatchError is one
+        raise SystemExit(str(err)) from None
     params = u.slip_params
     slip_set = args.params or u.PARAMS
     env.close()
