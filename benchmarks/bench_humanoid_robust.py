@@ -24,6 +24,16 @@ inverse_net and ppo must be trained first (``slip-gym train inverse_net --params
 --config configs/agents/inverse_net_g1.yaml --out artifacts/g1_v1/inverse_net``, the same
 for ppo). ``--workers`` runs episodes in parallel processes; each episode's real-time
 factor is its own process's CPU time, so it is a one-core figure either way.
+
+``--env ID`` runs another ``HumanoidRun`` version (default ``slip_gym/HumanoidRun-v1``):
+one of the conservative template as above, or one of the energy-regulating template
+(``HumanoidRun-v2``), where every agent is the env's own: ``agents.make(name, env=env)``
+(``deadbeat`` -> ``deadbeat_energy``, with its config's defaults; the pushes' deadbeat as
+well) or the agent saved as ``--agents-dir/<name>``, loaded for the env. Pushes need a
+version that takes them.
+
+    MUJOCO_GL=egl python benchmarks/bench_humanoid_robust.py --env slip_gym/HumanoidRun-v2 \\
+        --agents deadbeat --push-speed 1.0
 """
 
 from __future__ import annotations
@@ -32,27 +42,73 @@ import argparse
 import json
 import multiprocessing
 import os
+import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import Any
 
 from bench_humanoid_run import get_agent  # a saved G1 agent, or one built on the spot
 
 from slip_gym.compare.humanoid_figures import episodes_summary, strides_after_change
 
+#: the default of --env
 ENV_ID = "slip_gym/HumanoidRun-v1"
+#: the templates whose agents this benchmark builds (the planar ones: bench_humanoid_run)
+RUN_TEMPLATES = ("planar", "energy")
 PUSH_TIMES = (0.0, 0.05, 0.1, 0.15)
 
 
+def resolve_env(env_id: str) -> tuple[str, bool]:
+    """The template kind (one of :data:`RUN_TEMPLATES`) of the registered ``HumanoidRun``
+    version ``env_id`` and whether it takes pushes; :class:`ValueError` naming
+    ``env_id`` when it is not registered, is not a ``HumanoidRun`` version or follows
+    another template."""
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401  (the registration)
+    from slip_gym.envs.humanoid_run import ALL_VERSIONS, HumanoidRunVersion
+
+    try:
+        spec = gym.spec(env_id)
+    except gym.error.Error as err:
+        raise ValueError(f"--env {env_id!r} is not a registered environment ({err})") from None
+    version = (spec.kwargs or {}).get("version")
+    if isinstance(version, str):
+        version = ALL_VERSIONS.get(version)
+    if not isinstance(version, HumanoidRunVersion):
+        raise ValueError(f"--env {env_id!r} is not a HumanoidRun version")
+    if version.template not in RUN_TEMPLATES:
+        raise ValueError(f"--env {env_id!r} follows the {version.template!r} template; this "
+                         f"benchmark runs {' and '.join(map(repr, RUN_TEMPLATES))} ones")
+    return version.template, version.pushes
+
+
+def env_agent(name: str, agents_dir: Path | None, env: Any) -> Any:
+    """Agent ``name`` for ``env``: on the planar template :func:`get_agent` (None when
+    ``name`` is neither saved nor built); on another, ``agents_dir/name`` loaded for the
+    env if saved there, else ``agents.make(name, env=env)`` (the env template's agent of
+    that algorithm)."""
+    from slip_gym import agents
+
+    u = env.unwrapped
+    if u.template_kind == "planar":
+        return get_agent(name, agents_dir, u.PARAMS)
+    if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
+        return agents.load(agents_dir / name, env=env)
+    return agents.make(name, env=env)
+
+
 def episode(job: dict) -> dict:
-    """One episode: ``job`` names the agent, seed, strides and reset options."""
+    """One episode: ``job`` names the env (default :data:`ENV_ID`), agent, seed, strides
+    and reset options."""
     import gymnasium as gym
 
     import slip_gym  # noqa: F401
 
-    env = gym.make(ENV_ID, max_episode_steps=job["strides"])
-    agent = get_agent(job["agent"], job["agents_dir"], env.unwrapped.PARAMS)
+    env = gym.make(job.get("env", ENV_ID), max_episode_steps=job["strides"])
+    agent = env_agent(job["agent"], job["agents_dir"], env)
     obs, _ = env.reset(seed=job["seed"], options=job.get("options"))
     rows = []
     cpu0 = time.process_time()
@@ -114,6 +170,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("--env", default=ENV_ID, metavar="ID",
+                        help=f"a HumanoidRun version (default {ENV_ID}); on one of the "
+                        "energy template the agents are the env's own (module docstring)")
     parser.add_argument("--agents", nargs="+",
                         default=["deadbeat", "inverse_net", "lookup_table", "ppo", "raibert"],
                         help="agents (folders of --agents-dir; deadbeat, lookup_table and "
@@ -141,6 +200,14 @@ def main() -> None:
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
 
+    try:
+        template, takes_pushes = resolve_env(args.env)
+    except ValueError as err:
+        print(f"{parser.prog}: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    if not (takes_pushes or args.no_pushes):
+        parser.error(f"--env {args.env} takes no pushes; give --no-pushes")
+
     os.environ.setdefault("MUJOCO_GL", "egl")
     # checked without loading (the workers load them)
     built = ("deadbeat", "lookup_table", "raibert")
@@ -148,12 +215,13 @@ def main() -> None:
         args.agents_dir is not None and (args.agents_dir / a / "agent.json").is_file())]
     for a in sorted(set(args.agents) - set(available)):
         print(f"{a}: not trained (no {a}/agent.json in --agents-dir), skipped")
-    jobs = [{"agent": a, "seed": s, "strides": args.strides, "agents_dir": args.agents_dir}
+    jobs = [{"env": args.env, "agent": a, "seed": s, "strides": args.strides,
+             "agents_dir": args.agents_dir}
             for a in available for s in range(args.seed0, args.seed0 + args.seeds)]
     results = run_jobs(jobs, args.workers)
     table = {a: episodes_summary([r for r in results if r["agent"] == a])
              for a in available}
-    print(f"\n{ENV_ID}, default reset(seed=s), seeds {args.seed0}-{args.seed0 + args.seeds - 1}"
+    print(f"\n{args.env}, default reset(seed=s), seeds {args.seed0}-{args.seed0 + args.seeds - 1}"
           f", {args.strides} strides")
     print(f"{'agent':<13}{'falls':>7}{'strides':>9}{'err %':>7}{'fl min':>8}{'|Ly| lo':>8}"
           f"{'QPfail':>7}{'JLfb':>6}{'tau/lim':>8}{'RTF':>6}  fall statuses")
@@ -176,15 +244,16 @@ def main() -> None:
                       "backward": [-args.push_sagittal, 0, 0],
                       "left": [0, args.push_lateral, 0], "right": [0, -args.push_lateral, 0]}
         push_jobs = [
-            {"agent": "deadbeat", "seed": 0, "strides": args.push_strides,
+            {"env": args.env, "agent": "deadbeat", "seed": 0, "strides": args.push_strides,
              "agents_dir": args.agents_dir, "direction": d, "time": t,
              "options": {"apex_speed": args.push_speed, "target_schedule": [args.push_speed],
                          "pushes": [{"stride": args.push_stride, "time": t, "impulse": imp}]}}
             for d, imp in directions.items() for t in PUSH_TIMES]
         push_results = run_jobs(push_jobs, args.workers)
+        deadbeat = "deadbeat" if template == "planar" else f"deadbeat_{template}"
         pushes = []
         print(f"\npushes at {args.push_speed} m/s, stride {args.push_stride}, "
-              f"{args.push_strides} strides (deadbeat): strides run")
+              f"{args.push_strides} strides ({deadbeat}): strides run")
         for job, res in zip(push_jobs, push_results, strict=True):
             pushes.append({"direction": job["direction"], "time": job["time"],
                            "strides": res["strides"], "fell": res["fell"],
