@@ -3,7 +3,12 @@ constant apex height) from 0.5 to 1.5 m/s, and why the conservative template has
 
 Default: ``slip_gym/HumanoidRun-v2`` as a user gets it (``gymnasium.make``, reset options,
 ``info``; SLIP set ``g1_v2``, target band 0.5-1.5 m/s, apex height ``h*`` of its
-``energy_policy``). Every stride's figures come from ``info``; the real-time factor (RTF)
+``energy_policy``). ``--env ID`` runs another ``HumanoidRun`` version of the energy
+template instead (refused for another template): its SLIP set (the version's ``params``)
+gives the agents, ``h*`` and the speed step, and its target band ``lo``-``hi`` the default
+speeds: ``--schedule`` ``lo hi lo+0.3(hi-lo) lo+0.7(hi-lo)`` and ``--steady-speeds``
+``lo (lo+hi)/2 hi``, each rounded to 0.05 m/s (on v2: 0.5 1.5 0.8 1.2 and 0.5 1.0 1.5).
+Every stride's figures come from ``info``; the real-time factor (RTF)
 of an episode is its simulated time ``env.unwrapped.runner.t`` over the CPU time its own
 process spent stepping it.
 
@@ -92,6 +97,7 @@ import argparse
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -122,6 +128,7 @@ if TYPE_CHECKING:
     from slip_gym.agents import AgentBase
 
 ROOT = Path(__file__).resolve().parent.parent
+#: the defaults of --env and its SLIP set
 ENV_ID = "slip_gym/HumanoidRun-v2"
 SLIP_SET = "g1_v2"
 #: built from configs/agents/<name>.yaml when --agents-dir lacks them; the rest are trained
@@ -134,42 +141,89 @@ STRIDE_KEYS = ("target_speed", "next_apex_speed", "slip_prediction", "tracking_e
                "next_energy")
 
 
-def energy_agent(name: str, agents_dir: Path | None) -> AgentBase | None:
-    """Agent ``name`` for HumanoidRun-v2: ``agents_dir/name`` if saved there (refused if
-    made for other parameters than g1_v2's, or for another energy policy: g1_energy has
-    the same parameters and a 0.1 m/s speed step), else built if it is one of
-    :data:`BUILT`, else None."""
+def resolve_env(env_id: str) -> str:
+    """The SLIP set of the registered ``HumanoidRun`` version ``env_id`` (its
+    ``gym.spec(env_id).kwargs["version"]``, a key of
+    :data:`slip_gym.envs.humanoid_run.ALL_VERSIONS` or a version); :class:`ValueError`
+    naming ``env_id`` when it is not registered, is not a ``HumanoidRun`` version or its
+    template is not the energy-regulating one."""
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401  (the registration)
+    from slip_gym.envs.humanoid_run import ALL_VERSIONS, HumanoidRunVersion
+
+    try:
+        spec = gym.spec(env_id)
+    except gym.error.Error as err:
+        raise ValueError(f"--env {env_id!r} is not a registered environment ({err})") from None
+    version = (spec.kwargs or {}).get("version")
+    if isinstance(version, str):
+        version = ALL_VERSIONS.get(version)
+    if not isinstance(version, HumanoidRunVersion):
+        raise ValueError(f"--env {env_id!r} is not a HumanoidRun version")
+    if version.template != "energy":
+        raise ValueError(f"--env {env_id!r} follows the {version.template!r} template; this "
+                         "benchmark needs the energy-regulating one ('energy', e.g. "
+                         f"{ENV_ID})")
+    return version.params
+
+
+def band_defaults(slip_set: str) -> tuple[list[float], list[float]]:
+    """The default ``--schedule`` and ``--steady-speeds`` [m/s] of SLIP set ``slip_set``
+    from its target band ``lo``-``hi``: ``[lo, hi, lo + 0.3 (hi - lo), lo + 0.7 (hi - lo)]``
+    and ``[lo, (lo + hi) / 2, hi]``, each rounded to 0.05 m/s."""
+    from slip_gym.config import load_slip_config
+
+    slip = load_slip_config(slip_set)
+    lo, hi = float(slip.target_min), float(slip.target_max)
+
+    def r(v: float) -> float:
+        return round(round(v / 0.05) * 0.05, 2)
+
+    return ([r(lo), r(hi), r(lo + 0.3 * (hi - lo)), r(lo + 0.7 * (hi - lo))],
+            [r(lo), r(0.5 * (lo + hi)), r(hi)])
+
+
+def energy_agent(name: str, agents_dir: Path | None,
+                 slip_set: str = SLIP_SET) -> AgentBase | None:
+    """Agent ``name`` for SLIP set ``slip_set`` (default HumanoidRun-v2's g1_v2):
+    ``agents_dir/name`` if saved there (refused if made for other parameters than the
+    set's, or for another energy policy: g1_energy has g1_v2's parameters and a 0.1 m/s
+    speed step), else built if it is one of :data:`BUILT`, else None."""
     from slip_gym import agents
     from slip_gym.agents.builder import build_agent
     from slip_gym.config import load_energy_policy, load_slip_config
 
     if agents_dir is not None and (agents_dir / name / "agent.json").is_file():
-        return agents.load(agents_dir / name, params=load_slip_config(SLIP_SET).params,
-                           policy=load_energy_policy(SLIP_SET))
+        return agents.load(agents_dir / name, params=load_slip_config(slip_set).params,
+                           policy=load_energy_policy(slip_set))
     if name in BUILT:
-        return build_agent(name, None, SLIP_SET)
+        return build_agent(name, None, slip_set)
     return None
 
 
-def missing_agent_line(name: str, agents_dir: Path | None) -> str | None:
-    """Why ``name`` cannot run (and how to train it), None when it can."""
+def missing_agent_line(name: str, agents_dir: Path | None,
+                       slip_set: str = SLIP_SET) -> str | None:
+    """Why ``name`` cannot run (and how to train it for SLIP set ``slip_set``), None when
+    it can."""
     if name in BUILT or (agents_dir is not None and (agents_dir / name / "agent.json").is_file()):
         return None
     where = f"{agents_dir}/{name}" if agents_dir is not None else "--agents-dir (not given)"
     line = f"{name}: no agent.json in {where}, skipped"
     if name in TRAINED:
         out = agents_dir / name if agents_dir is not None else f"DIR/{name}"
-        line += (f"; train it with: slip-gym train {name} --params {SLIP_SET} --config "
+        line += (f"; train it with: slip-gym train {name} --params {slip_set} --config "
                  f"configs/agents/{name}.yaml --out {out}")
     return line
 
 
-#: the agents that ran a stride in this process (see :func:`episode`)
-_WARM: set[str] = set()
+#: the (env, agent) pairs that ran a stride in this process (see :func:`episode`)
+_WARM: set[tuple[str, str]] = set()
 
 
 def episode(job: dict) -> dict:
-    """One episode of ``job`` (agent, seed, strides, reset options, env keywords): its
+    """One episode of ``job`` (env id and its SLIP set, default HumanoidRun-v2's; agent,
+    seed, strides, reset options, env keywords): its
     per-stride info (:data:`STRIDE_KEYS`), the fields
     :func:`~slip_gym.compare.humanoid_figures.episodes_summary` reads and its
     torque use (:func:`torque_use`)."""
@@ -178,14 +232,15 @@ def episode(job: dict) -> dict:
 
     import slip_gym  # noqa: F401
 
-    agent = energy_agent(job["agent"], job["agents_dir"])
-    env = gym.make(ENV_ID, max_episode_steps=job["strides"], **job.get("env_kwargs", {}))
-    if job["agent"] not in _WARM:
+    env_id = job.get("env", ENV_ID)
+    agent = energy_agent(job["agent"], job["agents_dir"], job.get("slip_set", SLIP_SET))
+    env = gym.make(env_id, max_episode_steps=job["strides"], **job.get("env_kwargs", {}))
+    if (env_id, job["agent"]) not in _WARM:
         # one untimed stride first: compiling the agent's and the env's kernels in this
         # process would otherwise count as stepping time of its first episode
         obs, _ = env.reset(seed=0, options={"apex_speed": 1.0, "target_schedule": [1.0]})
         env.step(agent.predict(obs, deterministic=True)[0])
-        _WARM.add(job["agent"])
+        _WARM.add((env_id, job["agent"]))
     obs, _ = env.reset(seed=job["seed"], options=job.get("options"))
     infos, done = [], False
     cpu0 = time.process_time()
@@ -222,7 +277,7 @@ def episode(job: dict) -> dict:
     }
 
 
-def plot_schedule(results: dict[str, dict], out: Path) -> None:
+def plot_schedule(results: dict[str, dict], out: Path, env_id: str = ENV_ID) -> None:
     """Part 4: next apex speed, template prediction and target per stride (top), the
     gap per stride (bottom), one colour per agent."""
     import matplotlib
@@ -247,7 +302,7 @@ def plot_schedule(results: dict[str, dict], out: Path) -> None:
         top.plot(n, pred, ":", color=c, label=f"{name}: template")
         bottom.plot(n, robot - pred, "o-", ms=3, color=c, label=name)
     top.set_ylabel("next apex speed [m/s]")
-    top.set_title(f"{ENV_ID}: speed schedule")
+    top.set_title(f"{env_id}: speed schedule")
     top.legend(fontsize=7, ncol=2)
     bottom.axhline(0.0, color="k", lw=0.8)
     bottom.set_xlabel("stride")
@@ -264,9 +319,9 @@ def fmt_range(lo: float, hi: float) -> str:
 
 
 def print_schedule(table: dict[str, dict], schedule: list[float], hold: int,
-                   h_star: float) -> None:
+                   h_star: float, env_id: str = ENV_ID) -> None:
     path = " -> ".join(f"{v:.2f}" for v in schedule)
-    print(f"\n1. {ENV_ID}, schedule {path} m/s, {hold} strides each, reset(seed=0, "
+    print(f"\n1. {env_id}, schedule {path} m/s, {hold} strides each, reset(seed=0, "
           f"apex_speed {schedule[0]:.2f}); apex height h* = {h_star:.3f} m")
     print(f"{'agent':<21}{'falls':>6}{'strides':>8}{'fl min':>8}{'err %':>7}"
           f"{'apex z [m]':>13}{'|gap|':>7}{'tau/lim':>8}{'QPfail':>7}{'JLfb':>6}{'RTF':>6}"
@@ -313,8 +368,9 @@ def print_steady(rows: list[dict], strides: int) -> None:
               f"{r['apex_height_dev_max']:>8.3f}  {r['status']}")
 
 
-def print_default(table: dict[str, dict], seeds: range, strides: int) -> None:
-    print(f"\n3. {ENV_ID}, default reset(seed=s), seeds {seeds.start}-{seeds.stop - 1}, "
+def print_default(table: dict[str, dict], seeds: range, strides: int,
+                  env_id: str = ENV_ID) -> None:
+    print(f"\n3. {env_id}, default reset(seed=s), seeds {seeds.start}-{seeds.stop - 1}, "
           f"{strides} strides")
     print(f"{'agent':<21}{'falls':>7}{'strides':>8}{'err %':>7}{'fl min':>8}{'<40ms':>6}"
           f"{'|Ly| lo':>8}{'|gap|':>7}{'tau/lim':>8}{'QPfail':>7}{'JLfb':>6}{'RTF':>6}"
@@ -344,11 +400,12 @@ def print_torques(table: dict[str, dict]) -> None:
               + f"  {name} {100 * most['at_limit_ticks'] / ticks:.0f} %")
 
 
-def v2_jobs(args: argparse.Namespace, available: list[str]) -> list[dict]:
-    """Every episode of parts 1-3, 6 and 7, in one list (one progress bar, one pool)."""
-    from slip_gym.config import load_energy_policy
+def span_jobs(args: argparse.Namespace, available: list[str]) -> list[dict]:
+    """Every episode of parts 1-3, 6 and 7 on ``args.env`` (SLIP set ``args.slip_set``), in
+    one list (one progress bar, one pool)."""
+    from slip_gym.config import load_energy_policy, load_slip_config
 
-    common = {"agents_dir": args.agents_dir}
+    common = {"agents_dir": args.agents_dir, "env": args.env, "slip_set": args.slip_set}
     targets = [v for v in args.schedule for _ in range(args.hold)]
     jobs = [{"part": "schedule", "agent": a, "seed": 0, "strides": len(targets),
              "options": {"apex_speed": args.schedule[0], "target_schedule": targets}, **common}
@@ -368,42 +425,45 @@ def v2_jobs(args: argparse.Namespace, available: list[str]) -> list[dict]:
              for a in args.agents if a in available
              for s in range(args.seed0, args.seed0 + args.seeds)]
     if args.stretch is not None:
-        step = load_energy_policy(SLIP_SET).speed_step
+        step = load_energy_policy(args.slip_set).speed_step
+        lo = float(load_slip_config(args.slip_set).target_min)  # the band widened up to V
         v = args.stretch
         jobs.append({"part": "stretch", "agent": "deadbeat_energy", "seed": 0,
                      "strides": ramp_strides(1.0, v, step, args.hold),
                      "options": {"apex_speed": 1.0, "target_schedule": [v]},
-                     "env_kwargs": {"target_band": (0.5, v), "speed_range": (0.4, v + 0.1)},
+                     "env_kwargs": {"target_band": (lo, v),
+                                    "speed_range": (lo - 0.1, v + 0.1)},
                      **common})
     return jobs
 
 
-def measure_v2(args: argparse.Namespace) -> dict:
-    """Parts 1-6: run the episodes, print the tables, return every figure."""
+def measure_span(args: argparse.Namespace) -> dict:
+    """Parts 1-7 on ``args.env``: run the episodes, print the tables, return every
+    figure."""
     from slip_gym.config import load_energy_policy
 
-    h_star = load_energy_policy(SLIP_SET).apex_height
+    h_star = load_energy_policy(args.slip_set).apex_height
     names = dict.fromkeys([*args.schedule_agents, *args.agents]
                           + (["deadbeat_energy"] if args.steady_speeds or args.stretch else []))
     available = []
     for name in names:
-        line = missing_agent_line(name, args.agents_dir)
+        line = missing_agent_line(name, args.agents_dir, args.slip_set)
         if line:
             print(line)
         else:
             available.append(name)
-    jobs = v2_jobs(args, available)
+    jobs = span_jobs(args, available)
     results = run_jobs(jobs, args.workers, episode)
     by_part = {p: [r for r in results if r["part"] == p]
                for p in ("schedule", "variant", "steady", "default", "stretch")}
     variant_agents = list(dict.fromkeys(r["agent"] for r in by_part["variant"]))
-    out: dict = {"env": ENV_ID, "slip_set": SLIP_SET, "apex_height_target": h_star}
+    out: dict = {"env": args.env, "slip_set": args.slip_set, "apex_height_target": h_star}
 
     schedule = {r["agent"]: r for r in by_part["schedule"]}
     out["schedule"] = {a: schedule_summary(r, args.schedule, args.hold, h_star)
                        for a, r in schedule.items()}
     if schedule:
-        print_schedule(out["schedule"], args.schedule, args.hold, h_star)
+        print_schedule(out["schedule"], args.schedule, args.hold, h_star, args.env)
 
     out["steady"] = []
     for v, res in zip(args.steady_speeds, by_part["steady"], strict=True):
@@ -421,10 +481,10 @@ def measure_v2(args: argparse.Namespace) -> dict:
                                          h_star) for a in agents_run}
     if out["default"]:
         print_default(out["default"], range(args.seed0, args.seed0 + args.seeds),
-                      args.strides)
+                      args.strides, args.env)
 
     if args.plot is not None and schedule:
-        plot_schedule(schedule, args.plot)
+        plot_schedule(schedule, args.plot, args.env)
         print(f"\n4. wrote {args.plot}")
 
     torques = {f"schedule {a}": r["torques"] for a, r in schedule.items()}
@@ -646,25 +706,33 @@ def main() -> None:
         parser.add_argument(flag, type=int, default=default, help=f"{text} (default {default})")
         counts.append(flag)
 
+    parser.add_argument("--env", default=ENV_ID, metavar="ID",
+                        help="a HumanoidRun version of the energy template (default "
+                        f"{ENV_ID}); its SLIP set gives the agents, h* and the default "
+                        "speeds (module docstring)")
     parser.add_argument("--agents", nargs="*", default=sorted([*BUILT, *TRAINED]),
                         help="agents of the default episodes, part 3 (default all five; "
                         "none: skip the part); a name is a folder of --agents-dir, "
                         f"{', '.join(BUILT)} are built when it is missing")
     parser.add_argument("--agents-dir", type=Path, default=None,
-                        help="folder of saved g1_v2 agents, one sub-folder (agent.json) "
+                        help="folder of agents saved for the env's SLIP set (g1_v2 on v2), "
+                        "one sub-folder (agent.json) "
                         "each; inverse_net_energy and ppo_energy are skipped without it")
     parser.add_argument("--schedule-agents", nargs="*",
                         default=["inverse_net_energy", "deadbeat_energy"],
                         help="agents of the schedule episode, part 1 (default "
                         "inverse_net_energy deadbeat_energy; none: skip the part)")
-    parser.add_argument("--schedule", type=float, nargs="+", default=[0.5, 1.5, 0.8, 1.2],
+    parser.add_argument("--schedule", type=float, nargs="+", default=None,
                         help="target speeds of part 1 [m/s], each held --hold strides; the "
-                        "episode starts at an apex at the first (default 0.5 1.5 0.8 1.2)")
+                        "episode starts at an apex at the first (default 0.5 1.5 0.8 1.2 on "
+                        "v2; on another --env lo hi lo+0.3(hi-lo) lo+0.7(hi-lo) of its SLIP "
+                        "set's target band lo-hi, rounded to 0.05)")
     count("--hold", 10, "strides per target of the schedule, of the stretch's top speed, "
           "and (with --conservative) of each robot episode's targets")
-    parser.add_argument("--steady-speeds", type=float, nargs="*", default=[0.5, 1.0, 1.5],
+    parser.add_argument("--steady-speeds", type=float, nargs="*", default=None,
                         help="speeds of the steady episodes, part 2 [m/s] (default 0.5 1.0 "
-                        "1.5; none: skip the part)")
+                        "1.5 on v2; on another --env lo (lo+hi)/2 hi of its target band, "
+                        "rounded to 0.05; none: skip the part)")
     count("--steady-strides", 30, "strides per steady episode")
     parser.add_argument("--variant-starts", type=float, nargs="+", default=[-0.03, 0.0, 0.03],
                         help="part 7: start apex speeds of the schedule variants, as offsets "
@@ -678,7 +746,8 @@ def main() -> None:
     count("--strides", 60, "strides per default episode")
     parser.add_argument("--stretch", type=float, default=None, metavar="V",
                         help="part 6: ramp from 1.0 m/s to V [m/s] (> 1) at the policy's "
-                        "speed step, then --hold strides at V (default: off)")
+                        "speed step, then --hold strides at V; the env's target band is "
+                        "widened up to V (default: off)")
     count("--workers", 1, "parallel episode processes (spawned); each episode's RTF is "
           "its own process's CPU time")
     parser.add_argument("--plot", type=Path, default=None, metavar="PATH.png",
@@ -698,6 +767,16 @@ def main() -> None:
                         "none: skip)")
     count("--top", 12, "--conservative: template windows to print")
     args = parser.parse_args()
+    try:
+        args.slip_set = resolve_env(args.env)
+    except ValueError as err:
+        print(f"{parser.prog}: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    schedule, steady = band_defaults(args.slip_set)
+    if args.schedule is None:
+        args.schedule = schedule
+    if args.steady_speeds is None:
+        args.steady_speeds = steady
     for flag in counts:
         value = getattr(args, flag[2:].replace("-", "_"))
         if value < 1:
@@ -716,7 +795,7 @@ def main() -> None:
         parser.error(f"--plot must name a .png file, got {args.plot}")
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-    figures = conservative(args) if args.conservative else measure_v2(args)
+    figures = conservative(args) if args.conservative else measure_span(args)
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(strict_json(figures), indent=1, default=float))
         print(f"wrote {args.json}")
