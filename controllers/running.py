@@ -25,7 +25,8 @@ Swing. The leg that lifts off *trails*: a world-frame quintic from its lift-off 
 to ``swing_height`` within ``lift_time``, moving forward at ``trailing_speed_ratio``
 times the CoM's speed (0: it stays where it is, so in flight it swings back relative to
 the hip while the touchdown leg swings forward); at the next touchdown it is replanned
-to arrive under the CoM at the template's lift-off, moving with the CoM. At lift-off the
+to arrive under the CoM at the template's lift-off, moving with the CoM (or
+``trailing_end_speed_ratio`` times as fast, ahead of it). At lift-off the
 other leg takes over: a quintic from its trailing curve to the touchdown point above,
 replanned at the apex with the agent's angle, arriving with zero horizontal speed and
 the CoM's vertical speed. The pelvis is held upright or leaning (yaw optionally free), the waist at
@@ -150,6 +151,17 @@ class RunSettings:
     #: of what the robot missed against the template's (:meth:`RunGait.adapt_heading`)
     heading_feedback_gain: float = 0.0
     heading_feedback_max_deg: float = 5.0
+    #: the first apex's swing curves start at the soles' velocity (the whole robot moves
+    #: at the start speed) rather than at rest in the world
+    moving_start: bool = False
+    #: where the CoM's ballistic apex is below the touchdown height of the planned angle,
+    #: the swing sole is planned to land at that apex (False: within the shortest plan,
+    #: 30 ms, which lands it long before the CoM comes down)
+    touchdown_at_low_apex: bool = False
+    #: the trailing sole's forward speed at the template's lift-off over the CoM's
+    #: (1: with the CoM): faster, it starts the flight's swing to the touchdown point
+    #: already moving ahead
+    trailing_end_speed_ratio: float = 1.0
 
     #: given in degrees as ``touchdown_angle_deg`` in a config (:func:`from_mapping`)
     angle_fields: ClassVar[tuple[str, ...]] = ("touchdown_angle",)
@@ -174,6 +186,7 @@ class RunSettings:
                              f"{self.touchdown_angle!r}")
         for name in ("initial_speed", "lateral_offset", "swing_height", "clearance",
                      "lift_time", "initial_lateral_speed", "initial_drop",
+                     "trailing_end_speed_ratio",
                      "touchdown_velocity_ratio", "stance_foot_kp",
                      "trailing_orientation_weight", "trailing_speed_ratio",
                      "min_flight", "liftoff_timeout", "liftoff_min_fraction",
@@ -377,8 +390,10 @@ class RunGait(Gait):
             # legs' angular momentum (pitch); the waist keeps the upper-body weight
             loop.wbc.set_arm_weight(run.arm_weight)
         trailing = _OTHER[self.td_side]
-        self._plan_trailing(loop, trailing, loop.sole(trailing), np.zeros(3))
-        self._plan_touchdown(loop, self.td_side, loop.sole(self.td_side), np.zeros(3))
+        velocity = loop.sole_velocity if run.moving_start else (lambda side: np.zeros(3))
+        self._plan_trailing(loop, trailing, loop.sole(trailing), velocity(trailing))
+        self._plan_touchdown(loop, self.td_side, loop.sole(self.td_side),
+                             velocity(self.td_side))
 
     # -- the heading frame (steering) ------------------------------------------------------
 
@@ -499,12 +514,17 @@ class RunGait(Gait):
         return min(max(angle, 0.1), math.pi / 2)
 
     def _flight_left(self, loop: G1Loop) -> float:
-        """Predicted time [s] until the CoM comes down to the touchdown height."""
+        """Predicted time [s] until the CoM comes down to the touchdown height (at least
+        30 ms); with ``touchdown_at_low_apex``, until its apex where that is below the
+        touchdown height."""
         p = loop.config.slip
         com = loop.robot.com_world()
-        return max(time_to_height(float(com[2]), float(loop.com_velocity[2]),
-                                  p.rest_length * math.sin(self.planned_angle), p.gravity),
-                   0.03)
+        z, vz = float(com[2]), float(loop.com_velocity[2])
+        height = p.rest_length * math.sin(self.planned_angle)
+        if self.settings.touchdown_at_low_apex and z + 0.5 * max(vz, 0.0) ** 2 / p.gravity < height:
+            # the flight's apex is below the touchdown height: land at the apex
+            return max(vz / p.gravity, 0.03)
+        return max(time_to_height(z, vz, height, p.gravity), 0.03)
 
     def _plan_touchdown(self, loop: G1Loop, side: str, start: np.ndarray,
                         start_vel: np.ndarray) -> None:
@@ -574,7 +594,7 @@ class RunGait(Gait):
         in flight the trailing leg swings back relative to the hip while the touchdown
         leg swings forward, so their angular momenta about the CoM cancel. At touchdown:
         a quintic to ``end_x`` (under the CoM at the template's lift-off) in ``duration``,
-        arriving at the CoM's speed."""
+        arriving at the CoM's speed times ``trailing_end_speed_ratio``."""
         run = self.settings
         com, v = self._frame(loop.robot.com_world()), self._frame(loop.com_velocity)
         speed = float(v[0])
@@ -582,6 +602,8 @@ class RunGait(Gait):
             duration = run.lift_time
             speed *= run.trailing_speed_ratio
             end_x = float(self._frame(start)[0]) + speed * duration
+        elif run.trailing_end_speed_ratio != 1.0:
+            speed *= run.trailing_end_speed_ratio
         duration = max(float(duration), 0.03)
         end = self._world(np.array([end_x, com[1] + _SIGN[side] * run.lateral_offset,
                                     run.swing_height]))

@@ -91,10 +91,11 @@ _ENVS = {
     "slip_gym/HumanoidRun-v0": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, -3.0),
     "slip_gym/HumanoidRun-v1": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, -3.0),
     "slip_gym/HumanoidRun-v2": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, -3.0),
+    "slip_gym/HumanoidRun-v3": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, -3.0),
     "slip_gym/HumanoidSteer-v0": ("slip_gym.envs.humanoid_run:HumanoidRunEnv", 60, -3.0),
 }
 #: the humanoid ids are configurations of one env (slip_gym.envs.humanoid_run.VERSIONS)
-_KWARGS = {f"slip_gym/HumanoidRun-{v}": {"version": v} for v in ("v0", "v1", "v2")}
+_KWARGS = {f"slip_gym/HumanoidRun-{v}": {"version": v} for v in ("v0", "v1", "v2", "v3")}
 _KWARGS["slip_gym/HumanoidSteer-v0"] = {"version": "steer-v0"}
 for _id, (_entry, _steps, _threshold) in _ENVS.items():
     if _id not in registry:

@@ -40,7 +40,7 @@ STRIDES = 4
 SEED = 7
 #: the grid of touchdown angles over the action bounds the rule chooses from
 ANGLE_SAMPLES = 65
-#: v1 and v2 take a push in their second stride (v0 has no ``pushes`` option)
+#: v1 to v3 take a push in their second stride (v0 has no ``pushes`` option)
 PUSHES = [{"stride": 1, "time": 0.05, "impulse": [4.0, -2.0, 0.0]}]
 
 _V0_INFO = (
@@ -57,12 +57,14 @@ STEP_INFO_KEYS = {
     "v0": _V0_INFO,
     "v1": _V1_INFO,
     "v2": (*_V1_INFO, "energy", "next_energy"),
+    "v3": (*_V1_INFO, "energy", "next_energy"),
 }
 #: the reset ``info`` keys hashed, per version
 RESET_INFO_KEYS = {
     "v0": ("apex_speed", "target_speed", "apex_height"),
     "v1": ("apex_speed", "target_speed", "apex_height"),
     "v2": ("apex_speed", "target_speed", "apex_height", "energy"),
+    "v3": ("apex_speed", "target_speed", "apex_height", "energy"),
 }
 #: the per-tick log arrays hashed (``solve_time`` and ``solve_cpu_time`` are clock times)
 LOG_KEYS = ("t", "com", "com_vel", "com_ref", "phase", "mode", "force", "tau", "qp_ok",
@@ -73,6 +75,7 @@ DIGESTS = {
     "v0": "2fb8f94fd5662022fd7371bd87500efe72cd2279c336cc39c0e2dc58506c0afe",
     "v1": "08d99073322addc534880edba542f04e23cfd4692b91769b116544230a8df8b7",
     "v2": "9af1d6e65ad53b7bac7a2c84ceaf903a6e9500a32eaa7f820ebf9779bf67b105",
+    "v3": "5b89408b6fd859795556a5ee9c760b977d39e3d51cc45da74b6fe4ea49dd824e",
 }
 
 
@@ -169,7 +172,7 @@ def _episode_digest(env: gym.Env, version: str) -> str:
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("version", ["v0", "v1", "v2"])
+@pytest.mark.parametrize("version", ["v0", "v1", "v2", "v3"])
 def test_identical_behaviour(version: str) -> None:
     env = gym.make(f"slip_gym/HumanoidRun-{version}")
     try:
@@ -183,7 +186,7 @@ def test_identical_behaviour(version: str) -> None:
     assert env.unwrapped.runner.model is model and env.unwrapped.runner.robot is robot
     assert again == first, f"{version}: a second reset runs another episode"
     assert first == DIGESTS[version], f"{version}: digest {first}"
-    wbc = {"v0": PlacoWbc, "v1": MomentumWbc, "v2": MomentumWbc}[version]
+    wbc = {"v0": PlacoWbc, "v1": MomentumWbc, "v2": MomentumWbc, "v3": MomentumWbc}[version]
     assert type(env.unwrapped.runner.wbc) is wbc
 
 

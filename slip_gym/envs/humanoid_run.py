@@ -1,5 +1,5 @@
-"""``slip_gym/HumanoidRun-v0``, ``-v1``, ``-v2`` and ``slip_gym/HumanoidSteer-v0``: the G1
-humanoid running (and turning), one step per stride, four configurations of one env.
+"""``slip_gym/HumanoidRun-v0`` to ``-v3`` and ``slip_gym/HumanoidSteer-v0``: the G1
+humanoid running (and turning), one step per stride, five configurations of one env.
 
 One step is one stride of the robot, flight apex to flight apex, simulated by the 1 kHz
 MuJoCo + whole-body-QP loop of :class:`controllers.running.G1Runner` (flight, touchdown,
@@ -18,6 +18,7 @@ id      run config          SLIP set  controller    template      pushes
 v0      ``g1_run.yaml``     ``g1``    placo_wbc     planar        no
 v1      ``g1_run_v1.yaml``  ``g1_v1`` momentum_wbc  planar        yes
 v2      ``g1_run_v2.yaml``  ``g1_v2`` momentum_wbc  energy        yes
+v3      ``g1_run_v3.yaml``  ``g1_v3`` momentum_wbc  energy        yes
 ======  ==================  ========  ============  ============  ======
 
 Controllers (:data:`controllers.g1_loop.CONTROLLERS`): ``placo_wbc`` is Placo's
@@ -163,6 +164,14 @@ metres), the CoM position and the yaw angular momentum at touchdown and lift-off
 
 Version history:
 
+* v3: the G1 running up to Froude number 0.9: v2's controller on the energy template of
+  the SLIP set ``g1_v3`` (0.5-2.45 m/s, the same speed step; an energy ceiling of an apex
+  at 3.5 m/s and touchdown angles down to 65 deg), whose run config ``g1_run_v3.yaml``
+  holds the waist (the stance hip holds the trunk) and the pelvis in flight, leans it
+  less, moves the lifted sole forward through the flight and past the CoM at lift-off,
+  lands the touchdown sole faster than the CoM comes down and starts the first stride's
+  swing at the start speed (``docs/humanoid_run_v3.md``). Its strides differ from v2's
+  at every speed (v2 keeps its own); the same spaces and ``info`` keys.
 * HumanoidSteer-v0: the G1 turning while it runs: v2's controller in a heading frame
   (``configs/humanoid/g1_steer.yaml``) on the spatial template of ``g1_steer``; the
   stance sole's roll moment weighs less and the roll angular momentum more than on v2
@@ -316,6 +325,9 @@ VERSIONS: dict[str, HumanoidRunVersion] = {
     # deadbeat_energy, seeds 100-119 x 60 strides (0.316 s)
     "v2": HumanoidRunVersion("HumanoidRun-v2", "g1_run_v2.yaml", "g1_v2", "momentum_wbc",
                              "energy", pushes=True, stride_seconds=0.32),
+    # deadbeat_energy, seeds 300-305 x 60 strides (0.301 s)
+    "v3": HumanoidRunVersion("HumanoidRun-v3", "g1_run_v3.yaml", "g1_v3", "momentum_wbc",
+                             "energy", pushes=True, stride_seconds=0.30),
 }
 #: the registered configurations on the spatial template, ``slip_gym/HumanoidSteer-<key>``
 STEER_VERSIONS: dict[str, HumanoidRunVersion] = {
@@ -515,7 +527,7 @@ class HumanoidRunEnv(PlanarStrideTask, SpatialStrideTask, gym.Env):
             the ``rgb_array`` frame rate (module docstring).
         max_episode_steps: the episode horizon of the failure penalty when no
             ``TimeLimit`` is around the env (``gym.make`` applies one and that one counts).
-        version: a key of :data:`ALL_VERSIONS` (``"v0"``, ``"v1"``, ``"v2"``,
+        version: a key of :data:`ALL_VERSIONS` (``"v0"``, ``"v1"``, ``"v2"``, ``"v3"``,
             ``"steer-v0"``) or a :class:`HumanoidRunVersion`: the controller, the template
             kind, the pushes and the defaults of ``run_config`` and ``params``.
         target_heading_max: spatial template: the largest turn [rad] a drawn target asks
