@@ -252,6 +252,49 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
     assert loaded.as_dict()["agents"]["g"]["directory"] == str(saved)
 
 
+def test_saved_directories_are_one_agents_training_seeds(tmp_path):
+    """``directories``: saved agents, one per training seed, give one row with
+    ``train_seeds`` of them; seed 0's records are those of the first folder alone, the
+    paired statistics pool them; both keys, a repeated folder or a config beside them
+    are refused."""
+    from slip_gym import agents
+    from slip_gym.compare.config import _compare_from_data
+    from slip_gym.compare.runner import train_seed_count
+
+    first, second = tmp_path / "raibert_a", tmp_path / "raibert_b"
+    agents.make("raibert").save(first)
+    agents.make("raibert", gain=0.2).save(second)
+    pooled = AgentSpec("pooled", "raibert", directories=(str(first), str(second)))
+    cfg = tiny_config(tmp_path, seeds=1, tensorboard=False, agents=(
+        AgentSpec("deadbeat", "deadbeat"), AgentSpec("one", "raibert", directory=str(first)),
+        pooled))
+    assert train_seed_count(pooled, cfg) == 2 and train_seed_count(cfg.agents[1], cfg) == 1
+    result = run_compare(cfg, tmp_path / "out", progress=False)
+    rows = {r["agent"]: r for r in result.summary}
+    assert rows["pooled"]["train_seeds"] == 2 and rows["one"]["train_seeds"] == 1
+    assert rows["pooled"]["samples_per_stratum"] == 2 * cfg.episodes
+    pooled_records = result.records[("pooled", "nominal")]
+    one = result.records[("one", "nominal")][0][0]
+    assert len(pooled_records) == 2
+    for key in ("angle", "tracking_error"):
+        np.testing.assert_array_equal(pooled_records[0][0][key], one[key])
+    assert not np.array_equal(pooled_records[1][0]["angle"], one["angle"])  # another gain
+    pairs = {(p["agent"], p["other"]) for p in result.paired}
+    assert {("deadbeat", "pooled"), ("deadbeat", "one")} <= pairs
+    assert "pooled trained with 2 seeds" in (result.out / "summary.md").read_text()
+
+    loaded = _compare_from_data(tmp_path / "c.yaml", {"agents": {"g": {
+        "kind": "raibert", "directories": [str(first), str(second)]}}})
+    assert loaded.agents[0].saved == (str(first), str(second))
+    assert loaded.as_dict()["agents"]["g"]["directories"] == [str(first), str(second)]
+    with pytest.raises(ValueError, match="not both"):
+        AgentSpec("x", "raibert", directory=str(first), directories=(str(second),))
+    with pytest.raises(ValueError, match="repeat"):
+        AgentSpec("x", "raibert", directories=(str(first), str(first)))
+    with pytest.raises(ValueError, match="'directories' takes no config"):
+        AgentSpec("x", "raibert", config="c.yaml", directories=(str(first),))
+
+
 def test_training_seeds_train_each_random_agent_several_times(tmp_path):
     """train_seeds 2: inverse_net trained with seeds 0 and 1 (two artifacts, different
     weights), deadbeat built once; each copy runs every evaluation seed's episodes."""

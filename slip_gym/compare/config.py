@@ -49,20 +49,36 @@ class AgentSpec:
     ``directory``: instead, a saved agent (``slip-gym train ... --out DIR``) used as it
     is, e.g. a PPO fine-tuned on the robot, which the runner cannot rebuild from a
     config alone; it must exist, be of this ``kind`` and serve the comparison's
-    parameters (never rebuilt, never deleted)."""
+    parameters (never rebuilt, never deleted). ``directories``: several saved agents,
+    one per training seed (e.g. ``train ... --seed 0``, ``--seed 1``, ...), evaluated and
+    reported as one agent's training seeds, as the runner's own ``train_seeds`` are."""
 
     name: str
     kind: str
     config: str | None = None
     overrides: dict[str, Any] = field(default_factory=dict)
     directory: str | None = None
+    directories: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         check_identifier(self.name, "agents: the agent name")  # it names files and folders
         check_field_types(self, f"agents.{self.name}")
-        if self.directory is not None and (self.config is not None or self.overrides):
-            raise ValueError(f"agents.{self.name}: a saved 'directory' takes no config or "
+        if self.directory is not None and self.directories:
+            raise ValueError(f"agents.{self.name}: give a saved 'directory' or "
+                             "'directories' (one per training seed), not both")
+        if self.saved and (self.config is not None or self.overrides):
+            key = "directory" if self.directory is not None else "directories"
+            raise ValueError(f"agents.{self.name}: a saved {key!r} takes no config or "
                              "overrides (it is used as it was trained)")
+        if len(set(self.directories)) != len(self.directories):
+            raise ValueError(f"agents.{self.name}: directories repeat a folder: "
+                             f"{list(self.directories)}")
+
+    @property
+    def saved(self) -> tuple[str, ...]:
+        """The saved agents this spec names, one per training seed (none: built from a
+        config)."""
+        return (self.directory,) if self.directory is not None else self.directories
 
     @classmethod
     def from_dict(cls, name: str, data: dict[str, Any] | None, where: str) -> AgentSpec:
@@ -236,6 +252,12 @@ class CompareConfig:
                       "bootstrap_element")
 
     @property
+    def on_robot(self) -> bool:
+        """Whether the comparison runs on a robot env (not a SLIP template's own env), whose
+        strides the template predicts (``info["slip_prediction"]``)."""
+        return not self.env_id.split("/")[-1].startswith("SlipReturnMap")
+
+    @property
     def steering(self) -> bool:
         """Whether the comparison runs on the steering env (targets are speed-turn pairs)."""
         return self.env_id.split("/")[-1].startswith(STEERING_ENVS)
@@ -243,7 +265,9 @@ class CompareConfig:
     def as_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["agents"] = {a.name: {"kind": a.kind, "config": a.config, "overrides": a.overrides,
-                                **({"directory": a.directory} if a.directory else {})}
+                                **({"directory": a.directory} if a.directory else {}),
+                                **({"directories": list(a.directories)} if a.directories
+                                   else {})}
                        for a in self.agents}
         d["variants"] = [dataclasses.asdict(v) for v in self.variants]
         d["target_band"] = list(self.target_band)

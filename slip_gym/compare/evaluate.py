@@ -110,7 +110,9 @@ def commanded_path(config: CompareConfig, seed_index: int = 0, episode: int = 0)
 
 
 def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
-    """Run every episode of one (agent, variant, seed); per-stride records."""
+    """Run every episode of one (agent, variant, seed); per-stride records (on a robot,
+    with ``slip_prediction``: the template's next apex speed for the stride's apex speed
+    and action, NaN where the template fails)."""
     cfg = job.config
     agent = agents.load(job.agent_dir, trust_old_format=cfg.trust_old_format)
     env = make_env(cfg, job.variant)
@@ -121,6 +123,8 @@ def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
     if steering:
         names += ["target_heading_change", "heading_change", "azimuth", "heading",
                   "x", "y", "speed_error", "heading_error"]
+    if cfg.on_robot:
+        names.append("slip_prediction")  # the template's next apex speed for the same action
     cols: dict[str, list] = {k: [] for k in names}
     for episode in range(cfg.episodes):
         v0, schedule = episode_plan(cfg, job.seed_index, episode)
@@ -160,6 +164,8 @@ def run_eval_job(job: EvalJob) -> dict[str, np.ndarray]:
                                              else math.nan)
             else:
                 cols["tracking_error"].append(float(info["tracking_error"]) if ok else math.nan)
+            if cfg.on_robot:
+                cols["slip_prediction"].append(float(info["slip_prediction"]))
             obs = obs_next
             if terminated or truncated:
                 break

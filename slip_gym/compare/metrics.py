@@ -15,6 +15,10 @@ Records come as ``records[train_seed][eval_seed]``, one dict of per-stride array
 - on the steering env ``e`` is the velocity-vector error ``|v'_h - v*_h| / v*`` (speed
   and turn together), and :func:`steering_metrics` adds the speed and heading errors
   apart.
+- on a robot env :func:`template_gap` adds ``gap_median``: the median over the
+  successful strides of ``|v_next - v_slip|`` [m/s], the robot's next apex speed against
+  the template's prediction for the same apex speed and action (strides the template
+  fails are left out).
 - ``settle_strides_median``: per target segment (the strides from a target change, or
   an episode's start, to the next), the stride it settles at as :func:`settle` defines
   it with ``settle_tolerance``: from that stride to the segment's last every stride ends
@@ -33,14 +37,16 @@ import numpy as np
 
 from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, iqm, stratified_bootstrap_ci
 
-__all__ = ["STEERING_METRICS", "Records", "agent_metrics", "episode_failures", "episode_scores",
-           "settle", "steering_metrics", "target_segments"]
+__all__ = ["ROBOT_METRICS", "STEERING_METRICS", "Records", "agent_metrics", "episode_failures",
+           "episode_scores", "settle", "steering_metrics", "target_segments", "template_gap"]
 
 #: ``records[train_seed][eval_seed]``: per-stride arrays of one evaluation job.
 Records = list[list[dict[str, np.ndarray]]]
 #: The columns :func:`steering_metrics` adds on the steering env.
 STEERING_METRICS = ("speed_error_median", "speed_error_p95", "heading_error_median_deg",
                     "heading_error_p95_deg")
+#: The columns :func:`template_gap` adds on a robot env.
+ROBOT_METRICS = ("gap_median", "gap_strides")
 
 
 def episode_scores(records: Records, episodes: int, strides: int) -> np.ndarray:
@@ -177,3 +183,21 @@ def steering_metrics(records: Records) -> dict[str, float]:
         "heading_error_median_deg": float(np.median(heading)) if heading.size else nan,
         "heading_error_p95_deg": float(np.percentile(heading, 95)) if heading.size else nan,
     }
+
+
+def template_gap(records: Records) -> dict[str, float]:
+    """The template-to-robot gap of a robot comparison: ``gap_median`` [m/s], the median
+    of ``|next_apex_speed - slip_prediction|`` over the successful strides of every
+    training and evaluation seed whose template prediction is finite (the template
+    fails for none of them), and ``gap_strides``, how many strides that is (NaN median
+    for none)."""
+    flat = [r for per_seed in records for r in per_seed]
+    if any("slip_prediction" not in r for r in flat):
+        raise ValueError("template_gap: the records hold no slip_prediction (a template "
+                         "env's records, not a robot's)")
+    ok = np.concatenate([r["status"] == "ok" for r in flat])
+    pred = np.concatenate([r["slip_prediction"] for r in flat])
+    gap = np.abs(np.concatenate([r["next_apex_speed"] for r in flat]) - pred)
+    gap = gap[ok & np.isfinite(pred)]
+    return {"gap_median": float(np.median(gap)) if gap.size else math.nan,
+            "gap_strides": int(gap.size)}

@@ -52,20 +52,22 @@ from slip_gym.compare.evaluate import (
 )
 from slip_gym.compare.executor import check_backend, make_executor
 from slip_gym.compare.metrics import (
+    ROBOT_METRICS,
     STEERING_METRICS,
     Records,
     agent_metrics,
     episode_scores,
     steering_metrics,
+    template_gap,
 )
 from slip_gym.compare.stats import MIN_SAMPLES_PER_STRATUM, paired_statistics
 from slip_gym.compare.tensorboard_log import write_runs
 from slip_gym.config import load_slip_config
 from slip_gym.io import atomic_path, atomic_write_text, check_output_dir, staged_dir
 
-__all__ = ["PAIRED_COLUMNS", "RESULTS_ENTRIES", "RESULTS_MARKER", "STEERING_COLUMNS",
-           "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job", "run_compare",
-           "train_seed_count"]
+__all__ = ["PAIRED_COLUMNS", "RESULTS_ENTRIES", "RESULTS_MARKER", "ROBOT_COLUMNS",
+           "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job",
+           "run_compare", "train_seed_count"]
 
 SUMMARY_COLUMNS = (
     "agent", "variant", "train_seeds", "strides", "failures", "failures_per_100",
@@ -81,6 +83,9 @@ PAIRED_COLUMNS = (
 )
 #: Extra columns of a steering comparison (``SlipReturnMap3D-v0``).
 STEERING_COLUMNS = STEERING_METRICS
+#: Extra columns of a comparison on a robot (``HumanoidRun-v*``, ``HumanoidSteer-v*``): the
+#: template-to-robot gap.
+ROBOT_COLUMNS = ROBOT_METRICS
 TIMING_COLUMNS = ("agent", "latency_median_us", "latency_p99_us", "build_seconds",
                   "train_seconds", "cached")
 
@@ -99,9 +104,10 @@ class BuildJob:
 
 def train_seed_count(spec: AgentSpec, config: CompareConfig) -> int:
     """``config.train_seeds`` for an agent whose training is random (its config has a
-    ``seed`` field), else 1 (also for a saved ``directory`` agent)."""
-    if spec.directory is not None:
-        return 1
+    ``seed`` field), else 1; for saved agents, how many (1 for a ``directory``, one per
+    training seed of ``directories``)."""
+    if spec.saved:
+        return len(spec.saved)
     fields = {f.name for f in dataclasses.fields(agents.agent_class(spec.kind).config_class)}
     return config.train_seeds if "seed" in fields else 1
 
@@ -130,7 +136,7 @@ def run_build_job(job: BuildJob) -> dict[str, Any]:
     """Load the cached agent in ``job.directory``, or build/train and save it there."""
     params = load_slip_config(job.params_name).params
     directory = Path(job.directory)
-    if job.spec.directory is not None:
+    if job.spec.saved:
         # a saved agent: fail, never rebuild
         agent = agents.load(directory, params=params, trust_old_format=job.trust_old_format)
         if agent.kind != job.spec.kind:
@@ -249,9 +255,9 @@ def _ranking_lines(variant: str, rows: list[dict], paired: list[dict]) -> list[s
 def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict],
               paired: list[dict], scores: dict[tuple[str, str], np.ndarray]) -> str:
     pct = _pct
-    seeded = sorted({r["agent"] for r in summary if r["train_seeds"] > 1})
-    trained = (f"; {', '.join(seeded)} trained with {config.train_seeds} seeds, each trained "
-               "copy evaluated on every evaluation seed" if seeded else "")
+    seeded = {r["agent"]: r["train_seeds"] for r in summary if r["train_seeds"] > 1}
+    trained = ("; " + ", ".join(f"{a} trained with {n} seeds" for a, n in seeded.items())
+               + ", each trained copy evaluated on every evaluation seed" if seeded else "")
     lines = [f"# Comparison `{config.name}` on `{config.env_id}`", "",
              f"{config.seeds} evaluation seeds x {config.episodes} episodes x {config.strides} "
              f"strides per agent and variant{trained}. Each evaluation seed draws its own "
@@ -295,6 +301,14 @@ def _markdown(config: CompareConfig, summary: list[dict], timing: list[dict],
             lines.append(f"| {r['agent']} | {r['variant']} | {pct(r['speed_error_median'])} | "
                          f"{pct(r['speed_error_p95'])} | {r['heading_error_median_deg']:.3g} | "
                          f"{r['heading_error_p95_deg']:.3g} |")
+    if config.on_robot:
+        lines += ["", "Template-to-robot gap: the median over the successful strides of "
+                  "|v' - v'_slip|, the robot's next apex speed against the template's "
+                  "prediction for the same apex speed and action:", "",
+                  "| agent | variant | gap median [m/s] | strides |", "| --- | --- | ---: | ---: |"]
+        for r in summary:
+            lines.append(f"| {r['agent']} | {r['variant']} | {r['gap_median']:.3g} | "
+                         f"{r['gap_strides']} |")
     if paired:
         lines += ["", "Paired comparison (`paired.csv`): P = probability that `agent` has the "
                   "lower episode error than `other` (ties count half), with its 95 % "
@@ -361,8 +375,8 @@ def for_env_template(config: CompareConfig) -> CompareConfig:
     for spec in config.agents:
         where = f"compare config {config.name!r}: agents.{spec.name}"
         kind = agents.agent_for_template(spec.kind, template, where)
-        if spec.directory is not None:
-            agents.load(spec.directory, trust_old_format=config.trust_old_format).check_template(
+        for directory in spec.saved:
+            agents.load(directory, trust_old_format=config.trust_old_format).check_template(
                 template, f"the {config.env_id} env")
         specs.append(spec if kind == spec.kind else dataclasses.replace(spec, kind=kind))
     return config.replace(agents=tuple(specs))
@@ -403,9 +417,10 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
     show_training = progress and config.backend != "ray"  # Ray workers' stderr is not ours
     for spec in config.agents:
         seeds_of[spec.name] = train_seed_count(spec, config)
-        if spec.directory is not None:
-            builds.append(BuildJob(spec, config.params, {}, spec.directory,
-                                   trust_old_format=config.trust_old_format))
+        if spec.saved:
+            builds += [BuildJob(spec, config.params, {}, directory,
+                                trust_old_format=config.trust_old_format)
+                       for directory in spec.saved]
             continue
         cfg = agent_config(spec.kind, config.params, spec.config, spec.overrides)
         for t in range(seeds_of[spec.name]):
@@ -455,6 +470,8 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
                               config.settle_tolerance, config.bootstrap_reps)
             if config.steering:
                 m = {**m, **steering_metrics(records[key])}
+            if config.on_robot:
+                m = {**m, **template_gap(records[key])}
             metrics[key] = m
             scores[key] = episode_scores(records[key], config.episodes, config.strides)
             summary.append({"agent": spec.name, "variant": variant.name, **m,
@@ -462,7 +479,8 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
                             "train_samples": facts["train_samples"]})
     paired = _paired_rows(config, summary, scores)
 
-    columns = SUMMARY_COLUMNS + (STEERING_COLUMNS if config.steering else ())
+    columns = (SUMMARY_COLUMNS + (STEERING_COLUMNS if config.steering else ())
+               + (ROBOT_COLUMNS if config.on_robot else ()))
     atomic_write_text(out / "summary.csv", _csv_text(summary, columns))
     atomic_write_text(out / "paired.csv", _csv_text(paired, PAIRED_COLUMNS))
     atomic_write_text(out / "timing.csv", _csv_text(timing, TIMING_COLUMNS))
