@@ -282,6 +282,37 @@ def test_saved_directories_are_one_agents_training_seeds(tmp_path):
     pairs = {(p["agent"], p["other"]) for p in result.paired}
     assert {("deadbeat", "pooled"), ("deadbeat", "one")} <= pairs
     assert "pooled trained with 2 seeds" in (result.out / "summary.md").read_text()
+    # the records read back as they were held; one training seed at a time
+    # (tools/paired_by_train_seed.py): seed 0 of "pooled" is "one", whose P against
+    # deadbeat is the complement of paired.csv's deadbeat-over-one
+    from slip_gym.compare.runner import read_records
+
+    back = read_records(result.out)
+    assert set(back) == set(result.records)
+    for key, per_train in result.records.items():
+        for t, per_seed in enumerate(per_train):
+            for s, rec in enumerate(per_seed):
+                assert set(back[key][t][s]) == set(rec)
+                for k, v in rec.items():
+                    np.testing.assert_array_equal(back[key][t][s][k], v)
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "paired_by_train_seed", Path(__file__).resolve().parent.parent / "tools"
+        / "paired_by_train_seed.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    rows = tool.per_train_seed(result.out, "pooled")
+    assert [(r["train_seed"], r["other"]) for r in rows] == [
+        (0, "deadbeat"), (0, "one"), (1, "deadbeat"), (1, "one")]
+    by_pair = {(p["agent"], p["other"]): p for p in result.paired}
+    assert rows[0]["probability_of_improvement"] == pytest.approx(
+        1 - by_pair[("deadbeat", "one")]["probability_of_improvement"])
+    assert rows[1]["probability_of_improvement"] == 0.5 and rows[1]["ties"] == cfg.episodes
+    assert "| 1 | one |" in tool.markdown(rows, "pooled")
+    with pytest.raises(ValueError, match="no agent 'nope'"):
+        tool.per_train_seed(result.out, "nope")
 
     loaded = _compare_from_data(tmp_path / "c.yaml", {"agents": {"g": {
         "kind": "raibert", "directories": [str(first), str(second)]}}})

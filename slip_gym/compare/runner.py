@@ -66,8 +66,8 @@ from slip_gym.config import load_slip_config
 from slip_gym.io import atomic_path, atomic_write_text, check_output_dir, staged_dir
 
 __all__ = ["PAIRED_COLUMNS", "RESULTS_ENTRIES", "RESULTS_MARKER", "ROBOT_COLUMNS",
-           "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "run_build_job",
-           "run_compare", "train_seed_count"]
+           "STEERING_COLUMNS", "SUMMARY_COLUMNS", "BuildJob", "CompareResult", "read_records",
+           "run_build_job", "run_compare", "train_seed_count"]
 
 SUMMARY_COLUMNS = (
     "agent", "variant", "train_seeds", "strides", "failures", "failures_per_100",
@@ -531,6 +531,27 @@ def _run_compare(config: CompareConfig, out: Path, progress: bool) -> CompareRes
     atomic_write_text(out / "summary.md", _markdown(config, summary, timing, paired, scores)
                       + f"\nTotal wall time: {time.perf_counter() - t_start:.0f} s.\n")
     return CompareResult(out, summary, timing, records, paired)
+
+
+def read_records(folder: str | Path) -> dict[tuple[str, str], Records]:
+    """The per-stride records of the results folder ``folder`` (its ``records/``), as
+    :attr:`CompareResult.records` held them: ``records[(agent, variant)][train_seed][seed]``
+    (``FileNotFoundError`` naming the folder where it has none)."""
+    files = sorted((Path(folder) / "records").glob("*__*.npz"))
+    if not files:
+        raise FileNotFoundError(f"{folder}: no records/<agent>__<variant>.npz (not a results "
+                                "folder of slip-gym compare?)")
+    out: dict[tuple[str, str], Records] = {}
+    for path in files:
+        agent, variant = path.stem.rsplit("__", 1)
+        nested: dict[int, dict[int, dict[str, np.ndarray]]] = {}
+        with np.load(path) as data:
+            for key in data.files:
+                t, s, name = key.split("_", 2)
+                nested.setdefault(int(t[5:]), {}).setdefault(int(s[4:]), {})[name] = data[key]
+        out[(agent, variant)] = [[nested[t][s] for s in sorted(nested[t])]
+                                 for t in sorted(nested)]
+    return out
 
 
 def _first_episode(rec: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
