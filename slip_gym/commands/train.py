@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from slip_gym.commands import count
+from slip_gym.commands import count, non_negative_int
 
 AGENT_NAMES = ("deadbeat", "lookup_table", "inverse_net", "ppo", "raibert",
                "deadbeat_3d", "lookup_table_3d", "inverse_net_3d", "ppo_3d", "raibert_3d",
@@ -115,6 +116,19 @@ def _vec_env_overrides(args: argparse.Namespace) -> dict[str, Any]:
     return overrides
 
 
+def _seed_override(args: argparse.Namespace) -> dict[str, Any]:
+    """``{"seed": --seed}`` for an agent whose training is random (its config has a
+    ``seed``), refused for one without; ``{}`` without ``--seed``."""
+    if args.seed is None:
+        return {}
+    from slip_gym.agents import agent_class
+
+    if "seed" not in {f.name for f in dataclasses.fields(agent_class(args.agent).config_class)}:
+        raise ValueError(f"--seed {args.seed}: {args.agent} has no random training (no seed "
+                         "in its config)")
+    return {"seed": args.seed}
+
+
 @contextlib.contextmanager
 def _ray_connection(args: argparse.Namespace) -> Iterator[None]:
     """With ``--backend ray``: connected to the cluster of ``--address`` (or a new local
@@ -151,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
     overrides: dict[str, Any] = {}
     if args.env is not None:
         args.agent, args.params, args.config, overrides = _for_env(args)
-    overrides |= stepping
+    overrides |= stepping | _seed_override(args)
     if overrides:
         slip = args.params or "human"
         agent = make(args.agent, params=load_slip_config(slip).params,
@@ -265,6 +279,9 @@ def register(subparsers: Any) -> None:
                    "default, as `ray start --head` prints it) or 'ray://HOST:PORT' (its "
                    "Ray Client server, 10001 by default); default: a local Ray instance "
                    "started for the run")
+    p.add_argument("--seed", type=non_negative_int, default=None,
+                   help="inverse_net, ppo: the training seed (overrides config seed), e.g. "
+                   "0, 1, 2 for three training seeds of one config")
     p.add_argument("--init", default=None,
                    help="ppo: start from the weights of this saved ppo agent (e.g. one "
                    "trained on the template, fine-tuned here on the robot); its SLIP "
