@@ -230,6 +230,59 @@ def test_compare_preset_pairs_the_two_saved_ppo_agents():
         ("ppo", "ppo", "artifacts/g1/ppo"), ("ppo_robot", "ppo", "artifacts/g1/ppo_robot")}
 
 
+def test_v2_robot_config_fine_tunes_the_v2_template_ppo():
+    """configs/agents/ppo_energy_robot.yaml: the energy template's PPO on HumanoidRun-v2,
+    bounds from g1_v2, the networks of configs/agents/ppo_energy.yaml (the --init agent's)."""
+    path = CONFIG_DIR / "agents" / "ppo_energy_robot.yaml"
+    data = load_yaml(path)
+    assert data["env_id"] == "slip_gym/HumanoidRun-v2" and data["gamma"] == 0.0
+    assert not {"speed_min", "speed_max", "angle_min_deg", "angle_max_deg"} & set(data)
+    agent = build_agent("ppo_energy", path, "g1_v2")
+    slip = load_slip_config("g1_v2")
+    c = agent.config
+    assert c.on_robot and agent.params == slip.params and c.n_envs == 1
+    assert math.isclose(c.angle_min, slip.angle_min) and math.isclose(c.angle_max, slip.angle_max)
+    template = build_agent("ppo_energy", CONFIG_DIR / "agents" / "ppo_energy.yaml", "g1_v2")
+    assert not template.config.on_robot and template.config.net_arch == c.net_arch
+
+
+def test_v2_compare_preset_runs_humanoid_yamls_episodes_with_three_training_seeds():
+    """configs/compare/humanoid_v2_ppo_robot.yaml: the episodes of humanoid.yaml (the v2
+    preset), its deadbeat, inverse_net and ppo, and the robot-trained PPO as one agent of
+    three saved training seeds."""
+    from slip_gym.compare.config import load_compare_config
+
+    cfg = load_compare_config("humanoid_v2_ppo_robot")
+    v2 = load_compare_config("humanoid")
+    episodes = ("env_id", "params", "seeds", "seed_base", "episodes", "strides",
+                "target_hold", "target_band", "start_speed_range", "settle_tolerance")
+    assert {k: getattr(cfg, k) for k in episodes} == {k: getattr(v2, k) for k in episodes}
+    specs = {a.name: a for a in cfg.agents}
+    assert list(specs) == ["deadbeat", "inverse_net", "ppo", "ppo_robot"]
+    for name in ("deadbeat", "inverse_net", "ppo"):
+        assert specs[name] == next(a for a in v2.agents if a.name == name)
+    assert specs["ppo_robot"].kind == "ppo" and specs["ppo_robot"].saved == tuple(
+        f"artifacts/g1_v2/ppo_robot_s{s}" for s in range(3))
+
+
+def test_train_seed_option_sets_the_config_seed(tmp_path, capsys):
+    """`train --seed N` trains with config seed N (another policy than seed 0's); an
+    agent without random training refuses it."""
+    tiny = _yaml(tmp_path / "template.yaml", TINY_TEMPLATE)
+    for seed in (0, 3):
+        assert main(["train", "ppo_energy", "--params", "g1_v2", "--config", str(tiny),
+                     "--seed", str(seed), "--out", str(tmp_path / f"s{seed}"),
+                     "--eval-pairs", "50", "--quiet"]) == 0
+    assert agents.read_metadata(tmp_path / "s3")["config"]["seed"] == 3
+    a, b = (agents.load(tmp_path / f"s{s}") for s in (0, 3))
+    v = np.linspace(0.6, 1.4, 9)
+    assert not np.array_equal(a.touchdown_angle(v, v[::-1]), b.touchdown_angle(v, v[::-1]))
+    capsys.readouterr()
+    assert main(["train", "deadbeat", "--params", "g1", "--seed", "1",
+                 "--out", str(tmp_path / "d")]) == 2
+    assert "--seed 1: deadbeat has no random training" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_train_ppo_on_the_energy_humanoid_by_env_id(tmp_path, capsys):
     """`train ppo --env slip_gym/HumanoidRun-v2 --init DIR`: the plain name trains the
