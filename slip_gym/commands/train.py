@@ -121,6 +121,7 @@ def _seed_override(args: argparse.Namespace) -> dict[str, Any]:
     ``seed``), refused for one without; ``{}`` without ``--seed``."""
     if args.seed is None:
         return {}
+    # imported on use: `slip-gym --help` imports every command module
     from slip_gym.agents import agent_class
 
     if "seed" not in {f.name for f in dataclasses.fields(agent_class(args.agent).config_class)}:
