@@ -252,6 +252,80 @@ def test_a_saved_agent_directory_is_used_as_it_is(tmp_path):
     assert loaded.as_dict()["agents"]["g"]["directory"] == str(saved)
 
 
+def test_saved_directories_are_one_agents_training_seeds(tmp_path):
+    """``directories``: saved agents, one per training seed, give one row with
+    ``train_seeds`` of them; seed 0's records are those of the first folder alone, the
+    paired statistics pool them; both keys, a repeated folder or a config beside them
+    are refused."""
+    from slip_gym import agents
+    from slip_gym.compare.config import _compare_from_data
+    from slip_gym.compare.runner import train_seed_count
+
+    first, second = tmp_path / "raibert_a", tmp_path / "raibert_b"
+    agents.make("raibert").save(first)
+    agents.make("raibert", gain=0.2).save(second)
+    pooled = AgentSpec("pooled", "raibert", directories=(str(first), str(second)))
+    cfg = tiny_config(tmp_path, seeds=1, tensorboard=False, agents=(
+        AgentSpec("deadbeat", "deadbeat"), AgentSpec("one", "raibert", directory=str(first)),
+        pooled))
+    assert train_seed_count(pooled, cfg) == 2 and train_seed_count(cfg.agents[1], cfg) == 1
+    result = run_compare(cfg, tmp_path / "out", progress=False)
+    rows = {r["agent"]: r for r in result.summary}
+    assert rows["pooled"]["train_seeds"] == 2 and rows["one"]["train_seeds"] == 1
+    assert rows["pooled"]["samples_per_stratum"] == 2 * cfg.episodes
+    pooled_records = result.records[("pooled", "nominal")]
+    one = result.records[("one", "nominal")][0][0]
+    assert len(pooled_records) == 2
+    for key in ("angle", "tracking_error"):
+        np.testing.assert_array_equal(pooled_records[0][0][key], one[key])
+    assert not np.array_equal(pooled_records[1][0]["angle"], one["angle"])  # another gain
+    pairs = {(p["agent"], p["other"]) for p in result.paired}
+    assert {("deadbeat", "pooled"), ("deadbeat", "one")} <= pairs
+    assert "pooled trained with 2 seeds" in (result.out / "summary.md").read_text()
+    # the records read back as they were held; one training seed at a time
+    # (tools/paired_by_train_seed.py): seed 0 of "pooled" is "one", whose P against
+    # deadbeat is the complement of paired.csv's deadbeat-over-one
+    from slip_gym.compare.runner import read_records
+
+    back = read_records(result.out)
+    assert set(back) == set(result.records)
+    for key, per_train in result.records.items():
+        for t, per_seed in enumerate(per_train):
+            for s, rec in enumerate(per_seed):
+                assert set(back[key][t][s]) == set(rec)
+                for k, v in rec.items():
+                    np.testing.assert_array_equal(back[key][t][s][k], v)
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "paired_by_train_seed", Path(__file__).resolve().parent.parent / "tools"
+        / "paired_by_train_seed.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    rows = tool.per_train_seed(result.out, "pooled")
+    assert [(r["train_seed"], r["other"]) for r in rows] == [
+        (0, "deadbeat"), (0, "one"), (1, "deadbeat"), (1, "one")]
+    by_pair = {(p["agent"], p["other"]): p for p in result.paired}
+    assert rows[0]["probability_of_improvement"] == pytest.approx(
+        1 - by_pair[("deadbeat", "one")]["probability_of_improvement"])
+    assert rows[1]["probability_of_improvement"] == 0.5 and rows[1]["ties"] == cfg.episodes
+    assert "| 1 | one |" in tool.markdown(rows, "pooled")
+    with pytest.raises(ValueError, match="no agent 'nope'"):
+        tool.per_train_seed(result.out, "nope")
+
+    loaded = _compare_from_data(tmp_path / "c.yaml", {"agents": {"g": {
+        "kind": "raibert", "directories": [str(first), str(second)]}}})
+    assert loaded.agents[0].saved == (str(first), str(second))
+    assert loaded.as_dict()["agents"]["g"]["directories"] == [str(first), str(second)]
+    with pytest.raises(ValueError, match="not both"):
+        AgentSpec("x", "raibert", directory=str(first), directories=(str(second),))
+    with pytest.raises(ValueError, match="repeat"):
+        AgentSpec("x", "raibert", directories=(str(first), str(first)))
+    with pytest.raises(ValueError, match="'directories' takes no config"):
+        AgentSpec("x", "raibert", config="c.yaml", directories=(str(first),))
+
+
 def test_training_seeds_train_each_random_agent_several_times(tmp_path):
     """train_seeds 2: inverse_net trained with seeds 0 and 1 (two artifacts, different
     weights), deadbeat built once; each copy runs every evaluation seed's episodes."""
