@@ -3,8 +3,9 @@
  *
  * assemble(eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb,
  *          M, h, J_l, J_r, bias_l, bias_r, T_l, T_r, v_l, v_r, e_l, e_r,
- *          foot_l, foot_r, force_l, force_r,
- *          A_G, dAv, last_cam, cam_ref, J_t, bias_t, Jt_qd, e_t, com, v_com, com_target,
+ *          foot_l_p, foot_l_v, foot_l_a, foot_r_p, foot_r_v, foot_r_a, force_l, force_r,
+ *          A_G, dAv, last_cam, cam_ref, J_t, bias_t, Jt_qd, e_t, com, m_v_com,
+ *          com_p, com_v, com_a,
  *          q, qd, posture, q_lower, q_upper, w_posture, w_trunk, w_cam, w_moment,
  *          v_index, q_index, contact_l, contact_r, joint_limits, params, limits) -> rows
  *
@@ -19,9 +20,11 @@
  * zeros; S is cleared here, its rows moving with the tasks that are on).
  * The inputs are the pinocchio quantities (mass matrix, non-linear effects, sole
  * Jacobians and their bias accelerations dJ qd, placements, sole twists J qd,
- * orientation errors), the targets (foot_* rows: position, velocity, acceleration;
- * force_* a (3,) array or None; com_target likewise) and the square roots of the task
- * weights; v_com and w_cam are None when their task is off. params (float64):
+ * orientation errors), the targets (foot_*_p, _v, _a: a sole's position, velocity and
+ * acceleration, (3,) each; force_* a (3,) array or None; com_p, _v, _a likewise) and the
+ * square roots of the task weights; m_v_com is the linear momentum A_G[:3] qd (the CoM
+ * velocity times the mass, divided here), m_v_com and w_cam are None when their task is
+ * off. params (float64):
  * foot_kp l/r, swing weights l (pos, rot), r (pos, rot), torque_cost, mu, half width,
  * half length, min_normal_force, force_weight, com_weight (0: no CoM task), com_kp,
  * mass, cam_gain, trunk_kp, posture_kp, qdd_safe. Returns the soft rows written.
@@ -41,7 +44,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#define N_ARGS 51
+#define N_ARGS 57
 #define N_PARAMS 19
 
 /* The data of a C-contiguous array of ``type`` with ``size`` elements (any shape); with
@@ -104,13 +107,13 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
         PyErr_Format(PyExc_TypeError, "assemble takes %d arguments, got %zd", N_ARGS, nargs);
         return NULL;
     }
-    const Py_ssize_t nv = rows_of(args[8]), nj = rows_of(args[44]);
+    const Py_ssize_t nv = rows_of(args[8]), nj = rows_of(args[50]);
     if (nv < 6 || nj <= 0 || nj > nv) {
         PyErr_SetString(PyExc_ValueError, "assemble: M must be (nv, nv), v_index (nj,)");
         return NULL;
     }
-    const int contact[2] = {PyObject_IsTrue(args[46]), PyObject_IsTrue(args[47])};
-    const int joint_limits = PyObject_IsTrue(args[48]);
+    const int contact[2] = {PyObject_IsTrue(args[52]), PyObject_IsTrue(args[53])};
+    const int joint_limits = PyObject_IsTrue(args[54]);
     if (contact[0] < 0 || contact[1] < 0 || joint_limits < 0) return NULL;
     const int nc = contact[0] + contact[1];
     const Py_ssize_t n = nv + 6 * nc;
@@ -141,37 +144,43 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     GET(v_r, 17, 6)
     GET(e_l, 18, 3)
     GET(e_r, 19, 3)
-    GET2(foot_l, 20, 3, 3)
-    GET2(foot_r, 21, 3, 3)
-    GET_OPT(force_l, 22, 3)
-    GET_OPT(force_r, 23, 3)
-    GET2(A_G, 24, 6, nv)
-    GET(dAv, 25, 6)
-    GET(last_cam, 26, 3)
-    GET(cam_ref, 27, 3)
-    GET2(J_t, 28, 3, nv)
-    GET(bias_t, 29, 3)
-    GET(Jt_qd, 30, 3)
-    GET(e_t, 31, 3)
-    GET(com, 32, 3)
-    GET_OPT(v_com, 33, 3)
-    GET2(com_target, 34, 3, 3)
-    GET(q, 35, -1)
-    GET(qd, 36, nv)
-    GET(posture, 37, nj)
-    GET(q_lower, 38, nj)
-    GET(q_upper, 39, nj)
-    GET(w_posture, 40, nj)
-    GET(w_trunk, 41, 3)
-    GET_OPT(w_cam, 42, 3)
-    GET(w_moment, 43, 3)
-    int64_t *v_index = array_data(args[44], "v_index", NPY_INT64, nj, -1, 0);
+    GET(foot_l_p, 20, 3)
+    GET(foot_l_v, 21, 3)
+    GET(foot_l_a, 22, 3)
+    GET(foot_r_p, 23, 3)
+    GET(foot_r_v, 24, 3)
+    GET(foot_r_a, 25, 3)
+    GET_OPT(force_l, 26, 3)
+    GET_OPT(force_r, 27, 3)
+    GET2(A_G, 28, 6, nv)
+    GET(dAv, 29, 6)
+    GET(last_cam, 30, 3)
+    GET(cam_ref, 31, 3)
+    GET2(J_t, 32, 3, nv)
+    GET(bias_t, 33, 3)
+    GET(Jt_qd, 34, 3)
+    GET(e_t, 35, 3)
+    GET(com, 36, 3)
+    GET_OPT(m_v_com, 37, 3)
+    GET(com_p, 38, 3)
+    GET(com_v, 39, 3)
+    GET(com_a, 40, 3)
+    GET(q, 41, -1)
+    GET(qd, 42, nv)
+    GET(posture, 43, nj)
+    GET(q_lower, 44, nj)
+    GET(q_upper, 45, nj)
+    GET(w_posture, 46, nj)
+    GET(w_trunk, 47, 3)
+    GET_OPT(w_cam, 48, 3)
+    GET(w_moment, 49, 3)
+    int64_t *v_index = array_data(args[50], "v_index", NPY_INT64, nj, -1, 0);
     if (v_index == NULL) return NULL;
-    int64_t *q_index = array_data(args[45], "q_index", NPY_INT64, nj, -1, 0);
+    int64_t *q_index = array_data(args[51], "q_index", NPY_INT64, nj, -1, 0);
     if (q_index == NULL) return NULL;
-    GET(params, 49, N_PARAMS)
-    GET(limits, 50, nj)
-    const Py_ssize_t nq = PyArray_SIZE((PyArrayObject *)args[35]);
+    GET(params, 55, N_PARAMS)
+    GET(limits, 56, nj)
+    const Py_ssize_t nq = PyArray_SIZE((PyArrayObject *)args[41]);
     for (Py_ssize_t i = 0; i < nj; i++) {
         if (v_index[i] < 0 || v_index[i] >= nv || q_index[i] < 0 || q_index[i] >= nq) {
             PyErr_SetString(PyExc_ValueError, "assemble: an index is out of range");
@@ -187,7 +196,9 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
                  cam_gain = params[15], trunk_kp = params[16], posture_kp = params[17],
                  qdd_safe = params[18];
     const double *J[2] = {J_l, J_r}, *bias[2] = {bias_l, bias_r}, *T[2] = {T_l, T_r};
-    const double *v[2] = {v_l, v_r}, *e_rot[2] = {e_l, e_r}, *foot[2] = {foot_l, foot_r};
+    const double *v[2] = {v_l, v_r}, *e_rot[2] = {e_l, e_r};
+    const double *foot_p[2] = {foot_l_p, foot_r_p}, *foot_v[2] = {foot_l_v, foot_r_v},
+                 *foot_a[2] = {foot_l_a, foot_r_a};
     const double *force[2] = {force_l, force_r};
 
     /* dynamics: the first six rows of D = [M, -J_c^T] and of h; tau = D[v_index] x + h */
@@ -227,7 +238,7 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     Py_ssize_t r_eq = 6, r_ineq = 0;
     for (int s = 0; s < 2; s++) {
         const double *Js = J[s], *Ts = T[s], *vs = v[s], *es = e_rot[s];
-        const double *p_ref = foot[s], *v_ref = foot[s] + 3, *a_ref = foot[s] + 6;
+        const double *p_ref = foot_p[s], *v_ref = foot_v[s], *a_ref = foot_a[s];
         const double kp = foot_kp[s], kd = 2.0 * sqrt(kp);
         if (contact[s]) {
             const int c0 = col[s];
@@ -291,11 +302,12 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     }
 
     /* centre of mass (linear momentum) and centroidal angular momentum */
-    if (v_com != NULL && com_weight > 0.0) {
-        const double *p_ref = com_target, *v_ref = com_target + 3, *a_ref = com_target + 6;
+    if (m_v_com != NULL && com_weight > 0.0) {
+        const double *p_ref = com_p, *v_ref = com_v, *a_ref = com_a;
         const double kd = 2.0 * sqrt(com_kp), w = sqrt(com_weight) / mass;
         for (int i = 0; i < 3; i++) {
-            const double a_star = a_ref[i] + com_kp * (p_ref[i] - com[i]) + kd * (v_ref[i] - v_com[i]);
+            const double v_com = m_v_com[i] / mass;
+            const double a_star = a_ref[i] + com_kp * (p_ref[i] - com[i]) + kd * (v_ref[i] - v_com);
             for (Py_ssize_t c = 0; c < nv; c++) S[(r + i) * n + c] = w * A_G[i * nv + c];
             sb[r + i] = w * (dAv[i] - mass * a_star);
         }

@@ -169,16 +169,11 @@ def _expression(A: np.ndarray, b: np.ndarray):
     return e
 
 
-def _contiguous(x: np.ndarray | None) -> np.ndarray | None:
-    """``x`` as a C-contiguous float64 array (None stays None)."""
-    return None if x is None else np.ascontiguousarray(x, float)
-
-
 def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Rotation vector [rad] of ``E = R_ref R^T`` (world axes): ``theta / (2 sin theta)
     vee(E - E^T)``, ``cos theta = (tr E - 1) / 2`` (``controllers/_wbc.c``); near a half
     turn, where the skew part vanishes, pinocchio's ``log3``."""
-    E = R_ref @ R.T
+    E = R_ref.dot(R.T)
     e = _wbc.rotation_error(E)
     if e is None:
         import pinocchio as pin
@@ -189,8 +184,16 @@ def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 class _Layout:
     """The QP of one contact set: its blocks' buffers, zero wherever no task writes
-    (the joint-limit rows, constant, filled here), the problem and its variable, and one
-    ``placo.Expression`` per block."""
+    (the joint-limit rows, constant, filled here), the problem and its variable, and its
+    constraints, made once: each tick writes its blocks into their expressions in place
+    (an expression's ``A`` and ``b`` replaced are the constraint a new ``e == 0`` or
+    ``e >= 0`` would make: Placo's ``e - 0`` adds ``-0.0`` to ``b``, which changes no
+    value).
+
+    The inequality block is given to Placo as up to three constraints of its consecutive
+    rows (the contacts', the joint limits', the torque limits'), which Placo stacks in that
+    order into the same rows of one matrix: the QP is the one of a single constraint, and
+    the joint limits' constant ``A`` is copied into the problem once."""
 
     def __init__(self, wbc: MomentumWbc, contacts: int, joint_limits: bool) -> None:
         import placo
@@ -201,15 +204,40 @@ class _Layout:
         self.x = self.problem.add_variable(n)
         n_eq = 6 + 6 * contacts
         # the contacts' rows, the joint-limit rows, the torque limits' (two per joint)
-        n_ineq = 9 * contacts + (2 * nj if joint_limits else 0) + 2 * nj
+        k0 = 9 * contacts
+        k1 = k0 + (2 * nj if joint_limits else 0)
+        n_ineq = k1 + 2 * nj
         ineq_A, ineq_b = np.zeros((n_ineq, n)), np.zeros(n_ineq)
         if joint_limits:
-            ineq_A[9 * contacts:9 * contacts + 2 * nj] = wbc._limit_rows[:, :n]
+            ineq_A[k0:k1] = wbc._limit_rows[:, :n]
         rows = wbc._soft_rows
         #: eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb
         self.blocks = (np.zeros((n_eq, n)), np.zeros(n_eq), ineq_A, ineq_b,
                        np.zeros((nj, n)), np.zeros(nj), np.zeros((rows, n)), np.zeros(rows))
-        self.expressions = tuple(placo.Expression() for _ in range(3))
+        eq_A, eq_b, _, _, _, _, S, sb = self.blocks
+        # (A or None where it is constant, b) of each hard constraint, in the order Placo
+        # receives them: the equalities, the inequalities' rows
+        hard = [(eq_A, eq_b)]
+        if contacts:
+            hard.append((ineq_A[:k0], ineq_b[:k0]))
+        if joint_limits:
+            hard.append((None, ineq_b[k0:k1]))
+        hard.append((ineq_A[k1:], ineq_b[k1:]))
+        problem = self.problem
+        #: (expression, A, b) written each tick (A None: constant), then the soft block's
+        #: expression (its rows change with the tasks) and the yaw friction's (or None)
+        self.hard = []
+        for k, (A, b) in enumerate(hard):
+            e = _expression(ineq_A[k0:k1] if A is None else A, b)
+            c = problem.add_constraint(e == 0) if k == 0 else problem.add_constraint(e >= 0)
+            self.hard.append((c.expression, A, b))
+        soft = problem.add_constraint(_expression(S, sb) == 0)
+        soft.configure("soft", 1.0)
+        self.soft = soft.expression
+        self.yaw = None
+        if wbc.gains.yaw_friction and contacts:
+            self.yaw = problem.add_constraint(
+                _expression(np.zeros((2 * contacts, n)), np.zeros(2 * contacts)) >= 0).expression
 
 
 class MomentumWbc:
@@ -284,11 +312,12 @@ class MomentumWbc:
         self._posture_w = np.zeros(nj)
         self._tau_map = (np.zeros((nj, n)), np.zeros(nj))
         self._trunk_w: dict[tuple[bool, bool], np.ndarray] = {}
-        self._layouts: dict[tuple[bool, bool, bool], _Layout] = {}
+        self._layouts: dict[tuple[bool, bool, bool, bool], _Layout] = {}
         self._zero3 = np.zeros(3)
         self._zero_v = np.zeros(self.nv)
         self._params_gains: MomentumGains | None = None
         self._params = np.zeros(19)
+        self._sole_params: tuple[float, ...] | None = None
 
     # -- state and targets ----------------------------------------------------------------
 
@@ -311,9 +340,9 @@ class MomentumWbc:
         """Sole target [m, m/s, m/s^2], world frame; the sole is kept flat at the yaw of
         :meth:`set_foot_rotation` (0 unless set)."""
         self.foot_target[side] = (
-            np.asarray(position, float),
-            np.zeros(3) if velocity is None else np.asarray(velocity, float),
-            np.zeros(3) if acceleration is None else np.asarray(acceleration, float),
+            np.ascontiguousarray(position, float),
+            np.zeros(3) if velocity is None else np.ascontiguousarray(velocity, float),
+            np.zeros(3) if acceleration is None else np.ascontiguousarray(acceleration, float),
         )
 
     def set_foot_rotation(self, side: str, rotation: np.ndarray) -> None:
@@ -325,9 +354,9 @@ class MomentumWbc:
                        acceleration: np.ndarray | None = None) -> None:
         """CoM target [m, m/s, m/s^2] in the world frame."""
         self.com_target = (
-            np.asarray(position, float),
-            np.zeros(3) if velocity is None else np.asarray(velocity, float),
-            np.zeros(3) if acceleration is None else np.asarray(acceleration, float),
+            np.ascontiguousarray(position, float),
+            np.zeros(3) if velocity is None else np.ascontiguousarray(velocity, float),
+            np.zeros(3) if acceleration is None else np.ascontiguousarray(acceleration, float),
         )
 
     def set_com_active(self, active: bool) -> None:
@@ -337,7 +366,7 @@ class MomentumWbc:
 
     def set_force_target(self, side: str, force: np.ndarray | None) -> None:
         """Reference contact force [N] (world) for the soft force task, or None."""
-        self.force_target[side] = None if force is None else np.asarray(force, float)
+        self.force_target[side] = None if force is None else np.ascontiguousarray(force, float)
 
     def set_trunk_target(self, rotation: np.ndarray) -> None:
         """Pelvis orientation target (world frame rotation matrix)."""
@@ -392,13 +421,14 @@ class MomentumWbc:
         :data:`g1.SIDES` order). The rows are stacked into one equality block, one
         inequality block (``>= 0``; its last rows are the torque limits, as
         ``placo.Problem.add_limit`` would add them) and one soft block whose rows carry
-        ``sqrt(weight)``: the same cost as one soft constraint per task, with three
-        constraints given to Placo per tick. The blocks live in buffers kept per contact set
-        (:meth:`_layout`) and are filled by the compiled ``assemble`` of
-        ``controllers/_wbc.c`` from the pinocchio quantities and the matrix-vector
-        products computed here; the problem and its variable are kept per contact set
-        too, their constraints replaced each tick. The torques' affine map
-        ``tau = T x + t`` is kept for :meth:`solve`.
+        ``sqrt(weight)``: the same cost as one soft constraint per task. The blocks live
+        in buffers kept per contact set (:meth:`_layout`) and are filled by the compiled
+        ``assemble`` of ``controllers/_wbc.c`` from the pinocchio quantities and the
+        matrix-vector products computed here (``ndarray.dot``: the BLAS call of ``@`` for
+        these C-contiguous operands, the same values at a third of the call's cost); the
+        problem, its variable and its constraints are kept per contact set too, the blocks
+        written into the constraints' expressions each tick (:class:`_Layout`). The
+        torques' affine map ``tau = T x + t`` is kept for :meth:`solve`.
         """
         g = self.gains
         robot = self.robot
@@ -407,7 +437,7 @@ class MomentumWbc:
         qd = np.asarray(robot.state.qd)
         q = np.asarray(robot.state.q)
         A_G, dAv = self._centroidal(q, qd)
-        self.last_cam = A_G[3:] @ qd
+        self.last_cam = A_G[3:].dot(qd)
         R_t = self._frame_T(g1.TRUNK_FRAME)[:3, :3]
         e_t = _rotation_error(self.trunk_target, R_t)
         cam_ref = self.cam_target
@@ -426,48 +456,48 @@ class MomentumWbc:
             J = robot.frame_jacobian(frame, "local_world_aligned")
             T = self._frame_T(frame)
             sole.append((J, robot.frame_jacobian_time_variation(frame, "local_world_aligned")
-                         @ qd, T, J @ qd, _rotation_error(self.foot_rotation[side], T[:3, :3])))
+                         .dot(qd), T, J.dot(qd),
+                         _rotation_error(self.foot_rotation[side], T[:3, :3])))
         (J_l, bias_l, T_l, v_l, e_l), (J_r, bias_r, T_r, v_r, e_r) = sole
         com_on = self.com_active and g.com_weight > 0.0
-        v_com = A_G[:3] @ qd / self.mass if com_on else None
         J_t = robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned")[3:]
         bias_t = robot.frame_jacobian_time_variation(
-            g1.TRUNK_FRAME, "local_world_aligned")[3:] @ qd
+            g1.TRUNK_FRAME, "local_world_aligned")[3:].dot(qd)
         params = self._gain_params()
-        params[:6] = (self.foot_kp["left"], self.foot_kp["right"],
-                      *self.swing_weights["left"], *self.swing_weights["right"])
+        sole_params = (self.foot_kp["left"], self.foot_kp["right"],
+                       *self.swing_weights["left"], *self.swing_weights["right"])
+        if sole_params != self._sole_params:  # they change at the gait's events
+            params[:6] = self._sole_params = sole_params
         params[12] = g.com_weight if com_on else 0.0
         eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb = layout.blocks
+        foot, force = self.foot_target, self.force_target
         rows = _wbc.assemble(
             eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb,
             M, h, J_l, J_r, bias_l, bias_r, T_l, T_r, v_l, v_r, e_l, e_r,
-            np.array(self.foot_target["left"], float), np.array(self.foot_target["right"], float),
-            _contiguous(self.force_target["left"]), _contiguous(self.force_target["right"]),
+            *foot["left"], *foot["right"], force["left"], force["right"],
             A_G, dAv, self.last_cam, np.ascontiguousarray(cam_ref, float), J_t, bias_t,
-            J_t @ qd, e_t, robot.com_world() if com_on else self._zero3, v_com,
-            np.array(self.com_target, float),
+            J_t.dot(qd), e_t, robot.com_world() if com_on else self._zero3,
+            A_G[:3].dot(qd) if com_on else None, *self.com_target,
             q, qd, self.posture, self.q_lower, self.q_upper, self._sqrt_posture_w(),
             self._sqrt_trunk_w(), self._sqrt_cam_w if self._cam_active else None,
             self._sqrt_moment_w, self._v_index, self._q_index,
             contact["left"], contact["right"], joint_limits, params, self.limits)
         self._tau_map = (tau_A, tau_b)
 
-        problem, x, expressions = layout.problem, layout.x, layout.expressions
-        problem.clear_constraints()
-        e_eq, e_ineq, e_soft = expressions
-        e_eq.A, e_eq.b = eq_A, eq_b
-        problem.add_constraint(e_eq == 0)
-        e_ineq.A, e_ineq.b = ineq_A, ineq_b
-        problem.add_constraint(e_ineq >= 0)
-        e_soft.A, e_soft.b = S[:rows], sb[:rows]
-        problem.add_constraint(e_soft == 0).configure("soft", 1.0)
-        if g.yaw_friction and (contact["left"] or contact["right"]):
-            problem.add_constraint(self._yaw_friction_rows(layout, T_l, T_r) >= 0)
-        return problem, x
+        for e, A, b in layout.hard:
+            if A is not None:
+                e.A = A
+            e.b = b
+        e = layout.soft
+        e.A, e.b = S[:rows], sb[:rows]
+        if layout.yaw is not None:
+            layout.yaw.A = self._yaw_friction_rows(layout, T_l, T_r)
+        return layout.problem, layout.x
 
-    def _yaw_friction_rows(self, layout: Any, T_l: np.ndarray, T_r: np.ndarray) -> Any:
-        """``mu r f_z -+ M_z >= 0`` per contact sole, in its axes (``gains.yaw_friction``):
-        the yaw moment friction at the sole's corners can give."""
+    def _yaw_friction_rows(self, layout: Any, T_l: np.ndarray, T_r: np.ndarray) -> np.ndarray:
+        """The rows ``A`` of ``A x >= 0``, ``mu r f_z -+ M_z >= 0`` per contact sole, in its
+        axes (``gains.yaw_friction``): the yaw moment friction at the sole's corners can
+        give."""
         n = layout.blocks[0].shape[1]
         lever = self.gains.mu * 0.5 * math.hypot(g1.SOLE_LENGTH, g1.SOLE_WIDTH)
         rows = []
@@ -483,8 +513,7 @@ class MomentumWbc:
             row[0, col + 3:col + 6] = -z
             row[1, col + 3:col + 6] = z
             rows.append(row)
-        A = np.vstack(rows)
-        return _expression(A, np.zeros(A.shape[0]))
+        return np.vstack(rows)
 
     def _gain_params(self) -> np.ndarray:
         """The scalars of ``assemble`` (controllers/_wbc.c) from :attr:`gains` (made again
@@ -497,6 +526,7 @@ class MomentumWbc:
                 g.min_normal_force, g.force_weight, 0.0, g.com_kp, self.mass, g.cam_gain,
                 g.trunk_kp, g.posture_kp, g.qdd_safe)
             self._params_gains = g
+            self._sole_params = None
             self._trunk_w.clear()
         return self._params
 
@@ -519,8 +549,9 @@ class MomentumWbc:
         return w
 
     def _layout(self, left: bool, right: bool, joint_limits: bool) -> _Layout:
-        """The buffers, problem and variable of a contact set (made on first use)."""
-        key = (left, right, joint_limits)
+        """The buffers, problem, variable and constraints of a contact set (made on first
+        use; the yaw-friction rows are part of the problem where the gains ask for them)."""
+        key = (left, right, joint_limits, self.gains.yaw_friction)
         layout = self._layouts.get(key)
         if layout is None:
             layout = self._layouts[key] = _Layout(self, int(left) + int(right), joint_limits)
@@ -566,12 +597,17 @@ class MomentumWbc:
                                      solve_time)
         fallback = self.gains.joint_limits and not joint_limits
         self.joint_limit_fallbacks += int(fallback)
-        qdd = sol[:self.nv].copy()
+        col = self.nv
+        qdd = sol[:col].copy()
         # a sole that is not a contact has no wrench column: w = 0
-        wrench = {s: np.zeros(6) for s in g1.SIDES}
-        for k, side in enumerate(s for s in g1.SIDES if self.contact[s]):
-            wrench[side] = sol[self.nv + 6 * k: self.nv + 6 * k + 6].copy()
+        wrench = {}
+        for side in g1.SIDES:
+            if self.contact[side]:
+                wrench[side] = sol[col:col + 6].copy()
+                col += 6
+            else:
+                wrench[side] = np.zeros(6)
         tau_A, tau_b = self._tau_map
-        tau = tau_A @ sol + tau_b
+        tau = tau_A.dot(sol) + tau_b
         self._last_tau = tau.copy()
         return MomentumWbcResult(tau, True, qdd, wrench, build_time, solve_time, fallback)
