@@ -308,9 +308,10 @@ class FallDetector:
 
     def reason(self, data: Any) -> str | None:
         """``fall_pelvis_height``, ``fall_trunk_tilt``, ``fall_body_contact`` or None."""
-        if data.qpos[2] < self.settings.pelvis_height:
+        qpos = data.qpos
+        if qpos[2] < self.settings.pelvis_height:
             return "fall_pelvis_height"
-        if g1.pelvis_tilt(data.qpos[3:7]) > self._tilt:
+        if g1.pelvis_tilt(qpos[3:7]) > self._tilt:
             return "fall_trunk_tilt"
         # z - r < 0 exactly where z < r
         if (data.geom_xpos.ravel().take(self._geom_z) < self._radius).any() or \
@@ -540,6 +541,8 @@ class G1Loop:
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
         self._foot_body = g1.foot_body_ids(self.model)
+        #: the motors are MuJoCo's actuators in their order: the torques are its ctrl
+        self._ctrl_in_order = np.array_equal(self.index.mj_ctrl, np.arange(self.model.nu))
         self._sole_frames = tuple(g1.SOLE_FRAMES[s] for s in g1.SIDES)
         self.fall_detector = FallDetector(config.fall, self.model)
         self.restart(gait)
@@ -666,7 +669,7 @@ class G1Loop:
         data = self.data
         q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
         self.wbc.set_state(q, qd)
-        self.com_velocity = np.asarray(self.robot.com_jacobian() @ qd)
+        self.com_velocity = self.robot.com_jacobian().dot(qd)
         forces = g1.foot_normal_forces(self.model, data, self._foot_body)
         return Sensed(forces, self.phases.update(forces), self.robot.com_world())
 
@@ -682,10 +685,14 @@ class G1Loop:
     def actuate(self, result: Any) -> None:
         """Torques as motor controls, the pushes at the pelvis, one MuJoCo step."""
         model, data = self.model, self.data
-        data.ctrl[self.index.mj_ctrl] = result.tau
-        pelvis = data.xfrc_applied[self.pelvis_id]
-        pelvis[:] = 0.0
-        pelvis[:3] = self.push_force()
+        if self._ctrl_in_order:
+            data.ctrl[:] = result.tau
+        else:
+            data.ctrl[self.index.mj_ctrl] = result.tau
+        if self.push_windows:  # without pushes the pelvis force stays MjData's zero
+            pelvis = data.xfrc_applied[self.pelvis_id]
+            pelvis[:] = 0.0
+            pelvis[:3] = self.push_force()
         start = time.perf_counter()
         self.mujoco.mj_step(model, data)
         self.cpu_time["mujoco_step"] += time.perf_counter() - start

@@ -54,12 +54,13 @@ steering the frame changes are the identity (the same arithmetic as before).
 
 from __future__ import annotations
 
+import bisect
 import collections
 import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -87,6 +88,7 @@ __all__ = [
 PUSH_DURATION = 0.1
 
 _SIGN = {"left": 1.0, "right": -1.0}
+_EYE3 = np.eye(3)
 _OTHER = {"left": "right", "right": "left"}
 #: a commanded angle this close [rad] to one of RunGait.angle_bounds is at it
 _BOUND_TOL = 1e-6  # float32 action bounds round by up to 6e-8 rad
@@ -313,7 +315,7 @@ class RunGait(Gait):
         self.pushes: list[tuple[int, float, np.ndarray]] = []
         self._swing: dict[str, SwingTrajectory] = {}
         self._swing_t0 = {s: 0.0 for s in g1.SIDES}
-        self._lateral_ref: np.ndarray | None = None
+        self._lateral_ref: _Lateral | None = None
         self._t_event = 0.0
         self._stance: StanceReference | None = None
         #: steering: the commanded leg azimuth [rad], and the heading change [rad] added
@@ -466,7 +468,7 @@ class RunGait(Gait):
         to the heading."""
         run = self.settings
         if run.trunk_pitch_deg == 0.0 and run.trunk_pitch_per_speed_deg == 0.0:
-            return self._yaw_rotation() if run.steering else np.eye(3)
+            return self._yaw_rotation() if run.steering else _EYE3.copy()
         pitch = math.radians(run.trunk_pitch_deg
                              + run.trunk_pitch_per_speed_deg * self.feedforward_speed)
         c, s = math.cos(pitch), math.sin(pitch)
@@ -625,8 +627,9 @@ class RunGait(Gait):
             foot, com, np.array([v[0], 0.0, min(float(v[2]), -1e-3)]), p,
             regulation=run.energy_regulation, energy=self.stance_energy(p),
         )
-        self._lateral_ref = _lateral_reference(self._stance, float(com[1]), float(v[1]),
-                                               float(sole_f[1]), p.gravity)
+        lateral = _lateral_reference(self._stance, float(com[1]), float(v[1]),
+                                     float(sole_f[1]), p.gravity)
+        self._lateral_ref = _Lateral(lateral, self._stance.t.tolist(), lateral.tolist())
         loop.sole_hold[side] = sole
         if run.steering:
             # the stance sole holds the yaw it landed with
@@ -654,8 +657,8 @@ class RunGait(Gait):
         stance = self._stance
         r = self._frame(com) - stance.foot
         r[1] = 0.0
-        extending = float(r @ self._frame(loop.com_velocity)) > 0.0
-        reached = float(np.linalg.norm(r)) >= stance.liftoff_length
+        extending = float(r.dot(self._frame(loop.com_velocity))) > 0.0
+        reached = math.sqrt(r.dot(r)) >= stance.liftoff_length  # np.linalg.norm(r)
         if since >= self.settings.liftoff_min_fraction * stance.duration and reached \
                 and extending:
             return True
@@ -685,7 +688,6 @@ class RunGait(Gait):
         com, wbc = sensed.com, loop.wbc
         vz = float(loop.com_velocity[2])
         since = loop.t - self._t_event
-        ref = np.full(3, np.nan)
         if self.flight:
             landing = loop.phases.contact[self.td_side] and vz < 0.0
             if landing and since >= self.settings.min_flight:
@@ -696,13 +698,14 @@ class RunGait(Gait):
             since = 0.0
 
         if self.flight:
+            ref = np.array([math.nan, math.nan, math.nan])
             wbc.set_com_target(com)
         else:
-            p_ref, v_ref, a_ref = self._stance.sample(since)
+            x, _, z, vx, _, vz, ax, _, az = self._stance.sample_values(since)
             y, vy, ay = _sample_lateral(self._lateral_ref, self._stance, since)
-            p_ref = self._world(np.array([p_ref[0], y, p_ref[2]]))
-            v_ref = self._world(np.array([v_ref[0], vy, v_ref[2]]))
-            a_ref = self._world(np.array([a_ref[0], ay, a_ref[2]]))
+            p_ref = self._world(np.array([x, y, z]))
+            v_ref = self._world(np.array([vx, vy, vz]))
+            a_ref = self._world(np.array([ax, ay, az]))
             ref = p_ref
             wbc.set_com_target(p_ref, v_ref, a_ref)
             wbc.set_foot_target(self.stance_side, loop.sole_hold[self.stance_side])
@@ -725,9 +728,9 @@ class RunGait(Gait):
         stride.peak_force = max(stride.peak_force, forces["left"] + forces["right"])
         stride.qp_failures += int(not result.ok)
         stride.joint_limit_fallbacks += int(loop.fallback_tick)
-        ratio = np.abs(result.tau) / loop.limits
-        stride.peak_torque_ratio = max(stride.peak_torque_ratio, float(ratio.max()))
-        if ratio.max() >= 0.99:
+        peak = float((np.abs(result.tau) / loop.limits).max())
+        stride.peak_torque_ratio = max(stride.peak_torque_ratio, peak)
+        if peak >= 0.99:
             stride.saturation_time += dt
         if not self.flight and forces[_OTHER[self.stance_side]] > 0.0:
             stride.other_foot_contacts += 1
@@ -964,8 +967,7 @@ class G1Runner(G1Loop):
         ticks = round(max_seconds / self.model.opt.timestep)
         for _ in range(ticks):
             self.step()
-            tick = round(self.t / self.model.opt.timestep)
-            if frame_callback is not None and tick % every == 0:
+            if frame_callback is not None and round(self.t / self.model.opt.timestep) % every == 0:
                 frame_callback(self)
             reason = self.fall_reason()
             if reason is not None:
@@ -1014,9 +1016,36 @@ def _lateral_reference(stance: StanceReference, y0: float, vy0: float, y_sole: f
     return out
 
 
-def _sample_lateral(lateral: np.ndarray, stance: StanceReference,
+class _Lateral(NamedTuple):
+    """A :func:`_lateral_reference` (``values``, ``(n, 3)``) with the template's times and
+    its rows as floats, for :func:`_sample_lateral`."""
+
+    values: np.ndarray
+    times: list[float]
+    rows: list[list[float]]
+
+
+def _sample_lateral(lateral: _Lateral, stance: StanceReference,
                     t: float) -> tuple[float, float, float]:
+    """``(y, vy, ay)`` at ``t`` [s]: ``np.interp`` of each column on the template's times
+    (rounding for rounding, one search for the three), the lift-off's lateral speed kept
+    after the template's lift-off."""
     if t >= stance.duration:
-        y, vy, _ = lateral[-1]
+        y, vy, _ = lateral.values[-1]
         return float(y + vy * (t - stance.duration)), float(vy), 0.0
-    return tuple(float(np.interp(t, stance.t, lateral[:, j])) for j in range(3))
+    xp, rows = lateral.times, lateral.rows
+    if not xp[0] <= t <= xp[-1]:  # NaN, or outside the times: np.interp's ends
+        return tuple(float(np.interp(t, stance.t, lateral.values[:, j])) for j in range(3))
+    j = bisect.bisect_right(xp, t) - 1
+    if j == len(xp) - 1 or xp[j] == t:
+        return tuple(rows[j])
+    out = []
+    for y0, y1 in zip(rows[j], rows[j + 1], strict=True):
+        slope = (y1 - y0) / (xp[j + 1] - xp[j])
+        value = slope * (t - xp[j]) + y0
+        if value != value:  # NaN one way: np.interp tries the other
+            value = slope * (t - xp[j + 1]) + y1
+            if value != value and y0 == y1:
+                value = y0
+        out.append(value)
+    return tuple(out)

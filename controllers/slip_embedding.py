@@ -293,6 +293,36 @@ class StanceReference:
         row = (1.0 - w) * rows[i] + w * rows[min(i + 1, n - 1)]
         return row[:3], row[3:6], row[6:]
 
+    def sample_values(self, t: float) -> list[float]:
+        """:meth:`sample` as nine floats, ``[position, velocity, acceleration]``: the same
+        roundings, without the arrays (one tick's CoM reference reads a few of them)."""
+        if t > self.duration:
+            dt = t - self.duration
+            p, v = self._last
+            g = -self.gravity
+            # as sample's p + v dt + 0.5 g dt dt, v + g dt, g per axis (g = (0, 0, -gravity))
+            return [p[0] + v[0] * dt + 0.5 * 0.0 * dt * dt, p[1] + v[1] * dt + 0.5 * 0.0 * dt * dt,
+                    p[2] + v[2] * dt + 0.5 * g * dt * dt, v[0] + 0.0 * dt, v[1] + 0.0 * dt,
+                    v[2] + g * dt, 0.0, 0.0, g]
+        t = max(t, 0.0)
+        times, rows = self._samples[0], self._rows
+        n = len(times)
+        i = max(min(bisect.bisect_right(times, t) - 1, n - 2), 0)
+        w = (t - times[i]) / (times[i + 1] - times[i]) if n > 1 else 0.0
+        a, b = rows[i], rows[min(i + 1, n - 1)]
+        u = 1.0 - w
+        return [u * x + w * y for x, y in zip(a, b, strict=True)]
+
+    @functools.cached_property
+    def _rows(self) -> list[list[float]]:
+        """The rows of :attr:`_samples` as lists of floats."""
+        return self._samples[1].tolist()
+
+    @functools.cached_property
+    def _last(self) -> tuple[list[float], list[float]]:
+        """The last sample's position and velocity as floats."""
+        return self.position[-1].tolist(), self.velocity[-1].tolist()
+
     @functools.cached_property
     def _samples(self) -> tuple[list[float], np.ndarray]:
         """The sample times as floats and ``[position, velocity, acceleration]`` as the
@@ -366,9 +396,9 @@ class SwingTrajectory:
             60 * s - 180 * s2 + 120 * s3,
         ])
         T2 = T**2
-        pos = h @ basis
-        vel = dh @ basis / T
-        acc = ddh @ basis / T2
+        pos = h.dot(basis)
+        vel = dh.dot(basis) / T
+        acc = ddh.dot(basis) / T2
         u = 1 - s
         u2, u3 = u**2, u**3
         c = 64 * s3 * u3

@@ -322,6 +322,21 @@ class StateMap:
         free = model.joint("floating_base")
         if free.qposadr[0] != 0 or free.dofadr[0] != 0:
             raise ValueError("the free joint must come first in qpos/qvel")
+        #: the same copies as one gather each, ``q = qpos[q_take]`` and ``qd[3:] =
+        #: qvel[qd_take][3:]``, where the maps cover every entry (None otherwise)
+        self.q_take = _gather(*self.q_from_qpos, model.nq)
+        self.qd_take = _gather(*self.qd_from_qvel, model.nv, start=3)
+
+
+def _gather(to: np.ndarray, source: np.ndarray, size: int,
+            start: int = 0) -> np.ndarray | None:
+    """``g`` with ``x[to] = y[source]`` the same as ``x[start:] = y[g][start:]`` when ``to``
+    covers ``start .. size - 1`` once each (None otherwise)."""
+    if len(to) != size - start or sorted(to.tolist()) != list(range(start, size)):
+        return None
+    g = np.zeros(size, dtype=np.intp)
+    g[to] = source
+    return g
 
 
 def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -354,14 +369,21 @@ def mujoco_to_placo_state(
     ``qd[0:3] = R_world_base^T v_world`` (pinocchio's free-flyer linear velocity is in
     the base frame), ``qd[3:6] = omega_local`` (the same in both); joints by name.
     """
-    q = np.zeros(nq)
-    qd = np.zeros(nv)
-    to, source = index.q_from_qpos
-    q[to] = qpos[source]
-    to, source = index.qd_from_qvel
-    qd[to] = qvel[source]
+    q_take, qd_take = index.q_take, index.qd_take
+    if q_take is not None and len(q_take) == nq:
+        q = qpos.take(q_take).astype(float, copy=False)
+    else:
+        q = np.zeros(nq)
+        to, source = index.q_from_qpos
+        q[to] = qpos[source]
+    if qd_take is not None and len(qd_take) == nv:
+        qd = qvel.take(qd_take).astype(float, copy=False)  # qd[0:3] written below
+    else:
+        qd = np.zeros(nv)
+        to, source = index.qd_from_qvel
+        qd[to] = qvel[source]
     rotation = _quat_wxyz_to_matrix(qpos[3:7])
-    qd[0:3] = rotation.T @ qvel[0:3]
+    qd[0:3] = rotation.T.dot(qvel[0:3])
     return q, qd
 
 
