@@ -1,25 +1,31 @@
 """The cost of one 1 ms tick of the G1's closed loop on HumanoidRun-v2, measured and printed.
 
     MUJOCO_GL=egl taskset -c 0 python benchmarks/bench_humanoid_tick.py \\
-        [--seeds 100 101 102] [--strides 20] [--rounds 2] [--json F]
+        [--seeds 100 101 102] [--strides 20] [--rounds 2] [--against PYTHON] \\
+        [--no-reference] [--json F]
 
 Default episodes of ``slip_gym/HumanoidRun-v2`` as a user gets them (``gymnasium.make``,
-``reset(seed=s)``, deadbeat_energy built for ``g1_v2`` places the strides), each run in one
-process with two builds of the momentum QP, alternately (``--rounds`` times each):
+``reset(seed=s)``, deadbeat_energy built for ``g1_v2`` places the strides), run
+alternately (``--rounds`` times each) by:
 
-- ``compiled``: ``MomentumWbc.build`` as shipped (the rows filled in place by
-  ``controllers/_wbc.c``, buffers, problem and expressions kept per contact set);
-- ``reference``: :func:`reference_build` below, the build it replaced (the rows stacked
-  in numpy, a new ``placo.Problem`` each tick).
+- ``compiled``: the tick as shipped (``MomentumWbc.build``'s rows filled in place by
+  ``controllers/_wbc.c``, its buffers, problem and constraints kept per contact set);
+- ``reference``: the same loop with :func:`reference_build` below as the QP's build, the
+  build the compiled one replaced (the rows stacked in numpy, a new ``placo.Problem``
+  each tick); left out with ``--no-reference``;
+- ``against`` (with ``--against PYTHON``): the tick of another installation of the
+  project, e.g. a checkout of an earlier revision with its own environment: this file is
+  run by that Python (``--worker``, its own ``slip_gym`` imported) in a second process,
+  which runs each episode right after the rows above ran it.
 
-Per build: the CPU time of a tick (``time.process_time`` over the episodes' stepping,
-over their ticks), its split into MuJoCo's step, the QP build, the QP solve (the loop's
-own timers, here reading the thread's CPU clock, ``time.thread_time``, so that other
+Per row: the CPU time of a tick (``time.process_time`` over the episodes' stepping, over
+their ticks), its split into MuJoCo's step, the QP build, the QP solve (the loop's own
+timers, here reading the thread's CPU clock, ``time.thread_time``, so that other
 processes on the core do not count; ``--split-clock perf``: their own
 ``time.perf_counter``) and the rest (sensing, planning, logging, the agent: the CPU time
 less the three), and the real-time factor, simulated time over CPU time. A CPU clock
-reading costs about 0.6 us, some 4 us a tick, counted in both builds' ticks. The two
-builds' episodes must run the same torques bit for bit (checked, and printed).
+reading costs about 0.6 us, counted in every row's ticks. All rows' episodes must run the
+same torques bit for bit (checked, and printed; the exit status is 1 otherwise).
 """
 
 from __future__ import annotations
@@ -269,29 +275,11 @@ def summary(runs: list[dict]) -> dict:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102])
-    parser.add_argument("--strides", type=int, default=20, help="strides per episode")
-    parser.add_argument("--rounds", type=int, default=2,
-                        help="times each build runs every seed (alternating)")
-    parser.add_argument("--split-clock", choices=("cpu", "perf"), default="cpu",
-                        help="what the loop's part timers read (default: the CPU clock)")
-    parser.add_argument("--json", type=Path, default=None, help="write the figures as JSON")
-    args = parser.parse_args(argv)
-    if args.strides < 1 or args.rounds < 1:
-        parser.error(f"--strides and --rounds must be >= 1, got {args.strides}, {args.rounds}")
-    import gymnasium as gym
-
-    import slip_gym  # noqa: F401  (registers the envs)
-    from slip_gym.agents.builder import build_agent
+def _warm_up(env, agent, builds) -> None:
+    """One untimed stride per build: numba's kernels compiled, placo's problems made."""
     from slip_gym.controllers.momentum_wbc import MomentumWbc
 
-    print(f"affinity: {sorted(os.sched_getaffinity(0))} (cores this process may use)")
-    agent = build_agent("deadbeat_energy", None, "g1_v2")
-    env = gym.make(ENV_ID, max_episode_steps=args.strides)
-    # one untimed stride per build: numba's kernels compiled, placo's problems made
-    for build in (MomentumWbc.build, reference_build):
+    for build in builds:
         obs, _ = env.reset(seed=0, options={"apex_speed": 1.0, "target_schedule": [1.0]})
         shipped = MomentumWbc.build
         MomentumWbc.build = build
@@ -299,29 +287,131 @@ def main(argv: list[str] | None = None) -> int:
             env.step(agent.predict(obs, deterministic=True)[0])
         finally:
             MomentumWbc.build = shipped
-    builds = {"compiled": MomentumWbc.build, "reference": reference_build}
+
+
+def _make(strides: int):
+    import gymnasium as gym
+
+    import slip_gym  # noqa: F401  (registers the envs)
+    from slip_gym.agents.builder import build_agent
+
+    return build_agent("deadbeat_energy", None, "g1_v2"), gym.make(ENV_ID,
+                                                                  max_episode_steps=strides)
+
+
+def worker(strides: int, clock: str) -> None:
+    """``--worker``: the shipped tick's episodes in this process's installation, one per
+    line ``SEED PATH`` read from stdin: the episode's torques saved to ``PATH`` (``.npy``),
+    its figures written to stdout as one line of JSON."""
+    import sys
+
+    from slip_gym.controllers.momentum_wbc import MomentumWbc
+
+    agent, env = _make(strides)
+    _warm_up(env, agent, (MomentumWbc.build,))
+    print("ready", flush=True)
+    for line in sys.stdin:
+        seed, path = line.split(maxsplit=1)
+        run = episode(env, agent, int(seed), MomentumWbc.build, clock)
+        np.save(path.strip(), run.pop("tau"))
+        print(json.dumps(run), flush=True)
+    env.close()
+
+
+class Against:
+    """A :func:`worker` run by another installation's ``python``, one episode per call."""
+
+    def __init__(self, python: str, strides: int, clock: str) -> None:
+        import subprocess
+        import tempfile
+
+        self._tmp = tempfile.TemporaryDirectory()
+        self._proc = subprocess.Popen(
+            [python, __file__, "--worker", "--strides", str(strides), "--split-clock", clock],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        if self._proc.stdout.readline().strip() != "ready":
+            raise RuntimeError(f"the worker of {python} did not start")
+
+    def episode(self, seed: int) -> dict:
+        path = Path(self._tmp.name) / f"tau_{seed}.npy"
+        self._proc.stdin.write(f"{seed} {path}\n")
+        self._proc.stdin.flush()
+        line = self._proc.stdout.readline()
+        if not line:
+            raise RuntimeError("the worker ended early")
+        return {**json.loads(line), "tau": np.load(path)}
+
+    def close(self) -> None:
+        self._proc.stdin.close()
+        self._proc.wait()
+        self._tmp.cleanup()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102])
+    parser.add_argument("--strides", type=int, default=20, help="strides per episode")
+    parser.add_argument("--rounds", type=int, default=2,
+                        help="times each row runs every seed (alternating)")
+    parser.add_argument("--split-clock", choices=("cpu", "perf"), default="cpu",
+                        help="what the loop's part timers read (default: the CPU clock)")
+    parser.add_argument("--against", metavar="PYTHON", default=None,
+                        help="also run the episodes with this Python's installation of "
+                             "the project (e.g. an earlier revision's), row 'against'")
+    parser.add_argument("--no-reference", action="store_true",
+                        help="leave out the reference build's row")
+    parser.add_argument("--json", type=Path, default=None, help="write the figures as JSON")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.strides < 1 or args.rounds < 1:
+        parser.error(f"--strides and --rounds must be >= 1, got {args.strides}, {args.rounds}")
+    if args.worker:
+        worker(args.strides, args.split_clock)
+        return 0
+    if args.against is not None and not os.access(args.against, os.X_OK):
+        parser.error(f"--against must be an executable Python, got {args.against!r}")
+    from slip_gym.controllers.momentum_wbc import MomentumWbc
+
+    print(f"affinity: {sorted(os.sched_getaffinity(0))} (cores this process may use)")
+    agent, env = _make(args.strides)
+    builds = {"compiled": MomentumWbc.build}
+    if not args.no_reference:
+        builds["reference"] = reference_build
+    _warm_up(env, agent, builds.values())
     runs: dict[str, list[dict]] = {name: [] for name in builds}
+    other = None
+    if args.against is not None:
+        other = Against(args.against, args.strides, args.split_clock)
+        runs["against"] = []
     for _ in range(args.rounds):
         for seed in args.seeds:
             for name, build in builds.items():
                 runs[name].append(episode(env, agent, seed, build, args.split_clock))
+            if other is not None:
+                runs["against"].append(other.episode(seed))
     env.close()
+    if other is not None:
+        other.close()
+    first = runs["compiled"]
     same = all(np.array_equal(a["tau"], b["tau"])
-               for a, b in zip(runs["compiled"], runs["reference"], strict=True))
+               for rows in runs.values() for a, b in zip(first, rows, strict=True))
     table = {name: summary(r) for name, r in runs.items()}
     print(f"\n{ENV_ID}, default reset(seed=s), seeds {args.seeds}, {args.strides} strides, "
           f"{args.rounds} rounds; per 1 ms tick [us], parts on the {args.split_clock} clock:")
-    print(f"{'build':<10}{'ticks':>8}{'MuJoCo':>8}{'build':>8}{'solve':>8}{'rest':>8}"
+    print(f"{'row':<10}{'ticks':>8}{'MuJoCo':>8}{'build':>8}{'solve':>8}{'rest':>8}"
           f"{'tick':>8}{'RTF':>7}")
     for name, s in table.items():
         print(f"{name:<10}{s['ticks']:>8}{s['mujoco_step_us']:>8.0f}{s['qp_build_us']:>8.0f}"
               f"{s['qp_solve_us']:>8.0f}{s['rest_us']:>8.0f}{s['tick_us']:>8.0f}"
               f"{s['rtf_cpu']:>7.2f}")
-    print(f"the two builds' torques equal bit for bit: {same}")
+    if args.against is not None:
+        print(f"against: {args.against}")
+    print(f"all rows' torques equal bit for bit: {same}")
     if args.json:
         atomic_write_text(args.json, json.dumps({
             "seeds": args.seeds, "strides": args.strides, "rounds": args.rounds,
-            "split_clock": args.split_clock, "same_torques": same, "builds": table}, indent=2))
+            "split_clock": args.split_clock, "against": args.against, "same_torques": same,
+            "rows": table}, indent=2))
         print(f"wrote {args.json}")
     return 0 if same else 1
 
