@@ -314,8 +314,8 @@ class FallDetector:
         if g1.pelvis_tilt(qpos[3:7]) > self._tilt:
             return "fall_trunk_tilt"
         # z - r < 0 exactly where z < r
-        if (data.geom_xpos.ravel().take(self._geom_z) < self._radius).any() or \
-                (data.xpos.ravel().take(self._knee_z) < self.settings.knee_height).any():
+        if np.count_nonzero(data.geom_xpos.ravel().take(self._geom_z) < self._radius) or \
+                np.count_nonzero(data.xpos.ravel().take(self._knee_z) < self.settings.knee_height):
             return "fall_body_contact"
         return None
 
@@ -566,6 +566,8 @@ class G1Loop:
         gait = self._gait(self.config, gait)
         self.gait = gait
         self.data = self.mujoco.MjData(self.model)
+        #: MuJoCo's timestep [s] (``model.opt.timestep``, read here: the run's tick)
+        self.timestep = float(self.model.opt.timestep)
         robot = self.robot
         q, qd, qdd = self._built_state
         robot.state.q, robot.state.qd, robot.state.qdd = q.copy(), qd.copy(), qdd.copy()
@@ -696,7 +698,7 @@ class G1Loop:
         start = time.perf_counter()
         self.mujoco.mj_step(model, data)
         self.cpu_time["mujoco_step"] += time.perf_counter() - start
-        self.t += model.opt.timestep
+        self.t += self.timestep
 
     def step(self) -> None:
         """One 1 ms tick: sense, plan, solve, actuate, the gait's figures, log."""

@@ -252,6 +252,7 @@ class MomentumWbc:
     ) -> None:
         import pinocchio as pin
 
+        self._pin = pin
         self.robot = robot
         self.gains = gains
         self.model = robot.model
@@ -436,17 +437,23 @@ class MomentumWbc:
         layout = self._layout(contact["left"], contact["right"], joint_limits)
         qd = np.asarray(robot.state.qd)
         q = np.asarray(robot.state.q)
-        A_G, dAv = self._centroidal(q, qd)
+        if g.cam_orientation_gain > 0.0:
+            # ccrba's A_G is computeCentroidalMap's (Placo's centroidal_map) bit for bit:
+            # the one pass gives it with I_G
+            pin = self._pin
+            A_G = pin.ccrba(self.model, self.pin_data, q, qd)
+            I_G = np.asarray(self.pin_data.Ig.inertia)
+            pin.computeCentroidalMomentumTimeVariation(self.model, self.pin_data, q, qd,
+                                                       self._zero_v)
+            dAv = np.asarray(self.pin_data.dhg.vector)
+        else:
+            A_G, dAv = self._centroidal(q, qd)
         self.last_cam = A_G[3:].dot(qd)
         R_t = self._frame_T(g1.TRUNK_FRAME)[:3, :3]
         e_t = _rotation_error(self.trunk_target, R_t)
         cam_ref = self.cam_target
         if g.cam_orientation_gain > 0.0:
-            import pinocchio as pin
-
-            pin.ccrba(self.model, self.pin_data, q, qd)
-            cam_ref = cam_ref + np.asarray(self.pin_data.Ig.inertia) @ (
-                g.cam_orientation_gain * e_t)
+            cam_ref = cam_ref + I_G @ (g.cam_orientation_gain * e_t)
 
         M = robot.mass_matrix()
         h = robot.non_linear_effects()

@@ -722,7 +722,7 @@ class RunGait(Gait):
         if stride is None:
             return
         forces = sensed.forces
-        dt = loop.model.opt.timestep
+        dt = loop.timestep
         if forces["left"] <= 0.0 and forces["right"] <= 0.0:
             stride.flight_time += dt
         stride.peak_force = max(stride.peak_force, forces["left"] + forces["right"])
