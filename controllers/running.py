@@ -1002,18 +1002,19 @@ def _lateral_reference(stance: StanceReference, y0: float, vy0: float, y_sole: f
                        gravity: float) -> np.ndarray:
     """``[y, vy, ay]`` per template sample: ``y'' = (z'' + g)(y - y_sole) / z`` (semi-
     implicit Euler on the template's time grid)."""
-    n = len(stance.t)
-    out = np.zeros((n, 3))
+    t = stance.t.tolist()
+    n = len(t)
+    out = []
     y, vy = y0, vy0
-    for i in range(n):
-        z = max(float(stance.position[i, 2]), 0.1)
-        ay = (float(stance.acceleration[i, 2]) + gravity) * (y - y_sole) / z
-        out[i] = (y, vy, ay)
+    for i, (z, az) in enumerate(zip(stance.position[:, 2].tolist(),
+                                    stance.acceleration[:, 2].tolist(), strict=True)):
+        ay = (az + gravity) * (y - y_sole) / max(z, 0.1)
+        out.append((y, vy, ay))
         if i + 1 < n:
-            h = float(stance.t[i + 1] - stance.t[i])
+            h = t[i + 1] - t[i]
             vy += ay * h
             y += vy * h
-    return out
+    return np.array(out, dtype=float).reshape(n, 3)
 
 
 class _Lateral(NamedTuple):
