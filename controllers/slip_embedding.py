@@ -358,16 +358,16 @@ class SwingTrajectory:
     end_velocity: np.ndarray | None = None
 
     @functools.cached_property
-    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, list[float]]:
         """``T``, ``p1``, ``v1``, the Hermite basis rows ``[p0, v0 T, v1 T, p1]`` and the
-        clearance vector, made at the first :meth:`sample` (the curve's arrays are not
-        changed after it is made)."""
+        clearance vector (as floats), made at the first :meth:`sample` (the curve's arrays
+        are not changed after it is made)."""
         T = max(self.duration, 1e-6)
         p0 = np.asarray(self.start, dtype=float)
         p1 = np.asarray(self.end, dtype=float)
         v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
         v1 = np.zeros(3) if self.end_velocity is None else np.asarray(self.end_velocity)
-        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), self.clearance * _EZ
+        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), (self.clearance * _EZ).tolist()
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
@@ -396,15 +396,14 @@ class SwingTrajectory:
             60 * s - 180 * s2 + 120 * s3,
         ])
         T2 = T**2
-        pos = h.dot(basis)
-        vel = dh.dot(basis) / T
-        acc = ddh.dot(basis) / T2
         u = 1 - s
         u2, u3 = u**2, u**3
         c = 64 * s3 * u3
         dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T
         ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2
-        pos += up * c
-        vel += up * dc
-        acc += up * ddc
-        return pos, vel, acc
+        # h.basis + up c, dh.basis / T + up dc, ddh.basis / T^2 + up ddc, per axis on floats
+        # (the roundings of the array expressions)
+        pos, vel, acc = h.dot(basis).tolist(), dh.dot(basis).tolist(), ddh.dot(basis).tolist()
+        return (np.array([p + w * c for p, w in zip(pos, up, strict=True)]),
+                np.array([v / T + w * dc for v, w in zip(vel, up, strict=True)]),
+                np.array([a / T2 + w * ddc for a, w in zip(acc, up, strict=True)]))
