@@ -24,8 +24,11 @@ timers, here reading the thread's CPU clock, ``time.thread_time``, so that other
 processes on the core do not count; ``--split-clock perf``: their own
 ``time.perf_counter``) and the rest (sensing, planning, logging, the agent: the CPU time
 less the three), and the real-time factor, simulated time over CPU time. A CPU clock
-reading costs about 0.6 us, counted in every row's ticks. All rows' episodes must run the
-same torques bit for bit (checked, and printed; the exit status is 1 otherwise).
+reading costs about 0.6 us, counted in every row's ticks. On a shared machine the load
+moves between episodes; each seed's episode runs in every row one after the other, and
+the compiled row's CPU time over each other row's is printed per pair (median and
+range). All rows' episodes must run the same torques bit for bit (checked, and printed;
+the exit status is 1 otherwise).
 """
 
 from __future__ import annotations
@@ -275,6 +278,15 @@ def summary(runs: list[dict]) -> dict:
     return out
 
 
+def paired_ratios(runs: list[dict], other: list[dict]) -> dict:
+    """The CPU time of each episode of ``runs`` over the same episode's in ``other``
+    (run one after the other, so under about the same load): median, min, max."""
+    ratios = sorted(a["cpu_time"] / b["cpu_time"] for a, b in zip(runs, other, strict=True))
+    n = len(ratios)
+    median = 0.5 * (ratios[(n - 1) // 2] + ratios[n // 2])
+    return {"median": median, "min": ratios[0], "max": ratios[-1]}
+
+
 def _warm_up(env, agent, builds) -> None:
     """One untimed stride per build: numba's kernels compiled, placo's problems made."""
     from slip_gym.controllers.momentum_wbc import MomentumWbc
@@ -404,6 +416,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:<10}{s['ticks']:>8}{s['mujoco_step_us']:>8.0f}{s['qp_build_us']:>8.0f}"
               f"{s['qp_solve_us']:>8.0f}{s['rest_us']:>8.0f}{s['tick_us']:>8.0f}"
               f"{s['rtf_cpu']:>7.2f}")
+    ratios = {}
+    for name in runs:
+        if name != "compiled":
+            ratios[name] = paired_ratios(runs["compiled"], runs[name])
+            r = ratios[name]
+            print(f"compiled / {name}, per episode pair: median "
+                  f"{r['median']:.2f}, range {r['min']:.2f}-{r['max']:.2f}")
     if args.against is not None:
         print(f"against: {args.against}")
     print(f"all rows' torques equal bit for bit: {same}")
@@ -411,7 +430,7 @@ def main(argv: list[str] | None = None) -> int:
         atomic_write_text(args.json, json.dumps({
             "seeds": args.seeds, "strides": args.strides, "rounds": args.rounds,
             "split_clock": args.split_clock, "against": args.against, "same_torques": same,
-            "rows": table}, indent=2))
+            "rows": table, "paired_ratios": ratios}, indent=2))
         print(f"wrote {args.json}")
     return 0 if same else 1
 
