@@ -327,9 +327,11 @@ class MomentumWbc:
 
     def set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
         """The measured pinocchio state (see :func:`g1.mujoco_to_placo_state`)."""
-        self.robot.state.q = q
-        self.robot.state.qd = qd
-        self.robot.update_kinematics()
+        robot = self.robot
+        state = robot.state  # a reference to the robot's
+        state.q = q
+        state.qd = qd
+        robot.update_kinematics()
 
     def set_contact(self, side: str, active: bool) -> None:
         """Make a sole a contact (it holds its pose, its wrench is free) or a swing sole."""
@@ -435,8 +437,9 @@ class MomentumWbc:
         robot = self.robot
         contact = self.contact
         layout = self._layout(contact["left"], contact["right"], joint_limits)
-        qd = np.asarray(robot.state.qd)
-        q = np.asarray(robot.state.q)
+        state = robot.state
+        qd = np.asarray(state.qd)
+        q = np.asarray(state.q)
         if g.cam_orientation_gain > 0.0:
             # ccrba's A_G is computeCentroidalMap's (Placo's centroidal_map) bit for bit:
             # the one pass gives it with I_G

@@ -334,6 +334,8 @@ class RunGait(Gait):
         self._cs = (1.0, 0.0)
         #: steering: the heading the run starts at [rad] (set before :meth:`attach`)
         self.initial_heading = 0.0
+        #: the latest trunk pitch [rad] and its rotation (:meth:`trunk_target`)
+        self._pitch: tuple[float, np.ndarray] = (math.nan, _EYE3)
 
     def in_flight(self) -> bool:
         return self.flight
@@ -471,8 +473,10 @@ class RunGait(Gait):
             return self._yaw_rotation() if run.steering else _EYE3.copy()
         pitch = math.radians(run.trunk_pitch_deg
                              + run.trunk_pitch_per_speed_deg * self.feedforward_speed)
-        c, s = math.cos(pitch), math.sin(pitch)
-        rotation = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        if pitch != self._pitch[0]:  # the speed changes at the swing plans only
+            c, s = math.cos(pitch), math.sin(pitch)
+            self._pitch = (pitch, np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]))
+        rotation = self._pitch[1].copy()
         # steering: pitched about the heading frame's y axis, yawed to the heading
         return self._yaw_rotation() @ rotation if run.steering else rotation
 
