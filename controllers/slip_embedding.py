@@ -293,6 +293,36 @@ class StanceReference:
         row = (1.0 - w) * rows[i] + w * rows[min(i + 1, n - 1)]
         return row[:3], row[3:6], row[6:]
 
+    def sample_values(self, t: float) -> list[float]:
+        """:meth:`sample` as nine floats, ``[position, velocity, acceleration]``: the same
+        roundings, without the arrays (one tick's CoM reference reads a few of them)."""
+        if t > self.duration:
+            dt = t - self.duration
+            p, v = self._last
+            g = -self.gravity
+            # as sample's p + v dt + 0.5 g dt dt, v + g dt, g per axis (g = (0, 0, -gravity))
+            return [p[0] + v[0] * dt + 0.5 * 0.0 * dt * dt, p[1] + v[1] * dt + 0.5 * 0.0 * dt * dt,
+                    p[2] + v[2] * dt + 0.5 * g * dt * dt, v[0] + 0.0 * dt, v[1] + 0.0 * dt,
+                    v[2] + g * dt, 0.0, 0.0, g]
+        t = max(t, 0.0)
+        times, rows = self._samples[0], self._rows
+        n = len(times)
+        i = max(min(bisect.bisect_right(times, t) - 1, n - 2), 0)
+        w = (t - times[i]) / (times[i + 1] - times[i]) if n > 1 else 0.0
+        a, b = rows[i], rows[min(i + 1, n - 1)]
+        u = 1.0 - w
+        return [u * x + w * y for x, y in zip(a, b, strict=True)]
+
+    @functools.cached_property
+    def _rows(self) -> list[list[float]]:
+        """The rows of :attr:`_samples` as lists of floats."""
+        return self._samples[1].tolist()
+
+    @functools.cached_property
+    def _last(self) -> tuple[list[float], list[float]]:
+        """The last sample's position and velocity as floats."""
+        return self.position[-1].tolist(), self.velocity[-1].tolist()
+
     @functools.cached_property
     def _samples(self) -> tuple[list[float], np.ndarray]:
         """The sample times as floats and ``[position, velocity, acceleration]`` as the
@@ -328,16 +358,16 @@ class SwingTrajectory:
     end_velocity: np.ndarray | None = None
 
     @functools.cached_property
-    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, list[float]]:
         """``T``, ``p1``, ``v1``, the Hermite basis rows ``[p0, v0 T, v1 T, p1]`` and the
-        clearance vector, made at the first :meth:`sample` (the curve's arrays are not
-        changed after it is made)."""
+        clearance vector (as floats), made at the first :meth:`sample` (the curve's arrays
+        are not changed after it is made)."""
         T = max(self.duration, 1e-6)
         p0 = np.asarray(self.start, dtype=float)
         p1 = np.asarray(self.end, dtype=float)
         v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
         v1 = np.zeros(3) if self.end_velocity is None else np.asarray(self.end_velocity)
-        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), self.clearance * _EZ
+        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), (self.clearance * _EZ).tolist()
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
@@ -366,15 +396,14 @@ class SwingTrajectory:
             60 * s - 180 * s2 + 120 * s3,
         ])
         T2 = T**2
-        pos = h @ basis
-        vel = dh @ basis / T
-        acc = ddh @ basis / T2
         u = 1 - s
         u2, u3 = u**2, u**3
         c = 64 * s3 * u3
         dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T
         ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2
-        pos += up * c
-        vel += up * dc
-        acc += up * ddc
-        return pos, vel, acc
+        # h.basis + up c, dh.basis / T + up dc, ddh.basis / T^2 + up ddc, per axis on floats
+        # (the roundings of the array expressions)
+        pos, vel, acc = h.dot(basis).tolist(), dh.dot(basis).tolist(), ddh.dot(basis).tolist()
+        return (np.array([p + w * c for p, w in zip(pos, up, strict=True)]),
+                np.array([v / T + w * dc for v, w in zip(vel, up, strict=True)]),
+                np.array([a / T2 + w * ddc for a, w in zip(acc, up, strict=True)]))
