@@ -164,6 +164,10 @@ class RunSettings:
     #: (1: with the CoM): faster, it starts the flight's swing to the touchdown point
     #: already moving ahead
     trailing_end_speed_ratio: float = 1.0
+    #: an accelerating stance asks this share of the energy it is to gain (the asked
+    #: energy less the start apex's, when positive) on top: the robot's accelerating
+    #: stances end short of it, and the next flight is then short and low
+    acceleration_energy_ratio: float = 0.0
 
     #: given in degrees as ``touchdown_angle_deg`` in a config (:func:`from_mapping`)
     angle_fields: ClassVar[tuple[str, ...]] = ("touchdown_angle",)
@@ -188,7 +192,7 @@ class RunSettings:
                              f"{self.touchdown_angle!r}")
         for name in ("initial_speed", "lateral_offset", "swing_height", "clearance",
                      "lift_time", "initial_lateral_speed", "initial_drop",
-                     "trailing_end_speed_ratio",
+                     "trailing_end_speed_ratio", "acceleration_energy_ratio",
                      "touchdown_velocity_ratio", "stance_foot_kp",
                      "trailing_orientation_weight", "trailing_speed_ratio",
                      "min_flight", "liftoff_timeout", "liftoff_min_fraction",
@@ -800,9 +804,16 @@ class RunGait(Gait):
 
     def stance_energy(self, params: SlipParams) -> float:
         """The energy [J] the stance reference regulates to: :meth:`asked_energy` plus
-        :attr:`energy_bias` and the feed-forward's energy at :meth:`commanded_speed`."""
-        return (self.asked_energy(params) + self.energy_bias
-                + self.feedforward(self.commanded_speed(params))[0])
+        :attr:`energy_bias`, the feed-forward's energy at :meth:`commanded_speed` and,
+        with ``acceleration_energy_ratio`` ``r`` and an energy asked of the stride,
+        ``r max(E_a - E_0, 0)`` (``E_0`` the energy of the apex the stride starts from)."""
+        energy = (self.asked_energy(params) + self.energy_bias
+                  + self.feedforward(self.commanded_speed(params))[0])
+        ratio = self.settings.acceleration_energy_ratio
+        if ratio and self.stride is not None and self.energy_target is not None:
+            start = _apex_energy(params, self.stride.apex_speed, self.stride.apex_height)
+            energy += ratio * max(self.energy_target - start, 0.0)
+        return energy
 
     def adapt(self, stride: Stride, params: SlipParams) -> None:
         """Stride-to-stride feedback towards the template after a completed stride.

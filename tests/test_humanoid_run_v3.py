@@ -1,4 +1,4 @@
-"""HumanoidRun-v3: the G1 running up to Froude number 0.9 (registration, the SLIP set
+"""HumanoidRun-v3: the G1 running up to Froude number 1 (registration, the SLIP set
 g1_v3 against g1_v2, the run settings v3 adds to v2's controller)."""
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ def test_registered_on_its_set_with_v2s_spaces_and_controller():
         slip = load_slip_config("g1_v3")
         assert v3.spec.max_episode_steps == 60
         assert env.slip_params == slip.params
-        assert env.target_band == (slip.target_min, slip.target_max) == (0.5, 2.45)
+        assert env.target_band == (slip.target_min, slip.target_max) == (0.5, 2.6)
         assert env.policy == load_energy_policy("g1_v3")
         assert np.isclose(env.action_space.low[0], math.radians(65.0))
         assert np.isclose(env.action_space.high[0], math.pi / 2)
@@ -42,8 +42,8 @@ def test_registered_on_its_set_with_v2s_spaces_and_controller():
 
 def test_the_v3_set_is_v2s_template_with_room_to_3_5_m_s():
     """g1_v3 is g1_v2's template (mass, stiffness, rest length, apex height, speed step)
-    with an energy ceiling of an apex at h* moving at 3.5 m/s, targets to 2.45 m/s
-    (Froude number 0.91) and angles down to 65 deg."""
+    with an energy ceiling of an apex at h* moving at 3.5 m/s, targets to 2.6 m/s
+    (Froude number 1.03) and angles down to 65 deg."""
     v3, v2 = load_slip_config("g1_v3"), load_slip_config("g1_v2")
     assert dataclasses.replace(v3.params, energy=v2.params.energy) == v2.params
     a, b = load_energy_policy("g1_v3"), load_energy_policy("g1_v2")
@@ -51,7 +51,7 @@ def test_the_v3_set_is_v2s_template_with_room_to_3_5_m_s():
     p = v3.params
     ceiling_speed = math.sqrt(2.0 * (p.energy / p.mass - p.gravity * a.apex_height))
     assert ceiling_speed == pytest.approx(3.5, abs=1e-3)
-    assert v3.target_max ** 2 / (p.gravity * p.rest_length) == pytest.approx(0.912, abs=1e-3)
+    assert v3.target_max ** 2 / (p.gravity * p.rest_length) == pytest.approx(1.027, abs=1e-3)
     assert v3.angle_min == pytest.approx(math.radians(65.0))
 
 
@@ -63,7 +63,7 @@ def test_v3_settings_are_v2s_but_for_the_fast_running_ones():
     assert run_changed == {
         "swing_height", "trunk_pitch_per_speed_deg", "trailing_speed_ratio",
         "touchdown_velocity_ratio", "moving_start", "trailing_end_speed_ratio",
-        "touchdown_at_low_apex", *(f"feedforward_{k}" for k in
+        "touchdown_at_low_apex", "acceleration_energy_ratio", *(f"feedforward_{k}" for k in
                                    ("speeds", "energy", "angle_deg", "touchdown_deg"))}
     gains_changed = {f.name for f in dataclasses.fields(v2.humanoid.momentum)
                      if getattr(v2.humanoid.momentum, f.name)
@@ -71,7 +71,8 @@ def test_v3_settings_are_v2s_but_for_the_fast_running_ones():
     assert gains_changed == {"waist_weight", "flight_trunk_weight"}
     # v2's run settings leave the new ones at their defaults: the same behaviour
     defaults = RunSettings()
-    for name in ("moving_start", "trailing_end_speed_ratio", "touchdown_at_low_apex"):
+    for name in ("moving_start", "trailing_end_speed_ratio", "touchdown_at_low_apex",
+                 "acceleration_energy_ratio"):
         assert getattr(v2.run, name) == getattr(defaults, name)
 
 
@@ -125,3 +126,23 @@ def test_trailing_end_speed_ratio_is_validated():
         RunSettings(trailing_end_speed_ratio=-0.5)
     with pytest.raises(ValueError, match="trailing_end_speed_ratio"):
         RunSettings(trailing_end_speed_ratio=math.nan)
+
+
+def test_an_accelerating_stance_asks_a_share_of_the_energy_it_gains():
+    """``acceleration_energy_ratio`` r: the stance energy is the asked E' plus
+    r max(E' - E_0, 0), E_0 the start apex's energy; nothing more when braking."""
+    from slip_gym.controllers.running import Stride
+
+    params = load_slip_config("g1_v3").params
+    m, g = params.mass, params.gravity
+    for ratio in (0.0, 0.3):
+        gait = RunGait(RunSettings(acceleration_energy_ratio=ratio))
+        gait.stride = Stride(apex_speed=2.0, apex_height=0.681,
+                             touchdown_angle=math.radians(78.0), side="right", t_start=0.0)
+        start = m * (g * 0.681 + 0.5 * 2.0 ** 2)
+        for asked in (start + 20.0, start - 20.0):
+            gait.energy_target = asked
+            extra = ratio * max(asked - start, 0.0)
+            assert gait.stance_energy(params) == pytest.approx(asked + extra, rel=1e-12)
+    with pytest.raises(ValueError, match="acceleration_energy_ratio"):
+        RunSettings(acceleration_energy_ratio=-0.1)

@@ -132,7 +132,7 @@ def test_every_registered_env_has_the_reward_threshold_of_its_success_tolerance(
     """reward_threshold = -success_tolerance * max_episode_steps on every slip_gym id:
     the least an episode of the registered length returns when it ends a success."""
     ids = sorted(i for i in gym.registry if i.startswith("slip_gym/"))
-    assert len(ids) == 7, ids
+    assert len(ids) == 8, ids
     for env_id in ids:
         spec = gym.spec(env_id)
         env = gym.make(env_id)

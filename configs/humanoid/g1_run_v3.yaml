@@ -1,12 +1,12 @@
 # Running G1 fast (HumanoidRun-v3): HumanoidRun-v2's controller and settings
 # (configs/humanoid/g1_run_v2.yaml) with the waist held, the trunk held in flight, a
 # swing timed to the shorter strides and less lean, following the energy-regulating
-# SLIP of configs/slip/g1_v3.yaml (0.5-2.45 m/s). The settings that differ from v2's
+# SLIP of configs/slip/g1_v3.yaml (0.5-2.6 m/s). The settings that differ from v2's
 # say so ("v3:"), with what each did in steady runs of deadbeat_energy (docs/humanoid_run_v3.md
 # has the record).
 # Loaded strictly by controllers.running.load_run_config.
 description: >
-  One-legged SLIP running of the G1 on the momentum-aware QP up to Froude number 0.9,
+  One-legged SLIP running of the G1 on the momentum-aware QP up to Froude number 1,
   each stance regulated to the energy of an apex at constant height moving at the
   commanded speed.
 
@@ -141,6 +141,11 @@ run:
   # an accelerating stance), the swing sole is planned to land at that apex, not within
   # 30 ms (which brought it down long before the CoM).
   touchdown_at_low_apex: true
+  # v3: an accelerating stance asks 0.3 of the energy it is to gain on top of E' (v2: 0):
+  # the robot's accelerating stances above 2 m/s ended 1-2 cm low, the next flight short
+  # and its sole late. Default episodes with targets to 2.45 m/s, seeds 100-105 and
+  # 600-611: 5 of 18 fell with 0, none with 0.3; to 2.6 m/s, seeds 700-711: 1 of 12.
+  acceleration_energy_ratio: 0.3
   arm_weight: 1.0               # arm posture weight (the waist keeps waist_weight): arms
   #                               held firmer than v1's 0.1 (fewer trunk-tilt falls at speed)
 

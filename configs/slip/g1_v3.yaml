@@ -1,8 +1,8 @@
 description: >
   SLIP template of the Unitree G1 running on HumanoidRun-v3 (configs/humanoid/g1_run_v3.yaml):
   the energy-regulating template of g1_v2.yaml (the same mass, stiffness, rest length, apex
-  height h* = 0.681 m and speed step of 0.3 m/s a stride) over targets of 0.5-2.45 m/s, up
-  to Froude number 0.91 (v^2 / (g l0) at 2.45 m/s). The energy ceiling is that of an apex
+  height h* = 0.681 m and speed step of 0.3 m/s a stride) over targets of 0.5-2.6 m/s, up
+  to Froude number 1.03 (v^2 / (g l0) at 2.6 m/s). The energy ceiling is that of an apex
   at h* moving at 3.5 m/s (m g h* + m (3.5 m/s)^2 / 2), so a ramp may go on past the band
   toward 3.3 m/s, the real G1's record. Braking by 0.3 m/s from the top of the band asks
   for angles near 70 deg, hence the 65 deg lower bound (g1_v2: 75).
@@ -18,7 +18,7 @@ bounds:
   speed_min: 0.4      # m/s
   speed_max: 3.5
   target_min: 0.5
-  target_max: 2.45
+  target_max: 2.6
 energy_policy:
   apex_height: 0.681  # m
   speed_step: 0.3     # m/s a stride

@@ -164,13 +164,13 @@ metres), the CoM position and the yaw angular momentum at touchdown and lift-off
 
 Version history:
 
-* v3: the G1 running up to Froude number 0.9: v2's controller on the energy template of
-  the SLIP set ``g1_v3`` (0.5-2.45 m/s, the same speed step; an energy ceiling of an apex
+* v3: the G1 running up to Froude number 1: v2's controller on the energy template of
+  the SLIP set ``g1_v3`` (0.5-2.6 m/s, the same speed step; an energy ceiling of an apex
   at 3.5 m/s and touchdown angles down to 65 deg), whose run config ``g1_run_v3.yaml``
   holds the waist (the stance hip holds the trunk) and the pelvis in flight, leans it
   less, moves the lifted sole forward through the flight and past the CoM at lift-off,
-  lands the touchdown sole faster than the CoM comes down and starts the first stride's
-  swing at the start speed (``docs/humanoid_run_v3.md``). Its strides differ from v2's
+  lands the touchdown sole faster than the CoM comes down, gives an accelerating stance
+  more energy and starts the first stride's swing at the start speed (``docs/humanoid_run_v3.md``). Its strides differ from v2's
   at every speed (v2 keeps its own); the same spaces and ``info`` keys.
 * HumanoidSteer-v0: the G1 turning while it runs: v2's controller in a heading frame
   (``configs/humanoid/g1_steer.yaml``) on the spatial template of ``g1_steer``; the
