@@ -170,8 +170,9 @@ Version history:
   holds the waist (the stance hip holds the trunk) and the pelvis in flight, leans it
   less, moves the lifted sole forward through the flight and past the CoM at lift-off,
   lands the touchdown sole faster than the CoM comes down, gives an accelerating stance
-  more energy and starts the first stride's swing at the start speed (``docs/humanoid_run_v3.md``). Its strides differ from v2's
-  at every speed (v2 keeps its own); the same spaces and ``info`` keys.
+  more energy and starts the first stride's swing at the start speed
+  (``docs/humanoid_run_v3.md``). Its strides differ from v2's at every speed (v2 keeps
+  its own); the same spaces and ``info`` keys.
 * HumanoidSteer-v0: the G1 turning while it runs: v2's controller in a heading frame
   (``configs/humanoid/g1_steer.yaml``) on the spatial template of ``g1_steer``; the
   stance sole's roll moment weighs less and the roll angular momentum more than on v2
