@@ -725,7 +725,7 @@ class G1Loop:
         log.mode.append(0 if self.gait.in_flight() else 1)
         log.force.append((sensed.forces["left"], sensed.forces["right"]))
         log.tau.append(result.tau.copy())
-        log.qd.append(self.data.qvel[self.index.mj_qvel])  # fancy indexing: a copy
+        log.qd.append(self.data.qvel.take(self.index.mj_qvel))  # a copy
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)

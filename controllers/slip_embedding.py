@@ -403,7 +403,9 @@ class SwingTrajectory:
         ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2
         # h.basis + up c, dh.basis / T + up dc, ddh.basis / T^2 + up ddc, per axis on floats
         # (the roundings of the array expressions)
-        pos, vel, acc = h.dot(basis).tolist(), dh.dot(basis).tolist(), ddh.dot(basis).tolist()
-        return (np.array([p + w * c for p, w in zip(pos, up, strict=True)]),
-                np.array([v / T + w * dc for v, w in zip(vel, up, strict=True)]),
-                np.array([a / T2 + w * ddc for a, w in zip(acc, up, strict=True)]))
+        (px, py, pz), (vx, vy, vz), (ax, ay, az) = (
+            h.dot(basis).tolist(), dh.dot(basis).tolist(), ddh.dot(basis).tolist())
+        ux, uy, uz = up
+        return (np.array([px + ux * c, py + uy * c, pz + uz * c]),
+                np.array([vx / T + ux * dc, vy / T + uy * dc, vz / T + uz * dc]),
+                np.array([ax / T2 + ux * ddc, ay / T2 + uy * ddc, az / T2 + uz * ddc]))

@@ -342,13 +342,17 @@ def _gather(to: np.ndarray, source: np.ndarray, size: int,
 def _quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
     # np.linalg.norm's sum (x.dot(x)) and square root; Python floats after: the same
     # roundings as numpy's scalars, at a fraction of their cost
+    # (an array over a float is the floats' division; nine floats reshaped: the same
+    # C-ordered matrix as the nested lists)
     quat = np.asarray(quat_wxyz, dtype=float).ravel()
-    w, x, y, z = (quat / math.sqrt(quat.dot(quat))).tolist()
+    norm = math.sqrt(quat.dot(quat))
+    w, x, y, z = quat.tolist()
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
     return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+    ]).reshape(3, 3)
 
 
 def pelvis_tilt(quat_wxyz: np.ndarray) -> float:
