@@ -729,8 +729,13 @@ class G1Loop:
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
-        T_world, (left, right) = self.robot.get_T_world_frame, self._sole_frames
-        log.sole_z.append((T_world(left)[2, 3], T_world(right)[2, 3]))
+        # the soles' transforms of this tick's QP where its controller keeps them (the
+        # state has not changed since), else read again
+        soles = getattr(self.wbc, "sole_transforms", None)
+        if soles is None:
+            T_world = self.robot.get_T_world_frame
+            soles = tuple(T_world(frame) for frame in self._sole_frames)
+        log.sole_z.append((soles[0][2, 3], soles[1][2, 3]))
         log.pelvis_z.append(float(self.data.qpos[2]))
 
     def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:

@@ -294,6 +294,9 @@ class MomentumWbc:
         self.arm_weight = gains.arm_weight
         self._last_tau = np.zeros(len(g1.JOINT_NAMES))
         self.last_cam = np.zeros(3)
+        #: the soles' world transforms (:data:`g1.SIDES` order) at the state of the last
+        #: :meth:`build`; None after :meth:`set_state` until the next build
+        self.sole_transforms: tuple[np.ndarray, np.ndarray] | None = None
         n = self.nv + 12  # the most columns: qdd and both soles' wrenches
         nj = len(g1.JOINT_NAMES)
         self._joint_rows = np.arange(nj)
@@ -332,6 +335,7 @@ class MomentumWbc:
         state.q = q
         state.qd = qd
         robot.update_kinematics()
+        self.sole_transforms = None
 
     def set_contact(self, side: str, active: bool) -> None:
         """Make a sole a contact (it holds its pose, its wrench is free) or a swing sole."""
@@ -469,6 +473,7 @@ class MomentumWbc:
                          .dot(qd), T, J.dot(qd),
                          _rotation_error(self.foot_rotation[side], T[:3, :3])))
         (J_l, bias_l, T_l, v_l, e_l), (J_r, bias_r, T_r, v_r, e_r) = sole
+        self.sole_transforms = (T_l, T_r)
         com_on = self.com_active and g.com_weight > 0.0
         J_t = robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned")[3:]
         bias_t = robot.frame_jacobian_time_variation(
