@@ -417,19 +417,20 @@ def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData,
                        foot_body: dict[int, str] | None = None) -> dict[str, float]:
     """Measured normal contact force [N] on each foot (sum over its active contacts);
     ``foot_body``: :func:`foot_body_ids` of ``model``, where the caller keeps it."""
-    import mujoco
-
     if foot_body is None:
         foot_body = foot_body_ids(model)
-    forces = {s: 0.0 for s in SIDES}
+    forces = dict.fromkeys(SIDES, 0.0)
     if data.ncon == 0:
         return forces
+    import mujoco
+
+    contact_force, side_of = mujoco.mj_contactForce, foot_body.get
     wrench = np.zeros(6)
     # each contact's two geoms' bodies, in the contacts' order
     for i, bodies in enumerate(model.geom_bodyid[data.contact.geom].tolist()):
         for body in bodies:
-            side = foot_body.get(body)
+            side = side_of(body)
             if side is not None:
-                mujoco.mj_contactForce(model, data, i, wrench)
-                forces[side] += float(wrench[0])
+                contact_force(model, data, i, wrench)
+                forces[side] += wrench.item(0)
     return forces
