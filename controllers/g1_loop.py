@@ -540,7 +540,7 @@ class G1Loop:
         self.posture = g1.bent_leg_posture(config.bend)
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
-        self._foot_body = g1.foot_body_ids(self.model)
+        self._foot_geom_side = g1.foot_geom_sides(self.model)
         #: the motors are MuJoCo's actuators in their order: the torques are its ctrl
         self._ctrl_in_order = np.array_equal(self.index.mj_ctrl, np.arange(self.model.nu))
         self._sole_frames = tuple(g1.SOLE_FRAMES[s] for s in g1.SIDES)
@@ -672,7 +672,7 @@ class G1Loop:
         q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
         self.wbc.set_state(q, qd)
         self.com_velocity = self.robot.com_jacobian().dot(qd)
-        forces = g1.foot_normal_forces(self.model, data, self._foot_body)
+        forces = g1.foot_normal_forces(self.model, data, geom_side=self._foot_geom_side)
         return Sensed(forces, self.phases.update(forces), self.robot.com_world())
 
     def solve(self) -> Any:

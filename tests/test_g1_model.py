@@ -157,3 +157,28 @@ def test_pelvis_tilt_counts_roll_and_pitch_not_yaw():
     assert g1.pelvis_tilt(wxyz(Rotation.from_euler("x", 180, degrees=True))) == pytest.approx(np.pi)
     assert g1.pelvis_tilt(3.0 * wxyz(Rotation.from_euler("y", 40, degrees=True))) == pytest.approx(
         np.radians(40))
+
+
+def test_foot_normal_forces_by_geom_sides_are_the_contacts_sums(models):
+    model, _, _ = models
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.qpos0
+    data.qpos[2] = 1.0
+    mujoco.mj_forward(model, data)
+    while data.ncon < 8:  # lowered until every foot sphere presses on the floor
+        data.qpos[2] -= 0.002
+        mujoco.mj_forward(model, data)
+    foot_body = g1.foot_body_ids(model)
+    expected = {s: 0.0 for s in g1.SIDES}
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        for geom in data.contact.geom[i]:
+            side = foot_body.get(int(model.geom_bodyid[geom]))
+            if side is not None:
+                mujoco.mj_contactForce(model, data, i, wrench)
+                expected[side] += float(wrench[0])
+    assert min(expected.values()) > 0.0
+    geom_side = g1.foot_geom_sides(model)
+    assert g1.foot_normal_forces(model, data, geom_side=geom_side) == expected
+    assert g1.foot_normal_forces(model, data, foot_body) == expected
+    assert g1.foot_normal_forces(model, data) == expected

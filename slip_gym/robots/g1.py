@@ -56,6 +56,7 @@ __all__ = [
     "bent_leg_posture",
     "effort_limits",
     "foot_body_ids",
+    "foot_geom_sides",
     "foot_normal_forces",
     "make_mujoco_model",
     "make_placo_robot",
@@ -413,15 +414,38 @@ def foot_body_ids(model: mujoco.MjModel) -> dict[int, str]:
     return {model.body(FOOT_BODIES[s]).id: s for s in SIDES}
 
 
-def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData,
-                       foot_body: dict[int, str] | None = None) -> dict[str, float]:
-    """Measured normal contact force [N] on each foot (sum over its active contacts);
-    ``foot_body``: :func:`foot_body_ids` of ``model``, where the caller keeps it."""
+def foot_geom_sides(model: mujoco.MjModel,
+                    foot_body: dict[int, str] | None = None) -> list[str | None]:
+    """Per geom of ``model``, the side of the foot body it belongs to, else None
+    (``foot_body``: :func:`foot_body_ids` of ``model``, where the caller keeps it)."""
     if foot_body is None:
         foot_body = foot_body_ids(model)
+    return [foot_body.get(body) for body in model.geom_bodyid.tolist()]
+
+
+def foot_normal_forces(model: mujoco.MjModel, data: mujoco.MjData,
+                       foot_body: dict[int, str] | None = None,
+                       geom_side: list[str | None] | None = None) -> dict[str, float]:
+    """Measured normal contact force [N] on each foot (sum over its active contacts);
+    ``foot_body``: :func:`foot_body_ids` of ``model``, or ``geom_side``:
+    :func:`foot_geom_sides`, where the caller keeps them."""
     forces = dict.fromkeys(SIDES, 0.0)
     if data.ncon == 0:
         return forces
+    import mujoco
+
+    if geom_side is None:
+        geom_side = foot_geom_sides(model, foot_body)
+    contact_force = mujoco.mj_contactForce
+    wrench = np.zeros(6)
+    # each contact's two geoms, in the contacts' order
+    for i, geoms in enumerate(data.contact.geom.tolist()):
+        for geom in geoms:
+            side = geom_side[geom]
+            if side is not None:
+                contact_force(model, data, i, wrench)
+                forces[side] += wrench.item(0)
+    return forces
     import mujoco
 
     contact_force, side_of = mujoco.mj_contactForce, foot_body.get
