@@ -540,7 +540,7 @@ class G1Loop:
         self.posture = g1.bent_leg_posture(config.bend)
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
-        self._foot_body = g1.foot_body_ids(self.model)
+        self._foot_geom_side = g1.foot_geom_sides(self.model)
         #: the motors are MuJoCo's actuators in their order: the torques are its ctrl
         self._ctrl_in_order = np.array_equal(self.index.mj_ctrl, np.arange(self.model.nu))
         self._sole_frames = tuple(g1.SOLE_FRAMES[s] for s in g1.SIDES)
@@ -672,7 +672,7 @@ class G1Loop:
         q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
         self.wbc.set_state(q, qd)
         self.com_velocity = self.robot.com_jacobian().dot(qd)
-        forces = g1.foot_normal_forces(self.model, data, self._foot_body)
+        forces = g1.foot_normal_forces(self.model, data, geom_side=self._foot_geom_side)
         return Sensed(forces, self.phases.update(forces), self.robot.com_world())
 
     def solve(self) -> Any:
@@ -725,12 +725,17 @@ class G1Loop:
         log.mode.append(0 if self.gait.in_flight() else 1)
         log.force.append((sensed.forces["left"], sensed.forces["right"]))
         log.tau.append(result.tau.copy())
-        log.qd.append(self.data.qvel[self.index.mj_qvel])  # fancy indexing: a copy
+        log.qd.append(self.data.qvel.take(self.index.mj_qvel))  # a copy
         log.qp_ok.append(result.ok)
         log.solve_time.append(result.solve_time)
         log.solve_cpu_time.append(result.solve_cpu_time)
-        T_world, (left, right) = self.robot.get_T_world_frame, self._sole_frames
-        log.sole_z.append((T_world(left)[2, 3], T_world(right)[2, 3]))
+        # the soles' transforms of this tick's QP where its controller keeps them (the
+        # state has not changed since), else read again
+        soles = getattr(self.wbc, "sole_transforms", None)
+        if soles is None:
+            T_world = self.robot.get_T_world_frame
+            soles = tuple(T_world(frame) for frame in self._sole_frames)
+        log.sole_z.append((soles[0][2, 3], soles[1][2, 3]))
         log.pelvis_z.append(float(self.data.qpos[2]))
 
     def run(self, seconds: float, frame_callback: Any = None, fps: float = 30.0) -> RunLog:
