@@ -165,11 +165,14 @@ class EnergyTrackingCallback(TrackingCallback):
     queries of the energy-regulating SLIP and ``eval/`` holds the errors of the
     simulated angles from the policy's commanded speed
     (:mod:`slip_gym.agents.evaluation`); the training strides are logged under
-    ``slip_energy/``; the set's size and seed from the agent's ``eval_pairs`` and ``seed``."""
+    ``slip_energy/`` on the template and ``robot/`` (with the per-stride tags) on a robot
+    env (``on_robot``); the set's size and seed from the agent's ``eval_pairs`` and
+    ``seed``."""
 
-    def __init__(self, agent: Any, eval_freq: int) -> None:
+    def __init__(self, agent: Any, eval_freq: int, on_robot: bool = False) -> None:
         super().__init__(agent, eval_freq, agent.config.eval_pairs, agent.config.seed,
-                         prefix="slip_energy")
+                         prefix="robot" if on_robot else "slip_energy",
+                         per_stride=on_robot)
 
     def _draw_held_out(self, n: int, seed: int) -> None:
         self.queries = feasible_energy_queries(self.agent, n, seed=seed)

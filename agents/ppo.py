@@ -626,7 +626,7 @@ class PPO(AgentBase):
             return SteeringTrackingCallback(self, eval_freq=eval_freq, n_targets=c.eval_pairs,
                                             seed=c.seed)
         if self.template_kind == "energy":
-            return EnergyTrackingCallback(self, eval_freq)
+            return EnergyTrackingCallback(self, eval_freq, on_robot=c.on_robot)
         return TrackingCallback(self, eval_freq=eval_freq, n_pairs=c.eval_pairs, seed=c.seed,
                                 prefix="robot" if c.on_robot else "slip",
                                 per_stride=c.on_robot)

@@ -303,6 +303,15 @@ def test_train_ppo_on_the_energy_humanoid_by_env_id(tmp_path, capsys):
     assert f"on {v2}: 8 strides" in capsys.readouterr().out
     meta = agents.read_metadata(tmp_path / "r")
     assert meta["kind"] == "ppo_energy" and meta["config"]["env_id"] == v2
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = sorted((tmp_path / "r" / "tensorboard").rglob("events.out.tfevents*"))
+    acc = EventAccumulator(str(events[-1].parent))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])  # the robot's strides under robot/, as on v0
+    assert {"robot/stride_tracking_error_pct", "robot/stride_fall",
+            "robot/tracking_error_pct", "eval/tracking_median_pct"} <= tags
+    assert not any(tag.startswith("slip_energy/") for tag in tags)
     assert main(["run-humanoid", "--agent", str(tmp_path / "r"), "--targets", "1.0",
                  "--hold", "2"]) == 0
     assert "strides without a fall" in capsys.readouterr().out
