@@ -65,20 +65,13 @@ def resolve_env(env_id: str) -> tuple[str, bool]:
     version ``env_id`` and whether it takes pushes; :class:`ValueError` naming
     ``env_id`` when it is not registered, is not a ``HumanoidRun`` version or follows
     another template."""
-    import gymnasium as gym
-
     import slip_gym  # noqa: F401  (the registration)
-    from slip_gym.envs.humanoid_run import ALL_VERSIONS, HumanoidRunVersion
+    from slip_gym.envs.humanoid_run import registered_version
 
     try:
-        spec = gym.spec(env_id)
-    except gym.error.Error as err:
-        raise ValueError(f"--env {env_id!r} is not a registered environment ({err})") from None
-    version = (spec.kwargs or {}).get("version")
-    if isinstance(version, str):
-        version = ALL_VERSIONS.get(version)
-    if not isinstance(version, HumanoidRunVersion):
-        raise ValueError(f"--env {env_id!r} is not a HumanoidRun version")
+        version = registered_version(env_id)
+    except ValueError as err:
+        raise ValueError(f"--env {err}") from None
     if version.template not in RUN_TEMPLATES:
         raise ValueError(f"--env {env_id!r} follows the {version.template!r} template; this "
                          f"benchmark runs {' and '.join(map(repr, RUN_TEMPLATES))} ones")

@@ -142,25 +142,17 @@ STRIDE_KEYS = ("target_speed", "next_apex_speed", "slip_prediction", "tracking_e
 
 
 def resolve_env(env_id: str) -> str:
-    """The SLIP set of the registered ``HumanoidRun`` version ``env_id`` (its
-    ``gym.spec(env_id).kwargs["version"]``, a key of
-    :data:`slip_gym.envs.humanoid_run.ALL_VERSIONS` or a version); :class:`ValueError`
-    naming ``env_id`` when it is not registered, is not a ``HumanoidRun`` version or its
+    """The SLIP set of the registered ``HumanoidRun`` version ``env_id``
+    (:func:`slip_gym.envs.humanoid_run.registered_version`); :class:`ValueError` naming
+    ``env_id`` when it is not registered, is not a ``HumanoidRun`` version or its
     template is not the energy-regulating one."""
-    import gymnasium as gym
-
     import slip_gym  # noqa: F401  (the registration)
-    from slip_gym.envs.humanoid_run import ALL_VERSIONS, HumanoidRunVersion
+    from slip_gym.envs.humanoid_run import registered_version
 
     try:
-        spec = gym.spec(env_id)
-    except gym.error.Error as err:
-        raise ValueError(f"--env {env_id!r} is not a registered environment ({err})") from None
-    version = (spec.kwargs or {}).get("version")
-    if isinstance(version, str):
-        version = ALL_VERSIONS.get(version)
-    if not isinstance(version, HumanoidRunVersion):
-        raise ValueError(f"--env {env_id!r} is not a HumanoidRun version")
+        version = registered_version(env_id)
+    except ValueError as err:
+        raise ValueError(f"--env {err}") from None
     if version.template != "energy":
         raise ValueError(f"--env {env_id!r} follows the {version.template!r} template; this "
                          "benchmark needs the energy-regulating one ('energy', e.g. "

@@ -248,8 +248,15 @@ from slip_gym.slip.return_map import return_map
 from slip_gym.slip.return_map_3d import return_map_3d, wrap_angle
 from slip_gym.slip.return_map_energy import energy_return_map
 
-__all__ = ["ALL_VERSIONS", "STEER_VERSIONS", "VERSIONS", "HumanoidRunEnv", "HumanoidRunVersion",
-           "parse_pushes"]
+__all__ = [
+    "ALL_VERSIONS",
+    "STEER_VERSIONS",
+    "VERSIONS",
+    "HumanoidRunEnv",
+    "HumanoidRunVersion",
+    "parse_pushes",
+    "registered_version",
+]
 
 #: angles sampled to find the speeds the template reaches (as ``SlipReturnMap-v0``)
 _REACHABLE_SAMPLES = 9
@@ -340,6 +347,23 @@ STEER_VERSIONS: dict[str, HumanoidRunVersion] = {
 #: :data:`VERSIONS`, and ``steer-<key>`` for those of :data:`STEER_VERSIONS`
 ALL_VERSIONS: dict[str, HumanoidRunVersion] = {
     **VERSIONS, **{f"steer-{k}": v for k, v in STEER_VERSIONS.items()}}
+
+
+def registered_version(env_id: str) -> HumanoidRunVersion:
+    """The :class:`HumanoidRunVersion` the registered id ``env_id`` makes (its
+    ``gym.spec(env_id).kwargs["version"]``, a key of :data:`ALL_VERSIONS` or a version);
+    :class:`ValueError` naming ``env_id`` when it is not registered or is not a
+    ``HumanoidRunEnv`` configuration."""
+    try:
+        spec = gym.spec(env_id)
+    except gym.error.Error as err:
+        raise ValueError(f"{env_id!r} is not a registered environment ({err})") from None
+    version = (spec.kwargs or {}).get("version")
+    if isinstance(version, str):
+        version = ALL_VERSIONS.get(version)
+    if not isinstance(version, HumanoidRunVersion):
+        raise ValueError(f"{env_id!r} is not a HumanoidRun version")
+    return version
 
 
 #: The ``info`` keys of ``reset`` (:meth:`HumanoidRunEnv.reset`; the energy template adds
