@@ -31,6 +31,13 @@
  *
  * rotation_error(E): the orientation error of momentum_wbc.py (see below).
  *
+ * swing_weights, swing_sample: the swing curve of slip_embedding.py around its three
+ * basis products (which stay in numpy), rounding for rounding.
+ *
+ * any_below, peak_ratio, all_finite: the loop's per-tick checks (the fall detector's
+ * heights, a tick's largest torque ratio, a finite QP solution), numpy's comparisons and
+ * divisions without its temporary arrays (see below).
+ *
  * Each entry is computed with the operations, and in the order, of the numpy
  * expressions it replaces (one rounding per operation; compiled with
  * -ffp-contract=off, so no product is fused into a sum): the rows equal the ones
@@ -49,26 +56,26 @@
 
 /* The data of a C-contiguous array of ``type`` with ``size`` elements (any shape); with
  * rows >= 0 also its shape (rows, cols); NULL with an error naming ``name`` otherwise. */
-static void *array_data(PyObject *obj, const char *name, int type, Py_ssize_t size,
-                        Py_ssize_t rows, Py_ssize_t cols) {
+static void *array_data(const char *fn, PyObject *obj, const char *name, int type,
+                        Py_ssize_t size, Py_ssize_t rows, Py_ssize_t cols) {
     if (!PyArray_Check(obj)) {
-        PyErr_Format(PyExc_TypeError, "assemble: %s must be a numpy array", name);
+        PyErr_Format(PyExc_TypeError, "%s: %s must be a numpy array", fn, name);
         return NULL;
     }
     PyArrayObject *a = (PyArrayObject *)obj;
     if (PyArray_TYPE(a) != type || !PyArray_IS_C_CONTIGUOUS(a)) {
-        PyErr_Format(PyExc_ValueError, "assemble: %s must be C-contiguous %s", name,
+        PyErr_Format(PyExc_ValueError, "%s: %s must be C-contiguous %s", fn, name,
                      type == NPY_DOUBLE ? "float64" : "int64");
         return NULL;
     }
     if (rows >= 0) {
         if (PyArray_NDIM(a) != 2 || PyArray_DIM(a, 0) != rows || PyArray_DIM(a, 1) != cols) {
-            PyErr_Format(PyExc_ValueError, "assemble: %s must have the shape (%zd, %zd)",
-                         name, rows, cols);
+            PyErr_Format(PyExc_ValueError, "%s: %s must have the shape (%zd, %zd)",
+                         fn, name, rows, cols);
             return NULL;
         }
     } else if (size >= 0 && PyArray_SIZE(a) != size) {
-        PyErr_Format(PyExc_ValueError, "assemble: %s must have %zd elements, got %zd", name,
+        PyErr_Format(PyExc_ValueError, "%s: %s must have %zd elements, got %zd", fn, name,
                      size, (Py_ssize_t)PyArray_SIZE(a));
         return NULL;
     }
@@ -86,15 +93,15 @@ static Py_ssize_t cols_of(PyObject *obj) {
 }
 
 #define GET(var, k, size)                                                  \
-    double *var = array_data(args[k], #var, NPY_DOUBLE, size, -1, 0);      \
+    double *var = array_data("assemble", args[k], #var, NPY_DOUBLE, size, -1, 0);      \
     if (var == NULL) return NULL;
 #define GET2(var, k, rows, cols)                                           \
-    double *var = array_data(args[k], #var, NPY_DOUBLE, -1, rows, cols);   \
+    double *var = array_data("assemble", args[k], #var, NPY_DOUBLE, -1, rows, cols);   \
     if (var == NULL) return NULL;
 #define GET_OPT(var, k, size)                                              \
     double *var = NULL;                                                    \
     if (args[k] != Py_None) {                                              \
-        var = array_data(args[k], #var, NPY_DOUBLE, size, -1, 0);          \
+        var = array_data("assemble", args[k], #var, NPY_DOUBLE, size, -1, 0);          \
         if (var == NULL) return NULL;                                      \
     }
 
@@ -174,9 +181,9 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     GET(w_trunk, 47, 3)
     GET_OPT(w_cam, 48, 3)
     GET(w_moment, 49, 3)
-    int64_t *v_index = array_data(args[50], "v_index", NPY_INT64, nj, -1, 0);
+    int64_t *v_index = array_data("assemble", args[50], "v_index", NPY_INT64, nj, -1, 0);
     if (v_index == NULL) return NULL;
-    int64_t *q_index = array_data(args[51], "q_index", NPY_INT64, nj, -1, 0);
+    int64_t *q_index = array_data("assemble", args[51], "q_index", NPY_INT64, nj, -1, 0);
     if (q_index == NULL) return NULL;
     GET(params, 55, N_PARAMS)
     GET(limits, 56, nj)
@@ -378,7 +385,7 @@ static PyObject *rotation_error(PyObject *self, PyObject *const *args, Py_ssize_
         PyErr_SetString(PyExc_TypeError, "rotation_error takes one argument");
         return NULL;
     }
-    const double *E = array_data(args[0], "E", NPY_DOUBLE, -1, 3, 3);
+    const double *E = array_data("rotation_error", args[0], "E", NPY_DOUBLE, -1, 3, 3);
     if (E == NULL) return NULL;
     const double vee[3] = {E[7] - E[5], E[2] - E[6], E[3] - E[1]};
     double c = 0.5 * (E[0] + E[4] + E[8] - 1.0);
@@ -400,11 +407,197 @@ static PyObject *rotation_error(PyObject *self, PyObject *const *args, Py_ssize_
     return out;
 }
 
+/* any_below(values, index, bounds) -> bool: whether values.flat[index[i]] < bounds[i]
+ * for any i (bounds a (len(index),) array, or one float for every i); values a
+ * C-contiguous float64 array (any shape), index int64. The comparisons of numpy's
+ * values.ravel().take(index) < bounds, without its arrays. */
+static PyObject *any_below(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "any_below takes three arguments");
+        return NULL;
+    }
+    const double *values = array_data("any_below", args[0], "values", NPY_DOUBLE, -1, -1, 0);
+    if (values == NULL) return NULL;
+    const int64_t *index = array_data("any_below", args[1], "index", NPY_INT64, -1, -1, 0);
+    if (index == NULL) return NULL;
+    const Py_ssize_t size = PyArray_SIZE((PyArrayObject *)args[0]);
+    const Py_ssize_t k = PyArray_SIZE((PyArrayObject *)args[1]);
+    const double *bounds = NULL;
+    double bound = 0.0;
+    if (PyArray_Check(args[2])) {
+        bounds = array_data("any_below", args[2], "bounds", NPY_DOUBLE, k, -1, 0);
+        if (bounds == NULL) return NULL;
+    } else {
+        bound = PyFloat_AsDouble(args[2]);
+        if (bound == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    for (Py_ssize_t i = 0; i < k; i++) {
+        if (index[i] < 0 || index[i] >= size) {
+            PyErr_Format(PyExc_IndexError, "any_below: index %lld out of range for %zd values",
+                         (long long)index[i], size);
+            return NULL;
+        }
+        if (values[index[i]] < (bounds != NULL ? bounds[i] : bound)) Py_RETURN_TRUE;
+    }
+    Py_RETURN_FALSE;
+}
+
+/* peak_ratio(tau, limits) -> float: max_i |tau_i| / limits_i, NaN where any ratio is
+ * NaN: numpy's float((np.abs(tau) / limits).max()), without its arrays. */
+static PyObject *peak_ratio(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "peak_ratio takes two arguments");
+        return NULL;
+    }
+    const double *tau = array_data("peak_ratio", args[0], "tau", NPY_DOUBLE, -1, -1, 0);
+    if (tau == NULL) return NULL;
+    const Py_ssize_t k = PyArray_SIZE((PyArrayObject *)args[0]);
+    if (k == 0) {
+        PyErr_SetString(PyExc_ValueError, "peak_ratio: tau is empty");
+        return NULL;
+    }
+    const double *limits = array_data("peak_ratio", args[1], "limits", NPY_DOUBLE, k, -1, 0);
+    if (limits == NULL) return NULL;
+    double peak = fabs(tau[0]) / limits[0];
+    for (Py_ssize_t i = 1; i < k && !isnan(peak); i++) {
+        const double r = fabs(tau[i]) / limits[i];
+        if (r > peak || isnan(r)) peak = r;
+    }
+    return PyFloat_FromDouble(peak);
+}
+
+/* all_finite(x) -> bool: numpy's bool(np.isfinite(x).all()) for a C-contiguous float64
+ * array, without its arrays. */
+static PyObject *all_finite(PyObject *self, PyObject *arg) {
+    (void)self;
+    const double *x = array_data("all_finite", arg, "x", NPY_DOUBLE, -1, -1, 0);
+    if (x == NULL) return NULL;
+    const Py_ssize_t k = PyArray_SIZE((PyArrayObject *)arg);
+    for (Py_ssize_t i = 0; i < k; i++)
+        if (!isfinite(x[i])) Py_RETURN_FALSE;
+    Py_RETURN_TRUE;
+}
+
+/* libm's pow, called as Python's float power calls it: through a pointer the compiler
+ * cannot see through, so pow(x, 2.0) stays libm's (which may differ from x * x in the
+ * last bit) */
+static double (*volatile libm_pow)(double, double) = pow;
+
+/* A new (3,) float64 array holding a, b, c; NULL on failure. */
+static PyObject *vector3(double a, double b, double c) {
+    npy_intp dim = 3;
+    PyObject *out = PyArray_SimpleNew(1, &dim, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+    double *x = PyArray_DATA((PyArrayObject *)out);
+    x[0] = a;
+    x[1] = b;
+    x[2] = c;
+    return out;
+}
+
+/* A new (4,) float64 array; NULL on failure. */
+static PyObject *vector4(double a, double b, double c, double d) {
+    npy_intp dim = 4;
+    PyObject *out = PyArray_SimpleNew(1, &dim, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+    double *x = PyArray_DATA((PyArrayObject *)out);
+    x[0] = a;
+    x[1] = b;
+    x[2] = c;
+    x[3] = d;
+    return out;
+}
+
+static PyObject *tuple3(PyObject *a, PyObject *b, PyObject *c) {
+    if (a == NULL || b == NULL || c == NULL) {
+        Py_XDECREF(a);
+        Py_XDECREF(b);
+        Py_XDECREF(c);
+        return NULL;
+    }
+    PyObject *out = PyTuple_New(3);
+    if (out == NULL) {
+        Py_DECREF(a);
+        Py_DECREF(b);
+        Py_DECREF(c);
+        return NULL;
+    }
+    PyTuple_SET_ITEM(out, 0, a);
+    PyTuple_SET_ITEM(out, 1, b);
+    PyTuple_SET_ITEM(out, 2, c);
+    return out;
+}
+
+/* swing_weights(s) -> (h, dh, ddh): the quintic Hermite basis weights of
+ * slip_embedding.SwingTrajectory at s = t / T and their first and second derivatives in
+ * s, three (4,) arrays (the weights of p0, v0 T, v1 T, p1); the powers s**k as Python's
+ * float power (libm's pow), each sum in Python's order. */
+static PyObject *swing_weights(PyObject *self, PyObject *arg) {
+    (void)self;
+    const double s = PyFloat_AsDouble(arg);
+    if (s == -1.0 && PyErr_Occurred()) return NULL;
+    const double s2 = libm_pow(s, 2.0), s3 = libm_pow(s, 3.0);
+    const double s4 = libm_pow(s, 4.0), s5 = libm_pow(s, 5.0);
+    return tuple3(
+        vector4(1 - 10 * s3 + 15 * s4 - 6 * s5, s - 6 * s3 + 8 * s4 - 3 * s5,
+                -4 * s3 + 7 * s4 - 3 * s5, 10 * s3 - 15 * s4 + 6 * s5),
+        vector4(-30 * s2 + 60 * s3 - 30 * s4, 1 - 18 * s2 + 32 * s3 - 15 * s4,
+                -12 * s2 + 28 * s3 - 15 * s4, 30 * s2 - 60 * s3 + 30 * s4),
+        vector4(-60 * s + 180 * s2 - 120 * s3, -36 * s + 96 * s2 - 60 * s3,
+                -24 * s + 84 * s2 - 60 * s3, 60 * s - 180 * s2 + 120 * s3));
+}
+
+/* swing_sample(hp, hv, ha, up, s, T) -> (p, v, a): SwingTrajectory's position,
+ * velocity and acceleration from the basis products hp = h basis, hv = dh basis,
+ * ha = ddh basis ((3,) each), the clearance vector up (3,), s and T:
+ * p = hp + up c, v = hv / T + up dc, a = ha / T^2 + up ddc with c = 64 s^3 (1 - s)^3 and
+ * its derivatives in t, as the Python expressions it replaces. */
+static PyObject *swing_sample(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "swing_sample takes six arguments");
+        return NULL;
+    }
+    const double *hp = array_data("swing_sample", args[0], "hp", NPY_DOUBLE, 3, -1, 0);
+    if (hp == NULL) return NULL;
+    const double *hv = array_data("swing_sample", args[1], "hv", NPY_DOUBLE, 3, -1, 0);
+    if (hv == NULL) return NULL;
+    const double *ha = array_data("swing_sample", args[2], "ha", NPY_DOUBLE, 3, -1, 0);
+    if (ha == NULL) return NULL;
+    const double *up = array_data("swing_sample", args[3], "up", NPY_DOUBLE, 3, -1, 0);
+    if (up == NULL) return NULL;
+    const double s = PyFloat_AsDouble(args[4]);
+    if (s == -1.0 && PyErr_Occurred()) return NULL;
+    const double T = PyFloat_AsDouble(args[5]);
+    if (T == -1.0 && PyErr_Occurred()) return NULL;
+    const double s2 = libm_pow(s, 2.0), s3 = libm_pow(s, 3.0), T2 = libm_pow(T, 2.0);
+    const double u = 1 - s, u2 = libm_pow(u, 2.0), u3 = libm_pow(u, 3.0);
+    const double c = 64 * s3 * u3;
+    const double dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T;
+    const double ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2;
+    return tuple3(vector3(hp[0] + up[0] * c, hp[1] + up[1] * c, hp[2] + up[2] * c),
+                  vector3(hv[0] / T + up[0] * dc, hv[1] / T + up[1] * dc,
+                          hv[2] / T + up[2] * dc),
+                  vector3(ha[0] / T2 + up[0] * ddc, ha[1] / T2 + up[1] * ddc,
+                          ha[2] / T2 + up[2] * ddc));
+}
+
 static PyMethodDef methods[] = {
     {"assemble", (PyCFunction)(void (*)(void))assemble, METH_FASTCALL,
      "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
     {"rotation_error", (PyCFunction)(void (*)(void))rotation_error, METH_FASTCALL,
      "The rotation vector of E = R_ref R^T (3, 3), or None near a half turn."},
+    {"any_below", (PyCFunction)(void (*)(void))any_below, METH_FASTCALL,
+     "Whether values.flat[index] < bounds anywhere (bounds an array or a float)."},
+    {"peak_ratio", (PyCFunction)(void (*)(void))peak_ratio, METH_FASTCALL,
+     "max |tau| / limits (NaN where a ratio is NaN)."},
+    {"all_finite", all_finite, METH_O, "Whether every entry of a float64 array is finite."},
+    {"swing_weights", swing_weights, METH_O,
+     "The swing curve's basis weights and their derivatives at s, three (4,) arrays."},
+    {"swing_sample", (PyCFunction)(void (*)(void))swing_sample, METH_FASTCALL,
+     "The swing curve's (p, v, a) from its basis products, clearance vector, s and T."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -39,6 +39,7 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 
 from slip_gym.config import CONFIG_DIR, from_mapping, load_slip_config, load_yaml
+from slip_gym.controllers import _wbc
 from slip_gym.controllers.momentum_wbc import MomentumGains, MomentumWbc
 from slip_gym.controllers.phases import Phase, PhaseMachine
 from slip_gym.controllers.placo_wbc import PlacoWbc, WbcGains
@@ -303,8 +304,9 @@ class FallDetector:
         self._radius = model.geom_rbound[self._geoms]
         self._knees = np.array([model.body(f"{s}_knee_link").id for s in g1.SIDES])
         # the heights' places in the flattened (n, 3) position arrays
-        self._geom_z = 3 * self._geoms + 2
-        self._knee_z = 3 * self._knees + 2
+        self._geom_z = (3 * self._geoms + 2).astype(np.int64)
+        self._knee_z = (3 * self._knees + 2).astype(np.int64)
+        self._knee_height = float(settings.knee_height)
 
     def reason(self, data: Any) -> str | None:
         """``fall_pelvis_height``, ``fall_trunk_tilt``, ``fall_body_contact`` or None."""
@@ -314,8 +316,8 @@ class FallDetector:
         if g1.pelvis_tilt(qpos[3:7]) > self._tilt:
             return "fall_trunk_tilt"
         # z - r < 0 exactly where z < r
-        if np.count_nonzero(data.geom_xpos.ravel().take(self._geom_z) < self._radius) or \
-                np.count_nonzero(data.xpos.ravel().take(self._knee_z) < self.settings.knee_height):
+        if _wbc.any_below(data.geom_xpos, self._geom_z, self._radius) or \
+                _wbc.any_below(data.xpos, self._knee_z, self._knee_height):
             return "fall_body_contact"
         return None
 

@@ -597,7 +597,7 @@ class MomentumWbc:
             try:
                 problem.solve()
                 sol = np.asarray(x.value)
-                ok = bool(np.isfinite(sol).all())
+                ok = _wbc.all_finite(sol)
             except RuntimeError:
                 ok = False
             t2 = time.perf_counter()

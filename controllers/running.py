@@ -66,6 +66,7 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 
 from slip_gym.config import CONFIG_DIR, from_mapping, load_yaml
+from slip_gym.controllers import _wbc
 from slip_gym.controllers.g1_loop import (
     Controller,
     G1Loop,
@@ -758,7 +759,7 @@ class RunGait(Gait):
         stride.peak_force = max(stride.peak_force, forces["left"] + forces["right"])
         stride.qp_failures += int(not result.ok)
         stride.joint_limit_fallbacks += int(loop.fallback_tick)
-        peak = float((np.abs(result.tau) / loop.limits).max())
+        peak = _wbc.peak_ratio(result.tau, loop.limits)  # (|tau| / limits).max()
         stride.peak_torque_ratio = max(stride.peak_torque_ratio, peak)
         if peak >= 0.99:
             stride.saturation_time += dt

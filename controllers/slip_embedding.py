@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from slip_gym.controllers import _wbc
 from slip_gym.slip import SlipParams
 
 __all__ = [
@@ -358,16 +359,16 @@ class SwingTrajectory:
     end_velocity: np.ndarray | None = None
 
     @functools.cached_property
-    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, list[float]]:
+    def _terms(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``T``, ``p1``, ``v1``, the Hermite basis rows ``[p0, v0 T, v1 T, p1]`` and the
-        clearance vector (as floats), made at the first :meth:`sample` (the curve's arrays
+        clearance vector, made at the first :meth:`sample` (the curve's arrays
         are not changed after it is made)."""
         T = max(self.duration, 1e-6)
         p0 = np.asarray(self.start, dtype=float)
         p1 = np.asarray(self.end, dtype=float)
         v0 = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity)
         v1 = np.zeros(3) if self.end_velocity is None else np.asarray(self.end_velocity)
-        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), (self.clearance * _EZ).tolist()
+        return T, p1, v1, np.array([p0, v0 * T, v1 * T, p1]), self.clearance * _EZ
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(position, velocity, acceleration)`` at ``t`` [s] after lift-off."""
@@ -375,37 +376,8 @@ class SwingTrajectory:
         if t >= T:
             return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
         s = max(t / T, 0.0)
-        # each power once: the same values as the written-out polynomials
-        s2, s3, s4, s5 = s**2, s**3, s**4, s**5
-        h = np.array([
-            1 - 10 * s3 + 15 * s4 - 6 * s5,
-            s - 6 * s3 + 8 * s4 - 3 * s5,
-            -4 * s3 + 7 * s4 - 3 * s5,
-            10 * s3 - 15 * s4 + 6 * s5,
-        ])
-        dh = np.array([
-            -30 * s2 + 60 * s3 - 30 * s4,
-            1 - 18 * s2 + 32 * s3 - 15 * s4,
-            -12 * s2 + 28 * s3 - 15 * s4,
-            30 * s2 - 60 * s3 + 30 * s4,
-        ])
-        ddh = np.array([
-            -60 * s + 180 * s2 - 120 * s3,
-            -36 * s + 96 * s2 - 60 * s3,
-            -24 * s + 84 * s2 - 60 * s3,
-            60 * s - 180 * s2 + 120 * s3,
-        ])
-        T2 = T**2
-        u = 1 - s
-        u2, u3 = u**2, u**3
-        c = 64 * s3 * u3
-        dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T
-        ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2
-        # h.basis + up c, dh.basis / T + up dc, ddh.basis / T^2 + up ddc, per axis on floats
-        # (the roundings of the array expressions)
-        (px, py, pz), (vx, vy, vz), (ax, ay, az) = (
-            h.dot(basis).tolist(), dh.dot(basis).tolist(), ddh.dot(basis).tolist())
-        ux, uy, uz = up
-        return (np.array([px + ux * c, py + uy * c, pz + uz * c]),
-                np.array([vx / T + ux * dc, vy / T + uy * dc, vz / T + uz * dc]),
-                np.array([ax / T2 + ux * ddc, ay / T2 + uy * ddc, az / T2 + uz * ddc]))
+        # the basis weights and the clearance bump in C (controllers/_wbc.c), the same
+        # roundings as the written-out polynomials on floats; the products with the basis
+        # in numpy: h.basis + up c, dh.basis / T + up dc, ddh.basis / T^2 + up ddc
+        h, dh, ddh = _wbc.swing_weights(s)
+        return _wbc.swing_sample(h.dot(basis), dh.dot(basis), ddh.dot(basis), up, s, T)
