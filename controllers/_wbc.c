@@ -31,6 +31,9 @@
  *
  * rotation_error(E): the orientation error of momentum_wbc.py (see below).
  *
+ * stance_sample: the stance's CoM reference of running.py (the template's rows and the
+ * lateral reference interpolated), rounding for rounding.
+ *
  * swing_weights, swing_sample: the swing curve of slip_embedding.py around its three
  * basis products (which stay in numpy), rounding for rounding.
  *
@@ -584,6 +587,74 @@ static PyObject *swing_sample(PyObject *self, PyObject *const *args, Py_ssize_t 
                           ha[2] / T2 + up[2] * ddc));
 }
 
+/* Python's bisect.bisect_right(a[:n], x) on doubles. */
+static Py_ssize_t bisect_right(const double *a, Py_ssize_t n, double x) {
+    Py_ssize_t lo = 0, hi = n;
+    while (lo < hi) {
+        const Py_ssize_t mid = (lo + hi) / 2;
+        if (x < a[mid])
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    return lo;
+}
+
+/* stance_sample(times, rows, lateral, t) -> (p, v, a) or None: the CoM reference of
+ * running.py's stance at t [s], three (3,) arrays: x and z (and their rates) from the
+ * template's rows [position, velocity, acceleration] (n, 9) as
+ * StanceReference.sample_values interpolates them, y from the lateral reference's rows
+ * (n, 3) as running._sample_lateral does (np.interp's formula); None where t is not
+ * within [times[0], times[-1]) (NaN included), which the Python handles. */
+static PyObject *stance_sample(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "stance_sample takes four arguments");
+        return NULL;
+    }
+    const double *times = array_data("stance_sample", args[0], "times", NPY_DOUBLE, -1, -1,
+                                     0);
+    if (times == NULL) return NULL;
+    const Py_ssize_t n = PyArray_SIZE((PyArrayObject *)args[0]);
+    const double *rows = array_data("stance_sample", args[1], "rows", NPY_DOUBLE, -1, n, 9);
+    if (rows == NULL) return NULL;
+    const double *lateral = array_data("stance_sample", args[2], "lateral", NPY_DOUBLE, -1,
+                                       n, 3);
+    if (lateral == NULL) return NULL;
+    const double t = PyFloat_AsDouble(args[3]);
+    if (t == -1.0 && PyErr_Occurred()) return NULL;
+    if (n < 2 || !(times[0] <= t && t < times[n - 1])) Py_RETURN_NONE;
+    /* sample_values: t = max(t, 0.0), one row of nine interpolated */
+    const double ts = (0.0 > t) ? 0.0 : t;
+    Py_ssize_t i = bisect_right(times, n, ts) - 1;
+    if (i > n - 2) i = n - 2;
+    if (i < 0) i = 0;
+    const double w = (ts - times[i]) / (times[i + 1] - times[i]);
+    const double u = 1.0 - w;
+    const double *ra = rows + 9 * i, *rb = rows + 9 * (i + 1);
+    double row[9];
+    for (int k = 0; k < 9; k++) row[k] = u * ra[k] + w * rb[k];
+    /* _sample_lateral: np.interp of each column, one search */
+    double lat[3];
+    const Py_ssize_t j = bisect_right(times, n, t) - 1;
+    const double *y0 = lateral + 3 * j, *y1 = lateral + 3 * (j + 1);
+    if (times[j] == t) {
+        for (int k = 0; k < 3; k++) lat[k] = y0[k];
+    } else {
+        for (int k = 0; k < 3; k++) {
+            const double slope = (y1[k] - y0[k]) / (times[j + 1] - times[j]);
+            double value = slope * (t - times[j]) + y0[k];
+            if (value != value) { /* NaN one way: np.interp tries the other */
+                value = slope * (t - times[j + 1]) + y1[k];
+                if (value != value && y0[k] == y1[k]) value = y0[k];
+            }
+            lat[k] = value;
+        }
+    }
+    return tuple3(vector3(row[0], lat[0], row[2]), vector3(row[3], lat[1], row[5]),
+                  vector3(row[6], lat[2], row[8]));
+}
+
 static PyMethodDef methods[] = {
     {"assemble", (PyCFunction)(void (*)(void))assemble, METH_FASTCALL,
      "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
@@ -594,6 +665,8 @@ static PyMethodDef methods[] = {
     {"peak_ratio", (PyCFunction)(void (*)(void))peak_ratio, METH_FASTCALL,
      "max |tau| / limits (NaN where a ratio is NaN)."},
     {"all_finite", all_finite, METH_O, "Whether every entry of a float64 array is finite."},
+    {"stance_sample", (PyCFunction)(void (*)(void))stance_sample, METH_FASTCALL,
+     "The stance's CoM reference (p, v, a) at t, or None outside the template's times."},
     {"swing_weights", swing_weights, METH_O,
      "The swing curve's basis weights and their derivatives at s, three (4,) arrays."},
     {"swing_sample", (PyCFunction)(void (*)(void))swing_sample, METH_FASTCALL,

@@ -661,6 +661,9 @@ class RunGait(Gait):
         lateral = _lateral_reference(self._stance, float(com[1]), float(v[1]),
                                      float(sole_f[1]), p.gravity)
         self._lateral_ref = _Lateral(lateral, self._stance.t.tolist(), lateral.tolist())
+        # the same as arrays, for the compiled sampling of the CoM reference
+        self._stance_arrays = (np.ascontiguousarray(self._stance.t, dtype=float),
+                               self._stance.rows, np.ascontiguousarray(lateral, dtype=float))
         loop.sole_hold[side] = sole
         if run.steering:
             # the stance sole holds the yaw it landed with
@@ -732,11 +735,16 @@ class RunGait(Gait):
             ref = np.array([math.nan, math.nan, math.nan])
             wbc.set_com_target(com)
         else:
-            x, _, z, vx, _, vz, ax, _, az = self._stance.sample_values(since)
-            y, vy, ay = _sample_lateral(self._lateral_ref, self._stance, since)
-            p_ref = self._world(np.array([x, y, z]))
-            v_ref = self._world(np.array([vx, vy, vz]))
-            a_ref = self._world(np.array([ax, ay, az]))
+            # within the template's times in C (controllers/_wbc.c), the same values as
+            # sample_values and _sample_lateral below
+            reference = _wbc.stance_sample(*self._stance_arrays, since)
+            if reference is None:
+                x, _, z, vx, _, vz, ax, _, az = self._stance.sample_values(since)
+                y, vy, ay = _sample_lateral(self._lateral_ref, self._stance, since)
+                reference = np.array([x, y, z]), np.array([vx, vy, vz]), np.array([ax, ay, az])
+            p_ref, v_ref, a_ref = reference
+            if self.settings.steering:
+                p_ref, v_ref, a_ref = self._world(p_ref), self._world(v_ref), self._world(a_ref)
             ref = p_ref
             wbc.set_com_target(p_ref, v_ref, a_ref)
             wbc.set_foot_target(self.stance_side, loop.sole_hold[self.stance_side])

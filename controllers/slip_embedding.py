@@ -314,6 +314,12 @@ class StanceReference:
         u = 1.0 - w
         return [u * x + w * y for x, y in zip(a, b, strict=True)]
 
+    @property
+    def rows(self) -> np.ndarray:
+        """``[position, velocity, acceleration]`` per sample time, ``(n, 9)`` (made once;
+        not to be changed)."""
+        return self._samples[1]
+
     @functools.cached_property
     def _rows(self) -> list[list[float]]:
         """The rows of :attr:`_samples` as lists of floats."""
