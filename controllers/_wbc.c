@@ -29,7 +29,8 @@
  * half length, min_normal_force, force_weight, com_weight (0: no CoM task), com_kp,
  * mass, cam_gain, trunk_kp, posture_kp, qdd_safe. Returns the soft rows written.
  *
- * rotation_error(E): the orientation error of momentum_wbc.py (see below).
+ * rotation_error(E): the orientation error of momentum_wbc.py (see below);
+ * transform_error(R_ref, T): the same of R_ref R^T, R the rotation of a transform.
  *
  * stance_sample: the stance's CoM reference of running.py (the template's rows and the
  * lateral reference interpolated), rounding for rounding.
@@ -376,20 +377,9 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     return PyLong_FromSsize_t(r);
 }
 
-/* rotation_error(E) -> (3,) or None: the rotation vector [rad] of E = R_ref R^T (a
- * C-contiguous float64 (3, 3)), theta / (2 sin theta) vee(E - E^T) with
- * cos theta = (tr E - 1) / 2 clipped to [-1, 1], 0.5 vee(E - E^T) below 1e-6 rad; None
- * within 1e-3 rad of a half turn, where the skew part vanishes (the caller takes
- * pinocchio's log3 there). As momentum_wbc.py's Python expressions, rounding for
- * rounding. */
-static PyObject *rotation_error(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
-    (void)self;
-    if (nargs != 1) {
-        PyErr_SetString(PyExc_TypeError, "rotation_error takes one argument");
-        return NULL;
-    }
-    const double *E = array_data("rotation_error", args[0], "E", NPY_DOUBLE, -1, 3, 3);
-    if (E == NULL) return NULL;
+/* The rotation vector of E (see rotation_error) as a new (3,) array; Py_None (a new
+ * reference) within 1e-3 rad of a half turn. */
+static PyObject *error_of(const double *E) {
     const double vee[3] = {E[7] - E[5], E[2] - E[6], E[3] - E[1]};
     double c = 0.5 * (E[0] + E[4] + E[8] - 1.0);
     if (-1.0 > c) c = -1.0; /* Python's max(c, -1.0), then min(c, 1.0) */
@@ -407,6 +397,59 @@ static PyObject *rotation_error(PyObject *self, PyObject *const *args, Py_ssize_
     if (out == NULL) return NULL;
     double *e = PyArray_DATA((PyArrayObject *)out);
     for (int i = 0; i < 3; i++) e[i] = scale * vee[i];
+    return out;
+}
+
+/* rotation_error(E) -> (3,) or None: the rotation vector [rad] of E = R_ref R^T (a
+ * C-contiguous float64 (3, 3)), theta / (2 sin theta) vee(E - E^T) with
+ * cos theta = (tr E - 1) / 2 clipped to [-1, 1], 0.5 vee(E - E^T) below 1e-6 rad; None
+ * within 1e-3 rad of a half turn, where the skew part vanishes (the caller takes
+ * pinocchio's log3 there). As momentum_wbc.py's Python expressions, rounding for
+ * rounding. */
+static PyObject *rotation_error(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 1) {
+        PyErr_SetString(PyExc_TypeError, "rotation_error takes one argument");
+        return NULL;
+    }
+    const double *E = array_data("rotation_error", args[0], "E", NPY_DOUBLE, -1, 3, 3);
+    if (E == NULL) return NULL;
+    return error_of(E);
+}
+
+/* transform_error(R_ref, T) -> (3,) or None: rotation_error(R_ref.dot(R.T)) for R the
+ * rotation block of the transform T (a float64 (4, 4) array, any strides). R^T is
+ * copied into a C-contiguous array, as ndarray.dot copies the non-contiguous R.T view,
+ * and the product is numpy's own (PyArray_MatrixProduct2, what ndarray.dot calls): the
+ * same BLAS call on the same operands, the same E bit for bit. */
+static PyObject *transform_error(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "transform_error takes two arguments");
+        return NULL;
+    }
+    PyObject *T_obj = args[1];
+    if (!PyArray_Check(T_obj) || PyArray_TYPE((PyArrayObject *)T_obj) != NPY_DOUBLE ||
+        PyArray_NDIM((PyArrayObject *)T_obj) != 2 ||
+        PyArray_DIM((PyArrayObject *)T_obj, 0) != 4 ||
+        PyArray_DIM((PyArrayObject *)T_obj, 1) != 4) {
+        PyErr_SetString(PyExc_ValueError, "transform_error: T must be a float64 (4, 4) array");
+        return NULL;
+    }
+    PyArrayObject *T = (PyArrayObject *)T_obj;
+    npy_intp dims[2] = {3, 3};
+    PyObject *Rt = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+    if (Rt == NULL) return NULL;
+    double *rt = PyArray_DATA((PyArrayObject *)Rt);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) rt[3 * i + j] = *(double *)PyArray_GETPTR2(T, j, i);
+    PyObject *E = PyArray_MatrixProduct2(args[0], Rt, NULL);
+    Py_DECREF(Rt);
+    if (E == NULL) return NULL;
+    const double *e = array_data("transform_error", E, "R_ref.dot(R.T)", NPY_DOUBLE, -1, 3,
+                                 3);
+    PyObject *out = e == NULL ? NULL : error_of(e);
+    Py_DECREF(E);
     return out;
 }
 
@@ -660,6 +703,8 @@ static PyMethodDef methods[] = {
      "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
     {"rotation_error", (PyCFunction)(void (*)(void))rotation_error, METH_FASTCALL,
      "The rotation vector of E = R_ref R^T (3, 3), or None near a half turn."},
+    {"transform_error", (PyCFunction)(void (*)(void))transform_error, METH_FASTCALL,
+     "rotation_error(R_ref.dot(R.T)) for R the rotation block of a (4, 4) transform."},
     {"any_below", (PyCFunction)(void (*)(void))any_below, METH_FASTCALL,
      "Whether values.flat[index] < bounds anywhere (bounds an array or a float)."},
     {"peak_ratio", (PyCFunction)(void (*)(void))peak_ratio, METH_FASTCALL,

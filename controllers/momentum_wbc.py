@@ -182,6 +182,13 @@ def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
     return e
 
 
+def _transform_error(R_ref: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """:func:`_rotation_error` of ``R_ref`` and the rotation of the transform ``T`` (4, 4),
+    in one compiled call (the same ``E``, numpy's product, and the same error)."""
+    e = _wbc.transform_error(R_ref, T)
+    return _rotation_error(R_ref, T[:3, :3]) if e is None else e
+
+
 class _Layout:
     """The QP of one contact set: its blocks' buffers, zero wherever no task writes
     (the joint-limit rows, constant, filled here), the problem and its variable, and its
@@ -456,28 +463,27 @@ class MomentumWbc:
         else:
             A_G, dAv = self._centroidal(q, qd)
         self.last_cam = A_G[3:].dot(qd)
-        R_t = self._frame_T(g1.TRUNK_FRAME)[:3, :3]
-        e_t = _rotation_error(self.trunk_target, R_t)
+        get_T = robot.get_T_world_frame
+        e_t = _transform_error(self.trunk_target, get_T(g1.TRUNK_FRAME))
         cam_ref = self.cam_target
         if g.cam_orientation_gain > 0.0:
             cam_ref = cam_ref + I_G @ (g.cam_orientation_gain * e_t)
 
         M = robot.mass_matrix()
         h = robot.non_linear_effects()
-        sole = []
-        for side in g1.SIDES:
-            frame = g1.SOLE_FRAMES[side]
-            J = robot.frame_jacobian(frame, "local_world_aligned")
-            T = self._frame_T(frame)
-            sole.append((J, robot.frame_jacobian_time_variation(frame, "local_world_aligned")
-                         .dot(qd), T, J.dot(qd),
-                         _rotation_error(self.foot_rotation[side], T[:3, :3])))
-        (J_l, bias_l, T_l, v_l, e_l), (J_r, bias_r, T_r, v_r, e_r) = sole
+        jacobian, jacobian_rate = robot.frame_jacobian, robot.frame_jacobian_time_variation
+        frame = g1.SOLE_FRAMES["left"]
+        J_l, T_l = jacobian(frame, "local_world_aligned"), get_T(frame)
+        bias_l = jacobian_rate(frame, "local_world_aligned").dot(qd)
+        v_l, e_l = J_l.dot(qd), _transform_error(self.foot_rotation["left"], T_l)
+        frame = g1.SOLE_FRAMES["right"]
+        J_r, T_r = jacobian(frame, "local_world_aligned"), get_T(frame)
+        bias_r = jacobian_rate(frame, "local_world_aligned").dot(qd)
+        v_r, e_r = J_r.dot(qd), _transform_error(self.foot_rotation["right"], T_r)
         self.sole_transforms = (T_l, T_r)
         com_on = self.com_active and g.com_weight > 0.0
-        J_t = robot.frame_jacobian(g1.TRUNK_FRAME, "local_world_aligned")[3:]
-        bias_t = robot.frame_jacobian_time_variation(
-            g1.TRUNK_FRAME, "local_world_aligned")[3:].dot(qd)
+        J_t = jacobian(g1.TRUNK_FRAME, "local_world_aligned")[3:]
+        bias_t = jacobian_rate(g1.TRUNK_FRAME, "local_world_aligned")[3:].dot(qd)
         params = self._gain_params()
         sole_params = (self.foot_kp["left"], self.foot_kp["right"],
                        *self.swing_weights["left"], *self.swing_weights["right"])
