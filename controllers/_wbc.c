@@ -32,6 +32,10 @@
  * rotation_error(E): the orientation error of momentum_wbc.py (see below);
  * transform_error(R_ref, T): the same of R_ref R^T, R the rotation of a transform.
  *
+ * solution: MomentumWbc.solve's split of the QP solution and its torques.
+ *
+ * placo_state: robots/g1.py's mujoco_to_placo_state, the loop's state conversion.
+ *
  * stance_sample: the stance's CoM reference of running.py (the template's rows and the
  * lateral reference interpolated), rounding for rounding.
  *
@@ -698,6 +702,193 @@ static PyObject *stance_sample(PyObject *self, PyObject *const *args, Py_ssize_t
                   vector3(row[6], lat[2], row[8]));
 }
 
+/* The double of a 0-d (or one-element) float64 array returned by numpy; -1 with an error
+ * set otherwise (check PyErr_Occurred). */
+static double scalar_of(PyObject *obj) {
+    if (PyArray_Check(obj) && PyArray_TYPE((PyArrayObject *)obj) == NPY_DOUBLE &&
+        PyArray_SIZE((PyArrayObject *)obj) == 1)
+        return *(double *)PyArray_DATA((PyArrayObject *)obj);
+    return PyFloat_AsDouble(obj);
+}
+
+/* placo_state(qpos, qvel, q_take, qd_take) -> (q, qd): robots/g1.py's
+ * mujoco_to_placo_state where its index maps are gathers (StateMap.q_take, .qd_take):
+ * q = qpos[q_take], qd = qvel[qd_take] with qd[0:3] = R^T qvel[0:3], R the base rotation
+ * of MuJoCo's (w, x, y, z) quaternion qpos[3:7] normalised by sqrt(quat.dot(quat)). The
+ * two products are numpy's own (PyArray_MatrixProduct2, what ndarray.dot calls) on the
+ * same views of qpos, qvel and the rotation as the Python's, the rotation's entries the
+ * Python's float expressions: the same q and qd bit for bit. */
+static PyObject *placo_state(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "placo_state takes four arguments");
+        return NULL;
+    }
+    const double *qpos = array_data("placo_state", args[0], "qpos", NPY_DOUBLE, -1, -1, 0);
+    if (qpos == NULL) return NULL;
+    const double *qvel = array_data("placo_state", args[1], "qvel", NPY_DOUBLE, -1, -1, 0);
+    if (qvel == NULL) return NULL;
+    const int64_t *q_take = array_data("placo_state", args[2], "q_take", NPY_INT64, -1, -1,
+                                       0);
+    if (q_take == NULL) return NULL;
+    const int64_t *qd_take = array_data("placo_state", args[3], "qd_take", NPY_INT64, -1, -1,
+                                        0);
+    if (qd_take == NULL) return NULL;
+    const Py_ssize_t nq_mj = PyArray_SIZE((PyArrayObject *)args[0]);
+    const Py_ssize_t nv_mj = PyArray_SIZE((PyArrayObject *)args[1]);
+    const Py_ssize_t nq = PyArray_SIZE((PyArrayObject *)args[2]);
+    const Py_ssize_t nv = PyArray_SIZE((PyArrayObject *)args[3]);
+    if (nq_mj < 7 || nv_mj < 6 || nv < 3 || PyArray_NDIM((PyArrayObject *)args[0]) != 1 ||
+        PyArray_NDIM((PyArrayObject *)args[1]) != 1) {
+        PyErr_SetString(PyExc_ValueError, "placo_state: qpos (>= 7,) and qvel (>= 6,) as 1-d "
+                                          "arrays, qd_take of at least 3");
+        return NULL;
+    }
+    for (Py_ssize_t i = 0; i < nq; i++)
+        if (q_take[i] < 0 || q_take[i] >= nq_mj) {
+            PyErr_SetString(PyExc_IndexError, "placo_state: q_take out of qpos's range");
+            return NULL;
+        }
+    for (Py_ssize_t i = 0; i < nv; i++)
+        if (qd_take[i] < 0 || qd_take[i] >= nv_mj) {
+            PyErr_SetString(PyExc_IndexError, "placo_state: qd_take out of qvel's range");
+            return NULL;
+        }
+    /* norm = sqrt(quat.dot(quat)), quat the view qpos[3:7] */
+    PyObject *quat = PySequence_GetSlice(args[0], 3, 7);
+    if (quat == NULL) return NULL;
+    PyObject *dot = PyArray_MatrixProduct2(quat, quat, NULL);
+    Py_DECREF(quat);
+    if (dot == NULL) return NULL;
+    const double norm2 = scalar_of(dot);
+    Py_DECREF(dot);
+    if (norm2 == -1.0 && PyErr_Occurred()) return NULL;
+    const double norm = sqrt(norm2);
+    const double w = qpos[3] / norm, x = qpos[4] / norm, y = qpos[5] / norm,
+                 z = qpos[6] / norm;
+    npy_intp dims[2] = {3, 3};
+    PyObject *rotation = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+    if (rotation == NULL) return NULL;
+    double *R = PyArray_DATA((PyArrayObject *)rotation);
+    R[0] = 1 - 2 * (y * y + z * z);
+    R[1] = 2 * (x * y - w * z);
+    R[2] = 2 * (x * z + w * y);
+    R[3] = 2 * (x * y + w * z);
+    R[4] = 1 - 2 * (x * x + z * z);
+    R[5] = 2 * (y * z - w * x);
+    R[6] = 2 * (x * z - w * y);
+    R[7] = 2 * (y * z + w * x);
+    R[8] = 1 - 2 * (x * x + y * y);
+    PyObject *Rt = PyArray_Transpose((PyArrayObject *)rotation, NULL);
+    Py_DECREF(rotation);
+    if (Rt == NULL) return NULL;
+    PyObject *v = PySequence_GetSlice(args[1], 0, 3);
+    if (v == NULL) {
+        Py_DECREF(Rt);
+        return NULL;
+    }
+    PyObject *v_base = PyArray_MatrixProduct2(Rt, v, NULL);
+    Py_DECREF(Rt);
+    Py_DECREF(v);
+    if (v_base == NULL) return NULL;
+    const double *vb = array_data("placo_state", v_base, "R.T.dot(qvel[0:3])", NPY_DOUBLE, 3,
+                                  -1, 0);
+    if (vb == NULL) {
+        Py_DECREF(v_base);
+        return NULL;
+    }
+    npy_intp dq = nq, dv = nv;
+    PyObject *q_obj = PyArray_SimpleNew(1, &dq, NPY_DOUBLE);
+    PyObject *qd_obj = PyArray_SimpleNew(1, &dv, NPY_DOUBLE);
+    if (q_obj == NULL || qd_obj == NULL) {
+        Py_XDECREF(q_obj);
+        Py_XDECREF(qd_obj);
+        Py_DECREF(v_base);
+        return NULL;
+    }
+    double *q = PyArray_DATA((PyArrayObject *)q_obj);
+    double *qd = PyArray_DATA((PyArrayObject *)qd_obj);
+    for (Py_ssize_t i = 0; i < nq; i++) q[i] = qpos[q_take[i]];
+    for (Py_ssize_t i = 0; i < nv; i++) qd[i] = qvel[qd_take[i]];
+    for (int i = 0; i < 3; i++) qd[i] = vb[i];
+    Py_DECREF(v_base);
+    PyObject *out = PyTuple_Pack(2, q_obj, qd_obj);
+    Py_DECREF(q_obj);
+    Py_DECREF(qd_obj);
+    return out;
+}
+
+/* A new (k,) float64 array copying x[0:k]; zeros where x is NULL. */
+static PyObject *vector_copy(const double *x, Py_ssize_t k) {
+    npy_intp dim = k;
+    PyObject *out = PyArray_ZEROS(1, &dim, NPY_DOUBLE, 0);
+    if (out == NULL || x == NULL) return out;
+    memcpy(PyArray_DATA((PyArrayObject *)out), x, (size_t)k * sizeof(double));
+    return out;
+}
+
+/* solution(sol, tau_A, tau_b, nv, contact_l, contact_r) -> (qdd, w_l, w_r, tau, tau_copy):
+ * MomentumWbc.solve's split of the QP solution x = [qdd, w_c...]: copies of qdd and of
+ * each contact sole's wrench (zeros for a sole that is not one), the torques
+ * tau = tau_A.dot(sol) + tau_b (numpy's own product, PyArray_MatrixProduct2, then the
+ * elementwise sum: bit for bit the numpy expression) and a copy of them. */
+static PyObject *solution(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "solution takes six arguments");
+        return NULL;
+    }
+    const double *sol = array_data("solution", args[0], "sol", NPY_DOUBLE, -1, -1, 0);
+    if (sol == NULL) return NULL;
+    const Py_ssize_t n = PyArray_SIZE((PyArrayObject *)args[0]);
+    const Py_ssize_t nj = rows_of(args[2]);
+    const double *tau_b = array_data("solution", args[2], "tau_b", NPY_DOUBLE, -1, -1, 0);
+    if (tau_b == NULL) return NULL;
+    const Py_ssize_t nv = PyLong_AsSsize_t(args[3]);
+    if (nv == -1 && PyErr_Occurred()) return NULL;
+    const int contact[2] = {PyObject_IsTrue(args[4]), PyObject_IsTrue(args[5])};
+    if (contact[0] < 0 || contact[1] < 0) return NULL;
+    if (nv < 0 || n != nv + 6 * (contact[0] + contact[1])) {
+        PyErr_Format(PyExc_ValueError, "solution: sol must have nv + 6 contacts = %zd entries, "
+                     "got %zd", nv + 6 * (contact[0] + contact[1]), n);
+        return NULL;
+    }
+    PyObject *product = PyArray_MatrixProduct2(args[1], args[0], NULL);
+    if (product == NULL) return NULL;
+    const double *tA = array_data("solution", product, "tau_A.dot(sol)", NPY_DOUBLE, nj, -1,
+                                  0);
+    if (tA == NULL) {
+        Py_DECREF(product);
+        return NULL;
+    }
+    PyObject *tau = vector_copy(NULL, nj), *tau_copy = vector_copy(NULL, nj);
+    PyObject *qdd = vector_copy(sol, nv);
+    const double *w_l = contact[0] ? sol + nv : NULL;
+    const double *w_r = contact[1] ? sol + nv + 6 * contact[0] : NULL;
+    PyObject *wl = vector_copy(w_l, 6), *wr = vector_copy(w_r, 6);
+    if (tau != NULL && tau_copy != NULL) {
+        double *t = PyArray_DATA((PyArrayObject *)tau);
+        double *tc = PyArray_DATA((PyArrayObject *)tau_copy);
+        for (Py_ssize_t i = 0; i < nj; i++) tc[i] = t[i] = tA[i] + tau_b[i];
+    }
+    Py_DECREF(product);
+    if (tau == NULL || tau_copy == NULL || qdd == NULL || wl == NULL || wr == NULL) {
+        Py_XDECREF(tau);
+        Py_XDECREF(tau_copy);
+        Py_XDECREF(qdd);
+        Py_XDECREF(wl);
+        Py_XDECREF(wr);
+        return NULL;
+    }
+    PyObject *out = PyTuple_Pack(5, qdd, wl, wr, tau, tau_copy);
+    Py_DECREF(qdd);
+    Py_DECREF(wl);
+    Py_DECREF(wr);
+    Py_DECREF(tau);
+    Py_DECREF(tau_copy);
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"assemble", (PyCFunction)(void (*)(void))assemble, METH_FASTCALL,
      "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
@@ -710,6 +901,10 @@ static PyMethodDef methods[] = {
     {"peak_ratio", (PyCFunction)(void (*)(void))peak_ratio, METH_FASTCALL,
      "max |tau| / limits (NaN where a ratio is NaN)."},
     {"all_finite", all_finite, METH_O, "Whether every entry of a float64 array is finite."},
+    {"solution", (PyCFunction)(void (*)(void))solution, METH_FASTCALL,
+     "The QP solution split into qdd, the soles' wrenches and the torques (and a copy)."},
+    {"placo_state", (PyCFunction)(void (*)(void))placo_state, METH_FASTCALL,
+     "MuJoCo's (qpos, qvel) as pinocchio's (q, qd) through gathers (g1.StateMap)."},
     {"stance_sample", (PyCFunction)(void (*)(void))stance_sample, METH_FASTCALL,
      "The stance's CoM reference (p, v, a) at t, or None outside the template's times."},
     {"swing_weights", swing_weights, METH_O,

@@ -539,6 +539,13 @@ class G1Loop:
             self.robot.state.q, self.robot.state.qd, self.robot.state.qdd))
         self.index = g1.StateMap(self.model, self.robot)
         self.nq, self.nv = len(self.robot.state.q), len(self.robot.state.qd)
+        # the state conversion's gathers where they cover the state (the compiled
+        # conversion of controllers/_wbc.c), else None (g1.mujoco_to_placo_state)
+        index = self.index
+        self._state_take = (
+            (index.q_take.astype(np.int64), index.qd_take.astype(np.int64))
+            if index.q_take is not None and len(index.q_take) == self.nq
+            and index.qd_take is not None and len(index.qd_take) == self.nv else None)
         self.posture = g1.bent_leg_posture(config.bend)
         self.limits = np.array([g1.effort_limits()[n] for n in g1.JOINT_NAMES])
         self.pelvis_id = self.model.body(g1.TRUNK_FRAME).id
@@ -671,7 +678,11 @@ class G1Loop:
     def sense(self) -> Sensed:
         """MuJoCo's state into Placo, the CoM velocity, sole forces and the phase."""
         data = self.data
-        q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq, self.nv)
+        if self._state_take is not None:  # g1.mujoco_to_placo_state, compiled
+            q, qd = _wbc.placo_state(data.qpos, data.qvel, *self._state_take)
+        else:
+            q, qd = g1.mujoco_to_placo_state(data.qpos, data.qvel, self.index, self.nq,
+                                             self.nv)
         self.wbc.set_state(q, qd)
         self.com_velocity = self.robot.com_jacobian().dot(qd)
         forces = g1.foot_normal_forces(self.model, data, geom_side=self._foot_geom_side)

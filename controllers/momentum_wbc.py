@@ -618,17 +618,11 @@ class MomentumWbc:
                                      solve_time)
         fallback = self.gains.joint_limits and not joint_limits
         self.joint_limit_fallbacks += int(fallback)
-        col = self.nv
-        qdd = sol[:col].copy()
-        # a sole that is not a contact has no wrench column: w = 0
-        wrench = {}
-        for side in g1.SIDES:
-            if self.contact[side]:
-                wrench[side] = sol[col:col + 6].copy()
-                col += 6
-            else:
-                wrench[side] = np.zeros(6)
+        # qdd, the wrenches (a sole that is not a contact has no wrench column: w = 0) and
+        # tau = tau_A.dot(sol) + tau_b, as copies (controllers/_wbc.c)
         tau_A, tau_b = self._tau_map
-        tau = tau_A.dot(sol) + tau_b
-        self._last_tau = tau.copy()
-        return MomentumWbcResult(tau, True, qdd, wrench, build_time, solve_time, fallback)
+        contact = self.contact
+        qdd, w_l, w_r, tau, self._last_tau = _wbc.solution(
+            sol, tau_A, tau_b, self.nv, contact["left"], contact["right"])
+        return MomentumWbcResult(tau, True, qdd, {"left": w_l, "right": w_r}, build_time,
+                                 solve_time, fallback)
