@@ -39,12 +39,12 @@
  * stance_sample: the stance's CoM reference of running.py (the template's rows and the
  * lateral reference interpolated), rounding for rounding.
  *
- * swing_weights, swing_sample: the swing curve of slip_embedding.py around its three
- * basis products (which stay in numpy), rounding for rounding.
+ * swing_curve: the swing curve of slip_embedding.py, rounding for rounding.
  *
- * any_below, peak_ratio, all_finite: the loop's per-tick checks (the fall detector's
- * heights, a tick's largest torque ratio, a finite QP solution), numpy's comparisons and
- * divisions without its temporary arrays (see below).
+ * pelvis_tilt, any_below, peak_ratio, all_finite: the loop's per-tick checks (the fall
+ * detector's tilt and heights, a tick's largest torque ratio, a finite QP solution), the
+ * Python's float expressions and numpy's comparisons and divisions without its temporary
+ * arrays (see below).
  *
  * Each entry is computed with the operations, and in the order, of the numpy
  * expressions it replaces (one rounding per operation; compiled with
@@ -580,58 +580,64 @@ static PyObject *tuple3(PyObject *a, PyObject *b, PyObject *c) {
     return out;
 }
 
-/* swing_weights(s) -> (h, dh, ddh): the quintic Hermite basis weights of
- * slip_embedding.SwingTrajectory at s = t / T and their first and second derivatives in
- * s, three (4,) arrays (the weights of p0, v0 T, v1 T, p1); the powers s**k as Python's
- * float power (libm's pow), each sum in Python's order. */
-static PyObject *swing_weights(PyObject *self, PyObject *arg) {
+/* swing_curve(basis, up, s, T) -> (p, v, a): slip_embedding.SwingTrajectory.sample at
+ * s = t / T in [0, 1): the quintic Hermite basis weights h(s) and their derivatives in s
+ * (three (4,) arrays, the powers s**k as Python's float power computes them: libm's pow,
+ * each sum in the Python's order), their products with the basis rows [p0, v0 T, v1 T,
+ * p1] ((4, 3), numpy's own PyArray_MatrixProduct2 as ndarray.dot calls it), and
+ * p = h.basis + up c, v = dh.basis / T + up dc, a = ddh.basis / T^2 + up ddc with the
+ * clearance bump c = 64 s^3 (1 - s)^3 and its derivatives in t, up the clearance vector
+ * (3,): the Python's values bit for bit. */
+static PyObject *swing_curve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    const double s = PyFloat_AsDouble(arg);
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "swing_curve takes four arguments");
+        return NULL;
+    }
+    PyObject *basis = args[0];
+    if (array_data("swing_curve", basis, "basis", NPY_DOUBLE, -1, 4, 3) == NULL) return NULL;
+    const double *up = array_data("swing_curve", args[1], "up", NPY_DOUBLE, 3, -1, 0);
+    if (up == NULL) return NULL;
+    const double s = PyFloat_AsDouble(args[2]);
     if (s == -1.0 && PyErr_Occurred()) return NULL;
+    const double T = PyFloat_AsDouble(args[3]);
+    if (T == -1.0 && PyErr_Occurred()) return NULL;
     const double s2 = libm_pow(s, 2.0), s3 = libm_pow(s, 3.0);
     const double s4 = libm_pow(s, 4.0), s5 = libm_pow(s, 5.0);
-    return tuple3(
+    PyObject *weights[3] = {
         vector4(1 - 10 * s3 + 15 * s4 - 6 * s5, s - 6 * s3 + 8 * s4 - 3 * s5,
                 -4 * s3 + 7 * s4 - 3 * s5, 10 * s3 - 15 * s4 + 6 * s5),
         vector4(-30 * s2 + 60 * s3 - 30 * s4, 1 - 18 * s2 + 32 * s3 - 15 * s4,
                 -12 * s2 + 28 * s3 - 15 * s4, 30 * s2 - 60 * s3 + 30 * s4),
         vector4(-60 * s + 180 * s2 - 120 * s3, -36 * s + 96 * s2 - 60 * s3,
-                -24 * s + 84 * s2 - 60 * s3, 60 * s - 180 * s2 + 120 * s3));
-}
-
-/* swing_sample(hp, hv, ha, up, s, T) -> (p, v, a): SwingTrajectory's position,
- * velocity and acceleration from the basis products hp = h basis, hv = dh basis,
- * ha = ddh basis ((3,) each), the clearance vector up (3,), s and T:
- * p = hp + up c, v = hv / T + up dc, a = ha / T^2 + up ddc with c = 64 s^3 (1 - s)^3 and
- * its derivatives in t, as the Python expressions it replaces. */
-static PyObject *swing_sample(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
-    (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "swing_sample takes six arguments");
-        return NULL;
+                -24 * s + 84 * s2 - 60 * s3, 60 * s - 180 * s2 + 120 * s3)};
+    PyObject *products[3] = {NULL, NULL, NULL};
+    double hb[3][3];
+    int ok = 1;
+    for (int k = 0; k < 3 && ok; k++) {
+        ok = weights[k] != NULL &&
+             (products[k] = PyArray_MatrixProduct2(weights[k], basis, NULL)) != NULL;
+        const double *x = ok ? array_data("swing_curve", products[k], "h.dot(basis)",
+                                          NPY_DOUBLE, 3, -1, 0) : NULL;
+        ok = x != NULL;
+        if (ok) memcpy(hb[k], x, sizeof(hb[k]));
     }
-    const double *hp = array_data("swing_sample", args[0], "hp", NPY_DOUBLE, 3, -1, 0);
-    if (hp == NULL) return NULL;
-    const double *hv = array_data("swing_sample", args[1], "hv", NPY_DOUBLE, 3, -1, 0);
-    if (hv == NULL) return NULL;
-    const double *ha = array_data("swing_sample", args[2], "ha", NPY_DOUBLE, 3, -1, 0);
-    if (ha == NULL) return NULL;
-    const double *up = array_data("swing_sample", args[3], "up", NPY_DOUBLE, 3, -1, 0);
-    if (up == NULL) return NULL;
-    const double s = PyFloat_AsDouble(args[4]);
-    if (s == -1.0 && PyErr_Occurred()) return NULL;
-    const double T = PyFloat_AsDouble(args[5]);
-    if (T == -1.0 && PyErr_Occurred()) return NULL;
-    const double s2 = libm_pow(s, 2.0), s3 = libm_pow(s, 3.0), T2 = libm_pow(T, 2.0);
+    for (int k = 0; k < 3; k++) {
+        Py_XDECREF(weights[k]);
+        Py_XDECREF(products[k]);
+    }
+    if (!ok) return NULL;
+    const double T2 = libm_pow(T, 2.0);
     const double u = 1 - s, u2 = libm_pow(u, 2.0), u3 = libm_pow(u, 3.0);
     const double c = 64 * s3 * u3;
     const double dc = 64 * (3 * s2 * u3 - 3 * s3 * u2) / T;
     const double ddc = 64 * (6 * s * u3 - 18 * s2 * u2 + 6 * s3 * u) / T2;
-    return tuple3(vector3(hp[0] + up[0] * c, hp[1] + up[1] * c, hp[2] + up[2] * c),
-                  vector3(hv[0] / T + up[0] * dc, hv[1] / T + up[1] * dc,
-                          hv[2] / T + up[2] * dc),
-                  vector3(ha[0] / T2 + up[0] * ddc, ha[1] / T2 + up[1] * ddc,
-                          ha[2] / T2 + up[2] * ddc));
+    return tuple3(
+        vector3(hb[0][0] + up[0] * c, hb[0][1] + up[1] * c, hb[0][2] + up[2] * c),
+        vector3(hb[1][0] / T + up[0] * dc, hb[1][1] / T + up[1] * dc,
+                hb[1][2] / T + up[2] * dc),
+        vector3(hb[2][0] / T2 + up[0] * ddc, hb[2][1] / T2 + up[1] * ddc,
+                hb[2][2] / T2 + up[2] * ddc));
 }
 
 /* Python's bisect.bisect_right(a[:n], x) on doubles. */
@@ -889,6 +895,22 @@ static PyObject *solution(PyObject *self, PyObject *const *args, Py_ssize_t narg
     return out;
 }
 
+/* pelvis_tilt(quat_wxyz) -> float: robots/g1.py's pelvis_tilt on MuJoCo's (w, x, y, z)
+ * free-joint quaternion (a float64 array of four), the same float expressions:
+ * acos(clip(1 - 2 (x^2 + y^2) / |q|^2, -1, 1)). */
+static PyObject *pelvis_tilt(PyObject *self, PyObject *arg) {
+    (void)self;
+    const double *quat = array_data("pelvis_tilt", arg, "quat_wxyz", NPY_DOUBLE, 4, -1, 0);
+    if (quat == NULL) return NULL;
+    const double w = quat[0], x = quat[1], y = quat[2], z = quat[3];
+    const double norm2 = w * w + x * x + y * y + z * z;
+    double cos_tilt = 1.0 - 2.0 * (x * x + y * y) / norm2;
+    /* Python's min(1.0, max(-1.0, cos_tilt)) */
+    double clipped = (cos_tilt > -1.0) ? cos_tilt : -1.0;
+    clipped = (clipped < 1.0) ? clipped : 1.0;
+    return PyFloat_FromDouble(acos(clipped));
+}
+
 static PyMethodDef methods[] = {
     {"assemble", (PyCFunction)(void (*)(void))assemble, METH_FASTCALL,
      "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
@@ -896,6 +918,8 @@ static PyMethodDef methods[] = {
      "The rotation vector of E = R_ref R^T (3, 3), or None near a half turn."},
     {"transform_error", (PyCFunction)(void (*)(void))transform_error, METH_FASTCALL,
      "rotation_error(R_ref.dot(R.T)) for R the rotation block of a (4, 4) transform."},
+    {"pelvis_tilt", pelvis_tilt, METH_O,
+     "The pelvis tilt [rad] of MuJoCo's (w, x, y, z) quaternion (g1.pelvis_tilt)."},
     {"any_below", (PyCFunction)(void (*)(void))any_below, METH_FASTCALL,
      "Whether values.flat[index] < bounds anywhere (bounds an array or a float)."},
     {"peak_ratio", (PyCFunction)(void (*)(void))peak_ratio, METH_FASTCALL,
@@ -907,10 +931,8 @@ static PyMethodDef methods[] = {
      "MuJoCo's (qpos, qvel) as pinocchio's (q, qd) through gathers (g1.StateMap)."},
     {"stance_sample", (PyCFunction)(void (*)(void))stance_sample, METH_FASTCALL,
      "The stance's CoM reference (p, v, a) at t, or None outside the template's times."},
-    {"swing_weights", swing_weights, METH_O,
-     "The swing curve's basis weights and their derivatives at s, three (4,) arrays."},
-    {"swing_sample", (PyCFunction)(void (*)(void))swing_sample, METH_FASTCALL,
-     "The swing curve's (p, v, a) from its basis products, clearance vector, s and T."},
+    {"swing_curve", (PyCFunction)(void (*)(void))swing_curve, METH_FASTCALL,
+     "The swing curve's (p, v, a) at s from its basis rows, clearance vector and T."},
     {NULL, NULL, 0, NULL},
 };
 

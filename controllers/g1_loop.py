@@ -313,7 +313,7 @@ class FallDetector:
         qpos = data.qpos
         if qpos[2] < self.settings.pelvis_height:
             return "fall_pelvis_height"
-        if g1.pelvis_tilt(qpos[3:7]) > self._tilt:
+        if _wbc.pelvis_tilt(qpos[3:7]) > self._tilt:  # g1.pelvis_tilt, compiled
             return "fall_trunk_tilt"
         # z - r < 0 exactly where z < r
         if _wbc.any_below(data.geom_xpos, self._geom_z, self._radius) or \

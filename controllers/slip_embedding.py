@@ -382,8 +382,7 @@ class SwingTrajectory:
         if t >= T:
             return p1 + v1 * (t - T), v1.copy(), np.zeros(3)
         s = max(t / T, 0.0)
-        # the basis weights and the clearance bump in C (controllers/_wbc.c), the same
-        # roundings as the written-out polynomials on floats; the products with the basis
-        # in numpy: h.basis + up c, dh.basis / T + up dc, ddh.basis / T^2 + up ddc
-        h, dh, ddh = _wbc.swing_weights(s)
-        return _wbc.swing_sample(h.dot(basis), dh.dot(basis), ddh.dot(basis), up, s, T)
+        # h.basis + up c, dh.basis / T + up dc, ddh.basis / T^2 + up ddc (h the Hermite
+        # weights, c the clearance bump) in C (controllers/_wbc.c): the roundings of the
+        # written-out polynomials on floats and of numpy's products with the basis
+        return _wbc.swing_curve(basis, up, s, T)
