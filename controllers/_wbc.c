@@ -36,8 +36,9 @@
  *
  * placo_state: robots/g1.py's mujoco_to_placo_state, the loop's state conversion.
  *
- * stance_sample: the stance's CoM reference of running.py (the template's rows and the
- * lateral reference interpolated), rounding for rounding.
+ * lateral_reference, stance_sample: the stance's lateral reference and CoM reference of
+ * running.py (the template's rows and the lateral reference interpolated), rounding for
+ * rounding.
  *
  * swing_curve: the swing curve of slip_embedding.py, rounding for rounding.
  *
@@ -911,6 +912,48 @@ static PyObject *pelvis_tilt(PyObject *self, PyObject *arg) {
     return PyFloat_FromDouble(acos(clipped));
 }
 
+/* lateral_reference(t, z, az, y0, vy0, y_sole, gravity) -> (n, 3): running.py's
+ * _lateral_reference on the template's times t, heights z and vertical accelerations az
+ * ((n,) each): [y, vy, ay] per sample, ay = (az + g)(y - y_sole) / max(z, 0.1), then
+ * vy += ay h, y += vy h (h the next time step), the Python's float expressions. */
+static PyObject *lateral_reference(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "lateral_reference takes seven arguments");
+        return NULL;
+    }
+    const double *t = array_data("lateral_reference", args[0], "t", NPY_DOUBLE, -1, -1, 0);
+    if (t == NULL) return NULL;
+    const Py_ssize_t n = PyArray_SIZE((PyArrayObject *)args[0]);
+    const double *z = array_data("lateral_reference", args[1], "z", NPY_DOUBLE, n, -1, 0);
+    if (z == NULL) return NULL;
+    const double *az = array_data("lateral_reference", args[2], "az", NPY_DOUBLE, n, -1, 0);
+    if (az == NULL) return NULL;
+    double value[4];
+    for (int k = 0; k < 4; k++) {
+        value[k] = PyFloat_AsDouble(args[3 + k]);
+        if (value[k] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    double y = value[0], vy = value[1];
+    const double y_sole = value[2], gravity = value[3];
+    npy_intp dims[2] = {n, 3};
+    PyObject *out = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+    double *o = PyArray_DATA((PyArrayObject *)out);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double ay = (az[i] + gravity) * (y - y_sole) / ((0.1 > z[i]) ? 0.1 : z[i]);
+        o[3 * i] = y;
+        o[3 * i + 1] = vy;
+        o[3 * i + 2] = ay;
+        if (i + 1 < n) {
+            const double h = t[i + 1] - t[i];
+            vy += ay * h;
+            y += vy * h;
+        }
+    }
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"assemble", (PyCFunction)(void (*)(void))assemble, METH_FASTCALL,
      "Fill one tick's QP rows in place (see the module's C source); returns the soft rows."},
@@ -929,6 +972,8 @@ static PyMethodDef methods[] = {
      "The QP solution split into qdd, the soles' wrenches and the torques (and a copy)."},
     {"placo_state", (PyCFunction)(void (*)(void))placo_state, METH_FASTCALL,
      "MuJoCo's (qpos, qvel) as pinocchio's (q, qd) through gathers (g1.StateMap)."},
+    {"lateral_reference", (PyCFunction)(void (*)(void))lateral_reference, METH_FASTCALL,
+     "The stance's lateral reference [y, vy, ay] per template sample, (n, 3)."},
     {"stance_sample", (PyCFunction)(void (*)(void))stance_sample, METH_FASTCALL,
      "The stance's CoM reference (p, v, a) at t, or None outside the template's times."},
     {"swing_curve", (PyCFunction)(void (*)(void))swing_curve, METH_FASTCALL,

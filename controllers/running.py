@@ -57,11 +57,12 @@ from __future__ import annotations
 
 import bisect
 import collections
+import functools
 import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -660,10 +661,10 @@ class RunGait(Gait):
         )
         lateral = _lateral_reference(self._stance, float(com[1]), float(v[1]),
                                      float(sole_f[1]), p.gravity)
-        self._lateral_ref = _Lateral(lateral, self._stance.t.tolist(), lateral.tolist())
+        self._lateral_ref = _Lateral(lateral, self._stance)
         # the same as arrays, for the compiled sampling of the CoM reference
         self._stance_arrays = (np.ascontiguousarray(self._stance.t, dtype=float),
-                               self._stance.rows, np.ascontiguousarray(lateral, dtype=float))
+                               self._stance.rows, lateral)
         loop.sole_hold[side] = sole
         if run.steering:
             # the stance sole holds the yaw it landed with
@@ -1047,29 +1048,34 @@ def _apex_energy(params: SlipParams, speed: float, height: float) -> float:
 def _lateral_reference(stance: StanceReference, y0: float, vy0: float, y_sole: float,
                        gravity: float) -> np.ndarray:
     """``[y, vy, ay]`` per template sample: ``y'' = (z'' + g)(y - y_sole) / z`` (semi-
-    implicit Euler on the template's time grid)."""
-    t = stance.t.tolist()
-    n = len(t)
-    out = []
-    y, vy = y0, vy0
-    for i, (z, az) in enumerate(zip(stance.position[:, 2].tolist(),
-                                    stance.acceleration[:, 2].tolist(), strict=True)):
-        ay = (az + gravity) * (y - y_sole) / max(z, 0.1)
-        out.append((y, vy, ay))
-        if i + 1 < n:
-            h = t[i + 1] - t[i]
-            vy += ay * h
-            y += vy * h
-    return np.array(out, dtype=float).reshape(n, 3)
+    implicit Euler on the template's time grid, ``ay = (az + g) (y - y_sole) / max(z,
+    0.1)``, then ``vy += ay h``, ``y += vy h``; compiled in ``controllers/_wbc.c``, the
+    float expressions of that loop)."""
+    if not len(stance.position) == len(stance.acceleration) == len(stance.t):
+        raise ValueError("the stance reference's times, positions and accelerations must "
+                         "have one row each")
+    return _wbc.lateral_reference(
+        np.ascontiguousarray(stance.t, dtype=float),
+        np.ascontiguousarray(stance.position[:, 2], dtype=float),
+        np.ascontiguousarray(stance.acceleration[:, 2], dtype=float),
+        float(y0), float(vy0), float(y_sole), float(gravity))
 
 
-class _Lateral(NamedTuple):
+class _Lateral:
     """A :func:`_lateral_reference` (``values``, ``(n, 3)``) with the template's times and
-    its rows as floats, for :func:`_sample_lateral`."""
+    its rows as floats (made at their first use), for :func:`_sample_lateral`."""
 
-    values: np.ndarray
-    times: list[float]
-    rows: list[list[float]]
+    def __init__(self, values: np.ndarray, stance: StanceReference) -> None:
+        self.values = values
+        self._stance = stance
+
+    @functools.cached_property
+    def times(self) -> list[float]:
+        return self._stance.t.tolist()
+
+    @functools.cached_property
+    def rows(self) -> list[list[float]]:
+        return self.values.tolist()
 
 
 def _sample_lateral(lateral: _Lateral, stance: StanceReference,

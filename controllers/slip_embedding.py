@@ -270,9 +270,10 @@ class StanceReference:
         return cls(ts, states[:, :3], states[:, 3:], acc, foot, lifted_off, params.gravity,
                    float(length))
 
-    @property
+    @functools.cached_property
     def duration(self) -> float:
-        """Stance time of the template [s]."""
+        """Stance time of the template [s] (read once: the arrays are not changed after the
+        reference is made)."""
         return float(self.t[-1])
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
