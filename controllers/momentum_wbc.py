@@ -71,6 +71,9 @@ if TYPE_CHECKING:
 __all__ = ["MomentumGains", "MomentumWbc", "MomentumWbcResult"]
 
 _EYE3 = np.eye(3)
+#: the zero velocity and acceleration of a target set without them (read-only: shared)
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 
 
 @dataclass(frozen=True)
@@ -355,8 +358,8 @@ class MomentumWbc:
         :meth:`set_foot_rotation` (0 unless set)."""
         self.foot_target[side] = (
             np.ascontiguousarray(position, float),
-            np.zeros(3) if velocity is None else np.ascontiguousarray(velocity, float),
-            np.zeros(3) if acceleration is None else np.ascontiguousarray(acceleration, float),
+            _ZERO3 if velocity is None else np.ascontiguousarray(velocity, float),
+            _ZERO3 if acceleration is None else np.ascontiguousarray(acceleration, float),
         )
 
     def set_foot_rotation(self, side: str, rotation: np.ndarray) -> None:
@@ -369,8 +372,8 @@ class MomentumWbc:
         """CoM target [m, m/s, m/s^2] in the world frame."""
         self.com_target = (
             np.ascontiguousarray(position, float),
-            np.zeros(3) if velocity is None else np.ascontiguousarray(velocity, float),
-            np.zeros(3) if acceleration is None else np.ascontiguousarray(acceleration, float),
+            _ZERO3 if velocity is None else np.ascontiguousarray(velocity, float),
+            _ZERO3 if acceleration is None else np.ascontiguousarray(acceleration, float),
         )
 
     def set_com_active(self, active: bool) -> None:

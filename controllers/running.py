@@ -92,6 +92,7 @@ PUSH_DURATION = 0.1
 
 _SIGN = {"left": 1.0, "right": -1.0}
 _EYE3 = np.eye(3)
+_NAN3 = np.full(3, math.nan)  # a flight tick's CoM reference (copied for the log)
 _OTHER = {"left": "right", "right": "left"}
 #: a commanded angle this close [rad] to one of RunGait.angle_bounds is at it
 _BOUND_TOL = 1e-6  # float32 action bounds round by up to 6e-8 rad
@@ -733,7 +734,7 @@ class RunGait(Gait):
             since = 0.0
 
         if self.flight:
-            ref = np.array([math.nan, math.nan, math.nan])
+            ref = _NAN3.copy()
             wbc.set_com_target(com)
         else:
             # within the template's times in C (controllers/_wbc.c), the same values as
