@@ -10,8 +10,8 @@ from setuptools import Extension, setup
 # about a tenth of a numba dispatch (benchmarks/bench_mlp.py). -ffp-contract=off: every
 # sum and product is rounded as written, as in the numba kernels the tables match bit for
 # bit.
-# The momentum QP's row assembly (controllers/_wbc.c): the same flags, so each entry is
-# rounded as the numpy expressions it replaces.
+# The momentum QP's row assembly and the loop's per-tick passes (controllers/_wbc.c): the
+# same flags, so each entry is rounded as the numpy and Python expressions it replaces.
 setup(ext_modules=[
     Extension("slip_gym.agents._mlp", ["agents/_mlp.c"], include_dirs=[numpy.get_include()],
               extra_compile_args=["-O3", "-ffp-contract=off"]),

@@ -1,5 +1,6 @@
 /* The momentum-aware QP's rows (controllers/momentum_wbc.py, MomentumWbc.build), filled
- * in place from the tick's pinocchio quantities.
+ * in place from the tick's pinocchio quantities, and the closed loop's other per-tick
+ * passes (controllers/g1_loop.py, running.py, slip_embedding.py).
  *
  * assemble(eq_A, eq_b, ineq_A, ineq_b, tau_A, tau_b, S, sb,
  *          M, h, J_l, J_r, bias_l, bias_r, T_l, T_r, v_l, v_r, e_l, e_r,
@@ -47,10 +48,13 @@
  * Python's float expressions and numpy's comparisons and divisions without its temporary
  * arrays (see below).
  *
- * Each entry is computed with the operations, and in the order, of the numpy
+ * Each entry is computed with the operations, and in the order, of the numpy or Python
  * expressions it replaces (one rounding per operation; compiled with
- * -ffp-contract=off, so no product is fused into a sum): the rows equal the ones
- * numpy builds bit for bit. The matrix-vector products stay in numpy.
+ * -ffp-contract=off, so no product is fused into a sum; Python's float powers through
+ * libm's pow): the values equal the ones before bit for bit. The matrix-vector products
+ * stay numpy's: computed in Python, or here by numpy's own PyArray_MatrixProduct2 (what
+ * ndarray.dot calls) on the same views of the same operands, so the BLAS call is the
+ * same (tests/test_wbc_compiled_tick.py checks each pass against the Python).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -983,7 +987,8 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_wbc",
-    "The momentum-aware QP's row assembly (controllers/_wbc.c).", -1, methods,
+    "The momentum-aware QP's row assembly and the closed loop's per-tick passes "
+    "(controllers/_wbc.c).", -1, methods,
 };
 
 PyMODINIT_FUNC PyInit__wbc(void) {
