@@ -336,6 +336,8 @@ class RunGait(Gait):
         self._swing: dict[str, SwingTrajectory] = {}
         self._swing_t0 = {s: 0.0 for s in g1.SIDES}
         self._lateral_ref: _Lateral | None = None
+        #: the stance's times, template rows and lateral rows (made at each touchdown)
+        self._stance_arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._t_event = 0.0
         self._stance: StanceReference | None = None
         #: steering: the commanded leg azimuth [rad], and the heading change [rad] added
@@ -1049,9 +1051,9 @@ def _apex_energy(params: SlipParams, speed: float, height: float) -> float:
 def _lateral_reference(stance: StanceReference, y0: float, vy0: float, y_sole: float,
                        gravity: float) -> np.ndarray:
     """``[y, vy, ay]`` per template sample: ``y'' = (z'' + g)(y - y_sole) / z`` (semi-
-    implicit Euler on the template's time grid, ``ay = (az + g) (y - y_sole) / max(z,
-    0.1)``, then ``vy += ay h``, ``y += vy h``; compiled in ``controllers/_wbc.c``, the
-    float expressions of that loop)."""
+    implicit Euler on the template's time grid: ``ay = (az + g) (y - y_sole) /
+    max(z, 0.1)``, then ``vy += ay h``, ``y += vy h``; compiled in ``controllers/_wbc.c``,
+    those float expressions in that order)."""
     if not len(stance.position) == len(stance.acceleration) == len(stance.t):
         raise ValueError("the stance reference's times, positions and accelerations must "
                          "have one row each")
