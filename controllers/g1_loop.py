@@ -64,6 +64,7 @@ __all__ = [
     "HumanoidConfig",
     "HumanoidFile",
     "Posture",
+    "RobotSettings",
     "RunLog",
     "Sensed",
     "StandGait",
@@ -139,6 +140,16 @@ class FallSettings:
 
 
 @dataclass(frozen=True)
+class RobotSettings:
+    """The ``robot`` section: what the G1's models carry beyond the URDF.
+    ``rotor_inertia``: each joint's reflected rotor inertia
+    (:func:`~slip_gym.robots.g1.rotor_inertias`) in MuJoCo's model and in the
+    whole-body QP's (off: the URDF's links alone, as HumanoidRun-v0 to -v2 have it)."""
+
+    rotor_inertia: bool = False
+
+
+@dataclass(frozen=True)
 class HumanoidConfig:
     slip: SlipParams
     bend: float
@@ -153,6 +164,8 @@ class HumanoidConfig:
     #: the SLIP set :attr:`slip` is read from (a name in ``configs/slip/`` or a YAML path);
     #: None where the config gives the parameters themselves
     slip_set: str | None = None
+    #: the robot models' settings (YAML section ``robot``)
+    robot: RobotSettings = field(default_factory=RobotSettings)
 
 
 @dataclass(frozen=True)
@@ -180,6 +193,7 @@ class HumanoidFile:
     hop: HopSettings = field(default_factory=HopSettings)
     stand: StandSettings = field(default_factory=StandSettings)
     fall: FallSettings = field(default_factory=FallSettings)
+    robot: RobotSettings = field(default_factory=RobotSettings)
 
     def humanoid(self, path: str | Path) -> HumanoidConfig:
         """The :class:`HumanoidConfig` of the file at ``path`` (named in errors; a
@@ -202,7 +216,7 @@ class HumanoidFile:
                 raise ValueError(f"{path}: slip_set {self.slip_set!r}: {err}") from None
         return HumanoidConfig(slip=params, bend=self.posture.bend, gains=self.wbc,
                               hop=self.hop, stand=self.stand, momentum=self.momentum_wbc,
-                              fall=self.fall, slip_set=slip_set)
+                              fall=self.fall, slip_set=slip_set, robot=self.robot)
 
 
 def load_humanoid_config(path: str | Path | None = None) -> HumanoidConfig:
@@ -532,8 +546,8 @@ class G1Loop:
         self.config = config
         #: builds :attr:`wbc` on the robot (a :data:`Controller`)
         self.controller = controller
-        self.model = g1.make_mujoco_model()
-        self.robot = g1.make_placo_robot()
+        self.model = g1.make_mujoco_model(rotor_inertia=config.robot.rotor_inertia)
+        self.robot = g1.make_placo_robot(rotor_inertia=config.robot.rotor_inertia)
         #: the robot's state as built (``q``, ``qd``, ``qdd``), restored by :meth:`restart`
         self._built_state = tuple(np.array(x, copy=True) for x in (
             self.robot.state.q, self.robot.state.qd, self.robot.state.qdd))

@@ -182,3 +182,49 @@ def test_foot_normal_forces_by_geom_sides_are_the_contacts_sums(models):
     assert g1.foot_normal_forces(model, data, geom_side=geom_side) == expected
     assert g1.foot_normal_forces(model, data, foot_body) == expected
     assert g1.foot_normal_forces(model, data) == expected
+
+
+def test_rotor_inertias_cover_every_joint_and_default_off(models):
+    model, robot, _ = models
+    inertias = g1.rotor_inertias()
+    assert set(inertias) == set(g1.JOINT_NAMES)
+    assert all(0.003 < value < 0.03 for value in inertias.values())
+    assert inertias["left_knee_joint"] == inertias["right_hip_roll_joint"] == 0.025101925
+    assert inertias["right_ankle_roll_joint"] == 0.00721945
+    # without the option neither model has any (the URDF's joints move their links only)
+    assert not np.any(model.dof_armature)
+    assert not np.any(np.asarray(robot.model.armature))
+
+
+def test_rotor_inertia_is_the_same_in_both_mass_matrices(models):
+    """With rotor_inertia, each joint's diagonal entry of the mass matrix grows by its
+    rotor inertia in MuJoCo (mj_fullM) and in pinocchio (Placo's mass_matrix) alike, and
+    the joint block of the two matrices stays equal at random states."""
+    _, _, index = models
+    model = g1.make_mujoco_model(rotor_inertia=True)
+    robot = g1.make_placo_robot(rotor_inertia=True)
+    plain = g1.make_placo_robot()
+    inertias = g1.rotor_inertias()
+    for name in g1.JOINT_NAMES:
+        assert model.dof_armature[model.joint(name).dofadr[0]] == inertias[name]
+        assert np.asarray(robot.model.armature)[robot.get_joint_v_offset(name)] == inertias[name]
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(11)
+    mj_dofs = [model.joint(name).dofadr[0] for name in g1.JOINT_NAMES]
+    pin_dofs = [robot.get_joint_v_offset(name) for name in g1.JOINT_NAMES]
+    added = np.array([inertias[name] for name in g1.JOINT_NAMES])
+    for _ in range(3):
+        qpos, qvel = _random_state(model, rng)
+        data.qpos[:], data.qvel[:] = qpos, qvel
+        mujoco.mj_forward(model, data)
+        M_mj = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, M_mj)
+        q, qd = g1.mujoco_to_placo_state(qpos, qvel, index, model.nq, model.nv)
+        for r in (robot, plain):
+            r.state.q, r.state.qd = q, qd
+            r.update_kinematics()
+        M = robot.mass_matrix()
+        np.testing.assert_allclose(M[np.ix_(pin_dofs, pin_dofs)],
+                                   M_mj[np.ix_(mj_dofs, mj_dofs)], atol=1e-9)
+        np.testing.assert_allclose(np.diag(M - plain.mass_matrix())[pin_dofs], added,
+                                   atol=1e-12)

@@ -63,6 +63,7 @@ __all__ = [
     "mujoco_to_placo_state",
     "pelvis_tilt",
     "placo_to_mujoco_state",
+    "rotor_inertias",
     "share_dir",
     "urdf_path",
     "velocity_limits",
@@ -155,8 +156,37 @@ def _urdf_text() -> str:
     return urdf_path().read_text(encoding="utf-8")
 
 
-def make_placo_robot() -> placo.RobotWrapper:
-    """A fresh Placo ``RobotWrapper`` of the G1 with the sole frames added.
+#: Each motor's rotor inertia reflected through its gearbox [kg m^2], by joint family:
+#: the ``armature`` of the joints in Unitree's own MuJoCo description of the G1 (29 DoF,
+#: as MuJoCo Menagerie ships it). The URDF has none: its joints move only their links.
+_ROTOR_INERTIA = {
+    "hip_pitch": 0.01017752004, "hip_yaw": 0.01017752004, "waist_yaw": 0.01017752004,
+    "hip_roll": 0.025101925, "knee": 0.025101925,
+    "ankle_pitch": 0.00721945, "ankle_roll": 0.00721945,
+    "waist_pitch": 0.00721945, "waist_roll": 0.00721945,
+    "shoulder_pitch": 0.003609725, "shoulder_roll": 0.003609725,
+    "shoulder_yaw": 0.003609725, "elbow": 0.003609725, "wrist_roll": 0.003609725,
+    "wrist_pitch": 0.00425, "wrist_yaw": 0.00425,
+}
+
+
+def rotor_inertias() -> dict[str, float]:
+    """Each joint's reflected rotor inertia [kg m^2] per joint name (:data:`JOINT_NAMES`),
+    added to the joint's diagonal of the mass matrix by :func:`make_mujoco_model` and
+    :func:`make_placo_robot` with ``rotor_inertia=True``. At an impact it is what keeps a
+    light link (the foot about its ankle roll: 0.0017 kg m^2 about its own centre,
+    against 0.0072 of rotor) from being spun up by the sole's first contact."""
+    inertias = {}
+    for name in JOINT_NAMES:
+        family = name.removeprefix("left_").removeprefix("right_").removesuffix("_joint")
+        inertias[name] = _ROTOR_INERTIA[family]
+    return inertias
+
+
+def make_placo_robot(rotor_inertia: bool = False) -> placo.RobotWrapper:
+    """A fresh Placo ``RobotWrapper`` of the G1 with the sole frames added; with
+    ``rotor_inertia`` its pinocchio model's ``armature`` is :func:`rotor_inertias`
+    (pinocchio's mass matrix, and so the whole-body QP's dynamics, count it).
 
     Collision meshes are ignored (contacts are modelled by the controller). Takes about
     2 s (mesh loading by pinocchio).
@@ -166,6 +196,12 @@ def make_placo_robot() -> placo.RobotWrapper:
     os.environ["ROS_PACKAGE_PATH"] = str(share_dir())
     text = _urdf_text().replace("</robot>", _sole_links_xml() + "</robot>")
     robot = placo.RobotWrapper(str(urdf_path().parent), placo.Flags.ignore_collisions, text)
+    if rotor_inertia:
+        model = robot.model
+        armature = np.array(model.armature, dtype=float)
+        for name, inertia in rotor_inertias().items():
+            armature[model.joints[model.getJointId(name)].idx_v] = inertia
+        model.armature = armature
     return robot
 
 
@@ -186,12 +222,15 @@ class ContactSettings:
     iterations: int = 50
 
 
-def make_mujoco_model(settings: ContactSettings | None = None) -> mujoco.MjModel:
+def make_mujoco_model(settings: ContactSettings | None = None,
+                      rotor_inertia: bool = False) -> mujoco.MjModel:
     """Compile the G1 for MuJoCo from the same URDF, with floor, free joint and motors.
 
     One ``motor`` actuator per joint (named after the joint), control range
     ``[-effort, effort]`` [N m] from the URDF, ``ctrllimited`` on, so MuJoCo clips any
     command beyond the URDF limit. Sites ``left_sole``/``right_sole`` mark the sole frames.
+    With ``rotor_inertia`` every joint's ``armature`` is :func:`rotor_inertias` (the
+    URDF's joints have none).
     """
     import mujoco
 
@@ -243,9 +282,12 @@ def make_mujoco_model(settings: ContactSettings | None = None) -> mujoco.MjModel
         solimp=[*settings.solimp, 0.5, 2.0],
     )
     spec.worldbody.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1])
+    inertias = rotor_inertias() if rotor_inertia else {}
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
             continue
+        if rotor_inertia:
+            joint.armature = inertias[joint.name]
         act = spec.add_actuator(name=joint.name, target=joint.name)
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
         act.set_to_motor()
