@@ -63,12 +63,16 @@ def test_v3_settings_are_v2s_but_for_the_fast_running_ones():
     assert run_changed == {
         "swing_height", "trunk_pitch_per_speed_deg", "trailing_speed_ratio",
         "touchdown_velocity_ratio", "moving_start", "trailing_end_speed_ratio",
-        "touchdown_at_low_apex", "acceleration_energy_ratio", *(f"feedforward_{k}" for k in
-                                   ("speeds", "energy", "angle_deg", "touchdown_deg"))}
+        "touchdown_at_low_apex", "acceleration_energy_ratio", "touchdown_angle_gain",
+        *(f"feedforward_{k}" for k in ("speeds", "energy", "angle_deg", "touchdown_deg"))}
     gains_changed = {f.name for f in dataclasses.fields(v2.humanoid.momentum)
                      if getattr(v2.humanoid.momentum, f.name)
                      != getattr(v3.humanoid.momentum, f.name)}
     assert gains_changed == {"waist_weight", "flight_trunk_weight"}
+    # the motors' rotor inertia in v3's models only (v0-v2: the URDF's links alone)
+    assert v3.humanoid.robot.rotor_inertia and not v2.humanoid.robot.rotor_inertia
+    for name in ("g1_run.yaml", "g1_run_v1.yaml"):
+        assert not load_run_config(CONFIG_DIR / "humanoid" / name).humanoid.robot.rotor_inertia
     # v2's run settings leave the new ones at their defaults: the same behaviour
     defaults = RunSettings()
     for name in ("moving_start", "trailing_end_speed_ratio", "touchdown_at_low_apex",
@@ -146,3 +150,26 @@ def test_an_accelerating_stance_asks_a_share_of_the_energy_it_gains():
             assert gait.stance_energy(params) == pytest.approx(asked + extra, rel=1e-12)
     with pytest.raises(ValueError, match="acceleration_energy_ratio"):
         RunSettings(acceleration_energy_ratio=-0.1)
+
+
+def test_the_robot_section_is_read_strictly(tmp_path):
+    text = (CONFIG_DIR / "humanoid" / "g1_run_v3.yaml").read_text(encoding="utf-8")
+    for bad, named in (("rotor_inertia: maybe", "rotor_inertia"),
+                       ("rotor_inertias: true", "rotor_inertias")):
+        path = tmp_path / "bad.yaml"
+        path.write_text(text.replace("rotor_inertia: true", bad), encoding="utf-8")
+        with pytest.raises(ValueError, match=named):
+            load_run_config(path)
+
+
+def test_a_v3_loop_carries_the_rotor_inertia_in_both_models():
+    from slip_gym.controllers.g1_loop import G1Loop
+    from slip_gym.robots import g1
+
+    config = load_run_config(CONFIG_DIR / "humanoid" / "g1_run_v3.yaml").humanoid
+    loop = G1Loop(config, "stand")
+    inertias = g1.rotor_inertias()
+    for name in g1.JOINT_NAMES:
+        assert loop.model.dof_armature[loop.model.joint(name).dofadr[0]] == inertias[name]
+        v = loop.robot.get_joint_v_offset(name)
+        assert np.asarray(loop.robot.model.armature)[v] == inertias[name]

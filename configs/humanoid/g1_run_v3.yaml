@@ -17,6 +17,14 @@ slip_set: g1_v3
 posture:
   bend: 0.33
 
+# v3: the motors' rotor inertia in both models (v2: none, the URDF's links alone). Without
+# it the first contact of a sole spins the light foot about its ankle: at steady 2.6 m/s
+# the ankle rolls reached 3.0 times their URDF velocity limit on 10-13 impact ticks (the
+# ankle pitches 1.2 times); with it no joint exceeds its limit (the knees peak at 0.96).
+# In MuJoCo's model alone, not the QP's, the run fell within 12 strides.
+robot:
+  rotor_inertia: true
+
 momentum_wbc:
   # Task gains [1/s^2] and weights [-]; the CoM (linear momentum) weighs most.
   com_kp: 900.0
@@ -84,8 +92,9 @@ run:
   # The template's foot is the ankle's point on the floor, 3.5 cm behind the sole centre
   # (the ankle pitch, 35 N m, cannot hold a pivot at the sole centre at peak force) [m].
   pivot_offset: -0.035
-  # Stride-to-stride feedback [-]: the swing sole is placed ahead by half the measured
-  # touchdown angle error (the sole lags its target at speed); the stance asks a fifth of
+  # Stride-to-stride feedback [-]: the swing sole is placed ahead by a share of the
+  # measured touchdown angle error (v2: half; the sole lags its target at speed; v3:
+  # none, below); the stance asks a fifth of
   # the energy the last apex missed on top of E' (at most energy_feedback_max J); the
   # angle moves by 0.3 of the next apex speed's miss against the energy template's,
   # averaged over the last two strides (at speed the left and right stances miss by
@@ -93,7 +102,13 @@ run:
   # 0.043 m/s, and 0.1 is still learning 1.2 m/s's angle after 20 strides). (The
   # feed-forward below does most of their work; larger gains pass on more of one
   # stride's scatter to the next.)
-  touchdown_angle_gain: 0.5
+  # v3: 0 (v2: 0.5): the touchdown angle's miss is left to the feed-forward below. The
+  # miss of a stride that accelerates from a short flight (late, 5-6 deg steep) placed
+  # the next sole ahead by half of it, and that stride, after a long flight, landed early
+  # and flat, lost 0.2-0.3 m/s and rose 4-5 cm: the schedule 1.0 -> 2.6 -> 1.2 -> 2.2 m/s
+  # settled its changes in 5-8 / 6-7 / 5-6 strides with 0.5, in 5 / 5 / 3-5 with 0
+  # (default episodes, seeds 500-519: 1 fall in 20 with 0.5, none with 0).
+  touchdown_angle_gain: 0.0
   energy_feedback_gain: 0.2
   energy_feedback_max: 10.0
   template_feedback_gain: 0.3
@@ -102,18 +117,23 @@ run:
   # change does not wait for them to learn the new speed's values): the stance energy
   # [J] at the speed the stride's asked energy gives, the template and touchdown angles
   # [deg] at the flight speed; linear in between. v3: the mean correction at each speed
-  # measured on this config with its own feedback gains (its earlier table applied):
+  # measured on this config (rotor inertia, the lean of 3 deg per m/s) with its feedback
+  # gains and the touchdown angle feedback at 0.5 (its earlier table applied), a
+  # quadratic in the speed; the touchdown column is what that feedback settled to:
   #   python tools/calibrate_run_feedforward.py --run-config configs/humanoid/g1_run_v3.yaml \
   #     --speeds 0.5 0.7 0.9 1.1 1.3 1.5 1.7 1.9 2.1 2.3 2.45 2.6 --energy-gain 0.2 \
   #     --template-gain 0.3 --template-strides 2 --energy-max 10 --workers 2
   feedforward_speeds: [0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.9, 2.1, 2.3, 2.45, 2.6]                 # m/s
-  feedforward_energy: [5.683, 8.132, 10.912, 13.576, 14.986, 16.041, 16.912, 17.598, 15.475, 12.322, 10.778, 10.61]    # J
-  feedforward_angle_deg: [2.47, 2.823, 3.285, 3.527, 3.356, 3.159, 3.079, 3.161, 2.634, 1.876, 1.775, 2.483]    # deg
-  feedforward_touchdown_deg: [-0.483, -0.539, -0.616, -0.702, -0.823, -0.928, -1.116, -1.404, -1.556, -1.511, -1.653, -2.343]  # deg
-  # The pelvis leans forward by 4 deg per m/s (9.8 deg at 2.45 m/s), as runners do.
-  # v3: 4 (v2: 5.33, whose 13 deg at 2.45 m/s tilted the trunk over in 19 strides of a
-  # steady 2.45 m/s run; 4: 25 of 25; 6.5: 3).
-  trunk_pitch_per_speed_deg: 4.0
+  feedforward_energy: [4.884, 8.311, 11.179, 13.488, 15.239, 16.431, 17.064, 17.138, 16.654, 15.611, 14.462, 12.999]    # J
+  feedforward_angle_deg: [2.755, 2.989, 3.163, 3.277, 3.33, 3.323, 3.256, 3.128, 2.94, 2.692, 2.466, 2.206]    # deg
+  feedforward_touchdown_deg: [-0.518, -0.543, -0.593, -0.667, -0.765, -0.888, -1.035, -1.206, -1.402, -1.623, -1.804, -1.999]  # deg
+  # The pelvis leans forward by 3 deg per m/s (7.8 deg at 2.6 m/s), as runners do.
+  # v3: 3 (v2: 5.33, whose 13 deg at 2.45 m/s tilted the trunk over in 19 strides of a
+  # steady 2.45 m/s run; 4: 25 of 25; 6.5: 3). With the rotor inertia, default episodes
+  # over 0.5-2.6 m/s (seeds 500-519) fell 4 times in 20 with 4, once with 3 (with the
+  # earlier feed-forward table and with the one below); at 4 the strides after a fast
+  # speed change pitched the pelvis by 20-25 deg.
+  trunk_pitch_per_speed_deg: 3.0
   # v3: 0.7 (v2: 0): the lifted trailing sole moves forward at 0.7 of the CoM's speed, so
   # the swing spreads over the flight instead of leaving the whole way to the other
   # leg's short stance (the ramp from 1.0 m/s at 0.3 m/s a stride: top 1.86 m/s with 0,
