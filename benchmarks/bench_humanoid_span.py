@@ -19,17 +19,19 @@ process spent stepping it.
    the rest of the hold (``n`` strides: from the ``n``-th stride of the hold on; "not
    settled" otherwise), the mean relative error over those settled strides, the apex
    height range against ``h*``, the template-to-robot gap ``next_apex_speed -
-   slip_prediction`` (median of its absolute value), the peak torque ratio, QP failures,
+   slip_prediction`` (median of its absolute value), the peak torque ratio, the peak
+   joint speed ratio (``qd/lim``: the largest ``|qd|`` over the URDF velocity limit of
+   any joint on any tick; the JSON also has the ticks beyond a limit), QP failures,
    joint-limit fallbacks and the RTF.
 2. **Steady running**: ``--steady-strides`` strides at each of ``--steady-speeds`` (start
    at ``v``, target ``v``) with deadbeat_energy: strides before a fall, the mean error
    after two settling strides, the apex height range and its largest deviation from
-   ``h*``.
+   ``h*``, the shortest flight and the peak joint speed ratio.
 3. **Default episodes**: ``reset(seed=s)`` without options, ``--seeds`` x ``--strides``,
    for each of ``--agents``: falls, strides run, the mean error over strides at least two
    strides after a target change, the shortest flight, strides with under 40 ms of
    flight, the median |pitch CAM| at lift-off, the median |gap|, the peak torque ratio,
-   QP failures, fallbacks and the RTF.
+   the peak joint speed ratio, QP failures, fallbacks and the RTF.
 4. **Plot** (``--plot PATH.png``): over the schedule, per stride, the robot's next apex
    speed, the template's prediction and the target (top) and the gap (bottom), one line
    per agent.
@@ -113,6 +115,7 @@ from slip_gym.compare.humanoid_figures import (
     SETTLE_WITHIN,
     apex_heights,
     default_summary,
+    joint_speed_use,
     merge_torque_use,
     ramp_strides,
     running_top,
@@ -245,6 +248,7 @@ def episode(job: dict) -> dict:
     runner = env.unwrapped.runner
     torques = torque_use(np.asarray(runner.log.tau), np.asarray(runner.log.mode) == 1,
                          np.asarray(runner.limits))
+    speeds = joint_speed_use(np.asarray(runner.log.qd))
     sim = float(runner.t)
     env.close()
     ok = [i["status"] == "ok" for i in infos]
@@ -265,7 +269,7 @@ def episode(job: dict) -> dict:
         "joint_limit_fallbacks": int(sum(i["joint_limit_fallbacks"] for i in infos)),
         "peak_torque_ratio": float(max((i["peak_torque_ratio"] for i in infos), default=0)),
         "sim_time": sim, "cpu_time": cpu, "rtf_cpu": sim / cpu if cpu > 0 else math.nan,
-        "torques": torques,
+        "torques": torques, **speeds,
     }
 
 
@@ -316,13 +320,14 @@ def print_schedule(table: dict[str, dict], schedule: list[float], hold: int,
     print(f"\n1. {env_id}, schedule {path} m/s, {hold} strides each, reset(seed=0, "
           f"apex_speed {schedule[0]:.2f}); apex height h* = {h_star:.3f} m")
     print(f"{'agent':<21}{'falls':>6}{'strides':>8}{'fl min':>8}{'err %':>7}"
-          f"{'apex z [m]':>13}{'|gap|':>7}{'tau/lim':>8}{'QPfail':>7}{'JLfb':>6}{'RTF':>6}"
-          "  end")
+          f"{'apex z [m]':>13}{'|gap|':>7}{'tau/lim':>8}{'qd/lim':>7}{'QPfail':>7}{'JLfb':>6}"
+          f"{'RTF':>6}  end")
     for a, s in table.items():
         print(f"{a:<21}{s['falls']:>6}{s['strides']:>8}{s['flight_min_s'] * 1e3:>6.0f}ms"
               f"{s['settled_error_mean_pct']:>7.1f}"
               f"{fmt_range(s['apex_height_min'], s['apex_height_max']):>13}"
-              f"{s['gap_median']:>7.3f}{s['peak_torque_ratio']:>8.2f}{s['qp_failures']:>7}"
+              f"{s['gap_median']:>7.3f}{s['peak_torque_ratio']:>8.2f}"
+              f"{s['peak_speed_ratio']:>7.2f}{s['qp_failures']:>7}"
               f"{s['joint_limit_fallbacks']:>6}{s['rtf_cpu']:>6.2f}  {s['status']}")
     print(f"strides until within {100 * SETTLE_TOL:.0f} % for the rest of the hold "
           "(mean error over those strides):")
@@ -353,11 +358,13 @@ def print_variants(table: dict[str, dict], starts: list[float], leads: list[int]
 def print_steady(rows: list[dict], strides: int) -> None:
     print(f"\n2. steady running, deadbeat_energy, {strides} strides from an apex at v "
           "toward the target v")
-    print(f"{'v m/s':>6}{'strides':>8}{'err %':>7}{'apex z [m]':>13}{'|z-h*|':>8}  end")
+    print(f"{'v m/s':>6}{'strides':>8}{'err %':>7}{'apex z [m]':>13}{'|z-h*|':>8}"
+          f"{'fl min':>8}{'qd/lim':>7}  end")
     for r in rows:
         print(f"{r['speed']:>6.2f}{r['strides']:>8}{r['error_mean_pct']:>7.1f}"
               f"{fmt_range(r['apex_height_min'], r['apex_height_max']):>13}"
-              f"{r['apex_height_dev_max']:>8.3f}  {r['status']}")
+              f"{r['apex_height_dev_max']:>8.3f}{r['flight_min_s'] * 1e3:>6.0f}ms"
+              f"{r['peak_speed_ratio']:>7.2f}  {r['status']}")
 
 
 def print_default(table: dict[str, dict], seeds: range, strides: int,
@@ -365,13 +372,14 @@ def print_default(table: dict[str, dict], seeds: range, strides: int,
     print(f"\n3. {env_id}, default reset(seed=s), seeds {seeds.start}-{seeds.stop - 1}, "
           f"{strides} strides")
     print(f"{'agent':<21}{'falls':>7}{'strides':>8}{'err %':>7}{'fl min':>8}{'<40ms':>6}"
-          f"{'|Ly| lo':>8}{'|gap|':>7}{'tau/lim':>8}{'QPfail':>7}{'JLfb':>6}{'RTF':>6}"
-          "  fall statuses")
+          f"{'|Ly| lo':>8}{'|gap|':>7}{'tau/lim':>8}{'qd/lim':>7}{'QPfail':>7}{'JLfb':>6}"
+          f"{'RTF':>6}  fall statuses")
     for a, s in table.items():
         print(f"{a:<21}{s['falls']:>4}/{s['episodes']:<3}{s['strides']:>7}"
               f"{s['error_mean_pct']:>7.1f}{s['flight_min_s'] * 1e3:>6.0f}ms"
               f"{s['flights_under_40ms']:>6}{s['cam_pitch_liftoff_median']:>8.2f}"
-              f"{s['gap_median']:>7.3f}{s['peak_torque_ratio']:>8.2f}{s['qp_failures']:>7}"
+              f"{s['gap_median']:>7.3f}{s['peak_torque_ratio']:>8.2f}"
+              f"{s['peak_speed_ratio']:>7.2f}{s['qp_failures']:>7}"
               f"{s['joint_limit_fallbacks']:>6}{s['rtf_cpu']:>6.2f}  "
               f"{', '.join(s['end_statuses'])}")
 
@@ -464,6 +472,10 @@ def measure_span(args: argparse.Namespace) -> dict:
             "speed": v, "strides": res["strides"], "of": args.steady_strides,
             "status": res["status"],
             "error_mean_pct": 100 * float(np.mean(errs)) if errs else math.nan,
+            "flight_min_s": min(res["flights"], default=math.nan),
+            "peak_speed_ratio": res["peak_speed_ratio"],
+            "peak_speed_joint": res["peak_speed_joint"],
+            "speed_over_ticks": res["speed_over_ticks"],
             **apex_heights([res], h_star)})
     if out["steady"]:
         print_steady(out["steady"], args.steady_strides)

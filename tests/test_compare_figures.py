@@ -76,6 +76,30 @@ def test_torque_use_per_joint_group():
     assert both["groups"]["knee"] == {"peak_ratio": 1.0, "at_limit_ticks": 2}
 
 
+def test_joint_speed_use_against_the_urdf_velocity_limits():
+    from slip_gym.robots import g1
+
+    names = list(g1.JOINT_NAMES)
+    limits = g1.velocity_limits()
+    qd = np.zeros((3, len(names)))
+    knee, ankle = names.index("left_knee_joint"), names.index("right_ankle_roll_joint")
+    qd[0, knee] = -0.5 * limits["left_knee_joint"]
+    qd[1, ankle] = 1.25 * limits["right_ankle_roll_joint"]  # beyond: one tick
+    qd[2, knee] = 1.0 * limits["left_knee_joint"]  # at the limit: not beyond
+    use = figures.joint_speed_use(qd)
+    assert use == {"peak_speed_ratio": 1.25, "peak_speed_joint": "right_ankle_roll_joint",
+                   "speed_over_ticks": 1}
+    assert figures.joint_speed_use(np.zeros((0, len(names))))["speed_over_ticks"] == 0
+    base = {"settled_errors": [], "flights": [0.1], "cam_liftoff": [[0.0, 0.0, 0.0]],
+            "fell": False, "strides": 1, "qp_failures": 0, "joint_limit_fallbacks": 0,
+            "peak_torque_ratio": 0.5, "sim_time": 1.0, "cpu_time": 1.0, "status": "ok"}
+    summary = figures.episodes_summary([{**base, **use}, {**base, "peak_speed_ratio": 0.4,
+                                                          "speed_over_ticks": 0}])
+    assert summary["peak_speed_ratio"] == 1.25 and summary["speed_over_ticks"] == 1
+    # results measured without joint speeds (the robustness benchmark's) give NaN and 0
+    assert math.isnan(figures.episodes_summary([base])["peak_speed_ratio"])
+
+
 def test_figures_are_strict_json(tmp_path):
     data = {"a": np.float64(math.nan), "b": [np.int64(3), (1.5, math.inf)], "c": tmp_path}
     assert json.loads(json.dumps(figures.strict_json(data))) == {

@@ -8,7 +8,10 @@ An episode result (one dict, as those benchmarks build it) holds ``rows`` (per s
 the last stride), ``settled_errors`` (the errors of the strides
 :func:`strides_after_change` keeps), ``flights`` [s], ``cam_liftoff`` (the centroidal
 angular momentum at each lift-off, [kg m^2/s]), ``qp_failures``,
-``joint_limit_fallbacks``, ``peak_torque_ratio``, ``sim_time`` and ``cpu_time`` [s].
+``joint_limit_fallbacks``, ``peak_torque_ratio``, ``sim_time`` and ``cpu_time`` [s];
+where the benchmark measures them, ``peak_speed_ratio`` (the largest ``|qd| / limit`` of a
+joint over the episode's ticks, the URDF's velocity limits) and ``speed_over_ticks``
+(the ticks with a joint beyond its velocity limit), :func:`joint_speed_use`.
 
 A hold of a schedule is settled as :func:`slip_gym.compare.metrics.settle` defines it,
 within :data:`SETTLE_TOL`: from the stride on whose every next apex speed to the end of
@@ -38,6 +41,7 @@ __all__ = [
     "gaps",
     "hold_bounds",
     "joint_groups",
+    "joint_speed_use",
     "median_abs",
     "merge_torque_use",
     "ramp_strides",
@@ -103,6 +107,21 @@ def torque_use(tau: np.ndarray, stance: np.ndarray, limits: np.ndarray) -> dict:
     }
 
 
+def joint_speed_use(qd: np.ndarray) -> dict:
+    """``peak_speed_ratio``, the largest ``|qd| / limit`` over the per-tick joint speeds
+    ``qd`` (ticks, joints in ``g1.JOINT_NAMES`` order) [rad/s] against the URDF's velocity
+    limits (``g1.velocity_limits()``), the joint it is at (``peak_speed_joint``) and
+    ``speed_over_ticks``, the ticks with any joint beyond its limit."""
+    limits = np.array([g1.velocity_limits()[n] for n in g1.JOINT_NAMES])
+    ratio = np.abs(np.asarray(qd, dtype=float).reshape(-1, len(limits))) / limits
+    if not len(ratio):
+        return {"peak_speed_ratio": 0.0, "peak_speed_joint": None, "speed_over_ticks": 0}
+    joint = int(ratio.max(axis=0).argmax())
+    return {"peak_speed_ratio": float(ratio[:, joint].max()),
+            "peak_speed_joint": g1.JOINT_NAMES[joint],
+            "speed_over_ticks": int((ratio > 1.0).any(axis=1).sum())}
+
+
 def merge_torque_use(uses: list[dict]) -> dict:
     """:func:`torque_use` over several episodes: peaks the largest, ticks summed."""
     def merged(key: str) -> dict:
@@ -118,8 +137,10 @@ def merge_torque_use(uses: list[dict]) -> dict:
 def episodes_summary(results: list[dict]) -> dict:
     """Falls, completed strides, the mean error of the ``settled_errors`` [%], the
     shortest flight [s], the median |pitch CAM| at lift-off, QP failures, joint-limit
-    fallbacks, the peak torque ratio, the real-time factor (simulated over CPU time) and
-    the statuses that ended the episodes that fell, over ``results``."""
+    fallbacks, the peak torque ratio, the peak joint speed ratio and the ticks beyond a
+    velocity limit (NaN and 0 where the results have none), the real-time factor
+    (simulated over CPU time) and the statuses that ended the episodes that fell, over
+    ``results``."""
     errors = [e for r in results for e in r["settled_errors"]]
     flights = [f for r in results for f in r["flights"]]
     cam = np.array([c for r in results for c in r["cam_liftoff"]]).reshape(-1, 3)
@@ -133,6 +154,9 @@ def episodes_summary(results: list[dict]) -> dict:
         "qp_failures": int(sum(r["qp_failures"] for r in results)),
         "joint_limit_fallbacks": int(sum(r["joint_limit_fallbacks"] for r in results)),
         "peak_torque_ratio": float(max(r["peak_torque_ratio"] for r in results)),
+        "peak_speed_ratio": float(max((r.get("peak_speed_ratio", math.nan) for r in results),
+                                      default=math.nan)),
+        "speed_over_ticks": int(sum(r.get("speed_over_ticks", 0) for r in results)),
         "rtf_cpu": float(sum(r["sim_time"] for r in results)
                          / max(sum(r["cpu_time"] for r in results), 1e-9)),
         "end_statuses": sorted({r["status"] for r in results if r["fell"]}),
@@ -195,6 +219,8 @@ def schedule_summary(res: dict, schedule: list[float], hold: int, h_star: float,
         "settled_error_mean_pct": 100 * float(np.mean(settled)) if settled else math.nan,
         **apex_heights([res], h_star), "gap_median": median_abs(gaps(rows)),
         "peak_torque_ratio": base["peak_torque_ratio"], "qp_failures": base["qp_failures"],
+        "peak_speed_ratio": base["peak_speed_ratio"],
+        "speed_over_ticks": base["speed_over_ticks"],
         "joint_limit_fallbacks": base["joint_limit_fallbacks"], "rtf_cpu": base["rtf_cpu"],
     }
 
