@@ -23,7 +23,9 @@ so they are not variables. Hard constraints:
   a sole that is not a contact has ``w = 0``;
 - a contact sole's acceleration ``J qdd + dJ qd = -kp e - kd v`` (it holds its pose);
 - joint-limit safety (optional): the velocity towards a limit after the tick stays
-  below ``sqrt(2 qdd_safe d)``, ``d`` the distance to that limit [rad].
+  below ``sqrt(2 qdd_safe d)``, ``d`` the distance to that limit [rad], and, with
+  ``velocity_limit_ratio`` ``r`` > 0, below ``r`` times the joint's URDF velocity limit
+  (``|qd + qdd dt| <= r v_max``).
 
 Soft tasks, each a weighted least-squares term ``w |A x + b|^2``, with accelerations
 ``a* = a_ref + kp (x_ref - x) + kd (v_ref - v)``, ``kd = 2 sqrt(kp)``:
@@ -118,6 +120,9 @@ class MomentumGains:
     moment_weight_z: float = 300.0
     qdd_safe: float = 100.0
     joint_limits: bool = True
+    #: with the joint limits, the speed after each tick is kept within this share of
+    #: the joint's URDF velocity limit (0: not limited)
+    velocity_limit_ratio: float = 0.0
     dt: float = 0.001
     #: a contact sole's yaw moment kept within what friction at its corners gives,
     #: ``|M_z| <= mu f_z r`` (``r`` the sole's half-diagonal; sole axes)
@@ -218,6 +223,8 @@ class _Layout:
         k1 = k0 + (2 * nj if joint_limits else 0)
         n_ineq = k1 + 2 * nj
         ineq_A, ineq_b = np.zeros((n_ineq, n)), np.zeros(n_ineq)
+        #: the joint-limit rows' b (upper bounds, then lower), or None
+        self.limit_b = ineq_b[k0:k1] if joint_limits else None
         if joint_limits:
             ineq_A[k0:k1] = wbc._limit_rows[:, :n]
         rows = wbc._soft_rows
@@ -314,6 +321,9 @@ class MomentumWbc:
         self._limit_rows = np.zeros((2 * nj, n))
         self._limit_rows[self._joint_rows, self._v_index] = -gains.dt
         self._limit_rows[nj + self._joint_rows, self._v_index] = gains.dt
+        #: the URDF's velocity limits [rad/s], and (gains, their speed caps or None)
+        self._velocity_limits = np.array([g1.velocity_limits()[n] for n in g1.JOINT_NAMES])
+        self._caps: tuple[MomentumGains | None, np.ndarray | None] = (None, None)
         # the most soft rows: torques, 2 soles (moments and force, or
         # swing pose), CoM, CAM, trunk, posture
         self._soft_rows = nj + 2 * 6 + 3 + 3 + 3 + nj
@@ -507,6 +517,12 @@ class MomentumWbc:
             self._sqrt_moment_w, self._v_index, self._q_index,
             contact["left"], contact["right"], joint_limits, params, self.limits)
         self._tau_map = (tau_A, tau_b)
+        if layout.limit_b is not None and (caps := self._speed_caps()) is not None:
+            # qd + dt qdd <= min(sqrt(2 qdd_safe d_up), cap), >= -min(sqrt(2 qdd_safe
+            # d_down), cap): the rows' b are up - qd and down + qd
+            b, nj, qdj = layout.limit_b, len(caps), qd[self._v_index]
+            np.minimum(b[:nj], caps - qdj, out=b[:nj])
+            np.minimum(b[nj:], caps + qdj, out=b[nj:])
 
         for e, A, b in layout.hard:
             if A is not None:
@@ -517,6 +533,15 @@ class MomentumWbc:
         if layout.yaw is not None:
             layout.yaw.A = self._yaw_friction_rows(layout, T_l, T_r)
         return layout.problem, layout.x
+
+    def _speed_caps(self) -> np.ndarray | None:
+        """``velocity_limit_ratio`` times the URDF's velocity limits [rad/s] per joint
+        (None where the ratio is 0), made again when the gains are replaced."""
+        g = self.gains
+        if self._caps[0] is not g:
+            ratio = g.velocity_limit_ratio
+            self._caps = (g, ratio * self._velocity_limits if ratio > 0.0 else None)
+        return self._caps[1]
 
     def _yaw_friction_rows(self, layout: Any, T_l: np.ndarray, T_r: np.ndarray) -> np.ndarray:
         """The rows ``A`` of ``A x >= 0``, ``mu r f_z -+ M_z >= 0`` per contact sole, in its

@@ -71,6 +71,28 @@ def test_torques_satisfy_the_floating_base_dynamics(stance_state, contacts, join
                                    atol=1e-6)
 
 
+@pytest.mark.parametrize("contacts", [("left", "right"), ()])
+def test_the_speed_after_the_tick_stays_within_the_velocity_limit_share(stance_state,
+                                                                         contacts):
+    """With velocity_limit_ratio r the QP keeps |qd + qdd dt| <= r v_max for every joint
+    (a knee moving at 0.99 of its URDF limit is braked to r of it, where the QP without
+    the ratio leaves it faster)."""
+    robot, posture, q, qd = stance_state
+    qd = qd.copy()
+    knee = robot.get_joint_v_offset("left_knee_joint")
+    limits = g1.velocity_limits()
+    qd[knee] = 0.99 * limits["left_knee_joint"]
+    caps = np.array([limits[n] for n in g1.JOINT_NAMES])
+    wbc = _wbc(robot, posture, q, qd, contacts, velocity_limit_ratio=0.8)
+    result = wbc.solve()
+    assert result.ok and not result.joint_limit_fallback
+    after = qd + wbc.gains.dt * result.qdd
+    assert np.all(np.abs(after[wbc._v_index]) <= 0.8 * caps + 1e-9)
+    assert after[knee] == pytest.approx(0.8 * limits["left_knee_joint"], rel=1e-6)
+    free = _wbc(robot, posture, q, qd, contacts).solve()
+    assert (qd + wbc.gains.dt * free.qdd)[knee] > 0.85 * limits["left_knee_joint"]
+
+
 def test_contact_wrench_inside_the_friction_pyramid_and_the_sole(stance_state):
     robot, posture, q, qd = stance_state
     gains = MomentumGains()
