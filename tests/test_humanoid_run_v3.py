@@ -68,7 +68,7 @@ def test_v3_settings_are_v2s_but_for_the_fast_running_ones():
     gains_changed = {f.name for f in dataclasses.fields(v2.humanoid.momentum)
                      if getattr(v2.humanoid.momentum, f.name)
                      != getattr(v3.humanoid.momentum, f.name)}
-    assert gains_changed == {"waist_weight", "flight_trunk_weight"}
+    assert gains_changed == {"waist_weight", "flight_trunk_weight", "velocity_limit_ratio"}
     # the motors' rotor inertia in v3's models only (v0-v2: the URDF's links alone)
     assert v3.humanoid.robot.rotor_inertia and not v2.humanoid.robot.rotor_inertia
     for name in ("g1_run.yaml", "g1_run_v1.yaml"):

@@ -74,6 +74,12 @@ momentum_wbc:
   qdd_safe: 100.0
   # Joint-limit safety; a QP infeasible with it is solved again without (counted).
   joint_limits: true
+  # v3: with the joint limits, every joint's speed after the tick stays within 0.95 of
+  # its URDF velocity limit (v2: not limited). The folding swing knee is the one that
+  # reaches it: a default episode (seed 212) ran its left knee at 22.5 rad/s (1.13 times
+  # its 20 rad/s) over 31 flight ticks; 0.95 with it. Default episodes, seeds 500-519:
+  # no fall with it or without.
+  velocity_limit_ratio: 0.95
   dt: 0.001
 
 run:
