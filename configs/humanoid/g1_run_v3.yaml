@@ -112,7 +112,7 @@ run:
   # miss of a stride that accelerates from a short flight (late, 5-6 deg steep) placed
   # the next sole ahead by half of it, and that stride, after a long flight, landed early
   # and flat, lost 0.2-0.3 m/s and rose 4-5 cm: the schedule 1.0 -> 2.6 -> 1.2 -> 2.2 m/s
-  # settled its changes in 5-8 / 6-7 / 5-6 strides with 0.5, in 5 / 5 / 3-5 with 0
+  # settled its changes in 7-8 / 6-7 / 5-6 strides with 0.5, in 5 / 5 / 3-5 with 0
   # (default episodes, seeds 500-519: 1 fall in 20 with 0.5, none with 0).
   touchdown_angle_gain: 0.0
   energy_feedback_gain: 0.2
