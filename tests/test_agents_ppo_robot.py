@@ -312,8 +312,8 @@ def test_train_ppo_on_the_energy_humanoid_by_env_id(tmp_path, capsys):
     assert {"robot/stride_tracking_error_pct", "robot/stride_fall",
             "robot/tracking_error_pct", "eval/tracking_median_pct"} <= tags
     assert not any(tag.startswith("slip_energy/") for tag in tags)
-    assert main(["run-humanoid", "--agent", str(tmp_path / "r"), "--targets", "1.0",
-                 "--hold", "2"]) == 0
+    assert main(["run-humanoid", "--env", v2, "--agent", str(tmp_path / "r"), "--targets",
+                 "1.0", "--hold", "2"]) == 0
     assert "strides without a fall" in capsys.readouterr().out
     assert main(["run-humanoid", "--env", "slip_gym/HumanoidRun-v1", "--agent",
                  str(tmp_path / "r"), "--targets", "1.0", "--hold", "1"]) == 2

@@ -2,7 +2,7 @@
 
 ``--mode stand`` stands (optionally absorbing a push at the pelvis); ``--mode hop`` hops
 in place on both legs, each stance following the SLIP template of
-``configs/humanoid/g1.yaml``; ``--mode run`` runs on ``--env`` (``HumanoidRun-v2`` by
+``configs/humanoid/g1.yaml``; ``--mode run`` runs on ``--env`` (``HumanoidRun-v3`` by
 default) with the strides placed by ``--agent`` (a name, built for the env's template, or
 a saved agent directory of that template)
 towards ``--targets``. ``--video`` records an mp4 through MuJoCo's offscreen
@@ -41,6 +41,9 @@ __all__ = ["MAX_SECONDS", "register"]
 MAX_SECONDS = 120.0
 
 
+#: The humanoid env ``--mode run`` runs by default: the recommended one.
+RUN_ENV = "slip_gym/HumanoidRun-v3"
+
 def _seconds(text: str) -> float:
     """``--seconds``: a finite number in (0, MAX_SECONDS]."""
     value = positive_float(text)
@@ -66,11 +69,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--agent", default=None, metavar="NAME|DIR",
                         help="run mode: deadbeat, lookup_table or raibert (built on the spot "
                         "for the --env's template and SLIP set: deadbeat_energy on "
-                        "HumanoidRun-v2) or a directory saved by `slip-gym train ... --env "
+                        "HumanoidRun-v3) or a directory saved by `slip-gym train ... --env "
                         "ID` for that template (default: deadbeat)")
-    parser.add_argument("--env", default="slip_gym/HumanoidRun-v2", metavar="ID",
+    parser.add_argument("--env", default=RUN_ENV, metavar="ID",
                         help="run mode: the humanoid env (default: %(default)s, the "
-                        "recommended one; HumanoidRun-v0 and -v1 stay for their results)")
+                        "recommended one; HumanoidRun-v0 to -v2 stay for their results)")
     parser.add_argument("--targets", type=positive_float, nargs="+", default=[0.9], metavar="V",
                         help="run mode: target apex speeds [m/s], each held --hold strides "
                         "(default: %(default)s; at most 100 of them)")
@@ -113,8 +116,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_run)
 
 
-#: The humanoid env ``--mode run`` runs by default: the recommended one.
-RUN_ENV = "slip_gym/HumanoidRun-v2"
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
