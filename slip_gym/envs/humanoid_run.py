@@ -170,7 +170,9 @@ Version history:
   holds the waist (the stance hip holds the trunk) and the pelvis in flight, leans it
   less, moves the lifted sole forward through the flight and past the CoM at lift-off,
   lands the touchdown sole faster than the CoM comes down, gives an accelerating stance
-  more energy and starts the first stride's swing at the start speed
+  more energy, leaves the touchdown angle's miss to the feed-forward, keeps the joint
+  speeds within 0.95 of the URDF limits and starts the first stride's swing at the
+  start speed; MuJoCo's and the QP's models carry the motors' rotor inertia
   (``docs/humanoid_run_v3.md``). Its strides differ from v2's at every speed (v2 keeps
   its own); the same spaces and ``info`` keys.
 * HumanoidSteer-v0: the G1 turning while it runs: v2's controller in a heading frame
