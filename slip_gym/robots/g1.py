@@ -174,8 +174,9 @@ def rotor_inertias() -> dict[str, float]:
     """Each joint's reflected rotor inertia [kg m^2] per joint name (:data:`JOINT_NAMES`),
     added to the joint's diagonal of the mass matrix by :func:`make_mujoco_model` and
     :func:`make_placo_robot` with ``rotor_inertia=True``. At an impact it is what keeps a
-    light link (the foot about its ankle roll: 0.0017 kg m^2 about its own centre,
-    against 0.0072 of rotor) from being spun up by the sole's first contact."""
+    light link from being spun up by the sole's first contact: the foot's own inertia
+    about its ankle roll axis is 0.0004 kg m^2 (the mass matrix's entry at the zero
+    posture), its rotor's 0.0072."""
     inertias = {}
     for name in JOINT_NAMES:
         family = name.removeprefix("left_").removeprefix("right_").removesuffix("_joint")
