@@ -386,6 +386,18 @@ static PyObject *assemble(PyObject *self, PyObject *const *args, Py_ssize_t narg
     return PyLong_FromSsize_t(r);
 }
 
+/* A new (3,) float64 array holding a, b, c; NULL on failure. */
+static PyObject *vector3(double a, double b, double c) {
+    npy_intp dim = 3;
+    PyObject *out = PyArray_SimpleNew(1, &dim, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+    double *x = PyArray_DATA((PyArrayObject *)out);
+    x[0] = a;
+    x[1] = b;
+    x[2] = c;
+    return out;
+}
+
 /* The rotation vector of E (see rotation_error) as a new (3,) array; Py_None (a new
  * reference) within 1e-3 rad of a half turn. */
 static PyObject *error_of(const double *E) {
@@ -401,12 +413,7 @@ static PyObject *error_of(const double *E) {
         Py_RETURN_NONE;
     else
         scale = theta / (2.0 * sin(theta));
-    npy_intp dim = 3;
-    PyObject *out = PyArray_SimpleNew(1, &dim, NPY_DOUBLE);
-    if (out == NULL) return NULL;
-    double *e = PyArray_DATA((PyArrayObject *)out);
-    for (int i = 0; i < 3; i++) e[i] = scale * vee[i];
-    return out;
+    return vector3(scale * vee[0], scale * vee[1], scale * vee[2]);
 }
 
 /* rotation_error(E) -> (3,) or None: the rotation vector [rad] of E = R_ref R^T (a
@@ -539,18 +546,6 @@ static PyObject *all_finite(PyObject *self, PyObject *arg) {
  * cannot see through, so pow(x, 2.0) stays libm's (which may differ from x * x in the
  * last bit) */
 static double (*volatile libm_pow)(double, double) = pow;
-
-/* A new (3,) float64 array holding a, b, c; NULL on failure. */
-static PyObject *vector3(double a, double b, double c) {
-    npy_intp dim = 3;
-    PyObject *out = PyArray_SimpleNew(1, &dim, NPY_DOUBLE);
-    if (out == NULL) return NULL;
-    double *x = PyArray_DATA((PyArrayObject *)out);
-    x[0] = a;
-    x[1] = b;
-    x[2] = c;
-    return out;
-}
 
 /* A new (4,) float64 array; NULL on failure. */
 static PyObject *vector4(double a, double b, double c, double d) {
